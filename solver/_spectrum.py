@@ -1,0 +1,199 @@
+"""Spectra: natural frequencies, the labelled spectrum at c = 0, flow limits, eigenvalues."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ._continuation import Tracer
+from ._det import dets
+from ._laws import BETA_REF, Law, MAX_BRANCHES, check_beta, check_count, check_gain, \
+    check_gamma, check_u_e
+
+__all__ = ["natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",
+           "c0_loci", "c0_spectrum", "mode_label"]
+
+_REF_LAW = {"pinned": Law("moment", "slope"), "cantilever": Law("angle", "slope")}
+
+
+def _check_bc(bc: str) -> str:
+    if bc not in _REF_LAW:
+        raise ValueError(f"bc must be 'pinned' or 'cantilever', got {bc!r}")
+    return bc
+
+
+def first_branch(bc: str) -> int:
+    """Number of the lowest branch: 0 (rigid rotation, pinned) or 1 (cantilever)."""
+    return 0 if bc == "pinned" else 1
+
+
+def mode_label(label) -> str:
+    """'k' for a single mode, 'k1-k2' for a coupled one ('?' marks an untracked branch)."""
+    ints = sorted(x for x in label if isinstance(x, int))
+    rest = sorted(str(x) for x in label if not isinstance(x, int))
+    return "-".join([str(k) for k in ints] + rest)
+
+
+@lru_cache(maxsize=8)
+def _natural(bc: str, count: int) -> tuple:
+    law = _REF_LAW[bc]
+    f = lambda w: (dets(np.atleast_1d(w), law, 0.5, 0.0, BETA_REF)[0].real
+                   * np.exp(dets(np.atleast_1d(w), law, 0.5, 0.0, BETA_REF)[2]))
+    out = [0.0] if bc == "pinned" else []
+    k = 1
+    while len(out) < count:
+        # omega = lambda^2, lambda_k ~ (k - 1/2) pi (cantilever) or (k + 1/4) pi (pinned)
+        lam = (k - 0.5) * np.pi if bc == "cantilever" else (k + 0.25) * np.pi
+        lo, hi = (max(lam - 1.2, 0.5)) ** 2, (lam + 1.2) ** 2
+        grid = np.linspace(lo, hi, 400)
+        vals = np.array([f(w)[0] for w in grid])
+        idx = np.nonzero(np.sign(vals[1:]) != np.sign(vals[:-1]))[0]
+        roots = [brentq(lambda w: f(w)[0], grid[i], grid[i + 1], xtol=1e-13, rtol=1e-14)
+                 for i in idx]
+        for r in roots:
+            if all(abs(r - o) > 1e-6 * (1 + r) for o in out):
+                out.append(r)
+        k += 1
+    return tuple(sorted(out)[:count])
+
+
+def natural_frequencies(bc: str, count: int = 11) -> np.ndarray:
+    """Natural frequencies omega_k at u_e = 0, c = 0: pinned-free from omega_0 = 0, or cantilever."""
+    _check_bc(bc)
+    check_count(count, "count", 1, 40)
+    return np.array(_natural(bc, count))
+
+
+# --- the spectrum at c = 0 as u_e grows -------------------------------------
+
+def _c0_function(bc: str, beta: float):
+    law = _REF_LAW[bc]
+    deflate = bc == "pinned"  # the rigid rotation omega = 0 never moves at c = 0
+
+    def func(w, u):
+        w = np.asarray(w, dtype=complex)
+        if deflate:
+            w = np.where(w == 0, 1e-9j, w)
+        da, _, ls = dets(w, law, 0.5, u, beta)
+        val = da * np.exp(ls)
+        return val / (-1j * w) if deflate else val  # real on the imaginary axis
+
+    return func
+
+
+@lru_cache(maxsize=16)
+def c0_loci(bc: str, beta: float = BETA_REF, branches: int | None = None, u_e_max: float = 20.0):
+    """Loci of the c = 0 eigenvalues of every considered branch as u_e goes from 0 to u_e_max.
+
+    Returns (segments, crossings) of `Tracer.follow`; labels are branch numbers.
+    For the pinned beam the rigid rotation (omega = 0 at every u_e) is left out;
+    its partner from the double root at u_e = 0 is followed as branch 0.
+    """
+    _check_bc(bc)
+    beta = check_beta(beta)
+    k0 = first_branch(bc)
+    count = branches if branches is not None else (11 if bc == "pinned" else 10)
+    nat = natural_frequencies(bc, count)
+    tr = Tracer(_c0_function(bc, beta), scale=max(10.0, nat[-1] / 20), h0=1e-3, h_max=0.1)
+    starts = [(w, {k0 + i}) for i, w in enumerate(nat)]
+    return tr.follow(starts, 0.0, u_e_max, max_segments=400)
+
+
+def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | None = None):
+    """Labelled eigenvalues (omega, label) at c = 0 and u_e, in the closed right half-plane."""
+    segments, _ = c0_loci(bc, beta, branches, 20.0 if u_e <= 20.0 else float(np.ceil(u_e)))
+    func = _c0_function(bc, beta)
+    tr = Tracer(func)
+    out = []
+    for s in segments:
+        lo, hi = s.p[0], s.p[-1]
+        if not (lo <= u_e <= hi) or len(s.p) < 2 or (u_e == hi and s.end != "target"):
+            continue
+        if u_e == lo and lo > 0 and any(t.p[-1] == u_e for t in segments if t is not s):
+            continue
+        w = np.interp(u_e, s.p, s.omega.real) + 1j * np.interp(u_e, s.p, s.omega.imag)
+        if s.on_axis:
+            y, ok, _ = tr.newton_axis(w.imag, u_e)
+            w = 1j * y
+        else:
+            w, ok, _ = tr.newton(w, u_e)
+        out.append((complex(w), s.label, bool(ok)))
+    if bc == "pinned":
+        out.append((0j, frozenset({0}), True))
+    out.sort(key=lambda t: (t[0].real, t[0].imag))
+    return out
+
+
+@dataclass(frozen=True)
+class FlowLimit:
+    """Flow speed u_e_cr at which flow alone (c = 0) destabilises the beam, and omega_cr there."""
+
+    bc: str
+    beta: float
+    u_e_cr: float
+    omega_cr: float
+    mode: str
+
+
+@lru_cache(maxsize=16)
+def flow_limit(bc: str, beta: float = BETA_REF) -> FlowLimit:
+    """First destabilising crossing of the c = 0 loci as u_e grows (MODEL.md section 4)."""
+    _check_bc(bc)
+    beta = check_beta(beta)
+    _, crossings = c0_loci(bc, beta, None, 20.0)
+    bad = [c for c in crossings if c[3] < 0 and c[0] > 1e-9]
+    if not bad:
+        raise RuntimeError(f"no flow limit found for the {bc} beam below u_e = 20")
+    p, w, lab, _ = min(bad, key=lambda c: c[0])
+    return FlowLimit(bc, beta, float(p), float(abs(w.real)), mode_label(lab))
+
+
+# --- eigenvalues at any (law, gamma, u_e, c) ---------------------------------
+
+@dataclass(frozen=True)
+class Eigenvalues:
+    """Eigenfrequencies omega (Re >= 0, sorted by Re) from collocation polished on det Z."""
+
+    omega: np.ndarray
+    collocation: np.ndarray  #: the unpolished collocation values, same order
+    max_rel_change: float  #: largest |polished - collocation| / (1 + |omega|)
+    success: bool
+    message: str
+
+
+def eigenvalues(law: Law, gamma: float, u_e: float, c: float, beta: float = BETA_REF,
+                count: int = 10, n: int = 48) -> Eigenvalues:
+    """The `count` eigenfrequencies of lowest Re >= 0 (Im any), collocation then determinant."""
+    from ._collocation import collocation_eigenvalues
+    gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
+    c = check_gain(c, "gain")
+    check_count(count, "count", 1, 30)
+    raw = collocation_eigenvalues(law.actuation, law.sensing, gamma, u_e, c, beta, n=n)
+    raw = raw[raw.real >= -1e-6 * (1 + np.abs(raw))]
+    raw = raw[np.argsort(raw.real, kind="stable")][:count]
+
+    def func(w, _p):
+        da, db, ls = dets(w, law, gamma, u_e, beta)
+        return (da - c * db) * np.exp(ls)
+
+    tr = Tracer(func)
+    pol, ok_all = [], True
+    for w in raw:
+        if abs(w) < 1e-8:
+            pol.append(0j)
+            continue
+        wp, ok, _ = tr.newton(complex(w), 0.0)
+        if ok and abs(wp.real) < 1e-9 * (1 + abs(wp)):
+            wp = complex(0.0, wp.imag)
+        ok_all &= ok
+        pol.append(wp if ok else complex(w))
+    pol = np.array(pol, dtype=complex)
+    change = float(np.max(np.abs(pol - raw) / (1 + np.abs(raw)))) if len(raw) else 0.0
+    success = ok_all and change < 1e-3
+    msg = "" if success else (f"polishing changed an eigenvalue by {change:.2e} (relative): "
+                              "collocation and determinant disagree" if ok_all
+                              else "Newton polishing on det Z did not converge for every eigenvalue")
+    order = np.lexsort((pol.imag, np.round(pol.real, 9)))
+    return Eigenvalues(pol[order], raw[order], change, success, msg)
