@@ -1,0 +1,21 @@
+"""Feedback-induced flutter of a pinned-free beam in axial flow (see MODEL.md).
+
+Public API: laws and mechanisms, spectra, critical points, loci, waveforms.
+"""
+from ._critical import METHODS, CriticalPoint, Locus, critical, gain_bound, gain_loci
+from ._dimensional import Dimensional, dimensional
+from ._laws import (ACTUATIONS, BETA_REF, CASES, SENSINGS, SIGNS, Law, Mechanism, all_mechanisms,
+                    default_branches, gamma_domain, mechanism, u_e_domain)
+from ._spectrum import Eigenvalues, FlowLimit, eigenvalues, flow_limit, natural_frequencies
+from ._waveform import Waveform, waveform_at
+from ._api import flow_loci, waveform
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "CASES", "METHODS", "Law", "Mechanism",
+    "mechanism", "all_mechanisms", "default_branches", "gamma_domain", "u_e_domain",
+    "natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",
+    "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus",
+    "waveform", "waveform_at", "Waveform", "dimensional", "Dimensional",
+]

@@ -155,7 +155,9 @@ def collocation_eigenvalues(
 
     n: Chebyshev degree (n+1 nodes); bound: keep only |omega| <= bound;
     method: "integral" (accurate, default) or "differentiation".
-    Values with |omega| > n^4/2 (beyond what degree n can represent) are dropped.
+    Only the resolved part of the discrete spectrum, |omega| <= 2 n^2, is returned:
+    beyond it the values are unconverged or spurious (e.g. large purely imaginary
+    pairs coming from the singular M).
     """
     ka, kb = _ACTUATION_ORDER[actuation], _SENSING_ORDER[sensing]
     assert n >= 8 and 0.0 < gamma <= 1.0 and 0.0 < beta < 1.0 and u_e >= 0.0
@@ -168,9 +170,9 @@ def collocation_eigenvalues(
         np.block([[Z, I], [K, C]]), np.block([[I, Z], [Z, -M]]),
         right=False, homogeneous_eigvals=True, check_finite=False,
     )
-    keep = np.abs(beta_h) * (0.5 * n**4) > np.abs(alpha)
+    cap = 2.0 * n**2 if bound is None else min(float(bound), 2.0 * n**2)
+    keep = np.abs(beta_h) * cap >= np.abs(alpha)
+    keep &= np.abs(beta_h) > 0.0
     omega = 1j * (alpha[keep] / beta_h[keep])
-    omega = omega[np.isfinite(omega)]
-    if bound is not None:
-        omega = omega[np.abs(omega) <= bound]
+    omega = omega[np.abs(omega) <= cap]
     return omega[np.lexsort((omega.imag, omega.real))]

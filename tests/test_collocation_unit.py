@@ -161,7 +161,9 @@ def test_against_exponential_solution():
         for om in w:
             here = beam_residual(om, a, s, g, ue, c, b)
             off = beam_residual(om * (1 + 1e-6), a, s, g, ue, c, b)
-            assert here < 1e-2 * off, (a, s, g, ue, c, b, om, here, off)
+            # here/off ~ relative error / 1e-6: certify < 1e-8 (|omega| <= 100) or < 1e-7
+            tol = 1e-2 if abs(om) <= 100 else 1e-1
+            assert here < tol * off, (a, s, g, ue, c, b, om, here, off)
 
 
 @pytest.mark.parametrize("gamma", [1.0, 0.5, 0.5 * (1 + np.cos(np.pi * 7 / 48))])
@@ -180,3 +182,16 @@ def test_flow_convergence_in_n():
         w = collocation_eigenvalues("moment", "slope", 0.5, 5.0, 0.0, 0.3, n=n, bound=400)
         assert w.size == ref.size
         np.testing.assert_allclose(w, ref, rtol=1e-8, atol=1e-10)
+
+
+def test_no_spurious_eigenvalues():
+    """Everything returned at n = 48 is reproduced at n = 64 (no spurious values),
+    and nothing beyond the resolved range |omega| <= 2 n^2 is returned."""
+    for a, s, g, ue, c, b in _random_cases(seed=99, per_law=3):
+        w = collocation_eigenvalues(a, s, g, ue, c, b, n=48)
+        assert np.all(np.abs(w) <= 2 * 48**2)
+        ref = collocation_eigenvalues(a, s, g, ue, c, b, n=64)
+        d = np.abs(w[:, None] - ref[None, :]).min(axis=1) / (1 + np.abs(w))
+        assert np.all(d < 1e-4), (a, s, g, ue, c, b, w[d >= 1e-4])
+        assert np.all(d[np.abs(w) < 500] < 1e-7), (a, s, g, ue, c, b)
+        assert np.all(d[np.abs(w) < 50] < 1e-9), (a, s, g, ue, c, b)

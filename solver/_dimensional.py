@@ -1,0 +1,73 @@
+"""Dimensional helper: from SI beam and flow data to (beta, u_e) and back (MODEL.md sections 1-2)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ._laws import Law
+
+__all__ = ["Dimensional", "dimensional"]
+
+#: dimensional gain C = c * factor, factor per law (MODEL.md section 2) and its SI unit
+_GAIN = {("moment", "curvature"): (lambda EI, L: EI, "N m^2"),
+         ("moment", "slope"): (lambda EI, L: EI / L, "N m"),
+         ("moment", "displacement"): (lambda EI, L: EI / L ** 2, "N"),
+         ("angle", "curvature"): (lambda EI, L: L, "m"),
+         ("angle", "slope"): (lambda EI, L: 1.0, "1"),
+         ("angle", "displacement"): (lambda EI, L: 1.0 / L, "1/m")}
+
+
+def _positive(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+            or value <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Dimensional:
+    """A beam in flow in SI units and its non-dimensional groups.
+
+    EI bending stiffness (N m^2), m_b beam and m_e added mass per length (kg/m),
+    beta = m_e / (m_e + m_b), u_e = U_e L sqrt(m_e / EI), time_scale T with
+    tau = t / T (s).
+    """
+
+    length: float
+    EI: float
+    m_b: float
+    m_e: float
+    beta: float
+    u_e: float
+    time_scale: float
+
+    def frequency_hz(self, omega: float) -> float:
+        """Dimensional frequency (Hz) of a non-dimensional omega."""
+        return omega / (2 * math.pi * self.time_scale)
+
+    def gain(self, law: Law, c: float) -> tuple[float, str]:
+        """Dimensional gain C of law for non-dimensional c, with its SI unit."""
+        factor, unit = _GAIN[(law.actuation, law.sensing)]
+        return c * factor(self.EI, self.length), unit
+
+
+def dimensional(length: float, width: float, thickness: float, youngs_modulus: float,
+                beam_density: float, fluid_density: float, flow_speed: float) -> Dimensional:
+    """Non-dimensional groups of a rectangular beam (width w, thickness h) in axial flow U_e.
+
+    I = h w^3 / 12, m_b = rho_b w h, m_e = rho_f pi (w^2 + h^2) / 4 (MODEL.md section 1).
+    """
+    L = _positive("length", length)
+    w = _positive("width", width)
+    h = _positive("thickness", thickness)
+    E = _positive("youngs_modulus", youngs_modulus)
+    rb = _positive("beam_density", beam_density)
+    rf = _positive("fluid_density", fluid_density)
+    if isinstance(flow_speed, bool) or not isinstance(flow_speed, (int, float)) \
+            or not math.isfinite(flow_speed) or flow_speed < 0:
+        raise ValueError(f"flow_speed must be a finite number >= 0, got {flow_speed!r}")
+    EI = E * h * w ** 3 / 12
+    m_b = rb * w * h
+    m_e = rf * math.pi * (w ** 2 + h ** 2) / 4
+    return Dimensional(L, EI, m_b, m_e, m_e / (m_e + m_b), flow_speed * L * math.sqrt(m_e / EI),
+                       math.sqrt((m_e + m_b) * L ** 4 / EI))
