@@ -15,8 +15,8 @@ Two discretisations on the n+1 Chebyshev-Gauss-Lobatto points of [0, 1]:
 * "integral" (default): the unknown is v = f'''' (degree-n Chebyshev series)
   plus a cubic, f = J^4 v + a0 + a1 u + a2 u^2 + a3 u^3 (J = integration from
   u = 0). The ODE is collocated at the nodes and the four boundary rows are
-  exact point evaluations. All operators are O(1), so low eigenvalues come
-  out to ~1e-13 relative.
+  exact point evaluations. All operators are O(1): the low eigenvalues come out
+  to ~1e-14..1e-12 relative without flow and ~1e-12..1e-9 with strong flow.
 * "differentiation": classical row-replacement collocation with D1..D4 and
   barycentric rows at gamma. D4 has norm ~ n^8, which limits the accuracy of
   the lowest eigenvalues to ~1e-8..1e-5 (worse for larger n).

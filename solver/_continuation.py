@@ -221,7 +221,7 @@ class Tracer:
         heap, seq = [], 0
         for w, lab in starts:
             w = complex(w)
-            ax = abs(w.real) <= 1e-9 * (self.scale + abs(w))
+            ax = bool(abs(w.real) <= 1e-9 * (self.scale + abs(w)))
             heap.append((0.0, seq, "run", (1j * w.imag if ax else w, p0, ax, frozenset(lab))))
             seq += 1
         heapq.heapify(heap)

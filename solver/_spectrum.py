@@ -7,7 +7,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import brentq
 
-from ._continuation import Tracer
+from ._cache import cached_json
+from ._continuation import Segment, Tracer
 from ._det import dets
 from ._laws import BETA_REF, Law, MAX_BRANCHES, check_beta, check_count, check_gain, \
     check_gamma, check_u_e
@@ -39,8 +40,11 @@ def mode_label(label) -> str:
 @lru_cache(maxsize=8)
 def _natural(bc: str, count: int) -> tuple:
     law = _REF_LAW[bc]
-    f = lambda w: (dets(np.atleast_1d(w), law, 0.5, 0.0, BETA_REF)[0].real
-                   * np.exp(dets(np.atleast_1d(w), law, 0.5, 0.0, BETA_REF)[2]))
+
+    def f(w):  # det Z / V at u_e = 0, c = 0: real on the real axis
+        da, _, ls = dets(np.atleast_1d(w), law, 0.5, 0.0, BETA_REF)
+        return (da * np.exp(ls)).real
+
     out = [0.0] if bc == "pinned" else []
     k = 1
     while len(out) < count:
@@ -48,7 +52,7 @@ def _natural(bc: str, count: int) -> tuple:
         lam = (k - 0.5) * np.pi if bc == "cantilever" else (k + 0.25) * np.pi
         lo, hi = (max(lam - 1.2, 0.5)) ** 2, (lam + 1.2) ** 2
         grid = np.linspace(lo, hi, 400)
-        vals = np.array([f(w)[0] for w in grid])
+        vals = f(grid)
         idx = np.nonzero(np.sign(vals[1:]) != np.sign(vals[:-1]))[0]
         roots = [brentq(lambda w: f(w)[0], grid[i], grid[i + 1], xtol=1e-13, rtol=1e-14)
                  for i in idx]
@@ -83,6 +87,23 @@ def _c0_function(bc: str, beta: float):
     return func
 
 
+def _encode_follow(result):
+    segments, crossings = result
+    lab = lambda l: sorted(l, key=str)
+    return {"segments": [{"label": lab(s.label), "p": s.p.tolist(), "re": s.omega.real.tolist(),
+                          "im": s.omega.imag.tolist(), "on_axis": bool(s.on_axis), "end": s.end,
+                          "message": s.message} for s in segments],
+            "crossings": [[float(p), float(w.real), float(w.imag), lab(l), int(sense)] for p, w, l, sense in crossings]}
+
+
+def _decode_follow(d):
+    segs = [Segment(frozenset(s["label"]), np.array(s["p"], dtype=float),
+                    np.array(s["re"], dtype=float) + 1j * np.array(s["im"], dtype=float),
+                    bool(s["on_axis"]), str(s["end"]), str(s["message"])) for s in d["segments"]]
+    cr = [(float(p), complex(re, im), frozenset(l), int(sense)) for p, re, im, l, sense in d["crossings"]]
+    return segs, cr
+
+
 @lru_cache(maxsize=16)
 def c0_loci(bc: str, beta: float = BETA_REF, branches: int | None = None, u_e_max: float = 20.0):
     """Loci of the c = 0 eigenvalues of every considered branch as u_e goes from 0 to u_e_max.
@@ -98,7 +119,9 @@ def c0_loci(bc: str, beta: float = BETA_REF, branches: int | None = None, u_e_ma
     nat = natural_frequencies(bc, count)
     tr = Tracer(_c0_function(bc, beta), scale=max(10.0, nat[-1] / 20), h0=1e-3, h_max=0.1)
     starts = [(w, {k0 + i}) for i, w in enumerate(nat)]
-    return tr.follow(starts, 0.0, u_e_max, max_segments=400)
+    return cached_json(("c0_loci", bc, beta, count, u_e_max),
+                       lambda: tr.follow(starts, 0.0, u_e_max, max_segments=400),
+                       _encode_follow, _decode_follow)
 
 
 def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | None = None):

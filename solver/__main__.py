@@ -1,0 +1,189 @@
+"""Command line: python -m solver SUBCOMMAND ... [--json]. Exit 0 ok, 2 bad input."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+from . import (BETA_REF, METHODS, CASES, Law, critical, eigenvalues, flow_limit, flow_loci,
+               gain_loci, mechanism, natural_frequencies, waveform)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage dump
+        sys.stderr.write(f"error: {message}\n")
+        raise SystemExit(2)
+
+
+def _num(x):
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _cplx_list(ws):
+    return [[_num(w.real), _num(w.imag)] for w in np.asarray(ws, dtype=complex)]
+
+
+def _selectors(p, sign=True):
+    p.add_argument("--case", type=int, help="reference case 1-6")
+    p.add_argument("--actuation", choices=["moment", "angle"])
+    p.add_argument("--sensing", choices=["curvature", "slope", "displacement"])
+    if sign:
+        p.add_argument("--sign", choices=["+", "-"])
+
+
+def _common(p):
+    p.add_argument("--gamma", type=float, required=True, help="sensor position in (0, 1]")
+    p.add_argument("--ue", dest="u_e", type=float, required=True, help="flow speed u_e >= 0")
+    p.add_argument("--beta", type=float, default=BETA_REF, help="mass fraction in (0, 1)")
+
+
+def _mech(a):
+    if a.case is not None and (a.actuation or a.sensing or a.sign):
+        raise ValueError("give either --case or --actuation/--sensing/--sign, not both")
+    if a.case is None and not (a.actuation and a.sensing and a.sign):
+        raise ValueError("give --case N (1-6) or all of --actuation, --sensing and --sign")
+    return mechanism(case=a.case) if a.case is not None else mechanism(
+        actuation=a.actuation, sensing=a.sensing, sign=a.sign)
+
+
+def _law(a):
+    if a.case is not None:
+        if a.actuation or a.sensing:
+            raise ValueError("give either --case or --actuation/--sensing, not both")
+        return mechanism(case=a.case).law
+    if not (a.actuation and a.sensing):
+        raise ValueError("give --case N (1-6) or both --actuation and --sensing")
+    return Law(a.actuation, a.sensing)
+
+
+_CRIT_KEYS = ("actuation", "sensing", "sign", "gamma", "u_e", "beta", "c_cr", "omega_cr", "kind",
+              "band", "mode", "branches", "method", "success", "message")
+
+
+def _critical_dict(cp):
+    d = cp.to_dict()
+    return {k: (_num(d[k]) if k in ("c_cr", "omega_cr", "gamma", "u_e", "beta") else d[k])
+            for k in _CRIT_KEYS}
+
+
+def cmd_critical(a):
+    return _critical_dict(critical(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method))
+
+
+def cmd_waveform(a):
+    cp, wf = waveform(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method)
+    out = _critical_dict(cp)
+    keys = ("thrust", "power", "eta", "k_bar", "psf", "wave_speed", "eta_star")
+    for k in keys:
+        out[k] = _num(getattr(wf, k)) if wf is not None else None
+    out["positive_thrust"] = wf.positive_thrust if wf is not None else None
+    return out
+
+
+def cmd_eigs(a):
+    ev = eigenvalues(_law(a), a.gamma, a.u_e, a.gain, a.beta, a.count)
+    return {"omega": _cplx_list(ev.omega), "success": ev.success, "message": ev.message}
+
+
+def cmd_natural(a):
+    count = a.count if a.count is not None else (11 if a.bc == "pinned" else 10)
+    return {"bc": a.bc, "omega": [float(w) for w in natural_frequencies(a.bc, count)]}
+
+
+def cmd_flow_limit(a):
+    fl = flow_limit(a.bc, a.beta)
+    return {"bc": a.bc, "beta": fl.beta, "u_e_cr": fl.u_e_cr, "omega_cr": fl.omega_cr, "mode": fl.mode}
+
+
+def cmd_loci(a):
+    if a.over == "u_e":
+        if a.bc is None:
+            raise ValueError("--bc pinned|cantilever is required with --over u_e")
+        loci, crossings = flow_loci(a.bc, a.ue_max, a.beta)
+        param = "u_e"
+    else:
+        if a.gamma is None or a.u_e is None:
+            raise ValueError("--gamma and --ue are required with --over c")
+        loci, crossings = gain_loci(_mech(a), a.gamma, a.u_e, a.to, a.beta)
+        param = "c"
+    return {"parameter": param,
+            "loci": [{"mode": lo.mode, param: [float(v) for v in lo.values],
+                      "omega": _cplx_list(lo.omega), "on_axis": lo.on_axis, "end": lo.end,
+                      "message": lo.message} for lo in loci],
+            "crossings": [{param: p, "omega": [_num(w.real), _num(w.imag)], "mode": m,
+                           "destabilising": s < 0} for p, w, m, s in crossings]}
+
+
+def _human(obj, indent=""):
+    lines = []
+    for k, v in obj.items():
+        if isinstance(v, list) and v and isinstance(v[0], dict):
+            lines.append(f"{indent}{k}: {len(v)} entries")
+        elif isinstance(v, list) and len(v) > 12:
+            lines.append(f"{indent}{k}: [{', '.join(map(str, v[:12]))}, ...] ({len(v)} values)")
+        else:
+            lines.append(f"{indent}{k}: {v}")
+    return "\n".join(lines)
+
+
+def build_parser():
+    p = _Parser(prog="python -m solver", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for name, fn in (("critical", cmd_critical), ("waveform", cmd_waveform)):
+        s = sub.add_parser(name, help=f"{name} point of a mechanism")
+        _selectors(s)
+        _common(s)
+        s.add_argument("--branches", type=int, help="branches considered (default 11 moment, 10 angle)")
+        s.add_argument("--method", choices=METHODS, default="neutral")
+        s.set_defaults(fn=fn)
+    s = sub.add_parser("eigs", help="eigenfrequencies at a gain")
+    _selectors(s, sign=False)
+    _common(s)
+    s.add_argument("--gain", type=float, required=True, help="feedback gain c")
+    s.add_argument("--count", type=int, default=10)
+    s.set_defaults(fn=cmd_eigs)
+    s = sub.add_parser("natural", help="natural frequencies at u_e = 0")
+    s.add_argument("--bc", choices=["pinned", "cantilever"], required=True)
+    s.add_argument("--count", type=int, help="how many (default 11 pinned, 10 cantilever)")
+    s.set_defaults(fn=cmd_natural)
+    s = sub.add_parser("flow-limit", help="critical u_e without feedback")
+    s.add_argument("--bc", choices=["pinned", "cantilever"], required=True)
+    s.add_argument("--beta", type=float, default=BETA_REF)
+    s.set_defaults(fn=cmd_flow_limit)
+    s = sub.add_parser("loci", help="Argand diagrams: over the gain c or over u_e at c = 0")
+    s.add_argument("--over", choices=["c", "u_e"], default="c")
+    _selectors(s)
+    s.add_argument("--gamma", type=float)
+    s.add_argument("--ue", dest="u_e", type=float)
+    s.add_argument("--to", type=float, help="final gain (default 1.2 c_cr)")
+    s.add_argument("--bc", choices=["pinned", "cantilever"])
+    s.add_argument("--ue-max", type=float, default=20.0)
+    s.add_argument("--beta", type=float, default=BETA_REF)
+    s.set_defaults(fn=cmd_loci)
+    for s in sub.choices.values():
+        s.add_argument("--json", action="store_true", help="print one JSON object")
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        out = args.fn(args)
+    except ValueError as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        return 2
+    if args.json:
+        sys.stdout.write(json.dumps(out) + "\n")
+    else:
+        sys.stdout.write(_human(out) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

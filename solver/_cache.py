@@ -1,0 +1,54 @@
+"""On-disk cache of expensive solver results (diskcache, JSON values: never pickle).
+
+Location: $FLUTTER_CACHE_DIR, else ~/.cache/beam-flutter (created private to
+the user).  Keys hold every input and FORMAT; an unreadable or malformed
+entry is dropped and recomputed.  Set FLUTTER_CACHE_DIR=off to disable.
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+FORMAT = 1  #: bump when the meaning of a cached value changes
+
+_cache = None
+
+
+def _open():
+    global _cache
+    if _cache is None:
+        where = os.environ.get("FLUTTER_CACHE_DIR") or str(Path.home() / ".cache" / "beam-flutter")
+        if where == "off":
+            _cache = False
+            return _cache
+        try:
+            import diskcache
+            Path(where).mkdir(parents=True, exist_ok=True, mode=0o700)
+            _cache = diskcache.Cache(where, size_limit=2 ** 30)
+        except Exception:  # no cache is slower, never wrong
+            _cache = False
+    return _cache
+
+
+def cached_json(key: tuple, compute, encode, decode):
+    """decode(value) from the cache under key, else encode(compute()) stored and returned."""
+    cache = _open()
+    full = json.dumps(["v", FORMAT, *key])
+    if cache:
+        try:
+            raw = cache.get(full)
+            if isinstance(raw, str):
+                return decode(json.loads(raw))
+        except Exception:
+            try:
+                cache.delete(full)
+            except Exception:
+                pass
+    result = compute()
+    if cache:
+        try:
+            cache.set(full, json.dumps(encode(result)))
+        except Exception:
+            pass
+    return result
