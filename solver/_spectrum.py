@@ -188,14 +188,18 @@ class Eigenvalues:
 
 def eigenvalues(law: Law, gamma: float, u_e: float, c: float, beta: float = BETA_REF,
                 count: int = 10, n: int = 48) -> Eigenvalues:
-    """The `count` eigenfrequencies of lowest Re >= 0 (Im any), collocation then determinant."""
+    """The `count` eigenfrequencies with Re >= 0 nearest omega = 0, sorted by Re.
+
+    Chebyshev collocation (all at once) polished by Newton on det Z; success is
+    False if the two disagree by more than 1e-3 relative or polishing fails.
+    """
     from ._collocation import collocation_eigenvalues
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
     c = check_gain(c, "gain")
     check_count(count, "count", 1, 30)
     raw = collocation_eigenvalues(law.actuation, law.sensing, gamma, u_e, c, beta, n=n)
     raw = raw[raw.real >= -1e-6 * (1 + np.abs(raw))]
-    raw = raw[np.argsort(raw.real, kind="stable")][:count]
+    raw = raw[np.argsort(np.abs(raw), kind="stable")][:count]  # the count nearest omega = 0
 
     def func(w, _p):
         da, db, ls = dets(w, law, gamma, u_e, beta)

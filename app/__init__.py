@@ -1,0 +1,1 @@
+"""Dash dashboard (placeholder until the dashboard issue lands)."""
