@@ -127,7 +127,7 @@ def _result(base, mech, c, w, lab, ok=True, msg=""):
     kind = "divergence" if w == 0 else "flutter"
     omega = 0.0 if w == 0 else float(abs(w.real))
     band = _band(mech.law.bc, omega) if kind == "flutter" else None
-    return CriticalPoint(**base, c_cr=float(mech.s * abs(c)), omega_cr=omega, kind=kind,
+    return CriticalPoint(**base, c_cr=float(mech.s * abs(c)) if c != 0 else 0.0, omega_cr=omega, kind=kind,
                          band=band, mode=mode_label(lab), success=ok, message=msg)
 
 
