@@ -1,4 +1,4 @@
-"""Command line: python -m solver SUBCOMMAND ... [--json]. Exit 0 ok, 2 bad input."""
+"""Command line: python -m solver SUBCOMMAND ... [--json]. Exit 0 ok, 2 bad input, 1 failure."""
 from __future__ import annotations
 
 import argparse
@@ -178,6 +178,9 @@ def main(argv=None) -> int:
     except ValueError as exc:
         sys.stderr.write(f"error: {exc}\n")
         return 2
+    except Exception as exc:  # a numerical failure: say so in one line, no traceback
+        sys.stderr.write(f"error: computation failed: {type(exc).__name__}: {exc}\n")
+        return 1
     if args.json:
         sys.stdout.write(json.dumps(out) + "\n")
     else:

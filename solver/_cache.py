@@ -16,26 +16,27 @@ _cache = None
 
 
 def _open():
+    """The shared diskcache.Cache, or None when disabled or unavailable."""
     global _cache
     if _cache is None:
         where = os.environ.get("FLUTTER_CACHE_DIR") or str(Path.home() / ".cache" / "beam-flutter")
         if where == "off":
             _cache = False
-            return _cache
+            return None
         try:
             import diskcache
             Path(where).mkdir(parents=True, exist_ok=True, mode=0o700)
             _cache = diskcache.Cache(where, size_limit=2 ** 30)
         except Exception:  # no cache is slower, never wrong
             _cache = False
-    return _cache
+    return None if _cache is False else _cache
 
 
 def cached_json(key: tuple, compute, encode, decode):
     """decode(value) from the cache under key, else encode(compute()) stored and returned."""
     cache = _open()
     full = json.dumps(["v", FORMAT, *key])
-    if cache:
+    if cache is not None:
         try:
             raw = cache.get(full)
             if isinstance(raw, str):
@@ -46,7 +47,7 @@ def cached_json(key: tuple, compute, encode, decode):
             except Exception:
                 pass
     result = compute()
-    if cache:
+    if cache is not None:
         try:
             cache.set(full, json.dumps(encode(result)))
         except Exception:

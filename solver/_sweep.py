@@ -1,0 +1,399 @@
+"""Vectorised sweeps of the critical point over a (gamma, u_e) grid (critical surfaces).
+
+For each u_e the characteristic roots on the omega scan grid are computed once
+and shared by every gamma, law and sign.  The neutral condition
+Im(D_a conj(D_b)) = 0 is scanned for all gamma at once, the smallest-|c|
+candidate of each sign polished by a vectorised bracketing solve, its
+crossing direction checked, and its eigenvalue followed back to c = 0 in
+lock-step for all points to check it comes from a considered branch (and to
+label its mode).  Any point where one of these steps is not clean falls back
+to the per-point `critical(method="neutral")`, so a sweep is exactly as right
+as the per-point result; the number of fallbacks is reported.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._critical import _band, _in_scope, _scan_grid, critical, gain_bound
+from ._det import _static_weights, weights
+from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_u_e
+from ._spectrum import c0_spectrum, mode_label, natural_frequencies
+
+__all__ = ["SweepResult", "sweep_column", "sweep"]
+
+FIELDS = ("c_cr", "omega_cr", "band", "eta", "k_bar", "psf", "wave_speed", "eta_star",
+          "positive_thrust")
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Critical surfaces of one mechanism: arrays indexed [i, j] for gamma[i], u_e[j].
+
+    c_cr (signed), omega_cr, kind ('flutter', 'divergence',
+    'unstable_without_feedback', 'none', 'failed'), band (0 where undefined),
+    mode, and the onset-waveform metrics eta, k_bar, psf, wave_speed, eta_star
+    (NaN where undefined) and positive_thrust.  fallbacks counts the points
+    computed by the per-point method.
+    """
+
+    mechanism: Mechanism
+    gamma: np.ndarray
+    u_e: np.ndarray
+    beta: float
+    branches: int
+    c_cr: np.ndarray
+    omega_cr: np.ndarray
+    kind: np.ndarray
+    band: np.ndarray
+    mode: np.ndarray
+    eta: np.ndarray
+    k_bar: np.ndarray
+    psf: np.ndarray
+    wave_speed: np.ndarray
+    eta_star: np.ndarray
+    positive_thrust: np.ndarray
+    fallbacks: int
+
+
+# --- vectorised pieces -------------------------------------------------------
+
+def _rows(z, law: Law, gamma):
+    """a_n = z^p (shape of z) and b_n = z^q exp(z gamma) with gamma broadcast over z[..., n]."""
+    g = np.asarray(gamma, dtype=float)[..., None]
+    return z ** law.p, z ** law.q * np.exp(z * g)
+
+
+def _pointwise(omega, gamma, law, u_e, beta):
+    """D_a, D_b at omega[k] with sensor gamma[k] (same shapes)."""
+    omega = np.asarray(omega, dtype=complex)
+    z, W, _ = weights(omega, u_e, beta)
+    a, b = _rows(z, law, gamma)
+    return (a * W).sum(-1), (b * W).sum(-1)
+
+
+def _gain(omega, gamma, law, u_e, beta):
+    da, db = _pointwise(omega, gamma, law, u_e, beta)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return da / db
+
+
+def _polish(lo, hi, gamma, law, u_e, beta, iters=60):
+    """Root of H = Im(D_a conj(D_b)) in [lo, hi] for every point (Illinois method)."""
+    H = lambda w: (lambda d: (d[0] * np.conj(d[1])).imag)(_pointwise(w, gamma, law, u_e, beta))
+    a, b = lo.copy(), hi.copy()
+    fa, fb = H(a), H(b)
+    side = np.zeros(a.shape, dtype=int)
+    for _ in range(iters):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = (a * fb - b * fa) / (fb - fa)
+        x = np.where(np.isfinite(x) & (x > np.minimum(a, b)) & (x < np.maximum(a, b)), x, 0.5 * (a + b))
+        fx = H(x)
+        left = np.sign(fx) == np.sign(fa)
+        # replace the endpoint with the same sign; halve the other's value if it stays twice
+        a = np.where(left, x, a)
+        fa_new = np.where(left, fx, fa)
+        fb = np.where(left & (side == 1), 0.5 * fb, fb)
+        b = np.where(~left, x, b)
+        fb = np.where(~left, fx, fb)
+        fa = np.where(~left & (side == -1), 0.5 * fa_new, fa_new)
+        side = np.where(left, 1, -1)
+        if np.all(np.abs(b - a) <= 1e-13 * (1 + np.abs(x))):
+            break
+    return x
+
+
+def _follow_back(w0, c0, gamma, law, u_e, beta, scale, steps=24):
+    """Lock-step continuation of every (w0, c0) to c = 0; returns (w_end, ok)."""
+    w = np.asarray(w0, dtype=complex).copy()
+    ok = np.ones(w.shape, dtype=bool)
+    on_axis = np.abs(w.real) <= 1e-12 * (scale + np.abs(w))
+
+    def G_and_dG(w):
+        h = 1e-7 * (1 + np.abs(w))
+        g = _gain(np.concatenate([w, w + h, w - h]), np.concatenate([gamma] * 3), law, u_e, beta)
+        n = len(w)
+        return g[:n], (g[n:2 * n] - g[2 * n:]) / (2 * h)
+
+    g, dg = G_and_dG(w)
+    ts = np.linspace(1.0, 0.0, steps + 1)
+    for k in range(1, steps + 1):
+        c_prev, c_new = ts[k - 1] * c0, ts[k] * c0
+        with np.errstate(all="ignore"):
+            pred = w + (c_new - c_prev) / dg
+        x = pred.copy()
+        conv = np.zeros(w.shape, dtype=bool)
+        for _ in range(6):
+            g, dg = G_and_dG(x)
+            with np.errstate(all="ignore"):
+                step = (g - c_new) / dg
+            step = np.where(np.isfinite(step), step, np.inf)
+            x = x - np.where(conv, 0, step)
+            conv |= np.abs(step) <= 1e-10 * (scale + np.abs(x))
+            if conv.all():
+                break
+        move = np.abs(x - w)
+        jump = np.abs(x - pred)
+        bad = ~conv | ~np.isfinite(x) | (jump > 0.3 * move + 1e-8 * (scale + np.abs(x)))
+        # stay clear of the imaginary axis (meetings there need the full tracer)
+        bad |= ~on_axis & (x.real <= 1e-4 * (scale + np.abs(x)))
+        bad |= on_axis & (np.abs(x.real) > 1e-6 * (scale + np.abs(x)))
+        ok &= ~bad
+        w = np.where(ok, x, w)
+        g, dg = G_and_dG(w)
+    return w, ok
+
+
+def _metrics(law, gamma, u_e, beta, omega, c, points=401):
+    """Onset-waveform metrics for arrays of flutter points (vectorised waveform_at)."""
+    from ._det import char_roots
+    n = len(omega)
+    out = {k: np.full(n, np.nan) for k in ("eta", "k_bar", "psf", "wave_speed", "eta_star")}
+    out["positive_thrust"] = np.zeros(n, dtype=bool)
+    if n == 0:
+        return out
+    z = char_roots(omega.astype(complex), u_e, beta)  # (n, 4)
+    shift = np.maximum(z.real, 0.0)
+    s, e = np.exp(-shift), np.exp(z - shift)
+    row4 = (z ** law.p - c[:, None] * z ** law.q * np.exp(z * gamma[:, None])) * s
+    Z = np.stack([s, z ** 2 * e, z ** 3 * e, row4], axis=1)  # (n, 4 rows, 4 cols)
+    _, _, vh = np.linalg.svd(Z)
+    x = vh[:, -1, :].conj()
+    u = np.linspace(0.0, 1.0, points)
+    basis = np.exp(u[None, :, None] * z[:, None, :] - shift[:, None, :])  # (n, u, 4)
+    f = np.einsum("nuk,nk->nu", basis, x)
+    df = np.einsum("nuk,nk->nu", basis, x * z)
+    d2f = np.einsum("nuk,nk->nu", basis, x * z ** 2)
+    d3f0 = (basis[:, 0] * x * z ** 3).sum(-1)
+    lead_is_d1 = np.abs(df[:, 0]) > 1e-9 * np.abs(df).max(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dphi = (df[:, 1:] / f[:, 1:]).imag
+        dphi0 = np.where(lead_is_d1, (d2f[:, 0] / (2 * df[:, 0])).imag, (d3f0 / (3 * d2f[:, 0])).imag)
+    dphi = np.concatenate([dphi0[:, None], dphi], axis=1)
+    raw = np.angle(f)
+    raw[:, 0] = np.angle(np.where(lead_is_d1, df[:, 0], d2f[:, 0]))
+    phase = np.unwrap(raw, axis=1)
+    k_bar = phase[:, 0] - phase[:, -1]
+    a = np.abs(dphi)
+    psf = a.min(axis=1) / a.max(axis=1)
+    norm = np.abs(f).max(axis=1)
+    f1, df1, df0 = f[:, -1] / norm, df[:, -1] / norm, df[:, 0] / norm
+    U = u_e / np.sqrt(beta)
+    Om = omega.real
+    thrust = 0.25 * (Om ** 2 * np.abs(f1) ** 2 - U ** 2 * np.abs(df1) ** 2 + U ** 2 * np.abs(df0) ** 2)
+    wd = 1j * Om * f1
+    power = 0.5 * U * (np.conj(wd) * (wd + U * df1)).real
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out["eta"] = np.where(power != 0, thrust * U / power, np.nan)
+        out["wave_speed"] = np.where(k_bar != 0, Om / k_bar, np.nan)
+    out["k_bar"], out["psf"] = k_bar, psf
+    ws = out["wave_speed"]
+    out["eta_star"] = np.where(ws > U, 1 - 0.5 * (1 - U / ws), np.nan)
+    out["positive_thrust"] = thrust > 0
+    return out
+
+
+# --- one u_e column for one law, all gamma, both signs ---------------------------
+
+def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF,
+                 branches: int | None = None, signs=("+", "-")):
+    """Critical points of `law` at every gamma for one u_e: {sign: dict of arrays}."""
+    branches = check_branches(branches, law)
+    gamma = np.asarray(gamma, dtype=float)
+    ng = len(gamma)
+    nat = natural_frequencies(law.bc, 11)
+    scale = max(10.0, nat[-1] / 20)
+    bound = gain_bound(law)
+    in_scope = _in_scope(law.bc, branches)
+    spec = c0_spectrum(law.bc, u_e, beta, branches)
+    if law.actuation == "moment" and law.sensing == "curvature":
+        spec = [s for s in spec if s[0] != 0]
+    res = {}
+
+    def empty():
+        d = {k: np.full(ng, np.nan) for k in FIELDS}
+        d["band"] = np.zeros(ng, dtype=int)
+        d["positive_thrust"] = np.zeros(ng, dtype=bool)
+        d["kind"] = np.full(ng, "none", dtype="<U26")
+        d["mode"] = np.full(ng, "", dtype="<U16")
+        d["fallback"] = np.zeros(ng, dtype=bool)
+        return d
+
+    unstable = [s for s in spec if s[0].imag < -1e-9 * (1 + abs(s[0]))]
+    if unstable or not all(s[2] for s in spec):
+        for sg in signs:
+            d = empty()
+            if unstable:
+                w, lab, _ = min(unstable, key=lambda s: s[0].imag)
+                d["c_cr"][:] = 0.0
+                d["omega_cr"][:] = w.real
+                d["kind"][:] = "unstable_without_feedback"
+                d["mode"][:] = mode_label(lab)
+            else:
+                d["kind"][:] = "failed"
+            res[sg] = d
+        return res
+
+    grid = _scan_grid(law, branches)
+    z, W, _ = weights(grid, u_e, beta)
+    a, b = _rows(z[None], law, gamma[:, None])
+    Da = (a * W[None]).sum(-1)
+    Db = (b * W[None]).sum(-1)
+    H = (Da * np.conj(Db)).imag
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cw = Da / Db
+    change = np.sign(H[:, 1:]) != np.sign(H[:, :-1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = H[:, :-1] / (H[:, :-1] - H[:, 1:])
+        c_est = (1 - t) * cw[:, :-1].real + t * cw[:, 1:].real
+    c_est = np.where(change & np.isfinite(c_est), c_est, np.nan)
+
+    # the omega = 0 neutral point per gamma: c_div and the direction kappa = Im c'(0)
+    hs = np.array([1e-3, 2e-3])
+    cs = _gain(np.repeat(hs, ng), np.tile(gamma, 2), law, u_e, beta).reshape(2, ng)
+    kappa = (4 * cs[0].imag / hs[0] - cs[1].imag / hs[1]) / 3
+    if law.actuation == "moment" and law.sensing == "curvature":
+        c_div = (4 * cs[0].real - cs[1].real) / 3
+    else:
+        k = 1j * u_e
+        Ws = _static_weights(u_e)
+        if u_e == 0:
+            raise ValueError("u_e must be > 0 in a sweep")
+        q = law.q
+        b_st = np.stack([np.full(ng, 1.0 if q == 0 else 0.0),
+                         np.full(ng, {0: 1.0, 1: 1.0, 2: 0.0}[q]) * (gamma if q == 0 else 1.0),
+                         k ** q * np.exp(k * gamma), (-k) ** q * np.exp(-k * gamma)], axis=-1)
+        a_st = np.array([1.0 if law.p == 0 else 0.0, 1.0 if law.p == 1 else 0.0, k ** law.p,
+                         (-k) ** law.p])
+        da0, db0 = (a_st * Ws).sum(), (b_st * Ws).sum(-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c_div = (da0 / db0).real
+        c_div = np.where(np.abs(c_div) < 1e-12, 0.0, c_div)
+
+    for sg in signs:
+        s = 1 if sg == "+" else -1
+        d = empty()
+        ce = np.where((s * c_est > 0) & (np.abs(c_est) <= 1.5 * bound), np.abs(c_est), np.inf)
+        order_fl = np.argsort(ce, axis=1)[:, :3]
+        order = order_fl
+        # polish the three best interval candidates of every gamma
+        rows = np.repeat(np.arange(ng), 3)
+        cols = order.reshape(-1)
+        valid = np.isfinite(ce[rows, cols])
+        x = np.full(rows.shape, np.nan)
+        if valid.any():
+            r, cidx = rows[valid], cols[valid]
+            x[valid] = _polish(grid[cidx], grid[cidx + 1], gamma[r], law, u_e, beta)
+        with np.errstate(invalid="ignore"):
+            cp = np.where(valid, _gain(np.nan_to_num(x, nan=1.0), gamma[rows], law, u_e, beta).real, np.nan)
+        cp = np.where(valid & (s * cp > 0) & (np.abs(cp) <= bound), np.abs(cp), np.inf).reshape(ng, 3)
+        xs = x.reshape(ng, 3)
+        # divergence candidate at omega = 0
+        div_ok = np.isfinite(c_div) & ((c_div == 0) | (np.sign(c_div) == s)) & (np.abs(c_div) <= bound)
+        c_dv = np.where(div_ok, np.abs(c_div), np.inf)
+        # the rigid rotation at c_div = 0 either diverges at once or is stabilised
+        imm = div_ok & (c_dv == 0) & (s * kappa > 0)
+        c_dv = np.where(div_ok & (c_dv == 0) & ~imm, np.inf, c_dv)
+        d["c_cr"][imm], d["omega_cr"][imm] = 0.0, 0.0
+        d["kind"][imm], d["mode"][imm] = "divergence", "0"
+        # candidates of each point in order of |c|: column 0 is the divergence point
+        C = np.concatenate([c_dv[:, None], cp], axis=1)
+        Wc = np.concatenate([np.zeros((ng, 1)), np.nan_to_num(xs)], axis=1)
+        order = np.argsort(C, axis=1, kind="stable")
+        C = np.take_along_axis(C, order, axis=1)
+        Wc = np.take_along_axis(Wc, order, axis=1)
+        is_div = order == 0
+        fallback = np.zeros(ng, dtype=bool)
+        open_ = ~imm
+        for r in range(4):
+            cur = open_ & np.isfinite(C[:, r])
+            idx = np.nonzero(cur)[0]
+            if not len(idx):
+                break
+            wc, cc, dv = Wc[idx, r], C[idx, r], is_div[idx, r]
+            hx = 1e-6 * (1 + wc)
+            gg = _gain(np.concatenate([wc - hx, wc + hx]), np.concatenate([gamma[idx]] * 2),
+                       law, u_e, beta)
+            with np.errstate(all="ignore"):
+                dg = (gg[len(idx):] - gg[:len(idx)]) / (2 * hx)
+                sense = np.where(dv, np.where(s * kappa[idx] > 0, -1, 1),
+                                 np.where(s * (1 / dg).imag < 0, -1, 1))
+            w_end, ok = _follow_back(np.where(dv, 0j, wc + 0j), s * cc, gamma[idx], law, u_e,
+                                     beta, scale)
+            for n, k_ in enumerate(idx):
+                if not ok[n]:
+                    fallback[k_], open_[k_] = True, False
+                    continue
+                dist = [abs(t_[0] - w_end[n]) for t_ in spec]
+                m = int(np.argmin(dist))
+                if dist[m] > 1e-6 * (scale + abs(w_end[n])) or not in_scope(spec[m][1]):
+                    continue  # from a higher branch: outside the model, try the next candidate
+                open_[k_] = False
+                if sense[n] > 0:  # a considered branch re-stabilising first: inconsistent
+                    fallback[k_] = True
+                    continue
+                d["c_cr"][k_] = s * cc[n]
+                d["omega_cr"][k_] = 0.0 if dv[n] else wc[n]
+                d["kind"][k_] = "divergence" if dv[n] else "flutter"
+                d["mode"][k_] = mode_label(spec[m][1])
+        # more interval candidates than were polished: let the per-point method decide
+        many = np.isfinite(ce[np.arange(ng), order_fl[:, -1]]) if ce.shape[1] else np.zeros(ng, bool)
+        fallback |= open_ & many
+        cand = ~open_ | fallback
+        none = open_ & ~fallback
+        d["kind"][none] = "none"
+        for k_ in np.nonzero(fallback)[0]:
+            r = critical(Mechanism(law.actuation, law.sensing, sg), float(gamma[k_]), u_e, beta,
+                         branches)
+            d["kind"][k_] = r.kind if r.success else "failed"
+            d["c_cr"][k_] = np.nan if r.c_cr is None else r.c_cr
+            d["omega_cr"][k_] = np.nan if r.omega_cr is None else r.omega_cr
+            d["mode"][k_] = r.mode or ""
+        d["fallback"] = fallback
+        fl = d["kind"] == "flutter"
+        d["band"][fl] = [_band(law.bc, w) for w in d["omega_cr"][fl]]
+        met = _metrics(law, gamma[fl], u_e, beta, d["omega_cr"][fl], d["c_cr"][fl])
+        for key, val in met.items():
+            d[key][fl] = val
+        res[sg] = d
+    return res
+
+
+def sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None = None,
+          progress=None) -> dict:
+    """Critical surfaces of each mechanism on the grid gamma x u_e: {key: SweepResult}.
+
+    Mechanisms of one law share all work. `progress(done, total)` is called after
+    each u_e column.  Runs in this process; see solver.atlas for parallel runs.
+    """
+    gamma = np.array([check_gamma(g) for g in np.atleast_1d(gamma)], dtype=float)
+    u_e = np.array([check_u_e(u) for u in np.atleast_1d(u_e)], dtype=float)
+    if np.any(u_e == 0):
+        raise ValueError("u_e must be > 0 in a sweep (no stable state without flow)")
+    beta = check_beta(beta)
+    mechanisms = list(mechanisms)
+    laws = {}
+    for m in mechanisms:
+        laws.setdefault(m.law, []).append(m.sign)
+    total = len(laws) * len(u_e)
+    done = 0
+    cols = {m.key: [] for m in mechanisms}
+    for law, signs in laws.items():
+        for u in u_e:
+            col = sweep_column(law, gamma, float(u), beta, branches, tuple(signs))
+            for sg in signs:
+                cols[Mechanism(law.actuation, law.sensing, sg).key].append(col[sg])
+            done += 1
+            if progress:
+                progress(done, total)
+    out = {}
+    for m in mechanisms:
+        c = cols[m.key]
+        stack = lambda k: np.stack([x[k] for x in c], axis=1)
+        out[m.key] = SweepResult(m, gamma, u_e, beta, check_branches(branches, m.law),
+                                 stack("c_cr"), stack("omega_cr"), stack("kind"), stack("band"),
+                                 stack("mode"), stack("eta"), stack("k_bar"), stack("psf"),
+                                 stack("wave_speed"), stack("eta_star"), stack("positive_thrust"),
+                                 int(sum(x["fallback"].sum() for x in c)))
+    return out
