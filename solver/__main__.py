@@ -5,10 +5,11 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from . import (BETA_REF, METHODS, CASES, Law, critical, eigenvalues, flow_limit, flow_loci,
+from . import (BETA_REF, METHODS, CASES, Law, all_mechanisms, critical, eigenvalues, flow_limit, flow_loci,
                gain_loci, mechanism, natural_frequencies, waveform)
 
 
@@ -120,6 +121,44 @@ def cmd_loci(a):
                            "destabilising": s < 0} for p, w, m, s in crossings]}
 
 
+def _grid(text, name, lo, hi):
+    try:
+        start, stop, count = text.split(":")
+        start, stop, count = float(start), float(stop), int(count)
+    except ValueError:
+        raise ValueError(f"{name} must be START:STOP:COUNT (e.g. 0.1:0.9:81), got {text!r}") from None
+    if not (math.isfinite(start) and math.isfinite(stop)) or count < 1 or count > 100000:
+        raise ValueError(f"{name} must be START:STOP:COUNT with finite ends and 1 <= COUNT <= 100000")
+    if not (lo[0] <= start <= hi) or not (lo[0] <= stop <= hi) or (lo[1] and min(start, stop) <= 0):
+        raise ValueError(f"{name} values must be in {lo[2]}, got {text!r}")
+    return np.round(np.linspace(start, stop, count), 12)
+
+
+def cmd_sweep(a):
+    from ._io import write_sweep
+    from ._runner import run_sweep
+    if a.all:
+        if a.case is not None or a.actuation or a.sensing or a.sign:
+            raise ValueError("give --all or one mechanism, not both")
+        mechs = all_mechanisms()
+    else:
+        mechs = [_mech(a)]
+    gamma = _grid(a.gamma, "gamma", (0.0, True, "(0, 1]"), 1.0)
+    u_e = _grid(a.ue, "u_e", (0.0, True, "(0, 40]"), 40.0)
+    res = run_sweep(mechs, gamma, u_e, a.beta, a.branches, a.workers, a.scheduler,
+                    progress=not a.json)
+    write_sweep(res, a.out, a.format)
+    return {"out": str(a.out), "format": a.format, "mechanisms": list(res),
+            "points": int(len(gamma) * len(u_e) * len(res)),
+            "fallbacks": int(sum(r.fallbacks for r in res.values()))}
+
+
+def cmd_atlas(a):
+    from ._atlas import build_atlas
+    folder = build_atlas(a.out, a.beta, a.workers, a.scheduler, progress=not a.json)
+    return {"out": str(folder)}
+
+
 def _human(obj, indent=""):
     lines = []
     for k, v in obj.items():
@@ -166,6 +205,24 @@ def build_parser():
     s.add_argument("--ue-max", type=float, default=20.0)
     s.add_argument("--beta", type=float, default=BETA_REF)
     s.set_defaults(fn=cmd_loci)
+    s = sub.add_parser("sweep", help="critical surfaces on a (gamma, u_e) grid")
+    _selectors(s)
+    s.add_argument("--all", action="store_true", help="all 12 mechanisms")
+    s.add_argument("--gamma", required=True, help="START:STOP:COUNT")
+    s.add_argument("--ue", required=True, help="START:STOP:COUNT")
+    s.add_argument("--beta", type=float, default=BETA_REF)
+    s.add_argument("--branches", type=int)
+    s.add_argument("--out", required=True, type=Path)
+    s.add_argument("--format", choices=["npz", "csv", "json"], default="npz")
+    s.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    s.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT")
+    s.set_defaults(fn=cmd_sweep)
+    s = sub.add_parser("atlas", help="rebuild the shipped atlas in precomputed/")
+    s.add_argument("--out", type=Path, default=None, help="folder (default: precomputed/atlas)")
+    s.add_argument("--beta", type=float, default=BETA_REF)
+    s.add_argument("--workers", type=int)
+    s.add_argument("--scheduler")
+    s.set_defaults(fn=cmd_atlas)
     for s in sub.choices.values():
         s.add_argument("--json", action="store_true", help="print one JSON object")
     return p

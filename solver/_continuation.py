@@ -74,7 +74,7 @@ class Tracer:
                 return w, False, it
             step = f0 / d
             w = w - step
-            if abs(step) <= 1e-11 * (1.0 + abs(w)):
+            if abs(step) <= 1e-11 * (self.scale + abs(w)):
                 return w, True, it
         return w, False, maxit
 
@@ -91,7 +91,7 @@ class Tracer:
                 return y, False, it
             step = f0 / d
             y = y - step
-            if abs(step) <= 1e-11 * (1.0 + abs(y)):
+            if abs(step) <= 1e-11 * (self.scale + abs(y)):
                 return y, True, it
         return y, False, maxit
 
@@ -147,11 +147,11 @@ class Tracer:
         return x, p, False
 
     # -- one smooth segment ------------------------------------------------
-    def _run(self, w0, p0, p1, on_axis):
+    def _run(self, w0, p0, p1, on_axis, h_init=None):
         """Follow one eigenvalue from (w0, p0) towards p1 until an event."""
         direction = 1.0 if p1 >= p0 else -1.0
         ps, ws = [p0], [complex(w0)]
-        h = self.h0 * max(1.0, abs(p1 - p0)) if self.h0 < 0 else self.h0
+        h = self.h0 if h_init is None else min(h_init, self.h0)
         tol_axis = 1e-9 * (self.scale + abs(w0))
         for _ in range(self.max_steps):
             p = ps[-1]
@@ -180,7 +180,7 @@ class Tracer:
                 # cannot continue smoothly: near a meeting on the axis?
                 if on_axis:
                     return ps, ws, _Event("fold", p, ws[-1])
-                if abs(ws[-1].real) < 1e-3 * (self.scale + abs(ws[-1])):
+                if abs(ws[-1].real) < 0.25 * abs(ws[-1]):  # near the axis: try a meeting there
                     return ps, ws, _Event("saddle", p, ws[-1])
                 return ps, ws, _Event("lost", p, ws[-1], f"Newton failed at p = {p:.6g}")
             # crossing of the real axis (Im omega from > 0 to <= 0 or back)
@@ -222,7 +222,7 @@ class Tracer:
         for w, lab in starts:
             w = complex(w)
             ax = bool(abs(w.real) <= 1e-9 * (self.scale + abs(w)))
-            heap.append((0.0, seq, "run", (1j * w.imag if ax else w, p0, ax, frozenset(lab))))
+            heap.append((0.0, seq, "run", (1j * w.imag if ax else w, p0, ax, frozenset(lab), None)))
             seq += 1
         heapq.heapify(heap)
         folds: dict = {}
@@ -244,11 +244,12 @@ class Tracer:
                     segments.append(Segment(lab, np.array([pf]), np.array([wf]), True, "lost",
                                             f"could not pass the axis meeting near omega = {wf:.6g}"))
                     continue
-                heapq.heappush(heap, ((new[1] - p0) * direction, seq, "run", (new[0], new[1], False, lab)))
+                heapq.heappush(heap, ((new[1] - p0) * direction, seq, "run",
+                                      (new[0], new[1], False, lab, 2 * abs(new[1] - pf))))
                 seq += 1
                 continue
-            w, p, ax, lab = data
-            ps, ws, ev = self._run(w, p, limit, ax)
+            w, p, ax, lab, h_init = data
+            ps, ws, ev = self._run(w, p, limit, ax, h_init)
             end, msg = ev.kind, ev.message
             if end == "crossing":
                 pc, wc, sense = self._locate_crossing(ps, ws, ax)
@@ -256,7 +257,8 @@ class Tracer:
                 if in_scope is not None and sense < 0 and in_scope(lab):
                     if (pc - limit) * direction < 0:
                         limit = pc
-                heapq.heappush(heap, ((ps[-1] - p0) * direction, seq, "run", (ws[-1], ps[-1], ax, lab)))
+                heapq.heappush(heap, ((ps[-1] - p0) * direction, seq, "run",
+                                      (ws[-1], ps[-1], ax, lab, abs(ps[-1] - ps[-2]))))
                 seq += 1
             elif end == "saddle":
                 new = self._through_saddle(ws[-1], ps[-1], direction)
@@ -264,7 +266,8 @@ class Tracer:
                     end, msg = "lost", f"could not pass the axis meeting near omega = {ws[-1]:.6g}"
                 else:
                     for wn, pn in new:
-                        heapq.heappush(heap, ((pn - p0) * direction, seq, "run", (wn, pn, True, lab)))
+                        heapq.heappush(heap, ((pn - p0) * direction, seq, "run",
+                                              (wn, pn, True, lab, 2 * abs(pn - ps[-1]))))
                         seq += 1
             elif end == "fold":
                 located = self.fold(ws[-1].imag, ps[-1])

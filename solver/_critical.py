@@ -202,10 +202,13 @@ def _divergence_point(law, gamma, u_e, beta, sign):
     da0, db0, _ = dets(np.array([0.0]), law, gamma, u_e, beta)
     hs = np.array([1e-3, 2e-3])
     c = gain_of(hs, law, gamma, u_e, beta)
-    if abs(db0[0]) > 1e-12 and not (law.actuation == "moment" and law.sensing == "curvature"):
+    rigid_fixed = law.actuation == "moment" and law.sensing == "curvature"  # D_a(0) = D_b(0) = 0
+    if rigid_fixed:
+        c0 = (4 * c[0].real - c[1].real) / 3  # lim D_a/D_b as omega -> 0
+    elif abs(db0[0]) > 1e-12 * (1 + abs(da0[0])):
         c0 = (da0[0] / db0[0]).real
     else:
-        c0 = (4 * c[0].real - c[1].real) / 3
+        return None  # D_b(0) = 0, D_a(0) != 0: omega = 0 is an eigenvalue for no finite c
     kappa = (4 * c[0].imag / hs[0] - c[1].imag / hs[1]) / 3
     if not np.isfinite(c0):
         return None

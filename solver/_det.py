@@ -28,6 +28,9 @@ from ._laws import Law
 __all__ = ["char_roots", "weights", "law_rows", "dets", "gain_of", "char_function"]
 
 
+_RES_TOL = 1e-12  #: relative residual above which the roots come from the companion matrix
+
+
 def _ferrari(p, q, r):
     """Roots of the depressed quartic z^4 + p z^2 + q z + r (Ferrari, complex)."""
     a2, a1, a0 = p, p * p / 4 - r, -q * q / 8  # resolvent cubic in m
@@ -83,7 +86,7 @@ def char_roots(omega, u_e: float, beta: float) -> np.ndarray:
         az = np.abs(z)
         scale = az ** 4 + u_e * u_e * az ** 2 + np.abs(q)[:, None] * az + np.abs(r)[:, None]
         res = np.abs(((z * z + p[:, None]) * z + q[:, None]) * z + r[:, None])
-        bad = ~np.all(res <= 1e-12 * scale, axis=-1) & np.isfinite(w)
+        bad = ~np.all(res <= _RES_TOL * scale, axis=-1) & np.isfinite(w)
     if np.any(bad):
         n = int(bad.sum())
         comp = np.zeros((n, 4, 4), dtype=complex)
@@ -209,14 +212,10 @@ _IK = 0.5j * math.sqrt(3.0)  # exp(+-2 i pi / 3) = -1/2 +- _IK
 
 @lru_cache(maxsize=64)
 def _static1(law: Law, gamma: float, u_e: float):
-    """(D_a, D_b) at omega = 0 (the confluent limit of `weights` and `law_rows`)."""
-    W = _static_weights(u_e).tolist()
+    """(D_a, D_b) at omega = 0: the confluent limit of `weights` and `law_rows`, summed as there."""
+    W = _static_weights(u_e)[None, :]
     sa, sb = _static_rows(law, gamma, u_e)
-    da = db = 0j
-    for an, bn, wn in zip(sa.tolist(), sb.tolist(), W):
-        da += an * wn
-        db += bn * wn
-    return da, db
+    return complex((sa[None, :] * W).sum(axis=-1)[0]), complex((sb[None, :] * W).sum(axis=-1)[0])
 
 
 def _residual_bad(zs, P, q, r):
@@ -226,7 +225,7 @@ def _residual_bad(zs, P, q, r):
     for x in zs:
         y = x * x
         ay = abs(y)
-        if not abs(y * (y + P) + (q * x + r)) <= 1e-12 * (ay * (ay + P) + aq * abs(x) + ar):
+        if not abs(y * (y + P) + (q * x + r)) <= _RES_TOL * (ay * (ay + P) + aq * abs(x) + ar):
             return True
     return False
 
@@ -270,7 +269,7 @@ def _constants(law: Law, gamma, u_e, beta):
 
 def _dets_small(omega: np.ndarray, law: Law, gamma, u_e, beta,
                 sqrt=cmath.sqrt, exp=cmath.exp, rexp=math.exp, isfinite=cmath.isfinite,
-                abs=abs, sorted=sorted, third=_THIRD, ik=_IK):  # (locals: faster lookups)
+                abs=abs, third=_THIRD, ik=_IK):  # (locals: faster lookups)
     """`dets` point by point in python arithmetic, or None: take the vectorised path."""
     key = (law.actuation, law.sensing, gamma, u_e, beta)
     try:
@@ -331,14 +330,29 @@ def _dets_small(omega: np.ndarray, law: Law, gamma, u_e, beta,
             d1 = 0.5 * sqrt(A - B)
             d2 = 0.5 * sqrt(A + B)
             s = 0.5 * s
-            z = sorted((s + d1, s - d1, d2 - s, -s - d2), key=abs)
+            z0 = s + d1
+            z1 = s - d1
+            z2 = d2 - s
+            z3 = -s - d2
+            # the two largest in modulus, z3 (largest) and z2, as `_ferrari`'s sort
+            a0 = abs(z0)
+            a1 = abs(z1)
+            if a1 > a0:
+                z0, z1, a0, a1 = z1, z0, a1, a0
+            a2 = abs(z2)
+            am = abs(z3)
+            if a2 > am:
+                z2, z3, a2, am = z3, z2, am, a2
+            if a0 > am:  # z0 the largest, then the larger of z1, z3
+                z2 = z3 if am >= a1 else z1
+                z3 = z0
+            elif a0 > a2:
+                z2 = z0
             # the two small roots again from Vieta with the two large ones
-            z2 = z[2]
-            z3 = z[3]
             B = z2 * z3
             Dq = r / B
             C = (q + (z2 + z3) * Dq) / B  # small pair: x^2 + C x + Dq = 0
-            d1 = sqrt(C * C - 4 * Dq)
+            d1 = sqrt(C * C - 4.0 * Dq)
             z0 = C + d1
             d2 = C - d1
             if abs(d2) > abs(z0):  # i.e. Re(conj(C) disc) < 0
@@ -367,7 +381,7 @@ def _dets_small(omega: np.ndarray, law: Law, gamma, u_e, beta,
             y2 = z2 * z2
             y3 = z3 * z3
             # the residual test; 1e-12 |r| is below its bound, only above it the full test
-            tol = 1e-12 * abs(r)
+            tol = _RES_TOL * abs(r)
             if not (abs(y0 * (y0 + P) + (q * z0 + r)) <= tol
                     and abs(y1 * (y1 + P) + (q * z1 + r)) <= tol
                     and abs(y2 * (y2 + P) + (q * z2 + r)) <= tol
@@ -446,13 +460,17 @@ def _dets_small(omega: np.ndarray, law: Law, gamma, u_e, beta,
                 b1 *= y1
                 b2 *= y2
                 b3 *= y3
-            out_b.append((b0 * k0 + b1 * k1 + b2 * k2 + b3 * k3) / V)
+            b = (b0 * k0 + b1 * k1 + b2 * k2 + b3 * k3) / V
+            if not (isfinite(b) and isfinite(out_a[-1])):  # inf / nan: as numpy gives them
+                return None
+            out_b.append(b)
             out_l.append(ls)
     except (ArithmeticError, ValueError):  # exact 0/0 or overflow: vectorised path
         return None
-    da = np.array(out_a, dtype=complex)
-    db = np.array(out_b, dtype=complex)
-    ls = np.array(out_l, dtype=float)
+    n = len(out_l)
+    da = np.fromiter(out_a, complex, n)
+    db = np.fromiter(out_b, complex, n)
+    ls = np.fromiter(out_l, float, n)
     if omega.ndim != 1:
         shape = omega.shape
         return da.reshape(shape), db.reshape(shape), ls.reshape(shape)
@@ -462,7 +480,7 @@ def _dets_small(omega: np.ndarray, law: Law, gamma, u_e, beta,
 def dets(omega, law: Law, gamma: float, u_e: float, beta: float):
     """(D_a, D_b, logscale) at each omega: det Z / V = (D_a - c D_b) exp(logscale)."""
     omega = np.asarray(omega, dtype=complex)
-    if omega.size <= _SMALL:
+    if 0 < omega.size <= _SMALL and omega.ndim:  # (0-d: numpy scalars, as before)
         out = _dets_small(omega, law, gamma, u_e, beta)
         if out is not None:
             return out

@@ -18,6 +18,7 @@ import numpy as np
 
 from ._critical import _band, _in_scope, _scan_grid, critical, gain_bound
 from ._det import _static_weights, weights
+from ._lockstep import follow_back as _follow_back, gain as _gain, pointwise as _pointwise, rows as _rows
 from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_u_e
 from ._spectrum import c0_spectrum, mode_label, natural_frequencies
 
@@ -59,26 +60,6 @@ class SweepResult:
 
 # --- vectorised pieces -------------------------------------------------------
 
-def _rows(z, law: Law, gamma):
-    """a_n = z^p (shape of z) and b_n = z^q exp(z gamma) with gamma broadcast over z[..., n]."""
-    g = np.asarray(gamma, dtype=float)[..., None]
-    return z ** law.p, z ** law.q * np.exp(z * g)
-
-
-def _pointwise(omega, gamma, law, u_e, beta):
-    """D_a, D_b at omega[k] with sensor gamma[k] (same shapes)."""
-    omega = np.asarray(omega, dtype=complex)
-    z, W, _ = weights(omega, u_e, beta)
-    a, b = _rows(z, law, gamma)
-    return (a * W).sum(-1), (b * W).sum(-1)
-
-
-def _gain(omega, gamma, law, u_e, beta):
-    da, db = _pointwise(omega, gamma, law, u_e, beta)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return da / db
-
-
 def _polish(lo, hi, gamma, law, u_e, beta, iters=60):
     """Root of H = Im(D_a conj(D_b)) in [lo, hi] for every point (Illinois method)."""
     H = lambda w: (lambda d: (d[0] * np.conj(d[1])).imag)(_pointwise(w, gamma, law, u_e, beta))
@@ -102,47 +83,6 @@ def _polish(lo, hi, gamma, law, u_e, beta, iters=60):
         if np.all(np.abs(b - a) <= 1e-13 * (1 + np.abs(x))):
             break
     return x
-
-
-def _follow_back(w0, c0, gamma, law, u_e, beta, scale, steps=24):
-    """Lock-step continuation of every (w0, c0) to c = 0; returns (w_end, ok)."""
-    w = np.asarray(w0, dtype=complex).copy()
-    ok = np.ones(w.shape, dtype=bool)
-    on_axis = np.abs(w.real) <= 1e-12 * (scale + np.abs(w))
-
-    def G_and_dG(w):
-        h = 1e-7 * (1 + np.abs(w))
-        g = _gain(np.concatenate([w, w + h, w - h]), np.concatenate([gamma] * 3), law, u_e, beta)
-        n = len(w)
-        return g[:n], (g[n:2 * n] - g[2 * n:]) / (2 * h)
-
-    g, dg = G_and_dG(w)
-    ts = np.linspace(1.0, 0.0, steps + 1)
-    for k in range(1, steps + 1):
-        c_prev, c_new = ts[k - 1] * c0, ts[k] * c0
-        with np.errstate(all="ignore"):
-            pred = w + (c_new - c_prev) / dg
-        x = pred.copy()
-        conv = np.zeros(w.shape, dtype=bool)
-        for _ in range(6):
-            g, dg = G_and_dG(x)
-            with np.errstate(all="ignore"):
-                step = (g - c_new) / dg
-            step = np.where(np.isfinite(step), step, np.inf)
-            x = x - np.where(conv, 0, step)
-            conv |= np.abs(step) <= 1e-10 * (scale + np.abs(x))
-            if conv.all():
-                break
-        move = np.abs(x - w)
-        jump = np.abs(x - pred)
-        bad = ~conv | ~np.isfinite(x) | (jump > 0.3 * move + 1e-8 * (scale + np.abs(x)))
-        # stay clear of the imaginary axis (meetings there need the full tracer)
-        bad |= ~on_axis & (x.real <= 1e-4 * (scale + np.abs(x)))
-        bad |= on_axis & (np.abs(x.real) > 1e-6 * (scale + np.abs(x)))
-        ok &= ~bad
-        w = np.where(ok, x, w)
-        g, dg = G_and_dG(w)
-    return w, ok
 
 
 def _metrics(law, gamma, u_e, beta, omega, c, points=401):

@@ -166,23 +166,23 @@ def _points():
         for gamma, u_e in ((g0, 0.5), (0.5 * (g0 + g1), 0.5 * (u0 + u1))):
             out.append((mech.key, float(gamma), float(u_e)))
     out.append(("moment/curvature/+", 0.1, 4.55))  # a non-trivial divergence (explored)
-    out.append(("angle/displacement/+", 0.65, 18.05))  # divergence of a coupled branch
+    out.append(("angle/displacement/+", 0.65, 18.05))  # divergence of branch 3 (explored)
+    out.append(("angle/displacement/+", 0.4, 7.5))  # neutral fails there (explored)
     return out
 
 
-NEUTRAL_BUG = ("solver bug: neutral reports divergence for angle/curvature/+ at gamma = 0.1, "
-               "u_e = 0.5 (c_cr = 1.4019) although D_b(0) = 0 != D_a(0) (curvature of f = u "
-               "is 0), so omega = 0 is a root for no finite c: _divergence_point extrapolates "
-               "Re c(omega) to omega = 0 while Im c(omega) ~ 1/omega diverges; tracking (kind "
-               "'none') and the collocation spectrum agree that nothing crosses there")
+
+
+KNOWN: dict = {}  # (mechanism, gamma, u_e, method) -> reason, for a known solver bug
 
 
 def _point_params():
     params = []
     for key, gamma, u_e in _points():
         marks = ()
-        if (key, gamma, u_e) == ("angle/curvature/+", 0.1, 0.5):
-            marks = pytest.mark.xfail(strict=True, reason=NEUTRAL_BUG)
+        reason = KNOWN.get((key, gamma, u_e, "neutral")) or KNOWN.get((key, gamma, u_e, "tracking"))
+        if reason:
+            marks = pytest.mark.xfail(strict=True, reason=reason)
         params.append(pytest.param(key, gamma, u_e, marks=marks, id=f"{key}-{gamma:g}-{u_e:g}"))
     return params
 
@@ -262,11 +262,23 @@ def test_positive_sign_does_not_diverge_immediately(key):
     assert cp.c_cr > 0
 
 
-@pytest.mark.parametrize("method", solver.METHODS)
-@pytest.mark.parametrize("key, gamma, u_e", [("angle/slope/+", 0.1, 0.5),
-                                             ("angle/displacement/+", 0.3, 0.5),
-                                             ("angle/displacement/+", 0.65, 9.55),
-                                             ("angle/displacement/+", 1.0, 18.05)])
+def _static_params():
+    out = []
+    for key, gamma, u_e in [("angle/slope/+", 0.1, 0.5), ("angle/slope/+", 0.55, 11.2),
+                            ("angle/displacement/+", 0.3, 0.5),
+                            ("angle/displacement/+", 0.65, 9.55),
+                            ("angle/displacement/+", 1.0, 18.05),
+                            ("angle/displacement/+", 0.4, 7.5),
+                            ("angle/displacement/+", 0.3, 7.3)]:
+        for method in solver.METHODS:
+            reason = KNOWN.get((key, gamma, u_e, method))
+            marks = pytest.mark.xfail(strict=True, reason=reason) if reason else ()
+            out.append(pytest.param(key, gamma, u_e, method, marks=marks,
+                                    id=f"{key}-{gamma:g}-{u_e:g}-{method}"))
+    return out
+
+
+@pytest.mark.parametrize("key, gamma, u_e, method", _static_params())
 def test_static_divergence_gain(key, gamma, u_e, method):
     """Analytic: the static solution of the free-ended beam is f = u (the trigonometric part
     of MODEL.md's basis 1, u, cos(u_e u), sin(u_e u) is killed by f''(1) = f'''(1) = 0), so
@@ -277,6 +289,17 @@ def test_static_divergence_gain(key, gamma, u_e, method):
     expected = 1.0 if mech.sensing == "slope" else 1.0 / gamma
     assert abs(cp.c_cr - expected) <= 1e-9 * expected
     assert cp.omega_cr == 0 and cp.band is None
+
+
+@pytest.mark.parametrize("key, gamma, u_e", [("angle/displacement/+", 0.4, 7.5),
+                                             ("angle/displacement/+", 0.3, 7.3)])
+def test_static_divergence_confirmed_by_spectrum(key, gamma, u_e):
+    """Where a method fails (see KNOWN), collocation confirms the analytic answer:
+    divergence at c = 1/gamma (the spectrum check of an analytic CriticalPoint)."""
+    mech = _mech(key)
+    ref = solver.CriticalPoint(mech.actuation, mech.sensing, mech.sign, gamma, u_e, BETA,
+                               1.0 / gamma, 0.0, "divergence", None, None, 10, "analytic")
+    assert spectrum_check(mech, gamma, u_e, ref) is None
 
 
 def test_moment_curvature_rigid_rotation_never_moves():

@@ -1,0 +1,41 @@
+"""The shipped atlas: all 12 mechanisms on their reference domains (MODEL.md section 2)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ._io import load_atlas, save_atlas
+from ._laws import BETA_REF, all_mechanisms, gamma_domain, u_e_domain
+from ._runner import run_sweep
+
+__all__ = ["ATLAS_DIR", "atlas_grid", "build_atlas", "load_shipped_atlas"]
+
+ATLAS_DIR = Path(__file__).resolve().parents[1] / "precomputed" / "atlas"
+GAMMA_STEP, U_E_STEP = 0.01, 0.1
+
+
+def atlas_grid(actuation: str, sensing: str):
+    """(gamma, u_e) of the atlas: the reference domains at steps 0.01 and 0.1."""
+    g0, g1 = gamma_domain(sensing)
+    u0, u1 = u_e_domain(actuation)
+    gamma = np.round(np.linspace(g0, g1, int(round((g1 - g0) / GAMMA_STEP)) + 1), 10)
+    u_e = np.round(np.linspace(u0, u1, int(round((u1 - u0) / U_E_STEP)) + 1), 10)
+    return gamma, u_e
+
+
+def build_atlas(out=None, beta: float = BETA_REF, workers=None, scheduler=None, progress=True):
+    """Compute all 12 mechanisms on their domains and write the atlas folder."""
+    from . import __version__
+    results = {}
+    for act in ("moment", "angle"):
+        for sen in ("curvature", "slope", "displacement"):
+            mechs = [m for m in all_mechanisms() if m.actuation == act and m.sensing == sen]
+            gamma, u_e = atlas_grid(act, sen)
+            results.update(run_sweep(mechs, gamma, u_e, beta, None, workers, scheduler, progress))
+    return save_atlas(results, out or ATLAS_DIR, __version__)
+
+
+def load_shipped_atlas(keys=None):
+    """The atlas in precomputed/atlas, verified against its checksums."""
+    return load_atlas(ATLAS_DIR, keys)
