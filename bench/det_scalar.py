@@ -44,10 +44,11 @@ LAWS = [Law(a, s) for a in ACTUATIONS for s in SENSINGS]
 
 # --- timing -------------------------------------------------------------------
 
-def per_call(fns, args, rounds=11):
-    """Seconds per call of each of fns(*args): best of `rounds` interleaved rounds."""
+def per_call(fns, args, rounds=31):
+    """Seconds per call of each of fns(*args): best of `rounds` interleaved rounds
+    (the minimum filters the load of other processes)."""
     timers = [timeit.Timer(lambda fn=fn: fn(*args)) for fn in fns]
-    numbers = [max(1, int(0.04 / max(t.timeit(3) / 3, 1e-9))) for t in timers]
+    numbers = [max(1, int(0.015 / max(t.timeit(3) / 3, 1e-9))) for t in timers]
     best = [float("inf")] * len(fns)
     for _ in range(rounds):
         for k, (t, n) in enumerate(zip(timers, numbers)):

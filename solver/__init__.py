@@ -9,6 +9,10 @@ from ._laws import (ACTUATIONS, BETA_REF, CASES, SENSINGS, SIGNS, Law, Mechanism
 from ._spectrum import Eigenvalues, FlowLimit, eigenvalues, flow_limit, natural_frequencies
 from ._waveform import Waveform, waveform_at
 from ._api import flow_loci, waveform
+from ._sweep import SweepResult, sweep
+from ._runner import run_sweep
+from ._io import AtlasError, load_atlas, save_atlas, write_sweep
+from ._atlas import atlas_grid, build_atlas, load_shipped_atlas
 
 __version__ = "0.1.0"
 
@@ -18,4 +22,6 @@ __all__ = [
     "natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",
     "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus",
     "waveform", "waveform_at", "Waveform", "dimensional", "Dimensional",
+    "sweep", "SweepResult", "run_sweep", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
+    "atlas_grid", "build_atlas", "load_shipped_atlas",
 ]

@@ -212,14 +212,15 @@ _IK = 0.5j * math.sqrt(3.0)  # exp(+-2 i pi / 3) = -1/2 +- _IK
 
 @lru_cache(maxsize=64)
 def _static1(law: Law, gamma: float, u_e: float):
-    """(D_a, D_b) at omega = 0: the confluent limit of `weights` and `law_rows`, summed as there."""
+    """(D_a, D_b) at omega = 0: the confluent limit of `weights`, `law_rows`, summed as there."""
     W = _static_weights(u_e)[None, :]
     sa, sb = _static_rows(law, gamma, u_e)
-    return complex((sa[None, :] * W).sum(axis=-1)[0]), complex((sb[None, :] * W).sum(axis=-1)[0])
+    return (complex((sa[None, :] * W).sum(axis=-1)[0]),
+            complex((sb[None, :] * W).sum(axis=-1)[0]))
 
 
 def _residual_bad(zs, P, q, r):
-    """The test of `char_roots`: is a residual above 1e-12 of its terms' size?"""
+    """The test of `char_roots`: is a residual above _RES_TOL of its terms' size?"""
     aq = abs(q)
     ar = abs(r)
     for x in zs:
@@ -380,7 +381,7 @@ def _dets_small(omega: np.ndarray, law: Law, gamma, u_e, beta,
             y1 = z1 * z1
             y2 = z2 * z2
             y3 = z3 * z3
-            # the residual test; 1e-12 |r| is below its bound, only above it the full test
+            # the residual test: _RES_TOL |r| is below its bound, only above it the full test
             tol = _RES_TOL * abs(r)
             if not (abs(y0 * (y0 + P) + (q * z0 + r)) <= tol
                     and abs(y1 * (y1 + P) + (q * z1 + r)) <= tol
@@ -478,7 +479,12 @@ def _dets_small(omega: np.ndarray, law: Law, gamma, u_e, beta,
 
 
 def dets(omega, law: Law, gamma: float, u_e: float, beta: float):
-    """(D_a, D_b, logscale) at each omega: det Z / V = (D_a - c D_b) exp(logscale)."""
+    """(D_a, D_b, logscale) at each omega: det Z / V = (D_a - c D_b) exp(logscale).
+
+    Up to `_SMALL` points (the Newton iterations) point by point in python
+    arithmetic (`_dets_small`), more (scans) vectorised (`_dets_vec`); the two
+    agree to round-off.
+    """
     omega = np.asarray(omega, dtype=complex)
     if 0 < omega.size <= _SMALL and omega.ndim:  # (0-d: numpy scalars, as before)
         out = _dets_small(omega, law, gamma, u_e, beta)

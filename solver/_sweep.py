@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._critical import _band, _in_scope, _scan_grid, critical, gain_bound
+from ._critical import _band, _in_scope, _origin, _scan_grid, _tracer, critical, gain_bound
 from ._det import _static_weights, weights
 from ._lockstep import follow_back as _follow_back, gain as _gain, pointwise as _pointwise, rows as _rows
 from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_u_e
@@ -245,6 +245,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
         Wc = np.take_along_axis(Wc, order, axis=1)
         is_div = order == 0
         fallback = np.zeros(ng, dtype=bool)
+        labels_from_tracer = {}
         open_ = ~imm
         for r in range(4):
             cur = open_ & np.isfinite(C[:, r])
@@ -259,16 +260,32 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
                 dg = (gg[len(idx):] - gg[:len(idx)]) / (2 * hx)
                 sense = np.where(dv, np.where(s * kappa[idx] > 0, -1, 1),
                                  np.where(s * (1 / dg).imag < 0, -1, 1))
-            w_end, ok = _follow_back(np.where(dv, 0j, wc + 0j), s * cc, gamma[idx], law, u_e,
-                                     beta, scale)
+            w_start = np.where(dv, 0j, wc + 0j)
+            w_end, ok = _follow_back(w_start, s * cc, gamma[idx], law, u_e, beta, scale, steps=8)
+            if not ok.all():  # finer steps where the coarse pass was not clean
+                redo = ~ok
+                w_end[redo], ok[redo] = _follow_back(w_start[redo], s * cc[redo], gamma[idx][redo],
+                                                     law, u_e, beta, scale, steps=32)
+            for n in np.nonzero(~ok)[0]:  # an axis meeting on the way: the full tracer decides
+                tr = _tracer(law, float(gamma[idx[n]]), u_e, beta, bound)
+                lab, good, _ = _origin(tr, complex(w_start[n]), float(s * cc[n]), spec)
+                if good:
+                    labels_from_tracer[idx[n]] = lab
+                    ok[n] = True
             for n, k_ in enumerate(idx):
                 if not ok[n]:
                     fallback[k_], open_[k_] = True, False
                     continue
-                dist = [abs(t_[0] - w_end[n]) for t_ in spec]
-                m = int(np.argmin(dist))
-                if dist[m] > 1e-6 * (scale + abs(w_end[n])) or not in_scope(spec[m][1]):
-                    continue  # from a higher branch: outside the model, try the next candidate
+                if k_ in labels_from_tracer:
+                    lab = labels_from_tracer.pop(k_)
+                    if not in_scope(lab):
+                        continue
+                else:
+                    dist = [abs(t_[0] - w_end[n]) for t_ in spec]
+                    m = int(np.argmin(dist))
+                    if dist[m] > 1e-6 * (scale + abs(w_end[n])) or not in_scope(spec[m][1]):
+                        continue  # from a higher branch: outside the model, try the next candidate
+                    lab = spec[m][1]
                 open_[k_] = False
                 if sense[n] > 0:  # a considered branch re-stabilising first: inconsistent
                     fallback[k_] = True
@@ -276,7 +293,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
                 d["c_cr"][k_] = s * cc[n]
                 d["omega_cr"][k_] = 0.0 if dv[n] else wc[n]
                 d["kind"][k_] = "divergence" if dv[n] else "flutter"
-                d["mode"][k_] = mode_label(spec[m][1])
+                d["mode"][k_] = mode_label(lab)
         # more interval candidates than were polished: let the per-point method decide
         many = np.isfinite(ce[np.arange(ng), order_fl[:, -1]]) if ce.shape[1] else np.zeros(ng, bool)
         fallback |= open_ & many

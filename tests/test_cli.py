@@ -90,3 +90,27 @@ def test_bad_input_exit_2_one_line(args, name):
     assert out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1 and name in lines[0] and "Traceback" not in err
+
+
+def test_sweep_cli_json(tmp_path):
+    out = tmp_path / "s.json"
+    rc, stdout, err = run("sweep", "--case", "6", "--gamma", "0.5:0.9:2", "--ue", "2:4:2",
+                          "--out", str(out), "--format", "json", "--workers", "1", "--json")
+    assert rc == 0, err
+    d = json.loads(out.read_text())
+    assert d["gamma"] == [0.5, 0.9] and d["u_e"] == [2.0, 4.0]
+    assert len(d["c_cr"]) == 2 and len(d["c_cr"][0]) == 2 and d["kind"][0][0] == "flutter"
+    assert json.loads(stdout)["points"] == 4
+
+
+@pytest.mark.parametrize("args, name", [
+    (["--gamma", "0.5:0.9", "--ue", "2:4:2"], "gamma"),
+    (["--gamma", "0:0.9:3", "--ue", "2:4:2"], "gamma"),
+    (["--gamma", "0.5:0.9:2", "--ue=-1:4:2"], "u_e"),
+    (["--gamma", "0.5:0.9:2", "--ue", "2:4:x"], "u_e"),
+    (["--gamma", "0.5:0.9:2", "--ue", "2:4:2", "--workers", "0"], "workers"),
+    (["--gamma", "0.5:0.9:2", "--ue", "2:4:2", "--format", "xml"], "format"),
+])
+def test_sweep_cli_bad_input(tmp_path, args, name):
+    rc, out, err = run("sweep", "--case", "6", "--out", str(tmp_path / "x.json"), *args)
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and name in err
