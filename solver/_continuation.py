@@ -53,8 +53,10 @@ class Tracer:
     """
 
     def __init__(self, func, scale: float = 1.0, h0: float = 1e-3, h_max: float = 0.5,
-                 max_steps: int = 4000):
+                 max_steps: int = 4000, gain=None):
         self.func = func
+        #: for an affine family F = D_a - p D_b: gain(omega) = D_a / D_b, real on the axis
+        self.gain = gain
         self.scale = scale
         self.h0 = h0
         self.h_max = h_max
@@ -174,13 +176,17 @@ class Tracer:
             if not on_axis and ok and wn.real <= tol_axis:
                 sane = False
             if not sane:
+                near_axis = on_axis or abs(ws[-1].real) < 0.25 * abs(ws[-1])
+                if near_axis and hstep <= 1e-6 * (1 + abs(p)) and self._meeting_ahead(
+                        ws[-1], p, pn, on_axis, direction):
+                    return ps, ws, _Event("fold" if on_axis else "saddle", p, ws[-1])
                 if hstep > 1e-10 * (1 + abs(p)):
                     h = hstep / 4
                     continue
                 # cannot continue smoothly: near a meeting on the axis?
                 if on_axis:
                     return ps, ws, _Event("fold", p, ws[-1])
-                if abs(ws[-1].real) < 0.25 * abs(ws[-1]):  # near the axis: try a meeting there
+                if near_axis:  # try a meeting there
                     return ps, ws, _Event("saddle", p, ws[-1])
                 return ps, ws, _Event("lost", p, ws[-1], f"Newton failed at p = {p:.6g}")
             # crossing of the real axis (Im omega from > 0 to <= 0 or back)
@@ -200,6 +206,57 @@ class Tracer:
             else:
                 h = hstep
         return ps, ws, _Event("lost", ps[-1], ws[-1], "too many steps")
+
+    def _walk_axis(self, y0, p0, p1):
+        """Follow an imaginary eigenvalue of an affine family along the real function
+        p = G(iy), from y0 (where G = p0) until G reaches p1, turns back (a fold) or
+        y crosses 0.  Steps in y adapt so that G changes by at most a fifth of |p1 - p0|."""
+        from scipy.optimize import brentq
+        G = lambda y: float(self.gain(np.array([1j * y]))[0].real)
+        span = abs(p1 - p0) + 1e-300
+        tiny = 1e-9 * (1 + abs(y0))
+        d = 1e-6 * (self.scale + abs(y0))
+        slope = (G(y0 + d) - G(y0 - d)) / (2 * d)
+        if not np.isfinite(slope) or slope == 0:
+            return [p0], [1j * y0], _Event("fold", p0, 1j * y0)
+        sy = np.sign((p1 - p0) * slope)
+        dy = 1e-3 * (1 + abs(y0))
+        ys, gs = [y0], [p0]
+        for _ in range(self.max_steps):
+            y, g = ys[-1], gs[-1]
+            yn = y + sy * dy
+            gn = G(yn)
+            big = not np.isfinite(gn) or abs(gn - g) > 0.2 * span
+            back = (gn - g) * (p1 - p0) < 0
+            if big or back:
+                if dy > tiny:
+                    dy /= 4
+                    continue
+                if back and np.isfinite(gn):
+                    return gs, [1j * v for v in ys], _Event("fold", g, 1j * y)
+                return gs, [1j * v for v in ys], _Event("lost", g, 1j * y, "gain not finite on the axis")
+            if (gn - p1) * (g - p1) <= 0:  # target reached
+                yt = brentq(lambda v: G(v) - p1, y, yn, xtol=1e-14, rtol=1e-13) if gn != p1 else yn
+                ys.append(yt)
+                gs.append(p1)
+                return gs, [1j * v for v in ys], _Event("target", p1, 1j * yt)
+            if np.sign(yn) != np.sign(y) and (y != 0 or len(ys) == 1):  # through omega = 0
+                ys.append(yn)
+                gs.append(gn)
+                return gs, [1j * v for v in ys], _Event("crossing", gn, 1j * yn)
+            ys.append(yn)
+            gs.append(gn)
+            dy = min(dy * 1.6, 0.05 * (self.scale + abs(yn)))
+        return gs, [1j * v for v in ys], _Event("lost", gs[-1], 1j * ys[-1], "too many steps")
+
+    def _meeting_ahead(self, w, p, pn, on_axis, direction):
+        """True if an axis meeting lies within a few steps of (w, p) and can be passed."""
+        y, ps, ok, _, _ = self.fold(w.imag, p)
+        if not (ok and abs(ps - p) <= 50 * abs(pn - p) + 1e-12 * (1 + abs(p))
+                and abs(y - w.imag) <= 0.1 * (self.scale + abs(w))):
+            return False
+        passed = self._through_fold(w, p, direction) if on_axis else self._through_saddle(w, p, direction)
+        return passed is not None
 
     # -- the tree of segments from a set of starts ---------------------------
     def follow(self, starts, p0, p1, in_scope=None, partner_label=None, max_segments=200):
@@ -249,7 +306,10 @@ class Tracer:
                 seq += 1
                 continue
             w, p, ax, lab, h_init = data
-            ps, ws, ev = self._run(w, p, limit, ax, h_init)
+            if ax and self.gain is not None:
+                ps, ws, ev = self._walk_axis(w.imag, p, limit)
+            else:
+                ps, ws, ev = self._run(w, p, limit, ax, h_init)
             end, msg = ev.kind, ev.message
             if end == "crossing":
                 pc, wc, sense = self._locate_crossing(ps, ws, ax)
@@ -285,6 +345,13 @@ class Tracer:
                     else:
                         folds[match].append(lab)
             segments.append(Segment(lab, np.array(ps), np.array(ws), ax, end, msg))
+        pending = [item for item in heap if (limit - (p0 + direction * item[0])) * direction >= 0]
+        if pending and len(segments) >= max_segments:  # incomplete: say so on every pending track
+            for _, _, kind, data in pending:
+                w, p = (data[0], data[1])
+                lab = data[3] if kind == "run" else frozenset({"?"})
+                segments.append(Segment(lab, np.array([p]), np.array([complex(w)]), kind == "run"
+                                        and data[2], "lost", f"stopped after {max_segments} segments"))
         return segments, crossings
 
     def _fold_partner(self, w, p, direction):

@@ -81,7 +81,8 @@ def _family(law: Law, gamma: float, u_e: float, beta: float):
 def _tracer(law, gamma, u_e, beta, cmax):
     nat = natural_frequencies(law.bc, 11)
     return Tracer(_family(law, gamma, u_e, beta), scale=max(10.0, nat[-1] / 20),
-                  h0=1e-4 * cmax, h_max=cmax / 40)
+                  h0=1e-4 * cmax, h_max=cmax / 40,
+                  gain=lambda w: gain_of(w, law, gamma, u_e, beta))
 
 
 def _in_scope(bc: str, branches: int):

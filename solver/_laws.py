@@ -153,10 +153,13 @@ def check_gamma(gamma) -> float:
     return g
 
 
+U_E_MIN = 1e-6  #: smallest non-zero flow speed (below it the omega = 0 limit underflows)
+
+
 def check_u_e(u_e) -> float:
     u = _real("u_e", u_e)
-    if not 0.0 <= u <= U_E_MAX:
-        raise ValueError(f"u_e must be in [0, {U_E_MAX:g}], got {u!r}")
+    if not (u == 0.0 or U_E_MIN <= u <= U_E_MAX):
+        raise ValueError(f"u_e must be 0 or in [{U_E_MIN:g}, {U_E_MAX:g}], got {u!r}")
     return u
 
 

@@ -24,6 +24,7 @@ from ._spectrum import c0_spectrum, mode_label, natural_frequencies
 
 __all__ = ["SweepResult", "sweep_column", "sweep"]
 
+NPOLISH = 6  #: interval candidates polished per point (more fall back to the per-point method)
 FIELDS = ("c_cr", "omega_cr", "band", "eta", "k_bar", "psf", "wave_speed", "eta_star",
           "positive_thrust")
 
@@ -140,6 +141,8 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
                  branches: int | None = None, signs=("+", "-")):
     """Critical points of `law` at every gamma for one u_e: {sign: dict of arrays}."""
     branches = check_branches(branches, law)
+    if not u_e > 0:
+        raise ValueError(f"u_e must be > 0 in a sweep (no stable state without flow), got {u_e!r}")
     gamma = np.asarray(gamma, dtype=float)
     ng = len(gamma)
     nat = natural_frequencies(law.bc, 11)
@@ -198,8 +201,6 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
     else:
         k = 1j * u_e
         Ws = _static_weights(u_e)
-        if u_e == 0:
-            raise ValueError("u_e must be > 0 in a sweep")
         q = law.q
         b_st = np.stack([np.full(ng, 1.0 if q == 0 else 0.0),
                          np.full(ng, {0: 1.0, 1: 1.0, 2: 0.0}[q]) * (gamma if q == 0 else 1.0),
@@ -215,11 +216,10 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
         s = 1 if sg == "+" else -1
         d = empty()
         ce = np.where((s * c_est > 0) & (np.abs(c_est) <= 1.5 * bound), np.abs(c_est), np.inf)
-        order_fl = np.argsort(ce, axis=1)[:, :3]
-        order = order_fl
-        # polish the three best interval candidates of every gamma
-        rows = np.repeat(np.arange(ng), 3)
-        cols = order.reshape(-1)
+        order_fl = np.argsort(ce, axis=1)[:, :NPOLISH]
+        # polish the NPOLISH best interval candidates of every gamma
+        rows = np.repeat(np.arange(ng), NPOLISH)
+        cols = order_fl.reshape(-1)
         valid = np.isfinite(ce[rows, cols])
         x = np.full(rows.shape, np.nan)
         if valid.any():
@@ -227,8 +227,8 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
             x[valid] = _polish(grid[cidx], grid[cidx + 1], gamma[r], law, u_e, beta)
         with np.errstate(invalid="ignore"):
             cp = np.where(valid, _gain(np.nan_to_num(x, nan=1.0), gamma[rows], law, u_e, beta).real, np.nan)
-        cp = np.where(valid & (s * cp > 0) & (np.abs(cp) <= bound), np.abs(cp), np.inf).reshape(ng, 3)
-        xs = x.reshape(ng, 3)
+        cp = np.where(valid & (s * cp > 0) & (np.abs(cp) <= bound), np.abs(cp), np.inf).reshape(ng, -1)
+        xs = x.reshape(ng, -1)
         # divergence candidate at omega = 0
         div_ok = np.isfinite(c_div) & ((c_div == 0) | (np.sign(c_div) == s)) & (np.abs(c_div) <= bound)
         c_dv = np.where(div_ok, np.abs(c_div), np.inf)
@@ -247,7 +247,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
         fallback = np.zeros(ng, dtype=bool)
         labels_from_tracer = {}
         open_ = ~imm
-        for r in range(4):
+        for r in range(C.shape[1]):
             cur = open_ & np.isfinite(C[:, r])
             idx = np.nonzero(cur)[0]
             if not len(idx):
@@ -297,7 +297,6 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
         # more interval candidates than were polished: let the per-point method decide
         many = np.isfinite(ce[np.arange(ng), order_fl[:, -1]]) if ce.shape[1] else np.zeros(ng, bool)
         fallback |= open_ & many
-        cand = ~open_ | fallback
         none = open_ & ~fallback
         d["kind"][none] = "none"
         for k_ in np.nonzero(fallback)[0]:
