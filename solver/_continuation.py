@@ -66,36 +66,31 @@ class Tracer:
     def F(self, w, p):
         return self.func(np.atleast_1d(np.asarray(w, dtype=complex)), p)
 
-    def newton(self, w, p, maxit=12):
-        """Complex Newton on F(., p) from w; returns (w, converged, iterations)."""
+    def _newton(self, fn, x, maxit):
+        """Newton with a central-difference derivative on fn (arrays in, arrays out)."""
         for it in range(1, maxit + 1):
-            h = 1e-7 * (1.0 + abs(w))
-            f0, fp, fm = self.F(np.array([w, w + h, w - h]), p)
+            h = 1e-7 * (1.0 + abs(x))
+            f0, fp, fm = fn(np.array([x, x + h, x - h]))
             d = (fp - fm) / (2 * h)
             if not np.isfinite(f0) or d == 0 or not np.isfinite(d):
-                return w, False, it
+                return x, False, it
             step = f0 / d
-            w = w - step
-            if abs(step) <= 1e-11 * (self.scale + abs(w)):
-                return w, True, it
-        return w, False, maxit
+            x = x - step
+            if abs(step) <= 1e-11 * (self.scale + abs(x)):
+                return x, True, it
+        return x, False, maxit
+
+    def newton(self, w, p, maxit=12):
+        """Complex Newton on F(., p) from w; returns (w, converged, iterations)."""
+        return self._newton(lambda ws: self.F(ws, p), complex(w), maxit)
 
     def axis_f(self, y, p):
         """The real function f(y, p) = F(i y, p)."""
         return self.F(1j * np.atleast_1d(np.asarray(y, dtype=float)), p).real
 
     def newton_axis(self, y, p, maxit=12):
-        for it in range(1, maxit + 1):
-            h = 1e-7 * (1.0 + abs(y))
-            f0, fp, fm = self.axis_f(np.array([y, y + h, y - h]), p)
-            d = (fp - fm) / (2 * h)
-            if not np.isfinite(f0) or d == 0 or not np.isfinite(d):
-                return y, False, it
-            step = f0 / d
-            y = y - step
-            if abs(step) <= 1e-11 * (self.scale + abs(y)):
-                return y, True, it
-        return y, False, maxit
+        """Real Newton on f(., p) = F(i ., p) from y."""
+        return self._newton(lambda ys: self.axis_f(ys, p), float(y), maxit)
 
     def fold(self, y, p, maxit=30):
         """Solve f = 0, f_y = 0 for real (y, p) from a nearby guess (2D Newton)."""
@@ -119,7 +114,7 @@ class Tracer:
                 dp *= lim / abs(dy)
                 dy = np.sign(dy) * lim
             y, p = y + dy, p + dp
-            if abs(dy) < 1e-10 * (1 + abs(y)) and abs(dp) < 1e-12 * (1 + abs(p)):
+            if abs(dy) < 1e-9 * (self.scale + abs(y)) and abs(dp) < 1e-11 * (1 + abs(p)):
                 break
         else:
             return y, p, False, 0.0, 0.0
@@ -246,7 +241,7 @@ class Tracer:
                 return gs, [1j * v for v in ys], _Event("crossing", gn, 1j * yn)
             ys.append(yn)
             gs.append(gn)
-            dy = min(dy * 1.6, 0.05 * (self.scale + abs(yn)))
+            dy = min(dy * 1.6, 0.01 * (1 + abs(yn)))
         return gs, [1j * v for v in ys], _Event("lost", gs[-1], 1j * ys[-1], "too many steps")
 
     def _meeting_ahead(self, w, p, pn, on_axis, direction):

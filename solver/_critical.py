@@ -244,7 +244,7 @@ def _neutral(mech, gamma, u_e, beta, branches, spec, base):
             if sense < 0:
                 return _result(base, mech, 0.0, 0j, frozenset({0}))
             continue
-        lab, ok, msg = _origin(tr, w, mech.s * c, spec)
+        lab, ok, msg = _origin(tr, w, mech.s * c, spec, cmax / 100)
         if not ok:
             return _none(base, mech, False, msg)
         if not in_scope(lab):
@@ -256,20 +256,28 @@ def _neutral(mech, gamma, u_e, beta, branches, spec, base):
     return _none(base, mech)
 
 
-def _origin(tr, w, c, spec):
-    """Label of the c = 0 eigenvalue(s) the locus through (w, c) comes from."""
+def _origin(tr, w, c, spec, c_scale):
+    """Label of the c = 0 eigenvalue(s) the locus through (w, c) comes from.
+
+    A locus that stops within 1e-6 c_scale of c = 0 (at a cluster of c = 0
+    eigenvalues, where meetings cannot be resolved further) takes the labels of
+    the c = 0 eigenvalues within 1e-3 (scale + |omega|) of where it stopped.
+    """
     segs, _ = tr.follow([(w, {"x"})], c, 0.0, max_segments=40)
     labels, msgs = set(), []
     for s in segs:
-        if s.end == "lost":
-            msgs.append(s.message)
-        elif s.end == "target" and s.p[-1] == 0.0:
-            end = s.omega[-1]
+        end = s.omega[-1]
+        if s.end == "target" and s.p[-1] == 0.0:
             best = min(spec, key=lambda t: abs(t[0] - end))
             if abs(best[0] - end) > 1e-5 * (tr.scale + abs(end)):
                 labels.add("?")
             else:
                 labels |= set(best[1])
+        elif s.end in ("lost", "saddle", "fold") and abs(s.p[-1]) <= 1e-6 * c_scale:
+            near = [t[1] for t in spec if abs(t[0] - end) <= 1e-3 * (tr.scale + abs(end))]
+            labels |= set().union(*near) if near else {"?"}
+        elif s.end == "lost":
+            msgs.append(s.message)
     if msgs:
         return frozenset(labels), False, "; ".join(msgs)
     if not labels:

@@ -60,7 +60,8 @@ def follow_back(w0, c0, gamma, law, u_e, beta, scale, steps=24):
                 step = (g - c_new) / dg
             step = np.where(np.isfinite(step), step, np.inf)
             x = x - np.where(conv, 0, step)
-            conv |= np.abs(step) <= 1e-10 * (scale + np.abs(x))
+            tol = 1e-10 if k == steps else 1e-7  # loose on the way, tight at c = 0
+            conv |= np.abs(step) <= tol * (scale + np.abs(x))
             if conv.all():
                 break
         move = np.abs(x - w)

@@ -19,7 +19,7 @@ from ._sweep import SweepResult, sweep
 
 __all__ = ["run_sweep"]
 
-CHUNK_ROWS = 6  #: gamma rows per task
+CHUNK_ROWS = 24  #: gamma rows per task (roots are shared within a chunk)
 
 
 def _task(actuation, sensing, signs, gamma, u_e, beta, branches):

@@ -124,8 +124,9 @@ def c0_loci(bc: str, beta: float = BETA_REF, branches: int | None = None, u_e_ma
                        _encode_follow, _decode_follow)
 
 
+@lru_cache(maxsize=4096)
 def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | None = None):
-    """Labelled eigenvalues (omega, label) at c = 0 and u_e, in the closed right half-plane."""
+    """Labelled eigenvalues (omega, label, converged) at c = 0 and u_e, closed right half-plane."""
     segments, _ = c0_loci(bc, beta, branches, 20.0 if u_e <= 20.0 else float(np.ceil(u_e)))
     func = _c0_function(bc, beta)
     tr = Tracer(func)
@@ -146,7 +147,7 @@ def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | Non
     if bc == "pinned":
         out.append((0j, frozenset({0}), True))
     out.sort(key=lambda t: (t[0].real, t[0].imag))
-    return out
+    return tuple(out)
 
 
 @dataclass(frozen=True)

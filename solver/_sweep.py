@@ -16,11 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._critical import _band, _in_scope, _origin, _scan_grid, _tracer, critical, gain_bound
+from ._critical import (_band, _in_scope, _origin, _scan_grid, _start_spectrum, _tracer, critical,
+                        gain_bound)
 from ._det import _static_weights, weights
 from ._lockstep import follow_back as _follow_back, gain as _gain, pointwise as _pointwise, rows as _rows
 from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_u_e
-from ._spectrum import c0_spectrum, mode_label, natural_frequencies
+from ._spectrum import mode_label, natural_frequencies
 
 __all__ = ["SweepResult", "sweep_column", "sweep"]
 
@@ -149,9 +150,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
     scale = max(10.0, nat[-1] / 20)
     bound = gain_bound(law)
     in_scope = _in_scope(law.bc, branches)
-    spec = c0_spectrum(law.bc, u_e, beta, branches)
-    if law.actuation == "moment" and law.sensing == "curvature":
-        spec = [s for s in spec if s[0] != 0]
+    spec = _start_spectrum(law, u_e, beta, branches)
     res = {}
 
     def empty():
@@ -268,7 +267,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
                                                      law, u_e, beta, scale, steps=32)
             for n in np.nonzero(~ok)[0]:  # an axis meeting on the way: the full tracer decides
                 tr = _tracer(law, float(gamma[idx[n]]), u_e, beta, bound)
-                lab, good, _ = _origin(tr, complex(w_start[n]), float(s * cc[n]), spec)
+                lab, good, _ = _origin(tr, complex(w_start[n]), float(s * cc[n]), spec, bound / 100)
                 if good:
                     labels_from_tracer[idx[n]] = lab
                     ok[n] = True

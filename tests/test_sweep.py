@@ -142,14 +142,14 @@ def test_cache_resume_and_corruption(tmp_path, monkeypatch):
     from solver import _cache, _runner
     monkeypatch.setattr(_cache, "_cache", None)
     m = solver.CASES[4]
-    g = np.round(np.linspace(0.2, 0.9, 8), 10)
+    g = np.round(np.linspace(0.2, 0.9, _runner.CHUNK_ROWS + 2), 10)
     u = np.array([3.0, 7.0])
     calls = []
     real = _runner._task
     monkeypatch.setattr(_runner, "_task", lambda *a: calls.append(a) or real(*a))
     first = run_sweep([m], g, u, workers=1)[m.key]
     n_chunks = len(calls)
-    assert n_chunks == 2  # 8 rows in chunks of 6
+    assert n_chunks == 2  # CHUNK_ROWS + 2 rows
     again = run_sweep([m], g, u, workers=1)[m.key]
     assert len(calls) == n_chunks  # everything from the cache
     assert np.array_equal(first.c_cr, again.c_cr, equal_nan=True)
