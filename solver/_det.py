@@ -79,9 +79,9 @@ def char_roots(omega, u_e: float, beta: float) -> np.ndarray:
     shape = omega.shape
     w = omega.reshape(-1)
     p = np.full(w.shape, u_e * u_e, dtype=complex)
-    q = 2j * np.sqrt(beta) * u_e * w
-    r = -w * w
     with np.errstate(all="ignore"):
+        q = 2j * np.sqrt(beta) * u_e * w
+        r = -w * w
         z = _polish(_ferrari(p, q, r), p[:, None], q[:, None], r[:, None])
         az = np.abs(z)
         scale = az ** 4 + u_e * u_e * az ** 2 + np.abs(q)[:, None] * az + np.abs(r)[:, None]

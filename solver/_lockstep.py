@@ -12,7 +12,8 @@ __all__ = ["rows", "pointwise", "gain", "follow_back"]
 def rows(z, law: Law, gamma):
     """a_n = z^p (shape of z) and b_n = z^q exp(z gamma) with gamma broadcast over z[..., n]."""
     g = np.asarray(gamma, dtype=float)[..., None]
-    return z ** law.p, z ** law.q * np.exp(z * g)
+    with np.errstate(all="ignore"):  # non-finite entries are caught by the callers
+        return z ** law.p, z ** law.q * np.exp(z * g)
 
 
 def pointwise(omega, gamma, law, u_e, beta):
@@ -41,6 +42,7 @@ def follow_back(w0, c0, gamma, law, u_e, beta, scale, steps=24):
     on_axis = np.abs(w.real) <= 1e-12 * (scale + np.abs(w))
 
     def G_and_dG(w):
+        w = np.where(np.isfinite(w), w, 0)  # lost points are flagged by the caller
         h = 1e-7 * (1 + np.abs(w))
         g = gain(np.concatenate([w, w + h, w - h]), np.concatenate([gamma] * 3), law, u_e, beta)
         n = len(w)

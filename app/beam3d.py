@@ -1,0 +1,248 @@
+"""3D waveform: the beam as a ribbon animating Re v(u, tau) of an eigenpair (viser).
+
+One viser server for the app; every browser session gets its own scene and
+GUI.  The page embeds the viewer with `?websocket=ws://HOST:PORT/session/ID`,
+so the websocket path names the Dash session that the viewer belongs to, and
+`BeamScenes.show(ID, wave, compare)` (called by the inspector callback) changes
+only that session's beam.  The beam lies along x from the hinge (x = 0, the
+actuated joint, with the rigid body upstream) to the free end (x = 1); it
+deflects in y; its width (z) follows the chosen aspect ratio; the oncoming
+flow is drawn upstream, streaming in +x.
+"""
+from __future__ import annotations
+
+import re
+import threading
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Wave", "BeamScenes", "ribbon", "SESSION_RE"]
+
+SESSION_RE = re.compile(r"^[0-9a-f]{32}$")
+FPS = 20.0
+MAX_SESSIONS = 500
+BEAM_COLOUR, COMPARE_COLOUR = (40, 110, 200), (255, 140, 20)
+
+
+@dataclass(frozen=True)
+class Wave:
+    """What to draw: the mode shape f(u) (max |f| = 1) of an eigenpair and a label."""
+
+    u: np.ndarray
+    f: np.ndarray
+    omega: complex
+    c: float
+    label: str
+
+
+def ribbon(u, y, width: float):
+    """Vertices (2N, 3) and faces (2N - 2, 3) of a ribbon along x with lateral deflection y."""
+    n = len(u)
+    top = np.column_stack([u, y, np.full(n, width / 2)])
+    bottom = np.column_stack([u, y, np.full(n, -width / 2)])
+    k = np.arange(n - 1)
+    faces = np.concatenate([np.column_stack([k, k + 1, n + k]),
+                            np.column_stack([k + 1, n + k + 1, n + k])])
+    return np.vstack([top, bottom]).astype(np.float32), faces.astype(np.uint32)
+
+
+def deflection(wave: Wave | None, phase: float, amplitude: float, u) -> np.ndarray:
+    """Re[f(u) e^{i phase}] scaled to the display amplitude (zero without a wave)."""
+    if wave is None:
+        return np.zeros(len(u))
+    return amplitude * (np.interp(u, wave.u, wave.f.real) * np.cos(phase)
+                        - np.interp(u, wave.u, wave.f.imag) * np.sin(phase))
+
+
+@dataclass
+class _Gui:
+    play: object
+    speed: object
+    phase: object
+    amplitude: object
+    aspect: object
+    overlay: object
+    info: object
+
+
+@dataclass
+class _View:
+    client: object
+    session: str | None
+    gui: _Gui
+    beam: object
+    compare: object
+    phase: float = 0.0
+    playing: bool = True
+    dirty: bool = True
+    last_scrub: float = 0.0
+
+
+class BeamScenes:
+    """The viser server and one scene per connected browser session."""
+
+    U = np.linspace(0.0, 1.0, 121)
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080):
+        import viser
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server.scene.set_up_direction("+z")
+        self._lock = threading.RLock()
+        self._waves: OrderedDict[str, tuple[Wave | None, Wave | None]] = OrderedDict()
+        self._views: dict[int, _View] = {}
+        self._stop = threading.Event()
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+        self._thread = threading.Thread(target=self._animate, name="beam3d", daemon=True)
+        self._thread.start()
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    def stop(self):
+        self._stop.set()
+        self.server.stop()
+
+    # --- sessions ---------------------------------------------------------------
+    def _session_of(self, client) -> str | None:
+        """The session id in the websocket path /session/ID, or None."""
+        try:  # viser keeps the live connection per client id; its request holds the path
+            conn = self.server._websock_server._live_connections[client.client_id]
+            path = conn.request.path
+        except (AttributeError, KeyError):
+            return None
+        m = re.match(r"^/session/([0-9a-f]{32})/?(\?.*)?$", path or "")
+        return m.group(1) if m else None
+
+    def show(self, session: str, wave: Wave | None, compare: Wave | None = None) -> None:
+        """Set what a session's viewers draw (only that session's)."""
+        if not isinstance(session, str) or not SESSION_RE.match(session):
+            return
+        with self._lock:
+            self._waves[session] = (wave, compare)
+            self._waves.move_to_end(session)
+            while len(self._waves) > MAX_SESSIONS:
+                self._waves.popitem(last=False)
+            views = [v for v in self._views.values() if v.session == session]
+        for v in views:
+            self._refresh(v)
+
+    def shown(self) -> dict:
+        """{session: (label, compare label)} of what is shown (for tests and diagnostics)."""
+        with self._lock:
+            return {s: (w.label if w else None, c.label if c else None)
+                    for s, (w, c) in self._waves.items()}
+
+    def viewers(self) -> list[str | None]:
+        with self._lock:
+            return [v.session for v in self._views.values()]
+
+    # --- per-client scene ------------------------------------------------------------
+    def _connect(self, client) -> None:
+        session = self._session_of(client)
+        gui = client.gui
+        gui.configure_theme(control_width="small", show_logo=False)
+        with gui.add_folder("Waveform"):
+            info = gui.add_markdown("*waiting for a selection in the dashboard*")
+            play = gui.add_button("Pause")
+            speed = gui.add_slider("cycles / s", min=0.05, max=2.0, step=0.05, initial_value=0.5)
+            phase = gui.add_slider("phase (deg)", min=0, max=360, step=1, initial_value=0)
+            amplitude = gui.add_slider("amplitude", min=0.0, max=0.5, step=0.01, initial_value=0.15)
+            aspect = gui.add_slider("aspect w/L", min=0.02, max=0.5, step=0.01, initial_value=0.12)
+            overlay = gui.add_checkbox("overlay comparison", initial_value=True)
+        g = _Gui(play, speed, phase, amplitude, aspect, overlay, info)
+        scene = client.scene
+        verts, faces = ribbon(self.U, np.zeros_like(self.U), aspect.value)
+        beam = scene.add_mesh_simple("/beam/surface", verts, faces, color=BEAM_COLOUR, side="double")
+        compare = scene.add_mesh_simple("/beam/compare", verts, faces, color=COMPARE_COLOUR,
+                                        side="double", opacity=0.55, visible=False)
+        scene.add_cylinder("/hinge", radius=0.025, height=0.5, color=(60, 60, 60))
+        scene.add_box("/body", dimensions=(0.4, 0.1, 0.22), position=(-0.21, 0.0, 0.0),
+                      color=(150, 150, 150))
+        ys = np.array([-0.15, 0.0, 0.15])
+        pts = np.array([[[-0.95, y, z], [-0.6, y, z]] for y in ys for z in (-0.08, 0.08)])
+        scene.add_arrows("/flow/arrows", pts, (80, 160, 255), shaft_radius=0.008, head_radius=0.02,
+                         head_length=0.05)
+        scene.add_label("/flow/label", "flow U_e", position=(-0.8, 0.0, 0.16))
+        scene.add_label("/hinge/label", "hinge (actuated joint)", position=(0.0, 0.0, -0.3))
+        scene.add_grid("/grid", width=3.0, height=1.5, position=(0.0, 0.0, -0.32))
+        client.camera.position = (0.5, -1.3, 0.55)
+        client.camera.look_at = (0.45, 0.0, 0.0)
+        view = _View(client, session, g, beam, compare)
+
+        @play.on_click
+        def _(_event):
+            view.playing = not view.playing
+            play.label = "Pause" if view.playing else "Play"
+
+        @phase.on_update
+        def _(event):
+            if event.client is not None:  # the user scrubbed: hold that phase
+                view.playing = False
+                play.label = "Play"
+                view.phase = np.deg2rad(phase.value)
+                view.dirty = True
+
+        for h in (amplitude, aspect, overlay):
+            h.on_update(lambda _e: setattr(view, "dirty", True))
+        with self._lock:
+            self._views[client.client_id] = view
+        self._refresh(view)
+
+    def _disconnect(self, client) -> None:
+        with self._lock:
+            self._views.pop(client.client_id, None)
+
+    def _waves_of(self, view: _View):
+        with self._lock:
+            return self._waves.get(view.session, (None, None)) if view.session else (None, None)
+
+    def _refresh(self, view: _View) -> None:
+        wave, compare = self._waves_of(view)
+        if view.session is None:
+            text = "*this viewer is not attached to a dashboard session: open it from the dashboard*"
+        elif wave is None:
+            text = "*no eigenpair selected yet*"
+        else:
+            text = f"**shown:** {wave.label}"
+            text += f"\n\n**comparison:** {compare.label}" if compare else "\n\n*no comparison pinned*"
+        view.gui.info.content = text
+        view.dirty = True
+        self._draw(view)
+
+    def _draw(self, view: _View) -> None:
+        wave, compare = self._waves_of(view)
+        g = view.gui
+        amp, width = float(g.amplitude.value), float(g.aspect.value)
+        v, _ = ribbon(self.U, deflection(wave, view.phase, amp, self.U), width)
+        view.beam.vertices = v
+        show_cmp = compare is not None and bool(g.overlay.value)
+        if show_cmp:
+            vc, _ = ribbon(self.U, deflection(compare, view.phase, amp, self.U), width)
+            view.compare.vertices = vc
+        view.compare.visible = show_cmp
+        view.dirty = False
+
+    def _animate(self) -> None:
+        last = time.monotonic()
+        while not self._stop.wait(1.0 / FPS):
+            now = time.monotonic()
+            dt, last = now - last, now
+            with self._lock:
+                views = list(self._views.values())
+            for view in views:
+                try:
+                    if view.playing:
+                        view.phase = (view.phase + 2 * np.pi * float(view.gui.speed.value) * dt) % (2 * np.pi)
+                        if now - view.last_scrub > 0.25:
+                            view.last_scrub = now
+                            view.gui.phase.value = int(np.rad2deg(view.phase)) % 360
+                        self._draw(view)
+                    elif view.dirty:
+                        self._draw(view)
+                except Exception:  # a client that went away mid-frame
+                    continue

@@ -1,0 +1,270 @@
+"""Where the dashboard's numbers come from: the shipped atlas, or the solver, memoised on disk.
+
+Every number is a solver result: the atlas (`solver.load_atlas`), a sweep on a
+coarse grid (`solver.sweep`, for a non-default beta or a missing atlas), a
+critical point with its waveform and loci (`solver.waveform`,
+`solver.gain_loci`), the loci in u_e (`solver.flow_loci`) and the waveform of
+an eigenpair (`solver.waveform_at`).  Results are memoised on disk by their
+inputs as JSON (never pickle) in a diskcache under the app's cache folder.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+import solver
+
+__all__ = ["Data", "ATLAS_ENV", "CACHE_ENV", "default_cache_dir", "encode_sweep", "decode_sweep",
+           "encode_loci", "band_edges", "coarse_grid", "POINT_FIELDS"]
+
+ATLAS_ENV = "FLUTTER_ATLAS_DIR"  #: environment variable naming the atlas folder
+CACHE_ENV = "FLUTTER_APP_CACHE_DIR"  #: environment variable naming the app's cache folder
+MEMO_VERSION = 1  #: bump when the meaning of a memoised value changes
+ATLAS_RETRY_S = 10.0  #: a missing atlas is looked for again after this many seconds
+POINT_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
+                "eta_star", "positive_thrust")
+COARSE_STEPS = (0.1, 1.0)  #: (gamma, u_e) steps of the surfaces computed on demand
+
+
+def default_cache_dir() -> Path:
+    env = os.environ.get(CACHE_ENV)
+    return Path(env) if env else Path.home() / ".cache" / "beam-flutter-app"
+
+
+def _num(v):
+    """float or None (NaN and None become None) for JSON."""
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _arr(a) -> list:
+    a = np.asarray(a, dtype=float)
+    return [[None if not math.isfinite(x) else x for x in row] for row in a.tolist()]
+
+
+def _unarr(rows) -> np.ndarray:
+    return np.array([[np.nan if x is None else x for x in row] for row in rows], dtype=float)
+
+
+def encode_sweep(r: solver.SweepResult) -> dict:
+    """A SweepResult as JSON-able dict (NaN as null)."""
+    return {"mechanism": r.mechanism.key, "gamma": r.gamma.tolist(), "u_e": r.u_e.tolist(),
+            "beta": r.beta, "branches": r.branches, "fallbacks": r.fallbacks,
+            "kind": r.kind.tolist(), "mode": r.mode.tolist(), "band": r.band.tolist(),
+            "positive_thrust": r.positive_thrust.tolist(),
+            **{k: _arr(getattr(r, k)) for k in ("c_cr", "omega_cr", "eta", "k_bar", "psf",
+                                                  "wave_speed", "eta_star")}}
+
+
+def decode_sweep(d: dict) -> solver.SweepResult:
+    a, s, g = d["mechanism"].split("/")
+    f = {k: _unarr(d[k]) for k in ("c_cr", "omega_cr", "eta", "k_bar", "psf", "wave_speed", "eta_star")}
+    return solver.SweepResult(solver.Mechanism(a, s, g), np.array(d["gamma"], float),
+                              np.array(d["u_e"], float), float(d["beta"]), int(d["branches"]),
+                              f["c_cr"], f["omega_cr"], np.array(d["kind"], dtype="<U26"),
+                              np.array(d["band"], dtype=int), np.array(d["mode"], dtype="<U16"),
+                              f["eta"], f["k_bar"], f["psf"], f["wave_speed"], f["eta_star"],
+                              np.array(d["positive_thrust"], dtype=bool), int(d["fallbacks"]))
+
+
+def encode_loci(loci, crossings) -> dict:
+    """Loci and crossings (solver results) as JSON-able dict."""
+    return {"loci": [{"mode": lc.mode, "parameter": lc.parameter,
+                      "values": [float(v) for v in lc.values],
+                      "re": [float(w.real) for w in lc.omega], "im": [float(w.imag) for w in lc.omega],
+                      "on_axis": bool(lc.on_axis), "end": lc.end, "message": lc.message}
+                     for lc in loci],
+            "crossings": [{"value": float(p), "re": float(w.real), "im": float(w.imag),
+                           "mode": mode, "sense": int(sense)} for p, w, mode, sense in crossings]}
+
+
+def band_edges(bc: str) -> list[float]:
+    """Omega_j of the c = 0 beam at u_e = 0 (band j = (Omega_{j-1}, Omega_j]), from the solver."""
+    if bc == "pinned":
+        return [float(w) for w in solver.natural_frequencies("pinned", 11)]
+    return [0.0] + [float(w) for w in solver.natural_frequencies("cantilever", 10)]
+
+
+def coarse_grid(mech: solver.Mechanism):
+    """(gamma, u_e) of a surface computed on demand: the reference domain at COARSE_STEPS."""
+    g0, g1 = solver.gamma_domain(mech.sensing)
+    u0, u1 = solver.u_e_domain(mech.actuation)
+    gamma = np.round(np.linspace(g0, g1, int(round((g1 - g0) / COARSE_STEPS[0])) + 1), 10)
+    u_e = np.round(np.unique(np.r_[np.arange(u0, u1, COARSE_STEPS[1] * (2 if u1 > 10 else 1)), u1]), 10)
+    return gamma, u_e
+
+
+def _point_from_critical(cp: solver.CriticalPoint, wf) -> dict:
+    d = {"gamma": cp.gamma, "u_e": cp.u_e, "beta": cp.beta, "c_cr": cp.c_cr,
+         "omega_cr": cp.omega_cr, "kind": cp.kind, "band": cp.band, "mode": cp.mode,
+         "branches": cp.branches, "success": cp.success, "message": cp.message, "source": "solver"}
+    for k in ("eta", "k_bar", "psf", "wave_speed", "eta_star"):
+        d[k] = _num(getattr(wf, k)) if wf is not None else None
+    d["positive_thrust"] = bool(wf.positive_thrust) if wf is not None else None
+    return d
+
+
+class Data:
+    """Atlas access and memoised solver calls for one app (thread- and fork-safe)."""
+
+    def __init__(self, atlas: str | Path | None = None, cache_dir: str | Path | None = None):
+        env = os.environ.get(ATLAS_ENV)
+        self.atlas_path = Path(atlas) if atlas else (Path(env) if env else None)
+        self.cache_dir = Path(cache_dir) if cache_dir else default_cache_dir()
+        self.cache_dir.mkdir(parents=True, exist_ok=True, mode=0o700)
+        self._memo = None
+        self._atlas: dict | None = None
+        self._atlas_error = ""
+        self._atlas_checked = -1e9
+        self._lock = threading.Lock()
+
+    # --- memo (JSON values in a diskcache) ---------------------------------
+    def memo(self):
+        if self._memo is None:
+            import diskcache
+            self._memo = diskcache.Cache(str(self.cache_dir / "memo"), size_limit=2 ** 30)
+        return self._memo
+
+    def _memo_key(self, *parts) -> str:
+        return json.dumps(["app", MEMO_VERSION, solver.__version__, *parts])
+
+    def memo_get(self, *parts):
+        key = self._memo_key(*parts)
+        try:
+            raw = self.memo().get(key)
+            return json.loads(raw) if isinstance(raw, str) else None
+        except Exception:  # a damaged entry is recomputed
+            try:
+                self.memo().delete(key)
+            except Exception:
+                pass
+            return None
+
+    def memo_set(self, value, *parts):
+        try:
+            self.memo().set(self._memo_key(*parts), json.dumps(value))
+        except Exception:
+            pass
+        return value
+
+    # --- the atlas ----------------------------------------------------------
+    def atlas(self) -> tuple[dict | None, str]:
+        """({key: SweepResult} or None, message); a missing atlas is retried now and then."""
+        with self._lock:
+            if self._atlas is None and time.monotonic() - self._atlas_checked > ATLAS_RETRY_S:
+                self._atlas_checked = time.monotonic()
+                try:
+                    self._atlas = (solver.load_atlas(self.atlas_path) if self.atlas_path
+                                   else solver.load_shipped_atlas())
+                    self._atlas_error = ""
+                except solver.AtlasError as exc:
+                    self._atlas_error = (f"The precomputed atlas is not available ({exc}); "
+                                         "surfaces are computed on a coarse grid instead.")
+            return self._atlas, self._atlas_error
+
+    def atlas_surface(self, key: str, beta: float):
+        atlas, _ = self.atlas()
+        if atlas is None or key not in atlas or atlas[key].beta != beta:
+            return None
+        return atlas[key]
+
+    def surface(self, key: str, beta: float):
+        """(SweepResult, source) from the atlas or the memo, else (None, '')."""
+        r = self.atlas_surface(key, beta)
+        if r is not None:
+            return r, "atlas"
+        d = self.memo_get("surface", key, beta)
+        if d is not None:
+            try:
+                return decode_sweep(d), "computed"
+            except (KeyError, ValueError, TypeError):
+                pass
+        return None, ""
+
+    def compute_surface(self, key: str, beta: float, progress=None) -> solver.SweepResult:
+        """Sweep on the coarse grid, gamma row by gamma row (progress(done, total))."""
+        a, s, g = key.split("/")
+        mech = solver.Mechanism(a, s, g)
+        gamma, u_e = coarse_grid(mech)
+        parts = []
+        for i, gi in enumerate(gamma):
+            if progress:
+                progress(i, len(gamma))
+            parts.append(solver.sweep([mech], np.array([gi]), u_e, beta)[key])
+        if progress:
+            progress(len(gamma), len(gamma))
+        cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=0)
+        r = solver.SweepResult(mech, gamma, u_e, beta, parts[0].branches, cat("c_cr"),
+                               cat("omega_cr"), cat("kind"), cat("band"), cat("mode"), cat("eta"),
+                               cat("k_bar"), cat("psf"), cat("wave_speed"), cat("eta_star"),
+                               cat("positive_thrust"), sum(p.fallbacks for p in parts))
+        self.memo_set(encode_sweep(r), "surface", key, beta)
+        return r
+
+    def atlas_point(self, key: str, gamma: float, u_e: float, beta: float) -> dict | None:
+        """The atlas values at (gamma, u_e) if it is a node of the atlas grid, else None."""
+        r = self.atlas_surface(key, beta)
+        if r is None:
+            return None
+        i = np.nonzero(np.abs(r.gamma - gamma) < 1e-9)[0]
+        j = np.nonzero(np.abs(r.u_e - u_e) < 1e-9)[0]
+        if not len(i) or not len(j):
+            return None
+        i, j = int(i[0]), int(j[0])
+        band = int(r.band[i, j])
+        d = {"gamma": float(r.gamma[i]), "u_e": float(r.u_e[j]), "beta": r.beta,
+             "c_cr": _num(r.c_cr[i, j]), "omega_cr": _num(r.omega_cr[i, j]),
+             "kind": str(r.kind[i, j]), "band": band if band > 0 else None,
+             "mode": str(r.mode[i, j]) or None, "branches": r.branches, "success": True,
+             "message": "", "source": "atlas",
+             "positive_thrust": bool(r.positive_thrust[i, j]) if r.kind[i, j] == "flutter" else None}
+        for k in ("eta", "k_bar", "psf", "wave_speed", "eta_star"):
+            d[k] = _num(getattr(r, k)[i, j])
+        return d
+
+    # --- a point: critical point, waveform metrics, gain loci --------------
+    def point(self, key: str, gamma: float, u_e: float, beta: float) -> dict | None:
+        return self.memo_get("point", key, gamma, u_e, beta)
+
+    def compute_point(self, key: str, gamma: float, u_e: float, beta: float, progress=None) -> dict:
+        a, s, g = key.split("/")
+        mech = solver.Mechanism(a, s, g)
+        if progress:
+            progress(0, 2)
+        cp, wf = solver.waveform(mech, gamma, u_e, beta)
+        if progress:
+            progress(1, 2)
+        loci, crossings = solver.gain_loci(mech, gamma, u_e, beta=beta)
+        if progress:
+            progress(2, 2)
+        out = {"critical": _point_from_critical(cp, wf), **encode_loci(loci, crossings)}
+        return self.memo_set(out, "point", key, gamma, u_e, beta)
+
+    # --- loci in u_e at c = 0 ------------------------------------------------
+    def flow(self, beta: float) -> dict | None:
+        return self.memo_get("flow", beta)
+
+    def compute_flow(self, beta: float, progress=None) -> dict:
+        out = {}
+        for n, (bc, act) in enumerate((("pinned", "moment"), ("cantilever", "angle"))):
+            if progress:
+                progress(n, 2)
+            u_e_max = solver.u_e_domain(act)[1] + 1.0
+            out[bc] = encode_loci(*solver.flow_loci(bc, u_e_max, beta))
+        if progress:
+            progress(2, 2)
+        return self.memo_set(out, "flow", beta)
+
+    # --- an eigenpair on a locus -----------------------------------------------
+    def waveform(self, key: str, gamma: float, u_e: float, beta: float, omega: complex, c: float):
+        """solver.waveform_at for the eigenpair (omega, c) of the mechanism's law."""
+        a, s, g = key.split("/")
+        return solver.waveform_at(solver.Law(a, s), gamma, u_e, omega, c, beta)

@@ -1,0 +1,237 @@
+"""The selection (mechanism, point, beta, inspected eigenvalue) and its URL query string.
+
+One name per quantity, as in the solver: query keys are `case` or
+`actuation, sensing, sign`, then `gamma, u_e, beta, mode, c`.  Parsing never
+raises: a malformed or out-of-range value is replaced by its default and
+reported in the returned messages.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, replace
+from urllib.parse import parse_qsl, urlencode
+
+import solver
+
+__all__ = ["Selection", "DEFAULT", "parse_query", "to_query", "from_controls", "GAMMA_STEP",
+           "U_E_STEP", "MODE_RE"]
+
+GAMMA_STEP, U_E_STEP = 0.01, 0.1  #: slider steps (the shipped atlas' grid steps)
+MAX_QUERY = 2000  #: longest query string read
+KEYS = ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c")
+MODE_RE = re.compile(r"^(\d{1,2})(-\d{1,2})?$")
+C_MAX_ABS = 1e6
+
+
+@dataclass(frozen=True)
+class Selection:
+    """What the page shows: a mechanism, a point (gamma, u_e), beta and the inspected eigenvalue.
+
+    mode and c pick the inspected eigenvalue on the Argand diagram (branch label and gain);
+    mode None means the critical crossing, c None the sample nearest c_cr on that branch.
+    """
+
+    actuation: str = "moment"
+    sensing: str = "slope"
+    sign: str = "+"
+    gamma: float = 0.85
+    u_e: float = 5.0
+    beta: float = solver.BETA_REF
+    mode: str | None = None
+    c: float | None = None
+
+    @property
+    def mechanism(self) -> solver.Mechanism:
+        return solver.Mechanism(self.actuation, self.sensing, self.sign)
+
+    @property
+    def key(self) -> str:
+        return self.mechanism.key
+
+    @property
+    def case(self) -> int | None:
+        return self.mechanism.case
+
+    def to_dict(self) -> dict:
+        return {"actuation": self.actuation, "sensing": self.sensing, "sign": self.sign,
+                "gamma": self.gamma, "u_e": self.u_e, "beta": self.beta, "mode": self.mode,
+                "c": self.c}
+
+
+DEFAULT = Selection()
+
+
+def _number(text):
+    """A finite float from a string or number, else None."""
+    if isinstance(text, bool):
+        return None
+    if isinstance(text, (int, float)):
+        v = float(text)
+    elif isinstance(text, str) and len(text) <= 40:
+        try:
+            v = float(text.strip())
+        except ValueError:
+            return None
+    else:
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _sign(text):
+    if text in ("+", " ", "plus"):  # a raw '+' in a query string decodes to a space
+        return "+"
+    if text in ("-", "minus"):
+        return "-"
+    return None
+
+
+def _snap(value: float, step: float) -> float:
+    return round(round(value / step) * step, 10)
+
+
+def _fmt(v: float) -> str:
+    return format(float(v), ".10g")
+
+
+def _point(sel: Selection, gamma, u_e, msgs: list) -> Selection:
+    """Validate gamma and u_e against the mechanism's reference domain."""
+    g0, g1 = solver.gamma_domain(sel.sensing)
+    u0, u1 = solver.u_e_domain(sel.actuation)
+    if gamma is not None:
+        g = _number(gamma)
+        if g is None or not g0 - 1e-9 <= g <= g1 + 1e-9:
+            msgs.append(f"gamma must be a number in [{g0:g}, {g1:g}] for {sel.sensing} sensing, "
+                        f"got {str(gamma)[:40]!r}; using {DEFAULT.gamma:g}")
+            g = DEFAULT.gamma
+        sel = replace(sel, gamma=min(max(_snap(g, GAMMA_STEP), g0), g1))
+    if u_e is not None:
+        u = _number(u_e)
+        if u is None or not u0 - 1e-9 <= u <= u1 + 1e-9:
+            msgs.append(f"u_e must be a number in [{u0:g}, {u1:g}] for {sel.actuation} actuation, "
+                        f"got {str(u_e)[:40]!r}; using {DEFAULT.u_e:g}")
+            u = DEFAULT.u_e
+        sel = replace(sel, u_e=min(max(_snap(u, U_E_STEP), u0), u1))
+    return sel
+
+
+def _beta(value, msgs: list) -> float:
+    b = _number(value)
+    if b is None or not 0.0 < b < 1.0:
+        msgs.append(f"beta must be a number in (0, 1), got {str(value)[:40]!r}; "
+                    f"using {solver.BETA_REF:g}")
+        return solver.BETA_REF
+    return float(_fmt(b))
+
+
+def _mode_c(mode, c, msgs: list):
+    if mode in (None, "", "crossing"):
+        if c not in (None, ""):
+            msgs.append("c without mode ignored: give mode (the branch) and c (the gain)")
+        return None, None
+    if not isinstance(mode, str) or not MODE_RE.match(mode):
+        msgs.append(f"mode must be a branch label such as 3 or 0-1, got {str(mode)[:20]!r}; "
+                    "showing the critical crossing")
+        return None, None
+    if c in (None, ""):
+        return mode, None
+    v = _number(c)
+    if v is None or abs(v) > C_MAX_ABS:
+        msgs.append(f"c must be a number in [-{C_MAX_ABS:g}, {C_MAX_ABS:g}], got {str(c)[:40]!r}; "
+                    f"using the critical gain")
+        return mode, None
+    return mode, v
+
+
+def parse_query(search) -> tuple[Selection, list[str]]:
+    """Selection from a URL query string ('?case=3&gamma=0.85'), with messages for what was bad."""
+    msgs: list[str] = []
+    if search is None or search in ("", "?"):
+        return DEFAULT, msgs
+    if not isinstance(search, str) or len(search) > MAX_QUERY:
+        return DEFAULT, [f"the URL query is longer than {MAX_QUERY} characters; showing the defaults"]
+    try:
+        pairs = parse_qsl(search.lstrip("?"), keep_blank_values=True, max_num_fields=len(KEYS) + 4)
+    except ValueError:
+        return DEFAULT, ["the URL query has too many fields; showing the defaults"]
+    q: dict[str, str] = {}
+    for k, v in pairs:
+        if k not in KEYS:
+            msgs.append(f"unknown URL query key {k[:20]!r} ignored (known: {', '.join(KEYS)})")
+        elif k in q:
+            msgs.append(f"URL query key {k!r} given twice; using the first")
+        else:
+            q[k] = v
+    sel = DEFAULT
+    if "case" in q:
+        case = q["case"].strip()
+        if case.isdigit() and int(case) in solver.CASES:
+            m = solver.CASES[int(case)]
+            sel = replace(sel, actuation=m.actuation, sensing=m.sensing, sign=m.sign)
+        else:
+            msgs.append(f"case must be an integer in 1..6, got {case[:20]!r}; using case 3")
+        if any(k in q for k in ("actuation", "sensing", "sign")):
+            msgs.append("give case or (actuation, sensing, sign), not both; using case")
+    elif any(k in q for k in ("actuation", "sensing", "sign")):
+        act, sen, sgn = q.get("actuation", ""), q.get("sensing", ""), _sign(q.get("sign", ""))
+        if act in solver.ACTUATIONS and sen in solver.SENSINGS and sgn is not None:
+            sel = replace(sel, actuation=act, sensing=sen, sign=sgn)
+        else:
+            msgs.append("a mechanism needs actuation (moment, angle), sensing (curvature, slope, "
+                        "displacement) and sign (+, -); using case 3")
+    sel = _point(sel, q.get("gamma", DEFAULT.gamma), q.get("u_e", DEFAULT.u_e), msgs)
+    if "beta" in q:
+        sel = replace(sel, beta=_beta(q["beta"], msgs))
+    mode, c = _mode_c(q.get("mode"), q.get("c"), msgs)
+    return replace(sel, mode=mode, c=c), msgs
+
+
+def to_query(sel: Selection) -> str:
+    """The canonical query string of a selection (case number when it is a reference case)."""
+    items: list[tuple[str, str]] = []
+    if sel.case is not None:
+        items.append(("case", str(sel.case)))
+    else:
+        items += [("actuation", sel.actuation), ("sensing", sel.sensing), ("sign", sel.sign)]
+    items += [("gamma", _fmt(sel.gamma)), ("u_e", _fmt(sel.u_e))]
+    if sel.beta != solver.BETA_REF:
+        items.append(("beta", _fmt(sel.beta)))
+    if sel.mode is not None:
+        items.append(("mode", sel.mode))
+        if sel.c is not None:
+            items.append(("c", repr(float(sel.c))))
+    return "?" + urlencode(items)
+
+
+def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c=None
+                  ) -> tuple[Selection, list[str]]:
+    """Selection from control values (a callback payload: never trusted), with messages.
+
+    case wins over (actuation, sensing, sign) when it is a reference case number.
+    """
+    msgs: list[str] = []
+    sel = DEFAULT
+    if case not in (None, "", "custom"):
+        n = case if isinstance(case, int) and not isinstance(case, bool) else _number(case)
+        if n is not None and float(n).is_integer() and int(n) in solver.CASES:
+            m = solver.CASES[int(n)]
+            sel = replace(sel, actuation=m.actuation, sensing=m.sensing, sign=m.sign)
+        else:
+            msgs.append(f"case must be 1..6, got {str(case)[:20]!r}; using case 3")
+    elif actuation in solver.ACTUATIONS and sensing in solver.SENSINGS and _sign(sign):
+        sel = replace(sel, actuation=actuation, sensing=sensing, sign=_sign(sign))
+    else:
+        msgs.append("mechanism must have actuation (moment, angle), sensing (curvature, slope, "
+                    "displacement) and sign (+, -); using case 3")
+    g0, g1 = solver.gamma_domain(sel.sensing)
+    u0, u1 = solver.u_e_domain(sel.actuation)
+    # a mechanism change keeps the point where the new domain allows it (clamped, no message)
+    gv, uv = _number(gamma), _number(u_e)
+    if gv is not None and -1e9 < gv < 1e9:
+        gamma = min(max(gv, g0), g1) if g0 - 0.2 <= gv <= g1 + 0.2 else gamma
+    if uv is not None and -1e9 < uv < 1e9:
+        u_e = min(max(uv, u0), u1) if u0 - 10.5 <= uv <= u1 + 10.5 else u_e
+    sel = _point(sel, gamma, u_e, msgs)
+    sel = replace(sel, beta=_beta(beta, msgs))
+    m, cv = _mode_c(mode, c, msgs)
+    return replace(sel, mode=m, c=cv), msgs

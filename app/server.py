@@ -1,0 +1,65 @@
+"""The Dash app: layout, callbacks, background-callback manager, the viser scenes and a warm-up."""
+from __future__ import annotations
+
+import logging
+import threading
+from functools import partial
+from pathlib import Path
+
+import solver
+
+from . import callbacks
+from .data import Data
+from .layout import serve_layout
+from .query import DEFAULT
+
+__all__ = ["create_app", "warm_up"]
+
+log = logging.getLogger("app")
+
+
+def warm_up(data: Data) -> None:
+    """Load the atlas and fill the memo for the default view (c = 0 spectra, loci in u_e)."""
+    try:
+        data.atlas()
+        if data.flow(solver.BETA_REF) is None:
+            data.compute_flow(solver.BETA_REF)
+        d = DEFAULT
+        if data.point(d.key, d.gamma, d.u_e, d.beta) is None:
+            data.compute_point(d.key, d.gamma, d.u_e, d.beta)
+    except Exception:  # noqa: BLE001 - a failed warm-up only costs time later
+        log.exception("warm-up failed")
+
+
+def on_callback_error(err: Exception):
+    """Any unexpected error in a callback: logged, shown as a message, outputs left unchanged."""
+    from dash import set_props
+    log.error("callback failed: %r", err, exc_info=err)
+    set_props("message", {"children": f"That could not be shown ({type(err).__name__}: "
+                                      f"{str(err)[:200]}); the rest of the page is unchanged."})
+
+
+def _bad_request(exc):
+    """Malformed requests (e.g. a forged callback payload): a 400 with a message, never a 500."""
+    from werkzeug.exceptions import HTTPException
+    if isinstance(exc, HTTPException):
+        return exc
+    log.warning("bad request: %r", exc)
+    return {"error": f"the request could not be handled ({type(exc).__name__})"}, 400
+
+
+def create_app(data: Data, beams=None, warm: bool = True):
+    """The Dash app serving `data`; beams is an app.beam3d.BeamScenes (or None: no 3D view)."""
+    import diskcache
+    from dash import Dash, DiskcacheManager
+
+    callbacks.configure(data, beams)
+    jobs = diskcache.Cache(str(Path(data.cache_dir) / "jobs"))
+    app = Dash(__name__, title="Beam flutter", update_title=None,
+               background_callback_manager=DiskcacheManager(jobs),
+               assets_folder=str(Path(__file__).with_name("assets")), on_error=on_callback_error)
+    app.server.register_error_handler(Exception, _bad_request)
+    app.layout = partial(serve_layout, beams.port if beams is not None else None)
+    if warm:
+        threading.Thread(target=warm_up, args=(data,), name="warm-up", daemon=True).start()
+    return app

@@ -1,0 +1,148 @@
+"""Browser-test fixtures: Debian's chromium + chromedriver, a tiny atlas, the app in a subprocess.
+
+Chromium and chromedriver are installed with apt when missing and we are root;
+otherwise the session fails with a clear message (never skipped).
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
+ARTIFACTS = ROOT / "artifacts" / "browser"
+CHROME_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                "--window-size=1600,2400")
+
+
+def _install_browser():
+    if CHROMIUM.exists() and CHROMEDRIVER.exists():
+        return
+    if os.geteuid() != 0:
+        pytest.fail(f"browser tests need {CHROMIUM} and {CHROMEDRIVER} (Debian packages chromium and "
+                    "chromium-driver); install them: sudo apt-get install -y chromium chromium-driver",
+                    pytrace=False)
+    env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+    for cmd in (["apt-get", "update"], ["apt-get", "install", "-y", "chromium", "chromium-driver"]):
+        r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
+        if r.returncode != 0:
+            pytest.fail(f"{' '.join(cmd)} failed: {r.stderr[-2000:]}", pytrace=False)
+    if not (CHROMIUM.exists() and CHROMEDRIVER.exists()):
+        pytest.fail("apt-get installed chromium but /usr/bin/chromium or chromedriver is missing",
+                    pytrace=False)
+
+
+@pytest.fixture(scope="session")
+def browser_installed():
+    _install_browser()
+    try:
+        import selenium  # noqa: F401
+    except ImportError:
+        pytest.fail("browser tests need selenium (pip install 'selenium>=4.20')", pytrace=False)
+    return True
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def tiny_atlas(tmp_path_factory):
+    import solver
+    res = {}
+    res.update(solver.run_sweep([solver.CASES[3]], np.array([0.1, 0.25, 0.4, 0.55, 0.7, 0.85, 1.0]),
+                                np.array([0.1, 1.0, 3.0, 5.0, 7.0, 9.0]), workers=1))
+    res.update(solver.run_sweep([solver.CASES[6]], np.array([0.3, 0.44, 0.58, 0.72, 0.86, 1.0]),
+                                np.array([0.1, 3.0, 5.0, 9.0, 13.0, 19.0]), workers=1))
+    return solver.save_atlas(res, tmp_path_factory.mktemp("atlas"), solver.__version__)
+
+
+def _wait_http(url: str, proc, timeout: float = 90.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if proc.poll() is not None:
+            raise RuntimeError(f"the app exited with status {proc.returncode}")
+        try:
+            with urllib.request.urlopen(url, timeout=2) as r:
+                if r.status == 200:
+                    return
+        except OSError:
+            time.sleep(0.3)
+    raise RuntimeError(f"{url} did not answer within {timeout:g} s")
+
+
+@pytest.fixture(scope="session")
+def server(browser_installed, tiny_atlas, tmp_path_factory):
+    """The app in a subprocess on free loopback ports; yields its base URL."""
+    port, vport = free_port(), free_port()
+    cache = tmp_path_factory.mktemp("app-cache")
+    log = open(tmp_path_factory.mktemp("log") / "server.log", "w+")
+    proc = subprocess.Popen([sys.executable, "-m", "app", "--port", str(port), "--viser-port", str(vport),
+                             "--atlas", str(tiny_atlas), "--cache-dir", str(cache)],
+                            cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
+    try:
+        _wait_http(f"http://127.0.0.1:{port}/", proc)
+        _wait_http(f"http://127.0.0.1:{vport}/", proc)
+        yield f"http://127.0.0.1:{port}"
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=15)
+        log.seek(0)
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        (ARTIFACTS / "server.log").write_text(log.read())
+        log.close()
+
+
+@pytest.fixture
+def make_driver(browser_installed):
+    """make_driver() -> a fresh headless Chromium (own profile); all are quit afterwards."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+    drivers, dirs = [], []
+
+    def make():
+        opts = webdriver.ChromeOptions()
+        opts.binary_location = str(CHROMIUM)
+        for flag in CHROME_FLAGS:
+            opts.add_argument(flag)
+        d = tempfile.mkdtemp(prefix="chromium-profile-")
+        dirs.append(d)
+        opts.add_argument(f"--user-data-dir={d}")
+        opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+        drv = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=opts)
+        drv.set_page_load_timeout(60)
+        drv.set_script_timeout(30)
+        drivers.append(drv)
+        return drv
+
+    yield make
+    for drv in drivers:
+        try:
+            drv.quit()
+        except Exception:
+            pass
+    for d in dirs:
+        shutil.rmtree(d, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def artifacts():
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    return ARTIFACTS

@@ -1,0 +1,194 @@
+"""The dashboard in headless Chromium: load, controls, map click, Argand click, inspector, 3D view.
+
+The app runs in a subprocess on a tiny generated atlas (case 3 on 7x6, case 6 on 6x6 nodes).
+3D WebGL clicks are unreliable in software rendering, so a point is selected by a real
+click on the 2D map and a locus point by emitting Plotly's click event.  Screenshots go
+to artifacts/browser/.
+"""
+from __future__ import annotations
+
+import io
+import time
+
+import numpy as np
+try:
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+except ImportError:  # the browser_installed fixture fails with a clear message
+    ActionChains = By = Keys = None
+
+import solver
+
+WAIT = 90.0  # seconds: the machine may be shared with long computations
+
+FIG_JS = """
+var g = document.querySelector('#' + arguments[0] + ' .js-plotly-plot');
+if (!g || !g.data) { return null; }
+return {title: (g.layout.title && g.layout.title.text) || '',
+        names: g.data.map(function (t) { return t.name || ''; }),
+        types: g.data.map(function (t) { return t.type || 'scatter'; }),
+        annotations: (g.layout.annotations || []).map(function (a) { return a.text; })};
+"""
+
+
+def wait_for(fn, what: str, timeout: float = WAIT, interval: float = 0.25):
+    end = time.monotonic() + timeout
+    last = None
+    while time.monotonic() < end:
+        try:
+            last = fn()
+            if last:
+                return last
+        except Exception as exc:  # noqa: BLE001 - the page is still changing
+            last = exc
+        time.sleep(interval)
+    raise AssertionError(f"timed out after {timeout:g} s waiting for {what} (last: {last!r})")
+
+
+def fig(d, gid):
+    return d.execute_script(FIG_JS, gid)
+
+
+def text(d, eid):
+    return d.find_element(By.ID, eid).text
+
+
+def severe(d):
+    return [e for e in d.get_log("browser") if e["level"] == "SEVERE"]
+
+
+def open_page(d, url):
+    d.get(url)
+    wait_for(lambda: (fig(d, "freq-map") or {}).get("types", [None, None])[1] == "heatmap", "the map")
+    wait_for(lambda: "branch k" in text(d, "inspector-text"), "the inspector")
+
+
+def atlas_value(atlas, key, gamma, u_e, field):
+    r = solver.load_atlas(atlas)[key]
+    i = int(np.argmin(abs(r.gamma - gamma)))
+    j = int(np.argmin(abs(r.u_e - u_e)))
+    return getattr(r, field)[i, j]
+
+
+def metric(d, name):
+    for row in d.find_elements(By.CSS_SELECTOR, "#metrics tr"):
+        cells = row.find_elements(By.CSS_SELECTOR, "th, td")
+        if cells and cells[0].text == name:
+            return cells[1].text
+    return None
+
+
+def test_page_loads_without_console_errors_and_viser_is_not_blank(server, make_driver, artifacts):
+    d = make_driver()
+    open_page(d, server + "/")
+    assert d.current_url.endswith("/?case=3&gamma=0.85&u_e=5")
+    f = fig(d, "freq-map")
+    assert "moment/slope/+" in f["title"] and "Π1" in f["annotations"]
+    assert "critical c_cr" in wait_for(lambda: fig(d, "argand")["names"], "the Argand diagram")
+    assert metric(d, "source") == "precomputed atlas" and metric(d, "kind") == "flutter"
+    shown, png = _canvas_png(d)
+    (artifacts / "viser.png").write_bytes(png)
+    assert "moment/slope/+, γ = 0.85, u_e = 5" in shown
+    assert _variance(png) > 20.0  # the 3D canvas is not blank
+    d.save_screenshot(str(artifacts / "page.png"))
+    assert severe(d) == []
+
+
+def test_bad_url_shows_message_not_error(server, make_driver):
+    d = make_driver()
+    d.get(server + "/?case=12&gamma=abc&beta=7")
+    msg = wait_for(lambda: text(d, "message"), "the message")
+    assert "case must be an integer in 1..6" in msg and "beta must be a number" in msg
+    wait_for(lambda: d.current_url.endswith("/?case=3&gamma=0.85&u_e=5"), "the default URL")
+    assert severe(d) == []
+
+
+def test_mechanism_and_sliders_update_surfaces_and_metrics(server, make_driver, tiny_atlas, artifacts):
+    d = make_driver()
+    open_page(d, server + "/")
+    d.find_element(By.CSS_SELECTOR, '#case label[data-option-index="5"]').click()  # case 6
+    wait_for(lambda: "angle/displacement/-" in fig(d, "freq-map")["title"], "case 6 surfaces")
+    wait_for(lambda: "case=6" in d.current_url, "case 6 in the URL")
+    assert "angle/displacement/-" in fig(d, "stability")["title"]
+    for sid, value in (("gamma", "0.72"), ("u_e", "13")):
+        box = d.find_element(By.CSS_SELECTOR, f"#{sid} input[type=number]")
+        box.send_keys(Keys.CONTROL, "a")
+        box.send_keys(value, Keys.TAB)  # the slider commits a typed value on blur
+        wait_for(lambda: f"{sid}={value}" in d.current_url, f"{sid} in the URL")
+    key = solver.CASES[6].key
+    c_cr = atlas_value(tiny_atlas, key, 0.72, 13.0, "c_cr")
+    wait_for(lambda: metric(d, "source") == "precomputed atlas" and metric(d, "c_cr") == f"{c_cr:.4g}",
+             "the atlas metrics at (0.72, 13)")
+    d.find_element(By.ID, "sign").click()
+    wait_for(lambda: d.find_element(By.XPATH, "//*[@role='option'][contains(., 'positive')]"),
+             "the sign options").click()
+    wait_for(lambda: "sign=%2B" in d.current_url, "the + sign in the URL")
+    # not in the tiny atlas: computed in the background on a coarse grid
+    wait_for(lambda: "angle/displacement/+" in fig(d, "freq-map")["title"], "the computed surfaces")
+    assert "coarse grid" in text(d, "surface-status")
+    d.save_screenshot(str(artifacts / "mechanism.png"))
+    assert severe(d) == []
+
+
+def test_map_click_argand_click_inspector(server, make_driver, artifacts):
+    d = make_driver()
+    open_page(d, server + "/?case=3&gamma=0.85&u_e=5")
+    gd = d.find_element(By.CSS_SELECTOR, "#freq-map .js-plotly-plot")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", gd)
+    x, y, w, h = d.execute_script("""
+        var g = arguments[0], fl = g._fullLayout, r = g.getBoundingClientRect();
+        return [fl._size.l + fl.xaxis.l2p(3.0), fl._size.t + fl.yaxis.l2p(0.55), r.width, r.height];""", gd)
+    ActionChains(d).move_to_element_with_offset(gd, int(x - w / 2), int(y - h / 2)).click().perform()
+    wait_for(lambda: "gamma=0.55&u_e=3" in d.current_url, "the clicked point in the URL")
+    wait_for(lambda: "γ = 0.55, u_e = 3" in fig(d, "argand")["title"]
+             and "critical c_cr" in fig(d, "argand")["names"], "the Argand diagram at the new point")
+    c, re_w, im_w = d.execute_script("""
+        var g = document.querySelector('#argand .js-plotly-plot');
+        var i = g.data.findIndex(function (t) { return t.name === 'k = 2'; });
+        var t = g.data[i], k = Math.floor(t.x.length / 2);
+        g.emit('plotly_click', {points: [{curveNumber: i, pointNumber: k, x: t.x[k], y: t.y[k]}]});
+        return [t.customdata[k][0], t.x[k], t.y[k]];""")
+    wait_for(lambda: "mode=2" in d.current_url, "the inspected branch in the URL")
+    inspected = wait_for(lambda: (lambda s: s if f"c = {c:.6g}" in s else None)(text(d, "inspector-text")),
+                         "the inspector at the clicked eigenvalue")
+    assert "branch k = 2" in inspected and f"Ω = Re ω = {re_w:.6g}" in inspected
+    assert f"Im ω = {im_w:.4g}" in inspected
+    assert "inspected" in fig(d, "argand")["names"]
+    d.save_screenshot(str(artifacts / "inspector.png"))
+    assert severe(d) == []
+
+
+def _canvas_png(d):
+    frame = wait_for(lambda: d.find_element(By.ID, "beam-frame") if
+                     d.find_element(By.ID, "beam-frame").get_attribute("src") else None, "the 3D frame src")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", frame)
+    d.switch_to.frame(frame)
+    try:
+        canvas = wait_for(lambda: d.find_element(By.TAG_NAME, "canvas"), "the viser canvas")
+        shown = wait_for(lambda: (lambda t: t if "shown:" in t else None)(
+            d.find_element(By.TAG_NAME, "body").text), "the beam's label in viser")
+        time.sleep(1.5)
+        png = canvas.screenshot_as_png
+    finally:
+        d.switch_to.default_content()
+    return shown, png
+
+
+def _variance(png: bytes) -> float:
+    from PIL import Image
+    return float(np.asarray(Image.open(io.BytesIO(png)).convert("L"), dtype=float).var())
+
+
+def test_two_sessions_see_their_own_beam(server, make_driver, artifacts):
+    d1, d2 = make_driver(), make_driver()
+    open_page(d1, server + "/?case=3&gamma=0.85&u_e=5")
+    open_page(d2, server + "/?case=6&gamma=0.72&u_e=13")
+    s1, png1 = _canvas_png(d1)
+    s2, png2 = _canvas_png(d2)
+    (artifacts / "viser-session1.png").write_bytes(png1)
+    (artifacts / "viser-session2.png").write_bytes(png2)
+    assert "moment/slope/+, γ = 0.85, u_e = 5" in s1 and "angle/displacement" not in s1
+    assert "angle/displacement/-, γ = 0.72, u_e = 13" in s2 and "moment/slope" not in s2
+    assert png1 != png2
+    assert severe(d1) == [] and severe(d2) == []

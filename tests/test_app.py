@@ -1,0 +1,547 @@
+"""Dashboard unit tests: selection/URL, data access, every figure builder and callback, called directly.
+
+A tiny atlas (two mechanisms on 7x6 and 6x6 grids) is generated once per session.
+Reference values come from MODEL.md (case 3 at gamma = 0.85, u_e = 5: Omega_cr = 3.94,
+c_cr = 2.28) or from the solver itself (the app must show the solver's numbers unchanged).
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import plotly.graph_objects as go
+import pytest
+from dash import Patch, no_update
+from dash.exceptions import PreventUpdate
+
+import solver
+from app import beam3d, callbacks, figures, layout
+from app.data import Data, band_edges, coarse_grid, decode_sweep, encode_sweep
+from app.query import DEFAULT, Selection, from_controls, parse_query, to_query
+
+CASE3, CASE6 = solver.CASES[3], solver.CASES[6]
+GRID3 = (np.array([0.1, 0.25, 0.4, 0.55, 0.7, 0.85, 1.0]), np.array([0.1, 1.0, 3.0, 5.0, 7.0, 9.0]))
+GRID6 = (np.array([0.3, 0.44, 0.58, 0.72, 0.86, 1.0]), np.array([0.1, 3.0, 5.0, 9.0, 13.0, 19.0]))
+
+
+def make_tiny_atlas(folder):
+    res = {}
+    res.update(solver.run_sweep([CASE3], *GRID3, workers=1))
+    res.update(solver.run_sweep([CASE6], *GRID6, workers=1))
+    return solver.save_atlas(res, folder, solver.__version__)
+
+
+@pytest.fixture(scope="session")
+def atlas_dir(tmp_path_factory):
+    return make_tiny_atlas(tmp_path_factory.mktemp("atlas"))
+
+
+@pytest.fixture(scope="session")
+def data(atlas_dir, tmp_path_factory):
+    return Data(atlas_dir, tmp_path_factory.mktemp("app-cache"))
+
+
+class FakeBeams:
+    def __init__(self):
+        self.calls = []
+
+    def show(self, session, wave, compare=None):
+        self.calls.append((session, wave, compare))
+
+
+@pytest.fixture
+def beams(data):
+    b = FakeBeams()
+    callbacks.configure(data, b)
+    yield b
+    callbacks.configure(data, None)
+
+
+@pytest.fixture(scope="session")
+def point3(data):
+    """Critical point and loci of case 3 at the MODEL.md check point (computed once)."""
+    return data.compute_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
+
+
+def _sel(**kw):
+    return {**DEFAULT.to_dict(), **kw}
+
+
+def _progress_log():
+    log = []
+    return log, log.append
+
+
+# --- query: URL <-> selection ---------------------------------------------------------------
+
+def test_defaults_without_query():
+    for q in (None, "", "?"):
+        assert parse_query(q) == (DEFAULT, [])
+
+
+@pytest.mark.parametrize("search, expected", [
+    ("?case=6&gamma=0.5&u_e=12", Selection("angle", "displacement", "-", 0.5, 12.0)),
+    ("?actuation=angle&sensing=slope&sign=%2B&gamma=1&u_e=19", Selection("angle", "slope", "+", 1.0, 19.0)),
+    ("?actuation=moment&sensing=curvature&sign=+&gamma=0.3", Selection("moment", "curvature", "+", 0.3)),
+    ("?case=3&beta=0.5", Selection(beta=0.5)),
+    ("?case=3&mode=2&c=1.25", Selection(mode="2", c=1.25)),
+    ("?case=3&mode=0-1", Selection(mode="0-1")),
+    ("?case=3&gamma=0.853&u_e=5.04", Selection(gamma=0.85, u_e=5.0)),  # snapped to the slider steps
+])
+def test_parse_query(search, expected):
+    sel, msgs = parse_query(search)
+    assert (sel, msgs) == (expected, [])
+    assert parse_query(to_query(sel)) == (sel, [])  # the canonical URL reproduces the view
+
+
+@pytest.mark.parametrize("search, match", [
+    ("?case=9", "case must be an integer in 1..6"),
+    ("?case=abc", "case must be an integer in 1..6"),
+    ("?case=3&gamma=7", r"gamma must be a number in \[0.1, 1\] for slope sensing"),
+    ("?case=5&gamma=0.1", r"gamma must be a number in \[0.3, 1\] for displacement"),
+    ("?case=3&gamma=nan", "gamma must be a number"),
+    ("?case=3&u_e=-1", r"u_e must be a number in \[0.1, 9\] for moment actuation"),
+    ("?case=3&u_e=1e400", "u_e must be a number"),
+    ("?case=3&beta=1.5", r"beta must be a number in \(0, 1\)"),
+    ("?case=3&beta=x", "beta must be a number"),
+    ("?case=3&mode=<script>", "mode must be a branch label"),
+    ("?case=3&mode=2&c=inf", "c must be a number"),
+    ("?case=3&c=2", "c without mode ignored"),
+    ("?case=3&zzz=1", "unknown URL query key 'zzz'"),
+    ("?case=3&case=4", "given twice"),
+    ("?actuation=moment", "a mechanism needs actuation"),
+    ("?case=3&sign=-", "not both"),
+    ("?" + "a=1&" * 40, "too many fields"),
+    ("?case=3&gamma=" + "1" * 3000, "longer than"),
+])
+def test_bad_query_gives_message_and_defaults(search, match):
+    sel, msgs = parse_query(search)
+    assert any(__import__("re").search(match, m) for m in msgs), msgs
+    g0, g1 = solver.gamma_domain(sel.sensing)
+    assert g0 <= sel.gamma <= g1 and 0 < sel.beta < 1
+
+
+def test_to_query_names_case_or_mechanism():
+    assert to_query(DEFAULT) == "?case=3&gamma=0.85&u_e=5"
+    q = to_query(Selection("angle", "slope", "+", 0.5, 10.0, 0.5, "3", -0.125))
+    assert q == "?actuation=angle&sensing=slope&sign=%2B&gamma=0.5&u_e=10&beta=0.5&mode=3&c=-0.125"
+
+
+@pytest.mark.parametrize("args", [
+    (object(), None, None, None, None, None, None),
+    (None, ["moment"], {}, 3, "x", [1], {"a": 1}),
+    ("7", "moment", "slope", "+", 0.5, 5.0, 0.9),
+    (None, "moment", "slope", "?", True, False, None),
+])
+def test_from_controls_never_raises_on_garbage(args):
+    sel, msgs = from_controls(*args)
+    assert isinstance(sel, Selection) and msgs
+
+
+def test_from_controls_clamps_point_to_new_domain():
+    sel, msgs = from_controls(6, None, None, None, 0.1, 9.0, solver.BETA_REF)  # slope -> displacement
+    assert (sel.gamma, sel.u_e, msgs) == (0.3, 9.0, [])
+    sel, msgs = from_controls(3, None, None, None, 0.9, 19.0, solver.BETA_REF)  # angle -> moment
+    assert (sel.u_e, msgs) == (9.0, [])
+
+
+# --- data --------------------------------------------------------------------------------------
+
+def test_atlas_surface_and_point(data):
+    r, source = data.surface(CASE3.key, solver.BETA_REF)
+    assert source == "atlas" and r.c_cr.shape == (7, 6)
+    pt = data.atlas_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
+    assert pt["kind"] == "flutter" and pt["source"] == "atlas"
+    assert pt["omega_cr"] == pytest.approx(3.94, rel=5e-3) and pt["c_cr"] == pytest.approx(2.28, rel=5e-3)
+    assert data.atlas_point(CASE3.key, 0.86, 5.0, solver.BETA_REF) is None  # not a grid node
+    assert data.atlas_point(CASE3.key, 0.85, 5.0, 0.5) is None  # another beta
+    assert data.surface(solver.CASES[1].key, solver.BETA_REF) == (None, "")  # not in the atlas
+
+
+def test_missing_atlas_is_reported(tmp_path):
+    d = Data(tmp_path / "nowhere", tmp_path / "cache")
+    atlas, msg = d.atlas()
+    assert atlas is None and "not available" in msg and "computed" in msg
+    assert d.surface(CASE3.key, solver.BETA_REF) == (None, "")
+
+
+def test_sweep_json_round_trip(data):
+    r, _ = data.surface(CASE6.key, solver.BETA_REF)
+    back = decode_sweep(json.loads(json.dumps(encode_sweep(r))))
+    for f in ("c_cr", "omega_cr", "eta", "psf"):
+        np.testing.assert_array_equal(getattr(back, f), getattr(r, f))
+    assert (back.kind == r.kind).all() and (back.mode == r.mode).all()
+
+
+def test_memo_is_json_and_survives_damage(data):
+    data.memo_set({"a": [1, 2]}, "test", 1)
+    assert data.memo_get("test", 1) == {"a": [1, 2]}
+    data.memo().set(data._memo_key("test", 2), "{not json")
+    assert data.memo_get("test", 2) is None
+
+
+def test_point_is_memoised(data, point3):
+    assert data.point(CASE3.key, 0.85, 5.0, solver.BETA_REF) == json.loads(json.dumps(point3))
+    crit = point3["critical"]
+    assert crit["kind"] == "flutter" and crit["omega_cr"] == pytest.approx(3.94, rel=5e-3)
+    assert {lc["mode"] for lc in point3["loci"]} >= {str(k) for k in range(11)}
+
+
+def test_coarse_grid_in_domain():
+    for m in solver.all_mechanisms():
+        g, u = coarse_grid(m)
+        assert (g[0], g[-1]) == solver.gamma_domain(m.sensing)
+        assert (u[0], u[-1]) == solver.u_e_domain(m.actuation) and np.all(np.diff(u) > 0)
+
+
+def test_band_edges_are_the_natural_frequencies():
+    assert band_edges("pinned")[:3] == pytest.approx([0.0, 15.4, 50.0], abs=0.05)
+    assert band_edges("cantilever")[:3] == pytest.approx([0.0, 3.52, 22.0], abs=0.05)
+
+
+# --- figure builders -------------------------------------------------------------------------
+
+def test_frequency_map(data):
+    r, _ = data.surface(CASE3.key, solver.BETA_REF)
+    fig = figures.frequency_map(r, band_edges("pinned"), 0.85, 5.0, "t")
+    assert isinstance(fig, go.Figure)
+    assert fig.data[0].type == "scatter" and list(fig.data[0].x) == [5.0] and list(fig.data[0].y) == [0.85]
+    heat = fig.data[1]
+    assert heat.type == "heatmap" and "c_cr" in heat.hovertemplate and "Ω_cr" in heat.hovertemplate
+    assert "band" in heat.hovertemplate and "kind: flutter" in heat.hovertemplate
+    names = [t.name for t in fig.data]
+    assert "unstable without feedback" in names  # u_e = 9 is past the flow limit 8.99
+    assert "band boundary" in names and any(t.type == "contour" for t in fig.data)
+    labels = {a.text for a in fig.layout.annotations}
+    assert "Π1" in labels and labels <= {f"Π{j}" for j in range(1, 12)}
+    assert fig.layout.uirevision and fig.layout.xaxis.title.text.startswith("u_e")
+    empty = figures.frequency_map(r, band_edges("pinned"))
+    assert len(empty.data[0].x) == 0
+
+
+def test_frequency_map_marks_divergence(data, tmp_path):
+    res = solver.sweep([solver.Mechanism("moment", "slope", "-")], np.array([0.5, 1.0]), np.array([1.0, 9.0]))
+    r = next(iter(res.values()))
+    fig = figures.frequency_map(r, band_edges("pinned"), 0.5, 1.0)
+    colours = {t.name: t.colorscale[0][1] for t in fig.data if t.type == "heatmap" and t.name != "flutter"}
+    assert colours["divergence"] != colours["unstable without feedback"]
+
+
+def test_stability_surface(data):
+    r, _ = data.surface(CASE3.key, solver.BETA_REF)
+    fig = figures.stability_surface(r, 0.85, 5.0)
+    assert fig.data[0].type == "scatter3d" and fig.data[1].type == "surface"
+    assert fig.layout.uirevision == "stability" and fig.layout.scene.camera.eye.z > 0
+    i, j = 5, 3
+    assert fig.data[0].z[1] == pytest.approx(abs(r.c_cr[i, j]))
+    np.testing.assert_array_equal(np.asarray(fig.data[1].z), np.abs(r.c_cr))
+    assert figures.marker_3d(r, None, None) == {"x": [], "y": [], "z": []}
+
+
+def test_propulsion_maps_and_metrics(data):
+    r, _ = data.surface(CASE3.key, solver.BETA_REF)
+    fig = figures.propulsion_maps(r, 0.85, 5.0)
+    assert [t.type for t in fig.data] == ["scatter", "scatter", "heatmap", "heatmap"]
+    np.testing.assert_array_equal(np.asarray(fig.data[3].z), r.psf)
+    pt = data.atlas_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
+    rows = dict(figures.metrics_rows(pt))
+    assert rows["kind"] == "flutter" and rows["η"] == f"{pt['eta']:.4g}" and rows["PSF"] == f"{pt['psf']:.4g}"
+    assert rows["thrust"] in ("positive", "negative (drag)") and rows["source"] == "precomputed atlas"
+    assert figures.metrics_rows(None) == []
+    none_rows = dict(figures.metrics_rows({"kind": "none", "c_cr": None, "eta": float("nan")}))
+    assert none_rows["c_cr"] == "—" and none_rows["η"] == "—" and none_rows["thrust"] == "—"
+
+
+def test_argand(point3):
+    fig = figures.argand(point3)
+    loci = [t for t in fig.data if t.name and t.name.startswith("k = ")]
+    assert len(loci) == len(point3["loci"])
+    first = loci[0]
+    assert first.customdata[0][1] == point3["loci"][0]["mode"]
+    assert first.customdata[-1][0] == point3["loci"][0]["values"][-1]
+    starts = next(t for t in fig.data if t.name == "c = 0")
+    assert len(starts.x) >= 11 and set(starts.text) >= {str(k) for k in range(11)}
+    star = next(t for t in fig.data if t.name == "critical c_cr")
+    assert star.x[0] == pytest.approx(point3["critical"]["omega_cr"], rel=1e-6)
+    assert star.customdata[0][0] == pytest.approx(point3["critical"]["c_cr"], rel=1e-9)
+    assert figures.argand(None).layout.annotations[0].text == "no loci"
+    sample = figures.nearest_sample(point3, "1", 1.0)
+    fig2 = figures.argand(point3, sample)
+    assert fig2.data[-1].name == "inspected" and fig2.data[-1].x[0] == sample[0].real
+
+
+def test_nearest_sample_and_crossing(point3):
+    x = figures.critical_crossing(point3)
+    assert x is not None and x["value"] == pytest.approx(point3["critical"]["c_cr"], rel=1e-6)
+    w, c, mode = figures.nearest_sample(point3, None, None)
+    assert (w.real, c, mode) == (x["re"], x["value"], x["mode"])
+    lc = next(lc for lc in point3["loci"] if lc["mode"] == "2")
+    k = len(lc["values"]) // 2
+    w, c, mode = figures.nearest_sample(point3, "2", lc["values"][k])
+    assert (w, c, mode) == (complex(lc["re"][k], lc["im"][k]), lc["values"][k], "2")
+    assert figures.nearest_sample(point3, "42", 1.0) is None
+    assert figures.critical_crossing(None) is None
+    assert figures.critical_crossing({**point3, "critical": {"c_cr": None}}) is None
+
+
+def test_flow_argand(data):
+    fl = data.compute_flow(solver.BETA_REF)
+    fig = figures.flow_argand(fl)
+    stars = [t for t in fig.data if t.mode == "markers+text"]
+    assert len(stars) == 2  # the flow limits of the two beams
+    assert float(stars[0].text[0].split("=")[1]) == pytest.approx(8.99, abs=0.01)
+    assert float(stars[1].text[0].split("=")[1]) == pytest.approx(18.12, abs=0.01)
+    assert figures.flow_argand(None).layout.annotations[0].text == "no loci"
+
+
+def test_inspector_figure():
+    cp, wf = solver.waveform(CASE3, 0.85, 5.0)
+    fig = figures.inspector(wf, "label")
+    assert len(fig.data) == 3 + 8 and fig.layout.title.text == "label"
+    every = (len(wf.u) - 1) // figures.PLOT_POINTS
+    np.testing.assert_allclose(fig.data[0].y, np.abs(wf.f)[::every])
+    np.testing.assert_allclose(fig.data[2].y, wf.dphase[::every])
+    np.testing.assert_allclose(fig.data[3 + 2].y, wf.snapshots(8)[2][::every])
+    assert fig.data[0].x[-1] == 1.0
+
+
+def test_placeholder_keeps_marker_traces():
+    fig = figures.placeholder("computing", markers=2)
+    assert len(fig.data) == 2 and fig.layout.annotations[0].text == "computing"
+
+
+# --- callbacks (called directly) ---------------------------------------------------------------
+
+def _sync(trigger, search=None, current=None, **kw):
+    args = dict(case=3, actuation="moment", sensing="slope", sign="+", gamma=0.85, u_e=5.0,
+                beta=solver.BETA_REF, mode="crossing")
+    args.update(kw)
+    out = callbacks.sync_view(trigger, search, args["case"], args["actuation"], args["sensing"],
+                              args["sign"], args["gamma"], args["u_e"], args["beta"], args["mode"],
+                              kw.get("map_click"), kw.get("argand_click"), current, None)
+    return out
+
+
+def test_sync_initial_and_url(beams):
+    out = _sync(None, "")
+    assert out[0] == "?case=3&gamma=0.85&u_e=5" and out[17] == DEFAULT.to_dict()
+    assert out[16] == [] and out[18] == {"key": CASE3.key, "beta": solver.BETA_REF}
+    out = _sync("url", "?case=6&gamma=0.72&u_e=13")
+    assert out[1] == 6 and (out[5], out[9]) == (0.72, 13.0) and (out[6], out[7]) == (0.3, 1.0)
+    assert out[0] is no_update  # already canonical
+
+
+@pytest.mark.parametrize("search", ["?case=99", "?gamma=abc&u_e=[1]", "?%00=%ff", "?beta=-1&mode=x"])
+def test_sync_bad_url_shows_message_and_defaults(beams, search):
+    out = _sync("url", search)
+    assert out[16] and out[17]["actuation"] in solver.ACTUATIONS
+    assert parse_query(out[0] if out[0] is not no_update else search)[0] == Selection(**out[17])
+
+
+def test_sync_controls_and_clicks(beams):
+    cur = _sel()
+    out = _sync("case", current=cur, case=5, gamma=0.2)
+    assert out[17]["sensing"] == "displacement" and out[17]["gamma"] == 0.3  # clamped to [0.3, 1]
+    out = _sync("sign", current=cur, case=3, sign="-")
+    assert out[1] == "custom" and out[0] == "?actuation=moment&sensing=slope&sign=-&gamma=0.85&u_e=5"
+    out = _sync("freq-map", current=cur, map_click={"points": [{"x": 7.0, "y": 0.4}]})
+    assert (out[17]["gamma"], out[17]["u_e"]) == (0.4, 7.0)
+    out = _sync("argand", current=cur, argand_click={"points": [{"customdata": [1.5, "2"]}]})
+    assert (out[17]["mode"], out[17]["c"]) == ("2", 1.5) and "mode=2&c=1.5" in out[0]
+    out = _sync("mode", current={**cur, "mode": "2", "c": 1.5}, mode="3")
+    assert (out[17]["mode"], out[17]["c"]) == ("3", None)
+    out = _sync("beta", current=cur, beta=0.5)
+    assert out[17]["beta"] == 0.5 and out[18] == {"key": CASE3.key, "beta": 0.5}
+
+
+@pytest.mark.parametrize("click", [None, {}, {"points": []}, {"points": [{"x": "a", "y": 1}]},
+                                   {"points": [{"x": True, "y": 0.5}]}, "junk", {"points": [{"x": 1e9, "y": 0.5}]}])
+def test_sync_bad_map_click(beams, click):
+    out = _sync("freq-map", current=_sel(), map_click=click)
+    assert out[16] and out[17]["gamma"] == 0.85 or out[17]["u_e"] == 5.0
+
+
+@pytest.mark.parametrize("click", [None, {"points": [{"customdata": None}]},
+                                   {"points": [{"customdata": ["x", "2"]}]},
+                                   {"points": [{"customdata": [1.0, "drop table"]}]},
+                                   {"points": [{"customdata": [float("nan"), "2"]}]}])
+def test_sync_bad_argand_click(beams, click):
+    out = _sync("argand", current=_sel(), argand_click=click)
+    assert out[16] and out[17]["mode"] is None
+
+
+def test_surfaces_from_atlas(beams):
+    out = callbacks.surfaces_view({"key": CASE3.key, "beta": solver.BETA_REF}, _sel())
+    fm, st, pr, status, request = out
+    assert fm.data[1].type == "heatmap" and st.data[1].type == "surface" and request is no_update
+    assert "atlas" in str(status)
+
+
+def test_surfaces_request_and_job_for_other_beta(beams, data):
+    sel = _sel(beta=0.5)
+    out = callbacks.surfaces_view({"key": CASE3.key, "beta": 0.5}, sel)
+    assert out[0].layout.annotations[0].text.startswith("computing") and out[4]["beta"] == 0.5
+    log, progress = _progress_log()
+    fm, st, pr, status = callbacks.surfaces_job_view(progress, out[4], sel)
+    g, u = coarse_grid(CASE3)
+    assert np.asarray(fm.data[1].z).shape == (len(g), len(u)) and log[-1] == (str(len(g)),) * 2
+    again = callbacks.surfaces_view({"key": CASE3.key, "beta": 0.5}, sel)  # memoised now
+    assert again[4] is no_update and "coarse grid" in str(again[3])
+
+
+def test_surfaces_without_atlas_computes(tmp_path, beams):
+    callbacks.configure(Data(tmp_path / "missing", tmp_path / "c"), beams)
+    out = callbacks.surfaces_view({"key": CASE3.key, "beta": solver.BETA_REF}, _sel())
+    assert out[4] is not None and "not available" in str(out[3])
+
+
+@pytest.mark.parametrize("fn, args", [
+    (callbacks.surfaces_view, (None, None)), (callbacks.surfaces_view, ({"key": "x/y/z", "beta": 2}, _sel())),
+    (callbacks.surfaces_view, ({"key": CASE3.key, "beta": 0.9822}, "junk")),
+    (callbacks.surfaces_job_view, (print, "junk", _sel())), (callbacks.marker_view, (None, None)),
+    (callbacks.point_view, ({"gamma": "x"},)), (callbacks.point_job_view, (print, {"key": 1}, _sel())),
+    (callbacks.inspector_view, (None, None, None, None)), (callbacks.pin_view, (1, "junk", _sel())),
+    (callbacks.flow_view, ({"beta": "a"},)), (callbacks.flow_job_view, (print, {"beta": 7})),
+])
+def test_callbacks_reject_bad_payloads_quietly(beams, fn, args):
+    with pytest.raises(PreventUpdate):
+        fn(*args)
+
+
+def test_marker_patches(beams):
+    p2, p3, pp = callbacks.marker_view(_sel(gamma=0.4, u_e=7.0), {"key": CASE3.key, "beta": solver.BETA_REF})
+    assert all(isinstance(p, Patch) for p in (p2, p3, pp))
+
+
+def test_point_inspector_pin(beams, data, point3):
+    sel = _sel()
+    fig, rows, status, request, token = callbacks.point_view(sel)
+    assert request is no_update and token == {"key": CASE3.key, "gamma": 0.85, "u_e": 5.0,
+                                              "beta": solver.BETA_REF}
+    assert any(t.name == "critical c_cr" for t in fig.data)
+    fig, text, current = callbacks.inspector_view(sel, token, "a" * 32, None)
+    crit = point3["critical"]
+    assert current["mode"] is None and f"c = {crit['c_cr']:.6g}" in str(text)
+    assert f"Ω = Re ω = {crit['omega_cr']:.6g}" in str(text)
+    session, wave, compare = beams.calls[-1]
+    assert session == "a" * 32 and compare is None and wave.omega.real == pytest.approx(crit["omega_cr"])
+    pinned = callbacks.pin_view(1, current, sel)
+    lc = next(lc for lc in point3["loci"] if lc["mode"] == "3")
+    sel2 = _sel(mode="3", c=lc["values"][5])
+    fig, text, current2 = callbacks.inspector_view(sel2, token, "a" * 32, pinned)
+    assert current2["mode"] == "3" and f"c = {lc['values'][5]:.6g}" in str(text)
+    assert beams.calls[-1][2] is not None and beams.calls[-1][2].c == pytest.approx(crit["c_cr"])
+    n = len(beams.calls)
+    callbacks.inspector_view(sel2, token, "not-a-session", None)
+    assert len(beams.calls) == n  # a forged session id reaches no 3D view
+
+
+def test_inspector_messages(beams, data, point3):
+    token = {"key": CASE3.key, "gamma": 0.85, "u_e": 5.0, "beta": solver.BETA_REF}
+    on_axis = next(lc for lc in point3["loci"] if lc["on_axis"])
+    _, text, cur = callbacks.inspector_view(_sel(mode=on_axis["mode"], c=on_axis["values"][-1]),
+                                            token, None, None)
+    assert "imaginary axis" in text and cur is None
+    _, text, _ = callbacks.inspector_view(_sel(mode="55"), token, None, None)
+    assert "not among the loci" in text
+    _, text, _ = callbacks.inspector_view(_sel(gamma=0.4), token, None, None)
+    assert "waiting" in text
+
+
+def test_point_request_and_job(beams, data):
+    sel = _sel(gamma=0.7, u_e=3.0)
+    fig, rows, status, request, token = callbacks.point_view(sel)
+    assert request["gamma"] == 0.7 and token is None
+    assert "atlas" in str(rows) or "computing" in str(rows)
+    log, progress = _progress_log()
+    fig, rows, status, token = callbacks.point_job_view(progress, request, sel)
+    assert token["gamma"] == 0.7 and log[-1] == ("2", "2") and any(t.name == "c = 0" for t in fig.data)
+    with pytest.raises(PreventUpdate):  # a request for another point than the selection
+        callbacks.point_job_view(progress, {**request, "gamma": 0.4}, sel)
+
+
+def test_flow_view_and_job(beams, data):
+    fig, request = callbacks.flow_view({"key": CASE3.key, "beta": solver.BETA_REF})
+    assert request is no_update or request["beta"] == solver.BETA_REF
+    if request is not no_update:
+        fig = callbacks.flow_job_view(lambda p: None, request)
+    assert len(fig.data) > 10
+
+
+def test_layout_and_options():
+    page = layout.serve_layout(8080)
+    ids = set()
+
+    def walk(c):
+        if hasattr(c, "id") and c.id:
+            ids.add(c.id)
+        kids = getattr(c, "children", None)
+        for k in kids if isinstance(kids, list) else [kids] if kids is not None else []:
+            walk(k)
+        for tab in getattr(c, "tabs", []) or []:
+            walk(tab)
+    walk(page)
+    assert {"url", "case", "gamma", "u_e", "beta", "mode", "freq-map", "stability", "argand", "flow",
+            "inspector", "metrics", "propulsion", "beam-frame", "session"} <= ids
+    assert layout.serve_layout(1).children[1].data != layout.serve_layout(1).children[1].data
+    opts = [o["value"] for o in layout.mode_options(CASE6, "1-2")]
+    assert opts[0] == "crossing" and opts[1] == "1" and opts[-1] == "1-2"
+
+
+def test_http_bad_requests_never_500(data):
+    from app.server import create_app
+    app = create_app(data, None, warm=False)
+    client = app.server.test_client()
+    assert client.get("/?case=99&gamma=%ff").status_code == 200  # the page says what was wrong
+    r = client.post("/_dash-update-component", json={"junk": 1})
+    assert r.status_code == 400 and "could not be handled" in r.get_json()["error"]
+    assert client.post("/_dash-update-component", data="not json",
+                       content_type="application/json").status_code == 400
+    deps = client.get("/_dash-dependencies").get_json()
+    sync = next(d for d in deps if d["output"].startswith("..url.search"))
+    body = {"output": sync["output"],
+            "outputs": [{"id": o.rsplit(".", 1)[0], "property": o.rsplit(".", 1)[1]}
+                        for o in sync["output"][2:-2].split("...")],
+            "inputs": [{**i, "value": {"forged": [1]}} for i in sync["inputs"]],
+            "state": [{**x, "value": "junk"} for x in sync["state"]],
+            "changedPropIds": ["gamma.value"]}
+    r = client.post("/_dash-update-component", json=body)
+    assert r.status_code == 200
+    assert "message" in r.get_json()["response"]
+
+
+def test_create_app_and_cli(data):
+    from app.__main__ import parse_args
+    from app.server import create_app
+    app = create_app(data, None, warm=False)
+    assert app.title == "Beam flutter"
+    a = parse_args([])
+    assert (a.host, a.port, a.viser_port, a.debug) == ("127.0.0.1", 8050, 8080, False)
+    with pytest.raises(SystemExit):
+        parse_args(["--port", "http"])
+
+
+# --- the 3D scene ----------------------------------------------------------------------------------
+
+def test_ribbon_and_deflection():
+    u = np.linspace(0, 1, 5)
+    v, f = beam3d.ribbon(u, np.zeros(5), 0.2)
+    assert v.shape == (10, 3) and f.shape == (8, 3) and f.max() == 9 and v[:, 2].max() == pytest.approx(0.1)
+    wave = beam3d.Wave(u, np.exp(1j * u), 1.0 + 0j, 1.0, "w")
+    np.testing.assert_allclose(beam3d.deflection(wave, 0.0, 2.0, u), 2 * np.cos(u))
+    np.testing.assert_allclose(beam3d.deflection(wave, math.pi / 2, 1.0, u), -np.sin(u), atol=1e-12)
+    assert not beam3d.deflection(None, 0.3, 1.0, u).any()
+
+
+def test_beam_scenes_keep_sessions_apart():
+    scenes = beam3d.BeamScenes("127.0.0.1", 0)
+    try:
+        u = np.linspace(0, 1, 3)
+        scenes.show("a" * 32, beam3d.Wave(u, u + 0j, 1 + 0j, 1.0, "first"))
+        scenes.show("b" * 32, beam3d.Wave(u, u + 0j, 2 + 0j, 2.0, "second"))
+        scenes.show("../etc", beam3d.Wave(u, u + 0j, 2 + 0j, 2.0, "bad"))
+        assert scenes.shown() == {"a" * 32: ("first", None), "b" * 32: ("second", None)}
+        assert scenes.port > 0
+    finally:
+        scenes.stop()
