@@ -217,6 +217,8 @@ def build_parser():
     s.add_argument("--workers", type=int, help="local processes (default: all cores)")
     s.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT")
     s.set_defaults(fn=cmd_sweep)
+    sub.add_parser("reproduce", help="regenerate the published study: python -m solver reproduce "
+                                     "--out DIR [--quick] [--recompute] (REPORT.md, CSV, PNG)")
     s = sub.add_parser("atlas", help="rebuild the shipped atlas in precomputed/")
     s.add_argument("--out", type=Path, default=None, help="folder (default: precomputed/atlas)")
     s.add_argument("--beta", type=float, default=BETA_REF)
@@ -229,6 +231,10 @@ def build_parser():
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["reproduce"]:  # the report lives outside solver/ (it draws figures)
+        from report.reproduce import main as reproduce
+        return reproduce(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         out = args.fn(args)

@@ -1,0 +1,1 @@
+"""Reproduction report: `python -m solver reproduce --out DIR [--quick]` (see report.reproduce)."""
