@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Wave", "BeamScenes", "ribbon", "SESSION_RE"]
+__all__ = ["Wave", "BeamScenes", "ribbon", "SESSION_RE", "deflection", "growth_per_cycle", "frames"]
 
 SESSION_RE = re.compile(r"^[0-9a-f]{32}$")
 FPS = 20.0
@@ -49,12 +49,46 @@ def ribbon(u, y, width: float):
     return np.vstack([top, bottom]).astype(np.float32), faces.astype(np.uint32)
 
 
+def growth_per_cycle(omega: complex) -> float:
+    """exp(-2 pi Im(omega) / Re(omega)): the factor |v| gains over one period (1 at a critical
+    point, > 1 for a growing mode); NaN without a period (Re omega <= 0)."""
+    omega = complex(omega)
+    if not omega.real > 0 or not np.isfinite(omega.imag):
+        return float("nan")
+    return float(np.exp(-2 * np.pi * omega.imag / omega.real))
+
+
 def deflection(wave: Wave | None, phase: float, amplitude: float, u) -> np.ndarray:
-    """Re[f(u) e^{i phase}] scaled to the display amplitude (zero without a wave)."""
+    """Re v(u, tau) = Re[f(u) e^{i omega tau}] at tau = phase / Re(omega) (phase in [0, 2 pi):
+    one period), scaled so that max |v(u, 0)| = max |f| equals the display amplitude.
+
+    The growth or decay e^{-Im(omega) tau} is included; without a period (Re omega <= 0) only
+    Re[f e^{i phase}] is drawn.  Zero without a wave.
+    """
     if wave is None:
         return np.zeros(len(u))
-    return amplitude * (np.interp(u, wave.u, wave.f.real) * np.cos(phase)
-                        - np.interp(u, wave.u, wave.f.imag) * np.sin(phase))
+    f = np.asarray(wave.f, dtype=complex)
+    peak = float(np.max(np.abs(f))) if f.size else 0.0
+    if not peak > 0 or not np.isfinite(peak):
+        return np.zeros(len(u))
+    omega = complex(wave.omega)
+    envelope = np.exp(-omega.imag * phase / omega.real) if omega.real > 0 else 1.0
+    v = (np.interp(u, wave.u, f.real) + 1j * np.interp(u, wave.u, f.imag)) * np.exp(1j * phase)
+    return (amplitude / peak) * envelope * v.real
+
+
+def frames(wave: Wave | None, n: int, amplitude: float, u) -> np.ndarray:
+    """(n + 1, len(u)) deflections at tau = k T / n, k = 0..n, over one period T = 2 pi / Re omega
+    (the last frame is tau = T: equal to the first times growth_per_cycle)."""
+    return np.array([deflection(wave, 2 * np.pi * k / n, amplitude, u) for k in range(n + 1)])
+
+
+def _growth_text(wave: Wave) -> str:
+    g = growth_per_cycle(wave.omega)
+    if not np.isfinite(g):
+        return "growth per cycle: — (no period: Re ω ≤ 0)"
+    what = ("neutral: a critical point" if abs(g - 1) < 1e-6 else "growing" if g > 1 else "decaying")
+    return f"growth per cycle exp(−2π Im ω / Re ω) = **{g:.4g}** ({what})"
 
 
 @dataclass
@@ -150,8 +184,9 @@ class BeamScenes:
             info = gui.add_markdown("*waiting for a selection in the dashboard*")
             play = gui.add_button("Pause")
             speed = gui.add_slider("cycles / s", min=0.05, max=2.0, step=0.05, initial_value=0.5)
-            phase = gui.add_slider("phase (deg)", min=0, max=360, step=1, initial_value=0)
-            amplitude = gui.add_slider("amplitude", min=0.0, max=0.5, step=0.01, initial_value=0.15)
+            phase = gui.add_slider("phase Re(ω)τ (deg)", min=0, max=360, step=1, initial_value=0)
+            amplitude = gui.add_slider("amplitude at τ = 0", min=0.0, max=0.5, step=0.01,
+                                       initial_value=0.15)
             aspect = gui.add_slider("aspect w/L", min=0.02, max=0.5, step=0.01, initial_value=0.12)
             overlay = gui.add_checkbox("overlay comparison", initial_value=True)
         g = _Gui(play, speed, phase, amplitude, aspect, overlay, info)
@@ -208,8 +243,9 @@ class BeamScenes:
         elif wave is None:
             text = "*no eigenpair selected yet*"
         else:
-            text = f"**shown:** {wave.label}"
-            text += f"\n\n**comparison:** {compare.label}" if compare else "\n\n*no comparison pinned*"
+            text = f"**shown:** {wave.label}\n\n{_growth_text(wave)}"
+            text += (f"\n\n**comparison:** {compare.label}\n\n{_growth_text(compare)}" if compare
+                     else "\n\n*no comparison pinned*")
         view.gui.info.content = text
         view.dirty = True
         self._draw(view)

@@ -26,7 +26,7 @@ from .query import MODE_RE, Selection, from_controls, parse_query, to_query
 
 __all__ = ["STATE", "configure", "sync_view", "surfaces_view", "surfaces_job_view", "marker_view",
            "point_view", "point_job_view", "inspector_view", "flow_view", "flow_job_view", "pin_view",
-           "click_point", "click_sample"]
+           "click_point", "click_sample", "click_flow", "flow_pick_view"]
 
 log = logging.getLogger("app")
 STATE: dict = {"data": None, "beams": None}
@@ -87,6 +87,22 @@ def click_sample(click) -> tuple[str, float] | None:
     if not isinstance(mode, str) or not MODE_RE.match(mode):
         return None
     return mode, float(c)
+
+
+def click_flow(click) -> tuple[str, str, float] | None:
+    """(bc, mode, u_e) of a click on a locus in u_e (customdata [u_e, mode, bc]), or None."""
+    try:
+        u_e, mode, bc = click["points"][0]["customdata"][:3]
+    except (TypeError, KeyError, IndexError, ValueError):
+        return None
+    if isinstance(u_e, bool) or not isinstance(u_e, (int, float)) or not math.isfinite(u_e) \
+            or not 0.0 <= u_e <= 1e3:
+        return None
+    if not isinstance(mode, str) or not MODE_RE.match(mode):
+        return None
+    if not isinstance(bc, str) or bc not in figures.FLOW_BCS:
+        return None
+    return bc, mode, float(u_e)
 
 
 def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
@@ -368,24 +384,75 @@ def _label(sel: Selection, w, c, mode) -> str:
             f"ω = {w.real:.5g} {w.imag:+.4g} i, c = {c:.5g}")
 
 
-def inspector_view(selection, token, session, compare) -> tuple:
-    """(inspector figure, text, current-wave) and, as a side effect, the session's 3D beam."""
+BC_NAMES = {"pinned": "pinned-free beam", "cantilever": "cantilever"}
+
+
+def _flow_pick(d, sel: Selection):
+    """(bc, mode, u_e) of the flow-pick store (a payload: validated again) for the selection's beta."""
+    if not isinstance(d, dict) or d.get("beta") != sel.beta:
+        return None
+    return click_flow({"points": [{"customdata": [d.get("u_e"), d.get("mode"), d.get("bc")]}]})
+
+
+def _flow_eigenpair(sel: Selection, bc: str, mode: str, u_e: float):
+    """(omega, u_e, mode, Waveform) of a point of the loci in u_e at c = 0, or (None, message)."""
+    data = _data()
+    fl = data.flow(sel.beta)
+    if fl is None:
+        return None, "waiting for the loci in u_e…"
+    sample = figures.flow_sample(fl, bc, mode, u_e)
+    if sample is None:
+        return None, f"branch k = {mode} of the {BC_NAMES[bc]} has no point at u_e = {u_e:.4g}"
+    w, ue, m = sample
+    if not w.real > 0:
+        return None, (f"{BC_NAMES[bc]}, branch k = {m} at u_e = {ue:.4g}, c = 0: ω = {w.imag:.5g} i "
+                      "is on the imaginary axis, not a travelling wave; pick a point with Re ω > 0")
+    try:
+        wf = data.flow_waveform(bc, sel.sensing, sel.gamma, ue, sel.beta, w)
+    except ValueError as exc:
+        return None, f"cannot show this eigenpair: {exc}"
+    return (w, ue, m, wf), ""
+
+
+def _wave_text(wf) -> list:
+    return [html.Br(), f"k̄ = {wf.k_bar:.4g}, PSF = {wf.psf:.3g}, wave speed = "
+            f"{figures._fmt(wf.wave_speed)}, η = {figures._fmt(wf.eta)}, thrust "
+            f"{'positive' if wf.positive_thrust else 'negative'}"]
+
+
+def inspector_view(selection, token, session, compare, flow_pick=None) -> tuple:
+    """(inspector figure, text, current-wave) and, as a side effect, the session's 3D beam.
+
+    flow_pick (the flow-pick store: a click on the loci in u_e, session-only) shows that c = 0
+    eigenvalue instead of the selection's; it is cleared whenever the selection changes.
+    """
     sel = _selection(selection)
     if sel is None:
         raise PreventUpdate
-    if token != _token(sel):
-        return figures.placeholder("waiting for the loci at this point…", height=520), \
-            "waiting for the loci at this point…", None
-    got, why = _eigenpair(sel, sel.mode, sel.c)
-    if got is None:
-        return figures.placeholder(why, height=520), why, None
-    w, c, mode, wf = got
-    label = _label(sel, w, c, mode)
-    text = [html.B(f"branch k = {mode}"), f": Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = {c:.6g}",
-            html.Br(), f"k̄ = {wf.k_bar:.4g}, PSF = {wf.psf:.3g}, wave speed = "
-            f"{figures._fmt(wf.wave_speed)}, η = {figures._fmt(wf.eta)}, thrust "
-            f"{'positive' if wf.positive_thrust else 'negative'}"]
-    current = {**_token(sel), "mode": sel.mode, "c": sel.c}  # None, None: the crossing
+    pick = _flow_pick(flow_pick, sel)
+    if pick is not None:
+        got, why = _flow_eigenpair(sel, *pick)
+        if got is None:
+            return figures.placeholder(why, height=520), why, None
+        w, ue, mode, wf = got
+        c = 0.0
+        label = (f"{BC_NAMES[pick[0]]}, c = 0, u_e = {ue:.5g}: branch k = {mode}, "
+                 f"ω = {w.real:.5g} {w.imag:+.4g} i")
+        text = [html.B(f"branch k = {mode}"), f" of the {BC_NAMES[pick[0]]} (loci in u_e): "
+                f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, u_e = {ue:.6g}", *_wave_text(wf)]
+        current = None  # not a selection: cannot be pinned
+    else:
+        if token != _token(sel):
+            return figures.placeholder("waiting for the loci at this point…", height=520), \
+                "waiting for the loci at this point…", None
+        got, why = _eigenpair(sel, sel.mode, sel.c)
+        if got is None:
+            return figures.placeholder(why, height=520), why, None
+        w, c, mode, wf = got
+        label = _label(sel, w, c, mode)
+        text = [html.B(f"branch k = {mode}"), f": Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, "
+                f"c = {c:.6g}", *_wave_text(wf)]
+        current = {**_token(sel), "mode": sel.mode, "c": sel.c}  # None, None: the crossing
     beams = STATE.get("beams")
     if beams is not None and isinstance(session, str) and SESSION_RE.match(session):
         cmp_wave = None
@@ -415,9 +482,9 @@ def pin_view(n_clicks, current, selection):
 @callback(Output("inspector", "figure"), Output("inspector-text", "children"),
           Output("current-wave", "data"),
           Input("selection", "data"), Input("point-token", "data"), Input("compare", "data"),
-          State("session", "data"))
-def inspector(selection, token, compare, session):
-    return inspector_view(selection, token, session, compare)
+          Input("flow-pick", "data"), State("session", "data"))
+def inspector(selection, token, compare, flow_pick, session):
+    return inspector_view(selection, token, session, compare, flow_pick)
 
 
 @callback(Output("compare", "data"), Input("pin", "n_clicks"), State("current-wave", "data"),
@@ -436,6 +503,27 @@ clientside_callback(
 
 
 # --- loci in u_e at c = 0 -------------------------------------------------------------------
+
+def flow_pick_view(trigger, click, selection):
+    """The flow-pick store: (bc, mode, u_e, beta) of a click on the loci in u_e (session-only).
+
+    Any change of the selection clears it (the inspector returns to the selection's eigenvalue);
+    a click that names no locus point changes nothing.
+    """
+    if trigger != "flow":
+        return None
+    sel = _selection(selection)
+    pick = click_flow(click)
+    if sel is None or pick is None:
+        raise PreventUpdate
+    bc, mode, u_e = pick
+    return {"bc": bc, "mode": mode, "u_e": u_e, "beta": sel.beta}
+
+
+@callback(Output("flow-pick", "data"), Input("flow", "clickData"), Input("selection", "data"))
+def flow_pick(click, selection):
+    return flow_pick_view(ctx.triggered_id, click, selection)
+
 
 def flow_view(surface_key) -> tuple:
     if not isinstance(surface_key, dict):

@@ -263,6 +263,13 @@ class Data:
             progress(2, 2)
         return self.memo_set(out, "flow", beta)
 
+    def flow_waveform(self, bc: str, sensing: str, gamma: float, u_e: float, beta: float,
+                      omega: complex):
+        """solver.waveform_at for an eigenpair of the loci in u_e (c = 0): moment actuation for
+        the pinned-free beam, angle actuation for the cantilever (sensing plays no part at c = 0)."""
+        act = {"pinned": "moment", "cantilever": "angle"}[bc]
+        return solver.waveform_at(solver.Law(act, sensing), gamma, u_e, omega, 0.0, beta)
+
     # --- an eigenpair on a locus -----------------------------------------------
     def waveform(self, key: str, gamma: float, u_e: float, beta: float, omega: complex, c: float):
         """solver.waveform_at for the eigenpair (omega, c) of the mechanism's law."""

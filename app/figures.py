@@ -15,7 +15,9 @@ from plotly.subplots import make_subplots
 
 __all__ = ["KIND_COLOURS", "placeholder", "frequency_map", "stability_surface", "propulsion_maps",
            "argand", "flow_argand", "inspector", "metrics_rows", "surface_value", "marker_3d",
-           "critical_crossing", "nearest_sample"]
+           "critical_crossing", "nearest_sample", "flow_sample", "FLOW_BCS"]
+
+FLOW_BCS = ("pinned", "cantilever")  #: the c = 0 beams of the loci in u_e (moment, angle laws)
 
 KIND_COLOURS = {"divergence": "#3a3a3a", "unstable_without_feedback": "#d62728",
                 "none": "#e6e6e6", "failed": "#9467bd"}
@@ -249,6 +251,35 @@ def nearest_sample(point: dict, mode: str | None, c: float | None):
     return best[1], best[2], mode
 
 
+def flow_sample(flow: dict | None, bc: str, mode: str, u_e: float):
+    """(omega, u_e, mode) of the loci-in-u_e sample named by a click (bc, mode, u_e), or None.
+
+    A crossing of the axis (a flow limit) at that u_e is taken exactly; otherwise the sample
+    of a locus of that branch nearest u_e, provided u_e lies within that locus' range.
+    """
+    if not flow or bc not in FLOW_BCS or not isinstance(flow.get(bc), dict):
+        return None
+    data = flow[bc]
+    for x in data.get("crossings", []):
+        if x["mode"] == mode and abs(x["value"] - u_e) <= 1e-9 * max(1.0, abs(u_e)):
+            return complex(x["re"], x["im"]), float(x["value"]), mode
+    best = None
+    for lc in data.get("loci", []):
+        if lc["mode"] != mode or not lc["values"]:
+            continue
+        v = np.asarray(lc["values"], dtype=float)
+        tol = 1e-9 * max(1.0, abs(u_e))
+        if not v.min() - tol <= u_e <= v.max() + tol:
+            continue
+        k = int(np.argmin(np.abs(v - u_e)))
+        score = (abs(v[k] - u_e), lc["on_axis"])
+        if best is None or score < best[0]:
+            best = (score, complex(lc["re"][k], lc["im"][k]), float(v[k]))
+    if best is None:
+        return None
+    return best[1], best[2], mode
+
+
 def _zoom(points, crossing) -> list[float]:
     """A Re(omega) range showing the start of the lowest branches and the crossing."""
     starts = sorted(p for p in points if p >= 0)
@@ -339,9 +370,9 @@ def flow_argand(flow: dict | None) -> go.Figure:
             mode = lc["mode"]
             fig.add_trace(go.Scatter(
                 x=lc["re"], y=lc["im"], mode="lines", name=f"k = {mode}", legendgroup=f"{bc}{mode}",
-                showlegend=False, customdata=lc["values"],
+                showlegend=False, customdata=[[v, mode, bc] for v in lc["values"]],
                 line=dict(dash="dot" if lc["on_axis"] else "solid", width=2),
-                hovertemplate=f"{bc}, branch k = {mode}" + "<br>u_e = %{customdata:.4g}"
+                hovertemplate=f"{bc}, branch k = {mode}" + "<br>u_e = %{customdata[0]:.4g}"
                               "<br>ω = %{x:.5g} %{y:+.5g} i<extra></extra>"), row=1, col=col)
             seen.add(mode)
         bad = [x for x in data["crossings"] if x["sense"] < 0]
@@ -349,12 +380,13 @@ def flow_argand(flow: dict | None) -> go.Figure:
             fig.add_trace(go.Scatter(
                 x=[x["re"] for x in bad], y=[x["im"] for x in bad], mode="markers+text",
                 text=[f"u_e = {x['value']:.4g}" for x in bad], textposition="bottom right",
+                customdata=[[x["value"], x["mode"], bc] for x in bad],
                 marker=dict(symbol="star", size=14, color="#d62728"), showlegend=False,
-                hovertemplate="flow limit: u_e = %{text}<extra></extra>"), row=1, col=col)
+                hovertemplate="flow limit: %{text}<extra></extra>"), row=1, col=col)
         fig.update_xaxes(title_text="Re ω", range=[-5, 130], row=1, col=col)
         fig.update_yaxes(title_text="Im ω", row=1, col=col)
         fig.add_hline(y=0, line=dict(color="#d62728", width=1, dash="dash"), row=1, col=col)
-    fig.update_layout(margin=_MARGIN, uirevision="flow", plot_bgcolor="white")
+    fig.update_layout(margin=_MARGIN, uirevision="flow", plot_bgcolor="white", clickmode="event")
     return fig
 
 

@@ -65,7 +65,7 @@ def serve_layout(viser_port: int | None = None):
               dcc.Store(id="viser-port", data=viser_port), dcc.Store(id="selection"),
               dcc.Store(id="surface-key"), dcc.Store(id="surface-request"),
               dcc.Store(id="point-request"), dcc.Store(id="point-token"),
-              dcc.Store(id="flow-request"), dcc.Store(id="current-wave"), dcc.Store(id="compare")]
+              dcc.Store(id="flow-request"), dcc.Store(id="flow-pick"), dcc.Store(id="current-wave"), dcc.Store(id="compare")]
     controls = html.Aside([
         html.H2("Mechanism"),
         html.Label("reference case", htmlFor="case"),
@@ -104,7 +104,9 @@ def serve_layout(viser_port: int | None = None):
               dcc.Tabs(id="argand-tabs", value="c", children=[
             dcc.Tab(label="loci in c at the point", value="c", children=[_graph("argand", 470)]),
             dcc.Tab(label="loci in u_e at c = 0", value="u_e", children=[
-                _job("flow", "the loci in u_e"), _graph("flow", 440)]),
+                _job("flow", "the loci in u_e"), _graph("flow", 440),
+                html.Div("click a point on a locus to inspect that eigenvalue (c = 0)",
+                         className="hint")]),
         ])),
         _card("Inspector", html.Div(id="inspector-text", className="inspector-text"),
               html.Button("Pin as comparison for the 3D view", id="pin", n_clicks=0),

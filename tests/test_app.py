@@ -545,3 +545,127 @@ def test_beam_scenes_keep_sessions_apart():
         assert scenes.port > 0
     finally:
         scenes.stop()
+
+
+def test_frames_include_growth_over_one_period():
+    u = np.linspace(0, 1, 41)
+    f = np.sin(2 * u) + 0.3j * u  # max |f| != 1: the amplitude is set at tau = 0
+    n = 16
+    for im in (0.0, -0.4, 0.7):
+        wave = beam3d.Wave(u, f, complex(3.0, im), 1.0, "w")
+        fr = beam3d.frames(wave, n, 0.2, u)
+        assert fr.shape == (n + 1, len(u))
+        g = beam3d.growth_per_cycle(wave.omega)
+        assert g == pytest.approx(math.exp(-2 * math.pi * im / 3.0))
+        np.testing.assert_allclose(fr[0], 0.2 * f.real / np.abs(f).max())  # tau = 0
+        np.testing.assert_allclose(fr[n], g * fr[0], atol=1e-12)  # one period later
+        # the true Re[f e^{i omega tau}] at every frame, tau = 2 pi k / (n Re omega)
+        tau = 2 * np.pi * np.arange(n + 1) / (n * 3.0)
+        exact = (f[None, :] * np.exp(1j * wave.omega * tau[:, None])).real * 0.2 / np.abs(f).max()
+        np.testing.assert_allclose(fr, exact, atol=1e-12)
+    periodic = beam3d.frames(beam3d.Wave(u, f, 3.0 + 0j, 1.0, "w"), n, 0.2, u)
+    np.testing.assert_allclose(periodic[n], periodic[0], atol=1e-12)
+    grow = beam3d.frames(beam3d.Wave(u, f, 3.0 - 0.4j, 1.0, "w"), n, 0.2, u)
+    assert np.abs(grow[n]).max() > np.abs(grow[0]).max() * 2  # exp(0.8 pi / 3) = 2.31
+    real = beam3d.Wave(u, np.sin(2 * u) + 0j, 3.0 - 0.4j, 1.0, "w")
+    assert np.abs(beam3d.deflection(real, 0.0, 0.25, u)).max() == pytest.approx(0.25)
+    assert math.isnan(beam3d.growth_per_cycle(2.0j)) and beam3d.growth_per_cycle(4.0) == 1.0
+    assert "**1** (neutral" in beam3d._growth_text(beam3d.Wave(u, f, 3.0 + 0j, 1.0, "w"))
+    assert "growing" in beam3d._growth_text(grow_w := beam3d.Wave(u, f, 3.0 - 0.4j, 1.0, "w"))
+    assert f"{beam3d.growth_per_cycle(grow_w.omega):.4g}" in beam3d._growth_text(grow_w)
+    assert "no period" in beam3d._growth_text(beam3d.Wave(u, f, 2.0j, 1.0, "w"))
+    assert not beam3d.deflection(beam3d.Wave(u, 0 * f, 3.0 + 0j, 1.0, "w"), 0.5, 1.0, u).any()
+
+
+# --- the inspector from the loci in u_e at c = 0 ------------------------------------------------
+
+@pytest.fixture(scope="session")
+def flow_loci(data):
+    return data.flow(solver.BETA_REF) or data.compute_flow(solver.BETA_REF)
+
+
+def _flow_click(fig, bc, pick):
+    """A click payload on the first trace of `bc` whose point satisfies pick(re, im)."""
+    for t in fig.data:
+        cd = t.customdata
+        if cd is None or t.hovertemplate is None or not t.hovertemplate.startswith(bc):
+            continue
+        for x, y, row in zip(t.x, t.y, cd):
+            if pick(x, y):
+                return {"points": [{"x": x, "y": y, "customdata": list(row)}]}
+    raise AssertionError("no such point")
+
+
+@pytest.mark.parametrize("click", [None, "junk", {}, {"points": []}, {"points": [{"customdata": None}]},
+                                   {"points": [{"customdata": [1.0, "2"]}]},
+                                   {"points": [{"customdata": ["x", "2", "pinned"]}]},
+                                   {"points": [{"customdata": [True, "2", "pinned"]}]},
+                                   {"points": [{"customdata": [float("inf"), "2", "pinned"]}]},
+                                   {"points": [{"customdata": [1.0, "drop table", "pinned"]}]},
+                                   {"points": [{"customdata": [1.0, "2", "free"]}]},
+                                   {"points": [{"customdata": [1.0, "2", ["pinned"]]}]},
+                                   {"points": [{"customdata": 5.0}]}])
+def test_flow_bad_clicks_change_nothing(beams, click):
+    assert callbacks.click_flow(click) is None
+    with pytest.raises(PreventUpdate):
+        callbacks.flow_pick_view("flow", click, _sel())
+
+
+def test_flow_click_opens_the_inspector(beams, data, flow_loci):
+    fig = figures.flow_argand(flow_loci)
+    sel = _sel(gamma=0.4, u_e=7.0)  # the point's loci are not needed: c = 0
+    assert callbacks.flow_pick_view("selection", None, sel) is None  # a new selection clears it
+    with pytest.raises(PreventUpdate):
+        callbacks.flow_pick_view("flow", fig and _flow_click(fig, "pinned", lambda x, y: x > 5), "junk")
+    for bc, act in (("pinned", "moment"), ("cantilever", "angle")):
+        click = _flow_click(fig, bc, lambda x, y: x > 5 and abs(y) > 1e-3)
+        ue, mode, _ = click["points"][0]["customdata"]
+        pick = callbacks.flow_pick_view("flow", click, sel)
+        assert pick == {"bc": bc, "mode": mode, "u_e": ue, "beta": solver.BETA_REF}
+        w, ue2, m = figures.flow_sample(flow_loci, bc, mode, ue)
+        assert (w.real, w.imag, ue2, m) == (click["points"][0]["x"], click["points"][0]["y"], ue, mode)
+        out, text, current = callbacks.inspector_view(sel, None, "a" * 32, None, pick)
+        assert current is None  # session-only: not pinnable, not in the URL
+        assert f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, u_e = {ue:.6g}" in str(text)
+        assert f"branch k = {mode}" in str(text)
+        wf = solver.waveform_at(solver.Law(act, "slope"), 0.4, ue, w, 0.0, solver.BETA_REF)
+        every = (len(wf.u) - 1) // figures.PLOT_POINTS
+        np.testing.assert_allclose(out.data[0].y, np.abs(wf.f)[::every])  # |f(u)|
+        np.testing.assert_allclose(out.data[1].y, wf.phase[::every])
+        np.testing.assert_allclose(out.data[2].y, wf.dphase[::every])
+        np.testing.assert_allclose(out.data[3 + 2].y, wf.snapshots(8)[2][::every])
+        session, wave, compare = beams.calls[-1]
+        assert session == "a" * 32 and wave.omega == w and wave.c == 0.0 and "c = 0" in wave.label
+
+
+def test_flow_click_on_axis_crossing_and_forged_picks(beams, data, flow_loci, point3):
+    fig = figures.flow_argand(flow_loci)
+    sel = _sel()
+    click = _flow_click(fig, "pinned", lambda x, y: x <= 0)
+    pick = callbacks.flow_pick_view("flow", click, sel)
+    n = len(beams.calls)
+    out, text, current = callbacks.inspector_view(sel, None, "a" * 32, None, pick)
+    assert "imaginary axis" in text and "Re ω > 0" in text and current is None
+    assert out.layout.annotations[0].text == text and len(beams.calls) == n
+    star = next(t for t in fig.data if t.marker.symbol == "star")  # a flow limit: Im omega = 0
+    ue, mode, bc = star.customdata[0]
+    w, ue2, _ = figures.flow_sample(flow_loci, bc, mode, ue)
+    assert (w.real, w.imag) == (star.x[0], star.y[0]) and ue2 == ue
+    _, text, _ = callbacks.inspector_view(sel, None, "a" * 32, None,
+                                          callbacks.flow_pick_view("flow", {"points": [
+                                              {"customdata": list(star.customdata[0])}]}, sel))
+    assert "c = 0" in str(text) and beam3d.growth_per_cycle(beams.calls[-1][1].omega) == pytest.approx(1.0)
+    token = {"key": CASE3.key, "gamma": 0.85, "u_e": 5.0, "beta": solver.BETA_REF}
+    _, text, _ = callbacks.inspector_view(sel, token, None, None,
+                                          {"bc": "pinned", "mode": "55", "u_e": 3.0, "beta": solver.BETA_REF})
+    assert "has no point" in text
+    _, text, _ = callbacks.inspector_view(sel, token, None, None,
+                                          {"bc": "pinned", "mode": mode, "u_e": 1e4, "beta": solver.BETA_REF})
+    crit = point3["critical"]  # an invalid pick is ignored: the selection's eigenvalue is shown
+    assert f"c = {crit['c_cr']:.6g}" in str(text)
+    for forged in ("junk", {"bc": "x", "mode": "1", "u_e": 1.0, "beta": solver.BETA_REF},
+                   {**pick, "beta": 0.5}, {**pick, "u_e": "1"}):
+        _, text, cur = callbacks.inspector_view(sel, token, None, None, forged)
+        assert f"c = {crit['c_cr']:.6g}" in str(text) and cur["mode"] is None
+    _, text, _ = callbacks.inspector_view(_sel(beta=0.37), None, None, None, {**pick, "beta": 0.37})
+    assert "waiting for the loci in u_e" in text
