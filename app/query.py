@@ -94,24 +94,26 @@ def _fmt(v: float) -> str:
     return format(float(v), ".10g")
 
 
+def _in_domain(name, value, lo, hi, step, default, what, msgs: list) -> float:
+    """value snapped to step inside [lo, hi], or default with a message naming the parameter."""
+    v = _number(value)
+    if v is None or not lo - 1e-9 <= v <= hi + 1e-9:
+        msgs.append(f"{name} must be a number in [{lo:g}, {hi:g}] for {what}, "
+                    f"got {str(value)[:40]!r}; using {default:g}")
+        v = default
+    return min(max(_snap(v, step), lo), hi)
+
+
 def _point(sel: Selection, gamma, u_e, msgs: list) -> Selection:
     """Validate gamma and u_e against the mechanism's reference domain."""
-    g0, g1 = solver.gamma_domain(sel.sensing)
-    u0, u1 = solver.u_e_domain(sel.actuation)
     if gamma is not None:
-        g = _number(gamma)
-        if g is None or not g0 - 1e-9 <= g <= g1 + 1e-9:
-            msgs.append(f"gamma must be a number in [{g0:g}, {g1:g}] for {sel.sensing} sensing, "
-                        f"got {str(gamma)[:40]!r}; using {DEFAULT.gamma:g}")
-            g = DEFAULT.gamma
-        sel = replace(sel, gamma=min(max(_snap(g, GAMMA_STEP), g0), g1))
+        g0, g1 = solver.gamma_domain(sel.sensing)
+        sel = replace(sel, gamma=_in_domain("gamma", gamma, g0, g1, GAMMA_STEP, DEFAULT.gamma,
+                                            f"{sel.sensing} sensing", msgs))
     if u_e is not None:
-        u = _number(u_e)
-        if u is None or not u0 - 1e-9 <= u <= u1 + 1e-9:
-            msgs.append(f"u_e must be a number in [{u0:g}, {u1:g}] for {sel.actuation} actuation, "
-                        f"got {str(u_e)[:40]!r}; using {DEFAULT.u_e:g}")
-            u = DEFAULT.u_e
-        sel = replace(sel, u_e=min(max(_snap(u, U_E_STEP), u0), u1))
+        u0, u1 = solver.u_e_domain(sel.actuation)
+        sel = replace(sel, u_e=_in_domain("u_e", u_e, u0, u1, U_E_STEP, DEFAULT.u_e,
+                                          f"{sel.actuation} actuation", msgs))
     return sel
 
 
