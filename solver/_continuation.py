@@ -17,7 +17,7 @@ reason; a track that cannot be continued ends as 'lost' with a message.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -42,7 +42,6 @@ class _Event:
     p: float
     omega: complex
     message: str = ""
-    extra: dict = field(default_factory=dict)
 
 
 class Tracer:
@@ -254,14 +253,14 @@ class Tracer:
         return passed is not None
 
     # -- the tree of segments from a set of starts ---------------------------
-    def follow(self, starts, p0, p1, in_scope=None, partner_label=None, max_segments=200):
+    def follow(self, starts, p0, p1, in_scope=None, max_segments=200):
         """Follow every start (omega, label) from p0 to p1, through axis meetings.
 
         Tracks are advanced in order of their start parameter, so when two
         imaginary eigenvalues meet (a fold), both arrivals are known and the
         complex eigenvalue leaving gets the union of their labels (a coupled
-        mode).  A fold reached by one tracked eigenvalue only takes the label
-        `partner_label(omega, p)` of the other (default {'?'}: unknown).
+        mode).  A fold reached by one tracked eigenvalue only adds '?' (an
+        untracked partner) to its label.
         If `in_scope(label)` is given, following stops at the first
         destabilising crossing (Im omega from > 0 to < 0) of an in-scope label.
 
@@ -289,8 +288,7 @@ class Tracer:
                 labs = folds.pop(fkey)
                 lab = frozenset().union(*labs)
                 if len(labs) < 2:
-                    lab = lab | frozenset(partner_label(*self._fold_partner(wf, pf, direction))
-                                          if partner_label else {"?"})
+                    lab = lab | {"?"}
                 new = self._through_fold(wf, pf, direction)
                 if new is None:
                     segments.append(Segment(lab, np.array([pf]), np.array([wf]), True, "lost",
@@ -348,15 +346,6 @@ class Tracer:
                 segments.append(Segment(lab, np.array([p]), np.array([complex(w)]), kind == "run"
                                         and data[2], "lost", f"stopped after {max_segments} segments"))
         return segments, crossings
-
-    def _fold_partner(self, w, p, direction):
-        y, pf, ok, fyy, fp = self.fold(w.imag, p)
-        dp = -direction * 1e-5 * (1 + abs(pf))
-        d2 = -2 * fp * dp / fyy if fyy else 0.0
-        d = np.sqrt(abs(d2))
-        cand = [1j * (y + d), 1j * (y - d)]
-        other = max(cand, key=lambda c: abs(c - w))
-        return other, pf + dp
 
     def _locate_crossing(self, ps, ws, on_axis):
         sense = -1 if ws[-1].imag < ws[-2].imag else 1

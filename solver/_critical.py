@@ -195,7 +195,6 @@ def _neutral_points(law, gamma, u_e, beta, branches, sign, cmax):
             dg = (g[1] - g[0]) / (2 * hx)
             sense = -1 if sign * (1 / dg).imag < 0 else 1
             yield abs(c), complex(x, 0.0), sense
-    return
 
 
 def _divergence_point(law, gamma, u_e, beta, sign):

@@ -22,6 +22,7 @@ from ._det import _static_weights, weights
 from ._lockstep import follow_back as _follow_back, gain as _gain, pointwise as _pointwise, rows as _rows
 from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_u_e
 from ._spectrum import mode_label, natural_frequencies
+from ._waveform import onset_metrics
 
 __all__ = ["SweepResult", "sweep_column", "sweep"]
 
@@ -85,55 +86,6 @@ def _polish(lo, hi, gamma, law, u_e, beta, iters=60):
         if np.all(np.abs(b - a) <= 1e-13 * (1 + np.abs(x))):
             break
     return x
-
-
-def _metrics(law, gamma, u_e, beta, omega, c, points=401):
-    """Onset-waveform metrics for arrays of flutter points (vectorised waveform_at)."""
-    from ._det import char_roots
-    n = len(omega)
-    out = {k: np.full(n, np.nan) for k in ("eta", "k_bar", "psf", "wave_speed", "eta_star")}
-    out["positive_thrust"] = np.zeros(n, dtype=bool)
-    if n == 0:
-        return out
-    z = char_roots(omega.astype(complex), u_e, beta)  # (n, 4)
-    shift = np.maximum(z.real, 0.0)
-    s, e = np.exp(-shift), np.exp(z - shift)
-    row4 = (z ** law.p - c[:, None] * z ** law.q * np.exp(z * gamma[:, None])) * s
-    Z = np.stack([s, z ** 2 * e, z ** 3 * e, row4], axis=1)  # (n, 4 rows, 4 cols)
-    _, _, vh = np.linalg.svd(Z)
-    x = vh[:, -1, :].conj()
-    u = np.linspace(0.0, 1.0, points)
-    basis = np.exp(u[None, :, None] * z[:, None, :] - shift[:, None, :])  # (n, u, 4)
-    f = np.einsum("nuk,nk->nu", basis, x)
-    df = np.einsum("nuk,nk->nu", basis, x * z)
-    d2f = np.einsum("nuk,nk->nu", basis, x * z ** 2)
-    d3f0 = (basis[:, 0] * x * z ** 3).sum(-1)
-    lead_is_d1 = np.abs(df[:, 0]) > 1e-9 * np.abs(df).max(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dphi = (df[:, 1:] / f[:, 1:]).imag
-        dphi0 = np.where(lead_is_d1, (d2f[:, 0] / (2 * df[:, 0])).imag, (d3f0 / (3 * d2f[:, 0])).imag)
-    dphi = np.concatenate([dphi0[:, None], dphi], axis=1)
-    raw = np.angle(f)
-    raw[:, 0] = np.angle(np.where(lead_is_d1, df[:, 0], d2f[:, 0]))
-    phase = np.unwrap(raw, axis=1)
-    k_bar = phase[:, 0] - phase[:, -1]
-    a = np.abs(dphi)
-    psf = a.min(axis=1) / a.max(axis=1)
-    norm = np.abs(f).max(axis=1)
-    f1, df1, df0 = f[:, -1] / norm, df[:, -1] / norm, df[:, 0] / norm
-    U = u_e / np.sqrt(beta)
-    Om = omega.real
-    thrust = 0.25 * (Om ** 2 * np.abs(f1) ** 2 - U ** 2 * np.abs(df1) ** 2 + U ** 2 * np.abs(df0) ** 2)
-    wd = 1j * Om * f1
-    power = 0.5 * U * (np.conj(wd) * (wd + U * df1)).real
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out["eta"] = np.where(power != 0, thrust * U / power, np.nan)
-        out["wave_speed"] = np.where(k_bar != 0, Om / k_bar, np.nan)
-    out["k_bar"], out["psf"] = k_bar, psf
-    ws = out["wave_speed"]
-    out["eta_star"] = np.where(ws > U, 1 - 0.5 * (1 - U / ws), np.nan)
-    out["positive_thrust"] = thrust > 0
-    return out
 
 
 # --- one u_e column for one law, all gamma, both signs ---------------------------
@@ -308,7 +260,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
         d["fallback"] = fallback
         fl = d["kind"] == "flutter"
         d["band"][fl] = [_band(law.bc, w) for w in d["omega_cr"][fl]]
-        met = _metrics(law, gamma[fl], u_e, beta, d["omega_cr"][fl], d["c_cr"][fl])
+        met = onset_metrics(law, gamma[fl], u_e, beta, d["omega_cr"][fl], d["c_cr"][fl])
         for key, val in met.items():
             d[key][fl] = val
         res[sg] = d

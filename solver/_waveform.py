@@ -8,7 +8,7 @@ import numpy as np
 from ._det import char_roots
 from ._laws import BETA_REF, Law, check_beta, check_gain, check_gamma, check_u_e
 
-__all__ = ["Waveform", "waveform_at"]
+__all__ = ["Waveform", "waveform_at", "onset_metrics"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,66 @@ class Waveform:
         return self.displacement(np.arange(count) * period / count)
 
 
+def _shapes(law: Law, gamma, u_e: float, beta: float, omega, c, points: int):
+    """Mode shapes of n eigenpairs (omega[k], c[k]; gamma scalar or per pair), vectorised.
+
+    Returns u and arrays (n, points): f, df, d2f normalised to max|f| = 1 with
+    f(1) real > 0, the continuous phase and dphi/du = Im(f'/f), and the
+    residual sigma_min / sigma_max of the scaled Z.
+    """
+    omega = np.asarray(omega, dtype=complex)
+    c = np.broadcast_to(np.asarray(c, dtype=float), omega.shape)
+    g = np.broadcast_to(np.asarray(gamma, dtype=float), omega.shape)
+    z = char_roots(omega, u_e, beta)  # (n, 4)
+    shift = np.maximum(z.real, 0.0)
+    s, e = np.exp(-shift), np.exp(z - shift)
+    row4 = (z ** law.p - c[:, None] * z ** law.q * np.exp(z * g[:, None])) * s
+    Z = np.stack([s, z ** 2 * e, z ** 3 * e, row4], axis=1)  # (n, rows, columns)
+    _, sv, vh = np.linalg.svd(Z)
+    x = vh[:, -1, :].conj()
+    u = np.linspace(0.0, 1.0, points)
+    basis = np.exp(u[None, :, None] * z[:, None, :] - shift[:, None, :])  # exp(z_n u), scaled
+    f, df, d2f, d3f = (np.einsum("nuk,nk->nu", basis, x * z ** k) for k in range(4))
+    norm = np.abs(f).max(axis=1)
+    end = np.abs(f[:, -1])
+    rot = np.where(end > 0, np.conj(f[:, -1]) / np.where(end > 0, end, 1.0), 1.0)
+    scale = (rot / norm)[:, None]
+    f, df, d2f, d3f = f * scale, df * scale, d2f * scale, d3f * scale
+    f[:, 0] = 0.0
+    # phase: phi(0) = arg f'(0) (arg f''(0) if f'(0) = 0), continuous in u
+    lead_is_d1 = np.abs(df[:, 0]) > 1e-9 * np.abs(df).max(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dphase = (df / f).imag
+        dphase[:, 0] = np.where(lead_is_d1, (d2f[:, 0] / (2 * df[:, 0])).imag,
+                                (d3f[:, 0] / (3 * d2f[:, 0])).imag)
+    raw = np.angle(f)
+    raw[:, 0] = np.angle(np.where(lead_is_d1, df[:, 0], d2f[:, 0]))
+    return u, f, df, d2f, np.unwrap(raw, axis=1), dphase, sv[:, -1] / sv[:, 0]
+
+
+def _metrics(omega_re, u_e: float, beta: float, f, df, phase, dphase) -> dict:
+    """Propulsion metrics of MODEL.md sections 5-6 per row (NaN where undefined)."""
+    k_bar = phase[:, 0] - phase[:, -1]
+    a = np.abs(dphase)
+    amax = a.max(axis=1)
+    psf = np.where(amax > 0, a.min(axis=1) / np.where(amax > 0, amax, 1.0), 0.0)
+    U = u_e / np.sqrt(beta)
+    thrust = 0.25 * (omega_re ** 2 * np.abs(f[:, -1]) ** 2 - U ** 2 * np.abs(df[:, -1]) ** 2
+                     + U ** 2 * np.abs(df[:, 0]) ** 2)
+    w_dot = 1j * omega_re * f[:, -1]
+    power = 0.5 * U * (np.conj(w_dot) * (w_dot + U * df[:, -1])).real
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta = np.where(power != 0, thrust * U / power, np.nan)
+        wave_speed = np.where(k_bar != 0, omega_re / k_bar, np.nan)
+        eta_star = np.where(wave_speed > U, 1 - 0.5 * (1 - U / wave_speed), np.nan)
+    return {"k_bar": k_bar, "psf": psf, "thrust": thrust, "power": power, "eta": eta,
+            "wave_speed": wave_speed, "eta_star": eta_star, "positive_thrust": thrust > 0}
+
+
+def _opt(v) -> float | None:
+    return float(v) if np.isfinite(v) else None
+
+
 def waveform_at(law: Law, gamma: float, u_e: float, omega: complex, c: float,
                 beta: float = BETA_REF, points: int = 1001) -> Waveform:
     """Waveform and propulsion metrics of the eigenpair (omega, c) of `law` at (gamma, u_e)."""
@@ -61,41 +121,20 @@ def waveform_at(law: Law, gamma: float, u_e: float, omega: complex, c: float,
     omega = complex(omega)
     if not np.isfinite(omega) or omega.real <= 0:
         raise ValueError(f"omega must have Re(omega) > 0 (a travelling wave), got {omega!r}")
-    z = char_roots(np.array([omega]), u_e, beta)[0]
-    shift = np.maximum(z.real, 0.0)
-    s, e = np.exp(-shift), np.exp(z - shift)
-    Z = np.array([s, z ** 2 * e, z ** 3 * e,
-                  (z ** law.p - c * z ** law.q * np.exp(z * gamma)) * s])
-    _, sv, vh = np.linalg.svd(Z)
-    x = vh[-1].conj()
-    u = np.linspace(0.0, 1.0, points)
-    basis = np.exp(np.outer(u, z) - shift)  # exp(z_n u) scaled like the columns
-    f, df, d2f = basis @ x, basis @ (x * z), basis @ (x * z ** 2)
-    norm = np.max(np.abs(f))
-    rot = np.conj(f[-1]) / abs(f[-1]) if abs(f[-1]) > 0 else 1.0
-    f, df, d2f = (g * rot / norm for g in (f, df, d2f))
-    f[0] = 0.0
-    # phase: phi(0) = arg f'(0) (arg f''(0) if f'(0) = 0), continuous in u
-    lead = df[0] if abs(df[0]) > 1e-9 * np.max(np.abs(df)) else d2f[0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dphase = (df / f).imag
-    d3 = (basis[0] @ (x * z ** 3)) * rot / norm
-    dphase[0] = (d2f[0] / (2 * df[0])).imag if lead is df[0] else (d3 / (3 * d2f[0])).imag
-    raw = np.angle(f)
-    raw[0] = np.angle(lead)
-    phase = np.unwrap(raw)
-    k_bar = float(phase[0] - phase[-1])
-    a = np.abs(dphase)
-    psf = float(a.min() / a.max()) if a.max() > 0 else 0.0
-    U = u_e / np.sqrt(beta)
-    Om = omega.real
-    thrust = 0.25 * (Om ** 2 * abs(f[-1]) ** 2 - U ** 2 * abs(df[-1]) ** 2 + U ** 2 * abs(df[0]) ** 2)
-    w_dot = 1j * Om * f[-1]
-    power = 0.5 * U * (np.conj(w_dot) * (w_dot + U * df[-1])).real
-    eta = float(thrust * U / power) if power != 0 else None
-    wave_speed = float(Om / k_bar) if k_bar != 0 else None
-    eta_star = (float(1 - 0.5 * (1 - U / wave_speed))
-                if wave_speed is not None and wave_speed > U else None)
-    return Waveform(omega, c, u_e, beta, u, f, df, d2f, phase, dphase, k_bar, psf, wave_speed,
-                    float(thrust), float(power), eta, eta_star, bool(thrust > 0),
-                    float(sv[-1] / sv[0]))
+    u, f, df, d2f, phase, dphase, residual = _shapes(law, gamma, u_e, beta, [omega], [c], points)
+    m = _metrics(np.array([omega.real]), u_e, beta, f, df, phase, dphase)
+    return Waveform(omega, c, u_e, beta, u, f[0], df[0], d2f[0], phase[0], dphase[0],
+                    float(m["k_bar"][0]), float(m["psf"][0]), _opt(m["wave_speed"][0]),
+                    float(m["thrust"][0]), float(m["power"][0]), _opt(m["eta"][0]),
+                    _opt(m["eta_star"][0]), bool(m["positive_thrust"][0]), float(residual[0]))
+
+
+def onset_metrics(law: Law, gamma, u_e: float, beta: float, omega, c, points: int = 401) -> dict:
+    """eta, k_bar, psf, wave_speed, eta_star, positive_thrust for arrays of flutter points."""
+    keys = ("eta", "k_bar", "psf", "wave_speed", "eta_star")
+    n = len(omega)
+    if n == 0:
+        return {**{k: np.full(0, np.nan) for k in keys}, "positive_thrust": np.zeros(0, bool)}
+    _, f, df, _, phase, dphase, _ = _shapes(law, gamma, u_e, beta, omega, c, points)
+    m = _metrics(np.asarray(omega, dtype=float), u_e, beta, f, df, phase, dphase)
+    return {k: m[k] for k in keys + ("positive_thrust",)}
