@@ -1,15 +1,33 @@
-"""python -m app [--host H] [--port P] [--viser-port Q] [--cache-dir D] [--atlas PATH] [--debug]
+"""python -m app [--production] [--host H] [--port P] [--viser-port Q] [--cache-dir D] [--atlas PATH]
 
 Serve the dashboard (http://127.0.0.1:8050 by default) and its 3D view (viser,
 port 8080 by default, same host).  Surfaces come from the atlas in
 precomputed/atlas (or --atlas / $FLUTTER_ATLAS_DIR); whatever is not
 precomputed is computed in the background and memoised in the cache folder
 (--cache-dir, $FLUTTER_APP_CACHE_DIR, default ~/.cache/beam-flutter-app).
+
+--production serves through gunicorn with several worker processes that share
+the cache folder (memo, background jobs) and reach the single viser server
+through it.  Every flag has an environment variable (given in --help); a flag
+wins over its variable.
 """
 from __future__ import annotations
 
 import argparse
+import os
+import signal
+import socket
+import subprocess
 import sys
+import threading
+
+#: flag -> environment variable giving its default
+ENV = {"host": "FLUTTER_HOST", "port": "FLUTTER_PORT", "viser_port": "FLUTTER_VISER_PORT",
+       "cache_dir": "FLUTTER_APP_CACHE_DIR", "atlas": "FLUTTER_ATLAS_DIR",
+       "workers": "FLUTTER_WORKERS", "threads": "FLUTTER_THREADS"}
+DEFAULTS = {"host": "127.0.0.1", "port": 8050, "viser_port": 8080, "cache_dir": None, "atlas": None,
+            "workers": 3, "threads": 4}
+MAX_WORKERS, MAX_THREADS = 64, 64
 
 
 def _port(text: str) -> int:
@@ -22,42 +40,124 @@ def _port(text: str) -> int:
     return p
 
 
-def parse_args(argv=None):
+def _count(limit: int):
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if not 1 <= n <= limit:
+            raise argparse.ArgumentTypeError(f"must be in 1..{limit}, got {n}")
+        return n
+    return parse
+
+
+TYPES = {"port": _port, "viser_port": _port, "workers": _count(MAX_WORKERS),
+         "threads": _count(MAX_THREADS)}
+
+
+def parse_args(argv=None, environ=None):
+    """The options: flag, else its environment variable, else the default (errors exit 2)."""
+    environ = os.environ if environ is None else environ
     p = argparse.ArgumentParser(prog="python -m app", description=__doc__.split("\n\n")[1],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=_port, default=8050, help="dashboard port (default 8050)")
-    p.add_argument("--viser-port", type=_port, default=8080, help="3D view port (default 8080)")
-    p.add_argument("--cache-dir", default=None, help="folder of the app's caches")
-    p.add_argument("--atlas", default=None, help="atlas folder (default precomputed/atlas)")
+    p.add_argument("--production", action="store_true",
+                   help="serve with gunicorn worker processes (not on Windows)")
+    p.add_argument("--host", help="address to bind (default 127.0.0.1; $FLUTTER_HOST)")
+    p.add_argument("--port", type=_port, help="dashboard port (default 8050; $FLUTTER_PORT)")
+    p.add_argument("--viser-port", type=_port, help="3D view port (default 8080; $FLUTTER_VISER_PORT)")
+    p.add_argument("--cache-dir", help="folder of the app's caches ($FLUTTER_APP_CACHE_DIR)")
+    p.add_argument("--atlas", help="atlas folder (default precomputed/atlas; $FLUTTER_ATLAS_DIR)")
+    p.add_argument("--workers", type=TYPES["workers"],
+                   help=f"--production: worker processes, 1..{MAX_WORKERS} (default 3; $FLUTTER_WORKERS)")
+    p.add_argument("--threads", type=TYPES["threads"],
+                   help=f"--production: threads per worker, 1..{MAX_THREADS} (default 4; $FLUTTER_THREADS)")
     p.add_argument("--no-3d", action="store_true", help="do not start the viser server")
-    p.add_argument("--debug", action="store_true", help="Dash debug mode (never on by default)")
-    return p.parse_args(argv)
+    p.add_argument("--debug", action="store_true", help="Dash debug mode (never on by default; "
+                                                        "not with --production)")
+    a = p.parse_args(argv)
+    for name, var in ENV.items():
+        if getattr(a, name) is not None:
+            continue
+        text = environ.get(var, "")
+        if not text:
+            setattr(a, name, DEFAULTS[name])
+            continue
+        try:
+            setattr(a, name, TYPES[name](text) if name in TYPES else text)
+        except argparse.ArgumentTypeError as exc:
+            p.error(f"environment variable {var}: {exc}")
+    if a.production and a.debug:
+        p.error("--debug is for the development server, not --production")
+    return a
+
+
+def _bindable(host: str, port: int) -> str:
+    """'' if (host, port) can be bound now, else the reason."""
+    try:
+        with socket.create_server((host, port)):
+            return ""
+    except OSError as exc:
+        return exc.strerror or str(exc)
+
+
+def serve_production(a, data, beams) -> int:
+    """Run gunicorn (a child process) on app.wsgi:application until it ends or we are signalled."""
+    from .wsgi import BUS_FOLDER, VISER_PORT_ENV
+    if sys.platform == "win32":
+        print("python -m app: --production needs gunicorn, which does not run on Windows; "
+              "use the development server (without --production)", file=sys.stderr)
+        return 2
+    why = _bindable(a.host, a.port)
+    if why:
+        print(f"python -m app: --port {a.port} on {a.host}: {why}", file=sys.stderr)
+        return 2
+    env = dict(os.environ, FLUTTER_APP_CACHE_DIR=str(data.cache_dir.resolve()),
+               **{VISER_PORT_ENV: str(beams.port) if beams else ""})
+    if data.atlas_path is not None:
+        env["FLUTTER_ATLAS_DIR"] = str(data.atlas_path.resolve())
+    if beams is not None:
+        beams.follow(data.cache_dir / BUS_FOLDER)
+    cmd = [sys.executable, "-m", "gunicorn", "--bind", f"{a.host}:{a.port}",
+           "--workers", str(a.workers), "--worker-class", "gthread", "--threads", str(a.threads),
+           "--timeout", "120", "--graceful-timeout", "10", "--log-level", "warning",
+           "app.wsgi:application"]
+    child = subprocess.Popen(cmd, env=env)
+
+    def forward(signum, _frame):
+        child.send_signal(signum)
+
+    for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
+        signal.signal(sig, forward)
+    return child.wait()
 
 
 def main(argv=None):
     a = parse_args(argv)
     from .beam3d import BeamScenes
     from .data import Data
-    from .server import create_app
+    from .server import create_app, warm_up
 
     try:
         data = Data(a.atlas, a.cache_dir)
     except OSError as exc:
-        print(f"python -m app: cannot use the cache folder: {exc}", file=sys.stderr)
+        print(f"python -m app: cannot use the cache folder: {exc.strerror or exc}", file=sys.stderr)
         return 2
     beams = None
     if not a.no_3d:
         try:
             beams = BeamScenes(a.host, a.viser_port)
         except OSError as exc:
-            print(f"python -m app: --viser-port {a.viser_port}: {exc}", file=sys.stderr)
+            print(f"python -m app: --viser-port {a.viser_port}: {exc.strerror or exc}", file=sys.stderr)
             return 2
-    app = create_app(data, beams)
-    print(f"dashboard on http://{a.host}:{a.port}" +
-          (f", 3D view on port {beams.port}" if beams else ""), flush=True)
+    print(f"dashboard on http://{a.host}:{a.port}" + (f", 3D view on port {beams.port}" if beams else "")
+          + (f" ({a.workers} gunicorn workers x {a.threads} threads)" if a.production else ""),
+          flush=True)
     try:
-        app.run(host=a.host, port=a.port, debug=a.debug)
+        if a.production:
+            threading.Thread(target=warm_up, args=(data,), name="warm-up", daemon=True).start()
+            return serve_production(a, data, beams)
+        create_app(data, beams).run(host=a.host, port=a.port, debug=a.debug)
     finally:
         if beams is not None:
             beams.stop()

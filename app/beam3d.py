@@ -11,18 +11,23 @@ flow is drawn upstream, streaming in +x.
 """
 from __future__ import annotations
 
+import json
 import re
 import threading
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Wave", "BeamScenes", "ribbon", "SESSION_RE", "deflection", "growth_per_cycle", "frames"]
+__all__ = ["Wave", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection", "growth_per_cycle",
+           "frames"]
 
 SESSION_RE = re.compile(r"^[0-9a-f]{32}$")
 FPS = 20.0
+BUS_POLL_S = 0.1  #: how often the viser process looks for new waves from the web workers
+BUS_EXPIRE_S = 24 * 3600  #: a session's wave is forgotten after this long
 MAX_SESSIONS = 500
 BEAM_COLOUR, COMPARE_COLOUR = (40, 110, 200), (255, 140, 20)
 
@@ -36,6 +41,57 @@ class Wave:
     omega: complex
     c: float
     label: str
+
+
+def wave_to_json(w: Wave | None):
+    """A Wave as a JSON-able dict (None stays None)."""
+    if w is None:
+        return None
+    f = np.asarray(w.f, dtype=complex)
+    return {"u": np.asarray(w.u, float).tolist(), "f_re": f.real.tolist(), "f_im": f.imag.tolist(),
+            "omega": [complex(w.omega).real, complex(w.omega).imag], "c": float(w.c), "label": str(w.label)}
+
+
+def wave_from_json(d) -> Wave | None:
+    """The Wave of wave_to_json (ValueError/TypeError/KeyError if the dict is not one)."""
+    if d is None:
+        return None
+    u = np.asarray(d["u"], dtype=float)
+    f = np.asarray(d["f_re"], dtype=float) + 1j * np.asarray(d["f_im"], dtype=float)
+    if u.ndim != 1 or f.shape != u.shape:
+        raise ValueError("u and f must be 1-D of equal length")
+    return Wave(u, f, complex(*map(float, d["omega"])), float(d["c"]), str(d["label"]))
+
+
+class BeamBus:
+    """What a web worker hands to the 3D view when the viser server lives in another process.
+
+    Under `python -m app --production` the dashboard runs in several worker processes and the
+    single viser server in the launcher.  `show` stores the session's waves as JSON in a
+    diskcache shared by path (never pickle); `BeamScenes.follow(folder)` polls it for the
+    sessions that have a viewer open.  `port` is the viser port the page embeds.
+    """
+
+    def __init__(self, folder: str | Path, port: int):
+        import diskcache
+        self.port = int(port)
+        self._cache = diskcache.Cache(str(folder), size_limit=2 ** 27)
+
+    def show(self, session: str, wave: Wave | None, compare: Wave | None = None) -> None:
+        if not isinstance(session, str) or not SESSION_RE.match(session):
+            return
+        value = json.dumps({"seq": time.time_ns(), "wave": wave_to_json(wave),
+                            "compare": wave_to_json(compare)})
+        self._cache.set(f"beam:{session}", value, expire=BUS_EXPIRE_S)
+
+    @staticmethod
+    def read(cache, session: str):
+        """(seq, wave, compare) of a session, or None if there is none or it is damaged."""
+        try:
+            d = json.loads(cache.get(f"beam:{session}"))
+            return d["seq"], wave_from_json(d["wave"]), wave_from_json(d["compare"])
+        except Exception:  # noqa: BLE001 - nothing, or a damaged entry: nothing to show
+            return None
 
 
 def ribbon(u, y, width: float):
@@ -140,6 +196,25 @@ class BeamScenes:
     def stop(self):
         self._stop.set()
         self.server.stop()
+
+    def follow(self, folder: str | Path) -> None:
+        """Show what web workers put in a BeamBus at `folder` (polled every BUS_POLL_S)."""
+        import diskcache
+        cache = diskcache.Cache(str(folder), size_limit=2 ** 27)
+        seen: dict[str, int] = {}
+
+        def poll():
+            while not self._stop.wait(BUS_POLL_S):
+                sessions = {s for s in self.viewers() if s}
+                for gone in set(seen) - sessions:
+                    del seen[gone]
+                for session in sessions:
+                    got = BeamBus.read(cache, session)
+                    if got is not None and got[0] != seen.get(session):
+                        seen[session] = got[0]
+                        self.show(session, got[1], got[2])
+
+        threading.Thread(target=poll, name="beam3d-bus", daemon=True).start()
 
     # --- sessions ---------------------------------------------------------------
     def _session_of(self, client) -> str | None:

@@ -13,7 +13,7 @@ from .data import Data
 from .layout import serve_layout
 from .query import DEFAULT
 
-__all__ = ["create_app", "warm_up"]
+__all__ = ["create_app", "warm_up", "health"]
 
 log = logging.getLogger("app")
 
@@ -48,6 +48,21 @@ def _bad_request(exc):
     return {"error": f"the request could not be handled ({type(exc).__name__})"}, 400
 
 
+def health(data: Data) -> tuple[dict, int]:
+    """(body, status) of GET /healthz: 200 while the app can answer (the atlas may be missing:
+    then surfaces are computed, "degraded"); 503 if the cache folder cannot be written."""
+    atlas, atlas_msg = data.atlas()
+    try:
+        data.memo().set("healthz", "ok", expire=60)
+        cache = "ok"
+    except Exception as exc:  # noqa: BLE001
+        cache = f"cannot write the cache ({type(exc).__name__})"
+    body = {"status": "ok" if atlas is not None and cache == "ok" else "degraded",
+            "version": solver.__version__, "atlas": "ok" if atlas is not None else atlas_msg,
+            "cache": cache}
+    return body, 200 if cache == "ok" else 503
+
+
 def create_app(data: Data, beams=None, warm: bool = True):
     """The Dash app serving `data`; beams is an app.beam3d.BeamScenes (or None: no 3D view)."""
     import diskcache
@@ -59,6 +74,7 @@ def create_app(data: Data, beams=None, warm: bool = True):
                background_callback_manager=DiskcacheManager(jobs),
                assets_folder=str(Path(__file__).with_name("assets")), on_error=on_callback_error)
     app.server.register_error_handler(Exception, _bad_request)
+    app.server.add_url_rule("/healthz", "healthz", lambda: health(data))
     app.layout = partial(serve_layout, beams.port if beams is not None else None)
     if warm:
         threading.Thread(target=warm_up, args=(data,), name="warm-up", daemon=True).start()

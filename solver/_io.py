@@ -147,20 +147,29 @@ def load_atlas(folder, keys=None) -> dict:
     try:
         manifest = json.loads((folder / "manifest.json").read_text())
     except (OSError, ValueError) as exc:
-        raise AtlasError(f"cannot read the atlas manifest in {folder.name}: {exc}") from None
-    if manifest.get("format") != ATLAS_FORMAT or manifest.get("version") != ATLAS_VERSION:
-        raise AtlasError(f"atlas format {manifest.get('format')!r} version {manifest.get('version')!r}"
-                         f" is not {ATLAS_FORMAT!r} version {ATLAS_VERSION}")
+        why = exc.strerror if isinstance(exc, OSError) else f"not JSON ({exc})"
+        raise AtlasError(f"cannot read the atlas manifest in {folder.name}: {why}") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != ATLAS_FORMAT \
+            or manifest.get("version") != ATLAS_VERSION:
+        got = manifest if not isinstance(manifest, dict) else manifest.get("format")
+        raise AtlasError(f"atlas format {got!r} is not {ATLAS_FORMAT!r} version {ATLAS_VERSION}")
     out = {}
-    for key, entry in manifest["mechanisms"].items():
+    try:
+        entries = [(str(key), Path(str(e["path"])).name, str(e["sha256"]))
+                   for key, e in manifest["mechanisms"].items()]
+    except (KeyError, TypeError, AttributeError):
+        raise AtlasError("the atlas manifest is malformed (mechanisms, path or sha256 missing)") from None
+    for key, name, sha in entries:
         if keys is not None and key not in keys:
             continue
-        p = folder / Path(entry["path"]).name
         try:
-            data = p.read_bytes()
+            data = (folder / name).read_bytes()
         except OSError as exc:
-            raise AtlasError(f"atlas file for {key} is missing: {exc}") from None
-        if hashlib.sha256(data).hexdigest() != entry["sha256"]:
+            raise AtlasError(f"atlas file for {key} is missing: {exc.strerror}") from None
+        if hashlib.sha256(data).hexdigest() != sha:
             raise AtlasError(f"atlas file for {key} fails its checksum (damaged or edited)")
-        out[key] = from_npz_bytes(data)
+        try:
+            out[key] = from_npz_bytes(data)
+        except Exception as exc:  # noqa: BLE001 - a manifest and file edited together
+            raise AtlasError(f"atlas file for {key} cannot be read ({type(exc).__name__})") from None
     return out
