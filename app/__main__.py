@@ -23,10 +23,11 @@ import threading
 
 #: flag -> environment variable giving its default
 ENV = {"host": "FLUTTER_HOST", "port": "FLUTTER_PORT", "viser_port": "FLUTTER_VISER_PORT",
-       "cache_dir": "FLUTTER_APP_CACHE_DIR", "atlas": "FLUTTER_ATLAS_DIR",
+       "cache_dir": "FLUTTER_APP_CACHE_DIR", "cache_limit_mb": "FLUTTER_APP_CACHE_LIMIT_MB",
+       "atlas": "FLUTTER_ATLAS_DIR",
        "workers": "FLUTTER_WORKERS", "threads": "FLUTTER_THREADS"}
-DEFAULTS = {"host": "127.0.0.1", "port": 8050, "viser_port": 8080, "cache_dir": None, "atlas": None,
-            "workers": 3, "threads": 4}
+DEFAULTS = {"host": "127.0.0.1", "port": 8050, "viser_port": 8080, "cache_dir": None,
+            "cache_limit_mb": 1024.0, "atlas": None, "workers": 3, "threads": 4}
 MAX_WORKERS, MAX_THREADS = 64, 64
 
 
@@ -52,8 +53,18 @@ def _count(limit: int):
     return parse
 
 
+def _megabytes(text: str) -> float:
+    try:
+        mb = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of MiB, got {text!r}") from None
+    if not 1 <= mb <= 2 ** 20:
+        raise argparse.ArgumentTypeError(f"must be in 1..1048576 MiB, got {text}")
+    return mb
+
+
 TYPES = {"port": _port, "viser_port": _port, "workers": _count(MAX_WORKERS),
-         "threads": _count(MAX_THREADS)}
+         "threads": _count(MAX_THREADS), "cache_limit_mb": _megabytes}
 
 
 def parse_args(argv=None, environ=None):
@@ -67,6 +78,9 @@ def parse_args(argv=None, environ=None):
     p.add_argument("--port", type=_port, help="dashboard port (default 8050; $FLUTTER_PORT)")
     p.add_argument("--viser-port", type=_port, help="3D view port (default 8080; $FLUTTER_VISER_PORT)")
     p.add_argument("--cache-dir", help="folder of the app's caches ($FLUTTER_APP_CACHE_DIR)")
+    p.add_argument("--cache-limit-mb", type=_megabytes,
+                   help="size limit of the memo; the oldest entries go beyond it (default 1024; "
+                        "$FLUTTER_APP_CACHE_LIMIT_MB)")
     p.add_argument("--atlas", help="atlas folder (default precomputed/atlas; $FLUTTER_ATLAS_DIR)")
     p.add_argument("--workers", type=TYPES["workers"],
                    help=f"--production: worker processes, 1..{MAX_WORKERS} (default 3; $FLUTTER_WORKERS)")
@@ -113,6 +127,7 @@ def serve_production(a, data, beams) -> int:
         print(f"python -m app: --port {a.port} on {a.host}: {why}", file=sys.stderr)
         return 2
     env = dict(os.environ, FLUTTER_APP_CACHE_DIR=str(data.cache_dir.resolve()),
+               FLUTTER_APP_CACHE_LIMIT_MB=str(a.cache_limit_mb),
                **{VISER_PORT_ENV: str(beams.port) if beams else ""})
     if data.atlas_path is not None:
         env["FLUTTER_ATLAS_DIR"] = str(data.atlas_path.resolve())
@@ -139,7 +154,7 @@ def main(argv=None):
     from .server import create_app, warm_up
 
     try:
-        data = Data(a.atlas, a.cache_dir)
+        data = Data(a.atlas, a.cache_dir, a.cache_limit_mb)
     except OSError as exc:
         print(f"python -m app: cannot use the cache folder: {exc.strerror or exc}", file=sys.stderr)
         return 2

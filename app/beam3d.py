@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+import solver
+
 __all__ = ["Wave", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection", "growth_per_cycle",
            "frames"]
 
@@ -73,9 +75,8 @@ class BeamBus:
     """
 
     def __init__(self, folder: str | Path, port: int):
-        import diskcache
         self.port = int(port)
-        self._cache = diskcache.Cache(str(folder), size_limit=2 ** 27)
+        self._cache = solver.open_cache(folder, 2 ** 27)
 
     def show(self, session: str, wave: Wave | None, compare: Wave | None = None) -> None:
         if not isinstance(session, str) or not SESSION_RE.match(session):
@@ -199,8 +200,7 @@ class BeamScenes:
 
     def follow(self, folder: str | Path) -> None:
         """Show what web workers put in a BeamBus at `folder` (polled every BUS_POLL_S)."""
-        import diskcache
-        cache = diskcache.Cache(str(folder), size_limit=2 ** 27)
+        cache = solver.open_cache(folder, 2 ** 27)
         seen: dict[str, int] = {}
 
         def poll():

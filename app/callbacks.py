@@ -24,7 +24,7 @@ from .data import band_edges
 from .layout import mode_options, slider_marks
 from .query import MODE_RE, Selection, from_controls, parse_query, to_query
 
-__all__ = ["STATE", "configure", "sync_view", "surfaces_view", "surfaces_job_view", "marker_view",
+__all__ = ["STATE", "configure", "watch_view", "sync_view", "surfaces_view", "surfaces_job_view", "marker_view",
            "point_view", "point_job_view", "inspector_view", "flow_view", "flow_job_view", "pin_view",
            "click_point", "click_sample", "click_flow", "flow_pick_view"]
 
@@ -204,6 +204,8 @@ def surfaces_view(surface_key, selection) -> tuple:
         return (*_surface_figures(r, sel, beta), _status(atlas_msg, status), no_update)
     why = (atlas_msg if atlas_msg and beta == solver.BETA_REF
            else f"β = {beta:g} is not the atlas' β: computing the surfaces")
+    if data.discarded("surface", key, beta):
+        why += "; the stored surfaces were damaged and have been discarded"
     return (*_placeholders("computing the surfaces…"), _status(atlas_msg, why),
             {"key": key, "beta": beta, "t": time.time()})
 
@@ -227,8 +229,8 @@ def surfaces_job_view(set_progress, request, selection) -> tuple:
         text = f"the surfaces could not be computed: {exc}"
         return (*_placeholders(text), text)
     _, atlas_msg = data.atlas()
-    return (*_surface_figures(r, sel, beta), _status(atlas_msg, f"surfaces computed on a coarse grid "
-                                                                f"(β = {beta:g})"))
+    return (*_surface_figures(r, sel, beta),
+            _status(atlas_msg, _retried(request, f"surfaces computed on a coarse grid (β = {beta:g})")))
 
 
 @callback(Output("freq-map", "figure"), Output("stability", "figure"), Output("propulsion", "figure"),
@@ -246,7 +248,8 @@ def surfaces(surface_key, selection):
           background=True, interval=300, prevent_initial_call=True,
           progress=[Output("surface-progress", "value"), Output("surface-progress", "max")],
           running=[(Output("surface-cancel", "disabled"), False, True),
-                   (Output("surface-busy", "style"), {"visibility": "visible"}, {"visibility": "hidden"})],
+                   (Output("surface-busy", "style"), {"visibility": "visible"}, {"visibility": "hidden"}),
+                   (Output("surface-running", "data"), True, False)],
           cancel=[Input("surface-cancel", "n_clicks")])
 def surfaces_job(set_progress, request, selection):
     return surfaces_job_view(set_progress, request, selection)
@@ -309,8 +312,10 @@ def point_view(selection) -> tuple:
     if pt is not None:
         fig, rows, msg = _point_outputs(sel, pt, atlas_pt)
         return fig, rows, msg, no_update, _token(sel)
+    note = ("the stored loci of this point were damaged and have been discarded; computing them "
+            "again" if data.discarded("point", sel.key, sel.gamma, sel.u_e, sel.beta) else "")
     return (figures.placeholder("computing the loci at this point…"),
-            _metrics(atlas_pt) if atlas_pt else [html.Tr(html.Td("computing…"))], "",
+            _metrics(atlas_pt) if atlas_pt else [html.Tr(html.Td("computing…"))], note,
             {**_token(sel), "t": time.time()}, None)
 
 
@@ -329,7 +334,16 @@ def point_job_view(set_progress, request, selection) -> tuple:
         return figures.placeholder(text), [html.Tr(html.Td(text))], text, None
     atlas_pt = data.atlas_point(sel.key, sel.gamma, sel.u_e, sel.beta)
     fig, rows, msg = _point_outputs(sel, pt, atlas_pt)
-    return fig, rows, msg, _token(sel)
+    return fig, rows, _retried(request, msg), _token(sel)
+
+
+def _retried(request: dict, msg: str) -> str:
+    """msg, noting a result computed on a second or later attempt (see watch_view)."""
+    tries = request.get("retry")
+    if not isinstance(tries, int) or isinstance(tries, bool) or tries < 1:
+        return msg
+    note = f"computed on attempt {tries + 1}: an earlier run stopped without a result"
+    return f"{msg} ({note})" if msg else note
 
 
 @callback(Output("argand", "figure"), Output("metrics", "children"), Output("point-status", "children"),
@@ -347,7 +361,8 @@ def point(selection):
           background=True, interval=200, prevent_initial_call=True,
           progress=[Output("point-progress", "value"), Output("point-progress", "max")],
           running=[(Output("point-cancel", "disabled"), False, True),
-                   (Output("point-busy", "style"), {"visibility": "visible"}, {"visibility": "hidden"})],
+                   (Output("point-busy", "style"), {"visibility": "visible"}, {"visibility": "hidden"}),
+                   (Output("point-running", "data"), True, False)],
           cancel=[Input("point-cancel", "n_clicks")])
 def point_job(set_progress, request, selection):
     return point_job_view(set_progress, request, selection)
@@ -560,7 +575,79 @@ def flow(surface_key):
           background=True, interval=300, prevent_initial_call=True,
           progress=[Output("flow-progress", "value"), Output("flow-progress", "max")],
           running=[(Output("flow-cancel", "disabled"), False, True),
-                   (Output("flow-busy", "style"), {"visibility": "visible"}, {"visibility": "hidden"})],
+                   (Output("flow-busy", "style"), {"visibility": "visible"}, {"visibility": "hidden"}),
+                   (Output("flow-running", "data"), True, False)],
           cancel=[Input("flow-cancel", "n_clicks")])
 def flow_job(set_progress, request):
     return flow_job_view(set_progress, request)
+
+
+# --- background runs that end without a result -----------------------------------------------
+
+JOB_RETRIES = 2  #: a run whose process ended without a result is started again this many times
+JOB_WHAT = {"surface": "the computation of the surfaces", "point": "the computation of the loci",
+            "flow": "the computation of the loci in u_e"}
+
+
+def _job_matches(kind, request, sel: Selection) -> bool:
+    """Whether a job request (a payload) is the selection's."""
+    if kind == "point":
+        return {k: request.get(k) for k in ("key", "gamma", "u_e", "beta")} == _token(sel)
+    if kind == "surface":
+        return request.get("key") == sel.key and request.get("beta") == sel.beta
+    return request.get("beta") == sel.beta
+
+
+def _job_done(kind, sel: Selection) -> bool:
+    data = _data()
+    if kind == "point":
+        return data.point(sel.key, sel.gamma, sel.u_e, sel.beta) is not None
+    if kind == "surface":
+        return data.surface(sel.key, sel.beta)[0] is not None
+    return data.flow(sel.beta) is not None
+
+
+def watch_view(kind, running, request, selection, cancels, watch) -> tuple:
+    """(request, status, watch) when a background run of `kind` stops (running turns False).
+
+    A run that stopped because the user cancelled it is reported as cancelled.  A run whose
+    process ended without a result (killed, out of memory, a worker restart) is filed again, at
+    most JOB_RETRIES times, and the status says so; a finished run changes nothing.
+    """
+    if running is not False or not isinstance(request, dict):
+        raise PreventUpdate
+    count = lambda v: v if isinstance(v, int) and not isinstance(v, bool) and v >= 0 else 0
+    seen, cancels = count(watch.get("cancels") if isinstance(watch, dict) else 0), count(cancels)
+    what = JOB_WHAT[kind]
+    if cancels > seen:
+        return no_update, f"{what} was cancelled; change the selection and back to start it again", \
+            {"cancels": cancels}
+    sel = _selection(selection)
+    if sel is None or not _job_matches(kind, request, sel) or _job_done(kind, sel):
+        raise PreventUpdate
+    tries = count(request.get("retry"))
+    if tries >= JOB_RETRIES:
+        log.error("%s stopped %d times without a result: %s", what, tries + 1, sel)
+        return no_update, (f"{what} stopped {tries + 1} times without a result (see the server log); "
+                           "change the selection and back to try again"), no_update
+    log.warning("%s stopped without a result, starting it again: %s", what, sel)
+    return {**request, "t": time.time(), "retry": tries + 1}, \
+        (f"{what} stopped before it finished (its process ended without a result); computing it "
+         f"again (attempt {tries + 2} of {JOB_RETRIES + 1})"), no_update
+
+
+def _watch(kind: str, status: Output, as_status=lambda text: text):
+    @callback(Output(f"{kind}-request", "data", allow_duplicate=True), status,
+              Output(f"{kind}-watch", "data"), Input(f"{kind}-running", "data"),
+              State(f"{kind}-request", "data"), State("selection", "data"),
+              State(f"{kind}-cancel", "n_clicks"), State(f"{kind}-watch", "data"),
+              prevent_initial_call=True)
+    def watch(running, request, selection, cancels, seen):
+        req, text, seen = watch_view(kind, running, request, selection, cancels, seen)
+        return req, as_status(text), seen
+
+
+_watch("surface", Output("surface-status", "children", allow_duplicate=True),
+       lambda text: html.Div(text, className="warn"))
+_watch("point", Output("point-status", "children", allow_duplicate=True))
+_watch("flow", Output("flow", "figure", allow_duplicate=True), figures.placeholder)

@@ -10,6 +10,7 @@ inputs as JSON (never pickle) in a diskcache under the app's cache folder.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import threading
@@ -23,8 +24,12 @@ import solver
 __all__ = ["Data", "ATLAS_ENV", "CACHE_ENV", "default_cache_dir", "encode_sweep", "decode_sweep",
            "encode_loci", "band_edges", "coarse_grid", "POINT_FIELDS"]
 
+log = logging.getLogger("app")
+
 ATLAS_ENV = "FLUTTER_ATLAS_DIR"  #: environment variable naming the atlas folder
 CACHE_ENV = "FLUTTER_APP_CACHE_DIR"  #: environment variable naming the app's cache folder
+LIMIT_ENV = "FLUTTER_APP_CACHE_LIMIT_MB"  #: environment variable: the memo's size limit in MiB
+MEMO_LIMIT_MB = 1024  #: default size limit of the memo; beyond it the oldest entries are evicted
 MEMO_VERSION = 1  #: bump when the meaning of a memoised value changes
 ATLAS_RETRY_S = 10.0  #: a missing atlas is looked for again after this many seconds
 POINT_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
@@ -115,12 +120,23 @@ def _point_from_critical(cp: solver.CriticalPoint, wf) -> dict:
 class Data:
     """Atlas access and memoised solver calls for one app (thread- and fork-safe)."""
 
-    def __init__(self, atlas: str | Path | None = None, cache_dir: str | Path | None = None):
+    def __init__(self, atlas: str | Path | None = None, cache_dir: str | Path | None = None,
+                 memo_limit_mb: float | None = None):
         env = os.environ.get(ATLAS_ENV)
         self.atlas_path = Path(atlas) if atlas else (Path(env) if env else None)
         self.cache_dir = Path(cache_dir) if cache_dir else default_cache_dir()
         self.cache_dir.mkdir(parents=True, exist_ok=True, mode=0o700)
+        given, what = ((memo_limit_mb, "memo_limit_mb") if memo_limit_mb is not None
+                       else (os.environ.get(LIMIT_ENV) or MEMO_LIMIT_MB, f"${LIMIT_ENV}"))
+        try:
+            limit = float(given)
+        except (TypeError, ValueError):
+            limit = float("nan")
+        if not (math.isfinite(limit) and limit > 0):
+            raise ValueError(f"{what} must be a positive number of MiB, got {given!r}")
+        self.memo_limit = int(limit * 2 ** 20)
         self._memo = None
+        self._discarded: dict[str, float] = {}
         self._atlas: dict | None = None
         self._atlas_error = ""
         self._atlas_checked = -1e9
@@ -129,30 +145,41 @@ class Data:
     # --- memo (JSON values in a diskcache) ---------------------------------
     def memo(self):
         if self._memo is None:
-            import diskcache
-            self._memo = diskcache.Cache(str(self.cache_dir / "memo"), size_limit=2 ** 30)
+            self._memo = solver.open_cache(self.cache_dir / "memo", self.memo_limit)
         return self._memo
 
     def _memo_key(self, *parts) -> str:
         return json.dumps(["app", MEMO_VERSION, solver.__version__, *parts])
 
     def memo_get(self, *parts):
+        """The memoised value, or None if there is none; a damaged entry is discarded (and
+        `discarded(*parts)` says so once)."""
         key = self._memo_key(*parts)
         try:
             raw = self.memo().get(key)
-            return json.loads(raw) if isinstance(raw, str) else None
-        except Exception:  # a damaged entry is recomputed
+            if raw is None:
+                return None
+            return json.loads(raw)
+        except Exception as exc:  # noqa: BLE001 - a damaged entry is recomputed
+            log.warning("damaged memo entry %s discarded (%s)", key, type(exc).__name__)
+            self._discarded[key] = time.time()
             try:
                 self.memo().delete(key)
-            except Exception:
+            except Exception:  # noqa: BLE001
                 pass
             return None
 
+    def discarded(self, *parts) -> bool:
+        """Whether memo_get found the entry damaged and discarded it (reported once)."""
+        return self._discarded.pop(self._memo_key(*parts), None) is not None
+
     def memo_set(self, value, *parts):
+        """Memoise value and return it; a failed write (disk full, damaged cache) is logged and the
+        value is still returned."""
         try:
             self.memo().set(self._memo_key(*parts), json.dumps(value))
-        except Exception:
-            pass
+        except Exception as exc:  # noqa: BLE001
+            log.warning("could not memoise %s (%s)", parts[0], exc)
         return value
 
     # --- the atlas ----------------------------------------------------------

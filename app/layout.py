@@ -41,8 +41,10 @@ def _card(title, *children, cls=""):
 
 
 def _job(prefix: str, what: str):
-    """Progress bar, status and cancel button of a background computation."""
+    """Progress bar, status and cancel button of a background computation, and the stores that
+    notice a run ending without a result ({prefix}-running, {prefix}-watch)."""
     return html.Div([
+        dcc.Store(id=f"{prefix}-running"), dcc.Store(id=f"{prefix}-watch"),
         html.Progress(id=f"{prefix}-progress", value="0", max="1"),
         html.Span(f"computing {what}…", className="busy-text"),
         html.Button("Cancel", id=f"{prefix}-cancel", n_clicks=0, disabled=True, className="cancel"),

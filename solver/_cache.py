@@ -10,7 +10,42 @@ import json
 import os
 from pathlib import Path
 
+import diskcache
+from diskcache.core import MODE_PICKLE, UNKNOWN
+
 FORMAT = 1  #: bump when the meaning of a cached value changes
+
+
+class SafeDisk(diskcache.Disk):
+    """A diskcache Disk for str/bytes/number keys and values only: it never pickles, and a
+    pickled entry (which only someone able to write the cache could plant) is refused on
+    reading instead of unpickled (diskcache's default Disk would run it)."""
+
+    def put(self, key):
+        if not isinstance(key, (str, bytes, int, float)):
+            raise TypeError(f"cache keys must be str, bytes or numbers, not {type(key).__name__}")
+        return super().put(key)
+
+    def get(self, key, raw):
+        if not raw:
+            raise ValueError("a pickled cache key was refused")
+        return super().get(key, raw)
+
+    def store(self, value, read, key=UNKNOWN):
+        if not read and not isinstance(value, (str, bytes, int, float)):
+            raise TypeError(f"cache values must be str, bytes or numbers, not {type(value).__name__}")
+        return super().store(value, read, key=key)
+
+    def fetch(self, mode, filename, value, read):
+        if mode == MODE_PICKLE:
+            raise ValueError("a pickled cache entry was refused")
+        return super().fetch(mode, filename, value, read)
+
+
+def open_cache(folder, size_limit: int) -> diskcache.Cache:
+    """A diskcache.Cache at folder (created private to the user) that never unpickles."""
+    Path(folder).mkdir(parents=True, exist_ok=True, mode=0o700)
+    return diskcache.Cache(str(folder), size_limit=size_limit, disk=SafeDisk)
 
 _cache = None
 
@@ -24,9 +59,7 @@ def _open():
             _cache = False
             return None
         try:
-            import diskcache
-            Path(where).mkdir(parents=True, exist_ok=True, mode=0o700)
-            _cache = diskcache.Cache(where, size_limit=2 ** 30)
+            _cache = open_cache(where, 2 ** 30)
         except Exception:  # no cache is slower, never wrong
             _cache = False
     return None if _cache is False else _cache
