@@ -145,7 +145,7 @@ class Data:
     # --- memo (JSON values in a diskcache) ---------------------------------
     def memo(self):
         if self._memo is None:
-            self._memo = solver.open_cache(self.cache_dir / "memo", self.memo_limit)
+            self._memo = solver.open_cache(self.cache_dir / "memo", self.memo_limit, cull_limit=0)
         return self._memo
 
     def _memo_key(self, *parts) -> str:
@@ -174,10 +174,18 @@ class Data:
         return self._discarded.pop(self._memo_key(*parts), None) is not None
 
     def memo_set(self, value, *parts):
-        """Memoise value and return it; a failed write (disk full, damaged cache) is logged and the
-        value is still returned."""
+        """Memoise value and return it; past the size limit the oldest entries are evicted (only as
+        many as needed); a failed write (disk full, damaged cache) is logged and the value is
+        still returned."""
+        key = self._memo_key(*parts)
         try:
-            self.memo().set(self._memo_key(*parts), json.dumps(value))
+            memo = self.memo()
+            memo.set(key, json.dumps(value))
+            while memo.volume() > self.memo_limit:  # oldest first (insertion order), never key
+                old = next((k for k in memo if k != key), None)
+                if old is None:
+                    break
+                memo.delete(old)
         except Exception as exc:  # noqa: BLE001
             log.warning("could not memoise %s (%s)", parts[0], exc)
         return value

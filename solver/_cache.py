@@ -42,10 +42,13 @@ class SafeDisk(diskcache.Disk):
         return super().fetch(mode, filename, value, read)
 
 
-def open_cache(folder, size_limit: int) -> diskcache.Cache:
-    """A diskcache.Cache at folder (created private to the user) that never unpickles."""
+def open_cache(folder, size_limit: int, cull_limit: int = 10) -> diskcache.Cache:
+    """A diskcache.Cache at folder (created private to the user) that never unpickles.
+
+    cull_limit: how many of the oldest entries a write past size_limit evicts at once (0: none;
+    then call `cull()` after writing, which evicts only as many as needed)."""
     Path(folder).mkdir(parents=True, exist_ok=True, mode=0o700)
-    return diskcache.Cache(str(folder), size_limit=size_limit, disk=SafeDisk)
+    return diskcache.Cache(str(folder), size_limit=size_limit, cull_limit=cull_limit, disk=SafeDisk)
 
 _cache = None
 

@@ -1,5 +1,24 @@
-"""Shared fixtures: a private, empty solver cache per test session."""
+"""Shared fixtures: a private, empty solver cache per test session; a tiny atlas."""
 import os
 import tempfile
 
+import numpy as np
+import pytest
+
 os.environ.setdefault("FLUTTER_CACHE_DIR", tempfile.mkdtemp(prefix="flutter-cache-"))
+
+#: the tiny atlas: case 3 on 7 x 6 and case 6 on 6 x 6 (gamma, u_e) nodes
+TINY_GRIDS = {3: (np.array([0.1, 0.25, 0.4, 0.55, 0.7, 0.85, 1.0]),
+                  np.array([0.1, 1.0, 3.0, 5.0, 7.0, 9.0])),
+              6: (np.array([0.3, 0.44, 0.58, 0.72, 0.86, 1.0]),
+                  np.array([0.1, 3.0, 5.0, 9.0, 13.0, 19.0]))}
+
+
+@pytest.fixture(scope="session")
+def tiny_atlas(tmp_path_factory):
+    """A verified atlas folder of two mechanisms (cases 3 and 6) on the TINY_GRIDS."""
+    import solver
+    res = {}
+    for case, (gamma, u_e) in TINY_GRIDS.items():
+        res.update(solver.run_sweep([solver.CASES[case]], gamma, u_e, workers=1))
+    return solver.save_atlas(res, tmp_path_factory.mktemp("atlas"), solver.__version__)

@@ -21,20 +21,11 @@ from app.data import Data, band_edges, coarse_grid, decode_sweep, encode_sweep
 from app.query import DEFAULT, Selection, from_controls, parse_query, to_query
 
 CASE3, CASE6 = solver.CASES[3], solver.CASES[6]
-GRID3 = (np.array([0.1, 0.25, 0.4, 0.55, 0.7, 0.85, 1.0]), np.array([0.1, 1.0, 3.0, 5.0, 7.0, 9.0]))
-GRID6 = (np.array([0.3, 0.44, 0.58, 0.72, 0.86, 1.0]), np.array([0.1, 3.0, 5.0, 9.0, 13.0, 19.0]))
-
-
-def make_tiny_atlas(folder):
-    res = {}
-    res.update(solver.run_sweep([CASE3], *GRID3, workers=1))
-    res.update(solver.run_sweep([CASE6], *GRID6, workers=1))
-    return solver.save_atlas(res, folder, solver.__version__)
 
 
 @pytest.fixture(scope="session")
-def atlas_dir(tmp_path_factory):
-    return make_tiny_atlas(tmp_path_factory.mktemp("atlas"))
+def atlas_dir(tiny_atlas):
+    return tiny_atlas
 
 
 @pytest.fixture(scope="session")

@@ -1,4 +1,4 @@
-"""Browser-test fixtures: Debian's chromium + chromedriver, a tiny atlas, the app in a subprocess.
+"""Browser-test fixtures: Debian's chromium + chromedriver, the app in a subprocess (tiny atlas).
 
 Chromium and chromedriver are installed with apt when missing and we are root;
 otherwise the session fails with a clear message (never skipped).
@@ -15,7 +15,6 @@ import time
 import urllib.request
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -57,17 +56,6 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-@pytest.fixture(scope="session")
-def tiny_atlas(tmp_path_factory):
-    import solver
-    res = {}
-    res.update(solver.run_sweep([solver.CASES[3]], np.array([0.1, 0.25, 0.4, 0.55, 0.7, 0.85, 1.0]),
-                                np.array([0.1, 1.0, 3.0, 5.0, 7.0, 9.0]), workers=1))
-    res.update(solver.run_sweep([solver.CASES[6]], np.array([0.3, 0.44, 0.58, 0.72, 0.86, 1.0]),
-                                np.array([0.1, 3.0, 5.0, 9.0, 13.0, 19.0]), workers=1))
-    return solver.save_atlas(res, tmp_path_factory.mktemp("atlas"), solver.__version__)
 
 
 def _wait_http(url: str, proc, timeout: float = 90.0):

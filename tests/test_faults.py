@@ -1,0 +1,230 @@
+"""Faults: damaged, deleted, planted and overflowing cache entries, a damaged or missing atlas, a
+background run that ends without a result.  Each time the app keeps answering, says what
+happened, recomputes what it can, and a result it had finished is not lost.
+
+Reference values are the solver's own (a recomputation must equal the first computation).
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import sqlite3
+from pathlib import Path
+
+import diskcache
+import pytest
+from dash import no_update
+from dash.exceptions import PreventUpdate
+
+import solver
+from app import callbacks
+from app.data import Data
+from app.query import DEFAULT
+from app.server import health
+
+KEY, G, U = DEFAULT.key, DEFAULT.gamma, DEFAULT.u_e  # case 3 at (0.85, 5), a tiny-atlas node
+B = solver.BETA_REF
+
+
+class Planted:
+    """Unpickling this creates `marker` (a stand-in for code planted in a cache)."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+@pytest.fixture
+def data(tiny_atlas, tmp_path):
+    d = Data(tiny_atlas, tmp_path / "cache")
+    callbacks.configure(d, None)
+    yield d
+    callbacks.configure(None, None)
+
+
+def _memo_files(d: Data) -> list[Path]:
+    return [p for p in (d.cache_dir / "memo").rglob("*.val")]
+
+
+def _selection(**kw) -> dict:
+    return {**DEFAULT.to_dict(), **kw}
+
+
+def test_damaged_memo_entries_are_discarded_reported_and_recomputed(data, caplog):
+    first = data.compute_point(KEY, G, U, B)
+    files = _memo_files(data)
+    assert files, "the loci are stored as a file of the memo"
+    for f in files:
+        f.write_bytes(b"\x00\xffnot json")
+    with caplog.at_level(logging.WARNING, logger="app"):
+        assert data.point(KEY, G, U, B) is None
+    assert "damaged memo entry" in caplog.text
+    # the page says so once, and files the recomputation
+    fig, rows, status, request, token = callbacks.point_view(_selection())
+    assert "damaged" in status and request["key"] == KEY and token is None
+    assert not data.discarded("point", KEY, G, U, B)
+    again = data.compute_point(KEY, G, U, B)
+    assert again == first and data.point(KEY, G, U, B) == first
+
+
+def test_damaged_inline_entries_and_deleted_files(data):
+    """Small values live in the sqlite file, large ones in files: damage the first, delete the
+    second; both are recomputed to the same numbers."""
+    flow = data.compute_flow(B)  # large: a file
+    data.memo_set({"x": 1}, "small")
+    with sqlite3.connect(data.cache_dir / "memo" / "cache.db") as db:
+        db.execute("UPDATE Cache SET value = ? WHERE value IS NOT NULL", ("{not json",))
+    assert data.memo_get("small") is None and data.discarded("small")
+    for f in _memo_files(data):
+        f.unlink()
+    assert data.flow(B) is None
+    assert data.compute_flow(B) == flow
+
+
+def test_memo_folder_deleted_while_serving(data):
+    first = data.compute_point(KEY, G, U, B)
+    shutil.rmtree(data.cache_dir / "memo")
+    got = data.point(KEY, G, U, B)
+    assert got is None or got == first
+    assert data.compute_point(KEY, G, U, B) == first
+    body, status = health(data)
+    assert status in (200, 503) and body["atlas"] == "ok"
+
+
+def test_planted_pickle_is_refused_not_unpickled(data, tmp_path):
+    marker = tmp_path / "unpickled"
+    raw = diskcache.Cache(str(data.cache_dir / "memo"))  # diskcache's default Disk pickles
+    raw.set(data._memo_key("point", KEY, G, U, B), Planted(marker))
+    raw.close()
+    assert data.point(KEY, G, U, B) is None and data.discarded("point", KEY, G, U, B)
+    assert not marker.exists()
+    # the solver's cache too
+    from solver import _cache
+    cache = _cache._open()
+    assert cache is not None
+    full = json.dumps(["v", _cache.FORMAT, "planted"])
+    plain = diskcache.Cache(cache.directory)
+    plain.set(full, Planted(marker))
+    plain.close()
+    assert _cache.cached_json(("planted",), lambda: 7, lambda v: v, lambda v: v) == 7
+    assert not marker.exists()
+    with pytest.raises(TypeError, match="cache values must be str"):
+        solver.open_cache(tmp_path / "c", 2 ** 20).set("k", {"a": 1})
+
+
+def test_cache_size_limit_evicts_old_entries_and_keeps_serving(tiny_atlas, tmp_path):
+    """Past the limit the oldest entries go, only as many as needed, never the one just written."""
+    d = Data(tiny_atlas, tmp_path / "cache", memo_limit_mb=0.3)
+    points = [(g, u) for g in (0.85, 0.7, 0.55) for u in (3.0, 5.0, 7.0)]  # ~45 kB of loci each
+    results = []
+    for g, u in points:
+        results.append(d.compute_point(KEY, g, u, B))
+        assert d.memo().volume() <= d.memo_limit
+        assert d.point(KEY, g, u, B) == results[-1]
+    kept = [d.point(KEY, g, u, B) is not None for g, u in points]
+    assert kept == sorted(kept) and 3 <= sum(kept) < len(points)  # the oldest went first
+    assert not d.discarded("point", KEY, *points[0], B)  # evicted, not damaged
+    fig, rows, status, request, token = (callbacks.configure(d, None) or
+                                         callbacks.point_view(_selection(gamma=0.85, u_e=3.0)))
+    assert request["gamma"] == 0.85 and status == ""  # an evicted point is simply recomputed
+    assert d.compute_point(KEY, *points[0], B) == results[0]
+    callbacks.configure(None, None)
+
+
+def test_failed_memo_write_still_returns_the_result(data, monkeypatch, caplog):
+    def full(*_a, **_k):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(data.memo(), "set", full)
+    with caplog.at_level(logging.WARNING, logger="app"):
+        out = data.compute_point(KEY, G, U, B)
+    assert out["critical"]["success"] and "could not memoise" in caplog.text
+    cp = solver.critical(solver.CASES[3], G, U)
+    assert out["critical"]["c_cr"] == pytest.approx(cp.c_cr, rel=1e-12)
+
+
+def _damage(atlas: Path, how: str) -> Path:
+    manifest = json.loads((atlas / "manifest.json").read_text())
+    npz = atlas / Path(next(iter(manifest["mechanisms"].values()))["path"]).name
+    if how == "checksum":
+        b = bytearray(npz.read_bytes())
+        b[len(b) // 2] ^= 0xFF
+        npz.write_bytes(bytes(b))
+    elif how == "missing":
+        npz.unlink()
+    elif how == "manifest":
+        (atlas / "manifest.json").write_text('{"format": "beam-flutter-atlas", "version": 1}')
+    elif how == "no-manifest":
+        (atlas / "manifest.json").unlink()
+    return atlas
+
+
+@pytest.mark.parametrize("how, says", [("checksum", "fails its checksum"), ("missing", "is missing"),
+                                       ("manifest", "malformed"), ("no-manifest", "cannot read")])
+def test_damaged_atlas_is_reported_and_surfaces_are_computed(tiny_atlas, tmp_path, how, says):
+    cache = tmp_path / "cache"
+    good = Data(tiny_atlas, cache)
+    finished = good.compute_point(KEY, G, U, B)  # a result finished before the damage
+    atlas = _damage(Path(shutil.copytree(tiny_atlas, tmp_path / "atlas")), how)
+    d = Data(atlas, cache)
+    got, msg = d.atlas()
+    assert got is None and says in msg and str(tmp_path) not in msg
+    body, status = health(d)
+    assert status == 200 and body["status"] == "degraded" and says in body["atlas"]
+    callbacks.configure(d, None)
+    try:
+        sel = _selection()
+        *figs, status_div, request = callbacks.surfaces_view({"key": KEY, "beta": B}, sel)
+        assert request["key"] == KEY and says in json.dumps(status_div, default=str)
+        assert d.point(KEY, G, U, B) == finished  # not lost
+        fig, rows, status_text, request, token = callbacks.point_view(sel)
+        assert request is no_update and token["key"] == KEY  # answered from the memo
+    finally:
+        callbacks.configure(None, None)
+
+
+def test_atlas_errors_never_leak_paths(tmp_path):
+    with pytest.raises(solver.AtlasError) as e:
+        solver.load_atlas(tmp_path / "nowhere")
+    assert str(tmp_path) not in str(e.value) and "No such file" in str(e.value)
+
+
+# --- a background run whose process ends without a result --------------------------------
+
+def test_watch_refiles_a_run_that_ended_without_a_result(data):
+    sel = _selection()
+    request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
+    assert data.point(KEY, G, U, B) is None
+    req, text, seen = callbacks.watch_view("point", False, request, sel, 0, None)
+    assert req["retry"] == 1 and req["t"] > 1.0 and "stopped before it finished" in text \
+        and "attempt 2 of 3" in text and seen is no_update
+    req2, text2, _ = callbacks.watch_view("point", False, req, sel, 0, None)
+    assert req2["retry"] == 2 and "attempt 3 of 3" in text2
+    req3, text3, _ = callbacks.watch_view("point", False, req2, sel, 0, None)
+    assert req3 is no_update and "stopped 3 times" in text3
+    # the re-filed run is accepted by the job and says it was retried
+    fig, rows, status, token = callbacks.point_job_view(lambda _p: None, req, sel)
+    assert "attempt 2" in status and token["key"] == KEY
+
+
+def test_watch_leaves_finished_and_cancelled_runs_alone(data):
+    sel = _selection()
+    request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
+    with pytest.raises(PreventUpdate):  # still running
+        callbacks.watch_view("point", True, request, sel, 0, None)
+    req, text, seen = callbacks.watch_view("point", False, request, sel, 1, {"cancels": 0})
+    assert req is no_update and "cancelled" in text and seen == {"cancels": 1}
+    with pytest.raises(PreventUpdate):  # a stale request (the selection moved on)
+        callbacks.watch_view("point", False, {**request, "gamma": 0.7}, sel, 0, None)
+    data.compute_point(KEY, G, U, B)
+    with pytest.raises(PreventUpdate):  # finished: nothing to do
+        callbacks.watch_view("point", False, request, sel, 0, None)
+    for forged in (None, "x", [], {"retry": "many"}):  # forged payloads: no update, no error
+        with pytest.raises(PreventUpdate):
+            callbacks.watch_view("point", False, forged, sel, "9", forged)
+    data.compute_flow(B)
+    with pytest.raises(PreventUpdate):
+        callbacks.watch_view("flow", False, {"beta": B}, sel, 0, None)
