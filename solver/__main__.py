@@ -41,7 +41,7 @@ def _selectors(p, sign=True):
 def _common(p):
     p.add_argument("--gamma", type=float, required=True, help="sensor position in (0, 1]")
     p.add_argument("--ue", dest="u_e", type=float, required=True, help="flow speed u_e >= 0")
-    p.add_argument("--beta", type=float, default=BETA_REF, help="mass fraction in (0, 1)")
+    p.add_argument("--beta", type=float, default=BETA_REF, help="mass fraction in [1e-6, 1)")
 
 
 def _mech(a):
@@ -145,6 +145,8 @@ def cmd_sweep(a):
         mechs = [_mech(a)]
     gamma = _grid(a.gamma, "gamma", (0.0, True, "(0, 1]"), 1.0)
     u_e = _grid(a.ue, "u_e", (0.0, True, "(0, 40]"), 40.0)
+    if not a.out.parent.is_dir() or a.out.is_dir():  # fail before the sweep, not after it
+        raise ValueError(f"--out must name a file in an existing folder, got {str(a.out)!r}")
     res = run_sweep(mechs, gamma, u_e, a.beta, a.branches, a.workers, a.scheduler,
                     progress=not a.json)
     write_sweep(res, a.out, a.format)

@@ -8,7 +8,8 @@ from scipy.optimize import brentq
 
 from ._continuation import Tracer
 from ._det import dets, gain_of
-from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_u_e
+from ._laws import (BETA_REF, Law, Mechanism, check_beta, check_branches, check_gain, check_gamma,
+                    check_law, check_u_e)
 from ._spectrum import c0_spectrum, first_branch, mode_label, natural_frequencies
 
 __all__ = ["CriticalPoint", "critical", "gain_bound", "gain_loci", "Locus", "METHODS"]
@@ -22,6 +23,7 @@ _ORDER = {("moment", "curvature"): 1.0, ("moment", "slope"): 10.0, ("moment", "d
 
 def gain_bound(law: Law) -> float:
     """Largest |c| searched: 100 times the law's order of magnitude of |c_cr|."""
+    check_law(law)
     return 100.0 * _ORDER[(law.actuation, law.sensing)]
 
 
@@ -101,6 +103,7 @@ def _start_spectrum(law, u_e, beta, branches):
 def critical(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
              branches: int | None = None, method: str = "neutral") -> CriticalPoint:
     """Critical point of `mech` at (gamma, u_e) by `method` ('neutral' or 'tracking')."""
+    check_law(mech, Mechanism, "mech")
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
     if u_e == 0.0:
         raise ValueError("u_e must be > 0 for a critical point: without flow the beam at c = 0 "
@@ -115,9 +118,9 @@ def critical(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
     unstable = [s for s in spec if s[0].imag < -1e-9 * (1 + abs(s[0]))]
     if unstable:
         w, lab, _ = min(unstable, key=lambda s: s[0].imag)
-        return CriticalPoint(**base, c_cr=0.0, omega_cr=float(w.real), kind="unstable_without_feedback",
+        return CriticalPoint(**base, c_cr=0.0, omega_cr=float(abs(w.real)), kind="unstable_without_feedback",
                              band=None, mode=mode_label(lab))
-    if not all(s[2] for s in spec):
+    if not spec or not all(s[2] for s in spec):
         return CriticalPoint(**base, c_cr=None, omega_cr=None, kind="none", band=None, mode=None,
                              success=False, message="could not converge the spectrum at c = 0")
     solve = _neutral if method == "neutral" else _tracking
@@ -302,9 +305,12 @@ class Locus:
 def gain_loci(mech: Mechanism, gamma: float, u_e: float, c_end: float | None = None,
               beta: float = BETA_REF, branches: int | None = None):
     """Loci of every considered branch as c goes from 0 to c_end (default 1.2 |c_cr|, signed)."""
+    check_law(mech, Mechanism, "mech")
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
     law = mech.law
     branches = check_branches(branches, law)
+    if c_end is not None:
+        c_end = check_gain(c_end, "c_end")
     if c_end is None:
         cp = critical(mech, gamma, u_e, beta, branches)
         c_end = 1.2 * cp.c_cr if cp.c_cr else mech.s * gain_bound(law) / 10

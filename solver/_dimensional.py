@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ._laws import Law
+from ._laws import Law, _real, check_gain, check_law
 
 __all__ = ["Dimensional", "dimensional"]
 
@@ -22,6 +22,12 @@ def _positive(name, value):
             or value <= 0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return float(value)
+
+
+def _in_range(name, value, result: float) -> float:
+    if not math.isfinite(result):
+        raise ValueError(f"{name} = {value!r} gives a dimensional value beyond floating-point range")
+    return result
 
 
 @dataclass(frozen=True)
@@ -43,12 +49,13 @@ class Dimensional:
 
     def frequency_hz(self, omega: float) -> float:
         """Dimensional frequency (Hz) of a non-dimensional omega."""
-        return omega / (2 * math.pi * self.time_scale)
+        return _in_range("omega", omega, _real("omega", omega) / (2 * math.pi * self.time_scale))
 
     def gain(self, law: Law, c: float) -> tuple[float, str]:
         """Dimensional gain C of law for non-dimensional c, with its SI unit."""
+        check_law(law)
         factor, unit = _GAIN[(law.actuation, law.sensing)]
-        return c * factor(self.EI, self.length), unit
+        return _in_range("c", c, check_gain(c) * factor(self.EI, self.length)), unit
 
 
 def dimensional(length: float, width: float, thickness: float, youngs_modulus: float,
@@ -66,8 +73,18 @@ def dimensional(length: float, width: float, thickness: float, youngs_modulus: f
     if isinstance(flow_speed, bool) or not isinstance(flow_speed, (int, float)) \
             or not math.isfinite(flow_speed) or flow_speed < 0:
         raise ValueError(f"flow_speed must be a finite number >= 0, got {flow_speed!r}")
-    EI = E * h * w ** 3 / 12
-    m_b = rb * w * h
-    m_e = rf * math.pi * (w ** 2 + h ** 2) / 4
-    return Dimensional(L, EI, m_b, m_e, m_e / (m_e + m_b), flow_speed * L * math.sqrt(m_e / EI),
-                       math.sqrt((m_e + m_b) * L ** 4 / EI))
+    try:
+        EI = E * h * w ** 3 / 12
+        m_b = rb * w * h
+        m_e = rf * math.pi * (w ** 2 + h ** 2) / 4
+        groups = (EI, m_b, m_e, m_e / (m_e + m_b), flow_speed * L * math.sqrt(m_e / EI),
+                  math.sqrt((m_e + m_b) * L ** 4 / EI))
+    except (OverflowError, ZeroDivisionError):
+        groups = (math.nan,) * 6
+    if not (all(math.isfinite(v) and v > 0 for v in groups[:3] + groups[5:]) and 0 < groups[3] < 1
+            and math.isfinite(groups[4])):
+        text = ", ".join(f"{k} = {v:.3g}" for k, v in zip(("EI", "m_b", "m_e", "beta", "u_e", "T"), groups))
+        raise ValueError("length, width, thickness, youngs_modulus, beam_density, fluid_density and "
+                         f"flow_speed are beyond floating-point range together: they give {text} "
+                         "(needed: finite, > 0, beta < 1)")
+    return Dimensional(L, *groups)

@@ -14,6 +14,7 @@ import hashlib
 import io
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -143,6 +144,8 @@ def save_atlas(results: dict, folder, solver_version: str) -> Path:
 
 def load_atlas(folder, keys=None) -> dict:
     """Load and verify the atlas: {key: SweepResult}. Raises AtlasError on any mismatch."""
+    if not isinstance(folder, (str, os.PathLike)):
+        raise TypeError(f"folder must be a path, got {folder!r}")
     folder = Path(folder)
     try:
         manifest = json.loads((folder / "manifest.json").read_text())

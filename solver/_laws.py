@@ -118,16 +118,20 @@ def all_mechanisms() -> list[Mechanism]:
 
 def default_branches(law: Law) -> int:
     """Branches of the reference procedure: 11 (pinned, omega_0..omega_10) or 10 (cantilever)."""
-    return 11 if law.bc == "pinned" else 10
+    return 11 if check_law(law).bc == "pinned" else 10
 
 
 def gamma_domain(sensing: str) -> tuple[float, float]:
     """Reference gamma range of a sensing (MODEL.md section 2)."""
+    if not isinstance(sensing, str) or sensing not in SENSINGS:
+        raise ValueError(f"sensing must be one of {SENSINGS}, got {sensing!r}")
     return {"curvature": (0.1, 0.9), "slope": (0.1, 1.0), "displacement": (0.3, 1.0)}[sensing]
 
 
 def u_e_domain(actuation: str) -> tuple[float, float]:
     """Reference u_e range of an actuation (MODEL.md section 2)."""
+    if not isinstance(actuation, str) or actuation not in ACTUATIONS:
+        raise ValueError(f"actuation must be one of {ACTUATIONS}, got {actuation!r}")
     return {"moment": (0.1, 9.0), "angle": (0.1, 19.0)}[actuation]
 
 
@@ -163,10 +167,13 @@ def check_u_e(u_e) -> float:
     return u
 
 
+BETA_MIN = 1e-6  #: smallest beta (below it the flow coupling 2 i sqrt(beta) u_e omega is round-off)
+
+
 def check_beta(beta) -> float:
     b = _real("beta", beta)
-    if not 0.0 < b < 1.0:
-        raise ValueError(f"beta must be in (0, 1), got {b!r}")
+    if not BETA_MIN <= b < 1.0:
+        raise ValueError(f"beta must be in [{BETA_MIN:g}, 1), got {b!r}")
     return b
 
 
@@ -182,6 +189,12 @@ def check_count(value, name: str, lo: int, hi: int) -> int:
             or not lo <= value <= hi:
         raise ValueError(f"{name} must be an integer in {lo}..{hi}, got {value!r}")
     return int(value)
+
+
+def check_law(law, cls=Law, name: str = "law"):
+    if not isinstance(law, cls):
+        raise TypeError(f"{name} must be a solver.{cls.__name__}, got {law!r}")
+    return law
 
 
 MAX_BRANCHES = 14  #: most branches a computation may consider

@@ -14,8 +14,8 @@ import numpy as np
 
 from ._cache import FORMAT, _open
 from ._io import from_npz_bytes, to_npz_bytes
-from ._laws import BETA_REF, Mechanism, check_beta, check_count
-from ._sweep import SweepResult, sweep
+from ._laws import BETA_REF, Mechanism, check_count
+from ._sweep import SweepResult, check_sweep, sweep
 
 __all__ = ["run_sweep"]
 
@@ -42,9 +42,8 @@ def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | No
     workers: local processes (default: all cores); scheduler: address of a running
     Dask distributed scheduler ('tcp://host:port') to run the chunks there instead.
     """
-    beta = check_beta(beta)
-    gamma = [float(g) for g in np.atleast_1d(gamma)]
-    u_e = [float(u) for u in np.atleast_1d(u_e)]
+    mechanisms, gamma, u_e, beta = check_sweep(mechanisms, gamma, u_e, beta, branches)
+    gamma, u_e = [float(g) for g in gamma], [float(u) for u in u_e]
     if workers is None:
         workers = os.cpu_count() or 1
     workers = check_count(workers, "workers", 1, 1024)

@@ -11,7 +11,7 @@ from ._cache import cached_json
 from ._continuation import Segment, Tracer
 from ._det import dets
 from ._laws import BETA_REF, Law, MAX_BRANCHES, check_beta, check_count, check_gain, \
-    check_gamma, check_u_e
+    check_gamma, check_law, check_u_e
 
 __all__ = ["natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",
            "c0_loci", "c0_spectrum", "mode_label"]
@@ -20,7 +20,7 @@ _REF_LAW = {"pinned": Law("moment", "slope"), "cantilever": Law("angle", "slope"
 
 
 def _check_bc(bc: str) -> str:
-    if bc not in _REF_LAW:
+    if not isinstance(bc, str) or bc not in _REF_LAW:
         raise ValueError(f"bc must be 'pinned' or 'cantilever', got {bc!r}")
     return bc
 
@@ -161,11 +161,13 @@ class FlowLimit:
     mode: str
 
 
-@lru_cache(maxsize=16)
 def flow_limit(bc: str, beta: float = BETA_REF) -> FlowLimit:
     """First destabilising crossing of the c = 0 loci as u_e grows (MODEL.md section 4)."""
-    _check_bc(bc)
-    beta = check_beta(beta)
+    return _flow_limit(_check_bc(bc), check_beta(beta))  # validated before the (hashing) cache
+
+
+@lru_cache(maxsize=16)
+def _flow_limit(bc: str, beta: float) -> FlowLimit:
     _, crossings = c0_loci(bc, beta, None, 20.0)
     bad = [c for c in crossings if c[3] < 0 and c[0] > 1e-9]
     if not bad:
@@ -195,9 +197,11 @@ def eigenvalues(law: Law, gamma: float, u_e: float, c: float, beta: float = BETA
     False if the two disagree by more than 1e-3 relative or polishing fails.
     """
     from ._collocation import collocation_eigenvalues
+    check_law(law)
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
     c = check_gain(c, "gain")
     check_count(count, "count", 1, 30)
+    check_count(n, "n", 8, 400)
     raw = collocation_eigenvalues(law.actuation, law.sensing, gamma, u_e, c, beta, n=n)
     raw = raw[raw.real >= -1e-6 * (1 + np.abs(raw))]
     raw = raw[np.argsort(np.abs(raw), kind="stable")][:count]  # the count nearest omega = 0

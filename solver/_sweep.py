@@ -20,11 +20,11 @@ from ._critical import (_band, _in_scope, _origin, _scan_grid, _start_spectrum, 
                         gain_bound)
 from ._det import _static_weights, weights
 from ._lockstep import follow_back as _follow_back, gain as _gain, pointwise as _pointwise, rows as _rows
-from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_u_e
+from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_law, check_u_e
 from ._spectrum import mode_label, natural_frequencies
 from ._waveform import onset_metrics
 
-__all__ = ["SweepResult", "sweep_column", "sweep"]
+__all__ = ["SweepResult", "sweep_column", "sweep", "check_sweep"]
 
 NPOLISH = 6  #: interval candidates polished per point (more fall back to the per-point method)
 FIELDS = ("c_cr", "omega_cr", "band", "eta", "k_bar", "psf", "wave_speed", "eta_star",
@@ -121,7 +121,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
             if unstable:
                 w, lab, _ = min(unstable, key=lambda s: s[0].imag)
                 d["c_cr"][:] = 0.0
-                d["omega_cr"][:] = w.real
+                d["omega_cr"][:] = abs(w.real)
                 d["kind"][:] = "unstable_without_feedback"
                 d["mode"][:] = mode_label(lab)
             else:
@@ -267,6 +267,25 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
     return res
 
 
+def check_sweep(mechanisms, gamma, u_e, beta, branches):
+    """Validated (mechanisms, gamma, u_e, beta) of a sweep; ValueError/TypeError naming the input."""
+    values = lambda v: np.atleast_1d(np.asarray(v, dtype=object))  # ragged input too
+    gamma = np.array([check_gamma(g) for g in values(gamma)], dtype=float)
+    u_e = np.array([check_u_e(u) for u in values(u_e)], dtype=float)
+    if np.any(u_e == 0):
+        raise ValueError("u_e must be > 0 in a sweep (no stable state without flow)")
+    if not len(gamma) or not len(u_e):
+        raise ValueError(f"gamma and u_e must each have at least one value, got {len(gamma)} and {len(u_e)}")
+    beta = check_beta(beta)
+    try:
+        mechanisms = [check_law(m, Mechanism, "each of mechanisms") for m in mechanisms]
+    except TypeError as exc:
+        raise TypeError(f"mechanisms must be a list of solver.Mechanism: {exc}") from None
+    for m in mechanisms:
+        check_branches(branches, m.law)
+    return mechanisms, gamma, u_e, beta
+
+
 def sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None = None,
           progress=None) -> dict:
     """Critical surfaces of each mechanism on the grid gamma x u_e: {key: SweepResult}.
@@ -274,12 +293,7 @@ def sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None =
     Mechanisms of one law share all work. `progress(done, total)` is called after
     each u_e column.  Runs in this process; see solver.atlas for parallel runs.
     """
-    gamma = np.array([check_gamma(g) for g in np.atleast_1d(gamma)], dtype=float)
-    u_e = np.array([check_u_e(u) for u in np.atleast_1d(u_e)], dtype=float)
-    if np.any(u_e == 0):
-        raise ValueError("u_e must be > 0 in a sweep (no stable state without flow)")
-    beta = check_beta(beta)
-    mechanisms = list(mechanisms)
+    mechanisms, gamma, u_e, beta = check_sweep(mechanisms, gamma, u_e, beta, branches)
     laws = {}
     for m in mechanisms:
         laws.setdefault(m.law, []).append(m.sign)

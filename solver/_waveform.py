@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._det import char_roots
-from ._laws import BETA_REF, Law, check_beta, check_gain, check_gamma, check_u_e
+from ._laws import BETA_REF, Law, check_beta, check_count, check_gain, check_gamma, check_law, check_u_e
 
 __all__ = ["Waveform", "waveform_at", "onset_metrics"]
 
@@ -109,6 +109,9 @@ def _metrics(omega_re, u_e: float, beta: float, f, df, phase, dphase) -> dict:
             "wave_speed": wave_speed, "eta_star": eta_star, "positive_thrust": thrust > 0}
 
 
+OMEGA_RANGE = (1e-9, 1e5)  #: smallest Re(omega), largest |omega| of a waveform (beyond: Z under/overflows)
+
+
 def _opt(v) -> float | None:
     return float(v) if np.isfinite(v) else None
 
@@ -116,11 +119,17 @@ def _opt(v) -> float | None:
 def waveform_at(law: Law, gamma: float, u_e: float, omega: complex, c: float,
                 beta: float = BETA_REF, points: int = 1001) -> Waveform:
     """Waveform and propulsion metrics of the eigenpair (omega, c) of `law` at (gamma, u_e)."""
+    check_law(law)
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
     c = check_gain(c)
+    points = check_count(points, "points", 2, 100001)
+    lo, hi = OMEGA_RANGE
+    if isinstance(omega, (bool, np.bool_)) or not isinstance(omega, (int, float, complex, np.number)):
+        raise ValueError(f"omega must be a number, got {omega!r}")
     omega = complex(omega)
-    if not np.isfinite(omega) or omega.real <= 0:
-        raise ValueError(f"omega must have Re(omega) > 0 (a travelling wave), got {omega!r}")
+    if not np.isfinite(omega) or not omega.real >= lo or not abs(omega) <= hi:
+        raise ValueError(f"omega must have Re(omega) >= {lo:g} (a travelling wave) and |omega| <= {hi:g}, "
+                         f"got {omega!r}")
     u, f, df, d2f, phase, dphase, residual = _shapes(law, gamma, u_e, beta, [omega], [c], points)
     m = _metrics(np.array([omega.real]), u_e, beta, f, df, phase, dphase)
     return Waveform(omega, c, u_e, beta, u, f[0], df[0], d2f[0], phase[0], dphase[0],
