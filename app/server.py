@@ -69,7 +69,9 @@ def create_app(data: Data, beams=None, warm: bool = True):
     from dash import Dash, DiskcacheManager
 
     callbacks.configure(data, beams)
-    jobs = diskcache.Cache(str(Path(data.cache_dir) / "jobs"))
+    folder = Path(data.cache_dir) / "jobs"  # Dash pickles job results here: private, ours only
+    folder.mkdir(mode=0o700, exist_ok=True)
+    jobs = diskcache.Cache(str(folder))
     app = Dash(__name__, title="Beam flutter", update_title=None,
                background_callback_manager=DiskcacheManager(jobs),
                assets_folder=str(Path(__file__).with_name("assets")), on_error=on_callback_error)
