@@ -83,6 +83,15 @@ def test_workers_health_private_cache_and_clean_stop(tiny_atlas, tmp_path):
         assert len(master) == 1 and len(master[0].children()) == 3  # the workers
         for _ in range(6):  # spread over the workers
             assert _get(f"http://127.0.0.1:{port}/")[0] == 200
+        # a worker killed: gunicorn replaces it and the app keeps serving
+        victim = master[0].children()[0]
+        victim.kill()
+        end = time.monotonic() + 60
+        while victim.pid in [w.pid for w in master[0].children()] or len(master[0].children()) < 3:
+            assert time.monotonic() < end, "gunicorn did not replace the killed worker"
+            time.sleep(0.2)
+        assert all(_get(f"http://127.0.0.1:{port}/healthz")[0] == 200 for _ in range(6))
+        tree = psutil.Process(proc.pid).children(recursive=True)
         assert (tmp_path / "cache" / "memo" / "cache.db").exists()
         assert oct((tmp_path / "cache").stat().st_mode & 0o777) == "0o700"
         # a second server on the same port: a clear error, not a traceback
