@@ -72,29 +72,42 @@ def _wait_http(url: str, proc, timeout: float = 90.0):
     raise RuntimeError(f"{url} did not answer within {timeout:g} s")
 
 
-@pytest.fixture(scope="session")
-def server(browser_installed, tiny_atlas, tmp_path_factory):
-    """The app in a subprocess on free loopback ports; yields its base URL."""
+class Server(str):
+    """The base URL of a running app; .pid is its (launcher) process id."""
+    pid: int
+
+
+MODES = {"dev": [], "production": ["--production", "--workers", "2", "--threads", "4"]}
+
+
+@pytest.fixture(scope="session", params=list(MODES))
+def server(request, browser_installed, tiny_atlas, tmp_path_factory):
+    """The app in a subprocess on free loopback ports, as the development server and as the
+    production server (gunicorn workers, viser in the launcher); yields its base URL."""
+    mode = request.param
     port, vport = free_port(), free_port()
     cache = tmp_path_factory.mktemp("app-cache")
     log = open(tmp_path_factory.mktemp("log") / "server.log", "w+")
-    proc = subprocess.Popen([sys.executable, "-m", "app", "--port", str(port), "--viser-port", str(vport),
-                             "--atlas", str(tiny_atlas), "--cache-dir", str(cache)],
+    proc = subprocess.Popen([sys.executable, "-m", "app", *MODES[mode], "--port", str(port),
+                             "--viser-port", str(vport), "--atlas", str(tiny_atlas),
+                             "--cache-dir", str(cache)],
                             cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
     try:
-        _wait_http(f"http://127.0.0.1:{port}/", proc)
+        _wait_http(f"http://127.0.0.1:{port}/healthz", proc)
         _wait_http(f"http://127.0.0.1:{vport}/", proc)
-        yield f"http://127.0.0.1:{port}"
+        url = Server(f"http://127.0.0.1:{port}")
+        url.pid = proc.pid
+        yield url
     finally:
         proc.terminate()
         try:
-            proc.wait(timeout=15)
+            proc.wait(timeout=30)
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait(timeout=15)
         log.seek(0)
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
-        (ARTIFACTS / "server.log").write_text(log.read())
+        (ARTIFACTS / f"server-{mode}.log").write_text(log.read())
         log.close()
 
 

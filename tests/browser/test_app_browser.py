@@ -192,3 +192,33 @@ def test_two_sessions_see_their_own_beam(server, make_driver, artifacts):
     assert "angle/displacement/-, γ = 0.72, u_e = 13" in s2 and "moment/slope" not in s2
     assert png1 != png2
     assert severe(d1) == [] and severe(d2) == []
+
+
+def _descendants(pid: int) -> dict:
+    import psutil
+    return {p.pid: p for p in psutil.Process(pid).children(recursive=True)}
+
+
+def test_killed_background_run_is_reported_and_recomputed(server, make_driver, artifacts):
+    """Kill every background job while the surfaces at another beta are being computed: the page
+    says what happened, starts them again and shows the surfaces (fault test)."""
+    d = make_driver()
+    serving = _descendants(server.pid)  # gunicorn's master and workers (production), or none
+    d.get(server + "/?case=3&gamma=0.85&u_e=5&beta=0.5")
+    killed = set()
+
+    def kill_jobs_until_reported():  # a job is forked when it starts; which one is which is unknown
+        for pid, p in _descendants(server.pid).items():
+            if pid not in serving and pid not in killed:
+                killed.add(pid)
+                p.kill()
+        return "stopped before it finished" in text(d, "surface-status")
+
+    wait_for(kill_jobs_until_reported, "the page to say the run stopped", timeout=120, interval=0.05)
+    assert killed
+    wait_for(lambda: "computed on attempt" in text(d, "surface-status"), "the recomputed surfaces",
+             timeout=300)
+    f = fig(d, "freq-map")
+    assert f["types"][1] == "heatmap" and "β = 0.5" in f["title"]
+    d.save_screenshot(str(artifacts / f"killed-job-{server.pid}.png"))
+    assert severe(d) == []
