@@ -20,7 +20,7 @@ __all__ = ["Selection", "DEFAULT", "parse_query", "to_query", "from_controls", "
 GAMMA_STEP, U_E_STEP = 0.01, 0.1  #: slider steps (the shipped atlas' grid steps)
 MAX_QUERY = 2000  #: longest query string read
 KEYS = ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c")
-MODE_RE = re.compile(r"^(\d{1,2})(-\d{1,2})?$")
+MODE_RE = re.compile(r"^(\d{1,2})(-\d{1,2})?\Z", re.ASCII)  #: ASCII digits, no trailing newline
 C_MAX_ABS = 1e6
 
 
@@ -167,7 +167,7 @@ def parse_query(search) -> tuple[Selection, list[str]]:
     sel = DEFAULT
     if "case" in q:
         case = q["case"].strip()
-        if case.isdigit() and int(case) in solver.CASES:
+        if case.isascii() and case.isdigit() and int(case) in solver.CASES:
             m = solver.CASES[int(case)]
             sel = replace(sel, actuation=m.actuation, sensing=m.sensing, sign=m.sign)
         else:

@@ -230,7 +230,9 @@ class Tracer:
                     return gs, [1j * v for v in ys], _Event("fold", g, 1j * y)
                 return gs, [1j * v for v in ys], _Event("lost", g, 1j * y, "gain not finite on the axis")
             if (gn - p1) * (g - p1) <= 0:  # target reached
-                yt = brentq(lambda v: G(v) - p1, y, yn, xtol=1e-14, rtol=1e-13) if gn != p1 else yn
+                fy = G(y) - p1  # g is nominal at the start: p1 may lie within round-off of it
+                yt = (yn if gn == p1 else y if fy * (gn - p1) >= 0
+                      else brentq(lambda v: G(v) - p1, y, yn, xtol=1e-14, rtol=1e-13))
                 ys.append(yt)
                 gs.append(p1)
                 return gs, [1j * v for v in ys], _Event("target", p1, 1j * yt)

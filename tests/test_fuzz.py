@@ -30,7 +30,7 @@ from urllib.parse import quote, urlencode
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 import solver
@@ -38,8 +38,16 @@ from solver.__main__ import main as cli_main
 from solver._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 
 #: deadlines catch slow examples (a shared machine: generous), the alarm of time_limit() real hangs
-FAST = settings(max_examples=150, deadline=20000, suppress_health_check=[HealthCheck.too_slow])
-SOLVE = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+#: FUZZ_SCALE=10 runs ten times as many examples (a deeper search than the default, quick one)
+SCALE = float(os.environ.get("FUZZ_SCALE", "1"))
+
+
+def n(examples: int) -> int:
+    return max(1, int(examples * SCALE))
+
+
+FAST = settings(max_examples=n(150), deadline=20000, suppress_health_check=[HealthCheck.too_slow])
+SOLVE = settings(max_examples=n(30), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 LIMIT_S = 60  #: a single call taking longer than this counts as a hang
 
 
@@ -124,6 +132,7 @@ def names(exc: Exception, name: str, value=None, numeric=True):
     """The error names the parameter and, for a finite number out of range, the range."""
     msg = str(exc)
     assert isinstance(exc, (ValueError, TypeError)), repr(exc)
+    assert name is not None, f"valid input rejected: {msg}"
     assert name in msg, f"{type(exc).__name__} does not name {name!r}: {msg}"
     if numeric and _finite_real(value):
         assert RANGE_RE.search(msg), f"no allowed range in: {msg}"
@@ -153,8 +162,11 @@ def not_negative_zero(x):
 
 
 def one_replaced(draw, good: dict, bad: dict):
-    """good values with one of them (named) replaced by a hostile one: (kwargs, name)."""
+    """(kwargs, name): good values with the named one replaced by a hostile one (a third: name None,
+    all good)."""
     kwargs = {k: draw(s) for k, s in good.items()}
+    if draw(st.integers(0, 2)) == 0:
+        return kwargs, None
     name = draw(st.sampled_from(sorted(bad)))
     kwargs[name] = draw(bad[name])
     return kwargs, name
@@ -282,7 +294,7 @@ def test_critical_and_waveform(call):
     mech, kwargs, name = call
     cp, exc = attempt(solver.critical, mech, **kwargs)
     if exc is not None:
-        names(exc, name, kwargs[name], numeric=name != "method")
+        names(exc, name, kwargs.get(name), numeric=name != "method")
         return
     _check_critical(cp, mech)
     if cp.kind == "flutter":
@@ -329,7 +341,7 @@ def test_eigenvalues(law, data):
         kwargs["n"] = 8  # keep it cheap (8 is the smallest order accepted)
     ev, exc = attempt(solver.eigenvalues, law, **kwargs)
     if exc is not None:
-        names(exc, "gain" if name == "c" else name, kwargs[name])
+        names(exc, "gain" if name == "c" else name, kwargs.get(name))
         return
     assert 0 < len(ev.omega) <= kwargs["count"] and len(ev.omega) == len(ev.collocation)
     assert np.isfinite(ev.omega).all() and np.isfinite(ev.collocation).all()
@@ -365,7 +377,7 @@ def test_waveform_at(law, data):
         kwargs["points"] = 300
     wf, exc = attempt(solver.waveform_at, law, **kwargs)
     if exc is not None:
-        names(exc, name, kwargs[name], numeric=name != "omega" or _finite_real(kwargs[name]))
+        names(exc, name, kwargs.get(name), numeric=name != "omega" or _finite_real(kwargs.get(name)))
         return
     _check_waveform(wf)
     assert len(wf.u) == kwargs["points"]
@@ -382,14 +394,14 @@ def _check_loci(loci, crossings, parameter):
         assert mode and sense in (-1, 1)
 
 
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=n(20), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from([solver.CASES[3], solver.CASES[6], solver.CASES[1]]), st.data())
 def test_gain_loci(mech, data):
     good = {"gamma": OK_GAMMA, "u_e": st.floats(0.5, 15.0), "c_end": st.floats(-10, 10),
             "beta": st.just(solver.BETA_REF), "branches": st.sampled_from([2, 3])}
     bad = {"gamma": GAMMA, "u_e": U_E, "c_end": GAIN, "beta": BETA, "branches": counts(MAX_BRANCHES)}
     kwargs, name = one_replaced(data.draw, good, bad)
-    v = kwargs[name]
+    v = kwargs.get(name)
     if _finite_real(v):  # valid but costly values (long loci, a new beta or branch count): cheap ones
         if name == "c_end":
             kwargs[name] = float(np.clip(v, -1e3, 1e3))
@@ -401,7 +413,7 @@ def test_gain_loci(mech, data):
             kwargs[name] = 2
     res, exc = attempt(solver.gain_loci, mech, **kwargs)
     if exc is not None:
-        names(exc, name, kwargs[name])
+        names(exc, name, kwargs.get(name))
         return
     _check_loci(*res, "c")
 
@@ -442,7 +454,7 @@ def test_dimensional(data):
     kwargs, name = one_replaced(data.draw, good, bad)
     d, exc = attempt(solver.dimensional, **kwargs)
     if exc is not None:
-        names(exc, name, kwargs[name])
+        names(exc, name, kwargs.get(name))
         return
     finite(d.length, d.EI, d.m_b, d.m_e, d.beta, d.u_e, d.time_scale)
     assert d.EI > 0 and d.m_b > 0 and d.m_e > 0 and 0 < d.beta < 1 and d.u_e >= 0 and d.time_scale > 0
@@ -471,7 +483,7 @@ def sweep_calls(draw):
            "beta": BETA, "branches": counts(MAX_BRANCHES)}
     kwargs, name = one_replaced(draw, good, bad)
     if name in ("beta", "branches"):  # a valid new beta or branch count: the cheap one instead
-        v = kwargs[name]
+        v = kwargs.get(name)
         if (name == "beta" and _finite_real(v) and BETA_MIN <= v < 1) or \
                 (name == "branches" and _is_number(v) and 1 <= v <= MAX_BRANCHES):
             kwargs[name] = solver.BETA_REF if name == "beta" else 2
@@ -491,7 +503,7 @@ def _valid_grid(v, check):
     return bool(vals) and 0.0 not in vals
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=n(12), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(sweep_calls())
 def test_sweep(call):
     from solver._laws import check_gamma, check_u_e
@@ -504,7 +516,7 @@ def test_sweep(call):
                 kwargs[name] = [min(u, 20.0) for u in kwargs[name]]
     res, exc = attempt(solver.sweep, mechs, **kwargs)
     if exc is not None:
-        names(exc, name, kwargs[name] if _scalar(kwargs[name]) else None)
+        names(exc, name, kwargs.get(name) if _scalar(kwargs.get(name)) else None)
         return
     assert sorted(res) == sorted(m.key for m in mechs)
     for r in res.values():
@@ -521,7 +533,7 @@ def test_sweep(call):
         assert (r.band[fl] >= 1).all()
 
 
-@settings(max_examples=40, deadline=2000)
+@settings(max_examples=n(40), deadline=20000)
 @given(st.data())
 def test_run_sweep_rejects_bad_input_before_any_work(data):
     bad = {"gamma": st.one_of(st.just([]), st.lists(GAMMA, min_size=1, max_size=2)),
@@ -575,3 +587,589 @@ def _tiny_result():
     if not _TINY:
         _TINY.update(solver.sweep([solver.CASES[3]], [0.5], [5.0], branches=2))
     return _TINY
+
+
+# --- 2. the command line -----------------------------------------------------------------------
+
+BAD_TEXT = st.sampled_from(["nan", "NaN", "-nan", "inf", "-inf", "Infinity", "1e309", "-1e309", "-0", "0",
+                            "", " ", "abc", "1,5", "0x10", "1e-400", "\u221e", "None", "[1]", "1_0", "--",
+                            "-", "\u00e9", "0.5.5", "1e", "\t", "99", "-5", "1e300", "-1e300", "5e-324",
+                            "1e-9", "\x00", "'", "1:2:3", "moment", "+"])
+HOSTILE_TEXT = st.one_of(BAD_TEXT, BAD_TEXT, st.text(max_size=6))
+SELECTORS = {"--case": st.sampled_from("123456"), "--actuation": st.sampled_from(solver.ACTUATIONS),
+             "--sensing": st.sampled_from(solver.SENSINGS), "--sign": st.sampled_from(solver.SIGNS)}
+_F = lambda lo, hi: st.floats(lo, hi).map(repr)
+_I = lambda lo, hi: st.integers(lo, hi).map(str)
+_POINT = {"--gamma": _F(0.05, 1.0), "--ue": st.one_of(_F(0.5, 19.5), st.just("20")),
+          "--beta": st.sampled_from(["0.9822", "0.5"])}
+#: command: (selectors, required options, {option: valid values}); cheap valid values only
+CLI = {"critical": (tuple(SELECTORS), ("--gamma", "--ue"),
+                    {**_POINT, "--branches": st.sampled_from(["1", "3"]),
+                     "--method": st.sampled_from(solver.METHODS)}),
+       "eigs": (("--case", "--actuation", "--sensing"), ("--gamma", "--ue", "--gain"),
+                {**_POINT, "--ue": st.one_of(_POINT["--ue"], st.just("0")), "--gain": _F(-50, 50),
+                 "--count": _I(1, 30)}),
+       "natural": ((), ("--bc",), {"--bc": st.sampled_from(["pinned", "cantilever"]), "--count": _I(1, 40)}),
+       "flow-limit": ((), ("--bc",), {"--bc": st.sampled_from(["pinned", "cantilever"]),
+                                      "--beta": st.sampled_from(["0.9822", "0.5"])}),
+       "loci": (tuple(SELECTORS), (), {"--over": st.sampled_from(["c", "u_e"]), **_POINT,
+                                       "--ue": _F(0.5, 15.0), "--to": _F(-5, 5),
+                                       "--bc": st.sampled_from(["pinned", "cantilever"]),
+                                       "--ue-max": st.just("20"), "--beta": st.just("0.9822")})}
+CLI["waveform"] = CLI["critical"]
+#: names an error message may use for an option
+ALIASES = {"--ue": ("--ue", "u_e"), "--to": ("--to", "c_end"), "--ue-max": ("--ue-max", "u_e_max"),
+           "--gain": ("--gain", "gain"), "--all": ("--all", "--case"), "command": ("command",)}
+KIND_NAMES = {"flutter", "divergence", "unstable_without_feedback", "none"}
+
+
+def _aliases(opt):
+    return ALIASES.get(opt, (opt, opt.lstrip("-").replace("-", "_")))
+
+
+def _put(draw, argv, opt, value):
+    if draw(st.booleans()) or value.startswith("-"):
+        argv.append(f"{opt}={value}")
+    else:
+        argv += [opt, value]
+
+
+@st.composite
+def cli_argv(draw, command):
+    """(argv, culprits): valid, hostile or missing values; culprits are the options to blame."""
+    selectors, required, options = CLI[command]
+    groups, culprits = [], set()
+    valid = draw(st.booleans())  # half the command lines are valid throughout
+    if selectors:
+        mode = draw(st.sampled_from(["case", "full"] if valid else ["case", "full", "any"]))
+        chosen = (["--case"] if mode == "case" else [s for s in selectors if s != "--case"] if mode == "full"
+                  else draw(st.lists(st.sampled_from(selectors), unique=True)))
+        if set(chosen) not in ({"--case"}, set(selectors) - {"--case"}):
+            culprits |= set(selectors)
+        for opt in chosen:
+            bad = not valid and draw(st.integers(0, 4)) == 0
+            culprits |= {opt} if bad else set()
+            groups.append((opt, draw(HOSTILE_TEXT if bad else SELECTORS[opt])))
+    for opt, good in options.items():
+        r = draw(st.integers(0, 9))
+        if r < 6 or valid and (r < 8 or opt in required):
+            groups.append((opt, draw(good)))
+        elif r < 8:
+            groups.append((opt, draw(HOSTILE_TEXT)))
+            culprits.add(opt)
+        elif opt in required:
+            culprits.add(opt)
+    if command == "loci":  # which options matter depends on --over
+        over = dict(groups).get("--over", "c")
+        need = ("--bc",) if over == "u_e" else ("--gamma", "--ue")
+        culprits |= {o for o in need if o not in dict(groups)}
+    argv = [command]
+    for opt, value in draw(st.permutations(groups)):
+        _put(draw, argv, opt, value)
+    if not valid and draw(st.integers(0, 4)) == 0:
+        stray = draw(st.sampled_from(["--bogus", "extra", "-x"]))
+        argv.append(stray)
+        culprits.add(stray)
+    if draw(st.booleans()):
+        argv.append("--json")
+    return argv, culprits
+
+
+def run_cli(argv, capsys):
+    """(exit code, stdout, stderr) of solver.__main__.main, in process, under the time limit."""
+    capsys.readouterr()
+    with time_limit():
+        try:
+            code = cli_main(list(argv))
+        except SystemExit as exc:
+            code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _strict_json(text):
+    def refuse(token):
+        raise AssertionError(f"non-finite number {token} in the JSON output")
+    return json.loads(text, parse_constant=refuse)
+
+
+def _named(err, culprits) -> bool:
+    return any(re.search(rf"(?<![\w-]){re.escape(a)}(?![\w])", err) for c in culprits for a in _aliases(c))
+
+
+def check_exit(argv, culprits, code, out, err):
+    """The CLI contract: 0 with clean output, 2 naming the culprit in one line, or 1 in one line."""
+    assert "Traceback" not in out + err, err
+    if code == 0:
+        assert out.endswith("\n") and out.strip()
+        if "--json" in argv:
+            assert out.count("\n") == 1
+            return _strict_json(out)
+        assert not re.search(r"(?i)\b(nan|inf|infinity)\b", out), out
+        return None
+    assert code in (1, 2), (code, err)
+    assert err.count("\n") == 1 and err.endswith("\n") and err.startswith("error: "), repr(err)
+    assert not out, out
+    if code == 2:
+        assert culprits, f"valid input {argv} rejected: {err}"
+        assert _named(err, culprits), f"{err!r} names none of {sorted(culprits)}"
+    return None
+
+
+def _check_cli_json(command, d):
+    if command in ("critical", "waveform"):
+        finite(d["gamma"], d["u_e"], d["beta"])
+        assert d["kind"] in KIND_NAMES and (d["success"] or d["message"])
+        if d["kind"] != "none":
+            finite(d["c_cr"], d["omega_cr"])
+            not_negative_zero(d["omega_cr"])
+    elif command == "eigs":
+        assert d["omega"] and all(None not in w for w in d["omega"]) and (d["success"] or d["message"])
+    elif command == "natural":
+        assert d["omega"] and None not in d["omega"]
+    elif command == "flow-limit":
+        finite(d["beta"], d["u_e_cr"], d["omega_cr"])
+    elif command == "loci":
+        assert d["loci"] and all(lo[d["parameter"]] and None not in sum(lo["omega"], []) for lo in d["loci"])
+
+
+CLI_SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                          HealthCheck.too_slow])
+
+
+@pytest.mark.parametrize("command, examples", [("critical", 12), ("waveform", 8), ("eigs", 40),
+                                               ("natural", 40), ("flow-limit", 20), ("loci", 8)])
+def test_cli_subcommands(command, examples, capsys):
+    @settings(max_examples=n(examples), **CLI_SETTINGS)
+    @given(cli_argv(command))
+    def run(call):
+        argv, culprits = call
+        code, out, err = run_cli(argv, capsys)
+        event(f"exit {code}")
+        d = check_exit(argv, culprits, code, out, err)
+        if d is not None:
+            _check_cli_json(command, d)
+    run()
+
+
+@st.composite
+def sure_bad(draw, command, folder):
+    """argv of a slow subcommand with at least one invalid value that is found before any work."""
+    tmp = str(folder)
+    if command == "reproduce":
+        groups = {"--out": tmp}
+        if draw(st.booleans()):
+            groups["--beta"] = draw(HOSTILE_TEXT)
+        bad = draw(st.sampled_from(["--beta", "--workers", "--out", "--bogus", "--quick"]))
+        if bad == "--beta":
+            groups["--beta"] = draw(st.sampled_from(["0", "1", "-0.5", "1.5", "nan", "inf", "1e309", "x", ""]))
+        elif bad == "--workers":
+            groups["--workers"] = draw(st.sampled_from(["x", "1.5", "", "one"]))
+        elif bad == "--out":
+            del groups["--out"]
+        elif bad == "--quick":
+            groups["--quick"] = "yes"
+        else:
+            groups["--bogus"] = "1"
+        flags = draw(st.lists(st.sampled_from(["--quick", "--recompute", "--json"]), unique=True))
+        argv = [command] + [f"{k}={v}" for k, v in groups.items()] + [f for f in flags if f not in groups]
+        return argv, {bad, "--json"} | ({"--beta"} if "--beta" in groups else set())
+    if command == "atlas":
+        groups = {"--out": str(Path(tmp) / "atlas"), "--beta": "0.9822", "--workers": "1"}
+        if draw(st.booleans()):
+            groups["--scheduler"] = draw(st.text(max_size=8))
+        bad = draw(st.sampled_from(["--beta", "--workers"]))
+        groups[bad] = draw(st.sampled_from(
+            ["0", "1", "-0.5", "1.5", "nan", "inf", "x", "", "1e-9"] if bad == "--beta"
+            else ["0", "-2", "2000", "x", "1.5", ""]))
+        return [command] + [f"{k}={v}" for k, v in groups.items()] + draw(st.sampled_from([[], ["--json"]])), \
+            {bad}
+    # sweep
+    groups = {"--case": "3", "--gamma": "0.5:0.5:1", "--ue": "5:5:1", "--beta": "0.9822", "--branches": "2",
+              "--out": str(Path(tmp) / "s.npz"), "--format": draw(st.sampled_from(["npz", "csv", "json"])),
+              "--workers": "1"}
+    hostile = draw(st.lists(st.sampled_from(sorted(groups)), max_size=3, unique=True))
+    for opt in hostile:
+        groups[opt] = draw(HOSTILE_TEXT)  # maybe bad, maybe not
+    bad = draw(st.sampled_from(["--gamma", "--ue", "--beta", "--branches", "--workers", "--out", "--case",
+                                "--all", "missing"]))
+    grids = ["", "0.1:0.9", "a:b:c", "0:1:3", "0.1:0.9:0", "0.1:0.9:100001", "nan:1:2", "0.1:2:2", "-1:1:2",
+             "0.1:0.9:2.5", "1e309:1:2", "1:1:1:1", "0.5:0.5:-1"]
+    culprits = {bad}
+    if bad in ("--gamma", "--ue"):
+        groups[bad] = draw(st.sampled_from(grids + (["0.5:41:2", "0:5:2"] if bad == "--ue" else [])))
+    elif bad == "--beta":
+        groups[bad] = draw(st.sampled_from(["0", "1", "-0.5", "1.5", "nan", "inf", "x", "", "1e-9"]))
+    elif bad == "--branches":
+        groups[bad] = draw(st.sampled_from(["0", "-1", "15", "x", "1.5", ""]))
+    elif bad == "--workers":
+        groups[bad] = draw(st.sampled_from(["0", "-2", "2000", "x", ""]))
+    elif bad == "--out":
+        groups[bad] = draw(st.sampled_from([str(Path(tmp) / "missing" / "s.npz"), tmp, ""]))
+    elif bad == "--case":
+        groups["--sign"] = "+"
+        culprits = {"--case", "--sign"}
+    elif bad == "--all":
+        groups["--all"] = None
+    else:
+        missing = draw(st.sampled_from(["--gamma", "--ue", "--out"]))
+        del groups[missing]
+        culprits = {missing}
+    argv = [command] + [k if v is None else f"{k}={v}" for k, v in groups.items()]
+    return argv + draw(st.sampled_from([[], ["--json"]])), culprits | set(hostile)
+
+
+@pytest.mark.parametrize("command, examples", [("sweep", 25), ("atlas", 10), ("reproduce", 10)])
+def test_cli_slow_subcommands_reject_bad_input_at_once(command, examples, capsys, tmp_path_factory):
+    folder = tmp_path_factory.mktemp(f"cli-{command}")
+
+    @settings(max_examples=n(examples), **CLI_SETTINGS)
+    @given(sure_bad(command, folder))
+    def run(call):
+        argv, culprits = call
+        with time_limit(20):  # bad input is found before any computation starts
+            code, out, err = run_cli(argv, capsys)
+        assert code == 2, (argv, code, err)
+        check_exit(argv, culprits, code, out, err)
+        assert not list(folder.iterdir()) or command == "sweep" and not (folder / "s.npz").exists()
+    run()
+
+
+def test_cli_sweep_valid_tiny(capsys, tmp_path):
+    out = tmp_path / "s.json"
+    argv = ["sweep", "--case", "3", "--gamma", "0.5:0.6:2", "--ue", "5:5:1", "--branches", "2", "--workers", "1",
+            "--out", str(out), "--format", "json", "--json"]
+    code, stdout, err = run_cli(argv, capsys)
+    d = check_exit(argv, set(), code, stdout, err)
+    assert d["points"] == 2 and d["mechanisms"] == ["moment/slope/+"]
+    _strict_json(out.read_text())
+
+
+@settings(max_examples=n(60), **CLI_SETTINGS)
+@given(st.lists(st.one_of(HOSTILE_TEXT, st.sampled_from(["critical", "--json", "--case", "3", "sweep",
+                                                         "reproduce ", "Critical", "--gamma"])), max_size=4))
+def test_cli_garbage_command_lines(capsys, argv):
+    assume(argv[:1] != ["reproduce"] and not any(a.startswith("-h") or a.startswith("--h") for a in argv))
+    code, out, err = run_cli(argv, capsys)
+    assert "Traceback" not in out + err
+    if code == 0:  # only a complete, valid command line
+        assert argv and argv[0] in CLI and out.strip()
+        return
+    assert code in (1, 2) and err.count("\n") == 1 and err.startswith("error: "), (argv, code, err)
+
+
+# --- 3. the HTTP surface -----------------------------------------------------------------------
+
+def _callback(dep: dict) -> SimpleNamespace:
+    out = dep["output"]
+    parts = out[2:-2].split("...") if out.startswith("..") else [out]
+    outputs = [dict(zip(("id", "property"), p.rsplit(".", 1))) for p in parts]
+    return SimpleNamespace(output=out, outputs=outputs, multi=out.startswith(".."), inputs=dep["inputs"],
+                           state=dep["state"], background=bool(dep.get("background")),
+                           clientside=bool(dep.get("clientside_function")),
+                           name=" ".join(f"{i['id']}.{i['property']}" for i in dep["inputs"]))
+
+
+def _reap_jobs(timeout=30.0) -> int:
+    """Wait for the processes of background callbacks started by the tests; how many still run."""
+    import time
+    import multiprocess
+    end = time.monotonic() + timeout
+    while multiprocess.active_children() and time.monotonic() < end:
+        time.sleep(0.1)
+    return len(multiprocess.active_children())
+
+
+class Site(SimpleNamespace):
+    def __init__(self, client, callbacks, forbidden):
+        super().__init__(client=client, callbacks=callbacks, forbidden=forbidden)
+
+    def __repr__(self):  # short in hypothesis' reports
+        return f"<site: {len(self.callbacks)} callbacks>"
+
+
+@pytest.fixture(scope="module")
+def site(tiny_atlas, tmp_path_factory):
+    """The Dash app on the tiny atlas with a private cache, its test client and its callbacks."""
+    from app import callbacks
+    from app.data import Data
+    from app.server import create_app
+    saved = dict(callbacks.STATE)
+    cache = tmp_path_factory.mktemp("fuzz-app-cache")
+    app = create_app(Data(tiny_atlas, cache), warm=False)
+    client = app.server.test_client()
+    deps = client.get("/_dash-dependencies").get_json()
+    home = os.path.expanduser("~")
+    forbidden = {str(Path(__file__).resolve().parents[1]), str(tiny_atlas), str(cache), sys.prefix,
+                 "site-packages", tempfile.gettempdir().rstrip(os.sep) + os.sep}
+    forbidden |= {home + os.sep} if len(home) > 1 else set()
+    yield Site(client, [_callback(d) for d in deps], forbidden)
+    callbacks.configure(saved["data"], saved["beams"])
+    _reap_jobs()
+
+
+def clean(resp, site, redirect=False):
+    """A 2xx or 4xx (or a redirect) whose body holds no traceback and no path of this machine."""
+    ok = (200, 300) + ((300, 400) if redirect else ()) + (400, 500)
+    assert any(lo <= resp.status_code < hi for lo, hi in zip(ok[::2], ok[1::2])), (resp.status_code,
+                                                                                    resp.get_data()[:300])
+    body = resp.get_data().decode("utf-8", "replace")
+    assert "Traceback" not in body and not re.search(r'File "[/\\]', body), body[:500]
+    for p in site.forbidden:
+        assert p not in body, f"{p!r} in the response: {body[:300]}"
+    return body
+
+
+def _payload(cb, values=None, changed=None):
+    values = values if values is not None else [None] * (len(cb.inputs) + len(cb.state))
+    k = len(cb.inputs)
+    return {"output": cb.output, "outputs": cb.outputs if cb.multi else cb.outputs[0],
+            "inputs": [dict(d, value=v) for d, v in zip(cb.inputs, values[:k])],
+            "state": [dict(d, value=v) for d, v in zip(cb.state, values[k:])],
+            "changedPropIds": changed if changed is not None else
+            [f"{cb.inputs[0]['id']}.{cb.inputs[0]['property']}"]}
+
+
+def post(site, body, raw=False, content_type="application/json"):
+    data = body if raw else json.dumps(body)  # NaN and Infinity tokens included
+    return site.client.post("/_dash-update-component", data=data, content_type=content_type)
+
+
+def _sync(site):
+    return next(cb for cb in site.callbacks if {"id": "url", "property": "search"} in cb.inputs)
+
+
+def _texts(children) -> list[str]:
+    if isinstance(children, str):
+        return [children]
+    if isinstance(children, dict):
+        return _texts(children.get("props", {}).get("children"))
+    if isinstance(children, list):
+        return [t for c in children for t in _texts(c)]
+    return []
+
+
+_NUMBER_BAD = ["nan", "NaN", "inf", "-inf", "1e309", "-1e309", "abc", "<script>alert(1)</script>", "\u00e9",
+               "1,5", "0x10", "[1]", "None", "\u221e", "1e400", "1e300", "-1e300", "1" * 50, "\u00b3", "1e"]
+QUERY_BAD = {
+    "case": ["0", "7", "99", "-3", "3.0", "abc", "", "<script>alert(1)</script>", "nan", "\u00b3", "1e309",
+             "\u00e9", "3 4", "0x3"],
+    "actuation": ["Moment", "moments", "<script>", "", "\u00e9", "0", "angle "],
+    "sensing": ["Slope", "slopes", "<script>", "", "\u00e9", "0", "null"],
+    "sign": ["x", "++", "<script>", "0", "", "--", "+-", "pluss"],
+    "gamma": _NUMBER_BAD + ["", "0", "1.5", "7", "-0.5"],
+    "u_e": _NUMBER_BAD + ["", "0", "40", "1000", "-5"],
+    "beta": _NUMBER_BAD + ["", "0", "1", "1.5", "-0.5"],
+    "mode": ["<script>", "123", "a", "1-", "-1", "1--2", "1-2-3", "x1", "\u0663", "3\n", "1 2", "0-"],
+    "c": _NUMBER_BAD + ["2e6", "-1e7"],
+}
+QUERY_MESSAGE = {"case": "case must be an integer in 1..6", "mode": "mode must be a branch label",
+                 **{k: "a mechanism needs actuation" for k in ("actuation", "sensing", "sign")},
+                 **{k: f"{k} must be a number in " for k in ("gamma", "u_e", "beta")}}
+
+
+@st.composite
+def tampered_query(draw):
+    """(query string, text one of the messages must contain)."""
+    mech = draw(st.sampled_from([[], [("case", "3")], [("case", "6")],
+                                 [("actuation", "angle"), ("sensing", "slope"), ("sign", "-")]]))
+    point = draw(st.lists(st.sampled_from([("gamma", "0.5"), ("u_e", "5"), ("beta", "0.5")]), unique=True))
+    kind = draw(st.sampled_from(["value"] * 6 + ["unknown", "twice", "long", "many", "both"]))
+    if kind == "value":
+        key = draw(st.sampled_from(sorted(QUERY_BAD)))
+        value = draw(st.sampled_from(QUERY_BAD[key]))
+        if key in ("actuation", "sensing", "sign"):
+            mech = [("actuation", "moment"), ("sensing", "slope"), ("sign", "+")]
+            mech = [(k, value if k == key else v) for k, v in mech]
+            pairs = mech + point
+        else:
+            pairs = [p for p in mech + point if p[0] != key] + [(key, value)]
+        if key == "c" and draw(st.booleans()):
+            pairs.append(("mode", "2"))
+            expected = "c must be a number in"
+        elif key == "c":
+            expected = "c without mode ignored"
+        else:
+            expected = QUERY_MESSAGE[key]
+    elif kind == "unknown":
+        key = draw(st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=30))
+        assume(key not in ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c"))
+        assume(not key.strip("\x00\t\n\x0b\x0c\r\x1c\x1d\x1e\x1f ") == "" and "=" not in key)
+        pairs, expected = mech + point + [(key, draw(st.text(max_size=5)))], "unknown URL query key"
+    elif kind == "twice":
+        pairs = mech + point
+        assume(pairs)
+        key, value = draw(st.sampled_from(pairs))
+        pairs, expected = pairs + [(key, value)], f"{key!r} given twice"
+    elif kind == "long":
+        pairs, expected = mech + [("gamma", "0." + "5" * 2100)], "longer than"
+    elif kind == "many":
+        pairs, expected = mech + [("gamma", "0.5")] * 14, "too many fields"
+    else:
+        pairs, expected = [("case", "3"), ("actuation", "angle"), ("sensing", "slope"), ("sign", "-")], \
+            "not both"
+    order = draw(st.permutations(pairs))
+    return "?" + urlencode(order), expected
+
+
+def _sync_response(site, search):
+    from app.query import parse_query
+    resp = post(site, _payload(_sync(site), [search] + [None] * 30, changed=["url.search"]))
+    clean(resp, site)
+    assert resp.status_code == 200
+    out = resp.get_json()["response"]
+    assert "message" in out, f"the URL callback failed: {resp.get_json()}"
+    texts = _texts(out["message"]["children"])
+    sel = out["selection"]["data"]
+    canonical = out.get("url", {}).get("search", search)
+    again, msgs = parse_query(canonical)  # the URL the page moves to is clean and is the selection
+    assert not msgs and again.to_dict() == sel, (canonical, msgs, sel)
+    g0, g1 = solver.gamma_domain(sel["sensing"])
+    u0, u1 = solver.u_e_domain(sel["actuation"])
+    assert g0 <= sel["gamma"] <= g1 and u0 <= sel["u_e"] <= u1 and 0 < sel["beta"] < 1
+    return texts
+
+
+@settings(max_examples=n(150), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(tampered_query())
+def test_url_sync_names_the_bad_parameter(site, query):
+    search, expected = query
+    texts = _sync_response(site, search)
+    assert any(expected in t for t in texts), (search, expected, texts)
+
+
+@settings(max_examples=n(100), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(st.text(max_size=60), st.lists(st.tuples(st.text(max_size=8), st.text(max_size=12)),
+                                                 max_size=12).map(lambda p: "?" + urlencode(p)),
+                 st.text(max_size=3000).map(lambda t: "?gamma=" + quote(t))))
+def test_url_sync_any_query(site, search):
+    texts = _sync_response(site, search)
+    assert all(isinstance(t, str) and "Traceback" not in t for t in texts)
+    assert not any(t.startswith("That could not be shown") for t in texts), texts  # no error in a callback
+
+
+JSON_JUNK = st.recursive(
+    st.one_of(st.none(), st.booleans(), st.integers(-10 ** 20, 10 ** 20), st.floats(allow_nan=True),
+              st.text(max_size=20), st.sampled_from(["", "custom", "moment", "+", "?case=3", "nan"])),
+    lambda inner: st.one_of(st.lists(inner, max_size=4), st.dictionaries(
+        st.sampled_from(["key", "beta", "gamma", "u_e", "actuation", "sensing", "sign", "mode", "c", "points",
+                         "customdata", "x", "y", "t", "retry", "bc"]) | st.text(max_size=5), inner, max_size=6)),
+    max_leaves=12)
+#: values that every background callback rejects at once (its request must be a dict)
+NOT_A_DICT = st.one_of(st.none(), st.booleans(), st.integers(), st.text(max_size=10),
+                       st.lists(st.integers(), max_size=3))
+
+
+@st.composite
+def tampered_payload(draw, cb):
+    """(body, raw): a callback payload with wrong types, missing or extra parts, forged ids, huge values."""
+    values = [draw(NOT_A_DICT if cb.background else JSON_JUNK) for _ in cb.inputs + cb.state]
+    body = _payload(cb, values)
+    for tamper in draw(st.lists(st.sampled_from(
+            ["none", "drop_input", "drop_key", "extra_key", "extra_in_input", "huge", "changed", "output",
+             "outputs", "not_json", "form", "nested"]), min_size=1, max_size=3, unique=True)):
+        if tamper == "drop_input" and body.get("inputs"):
+            body["inputs"].pop(draw(st.integers(0, len(body["inputs"]) - 1)))
+        elif tamper == "drop_key":
+            body.pop(draw(st.sampled_from(["output", "outputs", "inputs", "state", "changedPropIds"])), None)
+        elif tamper == "extra_key":
+            body[draw(st.text(max_size=8))] = draw(JSON_JUNK)
+        elif tamper == "extra_in_input" and body.get("inputs"):
+            body["inputs"][0][draw(st.sampled_from(["id", "property", "value", "extra"]))] = draw(JSON_JUNK)
+        elif tamper == "huge" and not cb.background:
+            big = draw(st.sampled_from([list(range(20000)), "x" * 200000, {str(i): i for i in range(5000)}]))
+            if body.get("inputs"):
+                body["inputs"][0]["value"] = big
+        elif tamper == "changed":  # forged, but strings: see test_forged_changed_prop_ids_of_another_type
+            body["changedPropIds"] = draw(st.one_of(st.text(max_size=10), st.lists(st.sampled_from(
+                [f"{d['id']}.{d['property']}" for c in [cb] for d in c.inputs + c.state] + ["url.search", "x.y",
+                                                                                          "..", ""]))))
+        elif tamper == "output":
+            body["output"] = draw(st.one_of(st.text(max_size=20), JSON_JUNK, st.just("..x.y...z.w..")))
+        elif tamper == "outputs":
+            body["outputs"] = draw(st.one_of(JSON_JUNK, st.just([{"id": "nope", "property": "children"}])))
+        elif tamper == "not_json":
+            return draw(st.one_of(st.binary(max_size=50), st.text(max_size=50).map(str.encode),
+                                  st.just(b'{"output": '), st.just(b"\xff\xfe"))), "raw"
+        elif tamper == "form":
+            return urlencode({"output": cb.output, "inputs": "[]"}), "form"
+        elif tamper == "nested":
+            return ("[" * 20000 + "]" * 20000).encode(), "raw"
+    if draw(st.integers(0, 9)) == 0:  # not an object at all
+        body = draw(st.sampled_from([[body], "body", 3, None, {"output": body}]))
+    return body, "json"
+
+
+def _fast_and_background(site):
+    cbs = [cb for cb in site.callbacks if not cb.clientside]
+    assert len(cbs) >= 5 and any(cb.background for cb in cbs)
+    return cbs
+
+
+def test_every_server_callback_is_fuzzed(site):
+    """The callbacks below are found in /_dash-dependencies: a new one is fuzzed without a change here."""
+    names_ = {cb.name for cb in _fast_and_background(site)}
+    assert "url.search case.value actuation.value sensing.value sign.value gamma.value u_e.value beta.value " \
+           "mode.value freq-map.clickData stability.clickData propulsion.clickData argand.clickData" in names_
+
+
+@settings(max_examples=n(300), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_tampered_callback_payloads(site, data):
+    cbs = [cb for cb in _fast_and_background(site) if not cb.background]
+    cb = data.draw(st.sampled_from(cbs))
+    body, how = data.draw(tampered_payload(cb))
+    if how == "raw":
+        resp = post(site, body, raw=True)
+    elif how == "form":
+        resp = post(site, body, raw=True, content_type="application/x-www-form-urlencoded")
+    else:
+        resp = post(site, body)
+    body = clean(resp, site)
+    assert "could not be shown" not in body, (cb.name, body[:600])  # an exception in the callback
+
+
+def test_tampered_background_callback_payloads(site):
+    """A handful per background callback (each request starts a process): all rejected at once."""
+    cbs = [cb for cb in _fast_and_background(site) if cb.background]
+
+    @settings(max_examples=4 * len(cbs), deadline=None, database=None,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(st.data())
+    def run(data):
+        cb = data.draw(st.sampled_from(cbs))
+        body, how = data.draw(tampered_payload(cb))
+        with time_limit(20):
+            resp = post(site, body, raw=how != "json",
+                        content_type="application/x-www-form-urlencoded" if how == "form" else "application/json")
+        clean(resp, site)
+    run()
+    assert _reap_jobs() == 0  # every job it started stopped at once: none computes
+
+
+PATHS = st.sampled_from(["/", "/_dash-layout", "/_dash-dependencies", "/_dash-update-component", "/healthz",
+                         "/_reload-hash", "/assets/", "/_dash-component-suites/", "/_dash-component-suites/dash/",
+                         "/_favicon.ico", "/..", "/%2e%2e/", "/static/", "/%2F", "/_dash-"])
+
+
+@settings(max_examples=n(150), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(PATHS, st.lists(st.text(min_size=1, max_size=12), max_size=3), st.one_of(
+    st.text(max_size=40), st.lists(st.tuples(st.sampled_from(["gamma", "u_e", "case", "beta", "x", ""]),
+                                             st.text(max_size=20)), max_size=5).map(urlencode)),
+       st.sampled_from(["GET", "GET", "GET", "HEAD", "POST", "PUT", "DELETE", "OPTIONS"]))
+def test_random_paths_and_queries(site, prefix, segments, query, method):
+    path = prefix + "/".join(quote(s, safe="") for s in segments)
+    resp = site.client.open(path + "?" + quote(query, safe="=&"), method=method)
+    clean(resp, site, redirect=True)
+
+
+@pytest.mark.xfail(strict=True, reason="app/callbacks.py (sync, flow_pick) reads dash.ctx.triggered_id, "
+                   "which raises (AttributeError / JSONDecodeError) on a forged changedPropIds entry that is "
+                   "not a string or starts with '{': the request then ends in on_callback_error ('That could "
+                   "not be shown ...') instead of being ignored like any other unknown trigger")
+@pytest.mark.parametrize("forged", [[None], [3], ["{.search"], ["{url.search"]])
+@pytest.mark.parametrize("callback", ["url.search", "flow.clickData"])
+def test_forged_changed_prop_ids_of_another_type(site, callback, forged):
+    cb = next(c for c in site.callbacks if callback in c.name.split())
+    body = clean(post(site, _payload(cb, changed=forged)), site)
+    assert "could not be shown" not in body, body[:300]
