@@ -59,7 +59,8 @@ as a browser does (`conn_retries`, not an error).
 
 JSON keys (times in ms): users, requests (all HTTP requests, polls and websocket connections),
 callbacks, p50_ms, p95_ms, max_ms (the callbacks answered at once, from the atlas or the memo:
-every non-background callback POST that got an answer; timed-out ones are in `errors`), errors
+every non-background callback POST; one that timed out counts with the time waited, and in
+`errors`), errors
 and its parts status_5xx, status_4xx, timeouts, conn_errors, bad_responses, ws_failures;
 error_samples (the first distinct ones), conn_retries, duration_s, throughput_rps (requests/s),
 actions, action_p50_ms / action_p95_ms (a user action until all its callbacks, background ones
@@ -70,8 +71,8 @@ background callbacks: count, p50_ms, p95_ms, max_ms, no_output, timeouts, abando
 running when the run stopped), polls, by_callback), ws (connections, errors, window_s,
 first/scene/shown p50 and p95 ms from opening the websocket, frames_per_s_median of the
 animation), unfinished_users (still busy when the run was cut), client_cpu_s (this client's
-CPU time), server (mode production or dev, workers, ready_s), target (p95 < 1000 ms on the
-atlas-answered callbacks and no 5xx: met true/false).  Exit status 0 (also when the target is
+CPU time), server (mode production or dev, workers, ready_s), target (p95_ok: p95 < 1000 ms on
+the atlas-answered callbacks, no_5xx, no_errors; met = p95_ok and no_5xx, the issue's target).  Exit status 0 (also when the target is
 missed), 2 when the server cannot be started, 130 when interrupted.
 """
 from __future__ import annotations
@@ -422,6 +423,8 @@ class User:
             except requests.Timeout as exc:
                 if self.abort.is_set():
                     raise Abort() from None
+                if fast:  # it took at least this long: it counts in p50/p95 (and in errors)
+                    self.stats.request(kind, 1000 * (time.perf_counter() - t0), fast=True)
                 self.stats.error("timeouts", f"{kind}: timeout after {self.o.timeout:g} s "
                                              f"({exc.__class__.__name__}) at t = {self._t():.1f} s, "
                                              f"{method} {path[:100]}")
@@ -977,7 +980,8 @@ def report(n_users, s: Stats, elapsed, unfinished, mode, opts, ready_s, log_tail
         "unfinished_users": unfinished,
         "client_cpu_s": round(s.client_cpu_s, 1),
         "server": {"mode": mode, "workers": opts.workers, "ready_s": round(ready_s, 1)},
-        "target": {"p95_ms_below": TARGET_P95_MS, "no_5xx": True,
+        "target": {"p95_ms_below": TARGET_P95_MS, "p95_ok": p95 is not None and p95 < TARGET_P95_MS,
+                   "no_5xx": s.errors["status_5xx"] == 0, "no_errors": s.total_errors() == 0,
                    "met": p95 is not None and p95 < TARGET_P95_MS and s.errors["status_5xx"] == 0},
     }
     if log_tail:
