@@ -16,7 +16,6 @@ callbacks only ever get payloads they reject, so no long computation starts.
 from __future__ import annotations
 
 import contextlib
-import io
 import json
 import math
 import os
@@ -37,7 +36,6 @@ import solver
 from solver.__main__ import main as cli_main
 from solver._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 
-#: deadlines catch slow examples (a shared machine: generous), the alarm of time_limit() real hangs
 #: FUZZ_SCALE=10 runs ten times as many examples (a deeper search than the default, quick one)
 SCALE = float(os.environ.get("FUZZ_SCALE", "1"))
 
@@ -46,8 +44,9 @@ def n(examples: int) -> int:
     return max(1, int(examples * SCALE))
 
 
-FAST = settings(max_examples=n(150), deadline=20000, suppress_health_check=[HealthCheck.too_slow])
-SOLVE = settings(max_examples=n(30), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+#: deadlines flag slow examples (generous: a shared machine); the alarm of time_limit() real hangs
+FAST = settings(max_examples=n(200), deadline=20000, suppress_health_check=[HealthCheck.too_slow])
+SOLVE = settings(max_examples=n(40), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 LIMIT_S = 60  #: a single call taking longer than this counts as a hang
 
 
@@ -394,7 +393,7 @@ def _check_loci(loci, crossings, parameter):
         assert mode and sense in (-1, 1)
 
 
-@settings(max_examples=n(20), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=n(30), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from([solver.CASES[3], solver.CASES[6], solver.CASES[1]]), st.data())
 def test_gain_loci(mech, data):
     good = {"gamma": OK_GAMMA, "u_e": st.floats(0.5, 15.0), "c_end": st.floats(-10, 10),
@@ -503,7 +502,7 @@ def _valid_grid(v, check):
     return bool(vals) and 0.0 not in vals
 
 
-@settings(max_examples=n(12), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=n(15), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(sweep_calls())
 def test_sweep(call):
     from solver._laws import check_gamma, check_u_e
@@ -737,8 +736,8 @@ CLI_SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.function_s
                                                           HealthCheck.too_slow])
 
 
-@pytest.mark.parametrize("command, examples", [("critical", 12), ("waveform", 8), ("eigs", 40),
-                                               ("natural", 40), ("flow-limit", 20), ("loci", 8)])
+@pytest.mark.parametrize("command, examples", [("critical", 20), ("waveform", 12), ("eigs", 60),
+                                               ("natural", 60), ("flow-limit", 25), ("loci", 12)])
 def test_cli_subcommands(command, examples, capsys):
     @settings(max_examples=n(examples), **CLI_SETTINGS)
     @given(cli_argv(command))
@@ -793,11 +792,13 @@ def sure_bad(draw, command, folder):
         groups[opt] = draw(HOSTILE_TEXT)  # maybe bad, maybe not
     bad = draw(st.sampled_from(["--gamma", "--ue", "--beta", "--branches", "--workers", "--out", "--case",
                                 "--all", "missing"]))
-    grids = ["", "0.1:0.9", "a:b:c", "0:1:3", "0.1:0.9:0", "0.1:0.9:100001", "nan:1:2", "0.1:2:2", "-1:1:2",
-             "0.1:0.9:2.5", "1e309:1:2", "1:1:1:1", "0.5:0.5:-1"]
+    grids = {"--gamma": ["", "0.1:0.9", "a:b:c", "0:1:3", "0.1:0.9:0", "0.1:0.9:100001", "nan:1:2", "0.1:2:2",
+                         "-1:1:2", "0.1:0.9:2.5", "1e309:1:2", "1:1:1:1", "0.5:0.5:-1", "0.5:0.5:1e9"],
+             "--ue": ["", "0.1:9", "a:b:c", "0:5:3", "0.1:9:0", "0.1:9:100001", "nan:1:2", "0.1:41:2", "-1:1:2",
+                      "0.1:9:2.5", "1e309:1:2", "1:1:1:1", "5:5:-1", "1e-7:1:2", "5:inf:2"]}
     culprits = {bad}
-    if bad in ("--gamma", "--ue"):
-        groups[bad] = draw(st.sampled_from(grids + (["0.5:41:2", "0:5:2"] if bad == "--ue" else [])))
+    if bad in grids:
+        groups[bad] = draw(st.sampled_from(grids[bad]))
     elif bad == "--beta":
         groups[bad] = draw(st.sampled_from(["0", "1", "-0.5", "1.5", "nan", "inf", "x", "", "1e-9"]))
     elif bad == "--branches":
@@ -827,11 +828,12 @@ def test_cli_slow_subcommands_reject_bad_input_at_once(command, examples, capsys
     @given(sure_bad(command, folder))
     def run(call):
         argv, culprits = call
+        before = sorted(folder.rglob("*"))
         with time_limit(20):  # bad input is found before any computation starts
             code, out, err = run_cli(argv, capsys)
         assert code == 2, (argv, code, err)
         check_exit(argv, culprits, code, out, err)
-        assert not list(folder.iterdir()) or command == "sweep" and not (folder / "s.npz").exists()
+        assert sorted(folder.rglob("*")) == before  # nothing written
     run()
 
 
@@ -888,24 +890,67 @@ class Site(SimpleNamespace):
         return f"<site: {len(self.callbacks)} callbacks>"
 
 
+@contextlib.contextmanager
+def dash_callbacks_registered():
+    """The app's callbacks in dash's global registry while the block runs, as they were after it.
+
+    app.callbacks registers them with dash.callback, and the first Dash app of a process to answer
+    a request takes them out of the registry (see test_a_second_app_has_the_callbacks): an app
+    made after another one would serve no callbacks at all.
+    """
+    import importlib
+    from dash import _callback as registry
+    from app import callbacks
+    if not registry.GLOBAL_CALLBACK_LIST:  # taken by an earlier app in this process
+        importlib.reload(callbacks)
+    saved = (list(registry.GLOBAL_CALLBACK_LIST), dict(registry.GLOBAL_CALLBACK_MAP),
+             list(registry.GLOBAL_INLINE_SCRIPTS), dict(callbacks.STATE))
+    try:
+        yield
+    finally:
+        registry.GLOBAL_CALLBACK_LIST[:] = saved[0]
+        registry.GLOBAL_CALLBACK_MAP.update(saved[1])
+        registry.GLOBAL_INLINE_SCRIPTS[:] = saved[2]
+        callbacks.configure(saved[3]["data"], saved[3]["beams"])
+
+
 @pytest.fixture(scope="module")
 def site(tiny_atlas, tmp_path_factory):
     """The Dash app on the tiny atlas with a private cache, its test client and its callbacks."""
-    from app import callbacks
     from app.data import Data
     from app.server import create_app
-    saved = dict(callbacks.STATE)
-    cache = tmp_path_factory.mktemp("fuzz-app-cache")
-    app = create_app(Data(tiny_atlas, cache), warm=False)
-    client = app.server.test_client()
-    deps = client.get("/_dash-dependencies").get_json()
-    home = os.path.expanduser("~")
-    forbidden = {str(Path(__file__).resolve().parents[1]), str(tiny_atlas), str(cache), sys.prefix,
-                 "site-packages", tempfile.gettempdir().rstrip(os.sep) + os.sep}
-    forbidden |= {home + os.sep} if len(home) > 1 else set()
-    yield Site(client, [_callback(d) for d in deps], forbidden)
-    callbacks.configure(saved["data"], saved["beams"])
-    _reap_jobs()
+    from app.query import DEFAULT
+    with dash_callbacks_registered():
+        cache = tmp_path_factory.mktemp("fuzz-app-cache")
+        data = Data(tiny_atlas, cache)
+        app = create_app(data, warm=False)
+        # the loci of the default point and the loci in u_e in the memo: the inspector, the Argand
+        # diagrams and the flow pick then draw real data for the (hostile) selections below
+        data.compute_point(DEFAULT.key, DEFAULT.gamma, DEFAULT.u_e, DEFAULT.beta)
+        data.compute_flow(solver.BETA_REF)
+        client = app.server.test_client()
+        deps = client.get("/_dash-dependencies").get_json()
+        home = os.path.expanduser("~")
+        forbidden = {str(Path(__file__).resolve().parents[1]), str(tiny_atlas), str(cache), sys.prefix,
+                     "site-packages", tempfile.gettempdir().rstrip(os.sep) + os.sep}
+        forbidden |= {home + os.sep} if len(home) > 1 else set()
+        yield Site(client, [_callback(d) for d in deps], forbidden)
+        _reap_jobs()
+
+
+@pytest.mark.xfail(strict=True, reason="app/server.py create_app relies on app/callbacks.py registering its "
+                   "callbacks with dash.callback (a process-wide registry): the first app to answer a "
+                   "request takes them all, so a second create_app() in the same process (a test, a "
+                   "second server) serves /_dash-dependencies == [] and answers every callback with 400")
+def test_a_second_app_has_the_callbacks(tiny_atlas, tmp_path):
+    from app.data import Data
+    from app.server import create_app
+    with dash_callbacks_registered():
+        first = create_app(Data(tiny_atlas, tmp_path / "a"), warm=False).server.test_client()
+        second = create_app(Data(tiny_atlas, tmp_path / "b"), warm=False).server.test_client()
+        n_first = len(first.get("/_dash-dependencies").get_json())
+        assert n_first >= 5
+        assert len(second.get("/_dash-dependencies").get_json()) == n_first
 
 
 def clean(resp, site, redirect=False):
@@ -994,7 +1039,6 @@ def tampered_query(draw):
     elif kind == "unknown":
         key = draw(st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=30))
         assume(key not in ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c"))
-        assume(not key.strip("\x00\t\n\x0b\x0c\r\x1c\x1d\x1e\x1f ") == "" and "=" not in key)
         pairs, expected = mech + point + [(key, draw(st.text(max_size=5)))], "unknown URL query key"
     elif kind == "twice":
         pairs = mech + point
@@ -1028,6 +1072,27 @@ def _sync_response(site, search):
     u0, u1 = solver.u_e_domain(sel["actuation"])
     assert g0 <= sel["gamma"] <= g1 and u0 <= sel["u_e"] <= u1 and 0 < sel["beta"] < 1
     return texts
+
+
+@pytest.mark.parametrize("search, expected", [
+    ("?case=99", "case must be an integer in 1..6, got '99'"),
+    ("?gamma=nan", "gamma must be a number in [0.1, 1] for slope sensing, got 'nan'"),
+    ("?u_e=1e309", "u_e must be a number in [0.1, 9] for moment actuation, got '1e309'"),
+    ("?actuation=<script>alert(1)</script>&sensing=slope&sign=%2B", "a mechanism needs actuation"),
+    ("?case=%C2%B3", "case must be an integer in 1..6, got '\u00b3'"),
+    ("?case=3&mode=%D9%A3", "mode must be a branch label"),
+    ("?case=3&mode=2%0A", "mode must be a branch label"),
+    ("?gamma=%E2%88%9E", "gamma must be a number in [0.1, 1]"),
+    ("?case=3&gamma=" + "9" * 3000, "longer than 2000 characters"),
+    ("?case=3&beta=" + "1" * 100, "beta must be a number in (0, 1)"),
+    ("?case=3&case=4", "'case' given twice"),
+    ("?gamma=0.5&gamma=0.6", "'gamma' given twice"),
+    ("?" + "&".join(["gamma=0.5"] * 20), "too many fields"),
+    ("?%00=1", "unknown URL query key '\\x00'"),
+])
+def test_url_sync_examples(site, search, expected):
+    texts = _sync_response(site, search)
+    assert any(expected in t for t in texts), texts
 
 
 @settings(max_examples=n(150), deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -1098,6 +1163,62 @@ def tampered_payload(draw, cb):
     if draw(st.integers(0, 9)) == 0:  # not an object at all
         body = draw(st.sampled_from([[body], "body", 3, None, {"output": body}]))
     return body, "json"
+
+
+def _selection_values():
+    """Selections as the page stores them: the default point (in the memo) with hostile picks."""
+    from app.query import DEFAULT
+    mode = st.one_of(st.none(), st.sampled_from(["0", "1", "2", "3", "10", "0-1", "1-2", "13", "99", "crossing"]),
+                     st.text(max_size=4))
+    c = st.one_of(st.none(), numbers(-10.0, 10.0, 0.0, 1e6, -1e6), st.text(max_size=4))
+    base = DEFAULT.to_dict()
+    return st.fixed_dictionaries({}, optional={
+        "actuation": st.sampled_from([base["actuation"], "angle", "x"]),
+        "sensing": st.sampled_from([base["sensing"], "displacement", None]),
+        "sign": st.sampled_from([base["sign"], "-", " "]), "gamma": st.sampled_from([base["gamma"], 0.1, 1.0, 0.3]),
+        "u_e": st.sampled_from([base["u_e"], 0.1, 9.0, 19.0]), "beta": st.sampled_from([base["beta"], 0.5]),
+        "mode": mode, "c": c}).map(lambda d: {**base, **d})
+
+
+def _near_valid(prop_id):
+    """Values of the shape the page sends for an input (then a hostile detail), else JSON junk."""
+    from app.query import DEFAULT
+    token = {"key": DEFAULT.key, "gamma": DEFAULT.gamma, "u_e": DEFAULT.u_e, "beta": DEFAULT.beta}
+    num = numbers(-20.0, 40.0, 0.0, 1e3)
+    click = st.fixed_dictionaries({"points": st.lists(st.fixed_dictionaries({}, optional={
+        "x": num, "y": num, "customdata": st.lists(st.one_of(num, st.sampled_from(["0", "2", "0-1", "pinned",
+                                                                                   "cantilever"])), max_size=4)}),
+        max_size=2)})
+    shaped = {"selection.data": _selection_values(), "compare.data": _selection_values(),
+              "point-token.data": st.sampled_from([token, {**token, "gamma": 0.5}, {}]),
+              "surface-key.data": st.fixed_dictionaries({"key": st.sampled_from([DEFAULT.key, "angle/slope/-",
+                                                                                 "x/y/z", ""]),
+                                                        "beta": st.sampled_from([DEFAULT.beta, 0.5, -1, None])}),
+              "flow-pick.data": st.fixed_dictionaries({"bc": st.sampled_from(["pinned", "cantilever", "x"]),
+                                                       "mode": st.sampled_from(["0", "1", "2", "9", "0-1", "x"]),
+                                                       "u_e": num, "beta": st.sampled_from([DEFAULT.beta, 0.5])}),
+              "current-wave.data": st.sampled_from([{**token, "mode": None, "c": None}, {**token, "mode": "2",
+                                                                                         "c": 1.0}]),
+              "url.search": st.sampled_from(["?case=3", "?case=3&mode=2&c=1", "?case=6", ""]),
+              "pin.n_clicks": st.integers(-1, 3), "session.data": st.text(max_size=12)}
+    for k in ("freq-map.clickData", "stability.clickData", "propulsion.clickData", "argand.clickData",
+              "flow.clickData"):
+        shaped[k] = click
+    return st.one_of(shaped[prop_id], shaped[prop_id], JSON_JUNK) if prop_id in shaped else JSON_JUNK
+
+
+@settings(max_examples=n(300), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_callbacks_with_page_shaped_values(site, data):
+    """Payloads shaped like the page's (a selection, a token, a click) with hostile details: every
+    fast callback answers without an exception (no on_callback_error message)."""
+    cb = data.draw(st.sampled_from([cb for cb in _fast_and_background(site) if not cb.background]))
+    deps = cb.inputs + cb.state
+    values = [data.draw(_near_valid(f"{d['id']}.{d['property']}")) for d in deps]
+    trigger = data.draw(st.sampled_from(cb.inputs))
+    resp = post(site, _payload(cb, values, changed=[f"{trigger['id']}.{trigger['property']}"]))
+    body = clean(resp, site)
+    assert "could not be shown" not in body, (cb.name, body[:600])
 
 
 def _fast_and_background(site):
