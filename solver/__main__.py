@@ -232,20 +232,28 @@ def build_parser():
     return p
 
 
+def _failure(exc: Exception) -> int:
+    """Exit code of an exception, said in one line: 2 for bad input (ValueError), else 1."""
+    if isinstance(exc, ValueError):
+        sys.stderr.write(f"error: {exc}\n")
+        return 2
+    sys.stderr.write(f"error: computation failed: {type(exc).__name__}: {exc}\n")  # no traceback
+    return 1
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["reproduce"]:  # the report lives outside solver/ (it draws figures)
         from report.reproduce import main as reproduce
-        return reproduce(argv[1:])
+        try:
+            return reproduce(argv[1:])
+        except Exception as exc:  # e.g. a beta the report accepts and the solver refuses
+            return _failure(exc)
     args = build_parser().parse_args(argv)
     try:
         out = args.fn(args)
-    except ValueError as exc:
-        sys.stderr.write(f"error: {exc}\n")
-        return 2
-    except Exception as exc:  # a numerical failure: say so in one line, no traceback
-        sys.stderr.write(f"error: computation failed: {type(exc).__name__}: {exc}\n")
-        return 1
+    except Exception as exc:
+        return _failure(exc)
     if args.json:
         sys.stdout.write(json.dumps(out) + "\n")
     else:

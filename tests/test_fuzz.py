@@ -837,6 +837,15 @@ def test_cli_slow_subcommands_reject_bad_input_at_once(command, examples, capsys
     run()
 
 
+def test_cli_reproduce_with_a_beta_the_solver_refuses(capsys, tmp_path):
+    """report/ checks beta in (0, 1) only; the solver's refusal of beta < BETA_MIN is one line, exit 2
+    (it used to end the study in a traceback)."""
+    argv = ["reproduce", "--out", str(tmp_path), "--quick", "--beta", repr(BETA_MIN / 10)]
+    code, out, err = run_cli(argv, capsys)
+    assert code == 2, (code, err[-500:])
+    check_exit(argv, {"--beta"}, code, out, err)
+
+
 def test_cli_sweep_valid_tiny(capsys, tmp_path):
     out = tmp_path / "s.json"
     argv = ["sweep", "--case", "3", "--gamma", "0.5:0.6:2", "--ue", "5:5:1", "--branches", "2", "--workers", "1",
