@@ -25,10 +25,10 @@ import threading
 ENV = {"host": "FLUTTER_HOST", "port": "FLUTTER_PORT", "viser_port": "FLUTTER_VISER_PORT",
        "cache_dir": "FLUTTER_APP_CACHE_DIR", "cache_limit_mb": "FLUTTER_APP_CACHE_LIMIT_MB",
        "atlas": "FLUTTER_ATLAS_DIR",
-       "workers": "FLUTTER_WORKERS", "threads": "FLUTTER_THREADS"}
+       "workers": "FLUTTER_WORKERS"}
 DEFAULTS = {"host": "127.0.0.1", "port": 8050, "viser_port": 8080, "cache_dir": None,
-            "cache_limit_mb": 1024.0, "atlas": None, "workers": 3, "threads": 4}
-MAX_WORKERS, MAX_THREADS = 64, 64
+            "cache_limit_mb": 1024.0, "atlas": None, "workers": min(2 * (os.cpu_count() or 1) + 1, 9)}
+MAX_WORKERS = 64
 
 
 def _port(text: str) -> int:
@@ -64,7 +64,7 @@ def _megabytes(text: str) -> float:
 
 
 TYPES = {"port": _port, "viser_port": _port, "workers": _count(MAX_WORKERS),
-         "threads": _count(MAX_THREADS), "cache_limit_mb": _megabytes}
+         "cache_limit_mb": _megabytes}
 
 
 def parse_args(argv=None, environ=None):
@@ -83,9 +83,8 @@ def parse_args(argv=None, environ=None):
                         "$FLUTTER_APP_CACHE_LIMIT_MB)")
     p.add_argument("--atlas", help="atlas folder (default precomputed/atlas; $FLUTTER_ATLAS_DIR)")
     p.add_argument("--workers", type=TYPES["workers"],
-                   help=f"--production: worker processes, 1..{MAX_WORKERS} (default 3; $FLUTTER_WORKERS)")
-    p.add_argument("--threads", type=TYPES["threads"],
-                   help=f"--production: threads per worker, 1..{MAX_THREADS} (default 4; $FLUTTER_THREADS)")
+                   help=f"--production: worker processes, 1..{MAX_WORKERS} (default 2 x cores + 1, "
+                        "at most 9; $FLUTTER_WORKERS)")
     p.add_argument("--no-3d", action="store_true", help="do not start the viser server")
     p.add_argument("--debug", action="store_true", help="Dash debug mode (never on by default; "
                                                         "not with --production)")
@@ -133,10 +132,11 @@ def serve_production(a, data, beams) -> int:
         env["FLUTTER_ATLAS_DIR"] = str(data.atlas_path.resolve())
     if beams is not None:
         beams.follow(data.cache_dir / BUS_FOLDER)
+    # sync workers: one request at a time per process, so a background job is forked from a
+    # single-threaded process (forking a threaded one can copy SQLite or other locks mid-use)
     cmd = [sys.executable, "-m", "gunicorn", "--bind", f"{a.host}:{a.port}",
-           "--workers", str(a.workers), "--worker-class", "gthread", "--threads", str(a.threads),
-           "--timeout", "120", "--graceful-timeout", "10", "--log-level", "warning",
-           "app.wsgi:application"]
+           "--workers", str(a.workers), "--worker-class", "sync", "--timeout", "120",
+           "--graceful-timeout", "10", "--log-level", "warning", "app.wsgi:application"]
     child = subprocess.Popen(cmd, env=env)
 
     def forward(signum, _frame):
@@ -166,7 +166,7 @@ def main(argv=None):
             print(f"python -m app: --viser-port {a.viser_port}: {exc.strerror or exc}", file=sys.stderr)
             return 2
     print(f"dashboard on http://{a.host}:{a.port}" + (f", 3D view on port {beams.port}" if beams else "")
-          + (f" ({a.workers} gunicorn workers x {a.threads} threads)" if a.production else ""),
+          + (f" ({a.workers} gunicorn workers)" if a.production else ""),
           flush=True)
     try:
         if a.production:

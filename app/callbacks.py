@@ -24,22 +24,32 @@ from .data import band_edges
 from .layout import mode_options, slider_marks
 from .query import MODE_RE, Selection, from_controls, parse_query, to_query
 
-__all__ = ["STATE", "configure", "watch_view", "sync_view", "surfaces_view", "surfaces_job_view", "marker_view",
+__all__ = ["STATE", "configure", "prewarm", "watch_view", "sync_view", "surfaces_view", "surfaces_job_view", "marker_view",
            "point_view", "point_job_view", "inspector_view", "flow_view", "flow_job_view", "pin_view",
            "click_point", "click_sample", "click_flow", "flow_pick_view"]
 
 log = logging.getLogger("app")
-STATE: dict = {"data": None, "beams": None}
+STATE: dict = {"data": None, "beams": None, "figures": {}}
 SURFACE_FIGS = 3  # freq-map, stability, propulsion
 
 
 def configure(data, beams=None) -> None:
     """Set the data source (app.data.Data) and the viser scenes (app.beam3d.BeamScenes)."""
-    STATE["data"], STATE["beams"] = data, beams
+    STATE["data"], STATE["beams"], STATE["figures"] = data, beams, {}
 
 
 def _data():
     return STATE["data"]
+
+
+def prewarm() -> int:
+    """Build the figures of every atlas surface (and the loci in u_e, if memoised) now, so that
+    no request pays for it; returns how many surfaces were built."""
+    atlas, _ = _data().atlas()
+    for r in (atlas or {}).values():
+        _surface_figures(r, None, r.beta)
+    flow_view({"beta": solver.BETA_REF})
+    return len(atlas or {})
 
 
 def _msg(lines) -> list:
@@ -171,12 +181,33 @@ def sync(search, case, actuation, sensing, sign, gamma, u_e, beta, mode, map_cli
 # --- surfaces -----------------------------------------------------------------------------
 
 def _surface_figures(r, sel: Selection | None, beta):
-    g, u = (sel.gamma, sel.u_e) if sel is not None and sel.key == r.mechanism.key else (None, None)
-    edges = band_edges(r.mechanism.law.bc)
-    title = _title(r.mechanism.key, beta)
-    return (figures.frequency_map(r, edges, g, u, f"Critical frequency Ω_cr(γ, u_e): {title}"),
-            figures.stability_surface(r, g, u, f"Critical gain |c_cr|(γ, u_e): {title}"),
-            figures.propulsion_maps(r, g, u))
+    """(frequency map, stability surface, propulsion maps) of a surface with the selection's
+    markers.  The figures without markers are built once per surface and kept (as JSON-able
+    dicts) while `r` is the same object (the atlas); the markers are set on a shallow copy."""
+    cache = STATE["figures"]
+    got = cache.get(("surface", r.mechanism.key, beta))
+    if got is None or got[0] is not r:
+        edges = band_edges(r.mechanism.law.bc)
+        title = _title(r.mechanism.key, beta)
+        got = (r, tuple(f.to_plotly_json() for f in (
+            figures.frequency_map(r, edges, None, None, f"Critical frequency Ω_cr(γ, u_e): {title}"),
+            figures.stability_surface(r, None, None, f"Critical gain |c_cr|(γ, u_e): {title}"),
+            figures.propulsion_maps(r, None, None))))
+        cache[("surface", r.mechanism.key, beta)] = got
+    fmap, stab, prop = got[1]
+    if sel is None or sel.key != r.mechanism.key:
+        return fmap, stab, prop
+    at = {"x": [sel.u_e], "y": [sel.gamma]}
+    return (_with_traces(fmap, {0: at}), _with_traces(stab, {0: figures.marker_3d(r, sel.gamma, sel.u_e)}),
+            _with_traces(prop, {0: at, 1: at}))
+
+
+def _with_traces(fig: dict, changes: dict) -> dict:
+    """A shallow copy of a figure dict with traces {index: {property: value}} updated."""
+    data = list(fig["data"])
+    for i, props in changes.items():
+        data[i] = {**data[i], **props}
+    return {**fig, "data": data}
 
 
 def _placeholders(text):
@@ -546,9 +577,13 @@ def flow_view(surface_key) -> tuple:
     beta = surface_key.get("beta")
     if isinstance(beta, bool) or not isinstance(beta, (int, float)) or not 0 < beta < 1:
         raise PreventUpdate
-    fl = _data().flow(beta)
-    if fl is not None:
-        return figures.flow_argand(fl), no_update
+    fig = STATE["figures"].get(("flow", beta))
+    if fig is None:
+        fl = _data().flow(beta)
+        if fl is not None:  # the loci in u_e of a beta never change: built once
+            fig = STATE["figures"][("flow", beta)] = figures.flow_argand(fl).to_plotly_json()
+    if fig is not None:
+        return fig, no_update
     return figures.placeholder("computing the loci in u_e…"), {"beta": beta, "t": time.time()}
 
 

@@ -7,6 +7,7 @@ point marker as trace 0, so a callback can move it with a `dash.Patch`.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -390,27 +391,35 @@ def flow_argand(flow: dict | None) -> go.Figure:
     return fig
 
 
-def inspector(wf, label: str = "") -> go.Figure:
-    """Mode shape |f(u)|, phase phi(u), dphi/du and Re v over one cycle at pi/4 steps."""
-    every = max(1, (len(wf.u) - 1) // PLOT_POINTS)  # plotting resolution only
-    u = wf.u[::every]
+@functools.lru_cache(maxsize=1)
+def _inspector_layout() -> dict:
+    """The inspector's 2 x 2 subplot layout (built once: make_subplots is slow)."""
     fig = make_subplots(rows=2, cols=2, vertical_spacing=0.16, horizontal_spacing=0.12,
                         subplot_titles=("mode shape |f(u)|", "phase φ(u)", "dφ/du",
                                         "Re v(u, τ) at τ = kπ/(4Ω), k = 0..7"))
-    fig.add_trace(go.Scatter(x=u, y=np.abs(wf.f)[::every], name="|f|", showlegend=False,
-                             line=dict(color="#1f77b4")), row=1, col=1)
-    fig.add_trace(go.Scatter(x=u, y=wf.phase[::every], name="φ", showlegend=False,
-                             line=dict(color="#2ca02c")), row=1, col=2)
-    fig.add_trace(go.Scatter(x=u, y=wf.dphase[::every], name="dφ/du", showlegend=False,
-                             line=dict(color="#9467bd")), row=2, col=1)
-    snaps = wf.snapshots(8)
-    for k, s in enumerate(snaps):
-        fig.add_trace(go.Scatter(x=u, y=s[::every], name=f"{k}π/4", showlegend=True, legendgroup="snap",
-                                 line=dict(width=1.5, color=f"hsl({int(360 * k / 8)}, 65%, 45%)")),
-                      row=2, col=2)
     for row, col in ((1, 1), (1, 2), (2, 1), (2, 2)):
         fig.update_xaxes(title_text="u", row=row, col=col, range=[0, 1])
-    fig.update_layout(title=dict(text=label, x=0.01, font=dict(size=13)), margin=_MARGIN,
-                      legend=dict(font=dict(size=9), x=1.0, y=0.0), height=520,
+    fig.update_layout(margin=_MARGIN, legend=dict(font=dict(size=9), x=1.0, y=0.0), height=520,
                       plot_bgcolor="white")
-    return fig
+    return fig.to_plotly_json()["layout"]
+
+
+def inspector(wf, label: str = "") -> dict:
+    """Mode shape |f(u)|, phase phi(u), dphi/du and Re v over one cycle at pi/4 steps (a figure
+    dict: traces on the cached layout, without plotly's per-property validation)."""
+    every = max(1, (len(wf.u) - 1) // PLOT_POINTS)  # plotting resolution only
+    u = wf.u[::every].tolist()
+
+    def line(y, axes, name, colour, **kw):
+        return {"type": "scatter", "mode": "lines", "x": u, "y": np.asarray(y)[::every].tolist(),
+                "xaxis": f"x{axes}", "yaxis": f"y{axes}", "name": name,
+                "line": {"color": colour, **kw.pop("line", {})}, **kw}
+
+    data = [line(np.abs(wf.f), "", "|f|", "#1f77b4", showlegend=False),
+            line(wf.phase, "2", "φ", "#2ca02c", showlegend=False),
+            line(wf.dphase, "3", "dφ/du", "#9467bd", showlegend=False)]
+    data += [line(snap, "4", f"{k}π/4", f"hsl({int(360 * k / 8)}, 65%, 45%)", showlegend=True,
+                  legendgroup="snap", line={"width": 1.5})
+             for k, snap in enumerate(wf.snapshots(8))]
+    return {"data": data, "layout": {**_inspector_layout(),
+                                     "title": {"text": label, "x": 0.01, "font": {"size": 13}}}}

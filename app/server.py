@@ -2,9 +2,14 @@
 from __future__ import annotations
 
 import logging
+import os
+import stat
 import threading
 from functools import partial
 from pathlib import Path
+
+import psutil
+from dash import DiskcacheManager
 
 import solver
 
@@ -13,7 +18,7 @@ from .data import Data
 from .layout import serve_layout
 from .query import DEFAULT
 
-__all__ = ["create_app", "warm_up", "health"]
+__all__ = ["create_app", "warm_up", "health", "JobManager"]
 
 log = logging.getLogger("app")
 
@@ -63,21 +68,88 @@ def health(data: Data) -> tuple[dict, int]:
     return body, 200 if cache == "ok" else 503
 
 
+class JobManager(DiskcacheManager):
+    """Dash's DiskcacheManager (background jobs as forked processes, results in a diskcache) made
+    safe for several worker processes.
+
+    Dash's terminate_job holds a cache-wide write transaction while it waits up to 1 s for the
+    job to exit; a job forked by another worker stays a zombie until that worker reaps it, so
+    every poll answered by another worker took 1 s and blocked all writers.  Here a finished job
+    (gone or a zombie) is left alone, a running one is killed without waiting, and only a
+    process that is a copy of this server (same command line) is ever killed: a job's pid that
+    has been reused by an unrelated process is not.  psutil errors (the job exiting meanwhile)
+    never escape, so a finished result is not lost.
+    """
+
+    def _job(self, job):
+        """The job's psutil.Process if it is alive and a copy of this server, else None."""
+        try:
+            proc = psutil.Process(int(job))
+            if proc.status() == psutil.STATUS_ZOMBIE or proc.cmdline() != psutil.Process().cmdline():
+                return None
+            return proc
+        except (psutil.Error, TypeError, ValueError):
+            return None
+
+    def terminate_job(self, job):
+        proc = self._job(job) if job is not None else None
+        if proc is None:
+            return
+        try:
+            for child in proc.children(recursive=True):
+                child.kill()
+            proc.kill()
+            if proc.ppid() == os.getpid():
+                proc.wait(1)  # our own child: reap it
+        except psutil.Error:
+            pass
+
+    def terminate_unhealthy_job(self, job):
+        return False  # a dead job is detected by job_running; nothing to kill
+
+    def job_running(self, job):
+        return job is not None and self._job(job) is not None
+
+
+def _release_sockets() -> None:
+    """In a forked background job: point every inherited socket at /dev/null, so that a client
+    connection, a listening port or a websocket of the server is never held open by a job."""
+    try:
+        fds = [int(n) for n in os.listdir("/proc/self/fd")]
+    except OSError:
+        fds = list(range(3, 1024))
+    null = os.open(os.devnull, os.O_RDWR)
+    for fd in fds:
+        try:
+            if fd != null and stat.S_ISSOCK(os.fstat(fd).st_mode):
+                os.dup2(null, fd)
+        except OSError:
+            continue
+    os.close(null)
+
+
+_FORK_HOOK: list = []
+
+
 def create_app(data: Data, beams=None, warm: bool = True):
     """The Dash app serving `data`; beams is an app.beam3d.BeamScenes (or None: no 3D view)."""
     import diskcache
-    from dash import Dash, DiskcacheManager
+    from dash import Dash
 
+    if not _FORK_HOOK:
+        os.register_at_fork(after_in_child=_release_sockets)
+        _FORK_HOOK.append(True)
     callbacks.configure(data, beams)
     folder = Path(data.cache_dir) / "jobs"  # Dash pickles job results here: private, ours only
     folder.mkdir(mode=0o700, exist_ok=True)
     jobs = diskcache.Cache(str(folder))
     app = Dash(__name__, title="Beam flutter", update_title=None,
-               background_callback_manager=DiskcacheManager(jobs),
+               background_callback_manager=JobManager(jobs),
                assets_folder=str(Path(__file__).with_name("assets")), on_error=on_callback_error)
     app.server.register_error_handler(Exception, _bad_request)
     app.server.add_url_rule("/healthz", "healthz", lambda: health(data))
     app.layout = partial(serve_layout, beams.port if beams is not None else None)
     if warm:
-        threading.Thread(target=warm_up, args=(data,), name="warm-up", daemon=True).start()
+        threading.Thread(target=lambda: warm_up(data) or callbacks.prewarm(), name="warm-up",
+                         daemon=True).start()
     return app

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 
+from . import callbacks
 from .beam3d import BeamBus
 from .data import Data
 from .server import create_app
@@ -22,12 +23,13 @@ BUS_FOLDER = "beams"  #: sub-folder of the cache folder through which workers re
 
 
 def build():
-    """The Dash app of one worker (the atlas is loaded now, so the first request is fast)."""
+    """The Dash app of one worker (the atlas and its figures are loaded now, so that the first
+    requests are fast)."""
     data = Data()
     port = os.environ.get(VISER_PORT_ENV, "")
     beams = BeamBus(data.cache_dir / BUS_FOLDER, int(port)) if port else None
     dash_app = create_app(data, beams, warm=False)
-    data.atlas()
+    callbacks.prewarm()
     return dash_app
 
 

@@ -1040,8 +1040,9 @@ def parse_args(argv=None):
                    help="no new user action after this many seconds (default 60)")
     p.add_argument("--grace", type=float, default=20.0,
                    help="seconds after --duration before unfinished work is abandoned (default 20)")
-    p.add_argument("--think", type=float, nargs=2, default=(0.2, 1.0), metavar=("MIN", "MAX"),
-                   help="think time between actions, uniform in [MIN, MAX] s (default 0.2 1.0)")
+    p.add_argument("--think", type=float, nargs=2, default=(2.0, 6.0), metavar=("MIN", "MAX"),
+                   help="think time between actions, uniform in [MIN, MAX] s (default 2 6: a person "
+                        "looking at the updated plots; 0.2 1 is a stress test)")
     p.add_argument("--ramp", type=float, default=None,
                    help="users start evenly over this many seconds (default 0.1 s per user, at most 5)")
     p.add_argument("--fresh", type=float, default=0.15,

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import plotly.graph_objects as go
+from plotly.utils import PlotlyJSONEncoder
 import pytest
 from dash import Patch, no_update
 from dash.exceptions import PreventUpdate
@@ -288,8 +289,9 @@ def test_flow_argand(data):
 
 def test_inspector_figure():
     cp, wf = solver.waveform(CASE3, 0.85, 5.0)
-    fig = figures.inspector(wf, "label")
+    fig = go.Figure(figures.inspector(wf, "label"))  # validated by plotly here
     assert len(fig.data) == 3 + 8 and fig.layout.title.text == "label"
+    assert [t.xaxis for t in fig.data[2:4]] == ["x3", "x4"] and fig.layout.xaxis4.range == (0, 1)
     every = (len(wf.u) - 1) // figures.PLOT_POINTS
     np.testing.assert_allclose(fig.data[0].y, np.abs(wf.f)[::every])
     np.testing.assert_allclose(fig.data[2].y, wf.dphase[::every])
@@ -365,8 +367,20 @@ def test_sync_bad_argand_click(beams, click):
 def test_surfaces_from_atlas(beams):
     out = callbacks.surfaces_view({"key": CASE3.key, "beta": solver.BETA_REF}, _sel())
     fm, st, pr, status, request = out
-    assert fm.data[1].type == "heatmap" and st.data[1].type == "surface" and request is no_update
+    assert fm["data"][1]["type"] == "heatmap" and st["data"][1]["type"] == "surface" and request is no_update
     assert "atlas" in str(status)
+    # markers at the selection, on copies of figures built once per surface
+    assert (fm["data"][0]["x"], fm["data"][0]["y"]) == ([5.0], [0.85])
+    assert pr["data"][0]["x"] == pr["data"][1]["x"] == [5.0]
+    r = callbacks._data().atlas_surface(CASE3.key, solver.BETA_REF)
+    assert st["data"][0] == {**st["data"][0], **figures.marker_3d(r, 0.85, 5.0)}
+    fm2, st2, pr2, *_ = callbacks.surfaces_view({"key": CASE3.key, "beta": solver.BETA_REF},
+                                                _sel(gamma=0.4, u_e=7.0))
+    assert fm2["data"][0]["y"] == [0.4] and fm["data"][0]["y"] == [0.85]
+    assert fm2["data"][1] is fm["data"][1]  # the heatmap is shared, not rebuilt
+    fresh = figures.frequency_map(r, band_edges("pinned"), 0.4, 7.0,
+                                  f"Critical frequency Ω_cr(γ, u_e): {CASE3.key}").to_plotly_json()
+    assert json.dumps(fresh, cls=PlotlyJSONEncoder) == json.dumps(fm2, cls=PlotlyJSONEncoder)
 
 
 def test_surfaces_request_and_job_for_other_beta(beams, data):
@@ -376,7 +390,7 @@ def test_surfaces_request_and_job_for_other_beta(beams, data):
     log, progress = _progress_log()
     fm, st, pr, status = callbacks.surfaces_job_view(progress, out[4], sel)
     g, u = coarse_grid(CASE3)
-    assert np.asarray(fm.data[1].z).shape == (len(g), len(u)) and log[-1] == (str(len(g)),) * 2
+    assert fm["data"][1]["z"]["shape"] == f"{len(g)}, {len(u)}" and log[-1] == (str(len(g)),) * 2
     again = callbacks.surfaces_view({"key": CASE3.key, "beta": 0.5}, sel)  # memoised now
     assert again[4] is no_update and "coarse grid" in str(again[3])
 
@@ -457,7 +471,7 @@ def test_flow_view_and_job(beams, data):
     assert request is no_update or request["beta"] == solver.BETA_REF
     if request is not no_update:
         fig = callbacks.flow_job_view(lambda p: None, request)
-    assert len(fig.data) > 10
+    assert len(go.Figure(fig).data) > 10
 
 
 def test_layout_and_options():
@@ -621,10 +635,10 @@ def test_flow_click_opens_the_inspector(beams, data, flow_loci):
         assert f"branch k = {mode}" in str(text)
         wf = solver.waveform_at(solver.Law(act, "slope"), 0.4, ue, w, 0.0, solver.BETA_REF)
         every = (len(wf.u) - 1) // figures.PLOT_POINTS
-        np.testing.assert_allclose(out.data[0].y, np.abs(wf.f)[::every])  # |f(u)|
-        np.testing.assert_allclose(out.data[1].y, wf.phase[::every])
-        np.testing.assert_allclose(out.data[2].y, wf.dphase[::every])
-        np.testing.assert_allclose(out.data[3 + 2].y, wf.snapshots(8)[2][::every])
+        np.testing.assert_allclose(out["data"][0]["y"], np.abs(wf.f)[::every])  # |f(u)|
+        np.testing.assert_allclose(out["data"][1]["y"], wf.phase[::every])
+        np.testing.assert_allclose(out["data"][2]["y"], wf.dphase[::every])
+        np.testing.assert_allclose(out["data"][3 + 2]["y"], wf.snapshots(8)[2][::every])
         session, wave, compare = beams.calls[-1]
         assert session == "a" * 32 and wave.omega == w and wave.c == 0.0 and "c = 0" in wave.label
 

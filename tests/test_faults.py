@@ -14,6 +14,7 @@ import sqlite3
 from pathlib import Path
 
 import diskcache
+import psutil
 import pytest
 from dash import no_update
 from dash.exceptions import PreventUpdate
@@ -228,3 +229,38 @@ def test_watch_leaves_finished_and_cancelled_runs_alone(data):
     data.compute_flow(B)
     with pytest.raises(PreventUpdate):
         callbacks.watch_view("flow", False, {"beta": B}, sel, 0, None)
+
+
+def test_job_manager_kills_only_live_copies_of_the_server_and_never_waits_on_zombies(tmp_path):
+    """Dash's job handles carry a pid: a job that finished (a zombie of another worker) is left
+    alone at once, and a pid reused by an unrelated process is never killed."""
+    import multiprocessing
+    import subprocess
+    import time
+
+    from app.server import JobManager
+    m = JobManager(diskcache.Cache(str(tmp_path / "jobs")))
+    stranger = subprocess.Popen(["sleep", "30"])
+    try:
+        assert m.job_running(stranger.pid) is False
+        m.terminate_job(stranger.pid)
+        assert stranger.poll() is None
+    finally:
+        stranger.kill()
+        stranger.wait()
+    fork = multiprocessing.get_context("fork")
+    job = fork.Process(target=time.sleep, args=(30,))
+    job.start()
+    assert m.job_running(job.pid)
+    m.terminate_job(job.pid)  # killed and, being our child, reaped
+    assert not psutil.pid_exists(job.pid)
+    done = fork.Process(target=int)
+    done.start()
+    time.sleep(0.5)  # exited, not yet reaped: a zombie
+    t0 = time.monotonic()
+    m.terminate_job(done.pid)
+    assert time.monotonic() - t0 < 0.5 and m.job_running(done.pid) is False
+    done.join()
+    for junk in (None, "x", -1, 2 ** 40):
+        assert m.job_running(junk) is False
+        m.terminate_job(junk)

@@ -46,7 +46,7 @@ def test_options_flag_over_environment_over_default():
     ([], {"FLUTTER_PORT": "http"}, "environment variable FLUTTER_PORT: must be an integer port"),
     ([], {"FLUTTER_WORKERS": "0"}, "FLUTTER_WORKERS: must be in 1..64"),
     (["--viser-port", "70000"], {}, "--viser-port: must be in 0..65535"),
-    (["--threads", "x"], {}, "--threads: must be an integer"),
+    (["--workers", "x"], {}, "--workers: must be an integer"),
     (["--cache-limit-mb", "nan"], {}, "--cache-limit-mb: must be in 1..1048576 MiB"),
     (["--production", "--debug"], {}, "--debug is for the development server"),
 ])

@@ -77,7 +77,7 @@ class Server(str):
     pid: int
 
 
-MODES = {"dev": [], "production": ["--production", "--workers", "2", "--threads", "4"]}
+MODES = {"dev": [], "production": ["--production", "--workers", "3"]}
 
 
 @pytest.fixture(scope="session", params=list(MODES))
