@@ -125,11 +125,11 @@ def serve_production(a, data, beams) -> int:
     if why:
         print(f"python -m app: --port {a.port} on {a.host}: {why}", file=sys.stderr)
         return 2
-    env = dict(os.environ, FLUTTER_APP_CACHE_DIR=str(data.cache_dir.resolve()),
-               FLUTTER_APP_CACHE_LIMIT_MB=str(a.cache_limit_mb),
-               **{VISER_PORT_ENV: str(beams.port) if beams else ""})
+    env = dict(os.environ, **{ENV["cache_dir"]: str(data.cache_dir.resolve()),
+                              ENV["cache_limit_mb"]: str(a.cache_limit_mb),
+                              VISER_PORT_ENV: str(beams.port) if beams else ""})
     if data.atlas_path is not None:
-        env["FLUTTER_ATLAS_DIR"] = str(data.atlas_path.resolve())
+        env[ENV["atlas"]] = str(data.atlas_path.resolve())
     if beams is not None:
         beams.follow(data.cache_dir / BUS_FOLDER)
     # sync workers: one request at a time per process, so a background job is forked from a

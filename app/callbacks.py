@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import time
 
 from dash import Input, Output, Patch, State, callback, clientside_callback, ctx, html, no_update
@@ -21,6 +22,7 @@ import solver
 from . import figures
 from .beam3d import SESSION_RE, Wave
 from .data import band_edges
+from .jobs import server_copy
 from .layout import mode_options, slider_marks
 from .query import MODE_RE, Selection, from_controls, parse_query, to_query
 
@@ -50,6 +52,15 @@ def prewarm() -> int:
         _surface_figures(r, None, r.beta)
     flow_view({"beta": solver.BETA_REF})
     return len(atlas or {})
+
+
+def _triggered_id():
+    """The id of the input that fired (ctx.triggered_id), or None if the request's
+    changedPropIds are not Dash's (a forged payload makes Dash's parser raise)."""
+    try:
+        return ctx.triggered_id
+    except Exception:  # noqa: BLE001 - AttributeError, JSONDecodeError, ...
+        return None
 
 
 def _msg(lines) -> list:
@@ -172,7 +183,7 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
     State("selection", "data"), State("surface-key", "data"))
 def sync(search, case, actuation, sensing, sign, gamma, u_e, beta, mode, map_click, surf_click,
          prop_click, argand_click, current, surface_key):
-    trigger = ctx.triggered_id
+    trigger = _triggered_id()
     click = {"freq-map": map_click, "stability": surf_click, "propulsion": prop_click}.get(trigger)
     return sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
                      click, argand_click, current, surface_key)
@@ -253,6 +264,7 @@ def surfaces_job_view(set_progress, request, selection) -> tuple:
     if sel is None or key != sel.key or beta != sel.beta:
         raise PreventUpdate
     data = _data()
+    _job_started("surface", request)
     try:
         r = data.compute_surface(key, beta, progress=lambda i, n: set_progress((str(i), str(n))))
     except Exception as exc:  # noqa: BLE001
@@ -356,6 +368,7 @@ def point_job_view(set_progress, request, selection) -> tuple:
             {k: request.get(k) for k in ("key", "gamma", "u_e", "beta")} != _token(sel):
         raise PreventUpdate
     data = _data()
+    _job_started("point", request)
     try:
         pt = data.compute_point(sel.key, sel.gamma, sel.u_e, sel.beta,
                                 progress=lambda i, n: set_progress((str(i), str(n))))
@@ -568,14 +581,19 @@ def flow_pick_view(trigger, click, selection):
 
 @callback(Output("flow-pick", "data"), Input("flow", "clickData"), Input("selection", "data"))
 def flow_pick(click, selection):
-    return flow_pick_view(ctx.triggered_id, click, selection)
+    return flow_pick_view(_triggered_id(), click, selection)
+
+
+def _beta_ok(beta) -> bool:
+    """Whether a payload's beta is one the solver takes."""
+    return not isinstance(beta, bool) and isinstance(beta, (int, float)) and solver.BETA_MIN <= beta < 1
 
 
 def flow_view(surface_key) -> tuple:
     if not isinstance(surface_key, dict):
         raise PreventUpdate
     beta = surface_key.get("beta")
-    if isinstance(beta, bool) or not isinstance(beta, (int, float)) or not 0 < beta < 1:
+    if not _beta_ok(beta):
         raise PreventUpdate
     fig = STATE["figures"].get(("flow", beta))
     if fig is None:
@@ -591,8 +609,9 @@ def flow_job_view(set_progress, request) -> object:
     if not isinstance(request, dict):
         raise PreventUpdate
     beta = request.get("beta")
-    if isinstance(beta, bool) or not isinstance(beta, (int, float)) or not 0 < beta < 1:
+    if not _beta_ok(beta):
         raise PreventUpdate
+    _job_started("flow", request)
     try:
         fl = _data().compute_flow(beta, progress=lambda i, n: set_progress((str(i), str(n))))
     except Exception as exc:  # noqa: BLE001
@@ -642,12 +661,37 @@ def _job_done(kind, sel: Selection) -> bool:
     return data.flow(sel.beta) is not None
 
 
+JOB_START_WAIT_S = 2.0  #: how long the watch waits for a just-filed run to say it has started
+JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta"), "surface": ("key", "beta"), "flow": ("beta",)}
+
+
+def _job_started(kind, request: dict) -> None:
+    """Note in the memo that this process (a background job) works on `request`."""
+    _data().memo_set({"pid": os.getpid(), "t": request.get("t")}, "job", kind,
+                     *[request.get(k) for k in JOB_TOKENS[kind]])
+
+
+def _job_alive(kind, request: dict) -> bool:
+    """Whether a job still works on `request`: its note names a live copy of the server.  A run
+    superseded by a newer one ends (running turns False) while the newer one goes on; a run
+    filed a moment ago may not have written its note yet: wait JOB_START_WAIT_S for it."""
+    end = time.monotonic() + JOB_START_WAIT_S
+    while True:
+        note = _data().memo_get("job", kind, *[request.get(k) for k in JOB_TOKENS[kind]])
+        if isinstance(note, dict) and note.get("t") == request.get("t"):
+            return server_copy(note.get("pid")) is not None
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.1)
+
+
 def watch_view(kind, running, request, selection, cancels, watch) -> tuple:
     """(request, status, watch) when a background run of `kind` stops (running turns False).
 
     A run that stopped because the user cancelled it is reported as cancelled.  A run whose
     process ended without a result (killed, out of memory, a worker restart) is filed again, at
-    most JOB_RETRIES times, and the status says so; a finished run changes nothing.
+    most JOB_RETRIES times, and the status says so; a finished run, or one still at work (a
+    newer run replaced an older one), changes nothing.
     """
     if running is not False or not isinstance(request, dict):
         raise PreventUpdate
@@ -658,7 +702,8 @@ def watch_view(kind, running, request, selection, cancels, watch) -> tuple:
         return no_update, f"{what} was cancelled; change the selection and back to start it again", \
             {"cancels": cancels}
     sel = _selection(selection)
-    if sel is None or not _job_matches(kind, request, sel) or _job_done(kind, sel):
+    if sel is None or not _job_matches(kind, request, sel) or _job_done(kind, sel) \
+            or _job_alive(kind, request):
         raise PreventUpdate
     tries = count(request.get("retry"))
     if tries >= JOB_RETRIES:

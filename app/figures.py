@@ -290,21 +290,22 @@ def _zoom(points, crossing) -> list[float]:
     return [-0.05 * x, 1.1 * x]
 
 
-def argand(point: dict | None, selected=None, title: str = "") -> go.Figure:
+def argand(point: dict | None, selected=None, title: str = "") -> dict | go.Figure:
     """Loci of every considered branch as c goes from 0 past c_cr, in the complex omega plane.
 
     selected: (omega, c, mode) of the inspected sample.  Each locus point carries
-    customdata [c, mode] so a click names the sample.
+    customdata [c, mode] so a click names the sample.  A figure dict: the traces are plain dicts
+    (plotly's per-property validation of every locus is most of the cost of a go.Figure).
     """
     if not point or "loci" not in point:
         return placeholder("no loci")
-    fig = go.Figure()
+    fig, traces = go.Figure(), []
     seen = set()
     starts_x, starts_y, starts_txt = [], [], []
     for lc in point["loci"]:
         mode = lc["mode"]
         custom = [[v, mode] for v in lc["values"]]
-        fig.add_trace(go.Scatter(
+        traces.append(dict(type="scatter",
             x=lc["re"], y=lc["im"], mode="lines+markers", name=f"k = {mode}", legendgroup=mode,
             showlegend=mode not in seen, customdata=custom, marker=dict(size=4),
             line=dict(dash="dot" if lc["on_axis"] else "solid", width=2),
@@ -315,21 +316,20 @@ def argand(point: dict | None, selected=None, title: str = "") -> go.Figure:
             starts_x.append(lc["re"][0])
             starts_y.append(lc["im"][0])
             starts_txt.append(mode)
-    fig.add_trace(go.Scatter(x=starts_x, y=starts_y, mode="markers+text", text=starts_txt,
-                             textposition="top center", name="c = 0", hoverinfo="skip",
-                             marker=dict(symbol="circle-open", size=11, color="black",
-                                         line=dict(width=2))))
+    traces.append(dict(type="scatter", x=starts_x, y=starts_y, mode="markers+text", text=starts_txt,
+                       textposition="top center", name="c = 0", hoverinfo="skip",
+                       marker=dict(symbol="circle-open", size=11, color="black", line=dict(width=2))))
     crossing = critical_crossing(point)
     xs = point.get("crossings", [])
     if xs:
-        fig.add_trace(go.Scatter(
+        traces.append(dict(type="scatter",
             x=[x["re"] for x in xs], y=[x["im"] for x in xs], mode="markers", name="crossing",
             customdata=[[x["value"], x["mode"]] for x in xs],
             marker=dict(symbol="x", size=10, color="#444"),
             hovertemplate="crossing, branch k = %{customdata[1]}<br>c = %{customdata[0]:.5g}"
                           "<br>ω = %{x:.5g}<extra></extra>"))
     if crossing is not None:
-        fig.add_trace(go.Scatter(
+        traces.append(dict(type="scatter",
             x=[crossing["re"]], y=[crossing["im"]], mode="markers+text", name="critical c_cr",
             text=[f"c_cr = {crossing['value']:.4g}"], textposition="bottom right",
             customdata=[[crossing["value"], crossing["mode"]]],
@@ -338,9 +338,9 @@ def argand(point: dict | None, selected=None, title: str = "") -> go.Figure:
                           "<extra></extra>"))
     if selected is not None:
         w, c, mode = selected
-        fig.add_trace(go.Scatter(x=[w.real], y=[w.imag], mode="markers", name="inspected",
-                                 marker=dict(symbol="circle-open", size=20, color="#ff7f0e",
-                                             line=dict(width=3)), hoverinfo="skip"))
+        traces.append(dict(type="scatter", x=[w.real], y=[w.imag], mode="markers", name="inspected",
+                           marker=dict(symbol="circle-open", size=20, color="#ff7f0e", line=dict(width=3)),
+                           hoverinfo="skip"))
     res = [r for lc in point["loci"] for r in lc["re"]]
     xr = _zoom(starts_x, crossing)
     ims = [i for lc in point["loci"] for r, i in zip(lc["re"], lc["im"]) if xr[0] <= r <= xr[1]]
@@ -355,7 +355,7 @@ def argand(point: dict | None, selected=None, title: str = "") -> go.Figure:
         yaxis=dict(title="Im ω  (below 0: growing)", range=[lo - pad, hi + pad]),
         margin=_MARGIN, legend=dict(font=dict(size=10)), clickmode="event",
         uirevision=f"argand {crit.get('gamma')} {crit.get('u_e')}", plot_bgcolor="white")
-    return fig
+    return {"data": traces, "layout": fig.to_plotly_json()["layout"]}
 
 
 def flow_argand(flow: dict | None) -> go.Figure:

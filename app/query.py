@@ -119,8 +119,8 @@ def _point(sel: Selection, gamma, u_e, msgs: list) -> Selection:
 
 def _beta(value, msgs: list) -> float:
     b = _number(value)
-    if b is None or not 0.0 < b < 1.0:
-        msgs.append(f"beta must be a number in (0, 1), got {str(value)[:40]!r}; "
+    if b is None or not solver.BETA_MIN <= b < 1.0:
+        msgs.append(f"beta must be a number in [{solver.BETA_MIN:g}, 1), got {str(value)[:40]!r}; "
                     f"using {solver.BETA_REF:g}")
         return solver.BETA_REF
     return float(_fmt(b))

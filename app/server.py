@@ -14,6 +14,7 @@ from dash import DiskcacheManager
 import solver
 
 from . import callbacks
+from .jobs import server_copy
 from .data import Data
 from .layout import serve_layout
 from .query import DEFAULT
@@ -81,18 +82,8 @@ class JobManager(DiskcacheManager):
     never escape, so a finished result is not lost.
     """
 
-    def _job(self, job):
-        """The job's psutil.Process if it is alive and a copy of this server, else None."""
-        try:
-            proc = psutil.Process(int(job))
-            if proc.status() == psutil.STATUS_ZOMBIE or proc.cmdline() != psutil.Process().cmdline():
-                return None
-            return proc
-        except (psutil.Error, TypeError, ValueError):
-            return None
-
     def terminate_job(self, job):
-        proc = self._job(job) if job is not None else None
+        proc = server_copy(job) if job is not None else None
         if proc is None:
             return
         try:
@@ -108,7 +99,7 @@ class JobManager(DiskcacheManager):
         return False  # a dead job is detected by job_running; nothing to kill
 
     def job_running(self, job):
-        return job is not None and self._job(job) is not None
+        return job is not None and server_copy(job) is not None
 
 
 def _release_sockets() -> None:

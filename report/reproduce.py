@@ -610,7 +610,8 @@ def parse(argv):
     p.add_argument("--out", required=True, help="output folder (created)")
     p.add_argument("--quick", action="store_true", help="reduced version: coarser grids, no animations")
     p.add_argument("--recompute", action="store_true", help="recompute the surfaces instead of the shipped atlas")
-    p.add_argument("--beta", type=float, default=solver.BETA_REF, help="mass fraction in (0, 1)")
+    p.add_argument("--beta", type=float, default=solver.BETA_REF,
+                   help=f"mass fraction in [{solver.BETA_MIN:g}, 1)")
     p.add_argument("--workers", type=int, default=None, help="processes for --recompute (default: all cores)")
     return p.parse_args(argv)
 
@@ -620,8 +621,8 @@ def main(argv=None) -> int:
         args = parse(sys.argv[1:] if argv is None else argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    if not 0 < args.beta < 1:
-        sys.stderr.write(f"error: --beta must be in (0, 1), got {args.beta}\n")
+    if not solver.BETA_MIN <= args.beta < 1:
+        sys.stderr.write(f"error: --beta must be in [{solver.BETA_MIN:g}, 1), got {args.beta}\n")
         return 2
     t0 = time.perf_counter()
     out = Path(args.out)

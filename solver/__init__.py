@@ -4,7 +4,7 @@ Public API: laws and mechanisms, spectra, critical points, loci, waveforms.
 """
 from ._critical import METHODS, CriticalPoint, Locus, critical, gain_bound, gain_loci
 from ._dimensional import Dimensional, dimensional
-from ._laws import (ACTUATIONS, BETA_REF, CASES, SENSINGS, SIGNS, Law, Mechanism, all_mechanisms,
+from ._laws import (ACTUATIONS, BETA_MIN, BETA_REF, CASES, SENSINGS, SIGNS, Law, Mechanism, all_mechanisms,
                     default_branches, gamma_domain, mechanism, u_e_domain)
 from ._spectrum import Eigenvalues, FlowLimit, eigenvalues, flow_limit, natural_frequencies
 from ._waveform import Waveform, waveform_at
@@ -18,7 +18,7 @@ from ._cache import open_cache
 __version__ = "0.1.0"
 
 __all__ = [
-    "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "CASES", "METHODS", "Law", "Mechanism",
+    "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "BETA_MIN", "CASES", "METHODS", "Law", "Mechanism",
     "mechanism", "all_mechanisms", "default_branches", "gamma_domain", "u_e_domain",
     "natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",
     "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus",

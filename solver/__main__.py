@@ -125,7 +125,7 @@ def _grid(text, name, lo, hi):
     try:
         start, stop, count = text.split(":")
         start, stop, count = float(start), float(stop), int(count)
-    except ValueError:
+    except (ValueError, AttributeError):  # argparse hands "--gamma=--" over as a list
         raise ValueError(f"{name} must be START:STOP:COUNT (e.g. 0.1:0.9:81), got {text!r}") from None
     if not (math.isfinite(start) and math.isfinite(stop)) or count < 1 or count > 100000:
         raise ValueError(f"{name} must be START:STOP:COUNT with finite ends and 1 <= COUNT <= 100000")

@@ -95,7 +95,8 @@ def test_parse_query(search, expected):
     ("?case=3&gamma=nan", "gamma must be a number"),
     ("?case=3&u_e=-1", r"u_e must be a number in \[0.1, 9\] for moment actuation"),
     ("?case=3&u_e=1e400", "u_e must be a number"),
-    ("?case=3&beta=1.5", r"beta must be a number in \(0, 1\)"),
+    ("?case=3&beta=1.5", r"beta must be a number in \[1e-06, 1\)"),
+    ("?case=3&beta=1e-7", r"beta must be a number in \[1e-06, 1\)"),
     ("?case=3&beta=x", "beta must be a number"),
     ("?case=3&mode=<script>", "mode must be a branch label"),
     ("?case=3&mode=2&c=inf", "c must be a number"),
@@ -246,7 +247,7 @@ def test_propulsion_maps_and_metrics(data):
 
 
 def test_argand(point3):
-    fig = figures.argand(point3)
+    fig = go.Figure(figures.argand(point3))  # a dict of plain traces: validated by plotly here
     loci = [t for t in fig.data if t.name and t.name.startswith("k = ")]
     assert len(loci) == len(point3["loci"])
     first = loci[0]
@@ -259,7 +260,7 @@ def test_argand(point3):
     assert star.customdata[0][0] == pytest.approx(point3["critical"]["c_cr"], rel=1e-9)
     assert figures.argand(None).layout.annotations[0].text == "no loci"
     sample = figures.nearest_sample(point3, "1", 1.0)
-    fig2 = figures.argand(point3, sample)
+    fig2 = go.Figure(figures.argand(point3, sample))
     assert fig2.data[-1].name == "inspected" and fig2.data[-1].x[0] == sample[0].real
 
 
@@ -424,7 +425,7 @@ def test_point_inspector_pin(beams, data, point3):
     fig, rows, status, request, token = callbacks.point_view(sel)
     assert request is no_update and token == {"key": CASE3.key, "gamma": 0.85, "u_e": 5.0,
                                               "beta": solver.BETA_REF}
-    assert any(t.name == "critical c_cr" for t in fig.data)
+    assert any(t["name"] == "critical c_cr" for t in fig["data"])
     fig, text, current = callbacks.inspector_view(sel, token, "a" * 32, None)
     crit = point3["critical"]
     assert current["mode"] is None and f"c = {crit['c_cr']:.6g}" in str(text)
@@ -461,7 +462,7 @@ def test_point_request_and_job(beams, data):
     assert "atlas" in str(rows) or "computing" in str(rows)
     log, progress = _progress_log()
     fig, rows, status, token = callbacks.point_job_view(progress, request, sel)
-    assert token["gamma"] == 0.7 and log[-1] == ("2", "2") and any(t.name == "c = 0" for t in fig.data)
+    assert token["gamma"] == 0.7 and log[-1] == ("2", "2") and any(t["name"] == "c = 0" for t in fig["data"])
     with pytest.raises(PreventUpdate):  # a request for another point than the selection
         callbacks.point_job_view(progress, {**request, "gamma": 0.4}, sel)
 

@@ -195,7 +195,12 @@ def test_atlas_errors_never_leak_paths(tmp_path):
 
 # --- a background run whose process ends without a result --------------------------------
 
-def test_watch_refiles_a_run_that_ended_without_a_result(data):
+@pytest.fixture
+def quick_watch(monkeypatch):
+    monkeypatch.setattr(callbacks, "JOB_START_WAIT_S", 0.2)
+
+
+def test_watch_refiles_a_run_that_ended_without_a_result(data, quick_watch):
     sel = _selection()
     request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
     assert data.point(KEY, G, U, B) is None
@@ -211,9 +216,18 @@ def test_watch_refiles_a_run_that_ended_without_a_result(data):
     assert "attempt 2" in status and token["key"] == KEY
 
 
-def test_watch_leaves_finished_and_cancelled_runs_alone(data):
+def test_watch_leaves_finished_cancelled_and_still_working_runs_alone(data, quick_watch):
     sel = _selection()
     request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
+    # an older run of the same point ended, the run of this request is still at work (its note
+    # names a live copy of the server: this process)
+    callbacks._job_started("point", request)
+    with pytest.raises(PreventUpdate):
+        callbacks.watch_view("point", False, request, sel, 0, None)
+    data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", KEY, G, U, B)  # gone
+    assert callbacks.watch_view("point", False, request, sel, 0, None)[0]["retry"] == 1
+    data.memo_set({"pid": os.getpid(), "t": 0.5}, "job", "point", KEY, G, U, B)  # an older run's
+    assert callbacks.watch_view("point", False, request, sel, 0, None)[0]["retry"] == 1
     with pytest.raises(PreventUpdate):  # still running
         callbacks.watch_view("point", True, request, sel, 0, None)
     req, text, seen = callbacks.watch_view("point", False, request, sel, 1, {"cancels": 0})

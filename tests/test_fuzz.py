@@ -838,8 +838,8 @@ def test_cli_slow_subcommands_reject_bad_input_at_once(command, examples, capsys
 
 
 def test_cli_reproduce_with_a_beta_the_solver_refuses(capsys, tmp_path):
-    """report/ checks beta in (0, 1) only; the solver's refusal of beta < BETA_MIN is one line, exit 2
-    (it used to end the study in a traceback)."""
+    """beta < BETA_MIN is refused in one line, exit 2, before any work (it used to end the study in a
+    traceback)."""
     argv = ["reproduce", "--out", str(tmp_path), "--quick", "--beta", repr(BETA_MIN / 10)]
     code, out, err = run_cli(argv, capsys)
     assert code == 2, (code, err[-500:])
@@ -1093,7 +1093,7 @@ def _sync_response(site, search):
     ("?case=3&mode=2%0A", "mode must be a branch label"),
     ("?gamma=%E2%88%9E", "gamma must be a number in [0.1, 1]"),
     ("?case=3&gamma=" + "9" * 3000, "longer than 2000 characters"),
-    ("?case=3&beta=" + "1" * 100, "beta must be a number in (0, 1)"),
+    ("?case=3&beta=" + "1" * 100, "beta must be a number in [1e-06, 1)"),
     ("?case=3&case=4", "'case' given twice"),
     ("?gamma=0.5&gamma=0.6", "'gamma' given twice"),
     ("?" + "&".join(["gamma=0.5"] * 20), "too many fields"),
@@ -1293,10 +1293,6 @@ def test_random_paths_and_queries(site, prefix, segments, query, method):
     clean(resp, site, redirect=True)
 
 
-@pytest.mark.xfail(strict=True, reason="app/callbacks.py (sync, flow_pick) reads dash.ctx.triggered_id, "
-                   "which raises (AttributeError / JSONDecodeError) on a forged changedPropIds entry that is "
-                   "not a string or starts with '{': the request then ends in on_callback_error ('That could "
-                   "not be shown ...') instead of being ignored like any other unknown trigger")
 @pytest.mark.parametrize("forged", [[None], [3], ["{.search"], ["{url.search"]])
 @pytest.mark.parametrize("callback", ["url.search", "flow.clickData"])
 def test_forged_changed_prop_ids_of_another_type(site, callback, forged):

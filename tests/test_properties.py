@@ -6,6 +6,7 @@ mechanism's, omega_cr > 0 for flutter, a message whenever success is False).
 """
 import math
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -71,5 +72,6 @@ def test_eigenvalues_right_half_plane_sorted_and_reported(law, gamma, u_e, c):
     ev = solver.eigenvalues(law, gamma, u_e, c, count=6)
     assert len(ev.omega) == 6
     assert all(w.real >= 0 for w in ev.omega)
-    assert list(ev.omega.real) == sorted(ev.omega.real)
+    re = np.round(ev.omega.real, 9)  # sorted by Re to 1e-9; a near-tie is ordered by Im
+    assert np.all(np.diff(re) >= 0)
     assert ev.success or ev.message
