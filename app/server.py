@@ -79,8 +79,22 @@ class JobManager(DiskcacheManager):
     (gone or a zombie) is left alone, a running one is killed without waiting, and only a
     process that is a copy of this server (same command line) is ever killed: a job's pid that
     has been reused by an unrelated process is not.  psutil errors (the job exiting meanwhile)
-    never escape, so a finished result is not lost.
+    never escape, and a result written as its job ends is not lost (get_result).
     """
+
+    _seen = threading.local()
+
+    def get_result(self, key, job):
+        """The result, also of a job that finished between Dash's read and its job_running
+        check (Dash reads first, then asks job_running, and takes "not running, no result"
+        for a cancelled job: the result written meanwhile would be lost)."""
+        result = super().get_result(key, job)
+        if result is self.UNDEFINED and job is not None:
+            running = server_copy(job) is not None
+            if not running:
+                result = super().get_result(key, job)  # written just before the job ended
+            self._seen.answer = (job, running)  # what Dash's next job_running(job) is told
+        return result
 
     def terminate_job(self, job):
         proc = server_copy(job) if job is not None else None
@@ -99,6 +113,10 @@ class JobManager(DiskcacheManager):
         return False  # a dead job is detected by job_running; nothing to kill
 
     def job_running(self, job):
+        seen = getattr(self._seen, "answer", None)
+        self._seen.answer = None
+        if seen is not None and seen[0] == job:
+            return seen[1]
         return job is not None and server_copy(job) is not None
 
 

@@ -278,3 +278,33 @@ def test_job_manager_kills_only_live_copies_of_the_server_and_never_waits_on_zom
     for junk in (None, "x", -1, 2 ** 40):
         assert m.job_running(junk) is False
         m.terminate_job(junk)
+
+
+def test_job_manager_keeps_a_result_written_as_its_job_ends(tmp_path, monkeypatch):
+    """Dash reads the result, then asks job_running; a job ending in between must neither lose
+    its result nor be taken for a cancelled one."""
+    import multiprocessing
+    import time
+
+    from app.server import JobManager
+    m = JobManager(diskcache.Cache(str(tmp_path / "jobs")))
+    gone = multiprocessing.get_context("fork").Process(target=int)
+    gone.start()
+    gone.join()
+    m.handle.set("k", {"out": 1})
+    real_get, calls = m.handle.get, []
+
+    def late_get(key, default=None, *a, **kw):  # the first read comes before the job's write
+        calls.append(key)
+        return m.UNDEFINED if len(calls) == 1 else real_get(key, default, *a, **kw)
+
+    monkeypatch.setattr(m.handle, "get", late_get)
+    assert m.get_result("k", gone.pid) == {"out": 1}
+    monkeypatch.undo()
+    job = multiprocessing.get_context("fork").Process(target=time.sleep, args=(30,))
+    job.start()
+    assert m.get_result("none", job.pid) is m.UNDEFINED
+    job.kill()
+    job.join()
+    assert m.job_running(job.pid) is True  # what get_result saw: Dash polls again
+    assert m.job_running(job.pid) is False
