@@ -120,9 +120,17 @@ class JobManager(DiskcacheManager):
         return job is not None and server_copy(job) is not None
 
 
-def _release_sockets() -> None:
-    """In a forked background job: point every inherited socket at /dev/null, so that a client
-    connection, a listening port or a websocket of the server is never held open by a job."""
+JOB_NICENESS = 5  #: background jobs run at a lower priority than the requests of the page
+
+
+def _in_forked_job() -> None:
+    """In a forked background job: lower its priority, and point every inherited socket at
+    /dev/null, so that a client connection, a listening port or a websocket of the server is
+    never held open by a job."""
+    try:
+        os.nice(JOB_NICENESS)
+    except OSError:
+        pass
     try:
         fds = [int(n) for n in os.listdir("/proc/self/fd")]
     except OSError:
@@ -146,7 +154,7 @@ def create_app(data: Data, beams=None, warm: bool = True):
     from dash import Dash
 
     if not _FORK_HOOK:
-        os.register_at_fork(after_in_child=_release_sockets)
+        os.register_at_fork(after_in_child=_in_forked_job)
         _FORK_HOOK.append(True)
     callbacks.configure(data, beams)
     folder = Path(data.cache_dir) / "jobs"  # Dash pickles job results here: private, ours only

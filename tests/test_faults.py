@@ -308,3 +308,28 @@ def test_job_manager_keeps_a_result_written_as_its_job_ends(tmp_path, monkeypatc
     job.join()
     assert m.job_running(job.pid) is True  # what get_result saw: Dash polls again
     assert m.job_running(job.pid) is False
+
+
+def test_jobs_run_at_lower_priority_without_the_servers_sockets(data):
+    """A forked background job must not hold the server's sockets (client keep-alive connections
+    were left unanswered) and yields the CPU to the page's requests."""
+    import socket
+    import stat
+
+    from app import server
+    server.create_app(data, warm=False)  # registers the fork hook (once per process)
+    listener = socket.create_server(("127.0.0.1", 0))
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the job
+        try:
+            ok = os.nice(0) >= server.JOB_NICENESS and stat.S_ISCHR(os.fstat(listener.fileno()).st_mode)
+            os.write(w, b"1" if ok else b"0")
+        finally:
+            os._exit(0)
+    os.waitpid(pid, 0)
+    assert os.read(r, 1) == b"1"
+    assert stat.S_ISSOCK(os.fstat(listener.fileno()).st_mode)  # the server keeps its own
+    listener.close()
+    os.close(r)
+    os.close(w)
