@@ -639,17 +639,20 @@ def flow_job(set_progress, request):
 # --- background runs that end without a result -----------------------------------------------
 
 JOB_RETRIES = 2  #: a run whose process ended without a result is started again this many times
+JOB_START_WAIT_S = 2.0  #: how long the watch waits for a just-filed run to say it has started
 JOB_WHAT = {"surface": "the computation of the surfaces", "point": "the computation of the loci",
             "flow": "the computation of the loci in u_e"}
+JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta"), "surface": ("key", "beta"), "flow": ("beta",)}
 
 
-def _job_matches(kind, request, sel: Selection) -> bool:
+def _job_token(kind, request: dict) -> list:
+    """What names a run's result: the request's (key, gamma, u_e, beta), (key, beta) or (beta,)."""
+    return [request.get(k) for k in JOB_TOKENS[kind]]
+
+
+def _job_matches(kind, request: dict, sel: Selection) -> bool:
     """Whether a job request (a payload) is the selection's."""
-    if kind == "point":
-        return {k: request.get(k) for k in ("key", "gamma", "u_e", "beta")} == _token(sel)
-    if kind == "surface":
-        return request.get("key") == sel.key and request.get("beta") == sel.beta
-    return request.get("beta") == sel.beta
+    return _job_token(kind, request) == [getattr(sel, k) for k in JOB_TOKENS[kind]]
 
 
 def _job_done(kind, sel: Selection) -> bool:
@@ -661,14 +664,9 @@ def _job_done(kind, sel: Selection) -> bool:
     return data.flow(sel.beta) is not None
 
 
-JOB_START_WAIT_S = 2.0  #: how long the watch waits for a just-filed run to say it has started
-JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta"), "surface": ("key", "beta"), "flow": ("beta",)}
-
-
 def _job_started(kind, request: dict) -> None:
     """Note in the memo that this process (a background job) works on `request`."""
-    _data().memo_set({"pid": os.getpid(), "t": request.get("t")}, "job", kind,
-                     *[request.get(k) for k in JOB_TOKENS[kind]])
+    _data().memo_set({"pid": os.getpid(), "t": request.get("t")}, "job", kind, *_job_token(kind, request))
 
 
 def _job_alive(kind, request: dict) -> bool:
@@ -677,7 +675,7 @@ def _job_alive(kind, request: dict) -> bool:
     filed a moment ago may not have written its note yet: wait JOB_START_WAIT_S for it."""
     end = time.monotonic() + JOB_START_WAIT_S
     while True:
-        note = _data().memo_get("job", kind, *[request.get(k) for k in JOB_TOKENS[kind]])
+        note = _data().memo_get("job", kind, *_job_token(kind, request))
         if isinstance(note, dict) and note.get("t") == request.get("t"):
             return server_copy(note.get("pid")) is not None
         if time.monotonic() > end:
