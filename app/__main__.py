@@ -21,13 +21,15 @@ import subprocess
 import sys
 import threading
 
+from .beam3d import BUS_FOLDER, VISER_PORT_ENV
+from .data import ATLAS_ENV, CACHE_ENV, LIMIT_ENV, MEMO_LIMIT_MB
+
 #: flag -> environment variable giving its default
-ENV = {"host": "FLUTTER_HOST", "port": "FLUTTER_PORT", "viser_port": "FLUTTER_VISER_PORT",
-       "cache_dir": "FLUTTER_APP_CACHE_DIR", "cache_limit_mb": "FLUTTER_APP_CACHE_LIMIT_MB",
-       "atlas": "FLUTTER_ATLAS_DIR",
+ENV = {"host": "FLUTTER_HOST", "port": "FLUTTER_PORT", "viser_port": VISER_PORT_ENV,
+       "cache_dir": CACHE_ENV, "cache_limit_mb": LIMIT_ENV, "atlas": ATLAS_ENV,
        "workers": "FLUTTER_WORKERS"}
 DEFAULTS = {"host": "127.0.0.1", "port": 8050, "viser_port": 8080, "cache_dir": None,
-            "cache_limit_mb": 1024.0, "atlas": None, "workers": min(2 * (os.cpu_count() or 1) + 1, 9)}
+            "cache_limit_mb": float(MEMO_LIMIT_MB), "atlas": None, "workers": min(2 * (os.cpu_count() or 1) + 1, 9)}
 MAX_WORKERS = 64
 
 
@@ -116,7 +118,6 @@ def _bindable(host: str, port: int) -> str:
 
 def serve_production(a, data, beams) -> int:
     """Run gunicorn (a child process) on app.wsgi:application until it ends or we are signalled."""
-    from .wsgi import BUS_FOLDER, VISER_PORT_ENV
     if sys.platform == "win32":
         print("python -m app: --production needs gunicorn, which does not run on Windows; "
               "use the development server (without --production)", file=sys.stderr)
@@ -127,7 +128,7 @@ def serve_production(a, data, beams) -> int:
         return 2
     env = dict(os.environ, **{ENV["cache_dir"]: str(data.cache_dir.resolve()),
                               ENV["cache_limit_mb"]: str(a.cache_limit_mb),
-                              VISER_PORT_ENV: str(beams.port) if beams else ""})
+                              ENV["viser_port"]: str(beams.port) if beams else ""})
     if data.atlas_path is not None:
         env[ENV["atlas"]] = str(data.atlas_path.resolve())
     if beams is not None:

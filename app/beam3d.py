@@ -28,6 +28,8 @@ __all__ = ["Wave", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection"
 
 SESSION_RE = re.compile(r"^[0-9a-f]{32}$")
 FPS = 20.0
+VISER_PORT_ENV = "FLUTTER_VISER_PORT"  #: environment variable: the viser port (empty: no 3D view)
+BUS_FOLDER = "beams"  #: sub-folder of the app's cache folder holding the BeamBus
 BUS_POLL_S = 0.1  #: how often the viser process looks for new waves from the web workers
 BUS_EXPIRE_S = 24 * 3600  #: a session's wave is forgotten after this long
 MAX_SESSIONS = 500

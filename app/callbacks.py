@@ -82,6 +82,18 @@ def _title(sel_or_key, beta) -> str:
     return f"{key}{b}"
 
 
+def _background(prefix: str, interval: int) -> dict:
+    """The keywords of a background callback driving the job widgets of layout._job(prefix):
+    progress bar, cancel button, busy indicator and the running store the watch listens to."""
+    return dict(background=True, interval=interval,
+                progress=[Output(f"{prefix}-progress", "value"), Output(f"{prefix}-progress", "max")],
+                running=[(Output(f"{prefix}-cancel", "disabled"), False, True),
+                         (Output(f"{prefix}-busy", "style"), {"visibility": "visible"},
+                          {"visibility": "hidden"}),
+                         (Output(f"{prefix}-running", "data"), True, False)],
+                cancel=[Input(f"{prefix}-cancel", "n_clicks")])
+
+
 # --- the selection: URL <-> controls <-> clicks -------------------------------------
 
 def click_point(click) -> tuple[float, float] | None:
@@ -288,12 +300,7 @@ def surfaces(surface_key, selection):
           Output("propulsion", "figure", allow_duplicate=True),
           Output("surface-status", "children", allow_duplicate=True),
           Input("surface-request", "data"), State("selection", "data"),
-          background=True, interval=300, prevent_initial_call=True,
-          progress=[Output("surface-progress", "value"), Output("surface-progress", "max")],
-          running=[(Output("surface-cancel", "disabled"), False, True),
-                   (Output("surface-busy", "style"), {"visibility": "visible"}, {"visibility": "hidden"}),
-                   (Output("surface-running", "data"), True, False)],
-          cancel=[Input("surface-cancel", "n_clicks")])
+          prevent_initial_call=True, **_background("surface", interval=300))
 def surfaces_job(set_progress, request, selection):
     return surfaces_job_view(set_progress, request, selection)
 
@@ -402,12 +409,7 @@ def point(selection):
           Output("point-status", "children", allow_duplicate=True),
           Output("point-token", "data", allow_duplicate=True),
           Input("point-request", "data"), State("selection", "data"),
-          background=True, interval=200, prevent_initial_call=True,
-          progress=[Output("point-progress", "value"), Output("point-progress", "max")],
-          running=[(Output("point-cancel", "disabled"), False, True),
-                   (Output("point-busy", "style"), {"visibility": "visible"}, {"visibility": "hidden"}),
-                   (Output("point-running", "data"), True, False)],
-          cancel=[Input("point-cancel", "n_clicks")])
+          prevent_initial_call=True, **_background("point", interval=200))
 def point_job(set_progress, request, selection):
     return point_job_view(set_progress, request, selection)
 
@@ -626,12 +628,7 @@ def flow(surface_key):
 
 
 @callback(Output("flow", "figure", allow_duplicate=True), Input("flow-request", "data"),
-          background=True, interval=300, prevent_initial_call=True,
-          progress=[Output("flow-progress", "value"), Output("flow-progress", "max")],
-          running=[(Output("flow-cancel", "disabled"), False, True),
-                   (Output("flow-busy", "style"), {"visibility": "visible"}, {"visibility": "hidden"}),
-                   (Output("flow-running", "data"), True, False)],
-          cancel=[Input("flow-cancel", "n_clicks")])
+          prevent_initial_call=True, **_background("flow", interval=300))
 def flow_job(set_progress, request):
     return flow_job_view(set_progress, request)
 

@@ -21,8 +21,8 @@ import numpy as np
 
 import solver
 
-__all__ = ["Data", "ATLAS_ENV", "CACHE_ENV", "default_cache_dir", "encode_sweep", "decode_sweep",
-           "encode_loci", "band_edges", "coarse_grid", "POINT_FIELDS"]
+__all__ = ["Data", "ATLAS_ENV", "CACHE_ENV", "LIMIT_ENV", "MEMO_LIMIT_MB", "default_cache_dir",
+           "encode_sweep", "decode_sweep", "encode_loci", "band_edges", "coarse_grid", "POINT_FIELDS"]
 
 log = logging.getLogger("app")
 

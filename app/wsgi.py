@@ -14,12 +14,9 @@ from __future__ import annotations
 import os
 
 from . import callbacks
-from .beam3d import BeamBus
+from .beam3d import BUS_FOLDER, VISER_PORT_ENV, BeamBus
 from .data import Data
 from .server import create_app
-
-VISER_PORT_ENV = "FLUTTER_VISER_PORT"
-BUS_FOLDER = "beams"  #: sub-folder of the cache folder through which workers reach the 3D view
 
 
 def build():
