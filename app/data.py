@@ -136,7 +136,7 @@ class Data:
             raise ValueError(f"{what} must be a positive number of MiB, got {given!r}")
         self.memo_limit = int(limit * 2 ** 20)
         self._memo = None
-        self._discarded: dict[str, float] = {}
+        self._discarded: set[str] = set()  # keys of damaged entries not yet reported
         self._atlas: dict | None = None
         self._atlas_error = ""
         self._atlas_checked = -1e9
@@ -162,7 +162,7 @@ class Data:
             return json.loads(raw)
         except Exception as exc:  # noqa: BLE001 - a damaged entry is recomputed
             log.warning("damaged memo entry %s discarded (%s)", key, type(exc).__name__)
-            self._discarded[key] = time.time()
+            self._discarded.add(key)
             try:
                 self.memo().delete(key)
             except Exception:  # noqa: BLE001
@@ -171,7 +171,10 @@ class Data:
 
     def discarded(self, *parts) -> bool:
         """Whether memo_get found the entry damaged and discarded it (reported once)."""
-        return self._discarded.pop(self._memo_key(*parts), None) is not None
+        key = self._memo_key(*parts)
+        found = key in self._discarded
+        self._discarded.discard(key)
+        return found
 
     def memo_set(self, value, *parts):
         """Memoise value and return it; past the size limit the oldest entries are evicted (only as
