@@ -1,15 +1,16 @@
 """The Dash app: layout, callbacks, background-callback manager, the viser scenes and a warm-up."""
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import stat
 import threading
-from functools import partial
 from pathlib import Path
 
+import diskcache
 import psutil
-from dash import DiskcacheManager
+from dash import Dash, DiskcacheManager
 
 import solver
 
@@ -145,17 +146,15 @@ def _in_forked_job() -> None:
     os.close(null)
 
 
-_FORK_HOOK: list = []
+@functools.cache
+def _register_fork_hook() -> None:
+    """Once per process: every child forked from now on is a background job (_in_forked_job)."""
+    os.register_at_fork(after_in_child=_in_forked_job)
 
 
 def create_app(data: Data, beams=None, warm: bool = True):
     """The Dash app serving `data`; beams is an app.beam3d.BeamScenes (or None: no 3D view)."""
-    import diskcache
-    from dash import Dash
-
-    if not _FORK_HOOK:
-        os.register_at_fork(after_in_child=_in_forked_job)
-        _FORK_HOOK.append(True)
+    _register_fork_hook()
     callbacks.configure(data, beams)
     folder = Path(data.cache_dir) / "jobs"  # Dash pickles job results here: private, ours only
     folder.mkdir(mode=0o700, exist_ok=True)
@@ -165,7 +164,7 @@ def create_app(data: Data, beams=None, warm: bool = True):
                assets_folder=str(Path(__file__).with_name("assets")), on_error=on_callback_error)
     app.server.register_error_handler(Exception, _bad_request)
     app.server.add_url_rule("/healthz", "healthz", lambda: health(data))
-    app.layout = partial(serve_layout, beams.port if beams is not None else None)
+    app.layout = functools.partial(serve_layout, beams.port if beams is not None else None)
     if warm:
         threading.Thread(target=lambda: warm_up(data) or callbacks.prewarm(), name="warm-up",
                          daemon=True).start()
