@@ -22,7 +22,6 @@ COPY --chown=10001:10001 pyproject.toml constraints.txt README.md ./
 COPY --chown=10001:10001 solver ./solver
 COPY --chown=10001:10001 app ./app
 COPY --chown=10001:10001 report ./report
-COPY --chown=10001:10001 precomputed ./precomputed
 USER 10001:10001
 RUN python3 -m venv .venv && .venv/bin/pip install -c constraints.txt -e .
 

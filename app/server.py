@@ -6,6 +6,7 @@ import logging
 import os
 import stat
 import threading
+from importlib import resources
 from pathlib import Path
 
 import diskcache
@@ -161,7 +162,7 @@ def create_app(data: Data, beams=None, warm: bool = True):
     jobs = diskcache.Cache(str(folder))
     app = Dash(__name__, title="Beam flutter", update_title=None,
                background_callback_manager=JobManager(jobs),
-               assets_folder=str(Path(__file__).with_name("assets")), on_error=on_callback_error)
+               assets_folder=str(resources.files(__package__) / "assets"), on_error=on_callback_error)
     app.server.register_error_handler(Exception, _bad_request)
     app.server.add_url_rule("/healthz", "healthz", lambda: health(data))
     app.layout = functools.partial(serve_layout, beams.port if beams is not None else None)

@@ -1,6 +1,7 @@
 """The shipped atlas: all 12 mechanisms on their reference domains (MODEL.md section 2)."""
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,8 @@ from ._runner import run_sweep
 
 __all__ = ["ATLAS_DIR", "atlas_grid", "build_atlas", "load_shipped_atlas"]
 
-ATLAS_DIR = Path(__file__).resolve().parents[1] / "precomputed" / "atlas"
+#: the shipped atlas: package data of solver (solver/precomputed/atlas in the repository)
+ATLAS_DIR = Path(str(resources.files(__package__) / "precomputed" / "atlas"))
 GAMMA_STEP, U_E_STEP = 0.01, 0.1
 
 
@@ -37,5 +39,5 @@ def build_atlas(out=None, beta: float = BETA_REF, workers=None, scheduler=None, 
 
 
 def load_shipped_atlas(keys=None):
-    """The atlas in precomputed/atlas, verified against its checksums."""
+    """The shipped atlas (solver/precomputed/atlas), verified against its checksums."""
     return load_atlas(ATLAS_DIR, keys)

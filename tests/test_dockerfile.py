@@ -88,7 +88,7 @@ def test_structure():
     assert "HEALTHCHECK" in words
     assert exec_form(dict(ins)["CMD"])[-3:] == ["-m", "app", "--production"]
     copied = [a.split()[-2] for w, a in ins if w == "COPY"]
-    assert "precomputed" in copied and not any(c in (".", "./") for c in copied)
+    assert "solver" in copied and not any(c in (".", "./") for c in copied)  # the atlas is in solver/
     ignored = (ROOT / ".dockerignore").read_text().split()
     assert {".git", ".venv"} <= set(ignored)
 
