@@ -1,7 +1,7 @@
 """The Dockerfile, checked without a Docker engine: linted by hadolint, its structure checked
 against the issue (slim base, non-root user, atlas inside, healthcheck, both ports, 0.0.0.0
-inside), its install command equal to the README's, and its RUN + CMD + HEALTHCHECK executed
-outside a container in a copy of exactly what its COPY lines bring in."""
+inside), its install command equal to the README's, its base image named as in the README, and
+the whole file replayed outside a container as uid 10001 (class Replay)."""
 from __future__ import annotations
 
 import json
@@ -13,6 +13,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.request
 from pathlib import Path
@@ -75,6 +76,7 @@ def test_structure():
     words = [w for w, _ in ins]
     base = dict(ins)["FROM"]
     assert re.fullmatch(r"python:3\.1[1-9]-slim(-\w+)?", base), base
+    assert f"`{base}`" in (ROOT / "README.md").read_text()  # the README names it as it is
     user = [a for w, a in ins if w == "USER"]
     assert user and user[-1].split(":")[0] not in ("0", "root")
     assert words.index("USER") < words.index("CMD")
@@ -103,52 +105,153 @@ def test_install_is_the_readmes():
     assert test_cmd.replace("pip install", "pip install -q").replace("pytest", "pytest -q") in ci
 
 
-def test_install_and_start_outside_a_container(tmp_path):
-    """COPY what the Dockerfile copies, RUN its install, start its CMD with its ENV (ports moved
-    to free loopback ports, the host to 127.0.0.1), pass its HEALTHCHECK, serve the page."""
-    ins = instructions()
-    work = tmp_path / "image"
-    work.mkdir()
-    for word, arg in ins:
-        if word == "COPY":
-            *srcs, dst = [a for a in arg.split() if not a.startswith("--")]
-            for src in srcs:
-                target = work / dst / Path(src).name if dst.endswith("/") else work / dst
-                s = ROOT / src
-                if s.is_dir():
-                    shutil.copytree(s, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-                else:
-                    shutil.copy2(s, target)
-    env = {**os.environ, **env_of(ins)}
-    env.pop("PIP_NO_CACHE_DIR")  # the container has no pip cache to keep; here it saves downloads
+#: PATH of the base image (python:3.11-slim): its python3 is the system one, not a venv's
+IMAGE_PATH = "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin"
+
+
+class Replay:
+    """The Dockerfile's effect on a file system, outside a container: `fs` stands for the image's
+    root; folders that WORKDIR or COPY create are owned by root (as in the build), `COPY --chown`
+    content by the given user; RUN, CMD and HEALTHCHECK run as the current USER (setpriv, no
+    capabilities, no supplementary groups) with the image's ENV and PATH. RUN as root may only
+    use the few commands simulated here (the test cannot add users to this machine)."""
+
+    def __init__(self, fs: Path):
+        self.fs, self.user, self.workdir, self.env = fs, (0, 0), "/", {}
+        self.users, self.homes = {"root": (0, 0)}, {0: "/root"}  # name -> (uid, gid); uid -> home
+
+    def host(self, path: str) -> Path:
+        return self.fs / os.path.join(self.workdir, path).lstrip("/")
+
+    def mkdirs(self, path: Path, owner=(0, 0)):
+        """mkdir -p; the folders it creates are owned by owner, mode 0755."""
+        missing = [q for q in [path, *path.parents] if not q.exists()]
+        for q in reversed(missing):
+            q.mkdir(mode=0o755)
+            os.chown(q, *owner)
+
+    def chown_tree(self, path: Path, owner):
+        for q in [path, *(path.rglob("*") if path.is_dir() else [])]:
+            os.chown(q, *owner, follow_symlinks=False)
+
+    def uid(self, name: str) -> int:
+        return self.users[name][0] if name in self.users else int(name)
+
+    def gid(self, name: str) -> int:
+        return self.users[name][1] if name in self.users else int(name)  # groups named as users
+
+    def owner(self, spec: str) -> tuple[int, int]:
+        """(uid, gid) of USER / --chown 'user[:group]' (no group: the user's own)."""
+        u, _, g = spec.partition(":")
+        return self.uid(u), self.gid(g) if g else self.users.get(u, (0, int(u)))[1]
+
+    def env_for_run(self) -> dict:
+        """The image's environment: ENV (container paths mapped into fs), its PATH and HOME; pip's
+        configuration of this machine (its index) is kept, nothing of this test's venv."""
+        env = {k: v for k, v in os.environ.items() if k.startswith("PIP_") or k in ("LANG", "TMPDIR")}
+        env.update(PATH=IMAGE_PATH, HOME=str(self.fs / self.homes[self.user[0]].lstrip("/")))
+        env.update({k: str(self.fs / v.lstrip("/")) if v.startswith("/") else v for k, v in self.env.items()})
+        return env
+
+    def as_user(self, argv: list[str]) -> list[str]:
+        uid, gid = self.user
+        return ["setpriv", f"--reuid={uid}", f"--regid={gid}", "--clear-groups", "--", *argv]
+
+    def root_command(self, argv: list[str]):
+        name, args = argv[0], argv[1:]
+        if name == "groupadd":
+            return
+        if name == "useradd":
+            opts = dict(zip(args[:-1], args[1:]))
+            ug = (int(opts.get("--uid", opts.get("-u"))), int(opts.get("--gid", opts.get("-g"))))
+            self.users[args[-1]], self.homes[ug[0]] = ug, f"/home/{args[-1]}"
+            if "--create-home" in args or "-m" in args:
+                self.mkdirs(self.fs / "home" / args[-1], ug)
+            return
+        if name == "install" and args[0] == "-d":
+            opts = dict(zip(args[1:-1], args[2:]))
+            path = self.host(args[-1])
+            self.mkdirs(path)
+            os.chown(path, self.uid(opts.get("-o", "0")), self.gid(opts.get("-g", "0")))
+            return
+        raise AssertionError(f"RUN as root: {shlex.join(argv)} is not simulated by this test")
+
+    def run(self, arg: str, env: dict) -> subprocess.CompletedProcess | None:
+        if self.user[0] == 0:
+            for part in arg.split("&&"):
+                self.root_command(shlex.split(part))
+            return None
+        return subprocess.run(self.as_user(["bash", "-c", arg]), cwd=self.host("."), env=env,
+                              capture_output=True, text=True)
+
+    def copy(self, arg: str, root: Path):
+        words = arg.split()
+        chown = next((w.split("=", 1)[1] for w in words if w.startswith("--chown=")), "0:0")
+        *srcs, dst = [w for w in words if not w.startswith("--")]
+        target = self.host(dst)
+        self.mkdirs(target if dst.endswith("/") or len(srcs) > 1 else target.parent)
+        for src in srcs:
+            s, to = root / src, target / Path(src).name if dst.endswith("/") else target
+            if s.is_dir():
+                shutil.copytree(s, to, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info"))
+            else:
+                shutil.copy2(s, to)
+            self.chown_tree(to, self.owner(chown))
+
+
+@pytest.fixture
+def image_root():
+    """A folder every user can enter (pytest's tmp_path is private to root)."""
+    fs = Path(tempfile.mkdtemp(prefix="image-"))
+    fs.chmod(0o755)
+    yield fs
+    shutil.rmtree(fs, ignore_errors=True)
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="owning files as uid 10001 needs root (CI runs as root)")
+def test_build_and_start_as_the_image_user(image_root):
+    """Replay the Dockerfile (see Replay): its RUN install as uid 10001 in the folder WORKDIR and
+    COPY leave, its CMD with its ENV (ports moved to free loopback ports, the host to 127.0.0.1)
+    as 10001; its HEALTHCHECK passes with the shipped atlas, the page is served."""
+    image, ins = Replay(image_root), instructions()
     port, vport = free_port(), free_port()
-    env.update(FLUTTER_HOST="127.0.0.1", FLUTTER_PORT=str(port), FLUTTER_VISER_PORT=str(vport),
-               FLUTTER_APP_CACHE_DIR=str(tmp_path / "cache/app"),
-               FLUTTER_CACHE_DIR=str(tmp_path / "cache/solver"))
-    run = [a for w, a in ins if w == "RUN"][-1]
-    r = subprocess.run(["bash", "-c", run], cwd=work, env=env, capture_output=True, text=True,
-                       timeout=1200)
-    assert r.returncode == 0, r.stderr[-3000:]
-    proc = subprocess.Popen(exec_form(dict(ins)["CMD"]), cwd=work, env=env, start_new_session=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    health = exec_form(dict(ins)["HEALTHCHECK"].split("CMD", 1)[1].strip())
+    for word, arg in ins:
+        if word == "ENV":
+            image.env.update(env_of([(word, arg)]))
+            image.env.update(FLUTTER_HOST="127.0.0.1", FLUTTER_PORT=str(port), FLUTTER_VISER_PORT=str(vport))
+        elif word == "WORKDIR":
+            image.workdir = arg
+            image.mkdirs(image.host("."))
+        elif word == "COPY":
+            image.copy(arg, ROOT)
+        elif word == "USER":
+            image.user = image.owner(arg)
+        elif word == "RUN":
+            r = image.run(arg, image.env_for_run())
+            assert r is None or r.returncode == 0, f"RUN {arg}\n{r.stderr[-3000:]}"
+    assert image.user[0] == 10001
+    env = image.env_for_run()
+    proc = subprocess.Popen(image.as_user(exec_form(dict(ins)["CMD"])), cwd=image.host("."), env=env,
+                            start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    health = image.as_user(exec_form(dict(ins)["HEALTHCHECK"].split("CMD", 1)[1].strip()))
     try:
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 600  # a safety net: the loop waits for health or the end
         while True:
-            h = subprocess.run(health, cwd=work, env=env, capture_output=True, text=True, timeout=30)
+            h = subprocess.run(health, cwd=image.host("."), env=env, capture_output=True, text=True)
             if h.returncode == 0:
                 break
             assert proc.poll() is None, proc.stdout.read()
             assert time.monotonic() < deadline, "the healthcheck never passed"
-            time.sleep(1)
+            time.sleep(0.5)
         body = json.loads(h.stdout)
         assert body["status"] == "ok" and body["atlas"] == "ok", body  # the shipped atlas is inside
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10) as page:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=60) as page:
             assert page.status == 200 and b"_dash-config" in page.read()
     finally:
         os.killpg(proc.pid, signal.SIGTERM)
         try:
-            proc.wait(30)
+            proc.wait(60)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             raise
