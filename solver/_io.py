@@ -10,10 +10,10 @@ bool `positive_thrust`, all indexed [i, j] for gamma[i], u_e[j].
 """
 from __future__ import annotations
 
+import csv
 import hashlib
 import io
 import json
-import math
 import os
 from pathlib import Path
 
@@ -22,7 +22,7 @@ import numpy as np
 from ._laws import Mechanism
 from ._sweep import SweepResult
 
-__all__ = ["KINDS", "ATLAS_VERSION", "to_npz_bytes", "from_npz_bytes", "write_sweep",
+__all__ = ["KINDS", "SWEEP_FIELDS", "ATLAS_VERSION", "to_npz_bytes", "from_npz_bytes", "write_sweep",
            "save_atlas", "load_atlas", "AtlasError"]
 
 KINDS = ("none", "flutter", "divergence", "unstable_without_feedback", "failed")
@@ -65,50 +65,60 @@ def from_npz_bytes(data: bytes) -> SweepResult:
                            z["positive_thrust"], int(meta["fallbacks"]))
 
 
-def _nullable(a):
-    return [[None if (isinstance(v, float) and not math.isfinite(v)) else v for v in row]
-            for row in a.tolist()]
+#: the per-point fields of a sweep as the sweep files write them (in this order after
+#: actuation, sensing, sign, gamma, u_e in CSV)
+SWEEP_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
+                "eta_star", "positive_thrust")
+
+
+def _cells(r: SweepResult, name: str) -> list:
+    """Field `name` as nested lists [i][j] of plain Python values, None where undefined: NaN,
+    `band` and `positive_thrust` where the point is not flutter, an empty `mode`."""
+    a = np.asarray(getattr(r, name))
+    undefined = {"band": r.kind != "flutter", "positive_thrust": r.kind != "flutter",
+                 "mode": a == ""}.get(name)
+    if undefined is None:
+        undefined = ~np.isfinite(a) if a.dtype.kind == "f" else np.zeros(a.shape, bool)
+    out = np.array(a.tolist(), dtype=object)
+    out[undefined] = None
+    return out.tolist()
+
+
+def _csv_text(v) -> str:
+    return "" if v is None else ("true" if v else "false") if isinstance(v, bool) else str(v)
 
 
 def write_sweep(results: dict, path, fmt: str = "npz") -> None:
-    """Write {key: SweepResult} (one grid) as npz, csv or json (MODEL names, null where undefined)."""
+    """Write {key: SweepResult} as npz, csv or json (MODEL names, null / empty where undefined)."""
     path = Path(path)
     rs = list(results.values())
     if fmt == "json":
-        per = {k: {"c_cr": _nullable(r.c_cr), "omega_cr": _nullable(r.omega_cr),
-                   "kind": r.kind.tolist(), "eta": _nullable(r.eta), "band": r.band.tolist(),
-                   "mode": r.mode.tolist(), "k_bar": _nullable(r.k_bar), "psf": _nullable(r.psf),
-                   "wave_speed": _nullable(r.wave_speed), "eta_star": _nullable(r.eta_star),
-                   "positive_thrust": r.positive_thrust.tolist()} for k, r in results.items()}
-        obj = {"gamma": rs[0].gamma.tolist(), "u_e": rs[0].u_e.tolist(), "beta": rs[0].beta}
+        per = {k: {"gamma": r.gamma.tolist(), "u_e": r.u_e.tolist(), **{f: _cells(r, f) for f in SWEEP_FIELDS}}
+               for k, r in results.items()}
         if len(per) == 1:
-            obj.update(next(iter(per.values())))
-            obj["mechanism"] = next(iter(per))
-        else:
-            obj.update(per)  # several mechanisms: one object per 'actuation/sensing/sign' 
+            (key, obj), = per.items()
+            obj = {**obj, "beta": rs[0].beta, "mechanism": key}
+        else:  # one object per 'actuation/sensing/sign'; the grid also on top when they share it
+            shared = all(d["gamma"] == rs[0].gamma.tolist() and d["u_e"] == rs[0].u_e.tolist()
+                         for d in per.values())
+            obj = {**({"gamma": rs[0].gamma.tolist(), "u_e": rs[0].u_e.tolist()} if shared else {}),
+                   "beta": rs[0].beta, **per}
         path.write_text(json.dumps(obj))
     elif fmt == "csv":
-        cols = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
-                "eta_star", "positive_thrust")
-        lines = ["actuation,sensing,sign,gamma,u_e," + ",".join(cols)]
-        for r in rs:
-            m = r.mechanism
-            for i, g in enumerate(r.gamma):
-                for j, u in enumerate(r.u_e):
-                    vals = []
-                    for c in cols:
-                        v = getattr(r, c)[i, j]
-                        if isinstance(v, (float, np.floating)):
-                            vals.append("" if not np.isfinite(v) else repr(float(v)))
-                        else:
-                            vals.append(str(v.item() if hasattr(v, "item") else v))
-                    lines.append(f"{m.actuation},{m.sensing},{m.sign},{g!r},{u!r}," + ",".join(vals))
-        path.write_text("\n".join(lines) + "\n")
+        with path.open("w", newline="") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(("actuation", "sensing", "sign", "gamma", "u_e") + SWEEP_FIELDS)
+            for r in rs:
+                m, cols = r.mechanism, [_cells(r, c) for c in SWEEP_FIELDS]
+                for i, g in enumerate(r.gamma.tolist()):
+                    for j, u in enumerate(r.u_e.tolist()):
+                        w.writerow([m.actuation, m.sensing, m.sign, g, u]
+                                   + [_csv_text(col[i][j]) for col in cols])
     elif fmt == "npz":
         buf = {}
         for k, r in results.items():
             for name, arr in _arrays(r).items():
-                buf[f"{k.replace('/', '_').replace('+', 'plus').replace('-', 'minus')}__{name}"] = arr
+                buf[f"{_stem(k)}__{name}"] = arr
         np.savez_compressed(path, **buf, kinds=np.array(KINDS))
     else:
         raise ValueError(f"format must be one of npz, csv, json, got {fmt!r}")
@@ -118,8 +128,13 @@ def _sha256(p: Path) -> str:
     return hashlib.sha256(p.read_bytes()).hexdigest()
 
 
+def _stem(key: str) -> str:
+    """'moment/slope/+' -> 'moment_slope_plus' (npz keys and atlas file names)."""
+    return key.replace("/", "_").replace("+", "plus").replace("-", "minus")
+
+
 def _fname(key: str) -> str:
-    return key.replace("/", "_").replace("+", "plus").replace("-", "minus") + ".npz"
+    return _stem(key) + ".npz"
 
 
 def save_atlas(results: dict, folder, solver_version: str) -> Path:

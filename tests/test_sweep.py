@@ -5,13 +5,16 @@ against `tracking` and collocation in test_critical.py), a 4x finer omega scan,
 and analytic limits (divergence of angle/displacement/+ at c = 1/gamma, where
 the rigid rotation f = u solves the static problem).
 """
+import csv
+import dataclasses
+import io
 import json
 
 import numpy as np
 import pytest
 
 import solver
-from solver import _sweep
+from solver import _io, _sweep
 from solver._io import AtlasError, from_npz_bytes, load_atlas, save_atlas, to_npz_bytes, write_sweep
 from solver._laws import Mechanism
 from solver._runner import run_sweep
@@ -120,6 +123,94 @@ def test_write_formats(tmp_path, swept):
     write_sweep(two, tmp_path / "d.npz", "npz")
     with np.load(tmp_path / "d.npz", allow_pickle=False) as z:
         assert "angle_displacement_minus__c_cr" in z.files
+
+
+#: the per-point fields of SweepResult (everything but the grid and its metadata)
+POINT_FIELDS = tuple(f.name for f in dataclasses.fields(solver.SweepResult)
+                     if f.name not in ("mechanism", "gamma", "u_e", "beta", "branches", "fallbacks"))
+
+
+def _expected(r, name, i, j):
+    """The value a file must hold, in the conventions of `critical` (None where undefined)."""
+    v, flutter = getattr(r, name)[i, j], r.kind[i, j] == "flutter"
+    if name in ("band", "positive_thrust"):
+        return (int(v) if name == "band" else bool(v)) if flutter else None
+    if name in ("kind", "mode"):
+        return str(v) or None
+    return float(v) if np.isfinite(v) else None
+
+
+def _subgrid(r, *masks):
+    """r on the rows and columns of the first point of each mask."""
+    points = [np.argwhere(m)[0] for m in masks]
+    rows, cols = sorted({p[0] for p in points}), sorted({p[1] for p in points})
+    return dataclasses.replace(r, gamma=r.gamma[rows], u_e=r.u_e[cols],
+                               **{f: getattr(r, f)[np.ix_(rows, cols)] for f in POINT_FIELDS})
+
+
+def test_every_format_reads_back_every_field(tmp_path, swept):
+    """csv, json and npz, read back without our code, hold every field of every point."""
+    assert set(POINT_FIELDS) == set(_io.SWEEP_FIELDS)
+    key = "angle/curvature/+"  # from the shipped atlas: points of kind none and flutter with drag
+    r = solver.load_shipped_atlas([key])[key]
+    swept = {**swept, key: _subgrid(r, r.kind == "none", (r.kind == "flutter") & ~r.positive_thrust)}
+    kinds = {str(k) for r in swept.values() for k in r.kind.ravel()}
+    assert {"flutter", "divergence", "unstable_without_feedback", "none"} <= kinds
+    flutter = np.concatenate([r.positive_thrust[r.kind == "flutter"] for r in swept.values()])
+    assert flutter.any() and not flutter.all()  # both signs of the thrust are written
+
+    write_sweep(swept, tmp_path / "s.csv", "csv")
+    text = (tmp_path / "s.csv").read_text()
+    assert "np." not in text and "nan" not in text.lower()
+    rows = list(csv.DictReader(io.StringIO(text)))
+    assert len(rows) == sum(r.kind.size for r in swept.values())
+    parse = {"kind": str, "mode": str, "band": int, "positive_thrust": {"true": True, "false": False}.__getitem__}
+    seen = set()
+    for row in rows:
+        r = swept[f"{row['actuation']}/{row['sensing']}/{row['sign']}"]
+        i, j = r.gamma.tolist().index(float(row["gamma"])), r.u_e.tolist().index(float(row["u_e"]))
+        seen.add((r.mechanism.key, i, j))
+        for name in POINT_FIELDS:
+            got = None if row[name] == "" else parse.get(name, float)(row[name])
+            assert got == _expected(r, name, i, j), (r.mechanism.key, i, j, name, row[name])
+    assert len(seen) == len(rows)
+
+    for key, r in swept.items():
+        write_sweep({key: r}, tmp_path / "s.json", "json")
+        d = json.loads((tmp_path / "s.json").read_text())
+        assert d["mechanism"] == key and d["beta"] == r.beta
+        assert d["gamma"] == r.gamma.tolist() and d["u_e"] == r.u_e.tolist()
+        for name in POINT_FIELDS:
+            assert d[name] == [[_expected(r, name, i, j) for j in range(len(r.u_e))]
+                               for i in range(len(r.gamma))], (key, name)
+    for group in (["moment/slope/-", solver.CASES[3].key], list(swept)):  # one grid / several
+        write_sweep({k: swept[k] for k in group}, tmp_path / "m.json", "json")
+        d = json.loads((tmp_path / "m.json").read_text())
+        assert ("gamma" in d) == (len({swept[k].gamma.tobytes() + swept[k].u_e.tobytes() for k in group}) == 1)
+        for k in group:
+            r = swept[k]
+            assert d[k]["gamma"] == r.gamma.tolist() and d[k]["u_e"] == r.u_e.tolist()
+            for name in POINT_FIELDS:
+                assert d[k][name] == [[_expected(r, name, i, j) for j in range(len(r.u_e))]
+                                      for i in range(len(r.gamma))], (k, name)
+
+    write_sweep(swept, tmp_path / "s.npz", "npz")
+    with np.load(tmp_path / "s.npz", allow_pickle=False) as z:
+        kind_names = z["kinds"].tolist()
+        assert kind_names == ["none", "flutter", "divergence", "unstable_without_feedback", "failed"]
+        for key, r in swept.items():
+            a = {n.split("__", 1)[1]: z[n] for n in z.files if n.startswith(_io._stem(key) + "__")}
+            assert set(a) == {"gamma", "u_e", *POINT_FIELDS}
+            assert np.array_equal(a["gamma"], r.gamma) and np.array_equal(a["u_e"], r.u_e)
+            assert np.array(kind_names)[a["kind"]].tolist() == r.kind.tolist()
+            assert np.array_equal(a["band"], np.where(r.kind == "flutter", r.band, 0))  # 0: undefined
+            assert a["mode"].tolist() == r.mode.tolist()
+            assert np.array_equal(a["positive_thrust"], r.positive_thrust & (r.kind == "flutter"))
+            for name in ("c_cr", "omega_cr"):  # float64
+                assert np.array_equal(a[name], getattr(r, name), equal_nan=True), name
+            for name in ("eta", "k_bar", "psf", "wave_speed", "eta_star"):  # float32
+                assert a[name].dtype == np.float32
+                assert np.array_equal(a[name], getattr(r, name).astype(np.float32), equal_nan=True), name
 
 
 def test_atlas_roundtrip_and_checksum(tmp_path, swept):
