@@ -9,8 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import (BETA_REF, METHODS, CASES, Law, all_mechanisms, critical, eigenvalues, flow_limit, flow_loci,
-               gain_loci, mechanism, natural_frequencies, waveform)
+from . import (BETA_REF, METHODS, CASES, Law, all_mechanisms, critical, dimensional, eigenvalues, flow_limit,
+               flow_loci,
+               gain_loci, mechanism, natural_frequencies, truncation_check, waveform)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -74,16 +75,43 @@ def _critical_dict(cp):
 
 
 def cmd_critical(a):
-    return _critical_dict(critical(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method))
+    tc = truncation_check(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method)
+    return {**_critical_dict(tc.critical), "c_cr_k2": _num(tc.c_cr_k2), "branches_k2": tc.branches_k2,
+            "truncation_sensitive": tc.truncation_sensitive}
 
 
 def cmd_waveform(a):
     cp, wf = waveform(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method)
     out = _critical_dict(cp)
-    keys = ("thrust", "power", "eta", "k_bar", "psf", "wave_speed", "eta_star")
+    keys = ("thrust", "power", "eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te",
+            "eta_te")
     for k in keys:
         out[k] = _num(getattr(wf, k)) if wf is not None else None
     out["positive_thrust"] = wf.positive_thrust if wf is not None else None
+    return out
+
+
+_DIM_FLAGS = (("length", "L", "beam length (m)"), ("width", "W", "width w (m), I = h w^3 / 12"),
+              ("thickness", "H", "thickness h (m)"), ("youngs-modulus", "E", "Young's modulus (Pa)"),
+              ("beam-density", "RB", "beam density (kg/m^3)"), ("fluid-density", "RF", "fluid density (kg/m^3)"),
+              ("flow-speed", "U", "flow speed U_e (m/s)"))
+
+
+def cmd_dimensional(a):
+    d = dimensional(**{f.replace("-", "_"): getattr(a, f.replace("-", "_")) for f, _, _ in _DIM_FLAGS})
+    out = {"EI": d.EI, "m_b": d.m_b, "m_e": d.m_e, "beta": d.beta, "u_e": d.u_e, "time_scale": d.time_scale}
+    chosen = a.case is not None or a.actuation or a.sensing or a.sign
+    if a.gamma is None and not chosen:
+        return out
+    if a.gamma is None or not chosen:
+        raise ValueError("give --gamma together with a mechanism (--case N or --actuation/--sensing/--sign)")
+    mech = _mech(a)
+    cp, wf = waveform(mech, a.gamma, d.u_e, d.beta)
+    gain, unit = d.gain(mech.law, cp.c_cr) if cp.c_cr is not None else (None, d.gain(mech.law, 0.0)[1])
+    out.update(c_cr=_num(cp.c_cr), omega_cr=_num(cp.omega_cr), kind=cp.kind, gain=_num(gain), gain_unit=unit,
+               frequency_hz=_num(d.frequency_hz(cp.omega_cr)) if cp.omega_cr is not None else None,
+               wave_speed_m_s=_num(d.speed_m_s(wf.wave_speed))
+               if wf is not None and wf.wave_speed is not None else None)
     return out
 
 
@@ -148,7 +176,7 @@ def cmd_sweep(a):
     if not a.out.parent.is_dir() or a.out.is_dir():  # fail before the sweep, not after it
         raise ValueError(f"--out must name a file in an existing folder, got {str(a.out)!r}")
     res = run_sweep(mechs, gamma, u_e, a.beta, a.branches, a.workers, a.scheduler,
-                    progress=not a.json)
+                    progress=not a.json, truncation=not a.no_truncation)
     write_sweep(res, a.out, a.format)
     return {"out": str(a.out), "format": a.format, "mechanisms": list(res),
             "points": int(len(gamma) * len(u_e) * len(res)),
@@ -183,6 +211,13 @@ def build_parser():
         s.add_argument("--branches", type=int, help="branches considered (default 11 moment, 10 angle)")
         s.add_argument("--method", choices=METHODS, default="neutral")
         s.set_defaults(fn=fn)
+    s = sub.add_parser("dimensional", help="non-dimensional groups of a beam in SI units; with a mechanism "
+                                           "and --gamma its critical point in SI units")
+    for flag, metavar, text in _DIM_FLAGS:
+        s.add_argument(f"--{flag}", type=float, required=True, metavar=metavar, help=text)
+    _selectors(s)
+    s.add_argument("--gamma", type=float, help="sensor position in (0, 1]")
+    s.set_defaults(fn=cmd_dimensional)
     s = sub.add_parser("eigs", help="eigenfrequencies at a gain")
     _selectors(s, sign=False)
     _common(s)
@@ -218,6 +253,8 @@ def build_parser():
     s.add_argument("--format", choices=["npz", "csv", "json"], default="npz")
     s.add_argument("--workers", type=int, help="local processes (default: all cores)")
     s.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT")
+    s.add_argument("--no-truncation", action="store_true",
+                   help="skip the check with two more branches (truncation_sensitive left out; ~2x faster)")
     s.set_defaults(fn=cmd_sweep)
     sub.add_parser("reproduce", help="regenerate the published study: python -m solver reproduce "
                                      "--out DIR [--quick] [--recompute] (REPORT.md, CSV, PNG)")

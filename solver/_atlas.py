@@ -25,14 +25,15 @@ def atlas_grid(actuation: str, sensing: str):
 
 
 def build_atlas(out=None, beta: float = BETA_REF, workers=None, scheduler=None, progress=True):
-    """Compute all 12 mechanisms on their domains and write the atlas folder."""
+    """Compute all 12 mechanisms on their domains (with the truncation check) and write the atlas."""
     from . import __version__
     results = {}
     for act in ("moment", "angle"):
         for sen in ("curvature", "slope", "displacement"):
             mechs = [m for m in all_mechanisms() if m.actuation == act and m.sensing == sen]
             gamma, u_e = atlas_grid(act, sen)
-            results.update(run_sweep(mechs, gamma, u_e, beta, None, workers, scheduler, progress))
+            results.update(run_sweep(mechs, gamma, u_e, beta, None, workers, scheduler, progress,
+                                     truncation=True))
     return save_atlas(results, out or ATLAS_DIR, __version__)
 
 

@@ -51,6 +51,10 @@ class Dimensional:
         """Dimensional frequency (Hz) of a non-dimensional omega."""
         return _in_range("omega", omega, _real("omega", omega) / (2 * math.pi * self.time_scale))
 
+    def speed_m_s(self, speed: float) -> float:
+        """Dimensional speed (m/s) of a non-dimensional speed du/dtau (e.g. a wave speed)."""
+        return _in_range("speed", speed, _real("speed", speed) * self.length / self.time_scale)
+
     def gain(self, law: Law, c: float) -> tuple[float, str]:
         """Dimensional gain C of law for non-dimensional c, with its SI unit."""
         check_law(law)

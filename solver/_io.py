@@ -6,7 +6,9 @@ version, the solver version, beta, and per mechanism its grid, branches,
 file name and SHA-256.  Each npz holds float64 `gamma, u_e, c_cr, omega_cr`,
 int8 `kind` (codes in the manifest's `kinds`) and `band`, string `mode`,
 float32 `eta, k_bar, psf, wave_speed, eta_star` (NaN where undefined) and
-bool `positive_thrust`, all indexed [i, j] for gamma[i], u_e[j].
+bool `positive_thrust`, all indexed [i, j] for gamma[i], u_e[j].  Version 2
+adds float32 `thrust_te, power_te, eta_te` and bool `truncation_sensitive`;
+version 1 is still read, these four fields then being None (not computed).
 """
 from __future__ import annotations
 
@@ -26,9 +28,11 @@ __all__ = ["KINDS", "ATLAS_VERSION", "to_npz_bytes", "from_npz_bytes", "write_sw
            "save_atlas", "load_atlas", "AtlasError"]
 
 KINDS = ("none", "flutter", "divergence", "unstable_without_feedback", "failed")
-ATLAS_VERSION = 1
+ATLAS_VERSION = 2
+READS_VERSIONS = (1, 2)  #: atlas versions load_atlas accepts
 ATLAS_FORMAT = "beam-flutter-atlas"
 _FLOAT32 = ("eta", "k_bar", "psf", "wave_speed", "eta_star")
+OPTIONAL = ("thrust_te", "power_te", "eta_te", "truncation_sensitive")  #: None when not computed
 
 
 class AtlasError(RuntimeError):
@@ -43,6 +47,10 @@ def _arrays(r: SweepResult) -> dict:
            "positive_thrust": r.positive_thrust.astype(bool)}
     for k in _FLOAT32:
         out[k] = getattr(r, k).astype(np.float32)
+    for k in OPTIONAL:
+        v = getattr(r, k)
+        if v is not None:
+            out[k] = v.astype(bool if k == "truncation_sensitive" else np.float32)
     return out
 
 
@@ -59,10 +67,12 @@ def from_npz_bytes(data: bytes) -> SweepResult:
         meta = json.loads(str(z["meta"]))
         a, s, g = meta["mechanism"].split("/")
         kind = np.array(KINDS, dtype="<U26")[z["kind"].astype(int)]
+        opt = {k: (z[k].astype(bool if k == "truncation_sensitive" else float) if k in z.files else None)
+               for k in OPTIONAL}
         return SweepResult(Mechanism(a, s, g), z["gamma"], z["u_e"], float(meta["beta"]),
                            int(meta["branches"]), z["c_cr"], z["omega_cr"], kind,
                            z["band"].astype(int), z["mode"], *(z[k].astype(float) for k in _FLOAT32),
-                           z["positive_thrust"], int(meta["fallbacks"]))
+                           z["positive_thrust"], int(meta["fallbacks"]), **opt)
 
 
 def _nullable(a):
@@ -79,7 +89,9 @@ def write_sweep(results: dict, path, fmt: str = "npz") -> None:
                    "kind": r.kind.tolist(), "eta": _nullable(r.eta), "band": r.band.tolist(),
                    "mode": r.mode.tolist(), "k_bar": _nullable(r.k_bar), "psf": _nullable(r.psf),
                    "wave_speed": _nullable(r.wave_speed), "eta_star": _nullable(r.eta_star),
-                   "positive_thrust": r.positive_thrust.tolist()} for k, r in results.items()}
+                   "positive_thrust": r.positive_thrust.tolist(),
+                   **{o: None if getattr(r, o) is None else _nullable(getattr(r, o)) for o in OPTIONAL}}
+               for k, r in results.items()}
         obj = {"gamma": rs[0].gamma.tolist(), "u_e": rs[0].u_e.tolist(), "beta": rs[0].beta}
         if len(per) == 1:
             obj.update(next(iter(per.values())))
@@ -89,7 +101,7 @@ def write_sweep(results: dict, path, fmt: str = "npz") -> None:
         path.write_text(json.dumps(obj))
     elif fmt == "csv":
         cols = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
-                "eta_star", "positive_thrust")
+                "eta_star", "positive_thrust") + OPTIONAL
         lines = ["actuation,sensing,sign,gamma,u_e," + ",".join(cols)]
         for r in rs:
             m = r.mechanism
@@ -97,6 +109,9 @@ def write_sweep(results: dict, path, fmt: str = "npz") -> None:
                 for j, u in enumerate(r.u_e):
                     vals = []
                     for c in cols:
+                        if getattr(r, c) is None:  # not computed
+                            vals.append("")
+                            continue
                         v = getattr(r, c)[i, j]
                         if isinstance(v, (float, np.floating)):
                             vals.append("" if not np.isfinite(v) else repr(float(v)))
@@ -153,9 +168,11 @@ def load_atlas(folder, keys=None) -> dict:
         why = exc.strerror if isinstance(exc, OSError) else f"not JSON ({exc})"
         raise AtlasError(f"cannot read the atlas manifest in {folder.name}: {why}") from None
     if not isinstance(manifest, dict) or manifest.get("format") != ATLAS_FORMAT \
-            or manifest.get("version") != ATLAS_VERSION:
-        got = manifest if not isinstance(manifest, dict) else manifest.get("format")
-        raise AtlasError(f"atlas format {got!r} is not {ATLAS_FORMAT!r} version {ATLAS_VERSION}")
+            or manifest.get("version") not in READS_VERSIONS:
+        got = manifest if not isinstance(manifest, dict) else \
+            f"{manifest.get('format')!r} version {manifest.get('version')!r}"
+        raise AtlasError(f"atlas format {got} is not {ATLAS_FORMAT!r} version "
+                         f"{' or '.join(map(str, READS_VERSIONS))}")
     out = {}
     try:
         entries = [(str(key), Path(str(e["path"])).name, str(e["sha256"]))

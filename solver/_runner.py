@@ -7,6 +7,7 @@ one costs nothing.  Workers return npz bytes, never pickled objects.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 
@@ -22,10 +23,10 @@ __all__ = ["run_sweep"]
 CHUNK_ROWS = 24  #: gamma rows per task (roots are shared within a chunk)
 
 
-def _task(actuation, sensing, signs, gamma, u_e, beta, branches):
+def _task(actuation, sensing, signs, gamma, u_e, beta, branches, truncation):
     """One chunk: {key: npz bytes}. Module level so processes and Dask can run it."""
     mechs = [Mechanism(actuation, sensing, s) for s in signs]
-    res = sweep(mechs, np.array(gamma), np.array(u_e), beta, branches)
+    res = sweep(mechs, np.array(gamma), np.array(u_e), beta, branches, truncation=truncation)
     return {k: to_npz_bytes(r) for k, r in res.items()}
 
 
@@ -36,13 +37,16 @@ def _key(args):
 
 def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None = None,
               workers: int | None = None, scheduler: str | None = None, progress: bool = False,
-              use_cache: bool = True) -> dict:
+              use_cache: bool = True, truncation: bool = False) -> dict:
     """Critical surfaces {key: SweepResult} computed in parallel, chunk by chunk.
 
     workers: local processes (default: all cores); scheduler: address of a running
-    Dask distributed scheduler ('tcp://host:port') to run the chunks there instead.
+    Dask distributed scheduler ('tcp://host:port') to run the chunks there instead;
+    truncation: fill truncation_sensitive as solver.sweep does.
     """
     mechanisms, gamma, u_e, beta = check_sweep(mechanisms, gamma, u_e, beta, branches)
+    if not isinstance(truncation, (bool, np.bool_)):
+        raise TypeError(f"truncation must be True or False, got {truncation!r}")
     gamma, u_e = [float(g) for g in gamma], [float(u) for u in u_e]
     if workers is None:
         workers = os.cpu_count() or 1
@@ -54,7 +58,7 @@ def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | No
     for (a, s), signs in by_law.items():
         for i in range(0, len(gamma), CHUNK_ROWS):
             tasks.append((a, s, tuple(sorted(signs)), tuple(gamma[i:i + CHUNK_ROWS]), tuple(u_e),
-                          beta, branches))
+                          beta, branches, bool(truncation)))
     cache = _open() if use_cache else None
     done = {}
     keys_of = lambda t: [Mechanism(t[0], t[1], sg).key for sg in t[2]]
@@ -111,10 +115,16 @@ def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | No
     for m in mechanisms:
         parts = [from_npz_bytes(done[t][m.key]) for t in tasks
                  if (t[0], t[1]) == (m.actuation, m.sensing)]
-        cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=0)
-        out[m.key] = SweepResult(m, cat("gamma"), parts[0].u_e, beta, parts[0].branches,
-                                 cat("c_cr"), cat("omega_cr"), cat("kind"), cat("band"),
-                                 cat("mode"), cat("eta"), cat("k_bar"), cat("psf"),
-                                 cat("wave_speed"), cat("eta_star"), cat("positive_thrust"),
-                                 sum(p.fallbacks for p in parts))
+        out[m.key] = concat_rows(parts)
     return out
+
+
+def concat_rows(parts) -> SweepResult:
+    """SweepResults of consecutive gamma rows (one mechanism, one u_e grid) as one."""
+    first, arrays = parts[0], {}
+    for f in dataclasses.fields(SweepResult):
+        vals = [getattr(p, f.name) for p in parts]
+        if f.name == "gamma" or any(isinstance(v, np.ndarray) and v.ndim == 2 for v in vals):
+            # a field not computed in some part (None) is not computed in the whole
+            arrays[f.name] = None if any(v is None for v in vals) else np.concatenate(vals, axis=0)
+    return dataclasses.replace(first, **arrays, fallbacks=sum(p.fallbacks for p in parts))

@@ -22,13 +22,14 @@ from ._det import _static_weights, weights
 from ._lockstep import follow_back as _follow_back, gain as _gain, pointwise as _pointwise, rows as _rows
 from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_law, check_u_e
 from ._spectrum import mode_label, natural_frequencies
+from ._truncation import branches_k2, sensitive
 from ._waveform import onset_metrics
 
 __all__ = ["SweepResult", "sweep_column", "sweep", "check_sweep"]
 
 NPOLISH = 6  #: interval candidates polished per point (more fall back to the per-point method)
 FIELDS = ("c_cr", "omega_cr", "band", "eta", "k_bar", "psf", "wave_speed", "eta_star",
-          "positive_thrust")
+          "positive_thrust", "thrust_te", "power_te", "eta_te")
 
 
 @dataclass(frozen=True)
@@ -39,7 +40,11 @@ class SweepResult:
     'unstable_without_feedback', 'none', 'failed'), band (0 where undefined),
     mode, and the onset-waveform metrics eta, k_bar, psf, wave_speed, eta_star
     (NaN where undefined) and positive_thrust.  fallbacks counts the points
-    computed by the per-point method.
+    computed by the per-point method.  thrust_te, power_te, eta_te: the
+    trailing-edge metrics (see Waveform; NaN where undefined);
+    truncation_sensitive: the critical point changes with two more branches
+    (see solver.truncation_check).  Each of these four is None when it was not
+    computed (an atlas of format version 1; a sweep without truncation=True).
     """
 
     mechanism: Mechanism
@@ -59,6 +64,10 @@ class SweepResult:
     eta_star: np.ndarray
     positive_thrust: np.ndarray
     fallbacks: int
+    thrust_te: np.ndarray | None = None
+    power_te: np.ndarray | None = None
+    eta_te: np.ndarray | None = None
+    truncation_sensitive: np.ndarray | None = None
 
 
 # --- vectorised pieces -------------------------------------------------------
@@ -287,34 +296,47 @@ def check_sweep(mechanisms, gamma, u_e, beta, branches):
 
 
 def sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None = None,
-          progress=None) -> dict:
+          progress=None, truncation: bool = False) -> dict:
     """Critical surfaces of each mechanism on the grid gamma x u_e: {key: SweepResult}.
 
     Mechanisms of one law share all work. `progress(done, total)` is called after
-    each u_e column.  Runs in this process; see solver.atlas for parallel runs.
+    each u_e column.  truncation: also sweep with two more branches (capped, see
+    solver.truncation_check) and fill truncation_sensitive (about twice the
+    time).  Runs in this process; see solver.atlas for parallel runs.
     """
     mechanisms, gamma, u_e, beta = check_sweep(mechanisms, gamma, u_e, beta, branches)
+    if not isinstance(truncation, (bool, np.bool_)):
+        raise TypeError(f"truncation must be True or False, got {truncation!r}")
     laws = {}
     for m in mechanisms:
         laws.setdefault(m.law, []).append(m.sign)
-    total = len(laws) * len(u_e)
+    k2 = {law: branches_k2(check_branches(branches, law)) if truncation else None for law in laws}
+    total = sum(len(u_e) * (1 + (k2[law] is not None)) for law in laws)
     done = 0
     cols = {m.key: [] for m in mechanisms}
     for law, signs in laws.items():
         for u in u_e:
             col = sweep_column(law, gamma, float(u), beta, branches, tuple(signs))
+            done += 1
+            if k2[law] is not None:
+                check = sweep_column(law, gamma, float(u), beta, k2[law], tuple(signs))
+                for sg in signs:
+                    a, b = col[sg], check[sg]
+                    a["truncation_sensitive"] = sensitive(a["kind"], a["mode"], a["c_cr"],
+                                                          b["kind"], b["mode"], b["c_cr"])
+                done += 1
             for sg in signs:
                 cols[Mechanism(law.actuation, law.sensing, sg).key].append(col[sg])
-            done += 1
             if progress:
                 progress(done, total)
     out = {}
     for m in mechanisms:
         c = cols[m.key]
-        stack = lambda k: np.stack([x[k] for x in c], axis=1)
+        stack = lambda k: np.stack([x[k] for x in c], axis=1) if k in c[0] else None
         out[m.key] = SweepResult(m, gamma, u_e, beta, check_branches(branches, m.law),
                                  stack("c_cr"), stack("omega_cr"), stack("kind"), stack("band"),
                                  stack("mode"), stack("eta"), stack("k_bar"), stack("psf"),
                                  stack("wave_speed"), stack("eta_star"), stack("positive_thrust"),
-                                 int(sum(x["fallback"].sum() for x in c)))
+                                 int(sum(x["fallback"].sum() for x in c)), stack("thrust_te"),
+                                 stack("power_te"), stack("eta_te"), stack("truncation_sensitive"))
     return out

@@ -18,8 +18,14 @@ class Waveform:
     phase: phi(u) = arg f(u), continuous, phi(0) = arg f'(0); dphase: dphi/du =
     Im(f'/f).  k_bar = phi(0) - phi(1); wave_speed = Omega / k_bar; psf =
     min|dphi/du| / max|dphi/du|; thrust, power per unit amplitude^2 (max|f| = 1),
-    eta = thrust U / power with U = u_e / sqrt(beta); eta_star the single-wave
-    estimate (None unless wave_speed > U).
+    eta = thrust U / power with U = u_e / sqrt(beta) (the study's efficiency, which
+    counts the joint's thrust term U^2 |f'(0)|^2 / 4 without a power term and can
+    exceed 1); eta_star the single-wave estimate (None unless wave_speed > U).
+    thrust_te, power_te, eta_te: the trailing-edge (elongated-body) thrust
+    (1/4)(Omega^2 |f(1)|^2 - U^2 |f'(1)|^2), power (U/2) Re(conj(w) (w + U f'(1)))
+    with w = i Omega f(1), and eta_te = thrust_te U / power_te; since power_te -
+    thrust_te U = (U/4) |w + U f'(1)|^2, eta_te <= 1 wherever thrust_te > 0 (an
+    efficiency only there).
     """
 
     omega: complex
@@ -40,6 +46,9 @@ class Waveform:
     eta: float | None
     eta_star: float | None
     positive_thrust: bool
+    thrust_te: float
+    power_te: float
+    eta_te: float | None
     residual: float  #: smallest singular value / largest of the scaled Z (0 at an exact eigenpair)
 
     def displacement(self, tau) -> np.ndarray:
@@ -97,16 +106,20 @@ def _metrics(omega_re, u_e: float, beta: float, f, df, phase, dphase) -> dict:
     amax = a.max(axis=1)
     psf = np.where(amax > 0, a.min(axis=1) / np.where(amax > 0, amax, 1.0), 0.0)
     U = u_e / np.sqrt(beta)
-    thrust = 0.25 * (omega_re ** 2 * np.abs(f[:, -1]) ** 2 - U ** 2 * np.abs(df[:, -1]) ** 2
-                     + U ** 2 * np.abs(df[:, 0]) ** 2)
+    # [.]_0^1 of MODEL.md section 6; at u = 0 only the slope term survives (f(0) = 0)
+    thrust_te = 0.25 * (omega_re ** 2 * np.abs(f[:, -1]) ** 2 - U ** 2 * np.abs(df[:, -1]) ** 2)
+    thrust = thrust_te + 0.25 * U ** 2 * np.abs(df[:, 0]) ** 2
     w_dot = 1j * omega_re * f[:, -1]
-    power = 0.5 * U * (np.conj(w_dot) * (w_dot + U * df[:, -1])).real
+    power_te = 0.5 * U * (np.conj(w_dot) * (w_dot + U * df[:, -1])).real
+    power = power_te  # the joint's power term vanishes: the lateral velocity there is 0
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = np.where(power != 0, thrust * U / power, np.nan)
+        eta_te = np.where(power_te != 0, thrust_te * U / power_te, np.nan)
         wave_speed = np.where(k_bar != 0, omega_re / k_bar, np.nan)
         eta_star = np.where(wave_speed > U, 1 - 0.5 * (1 - U / wave_speed), np.nan)
     return {"k_bar": k_bar, "psf": psf, "thrust": thrust, "power": power, "eta": eta,
-            "wave_speed": wave_speed, "eta_star": eta_star, "positive_thrust": thrust > 0}
+            "wave_speed": wave_speed, "eta_star": eta_star, "positive_thrust": thrust > 0,
+            "thrust_te": thrust_te, "power_te": power_te, "eta_te": eta_te}
 
 
 OMEGA_RANGE = (1e-9, 1e5)  #: smallest Re(omega), largest |omega| of a waveform (beyond: Z under/overflows)
@@ -135,12 +148,15 @@ def waveform_at(law: Law, gamma: float, u_e: float, omega: complex, c: float,
     return Waveform(omega, c, u_e, beta, u, f[0], df[0], d2f[0], phase[0], dphase[0],
                     float(m["k_bar"][0]), float(m["psf"][0]), _opt(m["wave_speed"][0]),
                     float(m["thrust"][0]), float(m["power"][0]), _opt(m["eta"][0]),
-                    _opt(m["eta_star"][0]), bool(m["positive_thrust"][0]), float(residual[0]))
+                    _opt(m["eta_star"][0]), bool(m["positive_thrust"][0]),
+                    float(m["thrust_te"][0]), float(m["power_te"][0]), _opt(m["eta_te"][0]),
+                    float(residual[0]))
 
 
 def onset_metrics(law: Law, gamma, u_e: float, beta: float, omega, c, points: int = 401) -> dict:
-    """eta, k_bar, psf, wave_speed, eta_star, positive_thrust for arrays of flutter points."""
-    keys = ("eta", "k_bar", "psf", "wave_speed", "eta_star")
+    """eta, k_bar, psf, wave_speed, eta_star, thrust_te, power_te, eta_te, positive_thrust
+    for arrays of flutter points."""
+    keys = ("eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te", "eta_te")
     n = len(omega)
     if n == 0:
         return {**{k: np.full(0, np.nan) for k in keys}, "positive_thrust": np.zeros(0, bool)}

@@ -8,7 +8,7 @@ import pytest
 CRIT_KEYS = {"actuation", "sensing", "sign", "gamma", "u_e", "beta", "c_cr", "omega_cr", "kind",
              "band", "mode", "branches", "method"}
 WAVE_KEYS = CRIT_KEYS | {"thrust", "power", "eta", "k_bar", "psf", "wave_speed", "eta_star",
-                         "positive_thrust"}
+                         "positive_thrust", "thrust_te", "power_te", "eta_te"}
 
 
 def run(*args):
@@ -21,7 +21,7 @@ def test_critical_case3_json():
     rc, out, err = run("critical", "--case", "3", "--gamma", "0.85", "--ue", "5.0", "--json")
     assert rc == 0, err
     d = json.loads(out)
-    assert CRIT_KEYS <= set(d)
+    assert CRIT_KEYS | {"c_cr_k2", "branches_k2", "truncation_sensitive"} <= set(d)
     # MODEL.md check (case 3, u_e = 5.0, gamma = 0.85): c_cr = 2.28, Omega_cr = 3.94
     assert d["c_cr"] == pytest.approx(2.28, abs=0.005)
     assert d["omega_cr"] == pytest.approx(3.94, rel=5e-3)

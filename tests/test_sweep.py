@@ -5,6 +5,7 @@ against `tracking` and collocation in test_critical.py), a 4x finer omega scan,
 and analytic limits (divergence of angle/displacement/+ at c = 1/gamma, where
 the rigid rotation f = u solves the static problem).
 """
+import hashlib
 import json
 
 import numpy as np
@@ -134,6 +135,41 @@ def test_atlas_roundtrip_and_checksum(tmp_path, swept):
         load_atlas(folder)
     f.unlink()
     with pytest.raises(AtlasError, match="missing"):
+        load_atlas(folder)
+
+
+def test_atlas_version_2_fields_and_version_1_still_read(tmp_path):
+    """A version-2 atlas keeps thrust_te, power_te, eta_te, truncation_sensitive; a version-1
+    atlas (the same files without them) loads with these fields None, never as numbers."""
+    m = solver.CASES[3]
+    r = solver.sweep([m], [0.5, 0.85], [3.0, 5.0], truncation=True)[m.key]
+    folder = save_atlas({m.key: r}, tmp_path / "v2", solver.__version__)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["version"] == 2
+    back = load_atlas(folder)[m.key]
+    np.testing.assert_allclose(back.eta_te, r.eta_te, rtol=1e-6, equal_nan=True)  # float32
+    np.testing.assert_allclose(back.thrust_te, r.thrust_te, rtol=1e-6, equal_nan=True)
+    assert np.array_equal(back.truncation_sensitive, r.truncation_sensitive)
+    # the same atlas written as version 1: drop the new arrays, fix checksum and version
+    entry = manifest["mechanisms"][m.key]
+    f = folder / entry["path"]
+    with np.load(f, allow_pickle=False) as z:
+        old = {k: z[k] for k in z.files if k not in ("thrust_te", "power_te", "eta_te",
+                                                       "truncation_sensitive")}
+    np.savez_compressed(f, **old)
+    entry["sha256"] = hashlib.sha256(f.read_bytes()).hexdigest()
+    manifest["version"] = 1
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    v1 = load_atlas(folder)[m.key]
+    assert v1.eta_te is None and v1.thrust_te is None and v1.power_te is None
+    assert v1.truncation_sensitive is None
+    assert np.array_equal(v1.c_cr, r.c_cr, equal_nan=True)
+    write_sweep({m.key: v1}, tmp_path / "v1.json", "json")  # absent fields are null, not numbers
+    d = json.loads((tmp_path / "v1.json").read_text())
+    assert d["eta_te"] is None and d["truncation_sensitive"] is None and d["eta"] is not None
+    manifest["version"] = 3
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(AtlasError, match="version 1 or 2"):
         load_atlas(folder)
 
 

@@ -232,3 +232,75 @@ def test_waveform_api_none_for_divergence():
     cp, wf = solver.waveform(solver.mechanism(actuation="moment", sensing="slope", sign="-"),
                              0.5, 3.0)
     assert cp.kind == "divergence" and wf is None
+
+
+# --------------------------------------------------------------------- trailing-edge efficiency
+
+def _te_from_end(u_e, omega, f1, df1, beta=BETA):
+    """F_te, P_te of issue 11 (Lighthill's elongated-body theory at the free end only)."""
+    U = u_e / math.sqrt(beta)
+    w = 1j * omega * f1
+    F = 0.25 * (omega ** 2 * abs(f1) ** 2 - U ** 2 * abs(df1) ** 2)
+    P = 0.5 * U * (np.conj(w) * (w + U * df1)).real
+    return F, P, U
+
+
+@pytest.mark.parametrize("case, gamma, u_e", POINTS)
+def test_trailing_edge_metrics_against_independent_mode_at_the_free_end(case, gamma, u_e):
+    """thrust_te, power_te, eta_te from f(1), f'(1) of the independently rebuilt mode shape."""
+    mech, cp, wf = flutter_waveform(case, gamma, u_e)
+    f, d1, _, _ = independent_mode(u_e, cp.omega_cr, wf.u)  # normalised on the same grid
+    F, P, U = _te_from_end(u_e, cp.omega_cr, f[-1], d1[-1])
+    assert wf.thrust_te == pytest.approx(F, rel=1e-8, abs=1e-10 * abs(P))
+    assert wf.power_te == pytest.approx(P, rel=1e-8)
+    assert wf.eta_te == pytest.approx(F * U / P, rel=1e-7, abs=1e-9)
+    # amplitude-free: the un-normalised end values give the same eta_te
+    scale = 3.7 * np.exp(0.4j)
+    F2, P2, _ = _te_from_end(u_e, cp.omega_cr, scale * f[-1], scale * d1[-1])
+    assert F2 * U / P2 == pytest.approx(wf.eta_te, rel=1e-9, abs=1e-12)
+    # the study's thrust is the trailing-edge thrust plus the joint term U^2 |f'(0)|^2 / 4
+    assert wf.thrust - wf.thrust_te == pytest.approx(0.25 * U ** 2 * abs(d1[0]) ** 2, rel=1e-8)
+    assert wf.power == wf.power_te  # f(0) = 0: no power term at the joint
+
+
+@pytest.mark.parametrize("case, gamma, u_e", POINTS)
+def test_trailing_edge_power_identity(case, gamma, u_e):
+    """P_te - F_te U = (U/4) |i Omega f(1) + U f'(1)|^2 (the reason eta_te <= 1 where F_te > 0)."""
+    mech, cp, wf = flutter_waveform(case, gamma, u_e)
+    U = u_e / math.sqrt(BETA)
+    rhs = 0.25 * U * abs(1j * cp.omega_cr * wf.f[-1] + U * wf.df[-1]) ** 2
+    assert wf.power_te - wf.thrust_te * U == pytest.approx(rhs, rel=1e-9, abs=1e-12 * wf.power_te)
+
+
+def test_eta_te_bounded_where_trailing_edge_thrust_is_positive():
+    """Over a sweep of four mechanisms: eta_te <= 1 wherever thrust_te > 0, and there are
+    such points (the study's eta exceeds 1 at some of them); the sweep equals the per-point
+    waveform."""
+    mechs = [solver.CASES[3], solver.CASES[6], solver.CASES[1], solver.CASES[4]]
+    res = solver.sweep(mechs, np.linspace(0.3, 0.9, 7), np.array([1.0, 3.0, 5.0, 7.0]))
+    positive, above_one = 0, 0
+    for r in res.values():
+        fl = r.kind == "flutter"
+        assert np.all(np.isfinite(r.eta_te[fl])) and np.all(np.isnan(r.eta_te[~fl]))
+        pos = fl & (r.thrust_te > 0)
+        positive += int(pos.sum())
+        assert np.all(r.eta_te[pos] <= 1 + 1e-6) and np.all(r.eta_te[pos] > 0)
+        above_one += int((r.eta[pos] > 1).sum())
+        i, j = np.argwhere(fl)[0]
+        _, wf = solver.waveform(r.mechanism, float(r.gamma[i]), float(r.u_e[j]))
+        assert r.eta_te[i, j] == pytest.approx(wf.eta_te, rel=2e-3, abs=1e-4)
+        assert r.thrust_te[i, j] == pytest.approx(wf.thrust_te, rel=2e-3, abs=1e-4 * abs(wf.power_te))
+    assert positive >= 5 and above_one >= 1, (positive, above_one)
+
+
+def test_waveform_cli_json_has_trailing_edge_keys():
+    import json
+    import subprocess
+    out = subprocess.run([sys.executable, "-m", "solver", "waveform", "--case", "3", "--gamma", "0.85",
+                          "--ue", "5.0", "--json"], capture_output=True, text=True, check=True,
+                         cwd=pathlib.Path(__file__).resolve().parents[1])
+    d = json.loads(out.stdout)
+    _, wf = solver.waveform(solver.CASES[3], 0.85, 5.0)
+    for k in ("thrust_te", "power_te", "eta_te"):
+        assert d[k] == pytest.approx(getattr(wf, k), rel=1e-12)
+    assert d["eta"] == pytest.approx(wf.eta, rel=1e-12) and d["eta"] > 1  # the study's, unchanged

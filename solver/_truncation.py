@@ -1,0 +1,87 @@
+"""How much of a critical point is truncation: the same point with two more branches.
+
+MODEL.md section 4 keeps the K lowest branches (11 pinned, 10 cantilever); an
+instability that comes from the highest of them often walks up to whatever
+branch is highest.  A critical point is *truncation-sensitive* when, with
+K + 2 branches, its kind or its mode class (single 'k' or coupled 'k1-k2')
+differs, or |c_cr(K + 2) - c_cr(K)| > 1 % of |c_cr(K)|, or either
+computation failed (the answer is then not confirmed).  Branches are limited
+to 1..MAX_BRANCHES: K = MAX_BRANCHES - 1 is checked against MAX_BRANCHES (one
+more branch, reported as branches_k2), and K = MAX_BRANCHES cannot be checked
+(None).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._critical import CriticalPoint, critical
+from ._laws import MAX_BRANCHES, BETA_REF, Mechanism, check_branches, check_law
+
+__all__ = ["EXTRA_BRANCHES", "REL_TOL", "TruncationCheck", "truncation_check", "branches_k2",
+           "sensitive"]
+
+EXTRA_BRANCHES = 2  #: branches added for the check
+REL_TOL = 0.01  #: largest relative change of c_cr of a point that is not truncation-sensitive
+
+
+def branches_k2(branches: int) -> int | None:
+    """Branches of the check: branches + 2, capped at MAX_BRANCHES; None if no more are allowed."""
+    k2 = min(int(branches) + EXTRA_BRANCHES, MAX_BRANCHES)
+    return k2 if k2 > branches else None
+
+
+def _coupled(mode) -> np.ndarray:
+    return np.char.find(np.asarray(mode, dtype=str), "-") >= 0
+
+
+def sensitive(kind, mode, c_cr, kind_k2, mode_k2, c_cr_k2) -> np.ndarray:
+    """Truncation-sensitive flags of arrays of critical points (K) and their checks (K + 2).
+
+    kind/mode are strings ('failed' or an unsuccessful point counts as not confirmed),
+    c_cr floats with NaN where undefined.
+    """
+    kind, kind_k2 = np.asarray(kind, dtype=str), np.asarray(kind_k2, dtype=str)
+    c, c2 = np.asarray(c_cr, dtype=float), np.asarray(c_cr_k2, dtype=float)
+    both = np.isfinite(c) & np.isfinite(c2)
+    moved = np.zeros(c.shape, dtype=bool)
+    moved[both] = np.abs(c2[both] - c[both]) > REL_TOL * np.abs(c[both])
+    moved |= np.isfinite(c) != np.isfinite(c2)
+    return (kind != kind_k2) | (kind == "failed") | (_coupled(mode) != _coupled(mode_k2)) | moved
+
+
+@dataclass(frozen=True)
+class TruncationCheck:
+    """A critical point and the same point with branches_k2 (= branches + 2, capped) branches.
+
+    truncation_sensitive: see the module docstring; None when no check was possible
+    (branches = MAX_BRANCHES already).  c_cr_k2: c_cr of the check (None if undefined).
+    """
+
+    critical: CriticalPoint
+    critical_k2: CriticalPoint | None
+    branches_k2: int | None
+    truncation_sensitive: bool | None
+
+    @property
+    def c_cr_k2(self) -> float | None:
+        return None if self.critical_k2 is None else self.critical_k2.c_cr
+
+
+def _arrays(cp: CriticalPoint):
+    kind = cp.kind if cp.success else "failed"
+    return [kind], [cp.mode or ""], [np.nan if cp.c_cr is None else cp.c_cr]
+
+
+def truncation_check(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
+                     branches: int | None = None, method: str = "neutral") -> TruncationCheck:
+    """critical(mech, gamma, u_e, beta, branches, method) and its check with two more branches."""
+    check_law(mech, Mechanism, "mech")
+    cp = critical(mech, gamma, u_e, beta, branches, method)
+    k2 = branches_k2(check_branches(branches, mech.law))
+    if k2 is None:
+        return TruncationCheck(cp, None, None, None)
+    cp2 = critical(mech, gamma, u_e, beta, k2, method)
+    flag = bool(sensitive(*_arrays(cp), *_arrays(cp2))[0])
+    return TruncationCheck(cp, cp2, k2, flag)
