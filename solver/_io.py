@@ -6,7 +6,9 @@ version, the solver version, beta, and per mechanism its grid, branches,
 file name and SHA-256.  Each npz holds float64 `gamma, u_e, c_cr, omega_cr`,
 int8 `kind` (codes in the manifest's `kinds`) and `band`, string `mode`,
 float32 `eta, k_bar, psf, wave_speed, eta_star` (NaN where undefined) and
-bool `positive_thrust`, all indexed [i, j] for gamma[i], u_e[j].
+bool `positive_thrust`, all indexed [i, j] for gamma[i], u_e[j].  Version 2
+adds float32 `thrust_te, power_te, eta_te` and bool `truncation_sensitive`;
+version 1 is still read, these four fields then being None (not computed).
 """
 from __future__ import annotations
 
@@ -26,9 +28,11 @@ __all__ = ["KINDS", "SWEEP_FIELDS", "ATLAS_VERSION", "to_npz_bytes", "from_npz_b
            "save_atlas", "load_atlas", "AtlasError"]
 
 KINDS = ("none", "flutter", "divergence", "unstable_without_feedback", "failed")
-ATLAS_VERSION = 1
+ATLAS_VERSION = 2
+READS_VERSIONS = (1, 2)  #: atlas versions load_atlas accepts
 ATLAS_FORMAT = "beam-flutter-atlas"
 _FLOAT32 = ("eta", "k_bar", "psf", "wave_speed", "eta_star")
+OPTIONAL = ("thrust_te", "power_te", "eta_te", "truncation_sensitive")  #: None when not computed
 
 
 class AtlasError(RuntimeError):
@@ -43,6 +47,10 @@ def _arrays(r: SweepResult) -> dict:
            "positive_thrust": r.positive_thrust.astype(bool)}
     for k in _FLOAT32:
         out[k] = getattr(r, k).astype(np.float32)
+    for k in OPTIONAL:
+        v = getattr(r, k)
+        if v is not None:
+            out[k] = v.astype(bool if k == "truncation_sensitive" else np.float32)
     return out
 
 
@@ -59,21 +67,26 @@ def from_npz_bytes(data: bytes) -> SweepResult:
         meta = json.loads(str(z["meta"]))
         a, s, g = meta["mechanism"].split("/")
         kind = np.array(KINDS, dtype="<U26")[z["kind"].astype(int)]
+        opt = {k: (z[k].astype(bool if k == "truncation_sensitive" else float) if k in z.files else None)
+               for k in OPTIONAL}
         return SweepResult(Mechanism(a, s, g), z["gamma"], z["u_e"], float(meta["beta"]),
                            int(meta["branches"]), z["c_cr"], z["omega_cr"], kind,
                            z["band"].astype(int), z["mode"], *(z[k].astype(float) for k in _FLOAT32),
-                           z["positive_thrust"], int(meta["fallbacks"]))
+                           z["positive_thrust"], int(meta["fallbacks"]), **opt)
 
 
 #: the per-point fields of a sweep as the sweep files write them (in this order after
 #: actuation, sensing, sign, gamma, u_e in CSV)
 SWEEP_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
-                "eta_star", "positive_thrust")
+                "eta_star", "positive_thrust") + OPTIONAL
 
 
-def _cells(r: SweepResult, name: str) -> list:
+def _cells(r: SweepResult, name: str) -> list | None:
     """Field `name` as nested lists [i][j] of plain Python values, None where undefined: NaN,
-    `band` and `positive_thrust` where the point is not flutter, an empty `mode`."""
+    `band` and `positive_thrust` where the point is not flutter, an empty `mode`; None for a
+    field not computed (OPTIONAL)."""
+    if getattr(r, name) is None:
+        return None
     a = np.asarray(getattr(r, name))
     undefined = {"band": r.kind != "flutter", "positive_thrust": r.kind != "flutter",
                  "mode": a == ""}.get(name)
@@ -113,7 +126,7 @@ def write_sweep(results: dict, path, fmt: str = "npz") -> None:
                 for i, g in enumerate(r.gamma.tolist()):
                     for j, u in enumerate(r.u_e.tolist()):
                         w.writerow([m.actuation, m.sensing, m.sign, g, u]
-                                   + [_csv_text(col[i][j]) for col in cols])
+                                   + [_csv_text(col and col[i][j]) for col in cols])
     elif fmt == "npz":
         buf = {}
         for k, r in results.items():
@@ -168,9 +181,11 @@ def load_atlas(folder, keys=None) -> dict:
         why = exc.strerror if isinstance(exc, OSError) else f"not JSON ({exc})"
         raise AtlasError(f"cannot read the atlas manifest in {folder.name}: {why}") from None
     if not isinstance(manifest, dict) or manifest.get("format") != ATLAS_FORMAT \
-            or manifest.get("version") != ATLAS_VERSION:
-        got = manifest if not isinstance(manifest, dict) else manifest.get("format")
-        raise AtlasError(f"atlas format {got!r} is not {ATLAS_FORMAT!r} version {ATLAS_VERSION}")
+            or manifest.get("version") not in READS_VERSIONS:
+        got = manifest if not isinstance(manifest, dict) else \
+            f"{manifest.get('format')!r} version {manifest.get('version')!r}"
+        raise AtlasError(f"atlas format {got} is not {ATLAS_FORMAT!r} version "
+                         f"{' or '.join(map(str, READS_VERSIONS))}")
     out = {}
     try:
         entries = [(str(key), Path(str(e["path"])).name, str(e["sha256"]))

@@ -7,6 +7,7 @@ the rigid rotation f = u solves the static problem).
 """
 import csv
 import dataclasses
+import hashlib
 import io
 import json
 
@@ -132,11 +133,15 @@ POINT_FIELDS = tuple(f.name for f in dataclasses.fields(solver.SweepResult)
 
 def _expected(r, name, i, j):
     """The value a file must hold, in the conventions of `critical` (None where undefined)."""
+    if getattr(r, name) is None:  # not computed
+        return None
     v, flutter = getattr(r, name)[i, j], r.kind[i, j] == "flutter"
     if name in ("band", "positive_thrust"):
         return (int(v) if name == "band" else bool(v)) if flutter else None
     if name in ("kind", "mode"):
         return str(v) or None
+    if name == "truncation_sensitive":
+        return bool(v)
     return float(v) if np.isfinite(v) else None
 
 
@@ -145,7 +150,8 @@ def _subgrid(r, *masks):
     points = [np.argwhere(m)[0] for m in masks]
     rows, cols = sorted({p[0] for p in points}), sorted({p[1] for p in points})
     return dataclasses.replace(r, gamma=r.gamma[rows], u_e=r.u_e[cols],
-                               **{f: getattr(r, f)[np.ix_(rows, cols)] for f in POINT_FIELDS})
+                               **{f: getattr(r, f)[np.ix_(rows, cols)] for f in POINT_FIELDS
+                                  if getattr(r, f) is not None})
 
 
 def test_every_format_reads_back_every_field(tmp_path, swept):
@@ -153,7 +159,10 @@ def test_every_format_reads_back_every_field(tmp_path, swept):
     assert set(POINT_FIELDS) == set(_io.SWEEP_FIELDS)
     key = "angle/curvature/+"  # from the shipped atlas: points of kind none and flutter with drag
     r = solver.load_shipped_atlas([key])[key]
-    swept = {**swept, key: _subgrid(r, r.kind == "none", (r.kind == "flutter") & ~r.positive_thrust)}
+    m = solver.CASES[4]  # with truncation_sensitive
+    swept = {**swept, key: _subgrid(r, r.kind == "none", (r.kind == "flutter") & ~r.positive_thrust),
+             m.key: solver.sweep([m], [0.4, 0.8], [2.0, 6.0], truncation=True)[m.key]}
+    assert {getattr(r, f) is None for r in swept.values() for f in _io.OPTIONAL} == {True, False}
     kinds = {str(k) for r in swept.values() for k in r.kind.ravel()}
     assert {"flutter", "divergence", "unstable_without_feedback", "none"} <= kinds
     flutter = np.concatenate([r.positive_thrust[r.kind == "flutter"] for r in swept.values()])
@@ -164,7 +173,8 @@ def test_every_format_reads_back_every_field(tmp_path, swept):
     assert "np." not in text and "nan" not in text.lower()
     rows = list(csv.DictReader(io.StringIO(text)))
     assert len(rows) == sum(r.kind.size for r in swept.values())
-    parse = {"kind": str, "mode": str, "band": int, "positive_thrust": {"true": True, "false": False}.__getitem__}
+    boolean = {"true": True, "false": False}.__getitem__
+    parse = {"kind": str, "mode": str, "band": int, "positive_thrust": boolean, "truncation_sensitive": boolean}
     seen = set()
     for row in rows:
         r = swept[f"{row['actuation']}/{row['sensing']}/{row['sign']}"]
@@ -181,8 +191,9 @@ def test_every_format_reads_back_every_field(tmp_path, swept):
         assert d["mechanism"] == key and d["beta"] == r.beta
         assert d["gamma"] == r.gamma.tolist() and d["u_e"] == r.u_e.tolist()
         for name in POINT_FIELDS:
-            assert d[name] == [[_expected(r, name, i, j) for j in range(len(r.u_e))]
-                               for i in range(len(r.gamma))], (key, name)
+            assert d[name] == (None if getattr(r, name) is None else  # a field not computed: one null
+                               [[_expected(r, name, i, j) for j in range(len(r.u_e))]
+                                for i in range(len(r.gamma))]), (key, name)
     for group in (["moment/slope/-", solver.CASES[3].key], list(swept)):  # one grid / several
         write_sweep({k: swept[k] for k in group}, tmp_path / "m.json", "json")
         d = json.loads((tmp_path / "m.json").read_text())
@@ -191,8 +202,9 @@ def test_every_format_reads_back_every_field(tmp_path, swept):
             r = swept[k]
             assert d[k]["gamma"] == r.gamma.tolist() and d[k]["u_e"] == r.u_e.tolist()
             for name in POINT_FIELDS:
-                assert d[k][name] == [[_expected(r, name, i, j) for j in range(len(r.u_e))]
-                                      for i in range(len(r.gamma))], (k, name)
+                assert d[k][name] == (None if getattr(r, name) is None else
+                                      [[_expected(r, name, i, j) for j in range(len(r.u_e))]
+                                       for i in range(len(r.gamma))]), (k, name)
 
     write_sweep(swept, tmp_path / "s.npz", "npz")
     with np.load(tmp_path / "s.npz", allow_pickle=False) as z:
@@ -200,7 +212,7 @@ def test_every_format_reads_back_every_field(tmp_path, swept):
         assert kind_names == ["none", "flutter", "divergence", "unstable_without_feedback", "failed"]
         for key, r in swept.items():
             a = {n.split("__", 1)[1]: z[n] for n in z.files if n.startswith(_io._stem(key) + "__")}
-            assert set(a) == {"gamma", "u_e", *POINT_FIELDS}
+            assert set(a) == {"gamma", "u_e", *(f for f in POINT_FIELDS if getattr(r, f) is not None)}
             assert np.array_equal(a["gamma"], r.gamma) and np.array_equal(a["u_e"], r.u_e)
             assert np.array(kind_names)[a["kind"]].tolist() == r.kind.tolist()
             assert np.array_equal(a["band"], np.where(r.kind == "flutter", r.band, 0))  # 0: undefined
@@ -208,9 +220,12 @@ def test_every_format_reads_back_every_field(tmp_path, swept):
             assert np.array_equal(a["positive_thrust"], r.positive_thrust & (r.kind == "flutter"))
             for name in ("c_cr", "omega_cr"):  # float64
                 assert np.array_equal(a[name], getattr(r, name), equal_nan=True), name
-            for name in ("eta", "k_bar", "psf", "wave_speed", "eta_star"):  # float32
-                assert a[name].dtype == np.float32
-                assert np.array_equal(a[name], getattr(r, name).astype(np.float32), equal_nan=True), name
+            if "truncation_sensitive" in a:
+                assert np.array_equal(a["truncation_sensitive"], r.truncation_sensitive)
+            for name in ("eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te", "eta_te"):
+                if name in a:  # float32
+                    assert a[name].dtype == np.float32
+                    assert np.array_equal(a[name], getattr(r, name).astype(np.float32), equal_nan=True), name
 
 
 def test_atlas_roundtrip_and_checksum(tmp_path, swept):
@@ -225,6 +240,41 @@ def test_atlas_roundtrip_and_checksum(tmp_path, swept):
         load_atlas(folder)
     f.unlink()
     with pytest.raises(AtlasError, match="missing"):
+        load_atlas(folder)
+
+
+def test_atlas_version_2_fields_and_version_1_still_read(tmp_path):
+    """A version-2 atlas keeps thrust_te, power_te, eta_te, truncation_sensitive; a version-1
+    atlas (the same files without them) loads with these fields None, never as numbers."""
+    m = solver.CASES[3]
+    r = solver.sweep([m], [0.5, 0.85], [3.0, 5.0], truncation=True)[m.key]
+    folder = save_atlas({m.key: r}, tmp_path / "v2", solver.__version__)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["version"] == 2
+    back = load_atlas(folder)[m.key]
+    np.testing.assert_allclose(back.eta_te, r.eta_te, rtol=1e-6, equal_nan=True)  # float32
+    np.testing.assert_allclose(back.thrust_te, r.thrust_te, rtol=1e-6, equal_nan=True)
+    assert np.array_equal(back.truncation_sensitive, r.truncation_sensitive)
+    # the same atlas written as version 1: drop the new arrays, fix checksum and version
+    entry = manifest["mechanisms"][m.key]
+    f = folder / entry["path"]
+    with np.load(f, allow_pickle=False) as z:
+        old = {k: z[k] for k in z.files if k not in ("thrust_te", "power_te", "eta_te",
+                                                       "truncation_sensitive")}
+    np.savez_compressed(f, **old)
+    entry["sha256"] = hashlib.sha256(f.read_bytes()).hexdigest()
+    manifest["version"] = 1
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    v1 = load_atlas(folder)[m.key]
+    assert v1.eta_te is None and v1.thrust_te is None and v1.power_te is None
+    assert v1.truncation_sensitive is None
+    assert np.array_equal(v1.c_cr, r.c_cr, equal_nan=True)
+    write_sweep({m.key: v1}, tmp_path / "v1.json", "json")  # absent fields are null, not numbers
+    d = json.loads((tmp_path / "v1.json").read_text())
+    assert d["eta_te"] is None and d["truncation_sensitive"] is None and d["eta"] is not None
+    manifest["version"] = 3
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(AtlasError, match="version 1 or 2"):
         load_atlas(folder)
 
 
