@@ -23,6 +23,9 @@ from scipy.stats import spearmanr
 
 import solver
 
+from . import study
+from .comparison import Row, summary, write_csv
+
 CASE6_POINTS = ((3.2, 0.30), (3.2, 0.90), (12.4, 0.30))          # (u_e, gamma)
 UE69_POINTS = ((1, 0.30), (2, 0.11), (4, 0.92))                   # (case, gamma) at u_e = 6.9
 UE69 = 6.9
@@ -70,9 +73,11 @@ def _cell(x):
 
 
 def md_table(header, rows) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    def cell(v):
+        return fmt(v).replace("|", "\\|")
+    lines = ["| " + " | ".join(cell(h) for h in header) + " |", "|" + "---|" * len(header)]
     for r in rows:
-        lines.append("| " + " | ".join(fmt(v) for v in r) + " |")
+        lines.append("| " + " | ".join(cell(v) for v in r) + " |")
     return "\n".join(lines)
 
 
@@ -97,6 +102,41 @@ class Report:
         self.md: list[str] = []
         self.figures: list[tuple] = []   # (fig, stem, svg)
         self.files: list[str] = []       # every file name written or to be written
+        self.rows: list[Row] = []        # the comparison with the study, in report order
+        self.section = ""
+        self.shown = 0                   # rows already shown in REPORT.md
+        self.beta_note = ""              # set when the run is not at the study's beta
+
+    def heading(self, title: str):
+        """Start a report section; its comparison rows are tagged with it."""
+        self.section = title
+        self.text(f"## {title}\n")
+
+    def compare(self, item: str, quantity: str, printed: str, ours, note: str = "", always: bool = False):
+        """A number the study prints beside ours; `note` is kept where they differ (or `always`)."""
+        if isinstance(ours, (np.floating, np.integer)):
+            ours = ours.item()
+        row = Row(self.section, item, quantity, printed, ours)
+        keep = always or row.differs
+        if row.differs and row.within_print:
+            note = (f"agrees to the printed digits ({printed} stands for anything that rounds to it); "
+                    + note).strip()
+        note = " ".join(n for n in (self.beta_note, note if keep else "") if n)
+        self.rows.append(dataclasses.replace(row, note=note))
+
+    def compare_table(self):
+        """The comparison rows added since the last table, as a Markdown table."""
+        rows = self.rows[self.shown:]
+        self.shown = len(self.rows)
+        if not rows:
+            return
+        body = []
+        for r in rows:
+            rd = r.rel_diff
+            body.append((r.item, r.quantity, r.study, fmt(r.ours, 6) if r.numeric else str(r.ours),
+                         "—" if rd is None else f"{100 * rd:+.2f} %", ("**differs.** " if r.differs else "") + (r.note or "—")))
+        self.text("Compared with the study (rows of [comparison.csv](comparison.csv)):\n\n"
+                  + md_table(["item", "quantity", "study", "ours", "rel. diff", "note"], body) + "\n")
 
     def text(self, s: str):
         self.md.append(s)
@@ -155,10 +195,15 @@ def section_natural(rep: Report):
     go = _go()
     pinned = solver.natural_frequencies("pinned", 11)
     cant = solver.natural_frequencies("cantilever", 10)
-    rep.text("## 1. Natural frequencies (u_e = 0, c = 0)\n")
+    rep.heading("1. Natural frequencies (u_e = 0, c = 0)")
     rows = [(n, float(pinned[n]), float(cant[n - 1]) if n >= 1 else None) for n in range(11)]
     rep.table("natural_frequencies.csv", ["n", "pinned-free omega_n", "cantilever omega_n"], rows,
               csv_header=["n", "omega_pinned", "omega_cantilever"])
+    for n, printed in enumerate(study.TABLE2_PINNED):
+        rep.compare("Table 2, pinned", f"Omega_{n}", printed, float(pinned[n]))
+    for n, printed in enumerate(study.TABLE2_CANTILEVER, start=1):
+        rep.compare("Table 2, cantilevered", f"Omega_{n}", printed, float(cant[n - 1]))
+    rep.compare_table()
     fig = go.Figure([
         go.Scatter(x=list(range(11)), y=pinned, mode="markers+lines", name="pinned-free (omega_0..omega_10)"),
         go.Scatter(x=list(range(1, 11)), y=cant, mode="markers+lines", name="cantilever (omega_1..omega_10)")])
@@ -211,11 +256,27 @@ def _loci_rows(loci):
     return rows
 
 
-def section_flow(rep: Report, beta: float):
-    rep.text("## 2. Flow limits at c = 0 and Argand diagrams in u_e\n")
+def band_of(natural: np.ndarray, omega: float) -> int:
+    """Frequency band j of omega: Omega_{j-1} < omega <= Omega_j (Pi_1 = (0, Omega_1]); natural is
+    Omega_0..Omega_10 (pinned, Omega_0 = 0) or Omega_1..Omega_10 (cantilever)."""
+    natural = np.asarray(natural, dtype=float)
+    j = int(np.searchsorted(natural, omega, side="left"))
+    return j if natural[0] == 0 else j + 1
+
+
+def section_flow(rep: Report, beta: float, natural: dict):
+    rep.heading("2. Flow limits at c = 0 and Argand diagrams in u_e")
     limits = {bc: solver.flow_limit(bc, beta) for bc in ("pinned", "cantilever")}
-    rows = [(bc, beta, fl.u_e_cr, fl.omega_cr, fl.mode) for bc, fl in limits.items()]
-    rep.table("flow_limits.csv", ["beam", "beta", "u_e_cr", "omega_cr", "mode"], rows)
+    rows = [(bc, beta, fl.u_e_cr, fl.omega_cr, fl.mode, band_of(natural[bc], fl.omega_cr))
+            for bc, fl in limits.items()]
+    rep.table("flow_limits.csv", ["beam", "beta", "u_e_cr", "omega_cr", "mode", "band"], rows)
+    for bc, fl in limits.items():
+        printed = study.FLOW[bc]
+        item = f"Sec. 4.3 and Fig. 2, {bc} beam at c = 0"
+        rep.compare(item, "u_e_cr", printed["u_e_cr"], fl.u_e_cr)
+        rep.compare(item, "mode of the loss of stability", printed["mode"], fl.mode)
+        rep.compare(item, "frequency band of Omega_cr", printed["band"], str(band_of(natural[bc], fl.omega_cr)))
+    rep.compare_table()
     for bc in ("pinned", "cantilever"):
         loci, _ = solver.flow_loci(bc, FLOW_UE_MAX[bc], beta)
         shown = [lo for lo in loci if _branch_max(lo.mode) <= FLOW_BRANCHES_SHOWN[bc]]
@@ -282,9 +343,10 @@ def _surface_rows(r):
     return rows
 
 
-def section_surfaces(rep: Report, surf: dict, source: str, natural: dict):
+def section_surfaces(rep: Report, surf: dict, source: str, natural: dict, beta: float):
     go = _go()
-    rep.text(f"## 3. Critical surfaces of cases 1-6\n\nSource: {source}. Band boundaries are the natural "
+    rep.heading("3. Critical surfaces of cases 1-6")
+    rep.text(f"Source of the maps: **{source}**. Band boundaries are the natural "
              "frequencies of the law's c = 0 beam (section 1).\n")
     summary = []
     for n, r in surf.items():
@@ -332,12 +394,45 @@ def section_surfaces(rep: Report, surf: dict, source: str, natural: dict):
         fig.update_layout(title=f"Case {n} ({m.key}): critical stability surface log10 |c_cr|",
                           xaxis_title="u_e", yaxis_title="gamma")
         rep.figure(fig, f"stability_surface_case{n}", f"Case {n}: critical stability surface |c_cr|", data=name)
+    compare_signs(rep, beta)
+    for n, printed in study.FLOW_DROP.items():
+        r = surf[n]
+        gone = np.all(r.kind == "unstable_without_feedback", axis=0)
+        step = float(np.min(np.diff(r.u_e)))
+        rep.compare(f"Sec. 5.{n}, case {n}", "u_e from which c_cr = 0 over all gamma (read from the map)", printed,
+                    float(r.u_e[np.argmax(gone)]) if gone.any() else "not reached",
+                    f"read from the map's grid (u_e step {fmt(step)}), which places the flow limit "
+                    f"({fmt(solver.flow_limit(solver.CASES[n].law.bc, beta).u_e_cr)}, section 2) only to within "
+                    "one step; the study's value is itself approximate.")
+    rep.compare_table()
+
+
+# points where the study prints a value of cases 4-6: (gamma, u_e, where)
+SIGN_CHECK = {4: (0.92, 6.9, "Table 5"), 5: (*study.FIG9_POINT, "Fig. 9(b)"), 6: (0.30, 3.2, "Table 4, Point 1")}
+
+
+def compare_signs(rep: Report, beta: float):
+    """Table 1's signs, and the contradicting sentences of Sec. 5.4-5.6 checked at a printed point."""
+    for n, printed in study.TABLE1_SIGN.items():
+        rep.compare("Table 1", f"sign of c, case {n}", printed, solver.CASES[n].sign)
+    for n, (where, printed) in study.TEXT_SIGN.items():
+        m = solver.CASES[n]
+        gamma, u_e, point = SIGN_CHECK[n]
+        cp = solver.critical(m, gamma, u_e, beta)
+        alt = solver.critical(solver.mechanism(actuation=m.actuation, sensing=m.sensing, sign=printed), gamma, u_e,
+                              beta)
+        rep.compare(f"{where}, text", f"sign of c, case {n}", printed, m.sign,
+                    f"the text contradicts Table 1 and its own section title; at the point of {point} (gamma = "
+                    f"{fmt(gamma)}, u_e = {fmt(u_e)}) Table 1's sign gives c_cr = {fmt(cp.c_cr)}, Omega_cr = "
+                    f"{fmt(cp.omega_cr)} ({cp.kind}), as printed there, while the text's sign gives "
+                    f"{alt.kind} with c_cr = {fmt(alt.c_cr)}, Omega_cr = {fmt(alt.omega_cr)}: the study computed "
+                    "with Table 1's sign.")
 
 
 def section_orders(rep: Report, surf: dict):
     go = _go()
-    rep.text("## 4. Order of magnitude of |c_cr| per law (median over the domain)\n\n"
-             "Median of |c_cr| over the points of the reference case of each law where it flutters or "
+    rep.heading("4. Order of magnitude of |c_cr| per law (median over the domain)")
+    rep.text("Median of |c_cr| over the points of the reference case of each law where it flutters or "
              "diverges with c_cr != 0; order = 10^round(log10(median)).\n")
     acts, sens = solver.ACTUATIONS, solver.SENSINGS
     med = {}
@@ -349,7 +444,27 @@ def section_orders(rep: Report, surf: dict):
         md = float(np.median(ac)) if ac.size else None
         order = 10.0 ** round(math.log10(md)) if md else None
         med[(m.actuation, m.sensing)] = (md, order)
+        q1, q3 = np.percentile(ac, [25, 75]) if ac.size else (None, None)
+        rep.compare(f"Table 3 (remark of Sec. 5.{n}), case {n}", f"order of abs c_cr, {m.actuation} actuation, "
+                    f"{m.sensing} sensing", study.TABLE3[(m.actuation, m.sensing)], order,
+                    f"our median abs c_cr over the {ac.size} points of the map is {fmt(md, 3)} (quartiles "
+                    f"{fmt(q1, 3)}-{fmt(q3, 3)}), whose nearest power of ten is {order:g}; the study does not say "
+                    "how it takes its order (a median, a typical or a largest value).")
         rows_csv.append((m.actuation, m.sensing, n, int(ac.size), md, order))
+    def ratio(pairs):
+        """Geometric mean of median ratios over pairs of laws."""
+        v = [med[b][0] / med[a][0] for a, b in pairs if med[a][0] and med[b][0]]
+        return float(np.exp(np.mean(np.log(v)))) if v else None
+    steps = {"angle -> moment actuation": [((("angle", s)), ("moment", s)) for s in sens],
+             "curvature -> slope -> displacement sensing": [((a, s0), (a, s1)) for a in acts
+                                                           for s0, s1 in zip(sens[:-1], sens[1:])]}
+    for what, pairs in steps.items():
+        rep.compare("Sec. 5.6 remark", f"factor on abs c_cr per step {what} (geometric mean of median ratios)",
+                    study.ORDER_STEP, ratio(pairs),
+                    "'one order of magnitude on average' is a power of ten; our factor is the geometric mean "
+                    "of the ratios of the medians above, so it is only expected to be near 10.")
+    rep.compare_table()
+
     def order(x):
         return "—" if x is None else f"{x:g}"
     rows = [(a, *(f"{order(med[(a, s)][1])} (median {fmt(med[(a, s)][0], 3)})" for s in sens)) for a in acts]
@@ -366,11 +481,11 @@ def section_orders(rep: Report, surf: dict):
 
 
 def section_feedback_argands(rep: Report, beta: float):
-    rep.text("## 5. Argand diagrams with feedback (c from 0 past c_cr)\n")
-    rows, figs = [], []
+    rep.heading("5. Argand diagrams with feedback (c from 0 past c_cr)")
+    rows, figs, cps = [], [], {}
     for n, gamma, u_e in FEEDBACK_ARGANDS:
         m = solver.CASES[n]
-        cp = solver.critical(m, gamma, u_e, beta)
+        cp = cps[(n, gamma, u_e)] = solver.critical(m, gamma, u_e, beta)
         loci, _ = solver.gain_loci(m, gamma, u_e, beta=beta)
         rows.append((n, gamma, u_e, cp.c_cr, cp.omega_cr, cp.kind, cp.band, mode_name(cp), cp.branches))
         stem = f"argand_gain_case{n}_gamma{gamma:g}_ue{u_e:g}".replace(".", "p")
@@ -384,6 +499,41 @@ def section_feedback_argands(rep: Report, beta: float):
     rep.table("argand_gain_critical.csv", ["case", "gamma", "u_e", "c_cr", "Omega_cr", "kind", "band",
                                            "instability", "branches"], rows,
               csv_header=["case", "gamma", "u_e", "c_cr", "omega_cr", "kind", "band", "instability", "branches"])
+    for fig_name, points in (("Fig. 5(a)", study.FIG5A), ("Fig. 5(b)", study.FIG5B)):
+        for (gamma, u_e), printed in points.items():
+            cp = cps[(2, gamma, u_e)]
+            item = f"{fig_name}, case 2, gamma = {fmt(gamma)}, u_e = {fmt(u_e)}"
+            rep.compare(item, "mode k", printed["mode"], cp.mode)
+            if "omega_cr" in printed:
+                rep.compare(item, "Omega_cr", printed["omega_cr"], cp.omega_cr)
+            rep.compare(item, "abs c_cr", printed["c_cr"], abs(cp.c_cr))
+    gamma, u_e = study.FIG9_POINT
+    for n, printed in study.FIG9.items():
+        cp = cps[(n, gamma, u_e)]
+        item = f"Fig. 9, case {n}, gamma = {fmt(gamma)}, u_e = {fmt(u_e)}"
+        for where, w in zip(("label", "caption"), printed["omega_cr"]):
+            rep.compare(item + ("" if len(printed["omega_cr"]) == 1 else f" ({where})"), "Omega_cr", w, cp.omega_cr)
+        rep.compare(item, "c_cr", printed["c_cr"], cp.c_cr)
+        rep.compare(item, "mode k", printed["mode"], cp.mode)
+    sw = study.SWATH
+    lo, hi = sw["gamma"]
+    bands = [solver.critical(solver.CASES[sw["case"]], g, sw["u_e"], beta).band
+             for g in np.round(np.arange(lo, hi + 1e-9, 0.01), 2)]
+    gammas = np.round(np.arange(lo, hi + 1e-9, 0.01), 2)
+    off = [f"Pi_{b} at gamma = {fmt(g)}" for g, b in zip(gammas, bands) if str(b) != sw["band"]]
+    rep.compare(f"Sec. 5.2, case {sw['case']}, u_e = {fmt(sw['u_e'])}, gamma = {fmt(lo)}-{fmt(hi)} (step 0.01)",
+                "frequency band of Omega_cr", sw["band"], ",".join(sorted({str(b) for b in bands}, key=int)),
+                f"ours is Pi_{sw['band']} over the range except {', '.join(off)}: the swath's edge, which the study "
+                "reads from its figure, lies inside its quoted range.")
+    isl = study.ISLAND
+    cp = solver.critical(solver.CASES[isl["case"]], isl["gamma"], isl["u_e"], beta)
+    rep.compare(f"Sec. 5.4, case {isl['case']}'s island, gamma = {fmt(isl['gamma'])}, u_e = {fmt(isl['u_e'])}",
+                "mode k", isl["mode"], cp.mode,
+                f"our crossing eigenvalue (Omega_cr = {fmt(cp.omega_cr)}, band Pi_{cp.band}, c_cr = {fmt(cp.c_cr)}) "
+                f"starts at c = 0 on the branch of Omega_{cp.mode} (Table 2: "
+                f"{study.TABLE2_CANTILEVER[int(cp.mode) - 1] if str(cp.mode).isdigit() else '?'}); the locus from "
+                "branch 9 does not reach the real axis first: see the findings section and its figure.")
+    rep.compare_table()
     for fig, stem, n, gamma, u_e, name in figs:
         rep.figure(fig, stem, f"Case {n}, gamma = {fmt(gamma)}, u_e = {fmt(u_e)}", svg=True, data=name)
 
@@ -393,9 +543,89 @@ def _waveforms(beta):
     return [(n, u, g, *solver.waveform(solver.CASES[n], g, u, beta)) for n, u, g in pts]
 
 
+PSF_SAMPLES = 21   #: samples of phi for the finite-difference PSF variant
+
+
+def _psf_sampled(cp, wf, points=PSF_SAMPLES) -> float:
+    """PSF from finite differences of the phase sampled at `points` points (u > 0), a sampling variant."""
+    w = solver.waveform_at(solver.Law(cp.actuation, cp.sensing), cp.gamma, cp.u_e,
+                           complex(cp.omega_cr), cp.c_cr, cp.beta, points=points)
+    d = np.abs(np.diff(np.unwrap(np.angle(w.f[1:]))) / np.diff(w.u[1:]))
+    return float(d.min() / d.max())
+
+
+def compare_propulsion(rep: Report, wfs):
+    """Tables 4 and 5 beside ours, with the variants that explain the differences."""
+    ours = {(n, u, g): (cp, wf) for n, u, g, cp, wf in wfs}
+    U_factor = 1 / math.sqrt(wfs[0][3].beta)
+    rep.compare("Sec. 6.3.1, footnote", "beta^(-1/2)", study.BETA_INV_SQRT, U_factor)
+    for table, points in (("Table 4", study.TABLE4), ("Table 5", study.TABLE5)):
+        for k, (key, printed) in enumerate(points.items(), start=1):
+            n, u_e, gamma = key
+            cp, wf = ours[key]
+            item = (f"{table}, Point {k} (case {n}, " if table == "Table 4" else f"{table}, case {n} (") \
+                + f"u_e = {fmt(u_e)}, gamma = {fmt(gamma)})"
+            if wf is None:
+                for q, p in zip(study.TABLE_COLUMNS, printed):
+                    rep.compare(item, q, p, cp.kind, f"no flutter at this point in our computation ({cp.kind}).")
+                continue
+            vals = dict(zip(study.TABLE_COLUMNS, printed))
+            fit = -float(np.polyfit(wf.u, wf.phase, 1)[0])
+            k_st = float(vals["k_bar"])
+            U = u_e * U_factor
+            rep.compare(item, "abs c_cr (the study prints magnitudes)", vals["c_cr"], abs(cp.c_cr),
+                        f"our signed c_cr is {fmt(cp.c_cr)}.", always=True)
+            rep.compare(item, "Omega_cr", vals["omega_cr"], cp.omega_cr)
+            rep.compare(item, "eta", vals["eta"], wf.eta)
+            rep.compare(item, "k_bar", vals["k_bar"], wf.k_bar,
+                        "ours is phi(0) - phi(1) of the exact continuous phase (phi(0) = arg f'(0), since f(0) = 0); "
+                        f"the least-squares slope of phi(u), a variant, gives {fmt(fit)} (next row); the study does "
+                        "not state how it sampled phi or took its value at u = 0, and neither variant reproduces "
+                        "all six printed values.")
+            rep.compare(item, "k_bar, variant: minus the least-squares slope of phi(u)", vals["k_bar"], fit,
+                        "a variant shown to bound the effect of how phi is read; not the study's eq. 22.")
+            psf_s = _psf_sampled(cp, wf)
+            rep.compare(item, "PSF", vals["psf"], wf.psf,
+                        "ours is min/max of abs(dphi/du) with the exact derivative Im(f'/f) (grid-independent); "
+                        "PSF is a ratio of extreme values of a derivative, so sampling moves it: finite differences "
+                        f"of phi on {PSF_SAMPLES} points give {fmt(psf_s, 3)} (next row); the study does not "
+                        "state its sampling.")
+            rep.compare(item, f"PSF, variant: finite differences of phi on {PSF_SAMPLES} points", vals["psf"], psf_s,
+                        f"a sampling variant, {100 * (psf_s / wf.psf - 1):+.0f} % from the exact PSF: the printed PSF "
+                        "cannot be reproduced without the study's sampling.")
+            rep.compare(item, "wave speed Omega/k_bar", vals["wave_speed"], wf.wave_speed,
+                        f"Omega_cr/k_bar, so it inherits the k_bar difference: our Omega_cr over the printed k_bar "
+                        f"gives {fmt(cp.omega_cr / k_st)}.")
+            ws_st = float(vals["wave_speed"])
+            e_ue, e_U = 0.5 + 0.5 * u_e / ws_st, 0.5 + 0.5 * U / ws_st
+            rep.compare(item, "eta*", vals["eta_star"], wf.eta_star,
+                        f"eq. 21 with U = u_e/sqrt(beta) and our wave speed; the printed eta* follows from the "
+                        f"printed wave speed with u_e ({fmt(e_ue)}) rather than u_e/sqrt(beta) ({fmt(e_U)}) "
+                        "(next rows), and the rest of the difference is the wave speed's.")
+            rep.compare(item, "eta*, variant: from the printed Omega/k_bar with u_e (the study's apparent procedure)",
+                        vals["eta_star"], e_ue)
+            rep.compare(item, "eta*, variant: from the printed Omega/k_bar with u_e/sqrt(beta) (eq. 21 as written)",
+                        vals["eta_star"], e_U, "eq. 21 as written does not give the printed eta*.")
+    om = {key[0]: ours[key][0].omega_cr for key in study.TABLE5}
+    spread12 = 100 * abs(om[1] - om[2]) / om[1]
+    printed_om = {key[0]: float(v[1]) for key, v in study.TABLE5.items()}
+    rep.compare("Sec. 6.3.2", "Omega_cr of cases 1 and 2 differ by (%)", study.TABLE5_SPREAD["cases 1-2"], spread12,
+                f"a difference of two nearly equal frequencies: Table 5's own values give "
+                f"{fmt(100 * abs(printed_om[1] - printed_om[2]) / printed_om[1], 2)} %, ours "
+                f"({fmt(om[1])}, {fmt(om[2])}) are closer because our case-2 Omega_cr is "
+                f"{100 * (om[2] / printed_om[2] - 1):+.2f} % from the printed one.")
+    lower = 100 * (1 - om[4] / (0.5 * (om[1] + om[2])))
+    rep.compare("Sec. 6.3.2", "Omega_cr of case 4 lower than the mean of cases 1 and 2 by (%)",
+                study.TABLE5_SPREAD["case 4 lower"], lower,
+                f"Table 5's own values give {fmt(100 * (1 - printed_om[4] / (0.5 * (printed_om[1] + printed_om[2]))), 3)}"
+                " % the same way; ours is larger because our case-2 Omega_cr is higher than printed.")
+    rep.compare_table()
+
+
 def section_propulsion(rep: Report, wfs):
     go = _go()
-    rep.text("## 6. Propulsion at the operating points\n\nA '—' marks a value that does not exist "
+    rep.heading("6. Propulsion at the operating points (Tables 4 and 5)")
+    rep.text("A '—' marks a value that does not exist "
              "(eta_star without positive thrust, or no flutter at the point).\n")
     rows = []
     for n, u, g, cp, wf in wfs:
@@ -408,6 +638,7 @@ def section_propulsion(rep: Report, wfs):
                                  "eta_star", "instability"], rows,
               csv_header=["case", "u_e", "gamma", "c_cr", "omega_cr", "eta", "k_bar", "psf", "wave_speed",
                           "eta_star", "instability"])
+    compare_propulsion(rep, wfs)
     labels = [f"case {r[0]}<br>u_e={fmt(r[1])}, gamma={fmt(r[2])}" for r in rows]
     fig = go.Figure([go.Bar(x=labels, y=[r[5] for r in rows], name="eta"),
                      go.Bar(x=labels, y=[r[7] for r in rows], name="PSF"),
@@ -596,6 +827,44 @@ def section_beyond(rep: Report, surf: dict):
     rep.figure(th, "positive_thrust", "Map of positive thrust per case", width=1200, height=750)
 
 
+# Why each kind of row differs, in one sentence (the rows' own notes give the numbers)
+REASONS = {
+    "k_bar": "the exact continuous phase (phi(0) = arg f'(0)); the study does not state how it sampled phi or "
+             "took phi(0) where f(0) = 0, and no variant tried (least-squares slope) reproduces all its values.",
+    "PSF": "a ratio of extreme values of dphi/du: ours uses the exact derivative Im(f'/f), and finite "
+           "differences of a sampled phase move it by tens of per cent; the study's sampling is not stated.",
+    "wave speed Omega/k_bar": "Omega_cr/k_bar: inherits the k_bar difference (Omega_cr itself agrees).",
+    "eta*": "inherits the wave-speed difference; besides, the printed eta* follows from u_e, not the "
+            "u_e/sqrt(beta) of the study's eq. 21 (verified from its own printed wave speeds).",
+    "sign of c": "Table 1's six signs agree; Sec. 5.4-5.6 state the opposite sign of Table 1; the printed values of cases 4-6 are "
+                 "reproduced with Table 1's sign, and the text's sign gives divergence there.",
+    "order of abs c_cr": "Table 3's orders agree except angle/curvature: its median abs c_cr of angle/curvature is about 0.03, nearer 0.01 than the study's 0.1.",
+    "mode k": "every mode at the Argand points agrees; case 4's island crosses on the branch of Omega_10, not 9 (the locus is in the findings).",
+}
+
+
+def agreement_summary(rows) -> str:
+    """The opening of REPORT.md: how many of the study's numbers we reproduce, and what differs why."""
+    s = summary(rows)
+    differ = [r for r in rows if r.differs and not r.variant]
+    by_quantity: dict[str, list] = {}
+    for r in differ:
+        by_quantity.setdefault(re.split(r"[,(]", r.quantity)[0].strip(), []).append(r)
+    lines = ["## Agreement with the study\n",
+             f"[comparison.csv](comparison.csv) puts {s['rows'] - s['variants']} values printed by the study beside "
+             f"ours (and {s['variants']} labelled variants that recompute a printed value another way, to explain "
+             f"a difference): **{s['numbers_within']} of {s['numbers']} numbers agree within 1 %**; of the "
+             f"{s['numbers_differ']} that differ by more, {s['numbers_to_print']} still agree to the digits printed. "
+             f"**{s['labels_equal']} of {s['labels']} labels** (modes, signs, bands) are equal, {s['labels_differ']} "
+             "differ. Every difference has a note there, and the rows are shown again in each section below. "
+             "What differs by more than 1 %, and why:\n"]
+    for q, rs in by_quantity.items():
+        rd = [abs(r.rel_diff) for r in rs if r.rel_diff is not None]
+        span = f", by {100 * min(rd):.1f}-{100 * max(rd):.1f} %" if rd else ""
+        lines.append(f"- **{q}** ({len(rs)} row{'s' if len(rs) > 1 else ''}{span}): {REASONS.get(q, rs[0].note)}")
+    return "\n".join(lines) + "\n"
+
+
 # --- entry point -------------------------------------------------------------
 
 class _Parser(argparse.ArgumentParser):
@@ -628,12 +897,14 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rep = Report(out)
+    if not math.isclose(args.beta, solver.BETA_REF):
+        rep.beta_note = f"Computed at beta = {fmt(args.beta)}; the study's values are for beta = {study.BETA}."
     rep.text(f"# Reproduction report\n\nbeam-flutter {solver.__version__}, beta = {fmt(args.beta)}"
              f"{', quick mode (coarser grids, no animations)' if args.quick else ''}.\n")
     natural = section_natural(rep)
-    section_flow(rep, args.beta)
+    section_flow(rep, args.beta, natural)
     surf, source = surfaces(args)
-    section_surfaces(rep, surf, source, natural)
+    section_surfaces(rep, surf, source, natural, args.beta)
     section_orders(rep, surf)
     section_feedback_argands(rep, args.beta)
     wfs = _waveforms(args.beta)
@@ -669,6 +940,9 @@ def main(argv=None) -> int:
         rep.md.insert(1, note + "\n")
         print(f"reproduce: {EXPORT_FAILED}: {err}\nreproduce: data (CSV) and REPORT.md written to {out}",
               file=sys.stderr)
+    write_csv(out / "comparison.csv", rep.rows)
+    rep.files.append("comparison.csv")
+    rep.md.insert(1, agreement_summary(rep.rows))
     rep.text(f"---\nGenerated in {time.perf_counter() - t0:.0f} s.\n")
     rep.write()
     print(f"reproduce: wrote {out / 'REPORT.md'} ({len(rep.files)} CSV, {len(paths) if not err else 0} images"

@@ -49,7 +49,7 @@ def _tables(md):
     for line in md.splitlines() + [""]:
         if line.startswith("|"):
             if not set(line) <= set("|-"):
-                cur.append([c.strip() for c in line.strip().strip("|").split("|")])
+                cur.append([c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))])
         elif cur:
             tables.append(cur)
             cur = []
@@ -122,7 +122,8 @@ def test_numbers_are_the_solver_s(quick):
     f = reproduce.fmt
     for bc in ("pinned", "cantilever"):
         fl = solver.flow_limit(bc)
-        assert [bc, f(solver.BETA_REF), f(fl.u_e_cr), f(fl.omega_cr), fl.mode] in rows
+        band = {"pinned": "1", "cantilever": "4"}[bc]           # Pi_1 and Pi_4: the study's Sec. 4.3
+        assert [bc, f(solver.BETA_REF), f(fl.u_e_cr), f(fl.omega_cr), fl.mode, band] in rows
     pinned = solver.natural_frequencies("pinned", 11)
     cant = solver.natural_frequencies("cantilever", 10)
     assert ["3", f(pinned[3]), f(cant[2])] in rows
@@ -138,3 +139,84 @@ def test_bad_input_exit_code(tmp_path, capsys):
     assert reproduce.main(["--out", str(tmp_path), "--beta", "1.5"]) == 2
     assert reproduce.main(["--quick"]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+# --- the comparison with the study -------------------------------------------
+
+def _comparison(out):
+    with open(out / "comparison.csv", newline="") as fh:
+        reader = csv.DictReader(fh)
+        assert tuple(reader.fieldnames) == ("item", "quantity", "study", "ours", "rel_diff", "note")
+        return list(reader)
+
+
+def test_comparison_rows_complete(quick):
+    """Every row has the printed value and ours; rel_diff = ours/study - 1; every difference has a note."""
+    from report.comparison import TOLERANCE
+    rows = _comparison(quick[0])
+    assert len(rows) > 100
+    for r in rows:
+        assert r["study"] and r["ours"] and r["item"] and r["quantity"], r
+        if _is_label(r):                                  # mode, sign, band: equal or explained
+            assert r["rel_diff"] == ""
+            if r["study"] != r["ours"]:
+                assert r["note"], r
+            continue
+        s, o = float(r["study"]), float(r["ours"])
+        if s == 0:
+            assert r["rel_diff"] == "" and abs(o) < 1e-9, r
+            continue
+        assert float(r["rel_diff"]) == pytest.approx(o / s - 1, rel=1e-12, abs=1e-15)
+        if abs(o / s - 1) > TOLERANCE:
+            assert r["note"], r
+
+
+def _is_label(r):
+    return re.search(r"\b(mode|sign|band)\b", r["quantity"]) is not None
+
+
+def test_comparison_covers_the_study(quick):
+    """Tables 2, 4 and 5, the flow limits and the quoted Argand points are all present."""
+    from report import study
+    rows = _comparison(quick[0])
+    keys = {(r["item"], r["quantity"]) for r in rows}
+    items = [r["item"] for r in rows]
+    for n in range(11):
+        assert ("Table 2, pinned", f"Omega_{n}") in keys
+    for n in range(1, 11):
+        assert ("Table 2, cantilevered", f"Omega_{n}") in keys
+    for table, points in (("Table 4", study.TABLE4), ("Table 5", study.TABLE5)):
+        got = [r for r in rows if r["item"].startswith(table) and "variant" not in r["quantity"]]
+        assert len(got) == len(points) * len(study.TABLE_COLUMNS)
+        printed = sorted(v for p in points.values() for v in p)
+        assert sorted(r["study"] for r in got) == printed
+    for fig, n in (("Fig. 5(a)", 2), ("Fig. 5(b)", 2), ("Fig. 9", 2)):
+        assert sum(i.startswith(fig) for i in items) >= 2 * n
+    for bc in ("pinned", "cantilever"):
+        assert sum(i.startswith("Sec. 4.3") and bc in i for i in items) == 3
+    assert sum(i.startswith("Table 3") for i in items) == 6
+    assert sum(i == "Table 1" for i in items) == 6
+
+
+def test_comparison_values_are_the_solver_s(quick):
+    """Spot checks: 'ours' is what the public API computes, the study's value as printed."""
+    rows = {(r["item"], r["quantity"]): r for r in _comparison(quick[0])}
+    cp = solver.critical(solver.CASES[3], 0.85, 5.0)
+    r = rows[("Fig. 9, case 3, gamma = 0.85, u_e = 5", "Omega_cr")]
+    assert (r["study"], float(r["ours"])) == ("3.94", pytest.approx(cp.omega_cr, rel=1e-12))
+    cp, wf = solver.waveform(solver.CASES[6], 0.30, 3.2)
+    r = rows[("Table 4, Point 1 (case 6, u_e = 3.2, gamma = 0.3)", "k_bar")]
+    assert (r["study"], float(r["ours"])) == ("13.40", pytest.approx(wf.k_bar, rel=1e-12))
+    assert r["note"]                                            # 12 % apart: explained
+    r = rows[("Sec. 5.4, case 4's island, gamma = 0.85, u_e = 9", "mode k")]
+    assert r["study"] == "9" and r["ours"] == solver.critical(solver.CASES[4], 0.85, 9.0).mode
+
+
+def test_report_opens_with_the_agreement_summary(quick):
+    out = quick[0]
+    md = (out / "REPORT.md").read_text()
+    first = md.split("\n## ")[1]
+    assert first.startswith("Agreement with the study")
+    rows = _comparison(out)
+    n_num = sum(1 for r in rows if "variant" not in r["quantity"] and not _is_label(r))
+    assert re.search(rf"\*\*\d+ of {n_num} numbers agree within 1 %\*\*", first)
