@@ -4,14 +4,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from . import (BETA_REF, METHODS, CASES, Law, all_mechanisms, critical, dimensional, eigenvalues, flow_limit,
-               flow_loci,
-               gain_loci, mechanism, natural_frequencies, truncation_check, waveform)
+from ._interrupt import end_leftovers
+from . import (BETA_REF, METHODS, CASES, Interrupted, Law, all_mechanisms, critical, dimensional, eigenvalues,
+               flow_limit, flow_loci, gain_loci, interrupts, mechanism, natural_frequencies, truncation_check,
+               waveform)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -279,7 +281,20 @@ def _failure(exc: Exception) -> int:
 
 
 def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    """Run one command; SIGINT / SIGTERM stop it with one line and exit 130 / 143."""
+    try:
+        with interrupts():
+            return _run(sys.argv[1:] if argv is None else list(argv))
+    except Interrupted as exc:
+        sys.stderr.write(exc.line() + "\n")
+        if end_leftovers():  # threads of a library (kaleido) would finish their work first
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(exc.exit_code)
+        return exc.exit_code
+
+
+def _run(argv) -> int:
     if argv[:1] == ["reproduce"]:  # the report lives outside solver/ (it draws figures)
         from report.reproduce import main as reproduce
         try:

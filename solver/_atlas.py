@@ -8,7 +8,7 @@ import numpy as np
 
 from ._io import load_atlas, save_atlas
 from ._laws import BETA_REF, all_mechanisms, gamma_domain, u_e_domain
-from ._runner import run_sweep
+from ._runner import run_sweeps
 
 __all__ = ["ATLAS_DIR", "atlas_grid", "build_atlas", "load_shipped_atlas"]
 
@@ -29,13 +29,10 @@ def atlas_grid(actuation: str, sensing: str):
 def build_atlas(out=None, beta: float = BETA_REF, workers=None, scheduler=None, progress=True):
     """Compute all 12 mechanisms on their domains (with the truncation check) and write the atlas."""
     from . import __version__
-    results = {}
-    for act in ("moment", "angle"):
-        for sen in ("curvature", "slope", "displacement"):
-            mechs = [m for m in all_mechanisms() if m.actuation == act and m.sensing == sen]
-            gamma, u_e = atlas_grid(act, sen)
-            results.update(run_sweep(mechs, gamma, u_e, beta, None, workers, scheduler, progress,
-                                     truncation=True))
+    grids = [([m for m in all_mechanisms() if (m.actuation, m.sensing) == (act, sen)], *atlas_grid(act, sen))
+             for act in ("moment", "angle") for sen in ("curvature", "slope", "displacement")]
+    results = run_sweeps(grids, beta, None, workers, scheduler, progress, truncation=True,
+                         desc="atlas")  # one pool, one progress bar for all 12
     return save_atlas(results, out or ATLAS_DIR, __version__)
 
 

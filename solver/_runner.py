@@ -7,18 +7,22 @@ one costs nothing.  Workers return npz bytes, never pickled objects.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
+import multiprocessing as mp
 import os
+import signal
 
 import numpy as np
 
 from ._cache import FORMAT, _open
+from ._interrupt import Interrupted, held_back
 from ._io import from_npz_bytes, to_npz_bytes
 from ._laws import BETA_REF, Mechanism, check_count
 from ._sweep import SweepResult, check_sweep, sweep
 
-__all__ = ["run_sweep"]
+__all__ = ["run_sweep", "run_sweeps"]
 
 CHUNK_ROWS = 24  #: gamma rows per task (roots are shared within a chunk)
 
@@ -42,43 +46,49 @@ def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | No
 
     workers: local processes (default: all cores); scheduler: address of a running
     Dask distributed scheduler ('tcp://host:port') to run the chunks there instead;
-    truncation: fill truncation_sensitive as solver.sweep does.
+    truncation: fill truncation_sensitive as solver.sweep does.  Interrupted (Ctrl-C, or
+    SIGTERM under solver.interrupts()): the workers are stopped and `Interrupted` is raised
+    with the number of chunks saved in the cache (a rerun resumes from them).
     """
-    mechanisms, gamma, u_e, beta = check_sweep(mechanisms, gamma, u_e, beta, branches)
+    return run_sweeps([(mechanisms, gamma, u_e)], beta, branches, workers, scheduler, progress,
+                      use_cache, truncation)
+
+
+def run_sweeps(grids, beta: float = BETA_REF, branches: int | None = None, workers: int | None = None,
+               scheduler: str | None = None, progress: bool = False, use_cache: bool = True,
+               truncation: bool = False, desc: str = "sweep") -> dict:
+    """run_sweep for several grids [(mechanisms, gamma, u_e), ...] in one pool with one progress
+    bar (desc): {key: SweepResult} of every mechanism (a mechanism appears in one grid only)."""
+    checked = [check_sweep(mechanisms, gamma, u_e, beta, branches) for mechanisms, gamma, u_e in grids]
     if not isinstance(truncation, (bool, np.bool_)):
         raise TypeError(f"truncation must be True or False, got {truncation!r}")
-    gamma, u_e = [float(g) for g in gamma], [float(u) for u in u_e]
     if workers is None:
         workers = os.cpu_count() or 1
     workers = check_count(workers, "workers", 1, 1024)
-    by_law = {}
-    for m in mechanisms:
-        by_law.setdefault((m.actuation, m.sensing), []).append(m.sign)
-    tasks = []
-    for (a, s), signs in by_law.items():
-        for i in range(0, len(gamma), CHUNK_ROWS):
-            tasks.append((a, s, tuple(sorted(signs)), tuple(gamma[i:i + CHUNK_ROWS]), tuple(u_e),
-                          beta, branches, bool(truncation)))
+    plans = []  # (mechanisms, the tasks of their grid)
+    for mechanisms, gamma, u_e, beta in checked:
+        gamma, u_e = [float(g) for g in gamma], tuple(float(u) for u in u_e)
+        by_law = {}
+        for m in mechanisms:
+            by_law.setdefault((m.actuation, m.sensing), []).append(m.sign)
+        plans.append((mechanisms, [(a, s, tuple(sorted(signs)), tuple(gamma[i:i + CHUNK_ROWS]), u_e, beta,
+                                    branches, bool(truncation))
+                                   for (a, s), signs in by_law.items()
+                                   for i in range(0, len(gamma), CHUNK_ROWS)]))
+    done = _execute([t for _, tasks in plans for t in tasks], workers, scheduler, progress, use_cache, desc)
+    return {m.key: concat_rows([from_npz_bytes(done[t][m.key]) for t in tasks  # chunks along gamma
+                                if (t[0], t[1]) == (m.actuation, m.sensing)])
+            for mechanisms, tasks in plans for m in mechanisms}
+
+
+def _keys_of(t):
+    return [Mechanism(t[0], t[1], sg).key for sg in t[2]]
+
+
+def _execute(tasks, workers, scheduler, progress, use_cache, desc) -> dict:
+    """{task: {key: npz bytes}}, from the cache or computed; Interrupted if stopped."""
     cache = _open() if use_cache else None
-    done = {}
-    keys_of = lambda t: [Mechanism(t[0], t[1], sg).key for sg in t[2]]
-    for t in tasks:
-        if cache is None:
-            break
-        try:
-            raw = {k: cache.get(_key(t) + k) for k in keys_of(t)}
-            if all(isinstance(v, bytes) for v in raw.values()):
-                for v in raw.values():
-                    from_npz_bytes(v)  # validates; a damaged entry raises
-                done[t] = raw
-        except Exception:  # unreadable entry: recompute the chunk
-            pass
-    todo = [t for t in tasks if t not in done]
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), unit="chunk",
-                   desc="sweep", dynamic_ncols=True)
+    done, saved, bar = {}, set(), None
 
     def finish(t, out):
         done[t] = out
@@ -86,37 +96,92 @@ def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | No
             try:
                 for k, v in out.items():  # raw bytes: diskcache stores them without pickle
                     cache.set(_key(t) + k, bytes(v))
+                saved.add(t)
             except Exception:
                 pass
         if bar:
             bar.update(1)
 
-    if todo:
-        if scheduler:
+    try:
+        for t in tasks if cache is not None else ():
+            try:
+                raw = {k: cache.get(_key(t) + k) for k in _keys_of(t)}
+                if all(isinstance(v, bytes) for v in raw.values()):
+                    for v in raw.values():
+                        from_npz_bytes(v)  # validates; a damaged entry raises
+                    done[t] = raw
+                    saved.add(t)
+            except Exception:  # unreadable entry: recompute the chunk
+                pass
+        todo = [t for t in tasks if t not in done]
+        if progress:
+            from tqdm import tqdm
+            with held_back():  # a bar cut short in its start would not be closed
+                bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), unit="chunk", desc=desc,
+                           dynamic_ncols=True)
+        if not todo:
+            pass
+        elif scheduler:
             from distributed import Client, as_completed
             with Client(scheduler, timeout="20s") as client:
                 futs = {client.submit(_task, *t, pure=False): t for t in todo}
-                for f in as_completed(futs):
-                    finish(futs[f], f.result())
+                try:
+                    for f in as_completed(futs):
+                        finish(futs[f], f.result())
+                finally:
+                    client.cancel(list(futs))
         elif workers == 1 or len(todo) == 1:
             for t in todo:
                 finish(t, _task(*t))
         else:
-            from concurrent.futures import ProcessPoolExecutor, as_completed as done_iter
-            import multiprocessing as mp
-            with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as ex:
-                futs = {ex.submit(_task, *t): t for t in todo}
-                for f in done_iter(futs):
-                    finish(futs[f], f.result())
-    if bar:
-        bar.close()
-    # assemble chunks along gamma
-    out = {}
-    for m in mechanisms:
-        parts = [from_npz_bytes(done[t][m.key]) for t in tasks
-                 if (t[0], t[1]) == (m.actuation, m.sensing)]
-        out[m.key] = concat_rows(parts)
-    return out
+            with local_pool(min(workers, len(todo))) as pool:
+                for i, out in pool.imap_unordered(_indexed, list(enumerate(todo))):
+                    finish(todo[i], out)
+    except KeyboardInterrupt as exc:  # Ctrl-C, or Interrupted from solver.interrupts()
+        raise Interrupted(getattr(exc, "signum", signal.SIGINT), len(saved), len(tasks),
+                          cache is not None) from None
+    finally:
+        if bar:
+            bar.close()
+    return done
+
+
+def _indexed(item):
+    i, t = item
+    return i, _task(*t)
+
+
+@contextlib.contextmanager
+def local_pool(processes: int):
+    """A pool of spawned worker processes that ignore SIGINT (inherited through exec: a terminal's
+    Ctrl-C reaches the whole process group, and only the parent decides; a Ctrl-C in the
+    milliseconds the pool takes to start is lost). A SIGTERM while it starts is raised once it
+    has started (a half-started pool cannot be stopped). On any exit but success, e.g. an
+    interrupt, the workers are terminated at once, not waited for."""
+    pending = []
+    term = signal.signal(signal.SIGTERM, lambda signum, frame: pending.append(signum))
+    intr = signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def restore():
+        signal.signal(signal.SIGINT, intr)
+        signal.signal(signal.SIGTERM, term)
+        if pending:
+            signal.raise_signal(signal.SIGTERM)
+
+    try:
+        pool = mp.get_context("spawn").Pool(processes)
+    except BaseException:
+        restore()
+        raise
+    try:
+        restore()
+        yield pool
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
 
 
 def concat_rows(parts) -> SweepResult:

@@ -1,0 +1,85 @@
+"""Stopping a long computation cleanly: SIGINT (Ctrl-C) and SIGTERM as one exception.
+
+`interrupts()` makes both signals raise `Interrupted` in the main thread; `run_sweep` stops its
+workers when it sees one (or a plain KeyboardInterrupt) and raises `Interrupted` again with the
+number of chunks saved in the cache.  The command line says so in one line and exits 128 + the
+signal number (130 for SIGINT, 143 for SIGTERM).
+"""
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+
+__all__ = ["Interrupted", "interrupts", "held_back", "end_leftovers"]
+
+
+class Interrupted(KeyboardInterrupt):
+    """A computation stopped by a signal.  signum: SIGINT or SIGTERM; saved, total: chunks of the
+    sweep stored in the cache and chunks in all (None outside a sweep); cached: the cache is on."""
+
+    def __init__(self, signum: int = signal.SIGINT, saved: int | None = None, total: int | None = None,
+                 cached: bool = True):
+        super().__init__(signum)
+        self.signum, self.saved, self.total, self.cached = int(signum), saved, total, cached
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+    def line(self) -> str:
+        """The one line a command prints when it stops."""
+        if self.total is None:
+            return "interrupted; run the same command to resume (finished results are cached)"
+        if not self.cached:
+            return f"interrupted: {self.saved} of {self.total} chunks saved (the cache is off)"
+        return f"interrupted: {self.saved} of {self.total} chunks saved; run the same command to resume"
+
+
+def end_leftovers(timeout: float = 5.0) -> bool:
+    """After an interrupt: end the child processes still running (e.g. the browser a figure
+    export drives: SIGTERM, SIGKILL after timeout s) and silence the threads waiting on them.
+    True if such threads still run: the caller then exits at once (os._exit) instead of
+    waiting for them."""
+    import psutil
+    threading.excepthook = lambda args: None  # a thread whose browser was ended says nothing
+    children = []
+    for p in psutil.Process().children(recursive=True):
+        with contextlib.suppress(psutil.Error):  # multiprocessing's tracker ends with us, by itself
+            if "multiprocessing.resource_tracker" not in " ".join(p.cmdline()):
+                children.append(p)
+    for p in children:
+        with contextlib.suppress(psutil.Error):
+            p.terminate()
+    for p in psutil.wait_procs(children, timeout=timeout)[1]:
+        with contextlib.suppress(psutil.Error):
+            p.kill()
+    return any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread())
+
+
+def _raise(signum, frame):
+    for s in (signal.SIGINT, signal.SIGTERM):  # a second Ctrl-C must not break the clean-up
+        signal.signal(s, signal.SIG_IGN)
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def held_back():
+    """SIGINT and SIGTERM wait until the block is done (for a step that must not be cut short,
+    e.g. creating what the clean-up needs); one that came meanwhile is raised at its end."""
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+
+
+@contextlib.contextmanager
+def interrupts():
+    """SIGINT and SIGTERM raise Interrupted while inside (main thread only); restored after."""
+    old = {s: signal.signal(s, _raise) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)

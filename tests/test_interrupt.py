@@ -1,0 +1,140 @@
+"""Ctrl-C and SIGTERM during the long commands (sweep, atlas, reproduce): real signals to a real
+process; it stops its workers, says in one line how many chunks are saved, exits 130 / 143 and
+leaves no process behind; a rerun resumes from the saved chunks (issue 13, item 4).
+
+Every wait is on an event (a progress bar showing a saved chunk, worker processes existing, the
+process ending); the time bounds are only safety nets against a hang.
+"""
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import psutil
+import pytest
+
+HANG = 300  #: s: a safety net, far above what any step takes on a loaded machine
+LINE = re.compile(r"^interrupted: (\d+) of (\d+) chunks saved; run the same command to resume$", re.M)
+
+
+class Run:
+    """`python -m solver ARGS` in its own session, stderr collected as it comes."""
+
+    def __init__(self, args, cache, cwd):
+        env = {**os.environ, "FLUTTER_CACHE_DIR": str(cache)}
+        self.proc = subprocess.Popen([sys.executable, "-m", "solver", *args], cwd=cwd, env=env,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                     start_new_session=True)
+        self.err, self.changed = b"", threading.Condition()
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        while chunk := self.proc.stderr.read1(4096):
+            with self.changed:
+                self.err += chunk
+                self.changed.notify_all()
+        with self.changed:
+            self.changed.notify_all()
+
+    @property
+    def text(self) -> str:
+        return self.err.decode(errors="replace")
+
+    def wait_for(self, predicate, what):
+        """Block until predicate() holds (checked on every output and every second)."""
+        deadline = time.monotonic() + HANG
+        with self.changed:
+            while not predicate():
+                assert self.proc.poll() is None, f"ended before {what}: {self.text[-2000:]}"
+                assert time.monotonic() < deadline, f"never saw {what}: {self.text[-2000:]}"
+                self.changed.wait(1.0)
+
+    def bar(self, desc):
+        """(done, total) of the last state of the progress bar named desc, or None."""
+        states = re.findall(rf"{desc}:\s+\d+%\|[^|]*\|\s*(\d+)/(\d+)", self.text)
+        return tuple(map(int, states[-1])) if states else None
+
+    def workers(self):
+        return [p for p in psutil.Process(self.proc.pid).children(recursive=True)
+                if "spawn_main" in " ".join(p.cmdline())]  # not the resource tracker
+
+    def stop(self, signum, group=False):
+        """Send signum (to the whole process group: a terminal's Ctrl-C); then the exit code,
+        the seconds to exit, and the descendants that outlived it."""
+        family = psutil.Process(self.proc.pid).children(recursive=True)
+        t0 = time.monotonic()
+        (os.killpg if group else os.kill)(self.proc.pid, signum)
+        code = self.proc.wait(HANG)
+        took = time.monotonic() - t0
+        _, alive = psutil.wait_procs(family, timeout=HANG)
+        for p in alive:
+            p.kill()
+        return code, took, alive
+
+
+def check_stopped(run, code, took, alive, expect_code):
+    assert code == expect_code, run.text[-2000:]
+    assert not alive, f"left behind: {alive}"
+    assert took < 60, took  # "within a few seconds"; the margin is for a loaded machine
+    assert "Traceback" not in run.text, run.text[-3000:]
+    lines = [ln for ln in run.text.replace("\r", "\n").splitlines() if ln.startswith("interrupted")]
+    assert len(lines) == 1, run.text[-2000:]
+    return lines[0]
+
+
+def test_sweep_ctrl_c_stops_workers_and_resumes(tmp_path):
+    args = ["sweep", "--case", "1", "--gamma", "0.1:0.9:240", "--ue", "1:8:8", "--workers", "2",
+            "--out", str(tmp_path / "s.npz")]
+    run = Run(args, tmp_path / "cache", tmp_path)
+    run.wait_for(lambda: (run.bar("sweep") or (0,))[0] >= 1, "a chunk saved")
+    assert len(run.workers()) == 2
+    code, took, alive = run.stop(signal.SIGINT, group=True)  # as a terminal's Ctrl-C
+    line = check_stopped(run, code, took, alive, 130)
+    saved, total = map(int, LINE.match(line).groups())
+    assert total == 10 and 1 <= saved < total, line
+    assert not (tmp_path / "s.npz").exists()
+
+    again = Run(args, tmp_path / "cache", tmp_path)  # resumes: its bar starts at the saved chunks
+    again.wait_for(lambda: again.bar("sweep") is not None, "the progress bar")
+    assert again.bar("sweep")[0] >= saved
+    code, took, alive = again.stop(signal.SIGTERM)
+    line = check_stopped(again, code, took, alive, 143)
+    assert int(LINE.match(line).group(1)) >= saved
+
+
+def test_atlas_sigterm_one_bar_for_everything(tmp_path):
+    run = Run(["atlas", "--out", str(tmp_path / "atlas"), "--workers", "2"], tmp_path / "cache", tmp_path)
+    run.wait_for(lambda: run.bar("atlas") is not None and len(run.workers()) == 2, "the bar and the workers")
+    import solver
+    from solver._runner import CHUNK_ROWS
+    chunks = sum(-(-len(solver.atlas_grid(a, s)[0]) // CHUNK_ROWS)
+                 for a in solver.ACTUATIONS for s in solver.SENSINGS)
+    assert run.bar("atlas")[1] == chunks  # one bar over all 12 mechanisms
+    code, took, alive = run.stop(signal.SIGTERM)
+    line = check_stopped(run, code, took, alive, 143)
+    assert LINE.match(line) and int(LINE.match(line).group(2)) == chunks, line
+    assert "sweep:" not in run.text and not (tmp_path / "atlas").exists()
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_reproduce_stops_cleanly(tmp_path, signum, code):
+    """During its parallel sweep (--recompute: full grids, several chunks) with SIGTERM; Ctrl-C
+    (to the group) while it computes in its own process."""
+    args = ["reproduce", "--out", str(tmp_path / "out"), "--recompute", "--workers", "2"]
+    run = Run(args, tmp_path / "cache", tmp_path)
+    if signum == signal.SIGTERM:
+        run.wait_for(lambda: len(run.workers()) == 2, "the sweep's workers")
+    else:
+        run.wait_for(lambda: (tmp_path / "out").is_dir(), "the report started")
+    got, took, alive = run.stop(signum, group=signum == signal.SIGINT)
+    line = check_stopped(run, got, took, alive, code)
+    if signum == signal.SIGTERM:
+        assert LINE.match(line), line
+    else:
+        assert line == "interrupted; run the same command to resume (finished results are cached)" \
+            or LINE.match(line), line
