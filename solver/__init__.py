@@ -11,6 +11,7 @@ from ._waveform import Waveform, waveform_at
 from ._api import flow_loci, waveform
 from ._sweep import SweepResult, sweep
 from ._truncation import TruncationCheck, truncation_check
+from ._design import OBJECTIVES, Candidate, Design, design
 from ._runner import run_sweep
 from ._io import AtlasError, load_atlas, save_atlas, write_sweep
 from ._atlas import atlas_grid, build_atlas, load_shipped_atlas
@@ -24,6 +25,6 @@ __all__ = [
     "natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",
     "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus",
     "waveform", "waveform_at", "Waveform", "dimensional", "Dimensional",
-    "truncation_check", "TruncationCheck", "sweep", "SweepResult", "run_sweep", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
+    "truncation_check", "TruncationCheck", "design", "Design", "Candidate", "OBJECTIVES", "sweep", "SweepResult", "run_sweep", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
     "atlas_grid", "build_atlas", "load_shipped_atlas", "open_cache",
 ]

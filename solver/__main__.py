@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from . import (BETA_REF, METHODS, CASES, Law, all_mechanisms, critical, dimensional, eigenvalues, flow_limit,
-               flow_loci,
+               flow_loci, design, OBJECTIVES, Mechanism,
                gain_loci, mechanism, natural_frequencies, truncation_check, waveform)
 
 
@@ -115,6 +115,35 @@ def cmd_dimensional(a):
     return out
 
 
+_CAND_KEYS = ("actuation", "sensing", "sign", "gamma", "c_cr", "omega_cr", "band", "mode", "eta", "eta_te",
+              "eta_star", "psf", "k_bar", "wave_speed", "objective_value")
+
+
+def _mechanism_list(text):
+    """'all' or a comma list of case numbers 1-6 and keys 'actuation/sensing/sign'."""
+    if text.strip() == "all":
+        return None
+    out = []
+    for item in (t.strip() for t in text.split(",")):
+        if item.isdigit():
+            out.append(mechanism(case=int(item)))
+        elif item.count("/") == 2:
+            out.append(Mechanism(*item.split("/")))
+        else:
+            raise ValueError(f"--mechanisms must be 'all' or a comma list of case numbers 1-6 and "
+                             f"'actuation/sensing/sign' keys (e.g. 1,3,angle/slope/+), got {item!r}")
+    return out
+
+
+def cmd_design(a):
+    d = design(a.u_e, a.beta, a.objective, _mechanism_list(a.mechanisms), a.top)
+    cand = lambda c: {k: (_num(getattr(c, k)) if isinstance(getattr(c, k), float) else getattr(c, k))
+                      for k in _CAND_KEYS}
+    return {"u_e": d.u_e, "beta": d.beta, "objective": d.objective,
+            "candidates": [cand(c) for c in d.candidates], "pareto": [cand(c) for c in d.pareto],
+            "message": d.message}
+
+
 def cmd_eigs(a):
     ev = eigenvalues(_law(a), a.gamma, a.u_e, a.gain, a.beta, a.count)
     return {"omega": _cplx_list(ev.omega), "success": ev.success, "message": ev.message}
@@ -189,10 +218,19 @@ def cmd_atlas(a):
     return {"out": str(folder)}
 
 
+def _short(x):
+    return f"{x:.6g}" if isinstance(x, float) else str(x)
+
+
 def _human(obj, indent=""):
     lines = []
     for k, v in obj.items():
-        if isinstance(v, list) and v and isinstance(v[0], dict):
+        if isinstance(v, list) and v and all(isinstance(e, dict) and not any(
+                isinstance(x, (list, dict)) for x in e.values()) for e in v):  # rows of scalars
+            lines.append(f"{indent}{k}:")
+            lines += [f"{indent}  {n}. " + ", ".join(f"{a}={_short(x)}" for a, x in e.items())
+                      for n, e in enumerate(v, 1)]
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
             lines.append(f"{indent}{k}: {len(v)} entries")
         elif isinstance(v, list) and len(v) > 12:
             lines.append(f"{indent}{k}: [{', '.join(map(str, v[:12]))}, ...] ({len(v)} values)")
@@ -218,6 +256,13 @@ def build_parser():
     _selectors(s)
     s.add_argument("--gamma", type=float, help="sensor position in (0, 1]")
     s.set_defaults(fn=cmd_dimensional)
+    s = sub.add_parser("design", help="best mechanisms and sensor positions at a flow speed")
+    s.add_argument("--ue", dest="u_e", type=float, required=True, help="flow speed u_e > 0")
+    s.add_argument("--beta", type=float, default=BETA_REF, help="mass fraction in [1e-6, 1)")
+    s.add_argument("--objective", choices=OBJECTIVES, default="eta_te")
+    s.add_argument("--mechanisms", default="all", help="all, or case numbers and keys: 1,3,angle/slope/+")
+    s.add_argument("--top", type=int, default=10, help="candidates kept (1-12)")
+    s.set_defaults(fn=cmd_design)
     s = sub.add_parser("eigs", help="eigenfrequencies at a gain")
     _selectors(s, sign=False)
     _common(s)

@@ -1,0 +1,309 @@
+"""Design search: at a cruising speed u_e, which mechanism and sensor position gives the best wave.
+
+For each mechanism the critical point is taken on the atlas's gamma grid over the
+mechanism's reference domain (step 0.01) at this u_e: from the shipped atlas when
+(beta, u_e) is one of its columns, else computed by `solver.sweep`.  Flutter points
+with positive thrust (trailing-edge thrust F_te for the objective eta_te, the study's
+F otherwise; a ratio of two negative numbers is not an efficiency) are kept, and the
+best node of each mechanism is refined to a continuous optimum by a bounded scalar
+minimisation (scipy) over its neighbouring grid cells on the same mode: there the
+critical frequency is followed as the root of the neutral condition Im(D_a conj(D_b))
+= 0 (MODEL.md section 3), and the optimum is checked by the full per-point
+`solver.critical` (same kind, mode and omega_cr, else the node is kept and the result
+says so).  The refined point replaces the node only if it is better.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.optimize import minimize_scalar, newton
+
+from ._critical import critical
+from ._det import dets, gain_of
+from ._laws import (BETA_REF, Mechanism, all_mechanisms, check_beta, check_count, check_law, check_u_e)
+from ._sweep import sweep
+from ._waveform import onset_metrics
+
+__all__ = ["OBJECTIVES", "Candidate", "Design", "design"]
+
+OBJECTIVES = ("eta_te", "eta", "eta_star", "psf")  #: quantities a design search can maximise
+GAMMA_TOL = 1e-4  #: absolute tolerance of the refined sensor position
+POINTS = 1001  #: samples of the mode shape for the metrics (as `waveform`)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """The best point of one mechanism at the design speed.
+
+    gamma sensor position, c_cr, omega_cr, band, mode the critical point there; eta,
+    eta_te, eta_star, psf, k_bar, wave_speed the onset-waveform metrics (None where
+    undefined); objective_value the maximised quantity; grid 'atlas' or 'computed'
+    (where the gamma grid came from); refined: the continuous optimum beat the best node.
+    """
+
+    actuation: str
+    sensing: str
+    sign: str
+    gamma: float
+    c_cr: float
+    omega_cr: float
+    band: int
+    mode: str
+    eta: float | None
+    eta_te: float | None
+    eta_star: float | None
+    psf: float
+    k_bar: float
+    wave_speed: float | None
+    objective_value: float
+    grid: str
+    refined: bool
+
+    @property
+    def mechanism(self) -> Mechanism:
+        return Mechanism(self.actuation, self.sensing, self.sign)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Design:
+    """Candidates best first (one per mechanism with a feasible point) and the Pareto set.
+
+    pareto: the candidates not dominated in (objective_value up, omega_cr down), by
+    increasing omega_cr.  message: what was left out (mechanisms without a feasible
+    point, grid points whose computation failed).
+    """
+
+    u_e: float
+    beta: float
+    objective: str
+    candidates: tuple
+    pareto: tuple
+    message: str = ""
+
+
+def _metrics(mech, gamma, u_e, beta, omega, c):
+    return onset_metrics(mech.law, np.asarray(gamma, float), u_e, beta, np.asarray(omega, float),
+                         np.asarray(c, float), POINTS)
+
+
+def _objective(m: dict, objective: str) -> np.ndarray:
+    """The objective per point, NaN where it is not a feasible design."""
+    thrust_ok = m["thrust_te"] > 0 if objective == "eta_te" else m["positive_thrust"]
+    val = np.asarray(m[objective], dtype=float)
+    return np.where(thrust_ok & np.isfinite(val), val, np.nan)
+
+
+def _column(r, j, source):
+    return {"gamma": r.gamma, "kind": r.kind[:, j], "c_cr": r.c_cr[:, j], "omega_cr": r.omega_cr[:, j],
+            "mode": r.mode[:, j], "band": r.band[:, j], "source": source}
+
+
+def _atlas_columns(mechs, u_e, beta):
+    """{key: column} from the shipped atlas for the mechanisms of which u_e is a column."""
+    if beta != BETA_REF:
+        return {}
+    from ._atlas import load_shipped_atlas
+    from ._io import AtlasError
+    try:
+        atlas = load_shipped_atlas([m.key for m in mechs])
+    except (AtlasError, OSError):
+        return {}
+    out = {}
+    for m in mechs:
+        r = atlas.get(m.key)
+        j = np.nonzero(np.abs(r.u_e - u_e) <= 1e-9)[0] if r is not None and r.beta == beta else []
+        if len(j):
+            out[m.key] = _column(r, int(j[0]), "atlas")
+    return out
+
+
+def _grid(mechs, u_e, beta):
+    """{key: column of critical points on the atlas gamma grid at u_e} (atlas or computed)."""
+    from ._atlas import atlas_grid
+    got = _atlas_columns(mechs, u_e, beta)
+    laws = {}
+    for m in mechs:
+        if m.key not in got:
+            laws.setdefault(m.law, []).append(m)
+    for law, ms in laws.items():
+        gamma, _ = atlas_grid(law.actuation, law.sensing)
+        res = sweep(ms, gamma, [u_e], beta)
+        got.update({m.key: _column(res[m.key], 0, "computed") for m in ms})
+    return got
+
+
+def _candidate(mech, gamma, c_cr, omega_cr, band, mode, m, value, source, refined):
+    opt = lambda k: None if not np.isfinite(m[k][0]) else float(m[k][0])
+    return Candidate(mech.actuation, mech.sensing, mech.sign, float(gamma), float(c_cr), float(omega_cr),
+                     int(band), str(mode), opt("eta"), opt("eta_te"), opt("eta_star"), float(m["psf"][0]),
+                     float(m["k_bar"][0]), opt("wave_speed"), float(value), source, refined)
+
+
+def _neutral_near(law, gamma, u_e, beta, start):
+    """The real root omega of Im(D_a conj(D_b)) nearest `start` (secant), or None."""
+    H = lambda w: float((lambda d: (d[0] * np.conj(d[1])).imag[0])(dets(np.array([w]), law, gamma, u_e, beta)))
+    try:
+        w = newton(H, start, x1=start * (1 + 1e-6) + 1e-9, tol=1e-13 * (1 + start), maxiter=50)
+    except (RuntimeError, OverflowError, ZeroDivisionError):
+        return None
+    return float(w) if np.isfinite(w) else None
+
+
+def _refine(mech, col, i, u_e, beta, objective):
+    """Continuous optimum of the objective on the two grid cells beside node i:
+    (True, (value, gamma, c_cr, omega_cr, band, mode, metrics)), (False, None) if there is
+    no cell, or (False, cp) with the full per-point result cp if the check rejected it.
+
+    Inside a cell, the critical point of each flutter node bounding it is followed as
+    the root of the neutral condition Im(D_a conj(D_b)) = 0 (started from the node,
+    extrapolated along its mode), and the root of smaller |c| is the critical point (so
+    a mode switch inside a cell is found).  The optimum is then checked by the full
+    per-point `solver.critical`: kind, mode and omega_cr must agree."""
+    g, w, mode, kind = col["gamma"], col["omega_cr"], col["mode"], col["kind"]
+    n = len(g)
+    lo, hi = max(i - 1, 0), min(i + 1, n - 1)
+    if lo == hi:
+        return False, None
+    law = mech.law
+    flutter = lambda k: 0 <= k < n and kind[k] == "flutter"
+
+    def slope(k):  # d omega_cr / d gamma along node k's mode, from a neighbour on the same mode
+        for j in (k + 1, k - 1):
+            if flutter(j) and mode[j] == mode[k]:
+                return (w[j] - w[k]) / (g[j] - g[k])
+        return 0.0
+
+    def at(x):
+        k = min(max(int(np.searchsorted(g, x, side="right")) - 1, 0), n - 2)
+        roots = []
+        for node in (k, k + 1):
+            if not flutter(node):
+                continue
+            start = float(w[node] + slope(node) * (x - g[node]))
+            om = _neutral_near(law, x, u_e, beta, start)
+            if om is None or om <= 0 or abs(om - start) > 0.1 * (1 + start):
+                continue
+            c = gain_of(np.array([om]), law, x, u_e, beta)[0].real
+            if np.isfinite(c) and np.sign(c) == mech.s:
+                roots.append((abs(c), om, c, mode[node]))
+        if not roots:
+            return np.nan, None
+        _, om, c, md = min(roots)
+        m = _metrics(mech, [x], u_e, beta, [om], [c])
+        return float(_objective(m, objective)[0]), (om, md, m)
+
+    res = minimize_scalar(lambda x: -v if np.isfinite(v := at(x)[0]) else 1e6, bounds=(g[lo], g[hi]),
+                          method="bounded", options={"xatol": GAMMA_TOL})
+    v, state = at(res.x)
+    if not np.isfinite(v):
+        return False, None
+    om, md, m = state
+    cp = critical(mech, float(res.x), u_e, beta)  # the full check of the followed point
+    if cp.kind != "flutter" or not cp.success or cp.mode != md or abs(cp.omega_cr - om) > 1e-6 * (1 + om):
+        return False, cp
+    return True, (v, cp.gamma, cp.c_cr, cp.omega_cr, cp.band, cp.mode, m)
+
+
+ROUNDS = 4  #: refinements tried; a rejected one adds its checked point to the grid as a node
+
+
+def _best_of_mechanism(mech, col, u_e, beta, objective):
+    """(candidate or None, True if no refinement passed the full check).
+
+    When the full check rejects a refined optimum (a mode appeared inside a cell that
+    neither of its nodes has), the checked critical point becomes a node of the grid
+    and the refinement is repeated around the new best node."""
+    col = {k: (np.array(v) if isinstance(v, np.ndarray) else v) for k, v in col.items()}
+    fl = col["kind"] == "flutter"
+    if not fl.any():
+        return None, False
+    vals = np.full(len(col["gamma"]), np.nan)
+    met = {k: np.full(len(col["gamma"]), np.nan) for k in ("eta", "eta_te", "eta_star", "psf", "k_bar",
+                                                           "wave_speed")}
+    m = _metrics(mech, col["gamma"][fl], u_e, beta, col["omega_cr"][fl], col["c_cr"][fl])
+    for k in met:
+        met[k][fl] = m[k]
+    vals[fl] = _objective(m, objective)
+    if not np.any(np.isfinite(vals)):
+        return None, False
+    added = set()
+    for _ in range(ROUNDS):
+        i = int(np.nanargmax(vals))
+        node = _candidate(mech, col["gamma"][i], col["c_cr"][i], col["omega_cr"][i], col["band"][i],
+                          col["mode"][i], {k: met[k][i:i + 1] for k in met}, vals[i], col["source"],
+                          float(col["gamma"][i]) in added)
+        ok, ref = _refine(mech, col, i, u_e, beta, objective)
+        if ok:
+            better = ref[0] > vals[i]
+            return (_candidate(mech, *ref[1:], ref[0], col["source"], True) if better else node), False
+        if ref is None:
+            return node, False
+        cp = ref
+        if cp.kind != "flutter" or not cp.success or np.any(np.abs(col["gamma"] - cp.gamma) < 1e-12):
+            return node, True
+        j = int(np.searchsorted(col["gamma"], cp.gamma))
+        mm = _metrics(mech, [cp.gamma], u_e, beta, [cp.omega_cr], [cp.c_cr])
+        for k, v in (("gamma", cp.gamma), ("kind", cp.kind), ("c_cr", cp.c_cr), ("omega_cr", cp.omega_cr),
+                     ("mode", cp.mode), ("band", cp.band)):
+            col[k] = np.insert(col[k], j, v)
+        for k in met:
+            met[k] = np.insert(met[k], j, mm[k][0])
+        vals = np.insert(vals, j, _objective(mm, objective)[0])
+        added.add(float(cp.gamma))
+    i = int(np.nanargmax(vals))
+    return _candidate(mech, col["gamma"][i], col["c_cr"][i], col["omega_cr"][i], col["band"][i],
+                      col["mode"][i], {k: met[k][i:i + 1] for k in met}, vals[i], col["source"],
+                      float(col["gamma"][i]) in added), True
+
+
+def _pareto(cands):
+    front = [a for a in cands
+             if not any(b.objective_value >= a.objective_value and b.omega_cr <= a.omega_cr
+                        and (b.objective_value > a.objective_value or b.omega_cr < a.omega_cr)
+                        for b in cands)]
+    return tuple(sorted(front, key=lambda c: c.omega_cr))
+
+
+def design(u_e: float, beta: float = BETA_REF, objective: str = "eta_te", mechanisms=None,
+           top: int = 10) -> Design:
+    """Best mechanism, sensor position, gain and frequency at flow speed u_e (see module docstring).
+
+    mechanisms: a list of solver.Mechanism (default all 12); top: candidates kept (1..12).
+    """
+    u_e, beta = check_u_e(u_e), check_beta(beta)
+    if u_e == 0.0:
+        raise ValueError("u_e must be > 0 for a design search (no stable state without flow)")
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    top = check_count(top, "top", 1, 12)
+    if mechanisms is None:
+        mechanisms = all_mechanisms()
+    if isinstance(mechanisms, (str, bytes, Mechanism)) or not hasattr(mechanisms, "__iter__"):
+        raise TypeError(f"mechanisms must be a list of solver.Mechanism, got {mechanisms!r}")
+    mechs = list(dict.fromkeys(check_law(m, Mechanism, "each of mechanisms") for m in mechanisms))
+    if not mechs:
+        raise ValueError("mechanisms must name at least one mechanism")
+    grids = _grid(mechs, u_e, beta)
+    cands, none, failed, rejected = [], [], 0, []
+    for m in mechs:
+        failed += int(np.sum(grids[m.key]["kind"] == "failed"))
+        c, bad = _best_of_mechanism(m, grids[m.key], u_e, beta, objective)
+        (cands.append(c) if c is not None else none.append(m.key))
+        if bad:
+            rejected.append(m.key)
+    cands.sort(key=lambda c: -c.objective_value)
+    cands = tuple(cands[:top])
+    thrust = "trailing-edge thrust" if objective == "eta_te" else "thrust"
+    msg = []
+    if none:
+        msg.append(f"no flutter point with positive {thrust} and a defined {objective} for: {', '.join(none)}")
+    if rejected:
+        msg.append(f"the refined optimum failed the per-point check (the best grid node is kept) for: "
+                   f"{', '.join(rejected)}")
+    if failed:
+        msg.append(f"{failed} grid points could not be computed (kind 'failed') and were left out")
+    return Design(u_e, beta, objective, cands, _pareto(cands), "; ".join(msg))
