@@ -825,6 +825,119 @@ def section_beyond(rep: Report, surf: dict):
     th.update_layout(title="Positive thrust (green) among flutter points (grey: F <= 0; blank: no flutter); "
                            "x: u_e, y: gamma")
     rep.figure(th, "positive_thrust", "Map of positive thrust per case", width=1200, height=750)
+    return {r[0]: r for r in rows}
+
+
+def _share(mask, among) -> float | None:
+    n = int(among.sum())
+    return float((mask & among).sum() / n) if n else None
+
+
+def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dict, corr: dict, wfs):
+    """Where we differ from the study, with the evidence."""
+    go = _go()
+    rep.heading("11. Where we differ from the study")
+    # 1. case 4's island
+    isl = study.ISLAND
+    m = solver.CASES[isl["case"]]
+    cp = solver.critical(m, isl["gamma"], isl["u_e"], beta)
+    loci, _ = solver.gain_loci(m, isl["gamma"], isl["u_e"], beta=beta)
+    near = [lo for lo in loci if str(lo.mode) in ("9", "10")]
+    starts = {str(lo.mode): complex(np.asarray(lo.omega)[0]) for lo in near
+              if len(lo.values) and abs(float(lo.values[0])) < 1e-12}
+    r = surf[isl["case"]]
+    island = (r.mode == cp.mode) & (r.kind == "flutter")
+    modes_there = sorted({str(x) for x in r.mode[island]})
+    rep.text(f"**Case {isl['case']}'s island is mode k = {cp.mode}, not k = {isl['mode']}.** At gamma = "
+             f"{fmt(isl['gamma'])}, u_e = {fmt(isl['u_e'])} the eigenvalue that reaches the real axis first starts "
+             f"at c = 0 from {fmt(starts.get(str(cp.mode), complex('nan')).real)} + "
+             f"{fmt(starts.get(str(cp.mode), complex('nan')).imag)}i, the c = 0 branch of Omega_{cp.mode} "
+             f"(Table 2: {study.TABLE2_CANTILEVER[int(cp.mode) - 1] if str(cp.mode).isdigit() else '?'} at u_e = 0, "
+             f"lowered by the flow), and crosses at c_cr = {fmt(cp.c_cr)}, Omega_cr = {fmt(cp.omega_cr)}, inside "
+             f"Pi_{cp.band}. The branch of Omega_9 starts at "
+             f"{fmt(starts.get('9', complex('nan')).real)} + {fmt(starts.get('9', complex('nan')).imag)}i and stays "
+             f"above the real axis for abs c up to the end of the diagram. The island on our map ({source}) has "
+             f"{int(island.sum())} points of mode {cp.mode}, with Omega_cr "
+             f"{fmt(np.nanmin(r.omega_cr[island]))}-{fmt(np.nanmax(r.omega_cr[island]))}.\n")
+    lo_re = 0.9 * min(w.real for w in starts.values()) if starts else None
+    fig = _argand_figure(near, f"Case {isl['case']}, gamma = {fmt(isl['gamma'])}, u_e = {fmt(isl['u_e'])}: "
+                               f"branches 9 and 10 as c goes from 0 to {fmt(min(float(lo.values[-1]) for lo in near))}",
+                         "c", [(cp.omega_cr, 0.0, f"c<sub>cr</sub> = {fmt(cp.c_cr)}<br>&#937;<sub>cr</sub> = "
+                                                  f"{fmt(cp.omega_cr)}, k = {cp.mode}")])
+    if lo_re:
+        fig.update_xaxes(range=[lo_re, 1.05 * max(w.real for w in starts.values())])
+    name = rep.csv("finding_island_case4_loci.csv", ["segment", "mode", "c", "omega_re", "omega_im"], _loci_rows(near))
+    rep.figure(fig, "finding_island_case4", f"Case 4 at gamma = {fmt(isl['gamma'])}, u_e = {fmt(isl['u_e'])}: the "
+               f"loci of branches 9 and 10 in c; branch {cp.mode} crosses first", svg=True, data=name)
+    # 2. signs
+    rep.text("**Table 1 against the text, cases 4-6.** Table 1 (and the section titles) give c < 0, c > 0, c < 0 "
+             "for cases 4, 5, 6; the first sentences of Sec. 5.4, 5.5 and 5.6 say the opposite. We use Table 1: "
+             "with it the study's printed values of these cases are reproduced (Table 5 case 4, Fig. 9(b), Table 4), "
+             "with the text's signs the same points diverge (the sign rows of section 3 give the numbers).\n")
+    # 3. Fig. 9
+    g9, u9 = study.FIG9_POINT
+    cp5 = solver.critical(solver.CASES[5], g9, u9, beta)
+    lab, cap = study.FIG9[5]["omega_cr"]
+    rep.text(f"**Fig. 9(b): the label says Omega_cr = {lab}, the caption {cap}; ours is {fmt(cp5.omega_cr, 6)}** "
+             f"({100 * (cp5.omega_cr / float(lab) - 1):+.2f} % from the label, "
+             f"{100 * (cp5.omega_cr / float(cap) - 1):+.2f} % from the caption): the caption's 23.30 is a typo.\n")
+    # 4. angle/curvature magnitude
+    n2 = 2
+    r2 = surf[n2]
+    ok2 = ((r2.kind == "flutter") | (r2.kind == "divergence")) & (r2.c_cr != 0)
+    a2 = np.abs(r2.c_cr[ok2])
+    quoted = [float(v["c_cr"]) for v in (*study.FIG5A.values(), *study.FIG5B.values())] + \
+        [float(study.TABLE5[k][0]) for k in study.TABLE5 if k[0] == n2]
+    rep.text(f"**Angle/curvature (case 2): abs c_cr is of order 0.01-0.1, not 0.1.** Over the {a2.size} points of "
+             f"our map the median is {fmt(float(np.median(a2)), 3)} (quartiles "
+             f"{fmt(float(np.percentile(a2, 25)), 3)}-{fmt(float(np.percentile(a2, 75)), 3)}); "
+             f"{100 * float(np.mean(a2 >= 10 ** -1.5)):.0f} % of the points are at or above 10^-1.5 = 0.032, "
+             f"the geometric midpoint between 0.01 and 0.1. The study's quoted points of this case "
+             f"({', '.join(map(fmt, quoted))}) all lie in the upper part of the distribution, which may be what its "
+             "'order 0.1' reflects.\n")
+    # 5. eta > 1
+    wf3 = solver.waveform(solver.CASES[3], g9, u9, beta)[1]
+    rows = []
+    for n, r in surf.items():
+        fl = (r.kind == "flutter") & np.isfinite(r.eta)
+        te = getattr(r, "eta_te", None)
+        rows.append((n, solver.CASES[n].key, int(fl.sum()), _share(r.eta > 1, fl), _share(r.eta < 0, fl),
+                     None if te is None else _share(np.isfinite(te) & (te > 1), fl)))
+    rep.text("**eta > 1 at many flutter points.** The study's eta = F U / P (its eqs. 17 and 19) counts "
+             "in F the thrust term U^2 abs(f'(0))^2 / 4 at the joint, where no power term matches it: the joint "
+             "does not move (v(0) = 0), so its power term vanishes. With F = F_te + U^2 abs(f'(0))^2 / 4, the "
+             "trailing-edge parts F_te and P_te = P, and P - F_te U = (U/4) abs(i Omega f(1) + U f'(1))^2 >= 0, "
+             "eta > 1 exactly when U abs(f'(0)) > abs(i Omega f(1) + U f'(1)) (where P > 0). These points are not "
+             "outliers of the computation but a property of the formula. "
+             + (f"At the case-3 check point (gamma = {fmt(g9)}, u_e = {fmt(u9)}): eta = {fmt(wf3.eta)}, with "
+                f"F = {fmt(wf3.thrust)} of which the joint term is "
+                f"{fmt(0.25 * (u9 / math.sqrt(beta)) ** 2 * abs(wf3.df[0]) ** 2)}, P = {fmt(wf3.power)}; the "
+                f"trailing-edge efficiency eta_te = {fmt(wf3.eta_te)}."
+                if wf3 is not None and getattr(wf3, "eta_te", None) is not None else "") + "\n")
+    have_te = any(r[5] is not None for r in rows)
+    rep.table("finding_eta_share.csv", ["case", "mechanism", "flutter points", "share eta > 1", "share eta < 0",
+                                        "share eta_te > 1"],
+              [(n, k, p, a, b, c if c is not None else "not in the maps") for n, k, p, a, b, c in rows],
+              csv_header=["case", "mechanism", "flutter_points", "share_eta_gt_1", "share_eta_lt_0",
+                          "share_eta_te_gt_1"], csv_rows=rows)
+    if not have_te:
+        rep.text("The trailing-edge efficiency eta_te (thrust and power at the free end only, bounded by 1 where "
+                 "its thrust is positive) is computed by the solver at every point, but the shipped atlas these "
+                 "maps come from (format 1) does not carry it, nor the truncation_sensitive flag; "
+                 "`--recompute` on a solver that fills them, or a format-2 atlas, adds their shares here. "
+                 "eta_te at the operating points of Tables 4 and 5 is in section 6's data.\n")
+    # 6. eta-PSF correlation: verdict
+    phys = [corr[n][6] for n in corr if corr[n][6] is not None]
+    rho = [corr[n][4] for n in corr if corr[n][4] is not None]
+    strong = phys and min(phys) >= 0.7
+    rep.text(f"**eta and PSF: the study's 'strong positive correlation' holds where eta is an efficiency.** Among "
+             f"flutter points with 0 < eta <= 1, Pearson r is {fmt(min(phys), 2)}-{fmt(max(phys), 2)} over the six "
+             f"cases; over all flutter points Spearman's rho is {fmt(min(rho), 2)}-{fmt(max(rho), 2)}, weakened by "
+             "the eta > 1 points above. Verdict: "
+             + ("**supported** (r >= 0.7 in every case) for the physically meaningful efficiencies; not a law over "
+                "the whole domain." if strong else "**not supported** in every case (r < 0.7 in some).")
+             + " Per-case numbers: section 10.\n")
+    rep.compare_table()
 
 
 # Why each kind of row differs, in one sentence (the rows' own notes give the numbers)
@@ -905,7 +1018,7 @@ def main(argv=None) -> int:
     section_flow(rep, args.beta, natural)
     surf, source = surfaces(args)
     section_surfaces(rep, surf, source, natural, args.beta)
-    section_orders(rep, surf)
+    med = section_orders(rep, surf)
     section_feedback_argands(rep, args.beta)
     wfs = _waveforms(args.beta)
     section_propulsion(rep, wfs)
@@ -921,7 +1034,8 @@ def main(argv=None) -> int:
         for name, fr in anims:
             rep.text(f"![{name}]({name}.gif)\n\n*{name.replace('_', ' ')}: {len(fr)} frames over one period* "
                      f"([GIF]({name}.gif))\n")
-    section_beyond(rep, surf)
+    corr = section_beyond(rep, surf)
+    section_findings(rep, surf, source, args.beta, med, corr, wfs)
     figs, paths = [], []
     for fig, stem, svg in rep.figures:
         for ext in ("png", "svg") if svg else ("png",):

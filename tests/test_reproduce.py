@@ -220,3 +220,17 @@ def test_report_opens_with_the_agreement_summary(quick):
     rows = _comparison(out)
     n_num = sum(1 for r in rows if "variant" not in r["quantity"] and not _is_label(r))
     assert re.search(rf"\*\*\d+ of {n_num} numbers agree within 1 %\*\*", first)
+
+
+@pytest.mark.parametrize("case, gamma, u_e", [(3, 0.85, 5.0), (6, 0.3, 3.2), (2, 0.5, 4.0), (6, 0.9, 3.4)])
+def test_eta_above_one_criterion(case, gamma, u_e):
+    """The findings' claim: eta > 1 exactly when U abs(f'(0)) > abs(i Omega f(1) + U f'(1)) (P > 0),
+    because F = F_te + U^2 abs(f'(0))^2 / 4 while P has no joint term (checked on the solver's waveform)."""
+    cp, wf = solver.waveform(solver.CASES[case], gamma, u_e)
+    U = u_e / wf.beta ** 0.5
+    w = 1j * wf.omega.real * wf.f[-1]
+    assert wf.thrust == pytest.approx(wf.thrust_te + 0.25 * U ** 2 * abs(wf.df[0]) ** 2, rel=1e-9)
+    assert wf.power == pytest.approx(wf.power_te, rel=1e-12)
+    assert wf.power - wf.thrust_te * U == pytest.approx(0.25 * U * abs(w + U * wf.df[-1]) ** 2, rel=1e-9, abs=1e-12)
+    if wf.power > 0:
+        assert (wf.eta > 1) == (U * abs(wf.df[0]) > abs(w + U * wf.df[-1]))
