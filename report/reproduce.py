@@ -220,32 +220,62 @@ def _branch_max(mode: str) -> int:
         return 10 ** 6
 
 
-def _argand_figure(loci, title, param, marks=()):
+SYM = {"u_e": "u<sub>e</sub>", "c": "c", "Omega": "\u03a9", "gamma": "\u03b3"}
+ND = " (non-dimensional)"
+PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+           "#7f7f7f", "#bcbd22", "#17becf"]
+
+
+def _argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, xrange=None, yrange=None):
+    """Loci in the complex Omega plane.  ticks: parameter values marked along every locus (labelled on the
+    first); start_labels: {mode: text} written where each branch starts (c = 0 or u_e = 0)."""
     go = _go()
     fig = go.Figure()
     colors = {}
-    palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-               "#7f7f7f", "#bcbd22", "#17becf"]
     for lo in loci:
         w = np.asarray(lo.omega, dtype=complex)
         if w.size == 0:
             continue
-        col = colors.setdefault(lo.mode, palette[len(colors) % len(palette)])
+        head = str(lo.mode).split("-")[0]
+        col = colors.setdefault(lo.mode, PALETTE[(int(head) if head.isdigit() else len(colors)) % len(PALETTE)])
         first = sum(1 for t in fig.data if t.legendgroup == lo.mode) == 0
-        fig.add_trace(go.Scatter(x=w.real, y=w.imag, mode="lines", line=dict(color=col),
-                                 legendgroup=lo.mode, name=f"branch {lo.mode}", showlegend=first,
+        fig.add_trace(go.Scatter(x=w.real, y=w.imag, mode="lines", line=dict(color=col, width=2),
+                                 legendgroup=lo.mode, name=f"k = {lo.mode}", showlegend=first,
                                  hovertext=[f"{param} = {v:.4g}" for v in lo.values]))
-        if len(lo.values) and abs(float(lo.values[0])) < 1e-12:   # where the branch starts (u_e or c = 0)
+        vals = np.asarray(lo.values, dtype=float)
+        if len(vals) and abs(vals[0]) < 1e-12:   # where the branch starts (u_e or c = 0)
             fig.add_trace(go.Scatter(x=[w.real[0]], y=[w.imag[0]], mode="markers", legendgroup=lo.mode,
-                                     marker=dict(color=col, size=6, symbol="circle-open"), showlegend=False))
+                                     marker=dict(color=col, size=8, symbol="circle-open", line=dict(width=2)),
+                                     showlegend=False))
+            if start_labels and lo.mode in start_labels:
+                fig.add_annotation(x=w.real[0], y=w.imag[0], text=start_labels[lo.mode], showarrow=False,
+                                   yshift=-14, font=dict(size=13, color=col))
+        if ticks is not None and len(vals) > 1:
+            o = np.argsort(vals)
+            tv = [t for t in ticks if vals.min() <= t <= vals.max()]
+            if tv:
+                xr, xi = np.interp(tv, vals[o], w.real[o]), np.interp(tv, vals[o], w.imag[o])
+                fig.add_trace(go.Scatter(x=xr, y=xi, mode="markers+text", legendgroup=lo.mode, showlegend=False,
+                                         marker=dict(color=col, size=5),
+                                         text=[f"{t:g}" if round(t) % 3 == 0 else "" for t in tv],
+                                         textposition="top right", textfont=dict(size=9, color=col)))
     for x, y, text in marks:
         fig.add_trace(go.Scatter(x=[x], y=[y], mode="markers", marker=dict(color="black", size=11, symbol="x"),
                                  name="critical point", showlegend=False))
         fig.add_annotation(x=x, y=y, text=text, showarrow=True, arrowhead=2, ax=40, ay=-50,
-                           bgcolor="rgba(255,255,255,0.85)")
+                           bgcolor="rgba(255,255,255,0.85)", align="left")
     fig.add_hline(y=0, line=dict(color="gray", width=1))
-    fig.update_layout(title=title, xaxis_title="Re omega", yaxis_title="Im omega  (Im < 0 grows)")
+    fig.update_layout(title=dict(text=title, font=dict(size=14)), xaxis_title="Re(\u03a9)" + ND,
+                      yaxis_title="Im(\u03a9)" + ND + ", < 0 grows", legend=dict(title=param_label(param)))
+    if xrange:
+        fig.update_xaxes(range=list(xrange))
+    if yrange:
+        fig.update_yaxes(range=list(yrange))
     return fig
+
+
+def param_label(param):
+    return "branch" if param not in SYM else f"branch (along {SYM[param]})"
 
 
 def _loci_rows(loci):
@@ -283,12 +313,23 @@ def section_flow(rep: Report, beta: float, natural: dict):
         name = f"argand_flow_{bc}.csv"
         rep.csv(name, ["segment", "mode", "u_e", "omega_re", "omega_im"], _loci_rows(loci))
         fl = limits[bc]
-        fig = _argand_figure(shown, f"{bc} beam, c = 0, u_e from 0 to {fmt(FLOW_UE_MAX[bc])}", "u_e",
-                             marks=[(fl.omega_cr, 0.0, f"u_e = {fmt(fl.u_e_cr)}<br>omega = {fmt(fl.omega_cr)}"
-                                     f"<br>mode {fl.mode}")])
+        nat = natural[bc]
+        first = 0 if bc == "pinned" else 1
+        labels = {str(k): f"\u03a9<sub>{k}</sub>" for k in range(first, FLOW_BRANCHES_SHOWN[bc] + 1)}
+        w_all = np.concatenate([np.asarray(lo.omega) for lo in shown])
+        top = float(nat[FLOW_BRANCHES_SHOWN[bc] - first]) * 1.08
+        fig = _argand_figure(shown, f"({'a' if bc == 'pinned' else 'b'}) {bc} beam without feedback (c = 0), "
+                                    f"u<sub>e</sub> = 0-{fmt(FLOW_UE_MAX[bc])}; dots every 1 in u<sub>e</sub>, numbered every 3",
+                             "u_e", ticks=np.arange(1, FLOW_UE_MAX[bc] + 0.5, 1.0), start_labels=labels,
+                             marks=[(fl.omega_cr, 0.0, f"u<sub>e,cr</sub> = {fmt(fl.u_e_cr)}<br>"
+                                     f"\u03a9<sub>cr</sub> = {fmt(fl.omega_cr)}, mode {fl.mode}")],
+                             xrange=(-0.03 * top, top),
+                             yrange=(min(-2.0, 1.1 * float(w_all.imag.min())), 1.1 * float(w_all.imag.max())))
         rep.figure(fig, f"argand_flow_{bc}",
-                   f"Argand diagram of the {bc} beam, branches up to {FLOW_BRANCHES_SHOWN[bc]}, "
-                   f"u_e from 0 to {fmt(FLOW_UE_MAX[bc])}", svg=True, data=name)
+                   f"Fig. 2({'a' if bc == 'pinned' else 'b'}): Argand diagram of the {bc} beam without feedback, "
+                   f"branches k = {first}-{FLOW_BRANCHES_SHOWN[bc]}, u_e from 0 to {fmt(FLOW_UE_MAX[bc])} (markers "
+                   "and numbers: u_e; open circles: the natural frequencies where each branch starts)",
+                   svg=True, data=name, width=900, height=620)
     return limits
 
 
@@ -343,6 +384,61 @@ def _surface_rows(r):
     return rows
 
 
+CASE_FIG = {1: 3, 2: 4, 3: 6, 4: 7, 5: 8, 6: 10}   #: the study's figure of each case's surfaces
+
+
+def frequency_map(r, natural, n):
+    """Omega_cr(gamma, u_e) as discrete frequency bands Pi_j, labelled on the colour bar, as in the study."""
+    go = _go()
+    fl = r.kind == "flutter"
+    band = np.where(fl, r.band, 0).astype(float)
+    nb = len(natural) - (1 if natural[0] == 0 else 0)        # bands Pi_1..Pi_10 (Pi_11: above Omega_10)
+    top = int(max(nb, np.nanmax(band) if fl.any() else 1))
+    z = np.where(fl, np.minimum(band, top), np.nan)
+    edges = [0.0, *[float(w) for w in natural if w > 0]]
+    cols = [f"hsl({int(250 - 250 * (j - 1) / max(top - 1, 1))},75%,{55 if j % 2 else 45}%)" for j in range(1, top + 1)]
+    scale = []
+    for j, c in enumerate(cols):
+        scale += [[j / top, c], [(j + 1) / top, c]]
+    text = [f"\u03a0<sub>{j}</sub> ({fmt(edges[j - 1], 3)}-{fmt(edges[j], 3)}]" if j < len(edges)
+            else f"\u03a0<sub>{j}</sub> (> {fmt(edges[-1], 3)})" for j in range(1, top + 1)]
+    hover = np.where(fl, r.omega_cr, np.nan)
+    fig = go.Figure(go.Heatmap(x=r.u_e, y=r.gamma, z=z, zmin=0.5, zmax=top + 0.5, colorscale=scale,
+                               customdata=hover, hovertemplate="u_e %{x}, gamma %{y}: Omega_cr %{customdata:.4g}",
+                               colorbar=dict(tickvals=list(range(1, top + 1)), ticktext=text, title="band",
+                                             len=1.0)))
+    other = np.select([r.kind == "divergence", r.kind == "unstable_without_feedback"], [1.0, 2.0], np.nan)
+    if np.isfinite(other).any():
+        fig.add_trace(go.Heatmap(x=r.u_e, y=r.gamma, z=other, zmin=0.5, zmax=2.5, showscale=False,
+                                 colorscale=[[0, "#bdbdbd"], [0.5, "#bdbdbd"], [0.5, "#525252"], [1, "#525252"]]))
+    fig.update_layout(title=dict(text=f"Case {n}: critical frequency band of \u03a9<sub>cr</sub>", font=dict(size=15)),
+                      xaxis_title="u<sub>e</sub>" + ND, yaxis_title="\u03b3" + ND, margin=dict(t=50, r=10))
+    return fig
+
+
+def stability_surface(r, n):
+    """abs(c_cr)(gamma, u_e) as a 3-D surface in perspective, logarithmic height."""
+    go = _go()
+    ok = ((r.kind == "flutter") | (r.kind == "divergence")) & (r.c_cr != 0)
+    z = np.where(ok, np.abs(r.c_cr), np.nan)
+    lz = np.log10(z)
+    lo_, hi_ = (float(np.nanmin(lz)), float(np.nanmax(lz))) if ok.any() else (-1.0, 1.0)
+    zt = [math.log10(m * 10.0 ** e) for e in range(math.floor(lo_), math.ceil(hi_) + 1) for m in (1, 2, 5)]
+    zt = [t for t in zt if lo_ - 0.05 <= t <= hi_ + 0.05] or [lo_, hi_]
+    fig = go.Figure(go.Surface(x=r.u_e, y=r.gamma, z=lz, colorscale="Viridis", showscale=True,
+                               colorbar=dict(title="|c<sub>cr</sub>|", len=0.7, tickvals=zt,
+                                             ticktext=[f"{10.0 ** t:.2g}" for t in zt]),
+                               contours=dict(z=dict(show=False))))
+    fig.update_layout(title=dict(text=f"Case {n}: critical stability surface |c<sub>cr</sub>|", font=dict(size=15)),
+                      margin=dict(l=0, r=0, t=40, b=0),
+                      scene=dict(xaxis_title="u<sub>e</sub>", yaxis_title="\u03b3",
+                                 zaxis=dict(title="|c<sub>cr</sub>|", tickvals=list(zt),
+                                            ticktext=[f"{10.0 ** t:.2g}" for t in zt]),
+                                 camera=dict(eye=dict(x=-1.5, y=1.7, z=1.1)), aspectmode="manual",
+                                 aspectratio=dict(x=1.3, y=1.0, z=0.7)))
+    return fig
+
+
 def section_surfaces(rep: Report, surf: dict, source: str, natural: dict, beta: float):
     go = _go()
     rep.heading("3. Critical surfaces of cases 1-6")
@@ -369,31 +465,13 @@ def section_surfaces(rep: Report, surf: dict, source: str, natural: dict, beta: 
         m = solver.CASES[n]
         name = rep.csv(f"surface_case{n}.csv", ["gamma", "u_e", "c_cr", "omega_cr", "kind", "band", "mode"],
                        _surface_rows(r))
-        fl = r.kind == "flutter"
-        om = np.where(fl, r.omega_cr, np.nan)
-        nat = natural[m.law.bc]
-        fig = go.Figure(go.Heatmap(x=r.u_e, y=r.gamma, z=om, colorscale="Viridis",
-                                   colorbar=dict(title="Omega_cr")))
-        if fl.any():
-            lo, hi = np.nanmin(om), np.nanmax(om)
-            for k, w in enumerate(nat):
-                if lo < w < hi:
-                    fig.add_trace(go.Contour(x=r.u_e, y=r.gamma, z=om, showscale=False, hoverinfo="skip",
-                                             contours=dict(start=w, end=w, size=1, coloring="lines",
-                                                           showlabels=True),
-                                             colorscale=[[0, "white"], [1, "white"]],
-                                             line=dict(width=1.5), name=f"Omega_{k}"))
-        fig.update_layout(title=f"Case {n} ({m.key}): critical frequency Omega_cr (flutter only), "
-                                f"band boundaries Omega_j", xaxis_title="u_e", yaxis_title="gamma")
-        rep.figure(fig, f"frequency_surface_case{n}", f"Case {n}: critical frequency surface with band boundaries",
-                   data=name)
-        ac = np.where(fl | (r.kind == "divergence"), np.abs(r.c_cr), np.nan)
-        z = np.log10(np.where(ac > 0, ac, np.nan))
-        fig = go.Figure(go.Heatmap(x=r.u_e, y=r.gamma, z=z, colorscale="Plasma",
-                                   colorbar=dict(title="log10 |c_cr|")))
-        fig.update_layout(title=f"Case {n} ({m.key}): critical stability surface log10 |c_cr|",
-                          xaxis_title="u_e", yaxis_title="gamma")
-        rep.figure(fig, f"stability_surface_case{n}", f"Case {n}: critical stability surface |c_cr|", data=name)
+        fig, fig3 = frequency_map(r, natural[m.law.bc], n), stability_surface(r, n)
+        rep.figure(fig, f"frequency_surface_case{n}", f"Fig. {CASE_FIG[n]}(a), case {n} ({m.key}): critical frequency "
+                   "map, coloured by frequency band \u03a0_j (flutter points; grey: divergence; dark: unstable "
+                   "without feedback; white: none)", data=name, width=820, height=560)
+        rep.figure(fig3, f"stability_surface_case{n}", f"Fig. {CASE_FIG[n]}(b), case {n}: critical stability surface "
+                   "abs(c_cr) in perspective (logarithmic height; flutter and divergence points)", data=name,
+                   width=820, height=620)
     compare_signs(rep, beta)
     for n, printed in study.FLOW_DROP.items():
         r = surf[n]
@@ -492,9 +570,12 @@ def section_feedback_argands(rep: Report, beta: float):
         name = rep.csv(stem + ".csv", ["segment", "mode", "c", "omega_re", "omega_im"], _loci_rows(loci))
         marks = []
         if cp.c_cr is not None and cp.omega_cr is not None:
-            marks = [(cp.omega_cr, 0.0, f"c_cr = {fmt(cp.c_cr)}<br>Omega_cr = {fmt(cp.omega_cr)}<br>{mode_name(cp)}")]
-        fig = _argand_figure(loci, f"Case {n} ({m.key}), gamma = {fmt(gamma)}, u_e = {fmt(u_e)}: "
-                                   f"{mode_name(cp)}", "c", marks)
+            marks = [(cp.omega_cr, 0.0, f"c<sub>cr</sub> = {fmt(cp.c_cr)}<br>\u03a9<sub>cr</sub> = "
+                                        f"{fmt(cp.omega_cr)}, {mode_name(cp)}")]
+        shown, xr, yr = _zoom(loci, cp, modes=VEERING.get((n, gamma, u_e), ()))
+        fig = _argand_figure(shown, f"Case {n}, \u03b3 = {fmt(gamma)}, u<sub>e</sub>* = {fmt(u_e)}: "
+                                    f"{mode_name(cp)} (zoomed on the crossing)", "c", marks,
+                             start_labels={lo.mode: f"k = {lo.mode}" for lo in shown}, xrange=xr, yrange=yr)
         figs.append((fig, stem, n, gamma, u_e, name))
     rep.table("argand_gain_critical.csv", ["case", "gamma", "u_e", "c_cr", "Omega_cr", "kind", "band",
                                            "instability", "branches"], rows,
@@ -536,6 +617,31 @@ def section_feedback_argands(rep: Report, beta: float):
     rep.compare_table()
     for fig, stem, n, gamma, u_e, name in figs:
         rep.figure(fig, stem, f"Case {n}, gamma = {fmt(gamma)}, u_e = {fmt(u_e)}", svg=True, data=name)
+
+
+VEERING = {(2, 0.2, 8.87): ("1", "3"), (2, 0.2, 8.93): ("1", "3")}   #: Fig. 5(a): branches that veer
+
+
+def _zoom(loci, cp, margin=0.6, modes=()):
+    """The loci worth seeing around a crossing: the window spans Omega_cr and the start of the crossing branch
+    (and of any branch starting inside), with room around; returns (loci inside, x range, y range)."""
+    if cp.omega_cr is None:
+        return loci, None, None
+    starts = {}
+    for lo in loci:
+        w = np.asarray(lo.omega, dtype=complex)
+        if w.size and len(lo.values) and abs(float(lo.values[0])) < 1e-12:
+            starts[str(lo.mode)] = w[0]
+    key = [w.real for k, w in starts.items() if k in str(cp.mode).split("-") or k in modes] + [cp.omega_cr]
+    lo_x, hi_x = min(key), max(key)
+    span = max(hi_x - lo_x, 0.1 * hi_x, 1.0)
+    x0, x1 = max(lo_x - margin * span, -0.02 * hi_x), hi_x + margin * span
+    inside = [lo for lo in loci if np.any((np.asarray(lo.omega).real >= x0) & (np.asarray(lo.omega).real <= x1))]
+    ys = np.concatenate([np.asarray(lo.omega).imag[(np.asarray(lo.omega).real >= x0) & (np.asarray(lo.omega).real <= x1)]
+                         for lo in inside]) if inside else np.array([0.0])
+    y0, y1 = float(ys.min()), float(ys.max())
+    pad = 0.08 * max(y1 - y0, 1.0)
+    return inside, (x0, x1), (min(y0, 0.0) - pad, y1 + pad)
 
 
 def _waveforms(beta):
@@ -668,28 +774,56 @@ def section_phase(rep: Report, beta):
                ("min dphi/du", float(np.min(wf.dphase))), ("max dphi/du", float(np.max(wf.dphase)))])
     rep.csv("phase.csv", ["u", "phi", "phi_fit", "dphi_du"],
             [(float(a), float(b), float(c), float(d)) for a, b, c, d in zip(wf.u, wf.phase, fit, wf.dphase)])
-    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, subplot_titles=("phi(u) and straight-line fit", "dphi/du"))
-    fig.add_trace(go.Scatter(x=wf.u, y=wf.phase, name="phi(u)"), 1, 1)
-    fig.add_trace(go.Scatter(x=wf.u, y=fit, name=f"fit: {fmt(slope)} u + {fmt(icpt)}", line=dict(dash="dash")), 1, 1)
-    fig.add_trace(go.Scatter(x=wf.u, y=wf.dphase, name="dphi/du = Im(f'/f)"), 2, 1)
-    fig.update_xaxes(title_text="u", row=2, col=1)
-    fig.update_layout(title=f"Case {n}, u_e = {fmt(u_e)}, gamma = {fmt(gamma)}: Omega_cr = {fmt(cp.omega_cr)}, "
-                            f"c_cr = {fmt(cp.c_cr)}")
-    rep.figure(fig, "phase", "Phase phi(u), its straight-line fit and dphi/du", svg=True, data="phase.csv",
-               height=700)
+    fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
+    fig.add_trace(go.Scatter(x=wf.u, y=wf.phase, name="\u03c6(u)", line=dict(color="black", width=2)), 1, 1)
+    fig.add_trace(go.Scatter(x=wf.u, y=wf.phase[0] - wf.k_bar * wf.u, line=dict(color="#d62728", dash="dash"),
+                             name=f"slope: \u2212k\u0304 = {fmt(-wf.k_bar)}, through \u03c6(0) and \u03c6(1)"), 1, 1)
+    fig.add_trace(go.Scatter(x=wf.u, y=wf.dphase, name="d\u03c6/du = Im(f\u2032/f)", line=dict(color="#1f77b4")),
+                  2, 1)
+    fig.update_xaxes(title_text="u" + ND, row=2, col=1)
+    fig.update_yaxes(title_text="\u03c6(u) (rad)", row=1, col=1)
+    fig.update_yaxes(title_text="d\u03c6/du (rad)", row=2, col=1)
+    fig.update_layout(title=dict(text=f"Case {n}, u<sub>e</sub> = {fmt(u_e)}, \u03b3 = {fmt(gamma)}: "
+                                      f"\u03a9<sub>cr</sub> = {fmt(cp.omega_cr)}, PSF = {fmt(wf.psf, 3)}",
+                                 font=dict(size=15)), legend=dict(x=0.45, y=0.98))
+    rep.figure(fig, "phase", "Fig. 12: phase \u03c6(u) with the line of slope \u2212k_bar through \u03c6(0) and "
+               "\u03c6(1), and d\u03c6/du", svg=True, data="phase.csv", height=700)
+
+
+CASE_DASH = {1: "dot", 2: "dash", 4: "solid"}   #: Fig. 14's line styles
 
 
 def _snap_figure(curves, title):
     go = _go()
     fig = go.Figure()
     for x, y, name, color, dash in curves:
-        fig.add_trace(go.Scatter(x=x, y=y, name=name, line=dict(color=color, dash=dash)))
-    fig.update_layout(title=title, xaxis_title="u", yaxis_title="Re v(u, tau)", yaxis_range=[-1.05, 1.05])
+        fig.add_trace(go.Scatter(x=x, y=y, name=name, line=dict(color=color, dash=dash), showlegend=name is not None))
+    fig.update_layout(title=dict(text=title, font=dict(size=15)), xaxis_title="u" + ND,
+                      yaxis_title="Re v(u, \u03c4) (non-dimensional, max |f| = 1)", yaxis_range=[-1.05, 1.05])
+    return fig
+
+
+def _staggered(wf, snaps, title, scale=0.35):
+    """Snapshots over one cycle, each drawn at the height of its Omega tau (0, pi/4, ..., 2 pi)."""
+    go = _go()
+    fig = go.Figure()
+    n = len(snaps)
+    for k, v in enumerate(snaps):
+        off = 2 * np.pi * k / (n - 1)
+        fig.add_trace(go.Scatter(x=wf.u, y=off + scale * v, mode="lines", showlegend=False,
+                                 line=dict(color="black", width=1.6)))
+        fig.add_trace(go.Scatter(x=[0, 1], y=[off, off], mode="lines", showlegend=False, hoverinfo="skip",
+                                 line=dict(color="#bbbbbb", width=0.8, dash="dot")))
+    fig.update_layout(title=dict(text=title, font=dict(size=14)), xaxis_title="u" + ND,
+                      yaxis=dict(title="\u03a9\u03c4 (snapshots every \u03c0/4; Re v scaled)",
+                                 tickvals=[0, np.pi / 2, np.pi, 1.5 * np.pi, 2 * np.pi],
+                                 ticktext=["0", "\u03c0/2", "\u03c0", "3\u03c0/2", "2\u03c0"],
+                                 range=[-0.6, 2 * np.pi + 0.6]))
     return fig
 
 
 def section_waveforms(rep: Report, wfs):
-    rep.text("## 8. Waveforms over one cycle at pi/4 intervals\n")
+    rep.heading("8. Waveforms over one cycle at pi/4 intervals")
     colors = ["#1f77b4", "#ff7f0e", "#2ca02c"]
     steps = [f"{k}pi/4" for k in range(8)]
     case6 = [w for w in wfs if w[0] == 6]
@@ -703,10 +837,12 @@ def section_waveforms(rep: Report, wfs):
         snaps = wf.snapshots(8)
         rep.csv(stem + ".csv", ["u", *[f"v_{s}" for s in steps]],
                 [(float(x), *map(float, snaps[:, i])) for i, x in enumerate(wf.u)])
-        shade = [f"rgba(31,119,180,{0.25 + 0.75 * k / 7:.2f})" for k in range(8)]
-        fig = _snap_figure([(wf.u, snaps[k], f"Omega tau = {steps[k]}", shade[k], "solid") for k in range(8)],
-                           f"Case 6, u_e = {fmt(u)}, gamma = {fmt(g)}: Omega_cr = {fmt(cp.omega_cr)}")
-        rep.figure(fig, stem, f"Case 6 waveform at u_e = {fmt(u)}, gamma = {fmt(g)}", svg=True, data=stem + ".csv")
+        fig = _staggered(wf, np.vstack([snaps, snaps[:1]]),
+                         f"({'abc'[case6.index((n, u, g, cp, wf))]}) Case 6, u<sub>e</sub> = {fmt(u)}, \u03b3 = "
+                         f"{fmt(g)}: \u03a9<sub>cr</sub> = {fmt(cp.omega_cr)}")
+        rep.figure(fig, stem, f"Fig. 13({'abc'[case6.index((n, u, g, cp, wf))]}): case 6 waveform at u_e = {fmt(u)}, "
+                   f"gamma = {fmt(g)} over one cycle, snapshots every pi/4 staggered by Omega tau", svg=True,
+                   data=stem + ".csv", width=520, height=640)
     curves, rows = [], None
     header = ["u"]
     cols = []
@@ -716,18 +852,19 @@ def section_waveforms(rep: Report, wfs):
         snaps = wf.snapshots(8)
         header += [f"case{n}_v_{s}" for s in steps]
         cols.append(snaps)
-        for k in range(8):
-            curves.append((wf.u, snaps[k], f"case {n}, gamma = {fmt(g)}" if k == 0 else None, col,
-                           "solid" if k % 2 == 0 else "dot"))
+        curves.append((wf.u, snaps[0], f"case {n}, \u03b3 = {fmt(g)}, \u03a9<sub>cr</sub> = {fmt(cp.omega_cr)}",
+                       col, CASE_DASH.get(n, "solid")))
         rows = wf.u
     if rows is not None:
         allc = np.vstack(cols)
         rep.csv("waveforms_ue6p9.csv", header, [(float(x), *map(float, allc[:, i])) for i, x in enumerate(rows)])
-        fig = _snap_figure(curves, f"u_e = {fmt(UE69)}: cases " + ", ".join(str(w[0]) for w in ue69) + " overlaid")
+        fig = _snap_figure(curves, f"u<sub>e</sub> = {fmt(UE69)}, \u03a9\u03c4 = 0: cases "
+                           + ", ".join(str(w[0]) for w in ue69))
         for t in fig.data:
-            t.showlegend = t.name is not None
-        rep.figure(fig, "waveforms_ue6p9", f"Waveforms at u_e = {fmt(UE69)} overlaid", svg=True,
-                   data="waveforms_ue6p9.csv")
+            t.line.width = 2.5
+        fig.update_layout(legend=dict(x=0.02, y=0.02))
+        rep.figure(fig, "waveforms_ue6p9", f"Fig. 14: waveforms at u_e = {fmt(UE69)}, one instant (Omega tau = 0): "
+                   "case 1 dotted, case 2 dashed, case 4 solid", svg=True, data="waveforms_ue6p9.csv")
         rep.table("waveforms_ue6p9_summary.csv", ["case", "gamma", "Omega_cr", "k_bar", "PSF", "eta"],
                   [(n, g, cp.omega_cr, wf.k_bar, wf.psf, wf.eta) for n, u, g, cp, wf in ue69 if wf is not None])
 
