@@ -24,6 +24,7 @@ from scipy.stats import spearmanr
 import solver
 
 from . import study
+from . import video
 from .comparison import Row, summary, write_csv
 
 CASE6_POINTS = ((3.2, 0.30), (3.2, 0.90), (12.4, 0.30))          # (u_e, gamma)
@@ -35,7 +36,6 @@ FEEDBACK_ARGANDS = ((2, 0.2, 8.87), (2, 0.2, 8.93), (2, 0.69, 10.6), (2, 0.70, 1
 FLOW_UE_MAX = {"pinned": 15.0, "cantilever": 20.0}
 FLOW_BRANCHES_SHOWN = {"pinned": 3, "cantilever": 4}               # loci of branches <= this
 QUICK_STRIDE = 5                                                   # atlas subsampling in --quick
-ANIMATION_FRAMES = 16
 EXPORT_FAILED = "static export (PNG/SVG) unavailable"
 
 
@@ -171,15 +171,39 @@ class Report:
 
 # --- static export -----------------------------------------------------------
 
-def export_images(figs, paths) -> str | None:
-    """Write every figure with kaleido in one browser session; the reason if it cannot."""
+EXPORT_CHUNK = 8   #: figures per kaleido call (the progress bar moves per chunk)
+
+
+def export_images(figs, paths, progress: bool = False) -> str | None:
+    """Write every figure with kaleido, one browser session for all; the reason if it cannot.
+
+    kaleido >= 1 drives a Chromium it finds on PATH (Debian's /usr/bin/chromium) or the one named by the
+    BROWSER_PATH environment variable; WebGL (the 3-D surfaces) renders headless in it."""
+    figs, paths = list(figs), [str(p) for p in paths]
+    bar = None
     try:
-        import kaleido  # noqa: F401  (kaleido >= 1 finds the system Chromium itself)
+        import warnings
+        import kaleido
         import plotly.io as pio
-        pio.write_images(list(figs), [str(p) for p in paths])
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=len(figs), unit="image", desc="figures", dynamic_ncols=True)
+        kaleido.start_sync_server(silence_warnings=True)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)   # "kopts ignored if using a server"
+                for k in range(0, len(figs), EXPORT_CHUNK):
+                    pio.write_images(figs[k:k + EXPORT_CHUNK], paths[k:k + EXPORT_CHUNK])
+                    if bar:
+                        bar.update(len(figs[k:k + EXPORT_CHUNK]))
+        finally:
+            kaleido.stop_sync_server(silence_warnings=True)
     except Exception as exc:  # kaleido missing, Chromium missing or not starting, ...
         msg = " ".join(str(exc).split())[:400]
         return f"{type(exc).__name__}: {msg}"
+    finally:
+        if bar:
+            bar.close()
     missing = [Path(p).name for p in paths if not Path(p).is_file() or Path(p).stat().st_size == 0]
     return f"files not written: {', '.join(missing[:5])}" if missing else None
 
@@ -205,9 +229,10 @@ def section_natural(rep: Report):
         rep.compare("Table 2, cantilevered", f"Omega_{n}", printed, float(cant[n - 1]))
     rep.compare_table()
     fig = go.Figure([
-        go.Scatter(x=list(range(11)), y=pinned, mode="markers+lines", name="pinned-free (omega_0..omega_10)"),
-        go.Scatter(x=list(range(1, 11)), y=cant, mode="markers+lines", name="cantilever (omega_1..omega_10)")])
-    fig.update_layout(title="Natural frequencies", xaxis_title="n", yaxis_title="omega_n")
+        go.Scatter(x=list(range(11)), y=pinned, mode="markers+lines", name="pinned-free (\u03a9<sub>0</sub>-\u03a9<sub>10</sub>)"),
+        go.Scatter(x=list(range(1, 11)), y=cant, mode="markers+lines", name="cantilevered (\u03a9<sub>1</sub>-\u03a9<sub>10</sub>)")])
+    fig.update_layout(title="Natural frequencies \u03a9<sub>n</sub> (Table 2)", xaxis_title="n",
+                      yaxis_title="\u03a9<sub>n</sub>" + ND)
     rep.figure(fig, "natural_frequencies", "Natural frequencies of the pinned-free and cantilevered beam",
                svg=True, data="natural_frequencies.csv")
     return {"pinned": pinned, "cantilever": cant}
@@ -371,8 +396,11 @@ def surfaces(args) -> tuple[dict, str]:
         if args.quick:
             gamma = gamma[_take(len(gamma), 2 * QUICK_STRIDE)]
             u_e = u_e[_take(len(u_e), 2 * QUICK_STRIDE)]
-        res[n] = solver.run_sweep([m], gamma, u_e, args.beta, workers=args.workers)[m.key]
-    return res, "recomputed by this run" + (" (coarse grid, --quick)" if args.quick else "")
+        print(f"reproduce: case {n} ({m.key}), {len(gamma)} x {len(u_e)} points, with the truncation check",
+              file=sys.stderr)
+        res[n] = solver.run_sweep([m], gamma, u_e, args.beta, workers=args.workers, progress=True,
+                                  truncation=True)[m.key]
+    return res, "recomputed by this run with the truncation check" + ("; coarse grid, --quick" if args.quick else "")
 
 
 def _surface_rows(r):
@@ -400,8 +428,8 @@ def frequency_map(r, natural, n):
     scale = []
     for j, c in enumerate(cols):
         scale += [[j / top, c], [(j + 1) / top, c]]
-    text = [f"\u03a0<sub>{j}</sub> ({fmt(edges[j - 1], 3)}-{fmt(edges[j], 3)}]" if j < len(edges)
-            else f"\u03a0<sub>{j}</sub> (> {fmt(edges[-1], 3)})" for j in range(1, top + 1)]
+    text = [f"\u03a0<sub>{j}</sub> ({fmt(edges[j - 1], 4)}-{fmt(edges[j], 4)}]" if j < len(edges)
+            else f"\u03a0<sub>{j}</sub> (> {fmt(edges[-1], 4)})" for j in range(1, top + 1)]
     hover = np.where(fl, r.omega_cr, np.nan)
     fig = go.Figure(go.Heatmap(x=r.u_e, y=r.gamma, z=z, zmin=0.5, zmax=top + 0.5, colorscale=scale,
                                customdata=hover, hovertemplate="u_e %{x}, gamma %{y}: Omega_cr %{customdata:.4g}",
@@ -549,12 +577,13 @@ def section_orders(rep: Report, surf: dict):
     rep.table("orders_of_magnitude.csv", ["actuation \\ sensing", *sens], rows,
               csv_header=["actuation", "sensing", "case", "points", "median_abs_c_cr", "order"], csv_rows=rows_csv)
     z = [[math.log10(med[(a, s)][0]) if med[(a, s)][0] else None for s in sens] for a in acts]
-    text = [[fmt(med[(a, s)][0], 3) for s in sens] for a in acts]
+    text = [[f"median {fmt(med[(a, s)][0], 3)}<br>study (Table 3): {study.TABLE3[(a, s)]}" for s in sens] for a in acts]
     fig = go.Figure(go.Heatmap(x=list(sens), y=list(acts), z=z, text=text, texttemplate="%{text}",
-                               colorscale="Blues", colorbar=dict(title="log10 median |c_cr|")))
-    fig.update_layout(title="Median |c_cr| per law", xaxis_title="sensing", yaxis_title="actuation")
-    rep.figure(fig, "orders_of_magnitude", "Median |c_cr| per law", data="orders_of_magnitude.csv",
-               height=420)
+                               colorscale="Blues", colorbar=dict(title="log<sub>10</sub> median |c<sub>cr</sub>|")))
+    fig.update_layout(title="Median |c<sub>cr</sub>| per law beside Table 3's order of magnitude",
+                      xaxis_title="sensing", yaxis_title="actuation")
+    rep.figure(fig, "orders_of_magnitude", "Table 3: median abs(c_cr) per law beside the study's order",
+               data="orders_of_magnitude.csv", height=420)
     return med
 
 
@@ -572,7 +601,7 @@ def section_feedback_argands(rep: Report, beta: float):
         if cp.c_cr is not None and cp.omega_cr is not None:
             marks = [(cp.omega_cr, 0.0, f"c<sub>cr</sub> = {fmt(cp.c_cr)}<br>\u03a9<sub>cr</sub> = "
                                         f"{fmt(cp.omega_cr)}, {mode_name(cp)}")]
-        shown, xr, yr = _zoom(loci, cp, modes=VEERING.get((n, gamma, u_e), ()))
+        shown, xr, yr = _zoom(loci, cp, modes=ZOOM_MODES.get((n, gamma, u_e), ()))
         fig = _argand_figure(shown, f"Case {n}, \u03b3 = {fmt(gamma)}, u<sub>e</sub>* = {fmt(u_e)}: "
                                     f"{mode_name(cp)} (zoomed on the crossing)", "c", marks,
                              start_labels={lo.mode: f"k = {lo.mode}" for lo in shown}, xrange=xr, yrange=yr)
@@ -619,7 +648,9 @@ def section_feedback_argands(rep: Report, beta: float):
         rep.figure(fig, stem, f"Case {n}, gamma = {fmt(gamma)}, u_e = {fmt(u_e)}", svg=True, data=name)
 
 
-VEERING = {(2, 0.2, 8.87): ("1", "3"), (2, 0.2, 8.93): ("1", "3")}   #: Fig. 5(a): branches that veer
+#: branches each zoom must show: Fig. 5(a)'s veering pair, Fig. 9's k = 0 and k = 1
+ZOOM_MODES = {(2, 0.2, 8.87): ("1", "3"), (2, 0.2, 8.93): ("1", "3"), (3, 0.85, 5.0): ("0", "1"),
+              (5, 0.85, 5.0): ("0", "1")}
 
 
 def _zoom(loci, cp, margin=0.6, modes=()):
@@ -745,13 +776,23 @@ def section_propulsion(rep: Report, wfs):
               csv_header=["case", "u_e", "gamma", "c_cr", "omega_cr", "eta", "k_bar", "psf", "wave_speed",
                           "eta_star", "instability"])
     compare_propulsion(rep, wfs)
-    labels = [f"case {r[0]}<br>u_e={fmt(r[1])}, gamma={fmt(r[2])}" for r in rows]
-    fig = go.Figure([go.Bar(x=labels, y=[r[5] for r in rows], name="eta"),
-                     go.Bar(x=labels, y=[r[7] for r in rows], name="PSF"),
-                     go.Bar(x=labels, y=[r[9] for r in rows], name="eta_star")])
-    fig.update_layout(barmode="group", title="Propulsion metrics at the operating points")
-    rep.figure(fig, "propulsion", "Efficiency eta, PSF and eta_star at the operating points", svg=True,
-               data="propulsion.csv", width=1000)
+    labels = [f"case {r[0]}<br>u<sub>e</sub> = {fmt(r[1])}, \u03b3 = {fmt(r[2])}" for r in rows]
+    printed = {**study.TABLE4, **study.TABLE5}
+    col = {q: i for i, q in enumerate(study.TABLE_COLUMNS)}
+    traces = []
+    for q, k, name, c in (("eta", 5, "\u03b7", PALETTE[0]), ("psf", 7, "PSF", PALETTE[1]),
+                          ("eta_star", 9, "\u03b7*", PALETTE[2])):
+        traces.append(go.Bar(x=labels, y=[r[k] for r in rows], name=f"{name}, ours", marker_color=c,
+                             offsetgroup=q))
+        traces.append(go.Bar(x=labels, y=[float(printed[(r[0], r[1], r[2])][col[q]]) if (r[0], r[1], r[2]) in printed
+                                          else None for r in rows], name=f"{name}, study",
+                             marker=dict(color="white", line=dict(color=c, width=2), pattern_shape="/",
+                                         pattern_fgcolor=c), offsetgroup=q + "_study"))
+    fig = go.Figure(traces)
+    fig.update_layout(barmode="group", title="Propulsion at the operating points of Tables 4 and 5: ours (filled) "
+                                             "beside the study (hatched)", yaxis_title="(non-dimensional)")
+    rep.figure(fig, "propulsion", "Tables 4 and 5: eta, PSF and eta* at the operating points, ours beside the "
+               "study's", svg=True, data="propulsion.csv", width=1100)
 
 
 def section_phase(rep: Report, beta):
@@ -869,48 +910,49 @@ def section_waveforms(rep: Report, wfs):
                   [(n, g, cp.omega_cr, wf.k_bar, wf.psf, wf.eta) for n, u, g, cp, wf in ue69 if wf is not None])
 
 
-def animations(wfs, out: Path, frames: int = ANIMATION_FRAMES):
-    """(name, list of frame figures) for each animation: the three case-6 points and the u_e = 6.9 overlay."""
-    colors = ["#1f77b4", "#ff7f0e", "#2ca02c"]
-    anims = []
-    tau_frac = np.arange(frames) / frames
-    for n, u, g, cp, wf in wfs:
-        if n != 6 or wf is None:
-            continue
-        period = 2 * np.pi / wf.omega.real
-        v = wf.displacement(tau_frac * period)
-        figs = [_snap_figure([(wf.u, v[k], None, colors[0], "solid")],
-                             f"Case 6, u_e = {fmt(u)}, gamma = {fmt(g)}, tau = {k}/{frames} period") for k in range(frames)]
-        anims.append((f"animation_case6_ue{u:g}_gamma{g:g}".replace(".", "p"), figs))
+def videos(wfs, frames: int = video.FRAMES):
+    """The study's two videos as (name, caption, frame figures over one period): Video1, the three case-6
+    points of Table 4 in three panels at the same displayed frequency; Video2, cases 1, 2, 4 of Table 5."""
+    from plotly.subplots import make_subplots
+    go = _go()
+    out = []
+    phase = 2 * np.pi * np.arange(frames) / frames                      # Omega tau of each frame
+    case6 = [w for w in wfs if w[0] == 6 and w[4] is not None]
+    if case6:
+        figs = []
+        for k in range(frames):
+            fig = make_subplots(rows=len(case6), cols=1, shared_xaxes=True, vertical_spacing=0.1,
+                                subplot_titles=[f"Point {i + 1}: u<sub>e</sub> = {fmt(u)}, \u03b3 = {fmt(g)}, "
+                                                f"\u03a9<sub>cr</sub> = {fmt(cp.omega_cr)}, PSF = {fmt(wf.psf, 2)}"
+                                                for i, (n, u, g, cp, wf) in enumerate(case6)])
+            for i, (n, u, g, cp, wf) in enumerate(case6):
+                v = wf.displacement(phase[k] / wf.omega.real)[0]
+                fig.add_trace(go.Scatter(x=wf.u, y=v, mode="lines", line=dict(color=PALETTE[i], width=3),
+                                         showlegend=False), i + 1, 1)
+                fig.update_yaxes(range=[-1.05, 1.05], title_text="Re v", row=i + 1, col=1)
+            fig.update_xaxes(title_text="u" + ND, row=len(case6), col=1)
+            fig.update_layout(title=dict(text=f"Video 1, case 6 (Table 4), shown at one frequency: "
+                                              f"\u03a9\u03c4 = {360 * k / frames:.0f}\u00b0", font=dict(size=15)),
+                              width=720, height=720, template="plotly_white", margin=dict(t=70))
+            figs.append(fig)
+        out.append(("video1_case6", "Video 1: the three operating points of case 6 (Table 4), each shown at the same "
+                                    "displayed frequency", figs))
     ue69 = [w for w in wfs if w[0] != 6 and w[4] is not None]
     if ue69:
         figs = []
         for k in range(frames):
-            curves = [(wf.u, wf.displacement(tau_frac[k] * 2 * np.pi / wf.omega.real)[0], f"case {n}", c, "solid")
-                      for (n, u, g, cp, wf), c in zip(ue69, colors)]
-            figs.append(_snap_figure(curves, f"u_e = {fmt(UE69)} overlaid, tau = {k}/{frames} period"))
-        anims.append(("animation_ue6p9", figs))
-    for _, figs in anims:
-        for f in figs:
-            f.update_layout(width=640, height=400, template="plotly_white", showlegend=len(f.data) > 1)
-    return anims
-
-
-def write_gifs(anims, out: Path) -> str | None:
-    import imageio.v3 as iio
-    with tempfile.TemporaryDirectory() as tmp:
-        figs, paths = [], []
-        for name, fr in anims:
-            for k, f in enumerate(fr):
-                figs.append(f)
-                paths.append(Path(tmp) / f"{name}_{k:03d}.png")
-        err = export_images(figs, paths)
-        if err:
-            return err
-        for name, fr in anims:
-            imgs = [iio.imread(Path(tmp) / f"{name}_{k:03d}.png")[..., :3] for k in range(len(fr))]
-            iio.imwrite(out / f"{name}.gif", np.stack(imgs), duration=int(2000 / len(fr)), loop=0)
-    return None
+            curves = [(wf.u, wf.displacement(phase[k] / wf.omega.real)[0],
+                       f"case {n}, \u03b3 = {fmt(g)}, \u03a9<sub>cr</sub> = {fmt(cp.omega_cr)}", PALETTE[i],
+                       CASE_DASH.get(n, "solid")) for i, (n, u, g, cp, wf) in enumerate(ue69)]
+            fig = _snap_figure(curves, f"Video 2, u<sub>e</sub> = {fmt(UE69)} (Table 5): "
+                                       f"\u03a9\u03c4 = {360 * k / frames:.0f}\u00b0")
+            for t in fig.data:
+                t.line.width = 3
+            fig.update_layout(width=720, height=460, template="plotly_white", legend=dict(x=0.02, y=0.02))
+            figs.append(fig)
+        out.append(("video2_ue6p9", f"Video 2: cases 1 (dotted), 2 (dashed) and 4 (solid) at u_e = {fmt(UE69)} "
+                                    "(Table 5), each at its own Omega_cr", figs))
+    return out
 
 
 def _pearson(x, y):
@@ -943,7 +985,7 @@ def section_beyond(rep: Report, surf: dict):
         z = np.where(r.kind == "flutter", r.positive_thrust.astype(float), np.nan)
         th.add_trace(go.Heatmap(x=r.u_e, y=r.gamma, z=z, zmin=0, zmax=1, showscale=False,
                                 colorscale=[[0, "#d9d9d9"], [1, "#2ca02c"]]), rr, cc)
-        sc.layout.annotations[k].text = f"case {n}: r = {fmt(corr, 3)}, r(0<eta<=1) = {fmt(corr_phys, 3)}"
+        sc.layout.annotations[k].text = f"case {n}: r = {fmt(corr, 2)}; 0 < \u03b7 \u2264 1: r = {fmt(corr_phys, 2)}"
     rep.text("Pearson r over all flutter points is dominated by outliers where the power P is near 0 "
              "(|eta| large); Spearman's rank correlation and Pearson r over the points with 0 < eta <= 1 "
              "are given beside it.\n")
@@ -952,15 +994,17 @@ def section_beyond(rep: Report, surf: dict):
                                           "points with positive thrust", "fraction of flutter points"], rows,
               csv_header=["case", "mechanism", "points", "pearson_r", "spearman_rho", "physical_points",
                           "pearson_r_physical", "positive_thrust_points", "positive_fraction"])
-    sc.update_xaxes(title_text="PSF")
-    sc.update_yaxes(title_text="eta", range=[-0.5, 1.5])
-    sc.update_layout(title="eta against PSF over each case's domain (flutter points)")
+    sc.update_xaxes(title_text="PSF" + ND)
+    sc.update_yaxes(title_text="\u03b7" + ND, range=[-0.5, 1.5])
+    sc.update_layout(title="\u03b7 against PSF over each case's domain (flutter points; \u03b7 clipped to "
+                           "[-0.5, 1.5])")
+    th.update_xaxes(title_text="u<sub>e</sub>")
+    th.update_yaxes(title_text="\u03b3")
     rep.figure(sc, "eta_vs_psf", "eta against PSF with the correlation coefficient, per case",
                width=1200, height=750)
     rep.text("Data per case (flutter points: gamma, u_e, PSF, eta, positive thrust): "
              + ", ".join(f"[eta_psf_case{n}.csv](eta_psf_case{n}.csv)" for n in surf) + "\n")
-    th.update_layout(title="Positive thrust (green) among flutter points (grey: F <= 0; blank: no flutter); "
-                           "x: u_e, y: gamma")
+    th.update_layout(title="Positive thrust (green) among flutter points (grey: F \u2264 0; blank: no flutter)")
     rep.figure(th, "positive_thrust", "Map of positive thrust per case", width=1200, height=750)
     return {r[0]: r for r in rows}
 
@@ -997,8 +1041,8 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
              f"{int(island.sum())} points of mode {cp.mode}, with Omega_cr "
              f"{fmt(np.nanmin(r.omega_cr[island]))}-{fmt(np.nanmax(r.omega_cr[island]))}.\n")
     lo_re = 0.9 * min(w.real for w in starts.values()) if starts else None
-    fig = _argand_figure(near, f"Case {isl['case']}, gamma = {fmt(isl['gamma'])}, u_e = {fmt(isl['u_e'])}: "
-                               f"branches 9 and 10 as c goes from 0 to {fmt(min(float(lo.values[-1]) for lo in near))}",
+    fig = _argand_figure(near, f"Case {isl['case']}, \u03b3 = {fmt(isl['gamma'])}, u<sub>e</sub>* = {fmt(isl['u_e'])}: "
+                               f"branches k = 9, 10 as c goes from 0 to {fmt(min(float(lo.values[-1]) for lo in near))}",
                          "c", [(cp.omega_cr, 0.0, f"c<sub>cr</sub> = {fmt(cp.c_cr)}<br>&#937;<sub>cr</sub> = "
                                                   f"{fmt(cp.omega_cr)}, k = {cp.mode}")])
     if lo_re:
@@ -1037,9 +1081,13 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
     rows = []
     for n, r in surf.items():
         fl = (r.kind == "flutter") & np.isfinite(r.eta)
-        te = getattr(r, "eta_te", None)
+        te, tt, ts = r.eta_te, r.thrust_te, r.truncation_sensitive
         rows.append((n, solver.CASES[n].key, int(fl.sum()), _share(r.eta > 1, fl), _share(r.eta < 0, fl),
-                     None if te is None else _share(np.isfinite(te) & (te > 1), fl)))
+                     None if te is None else _share(np.isfinite(te) & (te > 1), fl),
+                     None if tt is None else _share(tt > 0, fl),
+                     None if te is None or tt is None else
+                     (float(np.nanmedian(te[fl & (tt > 0)])) if (fl & (tt > 0)).any() else None),
+                     None if ts is None else _share(ts, np.ones_like(ts, dtype=bool))))
     rep.text("**eta > 1 at many flutter points.** The study's eta = F U / P (its eqs. 17 and 19) counts "
              "in F the thrust term U^2 abs(f'(0))^2 / 4 at the joint, where no power term matches it: the joint "
              "does not move (v(0) = 0), so its power term vanishes. With F = F_te + U^2 abs(f'(0))^2 / 4, the "
@@ -1051,18 +1099,32 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
                 f"{fmt(0.25 * (u9 / math.sqrt(beta)) ** 2 * abs(wf3.df[0]) ** 2)}, P = {fmt(wf3.power)}; the "
                 f"trailing-edge efficiency eta_te = {fmt(wf3.eta_te)}."
                 if wf3 is not None and getattr(wf3, "eta_te", None) is not None else "") + "\n")
-    have_te = any(r[5] is not None for r in rows)
-    rep.table("finding_eta_share.csv", ["case", "mechanism", "flutter points", "share eta > 1", "share eta < 0",
-                                        "share eta_te > 1"],
-              [(n, k, p, a, b, c if c is not None else "not in the maps") for n, k, p, a, b, c in rows],
+    have_te, have_ts = any(r[5] is not None for r in rows), any(r[8] is not None for r in rows)
+    absent = "not in these maps"
+    rep.table("finding_eta_share.csv",
+              ["case", "mechanism", "flutter points", "share eta > 1", "share eta < 0", "share eta_te > 1",
+               "share thrust_te > 0", "median eta_te where thrust_te > 0", "share of the map truncation-sensitive"],
+              [(*row[:5], *(absent if v is None else v for v in row[5:])) for row in rows],
               csv_header=["case", "mechanism", "flutter_points", "share_eta_gt_1", "share_eta_lt_0",
-                          "share_eta_te_gt_1"], csv_rows=rows)
-    if not have_te:
-        rep.text("The trailing-edge efficiency eta_te (thrust and power at the free end only, bounded by 1 where "
-                 "its thrust is positive) is computed by the solver at every point, but the shipped atlas these "
-                 "maps come from (format 1) does not carry it, nor the truncation_sensitive flag; "
-                 "`--recompute` on a solver that fills them, or a format-2 atlas, adds their shares here. "
-                 "eta_te at the operating points of Tables 4 and 5 is in section 6's data.\n")
+                          "share_eta_te_gt_1", "share_thrust_te_gt_0", "median_eta_te_positive_thrust_te",
+                          "share_truncation_sensitive"], csv_rows=rows)
+    rep.text("eta_te = F_te U / P_te is the trailing-edge (elongated-body) efficiency: thrust and power at the free "
+             "end only, at most 1 wherever F_te > 0. truncation_sensitive marks the points whose answer changes "
+             "(kind, mode class, or c_cr by more than 1 %) when two more branches are considered: there the "
+             "critical point belongs to the model's truncation rather than to the beam.\n")
+    if have_te:
+        both = [(n, int((np.isfinite(r.eta_te) & (r.eta_te > 1) & (r.kind == "flutter")).sum()),
+                 int((np.isfinite(r.eta_te) & (r.eta_te > 1) & (r.kind == "flutter") & (r.thrust_te > 0)).sum()))
+                for n, r in surf.items() if r.eta_te is not None and r.thrust_te is not None]
+        rep.text(f"Of the {sum(b[1] for b in both)} flutter points with eta_te > 1, {sum(b[2] for b in both)} have "
+                 "F_te > 0: the others are ratios of a negative thrust and a negative power, not efficiencies.\n")
+    if not (have_te and have_ts):
+        rep.text(f"**Not in these maps ({source}):** "
+                 + ", ".join(x for x, ok in (("eta_te", have_te), ("truncation_sensitive", have_ts)) if not ok)
+                 + ". The shipped atlas is format 1, which does not carry them; `--recompute` computes both (the "
+                 "truncation check doubles the sweep time). eta_te at the operating points of Tables 4 and 5: "
+                 + ", ".join(f"case {n} u_e = {fmt(u)} gamma = {fmt(g)}: {fmt(wf.eta_te, 3)}"
+                             for n, u, g, cp, wf in wfs if wf is not None) + ".\n")
     # 6. eta-PSF correlation: verdict
     phys = [corr[n][6] for n in corr if corr[n][6] is not None]
     rho = [corr[n][4] for n in corr if corr[n][4] is not None]
@@ -1091,6 +1153,25 @@ REASONS = {
     "order of abs c_cr": "Table 3's orders agree except angle/curvature: its median abs c_cr of angle/curvature is about 0.03, nearer 0.01 than the study's 0.1.",
     "mode k": "every mode at the Argand points agrees; case 4's island crosses on the branch of Omega_10, not 9 (the locus is in the findings).",
 }
+
+
+RECOMPUTE_TIME = "about 20 minutes on a 2-core machine"   #: measured full `--recompute` (see README)
+
+
+def provenance(source: str, args) -> str:
+    """Where the numbers come from, and how to recompute all of them."""
+    return ("## Where the numbers come from\n\n"
+            f"- **From the critical maps ({source}):** the maps of section 3 and its summary table, the "
+            "u_e-from-which-c_cr-is-0 rows, the orders of magnitude of section 4 (Table 3), the correlations "
+            "and thrust maps of section 10, and the shares of section 11.\n"
+            "- **Computed by this run:** everything else: the natural frequencies, flow limits and loci, every "
+            "critical point, Argand diagram and waveform (the Argand points of Figs. 5 and 9, Tables 4 and 5, "
+            "the sign checks, case 4's island, the Pi_3 swath), the videos.\n"
+            "- **To recompute the maps too:** `python -m solver reproduce --out DIR --recompute` (the six "
+            f"reference grids at step 0.01 in gamma and 0.1 in u_e, with the truncation check: {RECOMPUTE_TIME}; "
+            "chunks are cached, so an interrupted run resumes). `--quick` uses every "
+            f"{QUICK_STRIDE}th atlas point (or a grid {2 * QUICK_STRIDE}x coarser with `--recompute`) and "
+            "makes no videos.\n")
 
 
 def agreement_summary(rows) -> str:
@@ -1127,7 +1208,7 @@ def parse(argv):
     p = _Parser(prog="python -m solver reproduce",
                 description="Reproduce every table and figure of the study into DIR with REPORT.md.")
     p.add_argument("--out", required=True, help="output folder (created)")
-    p.add_argument("--quick", action="store_true", help="reduced version: coarser grids, no animations")
+    p.add_argument("--quick", action="store_true", help="reduced version: coarser grids, no videos")
     p.add_argument("--recompute", action="store_true", help="recompute the surfaces instead of the shipped atlas")
     p.add_argument("--beta", type=float, default=solver.BETA_REF,
                    help=f"mass fraction in [{solver.BETA_MIN:g}, 1)")
@@ -1150,7 +1231,7 @@ def main(argv=None) -> int:
     if not math.isclose(args.beta, solver.BETA_REF):
         rep.beta_note = f"Computed at beta = {fmt(args.beta)}; the study's values are for beta = {study.BETA}."
     rep.text(f"# Reproduction report\n\nbeam-flutter {solver.__version__}, beta = {fmt(args.beta)}"
-             f"{', quick mode (coarser grids, no animations)' if args.quick else ''}.\n")
+             f"{', quick mode (coarser grids, no videos)' if args.quick else ''}.\n")
     natural = section_natural(rep)
     section_flow(rep, args.beta, natural)
     surf, source = surfaces(args)
@@ -1162,15 +1243,15 @@ def main(argv=None) -> int:
     section_phase(rep, args.beta)
     section_waveforms(rep, wfs)
 
-    rep.text("## 9. Animations\n")
-    anims = []
+    rep.heading("9. Videos")
+    vids = []
     if args.quick:
         rep.text("Skipped in quick mode.\n")
     else:
-        anims = animations(wfs, out)
-        for name, fr in anims:
-            rep.text(f"![{name}]({name}.gif)\n\n*{name.replace('_', ' ')}: {len(fr)} frames over one period* "
-                     f"([GIF]({name}.gif))\n")
+        vids = videos(wfs)
+        for name, caption, fr in vids:
+            rep.text(f"*{caption}*: [{name}.mp4]({name}.mp4) (H.264, {video.FPS} frames a second, one period = "
+                     f"{len(fr)} frames, looped {video.LOOPS} times)\n")
     corr = section_beyond(rep, surf)
     section_findings(rep, surf, source, args.beta, med, corr, wfs)
     figs, paths = [], []
@@ -1178,26 +1259,34 @@ def main(argv=None) -> int:
         for ext in ("png", "svg") if svg else ("png",):
             figs.append(fig)
             paths.append(out / f"{stem}.{ext}")
-    err = export_images(figs, paths)
-    if err is None and anims:
-        err_anim = write_gifs(anims, out)
-        if err_anim:
-            print(f"reproduce: animations not written: {err_anim}", file=sys.stderr)
+    n_images = len(paths)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, _, fr in vids:                       # video frames go through the same browser session
+            (Path(tmp) / name).mkdir()
+            figs += fr
+            paths += [Path(tmp) / name / video.frame_name(k) for k in range(len(fr))]
+        err = export_images(figs, paths, progress=True)
+        for name, caption, _ in vids if err is None else ():
+            made, why = video.encode(Path(tmp) / name, out / name)
+            if why:
+                print(f"reproduce: {name}: {why}" + (f"; wrote {made.name} instead" if made else ""), file=sys.stderr)
+                rep.md.append(f"**{name}**: {why}" + (f"; [{made.name}]({made.name}) written instead." if made
+                                                        else "; no video written.") + "\n")
     if err:
         public = re.sub(r"(?:[A-Za-z]:)?[/\\][^\s'\",;()]+", lambda m: re.split(r"[/\\]", m.group(0))[-1], err)
         note = (f"**{EXPORT_FAILED}**: {public}. The data (CSV) and this report were written; the linked "
-                "PNG/SVG/GIF files are missing. Install kaleido >= 1 and a Chromium (or set BROWSER_PATH) and "
+                "PNG/SVG/MP4 files are missing. Install kaleido >= 1 and a Chromium (or set BROWSER_PATH) and "
                 "rerun.")
         rep.md.insert(1, note + "\n")
         print(f"reproduce: {EXPORT_FAILED}: {err}\nreproduce: data (CSV) and REPORT.md written to {out}",
               file=sys.stderr)
     write_csv(out / "comparison.csv", rep.rows)
     rep.files.append("comparison.csv")
-    rep.md.insert(1, agreement_summary(rep.rows))
+    rep.md.insert(1, agreement_summary(rep.rows) + "\n" + provenance(source, args))
     rep.text(f"---\nGenerated in {time.perf_counter() - t0:.0f} s.\n")
     rep.write()
-    print(f"reproduce: wrote {out / 'REPORT.md'} ({len(rep.files)} CSV, {len(paths) if not err else 0} images"
-          f"{f', {len(anims)} animations' if anims and not err else ''}) in {time.perf_counter() - t0:.1f} s")
+    print(f"reproduce: wrote {out / 'REPORT.md'} ({len(rep.files)} CSV, {n_images if not err else 0} images"
+          f"{f', {len(vids)} videos' if vids and not err else ''}) in {time.perf_counter() - t0:.1f} s")
     return 0
 
 

@@ -84,7 +84,7 @@ def test_figures_exported_or_failure_reported(quick):
         png = out / f"{stem}.png"
         assert png.is_file() and png.stat().st_size > 0, stem
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", stem
-    assert not list(out.glob("*.gif")), "--quick makes no animations"
+    assert not list(out.glob("*.gif")) and not list(out.glob("*.mp4")), "--quick makes no videos"
 
 
 def test_report_links_every_file(quick):
@@ -234,3 +234,19 @@ def test_eta_above_one_criterion(case, gamma, u_e):
     assert wf.power - wf.thrust_te * U == pytest.approx(0.25 * U * abs(w + U * wf.df[-1]) ** 2, rel=1e-9, abs=1e-12)
     if wf.power > 0:
         assert (wf.eta > 1) == (U * abs(wf.df[0]) > abs(w + U * wf.df[-1]))
+
+
+def test_video_is_h264_at_30_fps(tmp_path):
+    """The video writer: PNG frames of one period -> MP4, H.264, 30 frames a second, looped (read back by ffmpeg)."""
+    from report import video
+    n, _, frames = reproduce.videos(reproduce._waveforms(solver.BETA_REF)[3:], frames=3)[0]
+    assert n == "video2_ue6p9" and len(frames) == 3
+    paths = [tmp_path / video.frame_name(k) for k in range(3)]
+    err = reproduce.export_images(frames, paths)
+    if err:
+        pytest.skip(f"static export unavailable here: {err}")
+    made, why = video.encode(tmp_path, tmp_path / "v", loops=2)
+    assert why is None and made == tmp_path / "v.mp4"
+    meta = video.probe(made)
+    assert meta["codec"] == "h264" and meta["fps"] == video.FPS == 30
+    assert meta["frames"] == 6 and meta["size"] == (720, 460)
