@@ -1,0 +1,144 @@
+"""The documents a clone has: README and docs link only what the repository holds, the licence and
+the citation file are what they claim, and the README's cluster recipe runs as written, bound to
+127.0.0.1 (issue 13, items 5 and 7)."""
+from __future__ import annotations
+
+import re
+import shlex
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import psutil
+import pytest
+import yaml
+
+import solver
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ["README.md", "CONTRIBUTING.md", "CHANGELOG.md", "docs/model.md", "solver/precomputed/README.md"]
+LINK = re.compile(r"(?<!!)\[[^\]]*\]\(([^)\s]+)\)|!\[[^\]]*\]\(([^)\s]+)\)")
+STUDY = "Feedback-Induced Flutter Instability of a Flexible Beam in Fluid Flow"
+
+
+def slug(heading: str) -> str:
+    """GitHub's anchor of a Markdown heading."""
+    s = re.sub(r"[^\w\- ]", "", heading.strip().lower())
+    return s.replace(" ", "-")
+
+
+def anchors(path: Path) -> set[str]:
+    return {slug(m.group(1)) for m in re.finditer(r"^#+ (.*)$", path.read_text(), re.M)}
+
+
+@pytest.mark.parametrize("doc", DOCS)
+def test_links_point_into_the_repository(doc):
+    """Every relative link names a tracked-looking file of this repository (and an existing
+    heading); none leaves it. Web links are allowed only where they cite a standard."""
+    path = ROOT / doc
+    text = path.read_text()
+    links = [a or b for a, b in LINK.findall(text)]
+    for link in links:
+        if link.startswith(("http://", "https://")):
+            assert doc == "CHANGELOG.md" and "semver.org" in link, link
+            continue
+        target, _, anchor = link.partition("#")
+        dest = (path.parent / target).resolve() if target else path
+        assert dest.is_file(), f"{doc}: {link} is not a file of the repository"
+        assert ROOT in dest.parents, f"{doc}: {link} leaves the repository"
+        if anchor:
+            assert anchor in anchors(dest), f"{doc}: no heading #{anchor} in {target or doc}"
+    assert "MODEL.md" not in text.replace("MODEL.md section N", "") or doc == "docs/model.md", doc
+    assert "shared/" not in text, doc
+
+
+def test_readme_and_model_cite_the_study():
+    for doc in ("README.md", "docs/model.md"):
+        text = " ".join(re.sub(r"^> ?", "", (ROOT / doc).read_text(), flags=re.M).split())  # no quote marks
+        assert STUDY in text and all(n in text for n in ("Aspelund", "Mukherjee", "Hellum")), doc
+    model = (ROOT / "docs/model.md").read_text()
+    # the physics is there: the equation, the four boundary conditions, the six laws, the cases
+    assert "v'''' + u_e^2 v'' + 2 sqrt(beta) u_e v'_tau + v_tautau = 0" in model
+    assert all(bc in model for bc in ("v(0) = 0", "v''(1) = 0", "v'''(1) = 0"))
+    laws = re.findall(r"^\| (moment|angle) \| (curvature|slope|displacement) \| (v'+\(0\) = c v'*\(gamma\))", model, re.M)
+    assert len(laws) == 6 and len({(a, s) for a, s, _ in laws}) == 6
+    for n, m in solver.CASES.items():
+        assert re.search(rf"^\| {n} \| {m.actuation} / {m.sensing} / \{m.sign}? \|", model, re.M), n
+    assert {"## Methods", "## Nomenclature"} <= set(re.findall(r"^## \w+", model, re.M))
+
+
+def test_license_is_bsd_3_clause():
+    text = (ROOT / "LICENSE").read_text()
+    assert text.startswith("BSD 3-Clause License")
+    assert "Redistributions of source code must retain" in text and "Neither the name" in text
+
+
+def test_citation_cff_parses_and_describes_this_tool():
+    cff = yaml.safe_load((ROOT / "CITATION.cff").read_text())
+    assert isinstance(cff, dict) and cff["cff-version"] == "1.2.0"
+    assert {"cff-version", "message", "title", "authors"} <= set(cff)  # required by CFF 1.2.0
+    assert cff["type"] == "software" and "beam-flutter" in cff["title"]
+    assert str(cff["version"]) == solver.__version__ and cff["license"] == "BSD-3-Clause"
+    assert all(isinstance(a, dict) and (a.get("name") or a.get("family-names")) for a in cff["authors"])
+    (study,) = cff["references"]
+    assert study["title"] == STUDY
+    assert [a["family-names"] for a in study["authors"]] == ["Aspelund", "Mukherjee", "Hellum"]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def cluster_commands() -> list[list[str]]:
+    section = (ROOT / "README.md").read_text().split("### On a cluster", 1)[1]
+    block = re.search(r"```sh\n(.*?)```", section, re.S).group(1)
+    return [shlex.split(ln.rstrip(" &")) for ln in block.splitlines() if ln.strip()]
+
+
+def test_cluster_recipe_runs_as_written_on_loopback(tmp_path):
+    """The README's commands use the venv's executables, name the [cluster] extra, and, run as
+    written (ports moved to free ones, a small grid), serve a sweep with every socket of the
+    scheduler and the workers on 127.0.0.1."""
+    install, scheduler, worker, sweep = cluster_commands()
+    assert install[:3] == ["python3", "-m", "venv"] and '.[cluster]' in install[-1]
+    for cmd in (scheduler, worker, sweep):
+        assert cmd[0].startswith(".venv/bin/"), cmd
+    addresses = [w for cmd in (scheduler, worker, sweep) for w in cmd if re.match(r"(tcp://)?\d+\.\d+\.\d+\.\d+", w)]
+    assert addresses and all("127.0.0.1" in a for a in addresses), addresses
+    assert "--host" in scheduler and "--host" in worker and "--dashboard-address" in worker
+    bin_dir = Path(sys.executable).parent  # this test's venv stands for .venv
+    port, dash = str(free_port()), str(free_port())
+
+    def local(cmd):
+        return [str(bin_dir / Path(cmd[0]).name), *(w.replace("8786", port).replace("8787", dash) for w in cmd[1:])]
+
+    procs = [subprocess.Popen(local(scheduler), cwd=tmp_path, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, start_new_session=True)]
+    try:
+        procs.append(subprocess.Popen(local(worker), cwd=tmp_path, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL, start_new_session=True))
+        from distributed import Client
+        with Client(f"tcp://127.0.0.1:{port}", timeout="300s") as client:
+            client.wait_for_workers(int(worker[worker.index("--nworkers") + 1]), timeout=300)
+        small = local(sweep)
+        small[small.index("--gamma") + 1], small[small.index("--ue") + 1] = "0.5:0.9:2", "2:4:2"
+        small[small.index("--out") + 1] = str(tmp_path / "small.npz")
+        r = subprocess.run(small + ["--json"], cwd=tmp_path, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr[-2000:]
+        assert (tmp_path / "small.npz").is_file()
+        listening = []
+        for p in procs:
+            for q in [psutil.Process(p.pid), *psutil.Process(p.pid).children(recursive=True)]:
+                listening += [c.laddr for c in q.net_connections("tcp") if c.status == psutil.CONN_LISTEN]
+        assert len(listening) >= 4 and all(a.ip == "127.0.0.1" for a in listening), listening
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(60)
+            except subprocess.TimeoutExpired:
+                p.kill()
