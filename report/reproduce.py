@@ -451,7 +451,8 @@ def stability_surface(r, n):
     z = np.where(ok, np.abs(r.c_cr), np.nan)
     lz = np.log10(z)
     lo_, hi_ = (float(np.nanmin(lz)), float(np.nanmax(lz))) if ok.any() else (-1.0, 1.0)
-    zt = [math.log10(m * 10.0 ** e) for e in range(math.floor(lo_), math.ceil(hi_) + 1) for m in (1, 2, 5)]
+    mult = (1, 2, 5) if hi_ - lo_ <= 2.5 else (1,)
+    zt = [math.log10(m * 10.0 ** e) for e in range(math.floor(lo_), math.ceil(hi_) + 1) for m in mult]
     zt = [t for t in zt if lo_ - 0.05 <= t <= hi_ + 0.05] or [lo_, hi_]
     fig = go.Figure(go.Surface(x=r.u_e, y=r.gamma, z=lz, colorscale="Viridis", showscale=True,
                                colorbar=dict(title="|c<sub>cr</sub>|", len=0.7, tickvals=zt,
@@ -948,7 +949,8 @@ def videos(wfs, frames: int = video.FRAMES):
                                        f"\u03a9\u03c4 = {360 * k / frames:.0f}\u00b0")
             for t in fig.data:
                 t.line.width = 3
-            fig.update_layout(width=720, height=460, template="plotly_white", legend=dict(x=0.02, y=0.02))
+            fig.update_layout(width=720, height=500, template="plotly_white",
+                              legend=dict(orientation="h", x=0, y=-0.22, yanchor="top"), margin=dict(b=110))
             figs.append(fig)
         out.append(("video2_ue6p9", f"Video 2: cases 1 (dotted), 2 (dashed) and 4 (solid) at u_e = {fmt(UE69)} "
                                     "(Table 5), each at its own Omega_cr", figs))
@@ -1155,6 +1157,26 @@ REASONS = {
 }
 
 
+FIGURE_NOTES = """Each of the study's figures and where it is here; all were looked at beside the study's captions.
+
+- Fig. 1 and Fig. 11 (schematics of the beam and of the submersible): not reproduced, they carry no data.
+- Fig. 2(a, b): `argand_flow_pinned`, `argand_flow_cantilever`, with u_e marked every 1 (numbered every 3) and the
+  Omega_k where each branch starts; branch 0 of the pinned beam runs on the imaginary axis.
+- Figs. 3, 4, 6, 7, 8, 10 (a): `frequency_surface_caseN`, discrete bands Pi_j as in the study, the band limits on
+  the colour bar; the continuous Omega_cr is in `surface_caseN.csv` (and in the hover of an interactive view). The
+  study's figures are not at hand, so its colours are not copied.
+- Figs. 3, 4, 6, 7, 8, 10 (b): `stability_surface_caseN`, 3-D perspective views (WebGL, exported headless by
+  kaleido). **Not like the study in one respect:** the height is logarithmic, because abs(c_cr) spans three to
+  five decades over a map and a linear height flattens all but the largest peaks; the study does not state its
+  scale.
+- Fig. 5(a, b) and Fig. 9(a, b): `argand_gain_case...`, zoomed on the crossing (Fig. 5(a): branches 1 and 3, the
+  veering visible; Fig. 9: branches 0 and 1, not squashed at the origin).
+- Fig. 12: `phase`, with the line of slope -k_bar through phi(0) and phi(1).
+- Fig. 13(a-c): `waveform_case6_...`, snapshots every pi/4 over one cycle, staggered by Omega tau.
+- Fig. 14: `waveforms_ue6p9`, one instant, case 1 dotted, case 2 dashed, case 4 solid.
+- Video1.mp4, Video2.mp4: `video1_case6.mp4`, `video2_ue6p9.mp4` (not in quick mode).
+- Beyond the study: `eta_vs_psf`, `positive_thrust`, `finding_island_case4`, `orders_of_magnitude`, `propulsion`.
+"""
 RECOMPUTE_TIME = "about 20 minutes on a 2-core machine"   #: measured full `--recompute` (see README)
 
 
@@ -1283,6 +1305,8 @@ def main(argv=None) -> int:
     write_csv(out / "comparison.csv", rep.rows)
     rep.files.append("comparison.csv")
     rep.md.insert(1, agreement_summary(rep.rows) + "\n" + provenance(source, args))
+    rep.heading("12. The figures beside the study's")
+    rep.text(FIGURE_NOTES)
     rep.text(f"---\nGenerated in {time.perf_counter() - t0:.0f} s.\n")
     rep.write()
     print(f"reproduce: wrote {out / 'REPORT.md'} ({len(rep.files)} CSV, {n_images if not err else 0} images"

@@ -19,14 +19,15 @@ CSVS = [
     "argand_gain_case3_gamma0p85_ue5.csv", "argand_gain_case5_gamma0p85_ue5.csv", "propulsion.csv",
     "phase.csv", "phase_fit.csv", "waveform_case6_ue3p2_gamma0p3.csv", "waveform_case6_ue3p2_gamma0p9.csv",
     "waveform_case6_ue12p4_gamma0p3.csv", "waveforms_ue6p9.csv", "waveforms_ue6p9_summary.csv",
-    *[f"eta_psf_case{n}.csv" for n in range(1, 7)], "eta_psf_correlation.csv",
+    *[f"eta_psf_case{n}.csv" for n in range(1, 7)], "eta_psf_correlation.csv", "comparison.csv",
+    "finding_eta_share.csv", "finding_island_case4_loci.csv",
 ]
 FIGURES = [
     "natural_frequencies", "argand_flow_pinned", "argand_flow_cantilever",
     *[f"{k}_surface_case{n}" for n in range(1, 7) for k in ("frequency", "stability")], "orders_of_magnitude",
     "argand_gain_case2_gamma0p2_ue8p87", "argand_gain_case2_gamma0p2_ue8p93", "argand_gain_case2_gamma0p69_ue10p6",
     "argand_gain_case2_gamma0p7_ue10p6", "argand_gain_case3_gamma0p85_ue5", "argand_gain_case5_gamma0p85_ue5",
-    "propulsion", "phase", "waveform_case6_ue3p2_gamma0p3", "waveform_case6_ue3p2_gamma0p9",
+    "propulsion", "phase", "finding_island_case4", "waveform_case6_ue3p2_gamma0p3", "waveform_case6_ue3p2_gamma0p9",
     "waveform_case6_ue12p4_gamma0p3", "waveforms_ue6p9", "eta_vs_psf", "positive_thrust",
 ]
 NAN = re.compile(r"\bnan\b", re.IGNORECASE)
@@ -249,4 +250,4 @@ def test_video_is_h264_at_30_fps(tmp_path):
     assert why is None and made == tmp_path / "v.mp4"
     meta = video.probe(made)
     assert meta["codec"] == "h264" and meta["fps"] == video.FPS == 30
-    assert meta["frames"] == 6 and meta["size"] == (720, 460)
+    assert meta["frames"] == 6 and meta["size"] == (720, 500)
