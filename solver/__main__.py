@@ -11,7 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from ._interrupt import end_leftovers
-from . import (BETA_REF, METHODS, CASES, Interrupted, Law, all_mechanisms, critical, dimensional, eigenvalues,
+from ._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX
+from ._summary import summary
+from . import (BETA_REF, METHODS, CASES, Interrupted, __version__, Law, all_mechanisms, critical, dimensional, eigenvalues,
                flow_limit, flow_loci, design, OBJECTIVES, Mechanism, gain_loci, interrupts, mechanism,
                natural_frequencies, truncation_check, waveform)
 
@@ -33,18 +35,35 @@ def _cplx_list(ws):
     return [[_num(w.real), _num(w.imag)] for w in np.asarray(ws, dtype=complex)]
 
 
+def _g(x) -> str:
+    return f"{x:g}".replace("e-0", "e-").replace("e+0", "e")
+
+
+_GAMMA = "sensor position gamma in (0, 1]"
+_BETA = f"mass fraction beta = m_e/(m_e + m_b) in [{_g(BETA_MIN)}, 1) (default {BETA_REF})"
+_BRANCHES = f"branches considered, 1..{MAX_BRANCHES} (default 11 moment, 10 angle)"
+_BC = "pinned (pinned-free: the moment laws at c = 0) or cantilever (the angle laws)"
+_PROCESSES = "local worker processes (default: all cores)"
+_SCHEDULER = "run the chunks on the Dask scheduler at tcp://HOST:PORT (README: On a cluster)"
+LIMITS = (f"limits: gamma in (0, 1]; 0 < u_e <= {U_E_MAX:g}; beta in [{_g(BETA_MIN)}, 1); "
+          f"branches 1..{MAX_BRANCHES}; |c| <= {_g(C_MAX_ABS)}")
+
+
 def _selectors(p, sign=True):
-    p.add_argument("--case", type=int, help="reference case 1-6")
-    p.add_argument("--actuation", choices=["moment", "angle"])
-    p.add_argument("--sensing", choices=["curvature", "slope", "displacement"])
+    p.add_argument("--case", type=int, help="reference case 1-6 (instead of --actuation, --sensing"
+                                            + (", --sign)" if sign else ")"))
+    p.add_argument("--actuation", choices=["moment", "angle"], help="what the joint sets: a moment or an angle")
+    p.add_argument("--sensing", choices=["curvature", "slope", "displacement"],
+                   help="what is fed back from u = gamma")
     if sign:
-        p.add_argument("--sign", choices=["+", "-"])
+        p.add_argument("--sign", choices=["+", "-"], help="sign of the gain c")
 
 
 def _common(p):
-    p.add_argument("--gamma", type=float, required=True, help="sensor position in (0, 1]")
-    p.add_argument("--ue", dest="u_e", type=float, required=True, help="flow speed u_e >= 0")
-    p.add_argument("--beta", type=float, default=BETA_REF, help="mass fraction in [1e-6, 1)")
+    p.add_argument("--gamma", type=float, required=True, help=_GAMMA)
+    p.add_argument("--ue", dest="u_e", type=float, required=True,
+                   help=f"flow speed u_e, 0 < u_e <= {U_E_MAX:g} (eigs: 0 too)")
+    p.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
 
 
 def _mech(a):
@@ -220,86 +239,71 @@ def cmd_atlas(a):
     return {"out": str(folder)}
 
 
-def _short(x):
-    return f"{x:.6g}" if isinstance(x, float) else str(x)
-
-
-def _human(obj, indent=""):
-    lines = []
-    for k, v in obj.items():
-        if isinstance(v, list) and v and all(isinstance(e, dict) and not any(
-                isinstance(x, (list, dict)) for x in e.values()) for e in v):  # rows of scalars
-            lines.append(f"{indent}{k}:")
-            lines += [f"{indent}  {n}. " + ", ".join(f"{a}={_short(x)}" for a, x in e.items())
-                      for n, e in enumerate(v, 1)]
-        elif isinstance(v, list) and v and isinstance(v[0], dict):
-            lines.append(f"{indent}{k}: {len(v)} entries")
-        elif isinstance(v, list) and len(v) > 12:
-            lines.append(f"{indent}{k}: [{', '.join(map(str, v[:12]))}, ...] ({len(v)} values)")
-        else:
-            lines.append(f"{indent}{k}: {v}")
-    return "\n".join(lines)
-
-
 def build_parser():
-    p = _Parser(prog="python -m solver", description=__doc__)
+    p = _Parser(prog="python -m solver", description=__doc__, epilog=LIMITS)
+    p.add_argument("--version", action="version", version=f"beam-flutter {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, fn in (("critical", cmd_critical), ("waveform", cmd_waveform)):
         s = sub.add_parser(name, help=f"{name} point of a mechanism")
         _selectors(s)
         _common(s)
-        s.add_argument("--branches", type=int, help="branches considered (default 11 moment, 10 angle)")
-        s.add_argument("--method", choices=METHODS, default="neutral")
+        s.add_argument("--branches", type=int, help=_BRANCHES)
+        s.add_argument("--method", choices=METHODS, default="neutral",
+                       help="neutral (default: real omega with c = D_a/D_b, followed back to c = 0) or "
+                            "tracking (the study's: follow the eigenvalues as |c| grows)")
         s.set_defaults(fn=fn)
     s = sub.add_parser("dimensional", help="non-dimensional groups of a beam in SI units; with a mechanism "
                                            "and --gamma its critical point in SI units")
     for flag, metavar, text in _DIM_FLAGS:
         s.add_argument(f"--{flag}", type=float, required=True, metavar=metavar, help=text)
     _selectors(s)
-    s.add_argument("--gamma", type=float, help="sensor position in (0, 1]")
+    s.add_argument("--gamma", type=float, help=_GAMMA)
     s.set_defaults(fn=cmd_dimensional)
     s = sub.add_parser("design", help="best mechanisms and sensor positions at a flow speed")
-    s.add_argument("--ue", dest="u_e", type=float, required=True, help="flow speed u_e > 0")
-    s.add_argument("--beta", type=float, default=BETA_REF, help="mass fraction in [1e-6, 1)")
-    s.add_argument("--objective", choices=OBJECTIVES, default="eta_te")
+    s.add_argument("--ue", dest="u_e", type=float, required=True, help=f"flow speed u_e, 0 < u_e <= {U_E_MAX:g}")
+    s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
+    s.add_argument("--objective", choices=OBJECTIVES, default="eta_te", help="what to maximise (default eta_te)")
     s.add_argument("--mechanisms", default="all", help="all, or case numbers and keys: 1,3,angle/slope/+")
     s.add_argument("--top", type=int, default=10, help="candidates kept (1-12)")
     s.set_defaults(fn=cmd_design)
     s = sub.add_parser("eigs", help="eigenfrequencies at a gain")
     _selectors(s, sign=False)
     _common(s)
-    s.add_argument("--gain", type=float, required=True, help="feedback gain c")
-    s.add_argument("--count", type=int, default=10)
+    s.add_argument("--gain", type=float, required=True, help=f"feedback gain c, |c| <= {_g(C_MAX_ABS)}")
+    s.add_argument("--count", type=int, default=10, help="how many eigenfrequencies, 1..30 (default 10)")
     s.set_defaults(fn=cmd_eigs)
     s = sub.add_parser("natural", help="natural frequencies at u_e = 0")
-    s.add_argument("--bc", choices=["pinned", "cantilever"], required=True)
-    s.add_argument("--count", type=int, help="how many (default 11 pinned, 10 cantilever)")
+    s.add_argument("--bc", choices=["pinned", "cantilever"], required=True, help=_BC)
+    s.add_argument("--count", type=int, help="how many, 1..40 (default 11 pinned, 10 cantilever)")
     s.set_defaults(fn=cmd_natural)
     s = sub.add_parser("flow-limit", help="critical u_e without feedback")
-    s.add_argument("--bc", choices=["pinned", "cantilever"], required=True)
-    s.add_argument("--beta", type=float, default=BETA_REF)
+    s.add_argument("--bc", choices=["pinned", "cantilever"], required=True, help=_BC)
+    s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
     s.set_defaults(fn=cmd_flow_limit)
     s = sub.add_parser("loci", help="Argand diagrams: over the gain c or over u_e at c = 0")
-    s.add_argument("--over", choices=["c", "u_e"], default="c")
+    s.add_argument("--over", choices=["c", "u_e"], default="c",
+                   help="c (default): the gain grows at fixed gamma, u_e; u_e: the flow speed grows at c = 0")
     _selectors(s)
-    s.add_argument("--gamma", type=float)
-    s.add_argument("--ue", dest="u_e", type=float)
-    s.add_argument("--to", type=float, help="final gain (default 1.2 c_cr)")
-    s.add_argument("--bc", choices=["pinned", "cantilever"])
-    s.add_argument("--ue-max", type=float, default=20.0)
-    s.add_argument("--beta", type=float, default=BETA_REF)
+    s.add_argument("--gamma", type=float, help=_GAMMA + " (with --over c)")
+    s.add_argument("--ue", dest="u_e", type=float, help=f"flow speed, 0 < u_e <= {U_E_MAX:g} (with --over c)")
+    s.add_argument("--to", type=float, help="final gain (default 1.2 c_cr; with --over c)")
+    s.add_argument("--bc", choices=["pinned", "cantilever"], help=_BC + " (with --over u_e)")
+    s.add_argument("--ue-max", type=float, default=20.0,
+                   help=f"largest u_e, in (0, {U_E_MAX:g}] (default 20; with --over u_e)")
+    s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
     s.set_defaults(fn=cmd_loci)
     s = sub.add_parser("sweep", help="critical surfaces on a (gamma, u_e) grid")
     _selectors(s)
     s.add_argument("--all", action="store_true", help="all 12 mechanisms")
-    s.add_argument("--gamma", required=True, help="START:STOP:COUNT")
-    s.add_argument("--ue", required=True, help="START:STOP:COUNT")
-    s.add_argument("--beta", type=float, default=BETA_REF)
-    s.add_argument("--branches", type=int)
-    s.add_argument("--out", required=True, type=Path)
-    s.add_argument("--format", choices=["npz", "csv", "json"], default="npz")
-    s.add_argument("--workers", type=int, help="local processes (default: all cores)")
-    s.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT")
+    s.add_argument("--gamma", required=True, help="START:STOP:COUNT, values in (0, 1] (e.g. 0.1:0.9:81)")
+    s.add_argument("--ue", required=True, help=f"START:STOP:COUNT, values in (0, {U_E_MAX:g}]")
+    s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
+    s.add_argument("--branches", type=int, help=_BRANCHES)
+    s.add_argument("--out", required=True, type=Path, help="file to write, in an existing folder")
+    s.add_argument("--format", choices=["npz", "csv", "json"], default="npz",
+                   help="npz (default), csv or json (fields: README, Critical surfaces)")
+    s.add_argument("--workers", type=int, help=_PROCESSES)
+    s.add_argument("--scheduler", help=_SCHEDULER)
     s.add_argument("--no-truncation", action="store_true",
                    help="skip the check with two more branches (truncation_sensitive left out; ~2x faster)")
     s.set_defaults(fn=cmd_sweep)
@@ -307,12 +311,14 @@ def build_parser():
                                      "--out DIR [--quick] [--recompute] (REPORT.md, CSV, PNG)")
     s = sub.add_parser("atlas", help="rebuild the shipped atlas in solver/precomputed/atlas")
     s.add_argument("--out", type=Path, default=None, help="folder (default: the shipped atlas, solver/precomputed/atlas)")
-    s.add_argument("--beta", type=float, default=BETA_REF)
-    s.add_argument("--workers", type=int)
-    s.add_argument("--scheduler")
+    s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
+    s.add_argument("--workers", type=int, help=_PROCESSES)
+    s.add_argument("--scheduler", help=_SCHEDULER)
     s.set_defaults(fn=cmd_atlas)
     for s in sub.choices.values():
-        s.add_argument("--json", action="store_true", help="print one JSON object")
+        s.add_argument("--json", action="store_true",
+                       help="print one JSON object (keys: README, Command line) instead of the summary")
+        s.epilog = LIMITS
     return p
 
 
@@ -354,7 +360,7 @@ def _run(argv) -> int:
     if args.json:
         sys.stdout.write(json.dumps(out) + "\n")
     else:
-        sys.stdout.write(_human(out) + "\n")
+        sys.stdout.write(summary(args.command, out) + "\n")
     return 0
 
 

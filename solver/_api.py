@@ -1,6 +1,8 @@
 """Compositions of the core functions: loci versus u_e, the waveform at a critical point."""
 from __future__ import annotations
 
+import numpy as np
+
 from ._critical import CriticalPoint, Locus, critical
 from ._laws import BETA_REF, Mechanism, check_beta, check_branches, Law
 from ._spectrum import _check_bc, c0_loci, mode_label
@@ -13,7 +15,7 @@ def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: 
     """Loci of every considered branch as u_e goes from 0 to u_e_max at c = 0.
 
     Returns (loci, crossings); crossings are (u_e, omega, mode, sense), sense -1
-    destabilising.
+    destabilising; the start at u_e = 0, where every eigenvalue is real, is not a crossing.
     """
     _check_bc(bc)
     beta = check_beta(beta)
@@ -22,8 +24,33 @@ def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: 
     law = Law("moment" if bc == "pinned" else "angle", "slope")
     branches = check_branches(branches, law)
     segs, crossings = c0_loci(bc, beta, branches, float(u_e_max))
-    loci = [Locus(mode_label(s.label), "u_e", s.p, s.omega, s.on_axis, s.end, s.message) for s in segs]
-    return loci, [(float(p), complex(w), mode_label(lab), int(sense)) for p, w, lab, sense in crossings]
+    return _joined(segs, crossings), [(float(p), complex(w), mode_label(lab), int(sense))
+                                      for p, w, lab, sense in crossings if p > START_U_E]
+
+
+#: u_e below which a located "crossing" is the start of the loci: without flow the beam is
+#: undamped and every eigenvalue lies on the real axis, so it leaves it there, not crosses it
+START_U_E = 1e-7
+
+
+def _joined(segs, crossings) -> list[Locus]:
+    """Loci of the segments, each piece that the tracer ended at such a start "crossing" joined
+    to the piece that continues it (same branch, starting where it ended)."""
+    starts = {lab for p, _, lab, _ in crossings if p <= START_U_E}
+    heads, out = {}, []
+    for s in segs:
+        if s.end == "crossing" and s.label in starts and s.p[0] == 0.0 and s.label not in heads:
+            heads[s.label] = s
+            continue
+        head = heads.get(s.label)
+        if head is not None and s.p[0] == head.p[-1]:
+            del heads[s.label]
+            p, w = np.r_[head.p, s.p[1:]], np.r_[head.omega, s.omega[1:]]
+        else:
+            p, w = s.p, s.omega
+        out.append(Locus(mode_label(s.label), "u_e", p, w, s.on_axis, s.end, s.message))
+    return out + [Locus(mode_label(s.label), "u_e", s.p, s.omega, s.on_axis, s.end, s.message)
+                  for s in heads.values()]
 
 
 def waveform(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,

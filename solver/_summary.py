@@ -1,0 +1,203 @@
+"""Readable summaries of the command line's results (what is printed without --json).
+
+Each subcommand's JSON object (the one --json prints, keys as in the README) is rendered by the
+formatter registered for it with `@summarises(name)`; a subcommand without one gets `generic`.
+Numbers are shown to 5 significant digits; non-dimensional quantities have no unit.
+"""
+from __future__ import annotations
+
+import math
+
+from ._laws import CASES
+
+__all__ = ["summary", "summarises", "num", "cplx"]
+
+_FORMATTERS = {}
+
+
+def summarises(command: str):
+    """Register the formatter of a subcommand's result dict."""
+    def register(fn):
+        _FORMATTERS[command] = fn
+        return fn
+    return register
+
+
+def summary(command: str, out: dict) -> str:
+    return _FORMATTERS.get(command, generic)(out)
+
+
+def num(x, digits: int = 5) -> str:
+    """x to `digits` significant digits; 'n/a' for a value that does not exist."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "n/a"
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return str(x)
+    return f"{x:.{digits}g}"
+
+
+def cplx(w) -> str:
+    """[re, im] as 're + im i' (5 significant digits)."""
+    re, im = w
+    if re is None or im is None:
+        return "n/a"
+    return f"{num(re)} {'-' if im < 0 else '+'} {num(abs(im))}i"
+
+
+def generic(out: dict) -> str:
+    """key: value lines, numbers to 5 significant digits, rows of records one per line."""
+    lines = []
+    for k, v in out.items():
+        if isinstance(v, list) and v and all(isinstance(e, dict) for e in v):
+            lines.append(f"{k}:")
+            lines += [f"  {n}. " + ", ".join(f"{a} {num(x)}" for a, x in e.items()
+                                             if not isinstance(x, (list, dict))) for n, e in enumerate(v, 1)]
+        elif isinstance(v, list):
+            shown = ", ".join(num(x) for x in v[:12])
+            lines.append(f"{k}: {shown}" + (f", ... ({len(v)} values)" if len(v) > 12 else ""))
+        else:
+            lines.append(f"{k}: {num(v)}")
+    return "\n".join(lines)
+
+
+def _mechanism(d) -> str:
+    key = f"{d['actuation']}/{d['sensing']}/{d['sign']}"
+    case = next((n for n, m in CASES.items() if m.key == key), None)
+    return f"{key}" + (f" (case {case})" if case else "")
+
+
+def _verdict(d) -> list[str]:
+    kind = d["kind"]
+    if kind == "flutter":
+        v = (f"flutter at c_cr = {num(d['c_cr'])}, Omega_cr = {num(d['omega_cr'])} "
+             f"(band {d['band']}, mode {d['mode']})")
+    elif kind == "divergence":
+        v = f"divergence at c_cr = {num(d['c_cr'])} (Omega_cr = 0, mode {d['mode']})"
+    elif kind == "unstable_without_feedback":
+        v = (f"unstable without feedback: the flow alone destabilises the beam (c_cr = 0, "
+             f"Omega = {num(d['omega_cr'])}, mode {d['mode']})")
+    else:
+        v = "no instability: no considered branch crosses within the gain bound"
+    lines = [v]
+    if not d.get("success", True):
+        lines.append(f"warning: {d['message']}")
+    elif d.get("message"):
+        lines.append(f"note: {d['message']}")
+    return lines
+
+
+def _point(d) -> list[str]:
+    return [f"{_mechanism(d)} at gamma = {num(d['gamma'])}, u_e = {num(d['u_e'])}, beta = {num(d['beta'])}",
+            f"{d['branches']} branches considered, method {d['method']}"]
+
+
+@summarises("critical")
+def _critical(d):
+    lines = _point(d) + _verdict(d)
+    if "c_cr_k2" in d:
+        sens = "truncation-sensitive" if d.get("truncation_sensitive") else "not truncation-sensitive"
+        lines.append(f"with {d['branches_k2']} branches: c_cr = {num(d['c_cr_k2'])} ({sens})")
+    return "\n".join(lines)
+
+
+@summarises("waveform")
+def _waveform(d):
+    lines = _point(d) + _verdict(d)
+    if d["kind"] != "flutter":
+        return "\n".join(lines + ["no onset waveform (not flutter)"])
+    thrust = "positive thrust" if d["positive_thrust"] else "drag (negative thrust)"
+    lines += [f"onset waveform, per unit amplitude^2: {thrust}",
+              f"  thrust F = {num(d['thrust'])}, power P = {num(d['power'])}, Froude efficiency eta = {num(d['eta'])}"]
+    if "eta_te" in d:
+        lines.append(f"  trailing edge: F_te = {num(d.get('thrust_te'))}, P_te = {num(d.get('power_te'))}, "
+                     f"eta_te = {num(d['eta_te'])}")
+    lines += [f"  k_bar = {num(d['k_bar'])}, PSF = {num(d['psf'])}, wave speed Omega/k_bar = "
+              f"{num(d['wave_speed'])}, eta_star = {num(d['eta_star'])}"]
+    return "\n".join(lines)
+
+
+@summarises("eigs")
+def _eigs(d):
+    lines = [f"{len(d['omega'])} eigenfrequencies with Re omega >= 0, by Re omega "
+             "(time factor e^(i omega tau): Im omega < 0 grows)",
+             f"{'':>4} {'Re omega':>12} {'Im omega':>12}"]
+    for n, (re, im) in enumerate(d["omega"], 1):
+        state = "grows" if im is not None and im < 0 else "decays" if im is not None and im > 0 else "neutral"
+        lines.append(f"{n:>4} {num(re):>12} {num(im):>12}  {state}")
+    if not d["success"]:
+        lines.append(f"warning: {d['message']}")
+    return "\n".join(lines)
+
+
+_BEAM = {"pinned": "pinned-free beam (moment laws)", "cantilever": "cantilever (angle laws)"}
+
+
+@summarises("natural")
+def _natural(d):
+    first = 0 if d["bc"] == "pinned" else 1
+    lines = [f"natural frequencies of the {_BEAM[d['bc']]} at u_e = 0, c = 0:"]
+    lines += [f"  omega_{n} = {num(w)}" for n, w in enumerate(d["omega"], first)]
+    return "\n".join(lines)
+
+
+@summarises("flow-limit")
+def _flow_limit(d):
+    return (f"{_BEAM[d['bc']]} at beta = {num(d['beta'])}, c = 0: the flow alone destabilises it at "
+            f"u_e = {num(d['u_e_cr'])} (Omega = {num(d['omega_cr'])}, mode {d['mode']})")
+
+
+@summarises("loci")
+def _loci(d):
+    p = d["parameter"]
+    n = len(d["crossings"])
+    lines = [f"Argand diagram over {p}: {len(d['loci'])} loci, {n} crossing{'' if n == 1 else 's'} of Im omega = 0"]
+    lines.append("loci:")
+    for lo in d["loci"]:
+        values = lo[p]
+        lines.append(f"  mode {lo['mode']}: {p} {num(values[0])} to {num(values[-1])}, omega "
+                     f"{cplx(lo['omega'][0])} to {cplx(lo['omega'][-1])}, ends: {lo['end']}"
+                     + (f" ({lo['message']})" if lo.get("message") else ""))
+    lines.append("crossings:" if d["crossings"] else "crossings: none")
+    for c in d["crossings"]:
+        lines.append(f"  {p} = {num(c[p])}: omega = {cplx(c['omega'])}, mode {c['mode']}, "
+                     + ("destabilising" if c["destabilising"] else "stabilising"))
+    return "\n".join(lines)
+
+
+@summarises("sweep")
+def _sweep(d):
+    mechs = d["mechanisms"]
+    which = mechs[0] if len(mechs) == 1 else f"{len(mechs)} mechanisms"
+    return (f"wrote {d['out']} ({d['format']}): {which}, {d['points']} points "
+            f"({d['fallbacks']} computed by the per-point method)")
+
+
+@summarises("atlas")
+def _atlas(d):
+    return f"wrote the atlas to {d['out']}"
+
+
+@summarises("dimensional")
+def _dimensional(d):
+    lines = [f"EI = {num(d['EI'])} N m^2, m_b = {num(d['m_b'])} kg/m, m_e = {num(d['m_e'])} kg/m",
+             f"beta = {num(d['beta'])}, u_e = {num(d['u_e'])}, time scale = {num(d['time_scale'])} s"]
+    if "kind" in d:
+        lines.append(f"{d['kind']}: c_cr = {num(d['c_cr'])} (C = {num(d['gain'])} {d['gain_unit']}), "
+                     f"Omega_cr = {num(d['omega_cr'])} ({num(d['frequency_hz'])} Hz), "
+                     f"wave speed {num(d['wave_speed_m_s'])} m/s")
+    return "\n".join(lines)
+
+
+@summarises("design")
+def _design(d):
+    lines = [f"best mechanisms at u_e = {num(d['u_e'])}, beta = {num(d['beta'])}, objective {d['objective']}:"]
+    for n, c in enumerate(d["candidates"], 1):
+        lines.append(f"  {n}. {_mechanism(c)}: gamma = {num(c['gamma'])}, c_cr = {num(c['c_cr'])}, "
+                     f"Omega_cr = {num(c['omega_cr'])}, {d['objective']} = {num(c['objective_value'])}")
+    if d.get("pareto"):
+        lines.append("not dominated (objective up, Omega_cr down): "
+                     + ", ".join(f"{c['actuation']}/{c['sensing']}/{c['sign']} at gamma {num(c['gamma'])}"
+                                 for c in d["pareto"]))
+    if d.get("message"):
+        lines.append(f"note: {d['message']}")
+    return "\n".join(lines)

@@ -1,0 +1,140 @@
+"""The command line for a person (issue 13, item 6): a readable summary per subcommand whose
+numbers are the --json values to 5 significant digits, --version, help on every flag with the
+limits, no trivial crossings at u_e = 0, and --json keys exactly as the README documents.
+
+Runs `solver.__main__.main` in this process (the same code as `python -m solver`)."""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+import solver
+from solver import __main__ as cli
+from solver._summary import cplx, num
+
+LONG_FLOAT = re.compile(r"\d\.\d{10,}")  #: a raw 16-digit float (5 significant digits need at most 9 decimals)
+
+
+def run(capsys, *args):
+    capsys.readouterr()
+    code = cli.main(list(args))
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    return out
+
+
+def both(capsys, *args):
+    """(summary text, JSON dict) of one command."""
+    text = run(capsys, *args)
+    data = json.loads(run(capsys, *args, "--json"))
+    assert not text.lstrip().startswith("{") and not LONG_FLOAT.search(text), text
+    return text, data
+
+
+def readme_keys() -> dict:
+    """subcommand -> the keys named in the README's JSON table (first cell's backticked words)."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    table = re.search(r"\| subcommand \| JSON keys \|\n\|---\|---\|\n(.*?)\n\n", readme, re.S)
+    out = {}
+    for row in table.group(1).splitlines():
+        name, keys = re.match(r"\| `([\w-]+)` \| (.*) \|", row).groups()
+        out[name] = keys
+    return out
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["--version"])
+    assert e.value.code == 0 and capsys.readouterr().out.strip() == f"beam-flutter {solver.__version__}"
+
+
+def test_every_flag_has_help_and_the_limits_are_shown():
+    parser = cli.build_parser()
+    subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    for name, sub in subs.items():
+        for action in sub._actions:
+            assert action.help and action.help != argparse.SUPPRESS, (name, action.option_strings)
+    text = subs["critical"].format_help() + parser.format_help()
+    assert "0 < u_e <= 40" in text and "branches 1..14" in text and "1..14" in subs["sweep"].format_help()
+    assert str(solver._laws.U_E_MAX).rstrip("0").rstrip(".") == "40" and solver._laws.MAX_BRANCHES == 14
+
+
+def test_critical_and_waveform_summaries(capsys):
+    text, d = both(capsys, "critical", "--case", "3", "--gamma", "0.85", "--ue", "5.0")
+    cp = solver.critical(solver.CASES[3], 0.85, 5.0)
+    assert d["c_cr"] == cp.c_cr and d["kind"] == "flutter"
+    assert f"flutter at c_cr = {num(cp.c_cr)}, Omega_cr = {num(cp.omega_cr)} (band {cp.band}, mode {cp.mode})" in text
+    assert "moment/slope/+ (case 3) at gamma = 0.85, u_e = 5, beta = 0.9822" in text
+    assert f"with {d['branches_k2']} branches: c_cr = {num(d['c_cr_k2'])}" in text
+    text, d = both(capsys, "waveform", "--case", "6", "--gamma", "0.9", "--ue", "3.4")
+    for key in ("thrust", "power", "eta", "k_bar", "psf", "wave_speed", "eta_star", "eta_te"):
+        assert f"= {num(d[key])}" in text, key
+    assert ("positive thrust" in text) == d["positive_thrust"]
+    text, d = both(capsys, "critical", "--case", "5", "--gamma", "0.5", "--ue", "9.5")  # above 8.99
+    assert d["kind"] == "unstable_without_feedback" and "unstable without feedback" in text
+
+
+def test_spectrum_summaries(capsys):
+    text, d = both(capsys, "eigs", "--case", "3", "--gamma", "0.85", "--ue", "5.0", "--gain", "2.0", "--count", "5")
+    rows = [ln.split() for ln in text.splitlines()[2:]]
+    assert [(r[1], r[2]) for r in rows] == [(num(re), num(im)) for re, im in d["omega"]]
+    assert all(r[3] == ("grows" if im < 0 else "decays") for r, (_, im) in zip(rows, d["omega"]))
+    text, d = both(capsys, "natural", "--bc", "cantilever")
+    assert [f"omega_{n} = {num(w)}" for n, w in enumerate(d["omega"], 1)] == [ln.strip() for ln in text.splitlines()[1:]]
+    text, d = both(capsys, "flow-limit", "--bc", "pinned")
+    assert f"u_e = {num(d['u_e_cr'])}" in text and f"mode {d['mode']}" in text
+
+
+def test_loci_list_loci_and_only_real_crossings(capsys):
+    text, d = both(capsys, "loci", "--over", "u_e", "--bc", "pinned", "--ue-max", "15")
+    assert d["crossings"] and all(c["u_e"] > 1e-3 for c in d["crossings"])  # none at the start, u_e = 0
+    limit = solver.flow_limit("pinned")  # independent: the first destabilising crossing is the flow limit
+    first = d["crossings"][0]
+    assert first["destabilising"] and first["u_e"] == pytest.approx(limit.u_e_cr, rel=1e-6)
+    assert not [lo for lo in d["loci"] if lo["end"] == "crossing" and lo["u_e"][-1] < 1e-3]
+    assert len([lo for lo in d["loci"] if lo["u_e"][0] == 0.0]) == 11  # one per branch from u_e = 0
+    lines = text.splitlines()
+    assert lines[0] == f"Argand diagram over u_e: {len(d['loci'])} loci, {len(d['crossings'])} crossings of Im omega = 0"
+    listed = lines[lines.index("crossings:") + 1:]
+    assert listed == [f"  u_e = {num(c['u_e'])}: omega = {cplx(c['omega'])}, mode {c['mode']}, "
+                      + ("destabilising" if c["destabilising"] else "stabilising") for c in d["crossings"]]
+    assert sum(ln.startswith("  mode ") for ln in lines) == len(d["loci"])
+    text, d = both(capsys, "loci", "--over", "c", "--case", "2", "--gamma", "0.2", "--ue", "8.87")
+    assert f"c = {num(d['crossings'][0]['c'])}: omega = {cplx(d['crossings'][0]['omega'])}" in text
+
+
+def test_sweep_summary(capsys, tmp_path):
+    text, d = both(capsys, "sweep", "--case", "6", "--gamma", "0.5:0.9:2", "--ue", "2:4:2", "--workers", "1",
+                   "--out", str(tmp_path / "s.npz"), "--no-truncation")
+    assert text.strip() == f"wrote {tmp_path / 's.npz'} (npz): angle/displacement/-, 4 points ({d['fallbacks']} " \
+                           "computed by the per-point method)"
+
+
+@pytest.mark.parametrize("args", [
+    ["critical", "--case", "3", "--gamma", "0.85", "--ue", "5.0"],
+    ["waveform", "--case", "6", "--gamma", "0.9", "--ue", "3.4"],
+    ["eigs", "--case", "3", "--gamma", "0.85", "--ue", "5.0", "--gain", "2.0", "--count", "3"],
+    ["natural", "--bc", "pinned"],
+    ["flow-limit", "--bc", "cantilever"],
+    ["loci", "--over", "c", "--case", "2", "--gamma", "0.2", "--ue", "8.87"],
+], ids=lambda a: a[0])
+def test_json_keys_are_the_readmes(capsys, args):
+    d = json.loads(run(capsys, *args, "--json"))
+    documented = readme_keys()[args[0]]
+    if args[0] == "waveform":  # "the keys of critical (without the truncation check) plus ..."
+        crit = readme_keys()["critical"].strip("`").split(", ")
+        named = {k for k in crit if k not in ("c_cr_k2", "branches_k2", "truncation_sensitive")} | \
+            set(documented.split("plus ", 1)[1].strip("`").split(", "))
+        assert set(d) == named
+    elif args[0] == "loci":
+        assert set(d) == {"parameter", "loci", "crossings"}
+        assert set(d["loci"][0]) == {"mode", "c", "omega", "on_axis", "end", "message"}
+        assert set(d["crossings"][0]) == {"c", "omega", "mode", "destabilising"}  # README: "crossings" fields
+    elif args[0] == "eigs":
+        assert set(d) == {"omega", "success", "message"}
+    else:
+        assert set(d) == set(documented.strip("`").split(", ")), (set(d), documented)
