@@ -715,11 +715,15 @@ def compare_propulsion(rep: Report, wfs):
                         f"our signed c_cr is {fmt(cp.c_cr)}.", always=True)
             rep.compare(item, "Omega_cr", vals["omega_cr"], cp.omega_cr)
             rep.compare(item, "eta", vals["eta"], wf.eta)
+            gap = k_st - wf.k_bar
             rep.compare(item, "k_bar", vals["k_bar"], wf.k_bar,
                         "ours is phi(0) - phi(1) of the exact continuous phase (phi(0) = arg f'(0), since f(0) = 0); "
                         f"the least-squares slope of phi(u), a variant, gives {fmt(fit)} (next row); the study does "
                         "not state how it sampled phi or took its value at u = 0, and neither variant reproduces "
-                        "all six printed values.")
+                        "all six printed values"
+                        + (f"; the gap ({fmt(gap, 3)}) is within pi, as it would be if phi(0) were read as atan2 "
+                           "at the node f(0) = 0, where it depends on the arbitrary phase of the null vector."
+                           if abs(gap) < math.pi else "."))
             rep.compare(item, "k_bar, variant: minus the least-squares slope of phi(u)", vals["k_bar"], fit,
                         "a variant shown to bound the effect of how phi is read; not the study's eq. 22.")
             psf_s = _psf_sampled(cp, wf)
