@@ -27,12 +27,10 @@ from . import study
 from . import video
 from .comparison import Row, summary, write_csv
 
-CASE6_POINTS = ((3.2, 0.30), (3.2, 0.90), (12.4, 0.30))          # (u_e, gamma)
-UE69_POINTS = ((1, 0.30), (2, 0.11), (4, 0.92))                   # (case, gamma) at u_e = 6.9
-UE69 = 6.9
-PHASE_POINT = (6, 3.4, 0.90)                                       # case, u_e, gamma
-FEEDBACK_ARGANDS = ((2, 0.2, 8.87), (2, 0.2, 8.93), (2, 0.69, 10.6), (2, 0.70, 10.6),
-                    (3, 0.85, 5.0), (5, 0.85, 5.0))                 # case, gamma, u_e
+UE69 = next(iter(study.TABLE5))[1]                                 # Table 5's common u_e (6.9)
+PHASE_POINT = study.FIG12_POINT                                    # case, u_e, gamma
+FEEDBACK_ARGANDS = (*((2, g, u) for g, u in (*study.FIG5A, *study.FIG5B)),
+                    *((n, *study.FIG9_POINT) for n in study.FIG9))  # case, gamma, u_e
 FLOW_UE_MAX = {"pinned": 15.0, "cantilever": 20.0}
 FLOW_BRANCHES_SHOWN = {"pinned": 3, "cantilever": 4}               # loci of branches <= this
 QUICK_STRIDE = 5                                                   # atlas subsampling in --quick
@@ -97,8 +95,9 @@ def _opt(x):
 # --- the report being built --------------------------------------------------
 
 class Report:
-    def __init__(self, out: Path):
+    def __init__(self, out: Path, svg: bool = True):
         self.out = out
+        self.svg = svg                   # also write SVG for the line plots (not in --quick)
         self.md: list[str] = []
         self.figures: list[tuple] = []   # (fig, stem, svg)
         self.files: list[str] = []       # every file name written or to be written
@@ -159,6 +158,7 @@ class Report:
     def figure(self, fig, stem: str, caption: str, svg: bool = False, data: str | None = None,
                width: int = 800, height: int = 560):
         fig.update_layout(width=width, height=height, template="plotly_white")
+        svg = svg and self.svg
         self.figures.append((fig, stem, svg))
         links = f"[PNG]({stem}.png)" + (f", [SVG]({stem}.svg)" if svg else "")
         if data:
@@ -677,7 +677,7 @@ def _zoom(loci, cp, margin=0.6, modes=()):
 
 
 def _waveforms(beta):
-    pts = [(6, u, g) for u, g in CASE6_POINTS] + [(n, UE69, g) for n, g in UE69_POINTS]
+    pts = [*study.TABLE4, *study.TABLE5]                                # (case, u_e, gamma)
     return [(n, u, g, *solver.waveform(solver.CASES[n], g, u, beta)) for n, u, g in pts]
 
 
@@ -1234,7 +1234,7 @@ def parse(argv):
     p = _Parser(prog="python -m solver reproduce",
                 description="Reproduce every table and figure of the study into DIR with REPORT.md.")
     p.add_argument("--out", required=True, help="output folder (created)")
-    p.add_argument("--quick", action="store_true", help="reduced version: coarser grids, no videos")
+    p.add_argument("--quick", action="store_true", help="reduced version: coarser grids, PNG only, no videos")
     p.add_argument("--recompute", action="store_true", help="recompute the surfaces instead of the shipped atlas")
     p.add_argument("--beta", type=float, default=solver.BETA_REF,
                    help=f"mass fraction in [{solver.BETA_MIN:g}, 1)")
@@ -1253,11 +1253,11 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rep = Report(out)
+    rep = Report(out, svg=not args.quick)
     if not math.isclose(args.beta, solver.BETA_REF):
         rep.beta_note = f"Computed at beta = {fmt(args.beta)}; the study's values are for beta = {study.BETA}."
     rep.text(f"# Reproduction report\n\nbeam-flutter {solver.__version__}, beta = {fmt(args.beta)}"
-             f"{', quick mode (coarser grids, no videos)' if args.quick else ''}.\n")
+             f"{', quick mode (coarser grids, PNG only, no videos)' if args.quick else ''}.\n")
     natural = section_natural(rep)
     section_flow(rep, args.beta, natural)
     surf, source = surfaces(args)
