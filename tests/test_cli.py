@@ -5,6 +5,8 @@ import sys
 
 import pytest
 
+from conftest import HANG
+
 CRIT_KEYS = {"actuation", "sensing", "sign", "gamma", "u_e", "beta", "c_cr", "omega_cr", "kind",
              "band", "mode", "branches", "method"}
 WAVE_KEYS = CRIT_KEYS | {"thrust", "power", "eta", "k_bar", "psf", "wave_speed", "eta_star",
@@ -13,7 +15,7 @@ WAVE_KEYS = CRIT_KEYS | {"thrust", "power", "eta", "k_bar", "psf", "wave_speed",
 
 def run(*args):
     p = subprocess.run([sys.executable, "-m", "solver", *args], capture_output=True, text=True,
-                       timeout=300)
+                       timeout=HANG)
     return p.returncode, p.stdout, p.stderr
 
 

@@ -24,6 +24,7 @@ from app import callbacks
 from app.data import Data
 from app.query import DEFAULT
 from app.server import health
+from conftest import wait_until
 
 KEY, G, U = DEFAULT.key, DEFAULT.gamma, DEFAULT.u_e  # case 3 at (0.85, 5), a tiny-atlas node
 B = solver.BETA_REF
@@ -270,10 +271,12 @@ def test_job_manager_kills_only_live_copies_of_the_server_and_never_waits_on_zom
     assert not psutil.pid_exists(job.pid)
     done = fork.Process(target=int)
     done.start()
-    time.sleep(0.5)  # exited, not yet reaped: a zombie
-    t0 = time.monotonic()
-    m.terminate_job(done.pid)
-    assert time.monotonic() - t0 < 0.5 and m.job_running(done.pid) is False
+    wait_until(lambda: psutil.Process(done.pid).status() == psutil.STATUS_ZOMBIE, "the job exited (a zombie)")
+    waits = []  # a zombie of another worker is not waited for (it was a 1 s wait each time)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(psutil.Process, "wait", lambda self, *a, **k: waits.append(self.pid))
+        m.terminate_job(done.pid)
+    assert not waits and m.job_running(done.pid) is False
     done.join()
     for junk in (None, "x", -1, 2 ** 40):
         assert m.job_running(junk) is False

@@ -33,6 +33,7 @@ from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 import solver
+from conftest import HANG
 from solver.__main__ import main as cli_main
 from solver._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 
@@ -881,7 +882,7 @@ def _callback(dep: dict) -> SimpleNamespace:
                            name=" ".join(f"{i['id']}.{i['property']}" for i in dep["inputs"]))
 
 
-def _reap_jobs(timeout=30.0) -> int:
+def _reap_jobs(timeout=HANG) -> int:
     """Wait for the processes of background callbacks started by the tests; how many still run."""
     import time
     import multiprocess

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import HANG
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -16,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_load_two_users_json():
     p = subprocess.run([sys.executable, str(ROOT / "bench" / "load.py"), "--users", "2",
                         "--requests", "40", "--think", "0.1", "0.3", "--duration", "60", "--json"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=180)
+                       cwd=ROOT, capture_output=True, text=True, timeout=HANG)
     assert p.returncode == 0, p.stderr[-3000:]
     lines = [line for line in p.stdout.splitlines() if line.strip()]
     assert len(lines) == 1, p.stdout[-2000:]

@@ -9,7 +9,7 @@ import signal
 import socket
 import subprocess
 import sys
-import time
+import urllib.error
 import urllib.request
 from pathlib import Path
 
@@ -19,6 +19,7 @@ import pytest
 import solver
 
 from app.__main__ import DEFAULTS, parse_args
+from conftest import HANG, wait_until
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -57,8 +58,18 @@ def test_bad_options_name_the_option(argv, env, says, capsys):
 
 
 def _get(url):
-    with urllib.request.urlopen(url, timeout=10) as r:
+    with urllib.request.urlopen(url, timeout=HANG) as r:
         return r.status, r.read()
+
+
+def _answer(url):
+    """(status, body), or None while nothing listens."""
+    try:
+        return _get(url)
+    except urllib.error.HTTPError:
+        raise
+    except OSError:
+        return None
 
 
 def test_workers_health_private_cache_and_clean_stop(tiny_atlas, tmp_path):
@@ -68,14 +79,7 @@ def test_workers_health_private_cache_and_clean_stop(tiny_atlas, tmp_path):
                              "--cache-dir", str(tmp_path / "cache")], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        end = time.monotonic() + 90
-        while True:
-            try:
-                status, body = _get(f"http://127.0.0.1:{port}/healthz")
-                break
-            except OSError:
-                assert proc.poll() is None and time.monotonic() < end, proc.stdout.read()
-                time.sleep(0.3)
+        status, body = wait_until(lambda: _answer(f"http://127.0.0.1:{port}/healthz"), "the server answered", proc)
         assert status == 200 and json.loads(body) == {"status": "ok", "version": solver.__version__,
                                                       "atlas": "ok", "cache": "ok"}
         tree = psutil.Process(proc.pid).children(recursive=True)
@@ -86,10 +90,8 @@ def test_workers_health_private_cache_and_clean_stop(tiny_atlas, tmp_path):
         # a worker killed: gunicorn replaces it and the app keeps serving
         victim = master[0].children()[0]
         victim.kill()
-        end = time.monotonic() + 60
-        while victim.pid in [w.pid for w in master[0].children()] or len(master[0].children()) < 3:
-            assert time.monotonic() < end, "gunicorn did not replace the killed worker"
-            time.sleep(0.2)
+        wait_until(lambda: victim.pid not in [w.pid for w in master[0].children()]
+                   and len(master[0].children()) == 3, "gunicorn replaced the killed worker")
         assert all(_get(f"http://127.0.0.1:{port}/healthz")[0] == 200 for _ in range(6))
         tree = psutil.Process(proc.pid).children(recursive=True)
         assert (tmp_path / "cache" / "memo" / "cache.db").exists()
@@ -97,11 +99,11 @@ def test_workers_health_private_cache_and_clean_stop(tiny_atlas, tmp_path):
         # a second server on the same port: a clear error, not a traceback
         r = subprocess.run([sys.executable, "-m", "app", "--production", "--no-3d", "--port", str(port),
                             "--cache-dir", str(tmp_path / "c2")], cwd=ROOT, capture_output=True,
-                           text=True, timeout=60)
+                           text=True, timeout=HANG)
         assert r.returncode == 2 and f"--port {port}" in r.stderr and "Traceback" not in r.stderr
     finally:
         proc.send_signal(signal.SIGTERM)
-        proc.wait(30)
+        proc.wait(HANG)
     assert proc.returncode == 0
-    time.sleep(0.5)
-    assert not [p for p in tree if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    _, alive = psutil.wait_procs(tree, timeout=HANG)  # every process of the tree ends
+    assert not [p for p in alive if p.status() != psutil.STATUS_ZOMBIE]
