@@ -43,3 +43,21 @@ def tiny_atlas(tmp_path_factory):
     for case, (gamma, u_e) in TINY_GRIDS.items():
         res.update(solver.run_sweep([solver.CASES[case]], gamma, u_e, workers=1))
     return solver.save_atlas(res, tmp_path_factory.mktemp("atlas"), solver.__version__)
+
+
+def pytest_collection_finish(session):
+    """Start the Dockerfile replay's build (a whole install as uid 10001) as soon as its test is
+    selected, in a thread, so that it overlaps the other tests instead of adding to them."""
+    for item in session.items:
+        if item.name == "test_build_and_start_as_the_image_user" and os.geteuid() == 0:
+            item.module.EarlyBuild.start()
+            break
+
+
+def pytest_sessionfinish(session):
+    """Wait for the removal of the Dockerfile replay's folder (started after its test)."""
+    for item in getattr(session, "items", []):
+        if item.name == "test_build_and_start_as_the_image_user":
+            if item.module.EarlyBuild.cleanup is not None:
+                item.module.EarlyBuild.cleanup.join()
+            break

@@ -14,6 +14,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -199,26 +200,12 @@ class Replay:
             self.chown_tree(to, self.owner(chown))
 
 
-@pytest.fixture
-def image_root():
-    """A folder every user can enter (pytest's tmp_path is private to root)."""
-    fs = Path(tempfile.mkdtemp(prefix="image-"))
-    fs.chmod(0o755)
-    yield fs
-    shutil.rmtree(fs, ignore_errors=True)
-
-
-@pytest.mark.skipif(os.geteuid() != 0, reason="owning files as uid 10001 needs root (CI runs as root)")
-def test_build_and_start_as_the_image_user(image_root):
-    """Replay the Dockerfile (see Replay): its RUN install as uid 10001 in the folder WORKDIR and
-    COPY leave, its CMD with its ENV (ports moved to free loopback ports, the host to 127.0.0.1)
-    as 10001; its HEALTHCHECK passes with the shipped atlas, the page is served."""
-    image, ins = Replay(image_root), instructions()
-    port, vport = free_port(), free_port()
-    for word, arg in ins:
+def build(fs: Path) -> tuple[Replay, list[str]]:
+    """Replay the build (every instruction before CMD) into fs: (the image, failures of RUN)."""
+    image, failures = Replay(fs), []
+    for word, arg in instructions():
         if word == "ENV":
             image.env.update(env_of([(word, arg)]))
-            image.env.update(FLUTTER_HOST="127.0.0.1", FLUTTER_PORT=str(port), FLUTTER_VISER_PORT=str(vport))
         elif word == "WORKDIR":
             image.workdir = arg
             image.mkdirs(image.host("."))
@@ -228,7 +215,63 @@ def test_build_and_start_as_the_image_user(image_root):
             image.user = image.owner(arg)
         elif word == "RUN":
             r = image.run(arg, image.env_for_run())
-            assert r is None or r.returncode == 0, f"RUN {arg}\n{r.stderr[-3000:]}"
+            if r is not None and r.returncode != 0:
+                failures.append(f"RUN {arg}\n{r.stderr[-3000:]}")
+                break
+    return image, failures
+
+
+class EarlyBuild:
+    """The build runs in a thread from the end of collection on (tests/conftest.py starts it when
+    this test is selected), so that its install overlaps the other tests; the test joins it."""
+    started = cleanup = None
+
+    @classmethod
+    def start(cls):
+        if cls.started is None:
+            fs = Path(tempfile.mkdtemp(prefix="image-"))  # every user can enter it; tmp_path is private
+            fs.chmod(0o755)
+            box = {"fs": fs}
+            thread = threading.Thread(target=lambda: box.update(zip(("image", "failures"), _guard(build, fs))),
+                                      name="dockerfile-build", daemon=True)
+            thread.start()
+            cls.started = (thread, box)
+        return cls.started
+
+    @classmethod
+    def result(cls):
+        thread, box = cls.start()
+        thread.join()
+        return box["fs"], box["image"], box["failures"]
+
+
+def _guard(fn, *args):
+    try:
+        return fn(*args)
+    except BaseException as exc:  # re-raised in the test
+        return exc, None
+
+
+@pytest.fixture
+def built_image():
+    fs, image, failures = EarlyBuild.result()
+    yield image, failures
+    EarlyBuild.cleanup = threading.Thread(target=shutil.rmtree, args=(fs, True), name="dockerfile-cleanup")
+    EarlyBuild.cleanup.start()  # the image folder goes while other tests run; joined at the session's end
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="owning files as uid 10001 needs root (CI runs as root)")
+def test_build_and_start_as_the_image_user(built_image):
+    """Replay the Dockerfile (see Replay): its RUN install as uid 10001 in the folder WORKDIR and
+    COPY leave, its CMD with its ENV (ports moved to free loopback ports, the host to 127.0.0.1)
+    as 10001; its HEALTHCHECK passes with the shipped atlas, the page is served."""
+    image, failures = built_image
+    if isinstance(image, BaseException):
+        raise image
+    assert not failures, failures[0]
+    ins = instructions()
+    port, vport = free_port(), free_port()
+    image.env.update(FLUTTER_HOST="127.0.0.1", FLUTTER_PORT=str(port), FLUTTER_VISER_PORT=str(vport))
     assert image.user[0] == 10001
     env = image.env_for_run()
     proc = subprocess.Popen(image.as_user(exec_form(dict(ins)["CMD"])), cwd=image.host("."), env=env,
