@@ -230,7 +230,10 @@ def section_natural(rep: Report):
     rep.compare_table()
     fig = go.Figure([
         go.Scatter(x=list(range(11)), y=pinned, mode="markers+lines", name="pinned-free (\u03a9<sub>0</sub>-\u03a9<sub>10</sub>)"),
-        go.Scatter(x=list(range(1, 11)), y=cant, mode="markers+lines", name="cantilevered (\u03a9<sub>1</sub>-\u03a9<sub>10</sub>)")])
+        go.Scatter(x=list(range(1, 11)), y=cant, mode="markers+lines", name="cantilevered (\u03a9<sub>1</sub>-\u03a9<sub>10</sub>)"),
+        go.Scatter(x=[*range(11), *range(1, 11)], y=[float(v) for v in (*study.TABLE2_PINNED, *study.TABLE2_CANTILEVER)],
+                   mode="markers", marker=dict(symbol="x-thin", size=12, line=dict(width=2, color="black")),
+                   name="Table 2 of the study")])
     fig.update_layout(title="Natural frequencies \u03a9<sub>n</sub> (Table 2)", xaxis_title="n",
                       yaxis_title="\u03a9<sub>n</sub>" + ND)
     rep.figure(fig, "natural_frequencies", "Natural frequencies of the pinned-free and cantilevered beam",
