@@ -302,6 +302,24 @@ def _argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, 
     return fig
 
 
+def _axis_figure(loci):
+    """Branches on the imaginary axis (Re Omega = 0) of the c = 0 loci: Im(Omega) against u_e."""
+    go = _go()
+    fig = go.Figure()
+    for lo in loci:
+        w, v = np.asarray(lo.omega, dtype=complex), np.asarray(lo.values, dtype=float)
+        on = np.abs(w.real) < 1e-9
+        if lo.on_axis and on.sum() > 1:
+            head = str(lo.mode).split("-")[0]
+            fig.add_trace(go.Scatter(x=v[on], y=w.imag[on], mode="lines", name=f"k = {lo.mode}",
+                                     line=dict(width=2.5, color=PALETTE[int(head) % len(PALETTE)]),
+                                     legendgroup=lo.mode, showlegend=not any(t.name == f"k = {lo.mode}"
+                                                                             for t in fig.data)))
+    fig.update_layout(title=dict(text="Pinned beam, c = 0: branches on the imaginary axis", font=dict(size=15)),
+                      xaxis_title="u<sub>e</sub>" + ND, yaxis_title="Im(\u03a9) at Re(\u03a9) = 0" + ND)
+    return fig
+
+
 def param_label(param):
     return "branch" if param not in SYM else f"branch (along {SYM[param]})"
 
@@ -353,6 +371,12 @@ def section_flow(rep: Report, beta: float, natural: dict):
                                      f"\u03a9<sub>cr</sub> = {fmt(fl.omega_cr)}, mode {fl.mode}")],
                              xrange=(-0.03 * top, top),
                              yrange=(min(-2.0, 1.1 * float(w_all.imag.min())), 1.1 * float(w_all.imag.max())))
+        if bc == "pinned":
+            rep.figure(_axis_figure(shown), "argand_flow_pinned_axis",
+                       "Fig. 2(a), the imaginary axis: Im(Omega) against u_e of the branches while they are on the "
+                       "axis (Re Omega = 0): branch 0 rises from Omega_0 = 0, falls and rises again, then meets the "
+                       "descending branch 1 and leaves the axis as the coupled pair 0-1", svg=True, data=name,
+                       width=800, height=480)
         rep.figure(fig, f"argand_flow_{bc}",
                    f"Fig. 2({'a' if bc == 'pinned' else 'b'}): Argand diagram of the {bc} beam without feedback, "
                    f"branches k = {first}-{FLOW_BRANCHES_SHOWN[bc]}, u_e from 0 to {fmt(FLOW_UE_MAX[bc])} (markers "
