@@ -612,7 +612,6 @@ def section_orders(rep: Report, surf: dict):
                       xaxis_title="sensing", yaxis_title="actuation")
     rep.figure(fig, "orders_of_magnitude", "Table 3: median abs(c_cr) per law beside the study's order",
                data="orders_of_magnitude.csv", height=420)
-    return med
 
 
 def section_feedback_argands(rep: Report, beta: float):
@@ -1047,7 +1046,7 @@ def _share(mask, among) -> float | None:
     return float((mask & among).sum() / n) if n else None
 
 
-def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dict, corr: dict, wfs):
+def section_findings(rep: Report, surf: dict, source: str, beta: float, corr: dict, wfs):
     """Where we differ from the study, with the evidence."""
     go = _go()
     rep.heading("11. Where we differ from the study")
@@ -1059,9 +1058,11 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
     near = [lo for lo in loci if str(lo.mode) in ("9", "10")]
     starts = {str(lo.mode): complex(np.asarray(lo.omega)[0]) for lo in near
               if len(lo.values) and abs(float(lo.values[0])) < 1e-12}
+    k9 = [lo for lo in near if str(lo.mode) == "9"]
+    min9 = min(float(np.asarray(lo.omega).imag.min()) for lo in k9) if k9 else float("nan")
+    c_end9 = max(abs(float(lo.values[-1])) for lo in k9) if k9 else float("nan")
     r = surf[isl["case"]]
     island = (r.mode == cp.mode) & (r.kind == "flutter")
-    modes_there = sorted({str(x) for x in r.mode[island]})
     rep.text(f"**Case {isl['case']}'s island is mode k = {cp.mode}, not k = {isl['mode']}.** At gamma = "
              f"{fmt(isl['gamma'])}, u_e = {fmt(isl['u_e'])} the eigenvalue that reaches the real axis first starts "
              f"at c = 0 from {fmt(starts.get(str(cp.mode), complex('nan')).real)} + "
@@ -1069,8 +1070,10 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
              f"(Table 2: {study.TABLE2_CANTILEVER[int(cp.mode) - 1] if str(cp.mode).isdigit() else '?'} at u_e = 0, "
              f"lowered by the flow), and crosses at c_cr = {fmt(cp.c_cr)}, Omega_cr = {fmt(cp.omega_cr)}, inside "
              f"Pi_{cp.band}. The branch of Omega_9 starts at "
-             f"{fmt(starts.get('9', complex('nan')).real)} + {fmt(starts.get('9', complex('nan')).imag)}i and stays "
-             f"above the real axis for abs c up to the end of the diagram. The island on our map ({source}) has "
+             f"{fmt(starts.get('9', complex('nan')).real)} + {fmt(starts.get('9', complex('nan')).imag)}i and "
+             + (f"stays above the real axis (Im Omega >= {fmt(min9, 3)}) for abs c up to {fmt(c_end9, 3)}, beyond "
+                f"abs c_cr." if min9 > 0 else f"reaches Im Omega = {fmt(min9, 3)} within abs c <= {fmt(c_end9, 3)}.")
+             + f" The island on our map ({source}) has "
              f"{int(island.sum())} points of mode {cp.mode}, with Omega_cr "
              f"{fmt(np.nanmin(r.omega_cr[island]))}-{fmt(np.nanmax(r.omega_cr[island]))}.\n")
     lo_re = 0.9 * min(w.real for w in starts.values()) if starts else None
@@ -1094,7 +1097,8 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
     lab, cap = study.FIG9[5]["omega_cr"]
     rep.text(f"**Fig. 9(b): the label says Omega_cr = {lab}, the caption {cap}; ours is {fmt(cp5.omega_cr, 6)}** "
              f"({100 * (cp5.omega_cr / float(lab) - 1):+.2f} % from the label, "
-             f"{100 * (cp5.omega_cr / float(cap) - 1):+.2f} % from the caption): the caption's 23.30 is a typo.\n")
+             f"{100 * (cp5.omega_cr / float(cap) - 1):+.2f} % from the caption): ours agrees with the label, and "
+             f"the caption's {cap} is most likely a typo.\n")
     # 4. angle/curvature magnitude
     n2 = 2
     r2 = surf[n2]
@@ -1289,7 +1293,7 @@ def main(argv=None) -> int:
     section_flow(rep, args.beta, natural)
     surf, source = surfaces(args)
     section_surfaces(rep, surf, source, natural, args.beta)
-    med = section_orders(rep, surf)
+    section_orders(rep, surf)
     section_feedback_argands(rep, args.beta)
     wfs = _waveforms(args.beta)
     section_propulsion(rep, wfs)
@@ -1306,7 +1310,7 @@ def main(argv=None) -> int:
             rep.text(f"*{caption}*: [{name}.mp4]({name}.mp4) (H.264, {video.FPS} frames a second, one period = "
                      f"{len(fr)} frames, looped {video.LOOPS} times)\n")
     corr = section_beyond(rep, surf)
-    section_findings(rep, surf, source, args.beta, med, corr, wfs)
+    section_findings(rep, surf, source, args.beta, corr, wfs)
     figs, paths = [], []
     for fig, stem, svg in rep.figures:
         for ext in ("png", "svg") if svg else ("png",):
