@@ -264,10 +264,10 @@ def _argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, 
         w = np.asarray(lo.omega, dtype=complex)
         if w.size == 0:
             continue
-        head = str(lo.mode).split("-")[0]
-        col = colors.setdefault(lo.mode, PALETTE[(int(head) if head.isdigit() else len(colors)) % len(PALETTE)])
+        col = colors.setdefault(lo.mode, _mode_color(lo.mode, len(colors)))
         first = sum(1 for t in fig.data if t.legendgroup == lo.mode) == 0
-        fig.add_trace(go.Scatter(x=w.real, y=w.imag, mode="lines", line=dict(color=col, width=2),
+        fig.add_trace(go.Scatter(x=w.real, y=w.imag, mode="lines",
+                                 line=dict(color=col, width=2, dash="dash" if "-" in str(lo.mode) else "solid"),
                                  legendgroup=lo.mode, name=f"k = {lo.mode}", showlegend=first,
                                  hovertext=[f"{param} = {v:.4g}" for v in lo.values]))
         vals = np.asarray(lo.values, dtype=float)
@@ -302,6 +302,13 @@ def _argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, 
     return fig
 
 
+def _mode_color(mode, fallback: int = 0) -> str:
+    """One colour per mode label in every figure: branch k, or a coupled pair k1-k2 (a colour of its own)."""
+    parts = [int(p) for p in str(mode).split("-") if p.isdigit()]
+    k = (parts[0] if len(parts) == 1 else sum(parts) + 5) if parts else fallback
+    return PALETTE[k % len(PALETTE)]
+
+
 def _axis_figure(loci):
     """Branches on the imaginary axis (Re Omega = 0) of the c = 0 loci: Im(Omega) against u_e."""
     go = _go()
@@ -310,9 +317,8 @@ def _axis_figure(loci):
         w, v = np.asarray(lo.omega, dtype=complex), np.asarray(lo.values, dtype=float)
         on = np.abs(w.real) < 1e-9
         if lo.on_axis and on.sum() > 1:
-            head = str(lo.mode).split("-")[0]
             fig.add_trace(go.Scatter(x=v[on], y=w.imag[on], mode="lines", name=f"k = {lo.mode}",
-                                     line=dict(width=2.5, color=PALETTE[int(head) % len(PALETTE)]),
+                                     line=dict(width=2.5, color=_mode_color(lo.mode)),
                                      legendgroup=lo.mode, showlegend=not any(t.name == f"k = {lo.mode}"
                                                                              for t in fig.data)))
     fig.update_layout(title=dict(text="Pinned beam, c = 0: branches on the imaginary axis", font=dict(size=15)),
