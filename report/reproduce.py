@@ -230,7 +230,10 @@ def section_natural(rep: Report):
     rep.compare_table()
     fig = go.Figure([
         go.Scatter(x=list(range(11)), y=pinned, mode="markers+lines", name="pinned-free (\u03a9<sub>0</sub>-\u03a9<sub>10</sub>)"),
-        go.Scatter(x=list(range(1, 11)), y=cant, mode="markers+lines", name="cantilevered (\u03a9<sub>1</sub>-\u03a9<sub>10</sub>)")])
+        go.Scatter(x=list(range(1, 11)), y=cant, mode="markers+lines", name="cantilevered (\u03a9<sub>1</sub>-\u03a9<sub>10</sub>)"),
+        go.Scatter(x=[*range(11), *range(1, 11)], y=[float(v) for v in (*study.TABLE2_PINNED, *study.TABLE2_CANTILEVER)],
+                   mode="markers", marker=dict(symbol="x-thin", size=12, line=dict(width=2, color="black")),
+                   name="Table 2 of the study")])
     fig.update_layout(title="Natural frequencies \u03a9<sub>n</sub> (Table 2)", xaxis_title="n",
                       yaxis_title="\u03a9<sub>n</sub>" + ND)
     rep.figure(fig, "natural_frequencies", "Natural frequencies of the pinned-free and cantilevered beam",
@@ -261,10 +264,10 @@ def _argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, 
         w = np.asarray(lo.omega, dtype=complex)
         if w.size == 0:
             continue
-        head = str(lo.mode).split("-")[0]
-        col = colors.setdefault(lo.mode, PALETTE[(int(head) if head.isdigit() else len(colors)) % len(PALETTE)])
+        col = colors.setdefault(lo.mode, _mode_color(lo.mode, len(colors)))
         first = sum(1 for t in fig.data if t.legendgroup == lo.mode) == 0
-        fig.add_trace(go.Scatter(x=w.real, y=w.imag, mode="lines", line=dict(color=col, width=2),
+        fig.add_trace(go.Scatter(x=w.real, y=w.imag, mode="lines",
+                                 line=dict(color=col, width=2, dash="dash" if "-" in str(lo.mode) else "solid"),
                                  legendgroup=lo.mode, name=f"k = {lo.mode}", showlegend=first,
                                  hovertext=[f"{param} = {v:.4g}" for v in lo.values]))
         vals = np.asarray(lo.values, dtype=float)
@@ -296,6 +299,30 @@ def _argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, 
         fig.update_xaxes(range=list(xrange))
     if yrange:
         fig.update_yaxes(range=list(yrange))
+    return fig
+
+
+def _mode_color(mode, fallback: int = 0) -> str:
+    """One colour per mode label in every figure: branch k, or a coupled pair k1-k2 (a colour of its own)."""
+    parts = [int(p) for p in str(mode).split("-") if p.isdigit()]
+    k = (parts[0] if len(parts) == 1 else sum(parts) + 5) if parts else fallback
+    return PALETTE[k % len(PALETTE)]
+
+
+def _axis_figure(loci):
+    """Branches on the imaginary axis (Re Omega = 0) of the c = 0 loci: Im(Omega) against u_e."""
+    go = _go()
+    fig = go.Figure()
+    for lo in loci:
+        w, v = np.asarray(lo.omega, dtype=complex), np.asarray(lo.values, dtype=float)
+        on = np.abs(w.real) < 1e-9
+        if lo.on_axis and on.sum() > 1:
+            fig.add_trace(go.Scatter(x=v[on], y=w.imag[on], mode="lines", name=f"k = {lo.mode}",
+                                     line=dict(width=2.5, color=_mode_color(lo.mode)),
+                                     legendgroup=lo.mode, showlegend=not any(t.name == f"k = {lo.mode}"
+                                                                             for t in fig.data)))
+    fig.update_layout(title=dict(text="Pinned beam, c = 0: branches on the imaginary axis", font=dict(size=15)),
+                      xaxis_title="u<sub>e</sub>" + ND, yaxis_title="Im(\u03a9) at Re(\u03a9) = 0" + ND)
     return fig
 
 
@@ -350,6 +377,12 @@ def section_flow(rep: Report, beta: float, natural: dict):
                                      f"\u03a9<sub>cr</sub> = {fmt(fl.omega_cr)}, mode {fl.mode}")],
                              xrange=(-0.03 * top, top),
                              yrange=(min(-2.0, 1.1 * float(w_all.imag.min())), 1.1 * float(w_all.imag.max())))
+        if bc == "pinned":
+            rep.figure(_axis_figure(shown), "argand_flow_pinned_axis",
+                       "Fig. 2(a), the imaginary axis: Im(Omega) against u_e of the branches while they are on the "
+                       "axis (Re Omega = 0): branch 0 rises from Omega_0 = 0, falls and rises again, then meets the "
+                       "descending branch 1 and leaves the axis as the coupled pair 0-1", svg=True, data=name,
+                       width=800, height=480)
         rep.figure(fig, f"argand_flow_{bc}",
                    f"Fig. 2({'a' if bc == 'pinned' else 'b'}): Argand diagram of the {bc} beam without feedback, "
                    f"branches k = {first}-{FLOW_BRANCHES_SHOWN[bc]}, u_e from 0 to {fmt(FLOW_UE_MAX[bc])} (markers "
@@ -585,7 +618,6 @@ def section_orders(rep: Report, surf: dict):
                       xaxis_title="sensing", yaxis_title="actuation")
     rep.figure(fig, "orders_of_magnitude", "Table 3: median abs(c_cr) per law beside the study's order",
                data="orders_of_magnitude.csv", height=420)
-    return med
 
 
 def section_feedback_argands(rep: Report, beta: float):
@@ -1020,7 +1052,7 @@ def _share(mask, among) -> float | None:
     return float((mask & among).sum() / n) if n else None
 
 
-def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dict, corr: dict, wfs):
+def section_findings(rep: Report, surf: dict, source: str, beta: float, corr: dict, wfs):
     """Where we differ from the study, with the evidence."""
     go = _go()
     rep.heading("11. Where we differ from the study")
@@ -1032,9 +1064,11 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
     near = [lo for lo in loci if str(lo.mode) in ("9", "10")]
     starts = {str(lo.mode): complex(np.asarray(lo.omega)[0]) for lo in near
               if len(lo.values) and abs(float(lo.values[0])) < 1e-12}
+    k9 = [lo for lo in near if str(lo.mode) == "9"]
+    min9 = min(float(np.asarray(lo.omega).imag.min()) for lo in k9) if k9 else float("nan")
+    c_end9 = max(abs(float(lo.values[-1])) for lo in k9) if k9 else float("nan")
     r = surf[isl["case"]]
     island = (r.mode == cp.mode) & (r.kind == "flutter")
-    modes_there = sorted({str(x) for x in r.mode[island]})
     rep.text(f"**Case {isl['case']}'s island is mode k = {cp.mode}, not k = {isl['mode']}.** At gamma = "
              f"{fmt(isl['gamma'])}, u_e = {fmt(isl['u_e'])} the eigenvalue that reaches the real axis first starts "
              f"at c = 0 from {fmt(starts.get(str(cp.mode), complex('nan')).real)} + "
@@ -1042,8 +1076,10 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
              f"(Table 2: {study.TABLE2_CANTILEVER[int(cp.mode) - 1] if str(cp.mode).isdigit() else '?'} at u_e = 0, "
              f"lowered by the flow), and crosses at c_cr = {fmt(cp.c_cr)}, Omega_cr = {fmt(cp.omega_cr)}, inside "
              f"Pi_{cp.band}. The branch of Omega_9 starts at "
-             f"{fmt(starts.get('9', complex('nan')).real)} + {fmt(starts.get('9', complex('nan')).imag)}i and stays "
-             f"above the real axis for abs c up to the end of the diagram. The island on our map ({source}) has "
+             f"{fmt(starts.get('9', complex('nan')).real)} + {fmt(starts.get('9', complex('nan')).imag)}i and "
+             + (f"stays above the real axis (Im Omega >= {fmt(min9, 3)}) for abs c up to {fmt(c_end9, 3)}, beyond "
+                f"abs c_cr." if min9 > 0 else f"reaches Im Omega = {fmt(min9, 3)} within abs c <= {fmt(c_end9, 3)}.")
+             + f" The island on our map ({source}) has "
              f"{int(island.sum())} points of mode {cp.mode}, with Omega_cr "
              f"{fmt(np.nanmin(r.omega_cr[island]))}-{fmt(np.nanmax(r.omega_cr[island]))}.\n")
     lo_re = 0.9 * min(w.real for w in starts.values()) if starts else None
@@ -1067,7 +1103,8 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
     lab, cap = study.FIG9[5]["omega_cr"]
     rep.text(f"**Fig. 9(b): the label says Omega_cr = {lab}, the caption {cap}; ours is {fmt(cp5.omega_cr, 6)}** "
              f"({100 * (cp5.omega_cr / float(lab) - 1):+.2f} % from the label, "
-             f"{100 * (cp5.omega_cr / float(cap) - 1):+.2f} % from the caption): the caption's 23.30 is a typo.\n")
+             f"{100 * (cp5.omega_cr / float(cap) - 1):+.2f} % from the caption): ours agrees with the label, and "
+             f"the caption's {cap} is most likely a typo.\n")
     # 4. angle/curvature magnitude
     n2 = 2
     r2 = surf[n2]
@@ -1262,7 +1299,7 @@ def main(argv=None) -> int:
     section_flow(rep, args.beta, natural)
     surf, source = surfaces(args)
     section_surfaces(rep, surf, source, natural, args.beta)
-    med = section_orders(rep, surf)
+    section_orders(rep, surf)
     section_feedback_argands(rep, args.beta)
     wfs = _waveforms(args.beta)
     section_propulsion(rep, wfs)
@@ -1279,7 +1316,7 @@ def main(argv=None) -> int:
             rep.text(f"*{caption}*: [{name}.mp4]({name}.mp4) (H.264, {video.FPS} frames a second, one period = "
                      f"{len(fr)} frames, looped {video.LOOPS} times)\n")
     corr = section_beyond(rep, surf)
-    section_findings(rep, surf, source, args.beta, med, corr, wfs)
+    section_findings(rep, surf, source, args.beta, corr, wfs)
     figs, paths = [], []
     for fig, stem, svg in rep.figures:
         for ext in ("png", "svg") if svg else ("png",):
