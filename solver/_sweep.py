@@ -1,14 +1,9 @@
-"""Vectorised sweeps of the critical point over a (gamma, u_e) grid (critical surfaces).
+"""Sweeps of the critical point over a (gamma, u_e) grid (critical surfaces).
 
-For each u_e the characteristic roots on the omega scan grid are computed once
-and shared by every gamma, law and sign.  The neutral condition
-Im(D_a conj(D_b)) = 0 is scanned for all gamma at once, the smallest-|c|
-candidate of each sign polished by a vectorised bracketing solve, its
-crossing direction checked, and its eigenvalue followed back to c = 0 in
-lock-step for all points to check it comes from a considered branch (and to
-label its mode).  Any point where one of these steps is not clean falls back
-to the per-point `critical(method="neutral")`, so a sweep is exactly as right
-as the per-point result; the number of fallbacks is reported.
+Each u_e column of a law is one call of the engine (`_engine.neutral`, the same
+code as `critical`): the roots on the omega grid are computed once and shared by
+every gamma and both signs.  `fallbacks` counts the points whose follow-back met
+the imaginary axis and was decided by the full tracer.
 """
 from __future__ import annotations
 
@@ -16,17 +11,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._critical import (_band, _in_scope, _origin, _scan_grid, _start_spectrum, _tracer, critical,
-                        gain_bound)
-from ._det import _static_weights, weights
-from ._lockstep import follow_back as _follow_back, gain as _gain, pointwise as _pointwise, rows as _rows
+from . import _engine
+from ._critical import _band, _unstable
 from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_law, check_u_e
-from ._spectrum import mode_label, natural_frequencies
+from ._spectrum import mode_label
 from ._waveform import onset_metrics
 
 __all__ = ["SweepResult", "sweep_column", "sweep", "check_sweep"]
 
-NPOLISH = 6  #: interval candidates polished per point (more fall back to the per-point method)
 FIELDS = ("c_cr", "omega_cr", "band", "eta", "k_bar", "psf", "wave_speed", "eta_star",
           "positive_thrust")
 
@@ -61,33 +53,6 @@ class SweepResult:
     fallbacks: int
 
 
-# --- vectorised pieces -------------------------------------------------------
-
-def _polish(lo, hi, gamma, law, u_e, beta, iters=60):
-    """Root of H = Im(D_a conj(D_b)) in [lo, hi] for every point (Illinois method)."""
-    H = lambda w: (lambda d: (d[0] * np.conj(d[1])).imag)(_pointwise(w, gamma, law, u_e, beta))
-    a, b = lo.copy(), hi.copy()
-    fa, fb = H(a), H(b)
-    side = np.zeros(a.shape, dtype=int)
-    for _ in range(iters):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = (a * fb - b * fa) / (fb - fa)
-        x = np.where(np.isfinite(x) & (x > np.minimum(a, b)) & (x < np.maximum(a, b)), x, 0.5 * (a + b))
-        fx = H(x)
-        left = np.sign(fx) == np.sign(fa)
-        # replace the endpoint with the same sign; halve the other's value if it stays twice
-        a = np.where(left, x, a)
-        fa_new = np.where(left, fx, fa)
-        fb = np.where(left & (side == 1), 0.5 * fb, fb)
-        b = np.where(~left, x, b)
-        fb = np.where(~left, fx, fb)
-        fa = np.where(~left & (side == -1), 0.5 * fa_new, fa_new)
-        side = np.where(left, 1, -1)
-        if np.all(np.abs(b - a) <= 1e-13 * (1 + np.abs(x))):
-            break
-    return x
-
-
 # --- one u_e column for one law, all gamma, both signs ---------------------------
 
 def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF,
@@ -98,11 +63,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
         raise ValueError(f"u_e must be > 0 in a sweep (no stable state without flow), got {u_e!r}")
     gamma = np.asarray(gamma, dtype=float)
     ng = len(gamma)
-    nat = natural_frequencies(law.bc, 11)
-    scale = max(10.0, nat[-1] / 20)
-    bound = gain_bound(law)
-    in_scope = _in_scope(law.bc, branches)
-    spec = _start_spectrum(law, u_e, beta, branches)
+    spec = _engine.start_spectrum(law, u_e, beta, branches)
     res = {}
 
     def empty():
@@ -114,7 +75,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
         d["fallback"] = np.zeros(ng, dtype=bool)
         return d
 
-    unstable = [s for s in spec if s[0].imag < -1e-9 * (1 + abs(s[0]))]
+    unstable = _unstable(spec)
     if unstable or not all(s[2] for s in spec):
         for sg in signs:
             d = empty()
@@ -128,136 +89,12 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
                 d["kind"][:] = "failed"
             res[sg] = d
         return res
-
-    grid = _scan_grid(law, branches)
-    z, W, _ = weights(grid, u_e, beta)
-    a, b = _rows(z[None], law, gamma[:, None])
-    Da = (a * W[None]).sum(-1)
-    Db = (b * W[None]).sum(-1)
-    H = (Da * np.conj(Db)).imag
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cw = Da / Db
-    change = np.sign(H[:, 1:]) != np.sign(H[:, :-1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = H[:, :-1] / (H[:, :-1] - H[:, 1:])
-        c_est = (1 - t) * cw[:, :-1].real + t * cw[:, 1:].real
-    c_est = np.where(change & np.isfinite(c_est), c_est, np.nan)
-
-    # the omega = 0 neutral point per gamma: c_div and the direction kappa = Im c'(0)
-    hs = np.array([1e-3, 2e-3])
-    cs = _gain(np.repeat(hs, ng), np.tile(gamma, 2), law, u_e, beta).reshape(2, ng)
-    kappa = (4 * cs[0].imag / hs[0] - cs[1].imag / hs[1]) / 3
-    if law.actuation == "moment" and law.sensing == "curvature":
-        c_div = (4 * cs[0].real - cs[1].real) / 3
-    else:
-        k = 1j * u_e
-        Ws = _static_weights(u_e)
-        q = law.q
-        b_st = np.stack([np.full(ng, 1.0 if q == 0 else 0.0),
-                         np.full(ng, {0: 1.0, 1: 1.0, 2: 0.0}[q]) * (gamma if q == 0 else 1.0),
-                         k ** q * np.exp(k * gamma), (-k) ** q * np.exp(-k * gamma)], axis=-1)
-        a_st = np.array([1.0 if law.p == 0 else 0.0, 1.0 if law.p == 1 else 0.0, k ** law.p,
-                         (-k) ** law.p])
-        da0, db0 = (a_st * Ws).sum(), (b_st * Ws).sum(-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            c_div = (da0 / db0).real
-        c_div = np.where(np.abs(c_div) < 1e-12, 0.0, c_div)
-
-    for sg in signs:
-        s = 1 if sg == "+" else -1
+    for sg, e in _engine.neutral(law, gamma, u_e, beta, branches, signs, spec).items():
         d = empty()
-        ce = np.where((s * c_est > 0) & (np.abs(c_est) <= 1.5 * bound), np.abs(c_est), np.inf)
-        order_fl = np.argsort(ce, axis=1)[:, :NPOLISH]
-        # polish the NPOLISH best interval candidates of every gamma
-        rows = np.repeat(np.arange(ng), NPOLISH)
-        cols = order_fl.reshape(-1)
-        valid = np.isfinite(ce[rows, cols])
-        x = np.full(rows.shape, np.nan)
-        if valid.any():
-            r, cidx = rows[valid], cols[valid]
-            x[valid] = _polish(grid[cidx], grid[cidx + 1], gamma[r], law, u_e, beta)
-        with np.errstate(invalid="ignore"):
-            cp = np.where(valid, _gain(np.nan_to_num(x, nan=1.0), gamma[rows], law, u_e, beta).real, np.nan)
-        cp = np.where(valid & (s * cp > 0) & (np.abs(cp) <= bound), np.abs(cp), np.inf).reshape(ng, -1)
-        xs = x.reshape(ng, -1)
-        # divergence candidate at omega = 0
-        div_ok = np.isfinite(c_div) & ((c_div == 0) | (np.sign(c_div) == s)) & (np.abs(c_div) <= bound)
-        c_dv = np.where(div_ok, np.abs(c_div), np.inf)
-        # the rigid rotation at c_div = 0 either diverges at once or is stabilised
-        imm = div_ok & (c_dv == 0) & (s * kappa > 0)
-        c_dv = np.where(div_ok & (c_dv == 0) & ~imm, np.inf, c_dv)
-        d["c_cr"][imm], d["omega_cr"][imm] = 0.0, 0.0
-        d["kind"][imm], d["mode"][imm] = "divergence", "0"
-        # candidates of each point in order of |c|: column 0 is the divergence point
-        C = np.concatenate([c_dv[:, None], cp], axis=1)
-        Wc = np.concatenate([np.zeros((ng, 1)), np.nan_to_num(xs)], axis=1)
-        order = np.argsort(C, axis=1, kind="stable")
-        C = np.take_along_axis(C, order, axis=1)
-        Wc = np.take_along_axis(Wc, order, axis=1)
-        is_div = order == 0
-        fallback = np.zeros(ng, dtype=bool)
-        labels_from_tracer = {}
-        open_ = ~imm
-        for r in range(C.shape[1]):
-            cur = open_ & np.isfinite(C[:, r])
-            idx = np.nonzero(cur)[0]
-            if not len(idx):
-                break
-            wc, cc, dv = Wc[idx, r], C[idx, r], is_div[idx, r]
-            hx = 1e-6 * (1 + wc)
-            gg = _gain(np.concatenate([wc - hx, wc + hx]), np.concatenate([gamma[idx]] * 2),
-                       law, u_e, beta)
-            with np.errstate(all="ignore"):
-                dg = (gg[len(idx):] - gg[:len(idx)]) / (2 * hx)
-                sense = np.where(dv, np.where(s * kappa[idx] > 0, -1, 1),
-                                 np.where(s * (1 / dg).imag < 0, -1, 1))
-            w_start = np.where(dv, 0j, wc + 0j)
-            w_end, ok = _follow_back(w_start, s * cc, gamma[idx], law, u_e, beta, scale, steps=8)
-            if not ok.all():  # finer steps where the coarse pass was not clean
-                redo = ~ok
-                w_end[redo], ok[redo] = _follow_back(w_start[redo], s * cc[redo], gamma[idx][redo],
-                                                     law, u_e, beta, scale, steps=32)
-            for n in np.nonzero(~ok)[0]:  # an axis meeting on the way: the full tracer decides
-                tr = _tracer(law, float(gamma[idx[n]]), u_e, beta, bound)
-                lab, good, _ = _origin(tr, complex(w_start[n]), float(s * cc[n]), spec, bound / 100)
-                if good:
-                    labels_from_tracer[idx[n]] = lab
-                    ok[n] = True
-            for n, k_ in enumerate(idx):
-                if not ok[n]:
-                    fallback[k_], open_[k_] = True, False
-                    continue
-                if k_ in labels_from_tracer:
-                    lab = labels_from_tracer.pop(k_)
-                    if not in_scope(lab):
-                        continue
-                else:
-                    dist = [abs(t_[0] - w_end[n]) for t_ in spec]
-                    m = int(np.argmin(dist))
-                    if dist[m] > 1e-6 * (scale + abs(w_end[n])) or not in_scope(spec[m][1]):
-                        continue  # from a higher branch: outside the model, try the next candidate
-                    lab = spec[m][1]
-                open_[k_] = False
-                if sense[n] > 0:  # a considered branch re-stabilising first: inconsistent
-                    fallback[k_] = True
-                    continue
-                d["c_cr"][k_] = s * cc[n]
-                d["omega_cr"][k_] = 0.0 if dv[n] else wc[n]
-                d["kind"][k_] = "divergence" if dv[n] else "flutter"
-                d["mode"][k_] = mode_label(lab)
-        # more interval candidates than were polished: let the per-point method decide
-        many = np.isfinite(ce[np.arange(ng), order_fl[:, -1]]) if ce.shape[1] else np.zeros(ng, bool)
-        fallback |= open_ & many
-        none = open_ & ~fallback
-        d["kind"][none] = "none"
-        for k_ in np.nonzero(fallback)[0]:
-            r = critical(Mechanism(law.actuation, law.sensing, sg), float(gamma[k_]), u_e, beta,
-                         branches)
-            d["kind"][k_] = r.kind if r.success else "failed"
-            d["c_cr"][k_] = np.nan if r.c_cr is None else r.c_cr
-            d["omega_cr"][k_] = np.nan if r.omega_cr is None else r.omega_cr
-            d["mode"][k_] = r.mode or ""
-        d["fallback"] = fallback
+        for k in ("c_cr", "omega_cr", "kind", "mode"):
+            d[k] = e[k]
+        d["kind"][~e["success"]] = "failed"
+        d["fallback"] = e["traced"]
         fl = d["kind"] == "flutter"
         d["band"][fl] = [_band(law.bc, w) for w in d["omega_cr"][fl]]
         met = onset_metrics(law, gamma[fl], u_e, beta, d["omega_cr"][fl], d["c_cr"][fl])

@@ -1,0 +1,268 @@
+"""The neutral method: the one engine behind `critical`, `sweep`, the atlas and the app.
+
+For one law and one u_e, at any number of sensor positions gamma at once (one for
+`critical`, a grid column for `sweep`):
+
+1. scan: the sign changes of H = Im(D_a conj(D_b)) on the omega grid (real omega
+   with a real gain c(omega) = D_a / D_b are the neutral points), the gain there
+   interpolated (c_est); the roots on the grid are shared by every gamma;
+2. the omega = 0 point: c_div = lim c(omega) and kappa = Im c'(0) (its direction);
+3. polish: the NPOLISH candidates of smallest |c_est| of the mechanism's sign by
+   Brent's method on H, then in order of the polished |c| (with the omega = 0
+   point), the next NPOLISH where those are used up;
+4. direction: Im(1 / c'(omega)) says whether the eigenvalue leaves (destabilising)
+   or enters the stable half-plane as |c| grows;
+5. follow-back: the eigenvalue is continued along c(omega) = c back to c = 0
+   (compiled, adaptive steps) and labelled by the c = 0 eigenvalue it reaches; one
+   from a branch outside the model moves on to the next candidate.  Where the path
+   meets the imaginary axis (a pair of imaginary eigenvalues merging: a coupled
+   mode) the full tracer (`Tracer.follow`) follows it instead.
+
+The first candidate of a considered branch decides: destabilising, it is the
+critical point; stabilising, the result is flagged (a considered eigenvalue
+crossing back before any instability).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _kernel
+from ._continuation import Tracer
+from ._det import char_roots, dets, gain_of, static_dets
+from ._laws import Law
+from ._spectrum import c0_spectrum, first_branch, mode_label, natural_frequencies
+
+__all__ = ["NPOLISH", "gain_bound", "neutral", "start_spectrum", "tracer", "in_scope"]
+
+NPOLISH = 6  #: interval candidates polished per point at a time
+
+#: order of magnitude of |c_cr| per law over the reference domains (MODEL.md section 4)
+_ORDER = {("moment", "curvature"): 1.0, ("moment", "slope"): 10.0, ("moment", "displacement"): 100.0,
+          ("angle", "curvature"): 0.1, ("angle", "slope"): 1.0, ("angle", "displacement"): 10.0}
+
+
+def gain_bound(law: Law) -> float:
+    """Largest |c| searched: 100 times the law's order of magnitude of |c_cr|."""
+    return 100.0 * _ORDER[(law.actuation, law.sensing)]
+
+
+def _scale(bc: str) -> float:
+    """Typical |omega| of the considered branches (sets the tolerances)."""
+    return max(10.0, natural_frequencies(bc, 11)[-1] / 20)
+
+
+def _deflated(law: Law) -> bool:
+    """Moment actuation with curvature sensing keeps the rigid rotation at omega = 0 for every c."""
+    return law.actuation == "moment" and law.sensing == "curvature"
+
+
+def family(law: Law, gamma: float, u_e: float, beta: float):
+    """F(omega, c) = det Z / V (deflated by the rigid rotation when it never moves)."""
+    deflate = _deflated(law)
+
+    def func(w, c):
+        w = np.asarray(w, dtype=complex)
+        if deflate:
+            w = np.where(w == 0, 1e-9j, w)
+        da, db, ls = dets(w, law, gamma, u_e, beta)
+        val = (da - c * db) * np.exp(ls)
+        return val / (-1j * w) if deflate else val
+
+    return func
+
+
+def tracer(law: Law, gamma: float, u_e: float, beta: float, cmax: float) -> Tracer:
+    """The continuation of the loci in c (the reference procedure and the follow-back's fallback)."""
+    return Tracer(family(law, gamma, u_e, beta), scale=_scale(law.bc), h0=1e-4 * cmax, h_max=cmax / 40,
+                  gain=lambda w: gain_of(w, law, gamma, u_e, beta))
+
+
+def in_scope(bc: str, branches: int):
+    """Test of a label: True if it names considered branches only."""
+    k0 = first_branch(bc)
+    allowed = set(range(k0, k0 + branches))
+    return lambda lab: bool(lab) and all(isinstance(k, int) and k in allowed for k in lab)
+
+
+def start_spectrum(law: Law, u_e: float, beta: float, branches: int):
+    """The labelled c = 0 spectrum the loci start from (without the rigid rotation when it never moves)."""
+    spec = c0_spectrum(law.bc, u_e, beta, branches)
+    if _deflated(law):
+        spec = tuple(s for s in spec if s[0] != 0)
+    return spec
+
+
+def scan_grid(law: Law, branches: int) -> np.ndarray:
+    """The omega grid of the scan: 1999 points uniform in sqrt(omega) up to 1.25 Omega_top + 20."""
+    nat = natural_frequencies(law.bc, first_branch(law.bc) + branches + 1)
+    wmax = 1.25 * nat[-1] + 20.0
+    s = np.linspace(0.0, np.sqrt(wmax), 2000)[1:]
+    return s * s
+
+
+def origin(tr: Tracer, w, c, spec, c_scale):
+    """Label of the c = 0 eigenvalue(s) the locus through (w, c) comes from, by the full tracer.
+
+    Returns (label, ok, message).  A locus that stops within 1e-6 c_scale of c = 0
+    (at a cluster of c = 0 eigenvalues, where meetings cannot be resolved further)
+    takes the labels of the c = 0 eigenvalues within 1e-3 (scale + |omega|) of where
+    it stopped.
+    """
+    segs, _ = tr.follow([(w, {"x"})], c, 0.0, max_segments=40)
+    labels, msgs = set(), []
+    for s in segs:
+        end = s.omega[-1]
+        if s.end == "target" and s.p[-1] == 0.0:
+            best = min(spec, key=lambda t: abs(t[0] - end))
+            if abs(best[0] - end) > 1e-5 * (tr.scale + abs(end)):
+                labels.add("?")
+            else:
+                labels |= set(best[1])
+        elif s.end in ("lost", "saddle", "fold") and abs(s.p[-1]) <= 1e-6 * c_scale:
+            near = [t[1] for t in spec if abs(t[0] - end) <= 1e-3 * (tr.scale + abs(end))]
+            labels |= set().union(*near) if near else {"?"}
+        elif s.end == "lost":
+            msgs.append(s.message)
+    if msgs:
+        return frozenset(labels), False, "; ".join(msgs)
+    if not labels:
+        return frozenset(), False, "the locus through the crossing did not reach c = 0"
+    return frozenset(labels), True, ""
+
+
+def _omega0(law: Law, gamma: np.ndarray, u_e: float, beta: float):
+    """The omega = 0 neutral point per gamma: (c_div, kappa = Im c'(0), D_a(0), D_b(0))."""
+    ng = len(gamma)
+    hs = np.array([1e-3, 2e-3])
+    cs = gain_of(np.repeat(hs, ng) + 0j, law, np.tile(gamma, 2), u_e, beta).reshape(2, ng)
+    kappa = (4 * cs[0].imag / hs[0] - cs[1].imag / hs[1]) / 3
+    da0, db0 = static_dets(law, gamma, u_e)
+    if _deflated(law):  # D_a(0) = D_b(0) = 0: the limit from omega = 1e-3, 2e-3
+        c_div = (4 * cs[0].real - cs[1].real) / 3
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c_div = np.where(np.abs(db0) > 1e-12 * (1 + np.abs(da0)), (da0 / db0).real, np.nan)
+    c_div = np.where(np.abs(c_div) < 1e-12, 0.0, c_div)
+    return c_div, kappa, da0, db0
+
+
+def _scan(law: Law, gamma: np.ndarray, u_e: float, beta: float, branches: int, bound: float):
+    """Signed c_est (ng, n) of every sign change of H with |c_est| <= bound, NaN-padded, and
+    the grid interval of each."""
+    grid = scan_grid(law, branches)
+    z = char_roots(grid, u_e, beta)
+    W, _ = _kernel.weights_many(z)
+    Da = (z ** law.p * W).sum(-1)
+    cap = 64
+    while True:
+        out_c = np.full((len(gamma), cap), np.nan)
+        out_i = np.zeros((len(gamma), cap), dtype=np.int64)
+        counts = _kernel.scan(z, Da, W, grid, gamma, law.q, bound, out_c, out_i)
+        if counts.max(initial=0) <= cap:
+            return grid, out_c, out_i
+        cap = int(counts.max())
+
+
+def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec):
+    """Critical points by the neutral method at every gamma for one u_e, per sign.
+
+    spec: `start_spectrum(...)`, stable and converged.  Returns {sign: dict of arrays}:
+    c_cr (signed), omega_cr, kind ('flutter', 'divergence', 'none'), mode, success,
+    message, traced (the full tracer labelled the point).
+    """
+    gamma = np.asarray(gamma, dtype=float)
+    ng = len(gamma)
+    bound = gain_bound(law)
+    scale = _scale(law.bc)
+    scope = in_scope(law.bc, branches)
+    P, cq = float(u_e) ** 2, 2j * math.sqrt(beta) * u_e
+    lp, lq = law.p, law.q
+    spec_w = np.array([s[0] for s in spec], dtype=complex)
+    grid, c_est, c_int = _scan(law, gamma, u_e, beta, branches, 1.5 * bound)
+    c_div, kappa, da0, db0 = _omega0(law, gamma, u_e, beta)
+    res = {}
+    for sg in signs:
+        s = 1 if sg == "+" else -1
+        d = {"c_cr": np.full(ng, np.nan), "omega_cr": np.full(ng, np.nan),
+             "kind": np.full(ng, "none", dtype="<U26"), "mode": np.full(ng, "", dtype="<U16"),
+             "success": np.ones(ng, dtype=bool), "message": np.full(ng, "", dtype=object),
+             "traced": np.zeros(ng, dtype=bool)}
+        # interval candidates of this sign in order of |c_est|
+        ce = np.where(s * c_est > 0, np.abs(c_est), np.inf)
+        order = np.argsort(ce, axis=1, kind="stable")
+        n_cand = np.isfinite(ce).sum(axis=1)
+        # the omega = 0 point
+        div_ok = np.isfinite(c_div) & ((c_div == 0) | (np.sign(c_div) == s)) & (np.abs(c_div) <= bound)
+        imm = div_ok & (c_div == 0) & (s * kappa > 0)  # the rigid rotation diverges at once
+        d["c_cr"][imm], d["omega_cr"][imm] = 0.0, 0.0
+        d["kind"][imm], d["mode"][imm] = "divergence", "0"
+        div_ok &= c_div != 0  # ... or is stabilised: no divergence there
+        queue = [[(abs(c_div[k]), 0.0, True)] if div_ok[k] else [] for k in range(ng)]
+        polished = np.zeros(ng, dtype=int)  # interval candidates polished so far
+        pending = np.zeros(ng, dtype=int)  # polished ones still in the queue
+        open_ = ~imm
+        while open_.any():
+            # polish the next NPOLISH interval candidates where none is waiting
+            need = np.nonzero(open_ & (pending == 0) & (polished < n_cand))[0]
+            if len(need):
+                rows = np.repeat(need, NPOLISH)
+                cols = (polished[need][:, None] + np.arange(NPOLISH)).reshape(-1)
+                keep = cols < n_cand[rows]
+                rows, cols = rows[keep], cols[keep]
+                iv = c_int[rows, order[rows, cols]]
+                x, c = _kernel.polish(grid[iv], grid[iv + 1], gamma[rows], lp, lq, P, cq)
+                for k, xk, ck in zip(rows.tolist(), x.tolist(), c.tolist()):
+                    if s * ck > 0 and abs(ck) <= bound:
+                        queue[k].append((abs(ck), xk, False))
+                        pending[k] += 1
+                polished[need] = np.minimum(polished[need] + NPOLISH, n_cand[need])
+                for k in need.tolist():
+                    queue[k].sort(key=lambda t: t[0])
+            # the next candidate of every open point
+            idx, cc, wc, dv = [], [], [], []
+            for k in np.nonzero(open_)[0].tolist():
+                if not queue[k]:
+                    if polished[k] >= n_cand[k]:
+                        open_[k] = False  # no candidate left: no instability
+                    continue
+                c, w, is_div = queue[k].pop(0)
+                pending[k] -= not is_div
+                idx.append(k), cc.append(c), wc.append(w), dv.append(is_div)
+            if not idx:
+                continue
+            idx, cc, wc, dv = np.array(idx), np.array(cc), np.array(wc), np.array(dv)
+            sense = np.where(dv, np.where(s * kappa[idx] > 0, -1, 1),
+                             _kernel.sense(wc, s, gamma[idx], lp, lq, P, cq))
+            w_end, status = _kernel.follow_back(wc + 0j, s * cc, gamma[idx], lp, lq, P, cq,
+                                                da0[idx], db0[idx], scale)
+            for n, k in enumerate(idx.tolist()):
+                if status[n] == _kernel.OK:
+                    dist = np.abs(spec_w - w_end[n])
+                    m = int(np.argmin(dist))
+                    if dist[m] > 1e-6 * (scale + abs(w_end[n])):
+                        continue  # from a branch above the considered ones: the next candidate
+                    lab = spec[m][1]
+                else:  # an axis meeting on the way: the full tracer decides
+                    d["traced"][k] = True
+                    tr = tracer(law, float(gamma[k]), u_e, beta, bound)
+                    lab, ok, msg = origin(tr, complex(wc[n]), float(s * cc[n]), spec, bound / 100)
+                    if not ok:
+                        open_[k] = False
+                        d["success"][k], d["message"][k] = False, msg
+                        continue
+                if not scope(lab):
+                    continue
+                open_[k] = False
+                if sense[n] > 0:
+                    d["success"][k] = False
+                    d["message"][k] = (f"an eigenvalue of branch {mode_label(lab)} crosses back to "
+                                       f"stability at c = {s * cc[n]:.6g} before any instability")
+                    continue
+                d["c_cr"][k] = s * cc[n]
+                d["omega_cr"][k] = 0.0 if dv[n] else wc[n]
+                d["kind"][k] = "divergence" if dv[n] else "flutter"
+                d["mode"][k] = mode_label(lab)
+        res[sg] = d
+    return res
