@@ -235,16 +235,15 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
             idx, cc, wc, dv = np.array(idx), np.array(cc), np.array(wc), np.array(dv)
             sense = np.where(dv, np.where(s * kappa[idx] > 0, -1, 1),
                              _kernel.sense(wc, s, gamma[idx], lp, lq, P, cq))
-            w_end, status = _kernel.follow_back(wc + 0j, s * cc, gamma[idx], lp, lq, P, cq,
-                                                da0[idx], db0[idx], scale)
+            mask, status = _kernel.origins(wc + 0j, s * cc, gamma[idx], lp, lq, P, cq, da0[idx], db0[idx],
+                                           scale, spec_w)
             for n, k in enumerate(idx.tolist()):
                 if status[n] == _kernel.OK:
-                    dist = np.abs(spec_w - w_end[n])
-                    m = int(np.argmin(dist))
-                    if dist[m] > 1e-6 * (scale + abs(w_end[n])):
-                        continue  # from a branch above the considered ones: the next candidate
-                    lab = spec[m][1]
-                else:  # an axis meeting on the way: the full tracer decides
+                    m = int(mask[n])
+                    lab = frozenset().union(*(spec[i][1] for i in range(len(spec)) if m >> i & 1))
+                    if m >> 62 & 1:
+                        lab = lab | {"?"}  # an end on no c = 0 eigenvalue considered
+                else:  # the compiled follow-back could not decide: the full tracer does
                     d["traced"][k] = True
                     tr = tracer(law, float(gamma[k]), u_e, beta, bound)
                     lab, ok, msg = origin(tr, complex(wc[n]), float(s * cc[n]), spec, bound / 100)

@@ -342,6 +342,15 @@ def sense(x, s, gamma, lp, lq, P, cq):
 
 
 # --- follow-back ----------------------------------------------------------------
+# An eigenvalue at (omega, c) is followed back to c = 0 along c(omega) = c.  Off the
+# imaginary axis: complex continuation (`_follow_c`).  On it c(i y) = g(y) is real
+# and the eigenvalue walks along y (`_walk`).  The two meet where a complex
+# eigenvalue reaches the axis (it merges with its mirror: going back in c, it came
+# from two imaginary eigenvalues, a coupled mode, and both are followed) and where an
+# imaginary eigenvalue reaches a turning point of g (going back in c, it came from a
+# complex one, followed from there).  Every piece ends at c = 0 on an eigenvalue of
+# the c = 0 spectrum, whose index is recorded, or the whole follow-back is flagged
+# for the full tracer.
 
 @njit(**_JIT)
 def _gd(w, lp, lq, gamma, P, cq, da0, db0):
@@ -354,30 +363,34 @@ def _gd(w, lp, lq, gamma, P, cq, da0, db0):
 
 
 @njit(**_JIT)
-def follow_back1(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale):
-    """Continue the eigenvalue (w0, c0) along c(omega) = c to c = 0 with adaptive steps.
+def _follow_c(w0, c0, h0, gamma, lp, lq, P, cq, da0, db0, scale):
+    """Complex continuation of (w0, c0) along c(omega) = c to c = 0, first step h0 in |c|.
 
-    Returns (omega at c = 0, status): OK; AXIS where a complex eigenvalue comes within
-    1e-4 of the imaginary axis or an imaginary one leaves it (an axis meeting: the full
-    tracer decides); LOST where the steps could not be made clean.
+    Steps in c adapt (doubling after a Newton solve in <= 3 iterations, up to |c0| / 4);
+    a step is clean if Newton converges, lands within 0.3 of the step of the tangent
+    prediction (as the tracer's test) and moves omega by at most 0.25 (scale + |omega|).
+    Returns (omega, c, status): OK at c = 0; AXIS at the last point before the eigenvalue
+    comes within 1e-4 of the imaginary axis (moving towards it); LOST where the steps
+    cannot be made clean.
     """
     w = w0
-    on_axis = abs(w.real) <= 1e-12 * (scale + abs(w))
+    c = c0
     g, dg = _gd(w, lp, lq, gamma, P, cq, da0, db0)
     if not (np.isfinite(dg.real) and np.isfinite(dg.imag)) or dg == 0:
-        return w, LOST
-    t = 1.0
-    dt = 0.125
+        return w, c0, LOST
+    sgn = 1.0 if c0 > 0 else -1.0
+    h = min(h0, abs(c0))
+    hmax = 0.25 * abs(c0)
+    tiny = 1e-7 * abs(c0)
     for _ in range(2000):
-        if t <= 0.0:
-            return w, OK
-        tn = t - dt if t - dt > 1e-12 else 0.0
-        c_new = tn * c0
-        pred = w + _div(c_new - t * c0 + 0j, dg)
+        if c == 0.0:
+            return w, 0.0, OK
+        c_new = c - sgn * h if abs(c) - h > 1e-12 * abs(c0) else 0.0
+        pred = w + _div(c_new - c + 0j, dg)
         x = pred
         conv = False
         its = 0
-        tol = 1e-10 if tn == 0.0 else 1e-7  # loose on the way, tight at c = 0
+        tol = 1e-10 if c_new == 0.0 else 1e-7  # loose on the way, tight at c = 0
         for its in range(1, 9):
             gx, dgx = _gd(x, lp, lq, gamma, P, cq, da0, db0)
             step = _div(gx - c_new, dgx)
@@ -388,33 +401,201 @@ def follow_back1(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale):
                 conv = True
                 break
         size = scale + abs(x)
-        clean = conv and abs(x - pred) <= 0.3 * abs(x - w) + 1e-8 * size
-        if clean and ((not on_axis and x.real <= 1e-4 * size)
-                      or (on_axis and abs(x.real) > 1e-6 * size)):
-            return w, AXIS
+        move = abs(x - w)
+        clean = conv and abs(x - pred) <= 0.3 * move + 1e-8 * size and move <= 0.25 * (scale + abs(w))
+        if clean and x.real <= 1e-4 * size and x.real < w.real:
+            return w, c, AXIS
         if not clean:
-            dt *= 0.25
-            if dt < 1e-7:
-                return w, LOST
+            h *= 0.25
+            if h < tiny:
+                return w, c, LOST
             continue
         w = x
-        t = tn
+        c = c_new
         g, dg = _gd(w, lp, lq, gamma, P, cq, da0, db0)
         if its <= 3:
-            dt = min(2 * dt, 0.25, t)
+            h = min(2 * h, hmax)
         elif its > 5:
-            dt *= 0.5
-        if dt <= 0:
-            dt = t
-    return w, LOST
+            h *= 0.5
+    return w, c, LOST
 
 
 @njit(**_JIT)
-def follow_back(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale):
-    """`follow_back1` for every point k (arrays); returns (omega_end, status)."""
+def _g(y, lp, lq, gamma, P, cq):
+    """g(y) = c(i y), real for real y (y != 0)."""
+    return gain1(complex(0.0, y), lp, lq, gamma, P, cq, 0j, 0j).real
+
+
+@njit(**_JIT)
+def _turning(y, lp, lq, gamma, P, cq, scale):
+    """Turning point of g near y (g'(y) = 0, Newton with differences): (y, g, g'', ok)."""
+    for _ in range(30):
+        h = 1e-5 * (1 + abs(y))
+        gm, g0, gp = _g(y - h, lp, lq, gamma, P, cq), _g(y, lp, lq, gamma, P, cq), _g(y + h, lp, lq, gamma, P, cq)
+        d1 = (gp - gm) / (2 * h)
+        d2 = (gp - 2 * g0 + gm) / (h * h)
+        if not (np.isfinite(d1) and np.isfinite(d2)) or d2 == 0:
+            return y, g0, d2, False
+        dy = -d1 / d2
+        lim = 0.05 * (1 + abs(y))
+        if abs(dy) > lim:
+            dy = lim if dy > 0 else -lim
+        y += dy
+        if abs(dy) < 1e-9 * (scale + abs(y)):
+            h = 1e-4 * (1 + abs(y))
+            gm, g0, gp = _g(y - h, lp, lq, gamma, P, cq), _g(y, lp, lq, gamma, P, cq), _g(y + h, lp, lq, gamma, P, cq)
+            return y, g0, (gp - 2 * g0 + gm) / (h * h), True
+    return y, 0.0, 0.0, False
+
+
+@njit(**_JIT)
+def _walk(y0, c0, sy, lp, lq, gamma, P, cq, scale):
+    """Walk an imaginary eigenvalue i y from (y0, c0) along g(y) = c towards c = 0, y moving
+    in direction sy; steps adapt so that g changes by at most a fifth of |c0|.
+
+    Returns (y, status): OK with g(y) = 0; AXIS at a turning point of g (located) short of
+    c = 0; LOST where g is not finite or y would pass through omega = 0.
+    """
+    span = abs(c0) + 1e-300
+    tiny = 1e-9 * (1 + abs(y0))
+    dy = 1e-3 * (1 + abs(y0))
+    y, g = y0, c0
+    for _ in range(4000):
+        yn = y + sy * dy
+        if y != 0 and (yn > 0) != (y > 0):
+            return y, LOST  # through omega = 0 (a divergence on the way): the tracer decides
+        gn = _g(yn, lp, lq, gamma, P, cq)
+        big = not np.isfinite(gn) or abs(gn - g) > 0.2 * span
+        back = (gn - g) * c0 > 0
+        if big or back:
+            if dy > tiny:
+                dy /= 4
+                continue
+            if back and np.isfinite(gn):
+                yt, _, _, ok = _turning(y, lp, lq, gamma, P, cq, scale)
+                return yt, AXIS if ok else LOST
+            return y, LOST
+        if gn * g <= 0:  # c = 0 between y and yn: bisection on g
+            a, b, ga = y, yn, g
+            for _ in range(200):
+                m = 0.5 * (a + b)
+                gm = _g(m, lp, lq, gamma, P, cq)
+                if gm * ga > 0:
+                    a, ga = m, gm
+                else:
+                    b = m
+                if abs(b - a) <= 1e-14 * (1 + abs(m)):
+                    break
+            return 0.5 * (a + b), OK
+        y, g = yn, gn
+        dy = min(dy * 1.6, 0.01 * (1 + abs(yn)))
+    return y, LOST
+
+
+@njit(**_JIT)
+def _leave_axis(y, cm, d2, lp, lq, gamma, P, cq, scale):
+    """The complex eigenvalue (Re > 0) just past the turning point (y, cm) of g towards
+    c = 0: omega - i y = sqrt(2 (cm - c) / g''); returns (omega, c, ok)."""
+    delta = 1e-6 * (1 + abs(cm))
+    sgn = 1.0 if cm > 0 else -1.0
+    for _ in range(8):
+        c = cm - sgn * delta
+        d_sq = 2 * (cm - c) / d2
+        if d_sq <= 0:
+            return 0j, c, False
+        d = math.sqrt(d_sq)
+        x = complex(d, y)
+        conv = False
+        for _ in range(12):
+            g, dg = _gd(x, lp, lq, gamma, P, cq, 0j, 0j)
+            step = _div(g - c, dg)
+            if not (np.isfinite(step.real) and np.isfinite(step.imag)):
+                break
+            x = x - step
+            if abs(step) <= 1e-11 * (scale + abs(x)):
+                conv = True
+                break
+        if conv and x.real > 0.5 * d:
+            return x, c, True
+        delta *= 4
+    return 0j, 0.0, False
+
+
+@njit(**_JIT)
+def origin1(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
+    """The c = 0 eigenvalues the locus through (w0, c0) comes from.
+
+    Returns (mask, status): bit m of mask set for spec_w[m] reached (bit 62: an end
+    that is none of them, e.g. a branch above the considered ones); status OK, or
+    LOST / AXIS where the full tracer must decide.
+    """
+    kinds = np.zeros(16, np.int64)  # 0: complex follow from (w, c); 1: walk from (y, c) in direction sy
+    ws = np.zeros(16, np.complex128)
+    cs = np.zeros(16)
+    sys_ = np.zeros(16)
+    hs = np.zeros(16)  # first step in c of a complex follow
+    n = 1
+    if w0 == 0:  # on the axis at omega = 0: walk towards c = 0
+        d = 1e-6 * scale
+        slope = (_g(d, lp, lq, gamma, P, cq) - _g(-d, lp, lq, gamma, P, cq)) / (2 * d)
+        if not np.isfinite(slope) or slope == 0:
+            return 0, LOST
+        kinds[0], ws[0], cs[0], sys_[0] = 1, 0j, c0, 1.0 if -c0 * slope > 0 else -1.0
+    else:
+        kinds[0], ws[0], cs[0], hs[0] = 0, w0, c0, 0.125 * abs(c0)
+    mask = 0
+    for _ in range(24):
+        if n == 0:
+            return mask, OK
+        n -= 1
+        kind, w, c, sy = kinds[n], ws[n], cs[n], sys_[n]
+        if kind == 0:
+            w, c, st = _follow_c(w, c, hs[n], gamma, lp, lq, P, cq, da0, db0, scale)
+            if st == LOST:
+                return mask, LOST
+            if st == AXIS:  # merging with its mirror: two imaginary eigenvalues before
+                y, cm, d2, ok = _turning(w.imag, lp, lq, gamma, P, cq, scale)
+                if not ok or abs(y - w.imag) > 0.1 * (scale + abs(w)) or not abs(cm) <= abs(c) \
+                        or cm * c <= 0 or n + 2 > 16:
+                    return mask, AXIS
+                for sgn in (1.0, -1.0):
+                    kinds[n], ws[n], cs[n], sys_[n] = 1, complex(0.0, y), cm, sgn
+                    n += 1
+                continue
+            end = w
+        else:
+            y, st = _walk(w.imag, c, sy, lp, lq, gamma, P, cq, scale)
+            if st == LOST:
+                return mask, LOST
+            if st == AXIS:  # a turning point: one complex eigenvalue before
+                yt, cm, d2, ok = _turning(y, lp, lq, gamma, P, cq, scale)
+                if not ok or cm * c <= 0 or abs(cm) > abs(c):
+                    return mask, AXIS
+                x, cx, ok = _leave_axis(yt, cm, d2, lp, lq, gamma, P, cq, scale)
+                if not ok:
+                    return mask, AXIS
+                kinds[n], ws[n], cs[n], hs[n] = 0, x, cx, 2 * abs(cx - cm)
+                n += 1
+                continue
+            end = complex(0.0, y)
+        best, dist = -1, np.inf
+        for m in range(spec_w.size):
+            dm = abs(spec_w[m] - end)
+            if dm < dist:
+                best, dist = m, dm
+        if best >= 0 and dist <= 1e-6 * (scale + abs(end)):
+            mask |= 1 << best
+        else:
+            mask |= 1 << 62
+    return mask, AXIS
+
+
+@njit(**_JIT)
+def origins(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
+    """`origin1` for every point k (arrays); returns (mask, status)."""
     n = w0.size
-    we = np.empty(n, np.complex128)
+    mask = np.empty(n, np.int64)
     st = np.empty(n, np.int64)
     for k in range(n):
-        we[k], st[k] = follow_back1(w0[k], c0[k], gamma[k], lp, lq, P, cq, da0[k], db0[k], scale)
-    return we, st
+        mask[k], st[k] = origin1(w0[k], c0[k], gamma[k], lp, lq, P, cq, da0[k], db0[k], scale, spec_w)
+    return mask, st
