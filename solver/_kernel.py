@@ -449,7 +449,7 @@ def _turning(y, lp, lq, gamma, P, cq, scale):
 
 
 @njit(**_JIT)
-def _walk(y0, c0, sy, lp, lq, gamma, P, cq, scale):
+def _walk(y0, c0, sy, lp, lq, gamma, P, cq, da0, db0, scale):
     """Walk an imaginary eigenvalue i y from (y0, c0) along g(y) = c towards c = 0, y moving
     in direction sy; steps adapt so that g changes by at most a fifth of |c0|.
 
@@ -462,9 +462,14 @@ def _walk(y0, c0, sy, lp, lq, gamma, P, cq, scale):
     y, g = y0, c0
     for _ in range(4000):
         yn = y + sy * dy
-        if y != 0 and (yn > 0) != (y > 0):
-            return y, LOST  # through omega = 0 (a divergence on the way): the tracer decides
-        gn = _g(yn, lp, lq, gamma, P, cq)
+        through = y != 0 and (yn > 0) != (y > 0)
+        if through:  # to omega = 0, where g = D_a(0) / D_b(0)
+            yn = 0.0
+            gn = _div(da0, db0).real
+            if not gn * g <= 0:
+                return y, LOST  # through omega = 0 (a divergence on the way): the tracer decides
+        else:
+            gn = _g(yn, lp, lq, gamma, P, cq)
         big = not np.isfinite(gn) or abs(gn - g) > 0.2 * span
         back = (gn - g) * c0 > 0
         if big or back:
@@ -564,7 +569,7 @@ def origin1(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
                 continue
             end = w
         else:
-            y, st = _walk(w.imag, c, sy, lp, lq, gamma, P, cq, scale)
+            y, st = _walk(w.imag, c, sy, lp, lq, gamma, P, cq, da0, db0, scale)
             if st == LOST:
                 return mask, LOST
             if st == AXIS:  # a turning point: one complex eigenvalue before
