@@ -57,9 +57,40 @@ def _newton2(z, P, q, r):
 
 
 @njit(**_JIT)
+def _aberth(zs, p, q, r):
+    """All 4 roots of z^4 + p z^2 + q z + r again by Aberth-Ehrlich iterations from zs (in
+    place; non-finite starts replaced by points on a circle enclosing the roots), then 2
+    Newton steps: the fallback where the closed form loses accuracy."""
+    rad = 1.0 + max(abs(p), abs(q), abs(r))  # Cauchy bound
+    for i in range(4):
+        if not (np.isfinite(zs[i].real) and np.isfinite(zs[i].imag)):
+            zs[i] = rad * np.exp(1j * (0.4 + 1.5707963267948966 * i))
+    for _ in range(100):
+        big = 0.0
+        for i in range(4):
+            x = zs[i]
+            f = ((x * x + p) * x + q) * x + r
+            if f == 0:
+                continue
+            ratio = _div(f, (4.0 * x * x + 2.0 * p) * x + q)
+            acc = 0j
+            for j in range(4):
+                if j != i and zs[j] != x:
+                    acc += _div(1.0 + 0j, x - zs[j])
+            corr = _div(ratio, 1.0 - ratio * acc)
+            if np.isfinite(corr.real) and np.isfinite(corr.imag):
+                zs[i] = x - corr
+                big = max(big, abs(corr) / (1.0 + abs(x)))
+        if big <= 1e-16:
+            break
+    for i in range(4):
+        zs[i] = _newton2(zs[i], p, q, r)
+
+
+@njit(**_JIT)
 def roots1(w, P, cq):
     """The 4 roots of z^4 + P z^2 + cq w z - w^2 (Ferrari, small pair from Vieta, 2 Newton
-    steps; the companion-matrix eigenvalues where a residual stays above round-off)."""
+    steps; Aberth-Ehrlich iterations where a residual stays above round-off)."""
     p = complex(P)
     q = cq * w
     r = -w * w
@@ -68,7 +99,7 @@ def roots1(w, P, cq):
     R = (9 * a2 * a1 - 27 * a0 - 2 * a2 * a2 * a2) / 54
     D = np.sqrt(Q * Q * Q + R * R)
     S = R - D if abs(R - D) > abs(R + D) else R + D
-    S = S ** (1.0 / 3.0)
+    S = np.exp(np.log(S) / 3.0) if S != 0 else 0j  # the principal cube root
     T = -Q / S if S != 0 else 0j
     m = S + T - a2 / 3
     m2 = S * _ROT + T / _ROT - a2 / 3
@@ -111,12 +142,7 @@ def roots1(w, P, cq):
         if not res <= _RES_TOL * (az ** 4 + P * az * az + abs(q) * az + abs(r)):
             bad = True
     if bad and np.isfinite(w.real) and np.isfinite(w.imag):
-        comp = np.zeros((4, 4), np.complex128)
-        comp[0, 1], comp[0, 2], comp[0, 3] = -p, -q, -r
-        comp[1, 0] = comp[2, 1] = comp[3, 2] = 1.0
-        ev = np.linalg.eigvals(comp)
-        for i in range(4):
-            zs[i] = _newton2(ev[i], P, q, r)
+        _aberth(zs, p, q, r)
     return zs
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import solver
-from solver import _sweep
+from solver import _engine
 from solver._io import AtlasError, from_npz_bytes, load_atlas, save_atlas, to_npz_bytes, write_sweep
 from solver._laws import Mechanism
 from solver._runner import run_sweep
@@ -78,14 +78,14 @@ def test_static_divergence_at_one_over_gamma(swept):
 def test_no_missed_crossing_with_4x_finer_scan(monkeypatch, m):
     g, u = _grid(m)
     coarse = solver.sweep([m], g, u[:2])[m.key]
-    base = _sweep._scan_grid
+    base = _engine.scan_grid
 
     def finer(law, branches):
         w = base(law, branches)
         s = np.sqrt(np.concatenate([[0.0], w]))
         return np.linspace(s[1], s[-1], 4 * len(w)) ** 2
 
-    monkeypatch.setattr(_sweep, "_scan_grid", finer)
+    monkeypatch.setattr(_engine, "scan_grid", finer)
     fine = solver.sweep([m], g, u[:2])[m.key]
     assert np.array_equal(coarse.kind, fine.kind)
     np.testing.assert_allclose(coarse.c_cr, fine.c_cr, rtol=1e-9, equal_nan=True)
