@@ -102,7 +102,7 @@ def _static_rows(law: Law, gamma: float, u_e: float):
 
 
 def static_dets(law: Law, gamma, u_e: float):
-    """(D_a, D_b) at omega = 0 (the confluent limit of `weights` and `law_rows`), per gamma."""
+    """(D_a, D_b) at omega = 0 (the confluent limit of `weights` and the rows a_n, b_n), per gamma."""
     g = np.atleast_1d(np.asarray(gamma, dtype=float))
     W = _static_weights(u_e)
     out = np.array([[(r * W).sum() for r in _static_rows(law, float(x), u_e)] for x in np.unique(g)])
