@@ -630,3 +630,18 @@ def origins(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
     for k in range(n):
         mask[k], st[k] = origin1(w0[k], c0[k], gamma[k], lp, lq, P, cq, da0[k], db0[k], scale, spec_w)
     return mask, st
+
+
+def warm() -> None:
+    """Compile (first run after an install) or load from the disk cache every kernel, once per
+    process: a parent calls it before starting worker processes so that they only load."""
+    w = np.array([1.0 + 0.5j, 2.0])
+    z = roots_many(w, 4.0, 2j)
+    one, g = np.array([1.0]), np.array([0.5])
+    weights_many(z)
+    dets_from_roots(z, g, 2, 1)
+    scan(z, np.ones(2, np.complex128), np.ones((2, 4), np.complex128), w.real.copy(), g, 1, 1.0,
+         np.zeros((1, 4)), np.zeros((1, 4), np.int64))
+    polish(one, 2 * one, g, 2, 1, 4.0, 2j)
+    sense(one, 1, g, 2, 1, 4.0, 2j)
+    origins(w[:1], one, g, 2, 1, 4.0, 2j, np.zeros(1, np.complex128), np.zeros(1, np.complex128), 10.0, w)

@@ -13,6 +13,7 @@ import os
 
 import numpy as np
 
+from . import _kernel
 from ._cache import FORMAT, _open
 from ._io import from_npz_bytes, to_npz_bytes
 from ._laws import BETA_REF, Mechanism, check_count
@@ -104,6 +105,7 @@ def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | No
         else:
             from concurrent.futures import ProcessPoolExecutor, as_completed as done_iter
             import multiprocessing as mp
+            _kernel.warm()  # compiled (first run) here once, not in every worker
             with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as ex:
                 futs = {ex.submit(_task, *t): t for t in todo}
                 for f in done_iter(futs):
