@@ -21,7 +21,7 @@ from numba import njit
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 _RES_TOL = 1e-12  #: relative residual above which the roots come from the companion matrix
-_ROT = complex(-0.5, 0.5 * math.sqrt(3.0))  #: exp(2 i pi / 3)
+_IK = 0.5j * math.sqrt(3.0)  #: exp(+-2 i pi / 3) = -1/2 +- _IK
 
 # follow-back status
 OK, LOST, AXIS = 0, 1, 2
@@ -45,15 +45,6 @@ def _ipow(z, n):
     if n == 2:
         return z * z
     return z * z * z
-
-
-@njit(**_JIT)
-def _newton2(z, P, q, r):
-    for _ in range(2):
-        df = (4.0 * z * z + 2.0 * P) * z + q
-        if df != 0:
-            z = z - (((z * z + P) * z + q) * z + r) / df
-    return z
 
 
 @njit(**_JIT)
@@ -88,62 +79,132 @@ def _aberth(zs, p, q, r):
 
 
 @njit(**_JIT)
+def _bad(x, P, q, r):
+    """True if the residual of the root x is above _RES_TOL of the size of its terms."""
+    y = x * x
+    ay = abs(y)
+    return not abs(y * (y + P) + (q * x + r)) <= _RES_TOL * (ay * (ay + P) + abs(q) * abs(x) + abs(r))
+
+
+@njit(**_JIT)
+def _newton2(x, P, q, r):
+    """2 Newton steps on z^4 + P z^2 + q z + r from x."""
+    for _ in range(2):
+        y = x * x
+        df = (4.0 * y + 2.0 * P) * x + q
+        if df != 0:
+            x = x - (y * (y + P) + (q * x + r)) / df
+    return x
+
+
+@njit(**_JIT)
+def _a2(x):
+    """|x|^2 (orders like |x|, cheaper)."""
+    return x.real * x.real + x.imag * x.imag
+
+
+@njit(**_JIT)
+def _res2(x, P, q, r):
+    """|residual|^2 of x in z^4 + P z^2 + q z + r."""
+    y = x * x
+    return _a2(y * (y + P) + (q * x + r))
+
+
+@njit(**_JIT)
 def roots1(w, P, cq):
-    """The 4 roots of z^4 + P z^2 + cq w z - w^2 (Ferrari, small pair from Vieta, 2 Newton
-    steps; Aberth-Ehrlich iterations where a residual stays above round-off)."""
-    p = complex(P)
+    """The 4 roots of z^4 + P z^2 + cq w z - w^2 as a tuple.
+
+    Ferrari's closed form (the resolvent cubic's Cardano coefficients expanded for this
+    quartic), the two small roots again from Vieta with the two large ones (no
+    cancellation), 2 Newton steps each; Aberth-Ehrlich iterations where a residual
+    stays above _RES_TOL of its terms' size (degenerate points; none at finite omega
+    in the tests' sample).
+    """
+    w2 = w * w
+    r = -w2
     q = cq * w
-    r = -w * w
-    a2, a1, a0 = p, p * p / 4 - r, -q * q / 8  # resolvent cubic in m
-    Q = (3 * a1 - a2 * a2) / 9
-    R = (9 * a2 * a1 - 27 * a0 - 2 * a2 * a2 * a2) / 54
+    # resolvent cubic m^3 + P m^2 + (P^2/4 + w^2) m - q^2/8: Cardano Q and R, with
+    # q^2 = cq^2 w^2:  Q = w^2/3 - P^2/36,  R = P^3/216 + (P/6 + cq^2/16) w^2
+    Q = w2 / 3.0 - P * P / 36.0
+    R = w2 * (P / 6.0 + cq * cq / 16.0) + P * P * P / 216.0
     D = np.sqrt(Q * Q * Q + R * R)
-    S = R - D if abs(R - D) > abs(R + D) else R + D
-    S = np.exp(np.log(S) / 3.0) if S != 0 else 0j  # the principal cube root
-    T = -Q / S if S != 0 else 0j
-    m = S + T - a2 / 3
-    m2 = S * _ROT + T / _ROT - a2 / 3
-    if abs(m2) > abs(m):
+    S = R - D
+    T = R + D
+    if not _a2(S) > _a2(T):
+        S = T
+    if S != 0:
+        S = np.exp(np.log(S) / 3.0)  # the principal cube root
+        T = -Q / S
+    else:
+        T = 0j
+    A = S + T
+    B = (S - T) * _IK
+    t = P / 3.0
+    m = A - t  # the first largest in modulus of S rot^k + T / rot^k - P/3
+    am = _a2(m)
+    A = -0.5 * A - t
+    m2 = A + B
+    a2 = _a2(m2)
+    if a2 > am:
         m = m2
-    m2 = S / _ROT + T * _ROT - a2 / 3
-    if abs(m2) > abs(m):
+        am = a2
+    m2 = A - B
+    if _a2(m2) > am:
         m = m2
-    s = np.sqrt(2 * m)
-    h = q / (2 * s) if s != 0 else 0j
-    d1 = np.sqrt(s * s - 4 * (p / 2 + m + h))
-    d2 = np.sqrt(s * s - 4 * (p / 2 + m - h))
-    zs = np.empty(4, np.complex128)
-    zs[0], zs[1], zs[2], zs[3] = (s + d1) / 2, (s - d1) / 2, (-s + d2) / 2, (-s - d2) / 2
-    for i in range(1, 4):  # stable sort by modulus
-        x = zs[i]
-        j = i - 1
-        while j >= 0 and abs(zs[j]) > abs(x):
-            zs[j + 1] = zs[j]
-            j -= 1
-        zs[j + 1] = x
-    z3, z4 = zs[2], zs[3]
-    # the two small roots again from Vieta with the two large ones (no cancellation)
-    B = z3 * z4
+    m = m + m  # s^2 = 2 m
+    sq = np.sqrt(m)
+    B = (q + q) / sq if sq != 0 else 0j  # 4 h
+    A = -m - 2.0 * P
+    d1 = 0.5 * np.sqrt(A - B)
+    d2 = 0.5 * np.sqrt(A + B)
+    sq = 0.5 * sq
+    z0 = sq + d1
+    z1 = sq - d1
+    z2 = d2 - sq
+    z3 = -sq - d2
+    # the two largest in modulus: z3 (largest) and z2
+    a0 = _a2(z0)
+    a1 = _a2(z1)
+    if a1 > a0:
+        z0, z1, a0, a1 = z1, z0, a1, a0
+    a2 = _a2(z2)
+    am = _a2(z3)
+    if a2 > am:
+        z2, z3, a2, am = z3, z2, am, a2
+    if a0 > am:  # z0 the largest, then the larger of z1, z3
+        z2 = z3 if am >= a1 else z1
+        z3 = z0
+    elif a0 > a2:
+        z2 = z0
+    # the two small roots from Vieta: x^2 + C x + Dq = 0
+    B = z2 * z3
     if B != 0:
         Dq = r / B
-        C = (q + (z3 + z4) * Dq) / B
+        C = (q + (z2 + z3) * Dq) / B
     else:
         Dq = 0j
         C = q
-    disc = np.sqrt(C * C - 4 * Dq)
-    x1 = -(C + disc) / 2 if (C.conjugate() * disc).real >= 0 else -(C - disc) / 2
-    x2 = Dq / x1 if x1 != 0 else 0j
-    zs[0], zs[1], zs[2], zs[3] = x1, x2, z3, z4
-    bad = False
-    for i in range(4):
-        zs[i] = _newton2(zs[i], P, q, r)
-        az = abs(zs[i])
-        res = abs(((zs[i] * zs[i] + P) * zs[i] + q) * zs[i] + r)
-        if not res <= _RES_TOL * (az ** 4 + P * az * az + abs(q) * az + abs(r)):
-            bad = True
-    if bad and np.isfinite(w.real) and np.isfinite(w.imag):
-        _aberth(zs, p, q, r)
-    return zs
+    d1 = np.sqrt(C * C - 4.0 * Dq)
+    z0 = C + d1
+    d2 = C - d1
+    if _a2(d2) > _a2(z0):
+        z0 = d2
+    z0 = -0.5 * z0
+    z1 = Dq / z0 if z0 != 0 else 0j
+    z0 = _newton2(z0, P, q, r)
+    z1 = _newton2(z1, P, q, r)
+    z2 = _newton2(z2, P, q, r)
+    z3 = _newton2(z3, P, q, r)
+    tol = _RES_TOL * _RES_TOL * _a2(r)  # below it (squared) no residual can fail the full test
+    if not (_res2(z0, P, q, r) <= tol and _res2(z1, P, q, r) <= tol and _res2(z2, P, q, r) <= tol
+            and _res2(z3, P, q, r) <= tol) \
+            and (_bad(z0, P, q, r) or _bad(z1, P, q, r) or _bad(z2, P, q, r) or _bad(z3, P, q, r)) \
+            and np.isfinite(w.real) and np.isfinite(w.imag):
+        zs = np.empty(4, np.complex128)
+        zs[0], zs[1], zs[2], zs[3] = z0, z1, z2, z3
+        _aberth(zs, complex(P), q, r)
+        return zs[0], zs[1], zs[2], zs[3]
+    return z0, z1, z2, z3
 
 
 @njit(**_JIT)
@@ -222,7 +283,7 @@ def det1(w, lp, lq, gamma, P, cq, da0, db0):
 def roots_many(w, P, cq):
     out = np.empty((w.size, 4), np.complex128)
     for k in range(w.size):
-        out[k] = roots1(w[k], P, cq)
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = roots1(w[k], P, cq)
     return out
 
 
@@ -645,3 +706,42 @@ def warm() -> None:
     polish(one, 2 * one, g, 2, 1, 4.0, 2j)
     sense(one, 1, g, 2, 1, 4.0, 2j)
     origins(w[:1], one, g, 2, 1, 4.0, 2j, np.zeros(1, np.complex128), np.zeros(1, np.complex128), 10.0, w)
+
+
+# --- the c = 0 spectrum ---------------------------------------------------------
+
+@njit(**_JIT)
+def _c0f(w, lp, P, cq, deflate):
+    """F(omega) = D_a e^logscale at c = 0 (divided by -i omega where the rigid rotation is deflated)."""
+    if deflate and w == 0:
+        w = 1e-9j
+    if w == 0:
+        return complex(np.nan, np.nan)
+    da, _, ls = det_from_roots(roots1(w, P, cq), lp, 0, 0.0)
+    val = da * math.exp(ls)
+    return _div(val, -1j * w) if deflate else val
+
+
+@njit(**_JIT)
+def c0_newton(w, on_axis, lp, P, cq, deflate):
+    """Newton on F(., u_e) at c = 0 from w (on the imaginary axis: on the real f(y) = F(i y)),
+    central-difference derivative, |step| <= 1e-11 (1 + |omega|), at most 12 iterations (as
+    `Tracer.newton`); returns (omega, converged)."""
+    x = w.imag if on_axis else w
+    for _ in range(12):
+        h = 1e-7 * (1.0 + abs(x))
+        if on_axis:
+            f0 = _c0f(complex(0.0, x.real), lp, P, cq, deflate).real + 0j
+            d = (_c0f(complex(0.0, x.real + h), lp, P, cq, deflate).real
+                 - _c0f(complex(0.0, x.real - h), lp, P, cq, deflate).real) / (2 * h) + 0j
+        else:
+            f0 = _c0f(x, lp, P, cq, deflate)
+            d = (_c0f(x + h, lp, P, cq, deflate) - _c0f(x - h, lp, P, cq, deflate)) / (2 * h)
+        if not (np.isfinite(f0.real) and np.isfinite(f0.imag)) or d == 0 \
+                or not (np.isfinite(d.real) and np.isfinite(d.imag)):
+            break
+        step = f0 / d
+        x = x - (step.real if on_axis else step)
+        if abs(step) <= 1e-11 * (1.0 + abs(x)):
+            return (complex(0.0, x.real) if on_axis else complex(x)), True
+    return (complex(0.0, x.real) if on_axis else complex(x)), False

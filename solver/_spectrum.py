@@ -9,6 +9,7 @@ from scipy.optimize import brentq
 
 from ._cache import cached_json
 from ._continuation import Segment, Tracer
+from . import _kernel
 from ._det import dets
 from ._laws import BETA_REF, Law, MAX_BRANCHES, check_beta, check_count, check_gain, \
     check_gamma, check_law, check_u_e
@@ -128,8 +129,8 @@ def c0_loci(bc: str, beta: float = BETA_REF, branches: int | None = None, u_e_ma
 def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | None = None):
     """Labelled eigenvalues (omega, label, converged) at c = 0 and u_e, closed right half-plane."""
     segments, _ = c0_loci(bc, beta, branches, 20.0 if u_e <= 20.0 else float(np.ceil(u_e)))
-    func = _c0_function(bc, beta)
-    tr = Tracer(func)
+    law = _REF_LAW[bc]
+    P, cq = float(u_e) ** 2, 2j * float(np.sqrt(beta)) * u_e
     out = []
     for s in segments:
         lo, hi = s.p[0], s.p[-1]
@@ -138,11 +139,7 @@ def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | Non
         if u_e == lo and lo > 0 and any(t.p[-1] == u_e for t in segments if t is not s):
             continue
         w = np.interp(u_e, s.p, s.omega.real) + 1j * np.interp(u_e, s.p, s.omega.imag)
-        if s.on_axis:
-            y, ok, _ = tr.newton_axis(w.imag, u_e)
-            w = 1j * y
-        else:
-            w, ok, _ = tr.newton(w, u_e)
+        w, ok = _kernel.c0_newton(complex(w), bool(s.on_axis), law.p, P, cq, bc == "pinned")
         out.append((complex(w), s.label, bool(ok)))
     if bc == "pinned":
         out.append((0j, frozenset({0}), True))
