@@ -330,7 +330,7 @@ def scan(zg, Wa, Wb_rows, grid, gamma, lq, bound, out_c, out_i):
     for i in range(ng):
         g = gamma[i]
         hp = 0.0
-        cp = 0j
+        dbp = 0j
         cnt = 0
         for k in range(n):
             db = 0j
@@ -339,17 +339,16 @@ def scan(zg, Wa, Wb_rows, grid, gamma, lq, bound, out_c, out_i):
                 db += _ipow(x, lq) * np.exp(g * x) * Wb_rows[k, j]
             da = Wa[k]
             h = (da * db.conjugate()).imag
-            c = _div(da, db)
             if k > 0 and np.sign(h) != np.sign(hp):
                 t = hp / (hp - h)
-                ce = (1 - t) * cp.real + t * c.real
+                ce = (1 - t) * _div(Wa[k - 1], dbp).real + t * _div(da, db).real
                 if np.isfinite(ce) and abs(ce) <= bound:
                     if cnt < cap:
                         out_c[i, cnt] = ce
                         out_i[i, cnt] = k - 1
                     cnt += 1
             hp = h
-            cp = c
+            dbp = db
         counts[i] = cnt
         if cnt < cap:
             out_i[i, cnt] = -1
@@ -453,8 +452,9 @@ def _gd(w, lp, lq, gamma, P, cq, da0, db0):
 def _follow_c(w0, c0, h0, gamma, lp, lq, P, cq, da0, db0, scale):
     """Complex continuation of (w0, c0) along c(omega) = c to c = 0, first step h0 in |c|.
 
-    Steps in c adapt (doubling after a Newton solve in <= 3 iterations, up to |c0| / 4);
-    a step is clean if Newton converges, lands within 0.3 of the step of the tangent
+    Each step: tangent prediction, then chord iterations (Newton with the derivative at the
+    last point); steps in c adapt (doubling after <= 4 iterations, up to |c0| / 4);
+    a step is clean if the iterations converge, land within 0.3 of the step of the tangent
     prediction (as the tracer's test) and moves omega by at most 0.25 (scale + |omega|).
     Returns (omega, c, status): OK at c = 0; AXIS at the last point before the eigenvalue
     comes within 1e-4 of the imaginary axis (moving towards it); LOST where the steps
@@ -478,9 +478,9 @@ def _follow_c(w0, c0, h0, gamma, lp, lq, P, cq, da0, db0, scale):
         conv = False
         its = 0
         tol = 1e-10 if c_new == 0.0 else 1e-7  # loose on the way, tight at c = 0
-        for its in range(1, 9):
-            gx, dgx = _gd(x, lp, lq, gamma, P, cq, da0, db0)
-            step = _div(gx - c_new, dgx)
+        for its in range(1, 13):  # chord iterations: the derivative at the last point
+            gx = gain1(x, lp, lq, gamma, P, cq, da0, db0)
+            step = _div(gx - c_new, dg)
             if not (np.isfinite(step.real) and np.isfinite(step.imag)):
                 break
             x = x - step
@@ -500,9 +500,9 @@ def _follow_c(w0, c0, h0, gamma, lp, lq, P, cq, da0, db0, scale):
         w = x
         c = c_new
         g, dg = _gd(w, lp, lq, gamma, P, cq, da0, db0)
-        if its <= 3:
+        if its <= 4:
             h = min(2 * h, hmax)
-        elif its > 5:
+        elif its > 8:
             h *= 0.5
     return w, c, LOST
 
@@ -706,6 +706,8 @@ def warm() -> None:
     polish(one, 2 * one, g, 2, 1, 4.0, 2j)
     sense(one, 1, g, 2, 1, 4.0, 2j)
     origins(w[:1], one, g, 2, 1, 4.0, 2j, np.zeros(1, np.complex128), np.zeros(1, np.complex128), 10.0, w)
+    c0_newton(w[0], False, 2, 4.0, 2j, True)
+    shapes(z, z, z.real.copy(), w.real.copy())
 
 
 # --- the c = 0 spectrum ---------------------------------------------------------
@@ -745,3 +747,27 @@ def c0_newton(w, on_axis, lp, P, cq, deflate):
         if abs(step) <= 1e-11 * (1.0 + abs(x)):
             return (complex(0.0, x.real) if on_axis else complex(x)), True
     return (complex(0.0, x.real) if on_axis else complex(x)), False
+
+
+# --- mode shapes ----------------------------------------------------------------
+
+@njit(**_JIT)
+def shapes(z, x, shift, u):
+    """f^(k)(u) = sum_n x_n z_n^k exp(z_n u - shift_n), k = 0..3, for every row (eigenpair) of
+    z, x, shift (n, 4) at the points u: arrays (4, n, len(u))."""
+    n, m = z.shape[0], u.size
+    out = np.empty((4, n, m), np.complex128)
+    for i in range(n):
+        for j in range(m):
+            f0 = f1 = f2 = f3 = 0j
+            for k in range(4):
+                zk = z[i, k]
+                b = np.exp(u[j] * zk - shift[i, k]) * x[i, k]
+                f0 += b
+                b = b * zk
+                f1 += b
+                b = b * zk
+                f2 += b
+                f3 += b * zk
+            out[0, i, j], out[1, i, j], out[2, i, j], out[3, i, j] = f0, f1, f2, f3
+    return out

@@ -57,8 +57,9 @@ def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | No
         by_law.setdefault((m.actuation, m.sensing), []).append(m.sign)
     tasks = []
     for (a, s), signs in by_law.items():
-        for i in range(0, len(gamma), CHUNK_ROWS):
-            tasks.append((a, s, tuple(sorted(signs)), tuple(gamma[i:i + CHUNK_ROWS]), tuple(u_e),
+        rows = -(-len(gamma) // -(-len(gamma) // CHUNK_ROWS))  # equal chunks of at most CHUNK_ROWS
+        for i in range(0, len(gamma), rows):
+            tasks.append((a, s, tuple(sorted(signs)), tuple(gamma[i:i + rows]), tuple(u_e),
                           beta, branches, bool(truncation)))
     cache = _open() if use_cache else None
     done = {}

@@ -5,6 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _kernel
 from ._det import char_roots
 from ._laws import BETA_REF, Law, check_beta, check_count, check_gain, check_gamma, check_law, check_u_e
 
@@ -80,8 +81,7 @@ def _shapes(law: Law, gamma, u_e: float, beta: float, omega, c, points: int):
     _, sv, vh = np.linalg.svd(Z)
     x = vh[:, -1, :].conj()
     u = np.linspace(0.0, 1.0, points)
-    basis = np.exp(u[None, :, None] * z[:, None, :] - shift[:, None, :])  # exp(z_n u), scaled
-    f, df, d2f, d3f = (np.einsum("nuk,nk->nu", basis, x * z ** k) for k in range(4))
+    f, df, d2f, d3f = _kernel.shapes(z, np.ascontiguousarray(x), shift, u)  # sum_n x_n z_n^k e^(z_n u), scaled
     norm = np.abs(f).max(axis=1)
     end = np.abs(f[:, -1])
     rot = np.where(end > 0, np.conj(f[:, -1]) / np.where(end > 0, end, 1.0), 1.0)
