@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import solver
+from solver.store import open_cache
 
 __all__ = ["Wave", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection", "growth_per_cycle",
            "frames"]
@@ -78,7 +79,7 @@ class BeamBus:
 
     def __init__(self, folder: str | Path, port: int):
         self.port = int(port)
-        self._cache = solver.open_cache(folder, 2 ** 27)
+        self._cache = open_cache(folder, 2 ** 27)
 
     def show(self, session: str, wave: Wave | None, compare: Wave | None = None) -> None:
         if not isinstance(session, str) or not SESSION_RE.match(session):
@@ -202,7 +203,7 @@ class BeamScenes:
 
     def follow(self, folder: str | Path) -> None:
         """Show what web workers put in a BeamBus at `folder` (polled every BUS_POLL_S)."""
-        cache = solver.open_cache(folder, 2 ** 27)
+        cache = open_cache(folder, 2 ** 27)
         seen: dict[str, int] = {}
 
         def poll():

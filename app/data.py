@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import solver
+from solver.store import open_cache
 
 __all__ = ["Data", "ATLAS_ENV", "CACHE_ENV", "LIMIT_ENV", "MEMO_LIMIT_MB", "default_cache_dir",
            "encode_sweep", "decode_sweep", "encode_loci", "band_edges", "coarse_grid", "POINT_FIELDS"]
@@ -145,7 +146,7 @@ class Data:
     # --- memo (JSON values in a diskcache) ---------------------------------
     def memo(self):
         if self._memo is None:
-            self._memo = solver.open_cache(self.cache_dir / "memo", self.memo_limit, cull_limit=0)
+            self._memo = open_cache(self.cache_dir / "memo", self.memo_limit, cull_limit=0)
         return self._memo
 
     def _memo_key(self, *parts) -> str:

@@ -14,7 +14,6 @@ from ._truncation import TruncationCheck, truncation_check
 from ._runner import run_sweep
 from ._io import AtlasError, load_atlas, save_atlas, write_sweep
 from ._atlas import atlas_grid, build_atlas, load_shipped_atlas
-from ._cache import open_cache
 
 __version__ = "0.1.0"
 
@@ -25,5 +24,5 @@ __all__ = [
     "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus",
     "waveform", "waveform_at", "Waveform", "dimensional", "Dimensional",
     "truncation_check", "TruncationCheck", "sweep", "SweepResult", "run_sweep", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
-    "atlas_grid", "build_atlas", "load_shipped_atlas", "open_cache",
+    "atlas_grid", "build_atlas", "load_shipped_atlas",
 ]

@@ -278,10 +278,22 @@ def _failure(exc: Exception) -> int:
     return 1
 
 
+def _command(name: str):
+    """The `name` command registered by an installed package (entry point group
+    beam_flutter.commands), loaded only when asked for; None if none is registered."""
+    from importlib.metadata import entry_points
+    found = entry_points(group="beam_flutter.commands", name=name)
+    return next(iter(found)).load() if found else None
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["reproduce"]:  # the report lives outside solver/ (it draws figures)
-        from report.reproduce import main as reproduce
+    if argv[:1] == ["reproduce"]:  # the report lives above solver/ (it draws figures)
+        reproduce = _command("reproduce")
+        if reproduce is None:
+            sys.stderr.write("error: the 'reproduce' command is not installed (its entry point "
+                             "beam_flutter.commands:reproduce); reinstall: pip install -e .\n")
+            return 1
         try:
             return reproduce(argv[1:])
         except Exception as exc:  # e.g. a beta the report accepts and the solver refuses

@@ -20,6 +20,7 @@ from dash import no_update
 from dash.exceptions import PreventUpdate
 
 import solver
+from solver.store import open_cache
 from app import callbacks
 from app.data import Data
 from app.query import DEFAULT
@@ -114,7 +115,7 @@ def test_planted_pickle_is_refused_not_unpickled(data, tmp_path):
     assert _cache.cached_json(("planted",), lambda: 7, lambda v: v, lambda v: v) == 7
     assert not marker.exists()
     with pytest.raises(TypeError, match="cache values must be str"):
-        solver.open_cache(tmp_path / "c", 2 ** 20).set("k", {"a": 1})
+        open_cache(tmp_path / "c", 2 ** 20).set("k", {"a": 1})
 
 
 def test_cache_size_limit_evicts_old_entries_and_keeps_serving(tiny_atlas, tmp_path):
