@@ -88,8 +88,8 @@ def encode_loci(loci, crossings) -> dict:
                       "re": [float(w.real) for w in lc.omega], "im": [float(w.imag) for w in lc.omega],
                       "on_axis": bool(lc.on_axis), "end": lc.end, "message": lc.message}
                      for lc in loci],
-            "crossings": [{"value": float(p), "re": float(w.real), "im": float(w.imag),
-                           "mode": mode, "sense": int(sense)} for p, w, mode, sense in crossings]}
+            "crossings": [{"value": x.value, "re": x.omega.real, "im": x.omega.imag,
+                           "mode": x.mode, "sense": x.sense} for x in crossings]}
 
 
 def band_edges(bc: str) -> list[float]:

@@ -9,6 +9,7 @@ from ._laws import (ACTUATIONS, BETA_MIN, BETA_REF, CASES, SENSINGS, SIGNS, Law,
 from ._spectrum import Eigenvalues, FlowLimit, eigenvalues, flow_limit, natural_frequencies
 from ._waveform import Waveform, waveform_at
 from ._api import flow_loci, waveform
+from ._records import Crossing, SpectrumEntry
 from ._sweep import SweepResult, sweep
 from ._truncation import TruncationCheck, truncation_check
 from ._design import OBJECTIVES, Candidate, Design, design
@@ -23,7 +24,7 @@ __all__ = [
     "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "BETA_MIN", "CASES", "METHODS", "Law", "Mechanism",
     "mechanism", "all_mechanisms", "default_branches", "gamma_domain", "u_e_domain",
     "natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",
-    "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus",
+    "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus", "Crossing", "SpectrumEntry",
     "waveform", "waveform_at", "Waveform", "dimensional", "Dimensional",
     "truncation_check", "TruncationCheck", "design", "Design", "Candidate", "OBJECTIVES",
     "sweep", "SweepResult", "run_sweep", "run_sweeps", "Interrupted", "interrupts", "write_sweep", "load_atlas", "save_atlas", "AtlasError",

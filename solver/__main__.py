@@ -176,8 +176,8 @@ def cmd_loci(a):
             "loci": [{"mode": lo.mode, param: [float(v) for v in lo.values],
                       "omega": _cplx_list(lo.omega), "on_axis": lo.on_axis, "end": lo.end,
                       "message": lo.message} for lo in loci],
-            "crossings": [{param: p, "omega": [_num(w.real), _num(w.imag)], "mode": m,
-                           "destabilising": s < 0} for p, w, m, s in crossings]}
+            "crossings": [{param: x.value, "omega": [_num(x.omega.real), _num(x.omega.imag)], "mode": x.mode,
+                           "destabilising": x.destabilising} for x in crossings]}
 
 
 def _grid(text, name, lo, hi):

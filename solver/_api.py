@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from ._critical import CriticalPoint, Locus, critical
 from ._laws import BETA_REF, Mechanism, check_beta, check_branches, Law
+from ._records import Crossing
 from ._spectrum import _check_bc, c0_loci, mode_label
 from ._waveform import Waveform, waveform_at
 
@@ -12,8 +13,7 @@ __all__ = ["flow_loci", "waveform"]
 def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: int | None = None):
     """Loci of every considered branch as u_e goes from 0 to u_e_max at c = 0.
 
-    Returns (loci, crossings); crossings are (u_e, omega, mode, sense), sense -1
-    destabilising.
+    Returns (loci, crossings): Locus and Crossing records (value = u_e).
     """
     _check_bc(bc)
     beta = check_beta(beta)
@@ -23,7 +23,7 @@ def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: 
     branches = check_branches(branches, law)
     segs, crossings = c0_loci(bc, beta, branches, float(u_e_max))
     loci = [Locus(mode_label(s.label), "u_e", s.p, s.omega, s.on_axis, s.end, s.message) for s in segs]
-    return loci, [(float(p), complex(w), mode_label(lab), int(sense)) for p, w, lab, sense in crossings]
+    return loci, [Crossing(float(p), complex(w), mode_label(lab), int(sense)) for p, w, lab, sense in crossings]
 
 
 def waveform(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,

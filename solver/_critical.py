@@ -4,15 +4,18 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
 from . import _engine
 from ._engine import in_scope, start_spectrum, tracer
 from ._laws import (BETA_REF, Law, Mechanism, check_beta, check_branches, check_gain, check_gamma,
                     check_law, check_u_e)
+from ._records import Crossing
 from ._spectrum import mode_label, natural_frequencies
 
 __all__ = ["CriticalPoint", "critical", "gain_bound", "gain_loci", "Locus", "METHODS"]
 
 METHODS = ("neutral", "tracking")
+
 
 def gain_bound(law: Law) -> float:
     """Largest |c| searched: 100 times the law's order of magnitude of |c_cr|."""
@@ -75,10 +78,9 @@ def critical(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
     spec = start_spectrum(law, u_e, beta, branches)
     unstable = _unstable(spec)
     if unstable:
-        w, lab, _ = min(unstable, key=lambda s: s[0].imag)
-        return CriticalPoint(**base, c_cr=0.0, omega_cr=float(abs(w.real)), kind="unstable_without_feedback",
-                             band=None, mode=mode_label(lab))
-    if not spec or not all(s[2] for s in spec):
+        return CriticalPoint(**base, c_cr=0.0, omega_cr=float(abs(unstable.omega.real)),
+                             kind="unstable_without_feedback", band=None, mode=mode_label(unstable.label))
+    if not spec or not all(s.converged for s in spec):
         return CriticalPoint(**base, c_cr=None, omega_cr=None, kind="none", band=None, mode=None,
                              success=False, message="could not converge the spectrum at c = 0")
     if method == "tracking":
@@ -89,8 +91,6 @@ def critical(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
         return _none(base, mech, False, d["message"])
     if d["kind"] == "none":
         return _none(base, mech)
-    if d["kind"] == "divergence" and d["c_cr"] == 0:
-        return _result(base, mech, 0.0, 0j, frozenset({0}))
     omega = float(d["omega_cr"])
     return CriticalPoint(**base, c_cr=float(d["c_cr"]), omega_cr=omega, kind=str(d["kind"]),
                          band=_band(law.bc, omega) if d["kind"] == "flutter" else None,
@@ -98,8 +98,8 @@ def critical(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
 
 
 def _unstable(spec):
-    """The c = 0 eigenvalues in the unstable half-plane (Im omega < 0)."""
-    return [s for s in spec if s[0].imag < -1e-9 * (1 + abs(s[0]))]
+    """The most unstable c = 0 eigenvalue (smallest Im omega < 0), or None."""
+    return min((s for s in spec if s.unstable), key=lambda s: s.omega.imag, default=None)
 
 
 def _result(base, mech, c, w, lab, ok=True, msg=""):
@@ -124,7 +124,7 @@ def _tracking(mech, gamma, u_e, beta, branches, spec, base):
     cmax = gain_bound(law)
     tr = tracer(law, gamma, u_e, beta, cmax)
     scope = in_scope(law.bc, branches)
-    segs, crossings = tr.follow([(w, lab) for w, lab, _ in spec], 0.0, mech.s * cmax,
+    segs, crossings = tr.follow([(s.omega, s.label) for s in spec], 0.0, mech.s * cmax,
                                 in_scope=scope, max_segments=300)
     bad = [c for c in crossings if c[3] < 0 and scope(c[2])]
     lost = [s for s in segs if s.end == "lost" and scope(s.label)]
@@ -167,6 +167,6 @@ def gain_loci(mech: Mechanism, gamma: float, u_e: float, c_end: float | None = N
         c_end = 1.2 * cp.c_cr if cp.c_cr else mech.s * gain_bound(law) / 10
     spec = start_spectrum(law, u_e, beta, branches)
     tr = tracer(law, gamma, u_e, beta, max(abs(c_end), 1e-6))
-    segs, crossings = tr.follow([(w, lab) for w, lab, _ in spec], 0.0, float(c_end), max_segments=300)
+    segs, crossings = tr.follow([(s.omega, s.label) for s in spec], 0.0, float(c_end), max_segments=300)
     loci = [Locus(mode_label(s.label), "c", s.p, s.omega, s.on_axis, s.end, s.message) for s in segs]
-    return loci, [(float(p), complex(w), mode_label(lab), int(sense)) for p, w, lab, sense in crossings]
+    return loci, [Crossing(float(p), complex(w), mode_label(lab), int(sense)) for p, w, lab, sense in crossings]

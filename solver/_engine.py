@@ -90,7 +90,7 @@ def start_spectrum(law: Law, u_e: float, beta: float, branches: int):
     """The labelled c = 0 spectrum the loci start from (without the rigid rotation when it never moves)."""
     spec = c0_spectrum(law.bc, u_e, beta, branches)
     if _deflated(law):
-        spec = tuple(s for s in spec if s[0] != 0)
+        spec = tuple(s for s in spec if s.omega != 0)
     return spec
 
 
@@ -115,13 +115,13 @@ def origin(tr: Tracer, w, c, spec, c_scale):
     for s in segs:
         end = s.omega[-1]
         if s.end == "target" and s.p[-1] == 0.0:
-            best = min(spec, key=lambda t: abs(t[0] - end))
-            if abs(best[0] - end) > 1e-5 * (tr.scale + abs(end)):
+            best = min(spec, key=lambda t: abs(t.omega - end))
+            if abs(best.omega - end) > 1e-5 * (tr.scale + abs(end)):
                 labels.add("?")
             else:
-                labels |= set(best[1])
+                labels |= set(best.label)
         elif s.end in ("lost", "saddle", "fold") and abs(s.p[-1]) <= 1e-6 * c_scale:
-            near = [t[1] for t in spec if abs(t[0] - end) <= 1e-3 * (tr.scale + abs(end))]
+            near = [t.label for t in spec if abs(t.omega - end) <= 1e-3 * (tr.scale + abs(end))]
             labels |= set().union(*near) if near else {"?"}
         elif s.end == "lost":
             msgs.append(s.message)
@@ -179,7 +179,7 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
     scope = in_scope(law.bc, branches)
     P, cq = float(u_e) ** 2, 2j * math.sqrt(beta) * u_e
     lp, lq = law.p, law.q
-    spec_w = np.array([s[0] for s in spec], dtype=complex)
+    spec_w = np.array([s.omega for s in spec], dtype=complex)
     grid, c_est, c_int = _scan(law, gamma, u_e, beta, branches, 1.5 * bound)
     c_div, kappa, da0, db0 = _omega0(law, gamma, u_e, beta)
     res = {}
@@ -240,7 +240,7 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
             for n, k in enumerate(idx.tolist()):
                 if status[n] == _kernel.OK:
                     m = int(mask[n])
-                    lab = frozenset().union(*(spec[i][1] for i in range(len(spec)) if m >> i & 1))
+                    lab = frozenset().union(*(spec[i].label for i in range(len(spec)) if m >> i & 1))
                     if m >> 62 & 1:
                         lab = lab | {"?"}  # an end on no c = 0 eigenvalue considered
                 else:  # the compiled follow-back could not decide: the full tracer does

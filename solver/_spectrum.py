@@ -9,6 +9,7 @@ from scipy.optimize import brentq
 
 from ._cache import cached_json
 from ._continuation import Segment, Tracer
+from ._records import SpectrumEntry
 from . import _kernel
 from ._det import dets
 from ._laws import BETA_REF, Law, MAX_BRANCHES, check_beta, check_count, check_gain, \
@@ -127,7 +128,7 @@ def c0_loci(bc: str, beta: float = BETA_REF, branches: int | None = None, u_e_ma
 
 @lru_cache(maxsize=4096)
 def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | None = None):
-    """Labelled eigenvalues (omega, label, converged) at c = 0 and u_e, closed right half-plane."""
+    """The c = 0 spectrum at u_e in the closed right half-plane: SpectrumEntry records."""
     segments, _ = c0_loci(bc, beta, branches, 20.0 if u_e <= 20.0 else float(np.ceil(u_e)))
     law = _REF_LAW[bc]
     P, cq = float(u_e) ** 2, 2j * float(np.sqrt(beta)) * u_e
@@ -140,10 +141,10 @@ def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | Non
             continue
         w = np.interp(u_e, s.p, s.omega.real) + 1j * np.interp(u_e, s.p, s.omega.imag)
         w, ok = _kernel.c0_newton(complex(w), bool(s.on_axis), law.p, P, cq, bc == "pinned")
-        out.append((complex(w), s.label, bool(ok)))
+        out.append(SpectrumEntry(complex(w), s.label, bool(ok)))
     if bc == "pinned":
-        out.append((0j, frozenset({0}), True))
-    out.sort(key=lambda t: (t[0].real, t[0].imag))
+        out.append(SpectrumEntry(0j, frozenset({0}), True))
+    out.sort(key=lambda t: (t.omega.real, t.omega.imag))
     return tuple(out)
 
 

@@ -85,15 +85,14 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
         return d
 
     unstable = _unstable(spec)
-    if unstable or not all(s[2] for s in spec):
+    if unstable or not all(s.converged for s in spec):
         for sg in signs:
             d = empty()
             if unstable:
-                w, lab, _ = min(unstable, key=lambda s: s[0].imag)
                 d["c_cr"][:] = 0.0
-                d["omega_cr"][:] = abs(w.real)
+                d["omega_cr"][:] = abs(unstable.omega.real)
                 d["kind"][:] = "unstable_without_feedback"
-                d["mode"][:] = mode_label(lab)
+                d["mode"][:] = mode_label(unstable.label)
             else:
                 d["kind"][:] = "failed"
             res[sg] = d

@@ -388,9 +388,9 @@ def _check_loci(loci, crossings, parameter):
         assert lo.parameter == parameter and lo.mode and lo.end
         assert len(lo.values) == len(lo.omega) > 0
         assert np.isfinite(lo.values).all() and np.isfinite(lo.omega).all()
-    for p, w, mode, sense in crossings:
-        finite(p, w.real, w.imag)
-        assert mode and sense in (-1, 1)
+    for x in crossings:
+        finite(x.value, x.omega.real, x.omega.imag)
+        assert x.mode and x.sense in (-1, 1)
 
 
 @settings(max_examples=n(30), deadline=None, suppress_health_check=[HealthCheck.too_slow])
