@@ -27,12 +27,10 @@ from . import study
 from . import video
 from .comparison import Row, summary, write_csv
 
-CASE6_POINTS = ((3.2, 0.30), (3.2, 0.90), (12.4, 0.30))          # (u_e, gamma)
-UE69_POINTS = ((1, 0.30), (2, 0.11), (4, 0.92))                   # (case, gamma) at u_e = 6.9
-UE69 = 6.9
-PHASE_POINT = (6, 3.4, 0.90)                                       # case, u_e, gamma
-FEEDBACK_ARGANDS = ((2, 0.2, 8.87), (2, 0.2, 8.93), (2, 0.69, 10.6), (2, 0.70, 10.6),
-                    (3, 0.85, 5.0), (5, 0.85, 5.0))                 # case, gamma, u_e
+UE69 = next(iter(study.TABLE5))[1]                                 # Table 5's common u_e (6.9)
+PHASE_POINT = study.FIG12_POINT                                    # case, u_e, gamma
+FEEDBACK_ARGANDS = (*((2, g, u) for g, u in (*study.FIG5A, *study.FIG5B)),
+                    *((n, *study.FIG9_POINT) for n in study.FIG9))  # case, gamma, u_e
 FLOW_UE_MAX = {"pinned": 15.0, "cantilever": 20.0}
 FLOW_BRANCHES_SHOWN = {"pinned": 3, "cantilever": 4}               # loci of branches <= this
 QUICK_STRIDE = 5                                                   # atlas subsampling in --quick
@@ -97,8 +95,9 @@ def _opt(x):
 # --- the report being built --------------------------------------------------
 
 class Report:
-    def __init__(self, out: Path):
+    def __init__(self, out: Path, svg: bool = True):
         self.out = out
+        self.svg = svg                   # also write SVG for the line plots (not in --quick)
         self.md: list[str] = []
         self.figures: list[tuple] = []   # (fig, stem, svg)
         self.files: list[str] = []       # every file name written or to be written
@@ -159,6 +158,7 @@ class Report:
     def figure(self, fig, stem: str, caption: str, svg: bool = False, data: str | None = None,
                width: int = 800, height: int = 560):
         fig.update_layout(width=width, height=height, template="plotly_white")
+        svg = svg and self.svg
         self.figures.append((fig, stem, svg))
         links = f"[PNG]({stem}.png)" + (f", [SVG]({stem}.svg)" if svg else "")
         if data:
@@ -230,7 +230,10 @@ def section_natural(rep: Report):
     rep.compare_table()
     fig = go.Figure([
         go.Scatter(x=list(range(11)), y=pinned, mode="markers+lines", name="pinned-free (\u03a9<sub>0</sub>-\u03a9<sub>10</sub>)"),
-        go.Scatter(x=list(range(1, 11)), y=cant, mode="markers+lines", name="cantilevered (\u03a9<sub>1</sub>-\u03a9<sub>10</sub>)")])
+        go.Scatter(x=list(range(1, 11)), y=cant, mode="markers+lines", name="cantilevered (\u03a9<sub>1</sub>-\u03a9<sub>10</sub>)"),
+        go.Scatter(x=[*range(11), *range(1, 11)], y=[float(v) for v in (*study.TABLE2_PINNED, *study.TABLE2_CANTILEVER)],
+                   mode="markers", marker=dict(symbol="x-thin", size=12, line=dict(width=2, color="black")),
+                   name="Table 2 of the study")])
     fig.update_layout(title="Natural frequencies \u03a9<sub>n</sub> (Table 2)", xaxis_title="n",
                       yaxis_title="\u03a9<sub>n</sub>" + ND)
     rep.figure(fig, "natural_frequencies", "Natural frequencies of the pinned-free and cantilevered beam",
@@ -261,10 +264,10 @@ def _argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, 
         w = np.asarray(lo.omega, dtype=complex)
         if w.size == 0:
             continue
-        head = str(lo.mode).split("-")[0]
-        col = colors.setdefault(lo.mode, PALETTE[(int(head) if head.isdigit() else len(colors)) % len(PALETTE)])
+        col = colors.setdefault(lo.mode, _mode_color(lo.mode, len(colors)))
         first = sum(1 for t in fig.data if t.legendgroup == lo.mode) == 0
-        fig.add_trace(go.Scatter(x=w.real, y=w.imag, mode="lines", line=dict(color=col, width=2),
+        fig.add_trace(go.Scatter(x=w.real, y=w.imag, mode="lines",
+                                 line=dict(color=col, width=2, dash="dash" if "-" in str(lo.mode) else "solid"),
                                  legendgroup=lo.mode, name=f"k = {lo.mode}", showlegend=first,
                                  hovertext=[f"{param} = {v:.4g}" for v in lo.values]))
         vals = np.asarray(lo.values, dtype=float)
@@ -296,6 +299,30 @@ def _argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, 
         fig.update_xaxes(range=list(xrange))
     if yrange:
         fig.update_yaxes(range=list(yrange))
+    return fig
+
+
+def _mode_color(mode, fallback: int = 0) -> str:
+    """One colour per mode label in every figure: branch k, or a coupled pair k1-k2 (a colour of its own)."""
+    parts = [int(p) for p in str(mode).split("-") if p.isdigit()]
+    k = (parts[0] if len(parts) == 1 else sum(parts) + 5) if parts else fallback
+    return PALETTE[k % len(PALETTE)]
+
+
+def _axis_figure(loci):
+    """Branches on the imaginary axis (Re Omega = 0) of the c = 0 loci: Im(Omega) against u_e."""
+    go = _go()
+    fig = go.Figure()
+    for lo in loci:
+        w, v = np.asarray(lo.omega, dtype=complex), np.asarray(lo.values, dtype=float)
+        on = np.abs(w.real) < 1e-9
+        if lo.on_axis and on.sum() > 1:
+            fig.add_trace(go.Scatter(x=v[on], y=w.imag[on], mode="lines", name=f"k = {lo.mode}",
+                                     line=dict(width=2.5, color=_mode_color(lo.mode)),
+                                     legendgroup=lo.mode, showlegend=not any(t.name == f"k = {lo.mode}"
+                                                                             for t in fig.data)))
+    fig.update_layout(title=dict(text="Pinned beam, c = 0: branches on the imaginary axis", font=dict(size=15)),
+                      xaxis_title="u<sub>e</sub>" + ND, yaxis_title="Im(\u03a9) at Re(\u03a9) = 0" + ND)
     return fig
 
 
@@ -350,6 +377,12 @@ def section_flow(rep: Report, beta: float, natural: dict):
                                      f"\u03a9<sub>cr</sub> = {fmt(fl.omega_cr)}, mode {fl.mode}")],
                              xrange=(-0.03 * top, top),
                              yrange=(min(-2.0, 1.1 * float(w_all.imag.min())), 1.1 * float(w_all.imag.max())))
+        if bc == "pinned":
+            rep.figure(_axis_figure(shown), "argand_flow_pinned_axis",
+                       "Fig. 2(a), the imaginary axis: Im(Omega) against u_e of the branches while they are on the "
+                       "axis (Re Omega = 0): branch 0 rises from Omega_0 = 0, falls and rises again, then meets the "
+                       "descending branch 1 and leaves the axis as the coupled pair 0-1", svg=True, data=name,
+                       width=800, height=480)
         rep.figure(fig, f"argand_flow_{bc}",
                    f"Fig. 2({'a' if bc == 'pinned' else 'b'}): Argand diagram of the {bc} beam without feedback, "
                    f"branches k = {first}-{FLOW_BRANCHES_SHOWN[bc]}, u_e from 0 to {fmt(FLOW_UE_MAX[bc])} (markers "
@@ -451,7 +484,8 @@ def stability_surface(r, n):
     z = np.where(ok, np.abs(r.c_cr), np.nan)
     lz = np.log10(z)
     lo_, hi_ = (float(np.nanmin(lz)), float(np.nanmax(lz))) if ok.any() else (-1.0, 1.0)
-    zt = [math.log10(m * 10.0 ** e) for e in range(math.floor(lo_), math.ceil(hi_) + 1) for m in (1, 2, 5)]
+    mult = (1, 2, 5) if hi_ - lo_ <= 2.5 else (1,)
+    zt = [math.log10(m * 10.0 ** e) for e in range(math.floor(lo_), math.ceil(hi_) + 1) for m in mult]
     zt = [t for t in zt if lo_ - 0.05 <= t <= hi_ + 0.05] or [lo_, hi_]
     fig = go.Figure(go.Surface(x=r.u_e, y=r.gamma, z=lz, colorscale="Viridis", showscale=True,
                                colorbar=dict(title="|c<sub>cr</sub>|", len=0.7, tickvals=zt,
@@ -584,7 +618,6 @@ def section_orders(rep: Report, surf: dict):
                       xaxis_title="sensing", yaxis_title="actuation")
     rep.figure(fig, "orders_of_magnitude", "Table 3: median abs(c_cr) per law beside the study's order",
                data="orders_of_magnitude.csv", height=420)
-    return med
 
 
 def section_feedback_argands(rep: Report, beta: float):
@@ -676,7 +709,7 @@ def _zoom(loci, cp, margin=0.6, modes=()):
 
 
 def _waveforms(beta):
-    pts = [(6, u, g) for u, g in CASE6_POINTS] + [(n, UE69, g) for n, g in UE69_POINTS]
+    pts = [*study.TABLE4, *study.TABLE5]                                # (case, u_e, gamma)
     return [(n, u, g, *solver.waveform(solver.CASES[n], g, u, beta)) for n, u, g in pts]
 
 
@@ -714,11 +747,15 @@ def compare_propulsion(rep: Report, wfs):
                         f"our signed c_cr is {fmt(cp.c_cr)}.", always=True)
             rep.compare(item, "Omega_cr", vals["omega_cr"], cp.omega_cr)
             rep.compare(item, "eta", vals["eta"], wf.eta)
+            gap = k_st - wf.k_bar
             rep.compare(item, "k_bar", vals["k_bar"], wf.k_bar,
                         "ours is phi(0) - phi(1) of the exact continuous phase (phi(0) = arg f'(0), since f(0) = 0); "
                         f"the least-squares slope of phi(u), a variant, gives {fmt(fit)} (next row); the study does "
                         "not state how it sampled phi or took its value at u = 0, and neither variant reproduces "
-                        "all six printed values.")
+                        "all six printed values"
+                        + (f"; the gap ({fmt(gap, 3)}) is within pi, as it would be if phi(0) were read as atan2 "
+                           "at the node f(0) = 0, where it depends on the arbitrary phase of the null vector."
+                           if abs(gap) < math.pi else "."))
             rep.compare(item, "k_bar, variant: minus the least-squares slope of phi(u)", vals["k_bar"], fit,
                         "a variant shown to bound the effect of how phi is read; not the study's eq. 22.")
             psf_s = _psf_sampled(cp, wf)
@@ -948,7 +985,8 @@ def videos(wfs, frames: int = video.FRAMES):
                                        f"\u03a9\u03c4 = {360 * k / frames:.0f}\u00b0")
             for t in fig.data:
                 t.line.width = 3
-            fig.update_layout(width=720, height=460, template="plotly_white", legend=dict(x=0.02, y=0.02))
+            fig.update_layout(width=720, height=500, template="plotly_white",
+                              legend=dict(orientation="h", x=0, y=-0.22, yanchor="top"), margin=dict(b=110))
             figs.append(fig)
         out.append(("video2_ue6p9", f"Video 2: cases 1 (dotted), 2 (dashed) and 4 (solid) at u_e = {fmt(UE69)} "
                                     "(Table 5), each at its own Omega_cr", figs))
@@ -1014,7 +1052,7 @@ def _share(mask, among) -> float | None:
     return float((mask & among).sum() / n) if n else None
 
 
-def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dict, corr: dict, wfs):
+def section_findings(rep: Report, surf: dict, source: str, beta: float, corr: dict, wfs):
     """Where we differ from the study, with the evidence."""
     go = _go()
     rep.heading("11. Where we differ from the study")
@@ -1026,9 +1064,11 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
     near = [lo for lo in loci if str(lo.mode) in ("9", "10")]
     starts = {str(lo.mode): complex(np.asarray(lo.omega)[0]) for lo in near
               if len(lo.values) and abs(float(lo.values[0])) < 1e-12}
+    k9 = [lo for lo in near if str(lo.mode) == "9"]
+    min9 = min(float(np.asarray(lo.omega).imag.min()) for lo in k9) if k9 else float("nan")
+    c_end9 = max(abs(float(lo.values[-1])) for lo in k9) if k9 else float("nan")
     r = surf[isl["case"]]
     island = (r.mode == cp.mode) & (r.kind == "flutter")
-    modes_there = sorted({str(x) for x in r.mode[island]})
     rep.text(f"**Case {isl['case']}'s island is mode k = {cp.mode}, not k = {isl['mode']}.** At gamma = "
              f"{fmt(isl['gamma'])}, u_e = {fmt(isl['u_e'])} the eigenvalue that reaches the real axis first starts "
              f"at c = 0 from {fmt(starts.get(str(cp.mode), complex('nan')).real)} + "
@@ -1036,8 +1076,10 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
              f"(Table 2: {study.TABLE2_CANTILEVER[int(cp.mode) - 1] if str(cp.mode).isdigit() else '?'} at u_e = 0, "
              f"lowered by the flow), and crosses at c_cr = {fmt(cp.c_cr)}, Omega_cr = {fmt(cp.omega_cr)}, inside "
              f"Pi_{cp.band}. The branch of Omega_9 starts at "
-             f"{fmt(starts.get('9', complex('nan')).real)} + {fmt(starts.get('9', complex('nan')).imag)}i and stays "
-             f"above the real axis for abs c up to the end of the diagram. The island on our map ({source}) has "
+             f"{fmt(starts.get('9', complex('nan')).real)} + {fmt(starts.get('9', complex('nan')).imag)}i and "
+             + (f"stays above the real axis (Im Omega >= {fmt(min9, 3)}) for abs c up to {fmt(c_end9, 3)}, beyond "
+                f"abs c_cr." if min9 > 0 else f"reaches Im Omega = {fmt(min9, 3)} within abs c <= {fmt(c_end9, 3)}.")
+             + f" The island on our map ({source}) has "
              f"{int(island.sum())} points of mode {cp.mode}, with Omega_cr "
              f"{fmt(np.nanmin(r.omega_cr[island]))}-{fmt(np.nanmax(r.omega_cr[island]))}.\n")
     lo_re = 0.9 * min(w.real for w in starts.values()) if starts else None
@@ -1061,7 +1103,8 @@ def section_findings(rep: Report, surf: dict, source: str, beta: float, med: dic
     lab, cap = study.FIG9[5]["omega_cr"]
     rep.text(f"**Fig. 9(b): the label says Omega_cr = {lab}, the caption {cap}; ours is {fmt(cp5.omega_cr, 6)}** "
              f"({100 * (cp5.omega_cr / float(lab) - 1):+.2f} % from the label, "
-             f"{100 * (cp5.omega_cr / float(cap) - 1):+.2f} % from the caption): the caption's 23.30 is a typo.\n")
+             f"{100 * (cp5.omega_cr / float(cap) - 1):+.2f} % from the caption): ours agrees with the label, and "
+             f"the caption's {cap} is most likely a typo.\n")
     # 4. angle/curvature magnitude
     n2 = 2
     r2 = surf[n2]
@@ -1155,6 +1198,26 @@ REASONS = {
 }
 
 
+FIGURE_NOTES = """Each of the study's figures and where it is here; all were looked at beside the study's captions.
+
+- Fig. 1 and Fig. 11 (schematics of the beam and of the submersible): not reproduced, they carry no data.
+- Fig. 2(a, b): `argand_flow_pinned`, `argand_flow_cantilever`, with u_e marked every 1 (numbered every 3) and the
+  Omega_k where each branch starts; branch 0 of the pinned beam runs on the imaginary axis.
+- Figs. 3, 4, 6, 7, 8, 10 (a): `frequency_surface_caseN`, discrete bands Pi_j as in the study, the band limits on
+  the colour bar; the continuous Omega_cr is in `surface_caseN.csv` (and in the hover of an interactive view). The
+  study's figures are not at hand, so its colours are not copied.
+- Figs. 3, 4, 6, 7, 8, 10 (b): `stability_surface_caseN`, 3-D perspective views (WebGL, exported headless by
+  kaleido). **Not like the study in one respect:** the height is logarithmic, because abs(c_cr) spans three to
+  five decades over a map and a linear height flattens all but the largest peaks; the study does not state its
+  scale.
+- Fig. 5(a, b) and Fig. 9(a, b): `argand_gain_case...`, zoomed on the crossing (Fig. 5(a): branches 1 and 3, the
+  veering visible; Fig. 9: branches 0 and 1, not squashed at the origin).
+- Fig. 12: `phase`, with the line of slope -k_bar through phi(0) and phi(1).
+- Fig. 13(a-c): `waveform_case6_...`, snapshots every pi/4 over one cycle, staggered by Omega tau.
+- Fig. 14: `waveforms_ue6p9`, one instant, case 1 dotted, case 2 dashed, case 4 solid.
+- Video1.mp4, Video2.mp4: `video1_case6.mp4`, `video2_ue6p9.mp4` (not in quick mode).
+- Beyond the study: `eta_vs_psf`, `positive_thrust`, `finding_island_case4`, `orders_of_magnitude`, `propulsion`.
+"""
 RECOMPUTE_TIME = "about 20 minutes on a 2-core machine"   #: measured full `--recompute` (see README)
 
 
@@ -1208,7 +1271,7 @@ def parse(argv):
     p = _Parser(prog="python -m solver reproduce",
                 description="Reproduce every table and figure of the study into DIR with REPORT.md.")
     p.add_argument("--out", required=True, help="output folder (created)")
-    p.add_argument("--quick", action="store_true", help="reduced version: coarser grids, no videos")
+    p.add_argument("--quick", action="store_true", help="reduced version: coarser grids, PNG only, no videos")
     p.add_argument("--recompute", action="store_true", help="recompute the surfaces instead of the shipped atlas")
     p.add_argument("--beta", type=float, default=solver.BETA_REF,
                    help=f"mass fraction in [{solver.BETA_MIN:g}, 1)")
@@ -1227,16 +1290,16 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rep = Report(out)
+    rep = Report(out, svg=not args.quick)
     if not math.isclose(args.beta, solver.BETA_REF):
         rep.beta_note = f"Computed at beta = {fmt(args.beta)}; the study's values are for beta = {study.BETA}."
     rep.text(f"# Reproduction report\n\nbeam-flutter {solver.__version__}, beta = {fmt(args.beta)}"
-             f"{', quick mode (coarser grids, no videos)' if args.quick else ''}.\n")
+             f"{', quick mode (coarser grids, PNG only, no videos)' if args.quick else ''}.\n")
     natural = section_natural(rep)
     section_flow(rep, args.beta, natural)
     surf, source = surfaces(args)
     section_surfaces(rep, surf, source, natural, args.beta)
-    med = section_orders(rep, surf)
+    section_orders(rep, surf)
     section_feedback_argands(rep, args.beta)
     wfs = _waveforms(args.beta)
     section_propulsion(rep, wfs)
@@ -1253,7 +1316,7 @@ def main(argv=None) -> int:
             rep.text(f"*{caption}*: [{name}.mp4]({name}.mp4) (H.264, {video.FPS} frames a second, one period = "
                      f"{len(fr)} frames, looped {video.LOOPS} times)\n")
     corr = section_beyond(rep, surf)
-    section_findings(rep, surf, source, args.beta, med, corr, wfs)
+    section_findings(rep, surf, source, args.beta, corr, wfs)
     figs, paths = [], []
     for fig, stem, svg in rep.figures:
         for ext in ("png", "svg") if svg else ("png",):
@@ -1283,6 +1346,8 @@ def main(argv=None) -> int:
     write_csv(out / "comparison.csv", rep.rows)
     rep.files.append("comparison.csv")
     rep.md.insert(1, agreement_summary(rep.rows) + "\n" + provenance(source, args))
+    rep.heading("12. The figures beside the study's")
+    rep.text(FIGURE_NOTES)
     rep.text(f"---\nGenerated in {time.perf_counter() - t0:.0f} s.\n")
     rep.write()
     print(f"reproduce: wrote {out / 'REPORT.md'} ({len(rep.files)} CSV, {n_images if not err else 0} images"
