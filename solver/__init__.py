@@ -9,6 +9,7 @@ from ._laws import (ACTUATIONS, BETA_MIN, BETA_REF, CASES, SENSINGS, SIGNS, Law,
 from ._spectrum import Eigenvalues, FlowLimit, eigenvalues, flow_limit, natural_frequencies
 from ._waveform import Waveform, waveform_at
 from ._api import flow_loci, waveform
+from ._records import Crossing, SpectrumEntry
 from ._sweep import SweepResult, sweep
 from ._truncation import TruncationCheck, truncation_check
 from ._design import OBJECTIVES, Candidate, Design, design
@@ -16,7 +17,6 @@ from ._runner import run_sweep, run_sweeps
 from ._interrupt import Interrupted, interrupts
 from ._io import AtlasError, load_atlas, save_atlas, write_sweep
 from ._atlas import atlas_grid, build_atlas, load_shipped_atlas
-from ._cache import open_cache
 
 __version__ = "0.1.0"
 
@@ -24,9 +24,9 @@ __all__ = [
     "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "BETA_MIN", "CASES", "METHODS", "Law", "Mechanism",
     "mechanism", "all_mechanisms", "default_branches", "gamma_domain", "u_e_domain",
     "natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",
-    "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus",
+    "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus", "Crossing", "SpectrumEntry",
     "waveform", "waveform_at", "Waveform", "dimensional", "Dimensional",
     "truncation_check", "TruncationCheck", "design", "Design", "Candidate", "OBJECTIVES",
     "sweep", "SweepResult", "run_sweep", "run_sweeps", "Interrupted", "interrupts", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
-    "atlas_grid", "build_atlas", "load_shipped_atlas", "open_cache",
+    "atlas_grid", "build_atlas", "load_shipped_atlas",
 ]

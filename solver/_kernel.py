@@ -1,0 +1,773 @@
+"""Compiled kernels of the engine: the characteristic determinant and the neutral-method loops.
+
+One implementation of det Z / V (MODEL.md section 3, formulas in `_det`) point by
+point in compiled code (numba, machine code cached on disk next to this file, so
+only the first import after an install compiles), and the loops of the neutral
+method built on it: the scan of H = Im(D_a conj(D_b)) over the omega grid, the
+polish of its zeros, and the follow-back of a neutral point to c = 0.
+
+Conventions of every kernel: a law enters as the exponents (lp, lq) of
+a_n = z^lp and b_n = z^lq exp(gamma z); the quartic z^4 + P z^2 + cq omega z -
+omega^2 by P = u_e^2 and cq = 2 i sqrt(beta) u_e; at omega = 0 (the confluent
+limit, computed in `_det`) the values da0, db0 are passed in.  Division by zero
+gives inf/nan as in numpy (error_model="numpy"); callers flag non-finite values.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+_RES_TOL = 1e-12  #: relative residual above which the roots come from the companion matrix
+_IK = 0.5j * math.sqrt(3.0)  #: exp(+-2 i pi / 3) = -1/2 +- _IK
+
+# follow-back status
+OK, LOST, AXIS = 0, 1, 2
+
+
+@njit(**_JIT)
+def _div(a, b):
+    """a / b for complex b, nan where b = 0 (numba's complex division raises there)."""
+    if b == 0:
+        return complex(np.nan, np.nan)
+    return a / b
+
+
+@njit(**_JIT)
+def _ipow(z, n):
+    """z ** n for n = 0..3 by multiplication."""
+    if n == 0:
+        return 1.0 + 0j
+    if n == 1:
+        return z
+    if n == 2:
+        return z * z
+    return z * z * z
+
+
+@njit(**_JIT)
+def _aberth(zs, p, q, r):
+    """All 4 roots of z^4 + p z^2 + q z + r again by Aberth-Ehrlich iterations from zs (in
+    place; non-finite starts replaced by points on a circle enclosing the roots), then 2
+    Newton steps: the fallback where the closed form loses accuracy."""
+    rad = 1.0 + max(abs(p), abs(q), abs(r))  # Cauchy bound
+    for i in range(4):
+        if not (np.isfinite(zs[i].real) and np.isfinite(zs[i].imag)):
+            zs[i] = rad * np.exp(1j * (0.4 + 1.5707963267948966 * i))
+    for _ in range(100):
+        big = 0.0
+        for i in range(4):
+            x = zs[i]
+            f = ((x * x + p) * x + q) * x + r
+            if f == 0:
+                continue
+            ratio = _div(f, (4.0 * x * x + 2.0 * p) * x + q)
+            acc = 0j
+            for j in range(4):
+                if j != i and zs[j] != x:
+                    acc += _div(1.0 + 0j, x - zs[j])
+            corr = _div(ratio, 1.0 - ratio * acc)
+            if np.isfinite(corr.real) and np.isfinite(corr.imag):
+                zs[i] = x - corr
+                big = max(big, abs(corr) / (1.0 + abs(x)))
+        if big <= 1e-16:
+            break
+    for i in range(4):
+        zs[i] = _newton2(zs[i], p, q, r)
+
+
+@njit(**_JIT)
+def _bad(x, P, q, r):
+    """True if the residual of the root x is above _RES_TOL of the size of its terms."""
+    y = x * x
+    ay = abs(y)
+    return not abs(y * (y + P) + (q * x + r)) <= _RES_TOL * (ay * (ay + P) + abs(q) * abs(x) + abs(r))
+
+
+@njit(**_JIT)
+def _newton2(x, P, q, r):
+    """2 Newton steps on z^4 + P z^2 + q z + r from x."""
+    for _ in range(2):
+        y = x * x
+        df = (4.0 * y + 2.0 * P) * x + q
+        if df != 0:
+            x = x - (y * (y + P) + (q * x + r)) / df
+    return x
+
+
+@njit(**_JIT)
+def _a2(x):
+    """|x|^2 (orders like |x|, cheaper)."""
+    return x.real * x.real + x.imag * x.imag
+
+
+@njit(**_JIT)
+def _res2(x, P, q, r):
+    """|residual|^2 of x in z^4 + P z^2 + q z + r."""
+    y = x * x
+    return _a2(y * (y + P) + (q * x + r))
+
+
+@njit(**_JIT)
+def roots1(w, P, cq):
+    """The 4 roots of z^4 + P z^2 + cq w z - w^2 as a tuple.
+
+    Ferrari's closed form (the resolvent cubic's Cardano coefficients expanded for this
+    quartic), the two small roots again from Vieta with the two large ones (no
+    cancellation), 2 Newton steps each; Aberth-Ehrlich iterations where a residual
+    stays above _RES_TOL of its terms' size (degenerate points; none at finite omega
+    in the tests' sample).
+    """
+    w2 = w * w
+    r = -w2
+    q = cq * w
+    # resolvent cubic m^3 + P m^2 + (P^2/4 + w^2) m - q^2/8: Cardano Q and R, with
+    # q^2 = cq^2 w^2:  Q = w^2/3 - P^2/36,  R = P^3/216 + (P/6 + cq^2/16) w^2
+    Q = w2 / 3.0 - P * P / 36.0
+    R = w2 * (P / 6.0 + cq * cq / 16.0) + P * P * P / 216.0
+    D = np.sqrt(Q * Q * Q + R * R)
+    S = R - D
+    T = R + D
+    if not _a2(S) > _a2(T):
+        S = T
+    if S != 0:
+        S = np.exp(np.log(S) / 3.0)  # the principal cube root
+        T = -Q / S
+    else:
+        T = 0j
+    A = S + T
+    B = (S - T) * _IK
+    t = P / 3.0
+    m = A - t  # the first largest in modulus of S rot^k + T / rot^k - P/3
+    am = _a2(m)
+    A = -0.5 * A - t
+    m2 = A + B
+    a2 = _a2(m2)
+    if a2 > am:
+        m = m2
+        am = a2
+    m2 = A - B
+    if _a2(m2) > am:
+        m = m2
+    m = m + m  # s^2 = 2 m
+    sq = np.sqrt(m)
+    B = (q + q) / sq if sq != 0 else 0j  # 4 h
+    A = -m - 2.0 * P
+    d1 = 0.5 * np.sqrt(A - B)
+    d2 = 0.5 * np.sqrt(A + B)
+    sq = 0.5 * sq
+    z0 = sq + d1
+    z1 = sq - d1
+    z2 = d2 - sq
+    z3 = -sq - d2
+    # the two largest in modulus: z3 (largest) and z2
+    a0 = _a2(z0)
+    a1 = _a2(z1)
+    if a1 > a0:
+        z0, z1, a0, a1 = z1, z0, a1, a0
+    a2 = _a2(z2)
+    am = _a2(z3)
+    if a2 > am:
+        z2, z3, a2, am = z3, z2, am, a2
+    if a0 > am:  # z0 the largest, then the larger of z1, z3
+        z2 = z3 if am >= a1 else z1
+        z3 = z0
+    elif a0 > a2:
+        z2 = z0
+    # the two small roots from Vieta: x^2 + C x + Dq = 0
+    B = z2 * z3
+    if B != 0:
+        Dq = r / B
+        C = (q + (z2 + z3) * Dq) / B
+    else:
+        Dq = 0j
+        C = q
+    d1 = np.sqrt(C * C - 4.0 * Dq)
+    z0 = C + d1
+    d2 = C - d1
+    if _a2(d2) > _a2(z0):
+        z0 = d2
+    z0 = -0.5 * z0
+    z1 = Dq / z0 if z0 != 0 else 0j
+    z0 = _newton2(z0, P, q, r)
+    z1 = _newton2(z1, P, q, r)
+    z2 = _newton2(z2, P, q, r)
+    z3 = _newton2(z3, P, q, r)
+    tol = _RES_TOL * _RES_TOL * _a2(r)  # below it (squared) no residual can fail the full test
+    if not (_res2(z0, P, q, r) <= tol and _res2(z1, P, q, r) <= tol and _res2(z2, P, q, r) <= tol
+            and _res2(z3, P, q, r) <= tol) \
+            and (_bad(z0, P, q, r) or _bad(z1, P, q, r) or _bad(z2, P, q, r) or _bad(z3, P, q, r)) \
+            and np.isfinite(w.real) and np.isfinite(w.imag):
+        zs = np.empty(4, np.complex128)
+        zs[0], zs[1], zs[2], zs[3] = z0, z1, z2, z3
+        _aberth(zs, complex(P), q, r)
+        return zs[0], zs[1], zs[2], zs[3]
+    return z0, z1, z2, z3
+
+
+@njit(**_JIT)
+def weights1(zs):
+    """Row-4 weights W_n (row-4 cofactors of the column-scaled Z over the Vandermonde
+    product) and logscale = sum_n max(Re z_n, 0): det Z / V = sum_n row4_n W_n e^logscale."""
+    z0, z1, z2, z3 = zs[0], zs[1], zs[2], zs[3]
+    ls = 0.0
+    h = z0.real
+    if h > 0.0:
+        ls += h
+        s0, b0 = math.exp(-h), z0 * z0 * np.exp(z0 - h)
+    else:
+        s0, b0 = 1.0, z0 * z0 * np.exp(z0)
+    h = z1.real
+    if h > 0.0:
+        ls += h
+        s1, b1 = math.exp(-h), z1 * z1 * np.exp(z1 - h)
+    else:
+        s1, b1 = 1.0, z1 * z1 * np.exp(z1)
+    h = z2.real
+    if h > 0.0:
+        ls += h
+        s2, b2 = math.exp(-h), z2 * z2 * np.exp(z2 - h)
+    else:
+        s2, b2 = 1.0, z2 * z2 * np.exp(z2)
+    h = z3.real
+    if h > 0.0:
+        ls += h
+        s3, b3 = math.exp(-h), z3 * z3 * np.exp(z3 - h)
+    else:
+        s3, b3 = 1.0, z3 * z3 * np.exp(z3)
+    c0, c1, c2, c3 = z0 * b0, z1 * b1, z2 * b2, z3 * b3
+    M01 = b0 * c1 - c0 * b1  # 2x2 minors of rows 2, 3
+    M02 = b0 * c2 - c0 * b2
+    M03 = b0 * c3 - c0 * b3
+    M12 = b1 * c2 - c1 * b2
+    M13 = b1 * c3 - c1 * b3
+    M23 = b2 * c3 - c2 * b3
+    V = (z1 - z0) * (z2 - z0) * (z3 - z0) * (z2 - z1) * (z3 - z1) * (z3 - z2)
+    return (_div((s2 * M13 - s1 * M23 - s3 * M12) * s0, V), _div((s0 * M23 - s2 * M03 + s3 * M02) * s1, V),
+            _div((s1 * M03 - s0 * M13 - s3 * M01) * s2, V), _div((s0 * M12 - s1 * M02 + s2 * M01) * s3, V), ls)
+
+
+@njit(**_JIT)
+def det_from_roots(zs, lp, lq, gamma):
+    """(D_a, D_b, logscale) from the 4 roots, a_n = z^lp and b_n = z^lq exp(gamma z)."""
+    W0, W1, W2, W3, ls = weights1(zs)
+    z0, z1, z2, z3 = zs[0], zs[1], zs[2], zs[3]
+    da = _ipow(z0, lp) * W0 + _ipow(z1, lp) * W1 + _ipow(z2, lp) * W2 + _ipow(z3, lp) * W3
+    db = (_ipow(z0, lq) * np.exp(gamma * z0) * W0 + _ipow(z1, lq) * np.exp(gamma * z1) * W1
+          + _ipow(z2, lq) * np.exp(gamma * z2) * W2 + _ipow(z3, lq) * np.exp(gamma * z3) * W3)
+    return da, db, ls
+
+
+@njit(**_JIT)
+def weights_many(z):
+    """W (n, 4) and logscale (n,) at each row of roots z."""
+    n = z.shape[0]
+    W = np.empty((n, 4), np.complex128)
+    ls = np.empty(n)
+    for k in range(n):
+        W[k, 0], W[k, 1], W[k, 2], W[k, 3], ls[k] = weights1(z[k])
+    return W, ls
+
+
+@njit(**_JIT)
+def det1(w, lp, lq, gamma, P, cq, da0, db0):
+    """(D_a, D_b, logscale) at one omega (da0, db0 at omega = 0)."""
+    if w == 0:
+        return da0, db0, 0.0
+    return det_from_roots(roots1(w, P, cq), lp, lq, gamma)
+
+
+@njit(**_JIT)
+def roots_many(w, P, cq):
+    out = np.empty((w.size, 4), np.complex128)
+    for k in range(w.size):
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = roots1(w[k], P, cq)
+    return out
+
+
+@njit(**_JIT)
+def dets_from_roots(z, gamma, lp, lq):
+    """D_a, D_b, logscale at each row of roots z (n, 4); gamma per row or one for all."""
+    n = z.shape[0]
+    da = np.empty(n, np.complex128)
+    db = np.empty(n, np.complex128)
+    ls = np.empty(n)
+    for k in range(n):
+        da[k], db[k], ls[k] = det_from_roots(z[k], lp, lq, gamma[k if gamma.size > 1 else 0])
+    return da, db, ls
+
+
+@njit(**_JIT)
+def gain1(w, lp, lq, gamma, P, cq, da0, db0):
+    da, db, _ = det1(w, lp, lq, gamma, P, cq, da0, db0)
+    return _div(da, db)
+
+
+@njit(**_JIT)
+def _h1(x, lp, lq, gamma, P, cq):
+    """H = Im(D_a conj(D_b)) at real omega = x (never 0 here)."""
+    da, db, _ = det_from_roots(roots1(complex(x, 0.0), P, cq), lp, lq, gamma)
+    return (da * db.conjugate()).imag
+
+
+# --- scan ---------------------------------------------------------------------
+
+@njit(**_JIT)
+def scan(zg, Wa, Wb_rows, grid, gamma, lq, bound, out_c, out_i):
+    """Sign changes of H on the grid for every gamma: the interpolated gain c_est there.
+
+    zg (n, 4): roots at the grid; Wa (n,): D_a there (independent of gamma); Wb_rows (n, 4):
+    the weights W_n (row-4 cofactors over V).  Writes for gamma[i] the candidates with
+    |c_est| <= bound into out_c[i, :] (signed c_est) and out_i[i, :] (interval index),
+    -1 terminated; returns the counts (the rest is dropped when more than fit).
+    """
+    ng = gamma.size
+    n = grid.size
+    cap = out_c.shape[1]
+    counts = np.zeros(ng, np.int64)
+    for i in range(ng):
+        g = gamma[i]
+        hp = 0.0
+        dbp = 0j
+        cnt = 0
+        for k in range(n):
+            db = 0j
+            for j in range(4):
+                x = zg[k, j]
+                db += _ipow(x, lq) * np.exp(g * x) * Wb_rows[k, j]
+            da = Wa[k]
+            h = (da * db.conjugate()).imag
+            if k > 0 and np.sign(h) != np.sign(hp):
+                t = hp / (hp - h)
+                ce = (1 - t) * _div(Wa[k - 1], dbp).real + t * _div(da, db).real
+                if np.isfinite(ce) and abs(ce) <= bound:
+                    if cnt < cap:
+                        out_c[i, cnt] = ce
+                        out_i[i, cnt] = k - 1
+                    cnt += 1
+            hp = h
+            dbp = db
+        counts[i] = cnt
+        if cnt < cap:
+            out_i[i, cnt] = -1
+    return counts
+
+
+# --- polish -------------------------------------------------------------------
+
+@njit(**_JIT)
+def polish(lo, hi, gamma, lp, lq, P, cq):
+    """Zero of H in [lo[k], hi[k]] at gamma[k] (Brent's method, xtol 1e-13, rtol 4e-16) and
+    the gain there: (omega, c) arrays."""
+    n = lo.size
+    xs = np.empty(n)
+    cs = np.empty(n)
+    for k in range(n):
+        g = gamma[k]
+        a, b = lo[k], hi[k]
+        fa, fb = _h1(a, lp, lq, g, P, cq), _h1(b, lp, lq, g, P, cq)
+        if fa == 0:
+            b, fb = a, fa
+        c, fc = a, fa
+        d = e = b - a
+        for _ in range(100):
+            if fb == 0:
+                break
+            if (fb > 0) == (fc > 0):
+                c, fc = a, fa
+                d = e = b - a
+            if abs(fc) < abs(fb):
+                a, b, c = b, c, b
+                fa, fb, fc = fb, fc, fb
+            tol = 2e-16 * abs(b) + 0.5e-13
+            m = 0.5 * (c - b)
+            if abs(m) <= tol:
+                break
+            if abs(e) >= tol and abs(fa) > abs(fb):
+                s = fb / fa
+                if a == c:
+                    pp = 2 * m * s
+                    qq = 1 - s
+                else:
+                    qa, ra = fa / fc, fb / fc
+                    pp = s * (2 * m * qa * (qa - ra) - (b - a) * (ra - 1))
+                    qq = (qa - 1) * (ra - 1) * (s - 1)
+                if pp > 0:
+                    qq = -qq
+                else:
+                    pp = -pp
+                if 2 * pp < min(3 * m * qq - abs(tol * qq), abs(e * qq)):
+                    e, d = d, pp / qq
+                else:
+                    d = e = m
+            else:
+                d = e = m
+            a, fa = b, fb
+            b += d if abs(d) > tol else (tol if m > 0 else -tol)
+            fb = _h1(b, lp, lq, g, P, cq)
+        xs[k] = b
+        da, db, _ = det_from_roots(roots1(complex(b, 0.0), P, cq), lp, lq, g)
+        cs[k] = _div(da, db).real
+    return xs, cs
+
+
+@njit(**_JIT)
+def sense(x, s, gamma, lp, lq, P, cq):
+    """Crossing direction at the real neutral points x[k]: -1 destabilising as sign(c) = s
+    grows (Im d omega / d c = Im(1 / c'(omega)) of sign -s), +1 stabilising."""
+    out = np.empty(x.size, np.int64)
+    for k in range(x.size):
+        hx = 1e-6 * (1 + x[k])
+        gm = gain1(complex(x[k] - hx, 0.0), lp, lq, gamma[k], P, cq, 0j, 0j)
+        gp = gain1(complex(x[k] + hx, 0.0), lp, lq, gamma[k], P, cq, 0j, 0j)
+        dg = (gp - gm) / (2 * hx)
+        out[k] = -1 if s * _div(1.0 + 0j, dg).imag < 0 else 1
+    return out
+
+
+# --- follow-back ----------------------------------------------------------------
+# An eigenvalue at (omega, c) is followed back to c = 0 along c(omega) = c.  Off the
+# imaginary axis: complex continuation (`_follow_c`).  On it c(i y) = g(y) is real
+# and the eigenvalue walks along y (`_walk`).  The two meet where a complex
+# eigenvalue reaches the axis (it merges with its mirror: going back in c, it came
+# from two imaginary eigenvalues, a coupled mode, and both are followed) and where an
+# imaginary eigenvalue reaches a turning point of g (going back in c, it came from a
+# complex one, followed from there).  Every piece ends at c = 0 on an eigenvalue of
+# the c = 0 spectrum, whose index is recorded, or the whole follow-back is flagged
+# for the full tracer.
+
+@njit(**_JIT)
+def _gd(w, lp, lq, gamma, P, cq, da0, db0):
+    """Gain at w and its derivative (central difference)."""
+    h = 1e-7 * (1 + abs(w))
+    g = gain1(w, lp, lq, gamma, P, cq, da0, db0)
+    gp = gain1(w + h, lp, lq, gamma, P, cq, da0, db0)
+    gm = gain1(w - h, lp, lq, gamma, P, cq, da0, db0)
+    return g, (gp - gm) / (2 * h)
+
+
+@njit(**_JIT)
+def _follow_c(w0, c0, h0, gamma, lp, lq, P, cq, da0, db0, scale):
+    """Complex continuation of (w0, c0) along c(omega) = c to c = 0, first step h0 in |c|.
+
+    Each step: tangent prediction, then chord iterations (Newton with the derivative at the
+    last point); steps in c adapt (doubling after <= 4 iterations, up to |c0| / 4);
+    a step is clean if the iterations converge, land within 0.3 of the step of the tangent
+    prediction (as the tracer's test) and moves omega by at most 0.25 (scale + |omega|).
+    Returns (omega, c, status): OK at c = 0; AXIS at the last point before the eigenvalue
+    comes within 1e-4 of the imaginary axis (moving towards it); LOST where the steps
+    cannot be made clean.
+    """
+    w = w0
+    c = c0
+    g, dg = _gd(w, lp, lq, gamma, P, cq, da0, db0)
+    if not (np.isfinite(dg.real) and np.isfinite(dg.imag)) or dg == 0:
+        return w, c0, LOST
+    sgn = 1.0 if c0 > 0 else -1.0
+    h = min(h0, abs(c0))
+    hmax = 0.25 * abs(c0)
+    tiny = 1e-7 * abs(c0)
+    for _ in range(2000):
+        if c == 0.0:
+            return w, 0.0, OK
+        c_new = c - sgn * h if abs(c) - h > 1e-12 * abs(c0) else 0.0
+        pred = w + _div(c_new - c + 0j, dg)
+        x = pred
+        conv = False
+        its = 0
+        tol = 1e-10 if c_new == 0.0 else 1e-7  # loose on the way, tight at c = 0
+        for its in range(1, 13):  # chord iterations: the derivative at the last point
+            gx = gain1(x, lp, lq, gamma, P, cq, da0, db0)
+            step = _div(gx - c_new, dg)
+            if not (np.isfinite(step.real) and np.isfinite(step.imag)):
+                break
+            x = x - step
+            if abs(step) <= tol * (scale + abs(x)):
+                conv = True
+                break
+        size = scale + abs(x)
+        move = abs(x - w)
+        clean = conv and abs(x - pred) <= 0.3 * move + 1e-8 * size and move <= 0.25 * (scale + abs(w))
+        if clean and x.real <= 1e-4 * size and x.real < w.real:
+            return w, c, AXIS
+        if not clean:
+            h *= 0.25
+            if h < tiny:
+                return w, c, LOST
+            continue
+        w = x
+        c = c_new
+        g, dg = _gd(w, lp, lq, gamma, P, cq, da0, db0)
+        if its <= 4:
+            h = min(2 * h, hmax)
+        elif its > 8:
+            h *= 0.5
+    return w, c, LOST
+
+
+@njit(**_JIT)
+def _g(y, lp, lq, gamma, P, cq):
+    """g(y) = c(i y), real for real y (y != 0)."""
+    return gain1(complex(0.0, y), lp, lq, gamma, P, cq, 0j, 0j).real
+
+
+@njit(**_JIT)
+def _turning(y, lp, lq, gamma, P, cq, scale):
+    """Turning point of g near y (g'(y) = 0, Newton with differences): (y, g, g'', ok)."""
+    for _ in range(30):
+        h = 1e-5 * (1 + abs(y))
+        gm, g0, gp = _g(y - h, lp, lq, gamma, P, cq), _g(y, lp, lq, gamma, P, cq), _g(y + h, lp, lq, gamma, P, cq)
+        d1 = (gp - gm) / (2 * h)
+        d2 = (gp - 2 * g0 + gm) / (h * h)
+        if not (np.isfinite(d1) and np.isfinite(d2)) or d2 == 0:
+            return y, g0, d2, False
+        dy = -d1 / d2
+        lim = 0.05 * (1 + abs(y))
+        if abs(dy) > lim:
+            dy = lim if dy > 0 else -lim
+        y += dy
+        if abs(dy) < 1e-9 * (scale + abs(y)):
+            h = 1e-4 * (1 + abs(y))
+            gm, g0, gp = _g(y - h, lp, lq, gamma, P, cq), _g(y, lp, lq, gamma, P, cq), _g(y + h, lp, lq, gamma, P, cq)
+            return y, g0, (gp - 2 * g0 + gm) / (h * h), True
+    return y, 0.0, 0.0, False
+
+
+@njit(**_JIT)
+def _walk(y0, c0, sy, lp, lq, gamma, P, cq, da0, db0, scale):
+    """Walk an imaginary eigenvalue i y from (y0, c0) along g(y) = c towards c = 0, y moving
+    in direction sy; steps adapt so that g changes by at most a fifth of |c0|.
+
+    Returns (y, status): OK with g(y) = 0; AXIS at a turning point of g (located) short of
+    c = 0; LOST where g is not finite or y would pass through omega = 0.
+    """
+    span = abs(c0) + 1e-300
+    tiny = 1e-9 * (1 + abs(y0))
+    dy = 1e-3 * (1 + abs(y0))
+    y, g = y0, c0
+    for _ in range(4000):
+        yn = y + sy * dy
+        through = y != 0 and (yn > 0) != (y > 0)
+        if through:  # to omega = 0, where g = D_a(0) / D_b(0)
+            yn = 0.0
+            gn = _div(da0, db0).real
+            if not gn * g <= 0:
+                return y, LOST  # through omega = 0 (a divergence on the way): the tracer decides
+        else:
+            gn = _g(yn, lp, lq, gamma, P, cq)
+        big = not np.isfinite(gn) or abs(gn - g) > 0.2 * span
+        back = (gn - g) * c0 > 0
+        if big or back:
+            if dy > tiny:
+                dy /= 4
+                continue
+            if back and np.isfinite(gn):
+                yt, _, _, ok = _turning(y, lp, lq, gamma, P, cq, scale)
+                return yt, AXIS if ok else LOST
+            return y, LOST
+        if gn * g <= 0:  # c = 0 between y and yn: bisection on g
+            a, b, ga = y, yn, g
+            for _ in range(200):
+                m = 0.5 * (a + b)
+                gm = _g(m, lp, lq, gamma, P, cq)
+                if gm * ga > 0:
+                    a, ga = m, gm
+                else:
+                    b = m
+                if abs(b - a) <= 1e-14 * (1 + abs(m)):
+                    break
+            return 0.5 * (a + b), OK
+        y, g = yn, gn
+        dy = min(dy * 1.6, 0.01 * (1 + abs(yn)))
+    return y, LOST
+
+
+@njit(**_JIT)
+def _leave_axis(y, cm, d2, lp, lq, gamma, P, cq, scale):
+    """The complex eigenvalue (Re > 0) just past the turning point (y, cm) of g towards
+    c = 0: omega - i y = sqrt(2 (cm - c) / g''); returns (omega, c, ok)."""
+    delta = 1e-6 * (1 + abs(cm))
+    sgn = 1.0 if cm > 0 else -1.0
+    for _ in range(8):
+        c = cm - sgn * delta
+        d_sq = 2 * (cm - c) / d2
+        if d_sq <= 0:
+            return 0j, c, False
+        d = math.sqrt(d_sq)
+        x = complex(d, y)
+        conv = False
+        for _ in range(12):
+            g, dg = _gd(x, lp, lq, gamma, P, cq, 0j, 0j)
+            step = _div(g - c, dg)
+            if not (np.isfinite(step.real) and np.isfinite(step.imag)):
+                break
+            x = x - step
+            if abs(step) <= 1e-11 * (scale + abs(x)):
+                conv = True
+                break
+        if conv and x.real > 0.5 * d:
+            return x, c, True
+        delta *= 4
+    return 0j, 0.0, False
+
+
+@njit(**_JIT)
+def origin1(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
+    """The c = 0 eigenvalues the locus through (w0, c0) comes from.
+
+    Returns (mask, status): bit m of mask set for spec_w[m] reached (bit 62: an end
+    that is none of them, e.g. a branch above the considered ones); status OK, or
+    LOST / AXIS where the full tracer must decide.
+    """
+    kinds = np.zeros(16, np.int64)  # 0: complex follow from (w, c); 1: walk from (y, c) in direction sy
+    ws = np.zeros(16, np.complex128)
+    cs = np.zeros(16)
+    sys_ = np.zeros(16)
+    hs = np.zeros(16)  # first step in c of a complex follow
+    n = 1
+    if w0 == 0:  # on the axis at omega = 0: walk towards c = 0
+        d = 1e-6 * scale
+        slope = (_g(d, lp, lq, gamma, P, cq) - _g(-d, lp, lq, gamma, P, cq)) / (2 * d)
+        if not np.isfinite(slope) or slope == 0:
+            return 0, LOST
+        kinds[0], ws[0], cs[0], sys_[0] = 1, 0j, c0, 1.0 if -c0 * slope > 0 else -1.0
+    else:
+        kinds[0], ws[0], cs[0], hs[0] = 0, w0, c0, 0.125 * abs(c0)
+    mask = 0
+    for _ in range(24):
+        if n == 0:
+            return mask, OK
+        n -= 1
+        kind, w, c, sy = kinds[n], ws[n], cs[n], sys_[n]
+        if kind == 0:
+            w, c, st = _follow_c(w, c, hs[n], gamma, lp, lq, P, cq, da0, db0, scale)
+            if st == LOST:
+                return mask, LOST
+            if st == AXIS:  # merging with its mirror: two imaginary eigenvalues before
+                y, cm, d2, ok = _turning(w.imag, lp, lq, gamma, P, cq, scale)
+                if not ok or abs(y - w.imag) > 0.1 * (scale + abs(w)) or not abs(cm) <= abs(c) \
+                        or cm * c <= 0 or n + 2 > 16:
+                    return mask, AXIS
+                for sgn in (1.0, -1.0):
+                    kinds[n], ws[n], cs[n], sys_[n] = 1, complex(0.0, y), cm, sgn
+                    n += 1
+                continue
+            end = w
+        else:
+            y, st = _walk(w.imag, c, sy, lp, lq, gamma, P, cq, da0, db0, scale)
+            if st == LOST:
+                return mask, LOST
+            if st == AXIS:  # a turning point: one complex eigenvalue before
+                yt, cm, d2, ok = _turning(y, lp, lq, gamma, P, cq, scale)
+                if not ok or cm * c <= 0 or abs(cm) > abs(c):
+                    return mask, AXIS
+                x, cx, ok = _leave_axis(yt, cm, d2, lp, lq, gamma, P, cq, scale)
+                if not ok:
+                    return mask, AXIS
+                kinds[n], ws[n], cs[n], hs[n] = 0, x, cx, 2 * abs(cx - cm)
+                n += 1
+                continue
+            end = complex(0.0, y)
+        best, dist = -1, np.inf
+        for m in range(spec_w.size):
+            dm = abs(spec_w[m] - end)
+            if dm < dist:
+                best, dist = m, dm
+        if best >= 0 and dist <= 1e-6 * (scale + abs(end)):
+            mask |= 1 << best
+        else:
+            mask |= 1 << 62
+    return mask, AXIS
+
+
+@njit(**_JIT)
+def origins(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
+    """`origin1` for every point k (arrays); returns (mask, status)."""
+    n = w0.size
+    mask = np.empty(n, np.int64)
+    st = np.empty(n, np.int64)
+    for k in range(n):
+        mask[k], st[k] = origin1(w0[k], c0[k], gamma[k], lp, lq, P, cq, da0[k], db0[k], scale, spec_w)
+    return mask, st
+
+
+def warm() -> None:
+    """Compile (first run after an install) or load from the disk cache every kernel, once per
+    process: a parent calls it before starting worker processes so that they only load."""
+    w = np.array([1.0 + 0.5j, 2.0])
+    z = roots_many(w, 4.0, 2j)
+    one, g = np.array([1.0]), np.array([0.5])
+    weights_many(z)
+    dets_from_roots(z, g, 2, 1)
+    scan(z, np.ones(2, np.complex128), np.ones((2, 4), np.complex128), w.real.copy(), g, 1, 1.0,
+         np.zeros((1, 4)), np.zeros((1, 4), np.int64))
+    polish(one, 2 * one, g, 2, 1, 4.0, 2j)
+    sense(one, 1, g, 2, 1, 4.0, 2j)
+    origins(w[:1], one, g, 2, 1, 4.0, 2j, np.zeros(1, np.complex128), np.zeros(1, np.complex128), 10.0, w)
+    c0_newton(w[0], False, 2, 4.0, 2j, True)
+    shapes(z, z, z.real.copy(), w.real.copy())
+
+
+# --- the c = 0 spectrum ---------------------------------------------------------
+
+@njit(**_JIT)
+def _c0f(w, lp, P, cq, deflate):
+    """F(omega) = D_a e^logscale at c = 0 (divided by -i omega where the rigid rotation is deflated)."""
+    if deflate and w == 0:
+        w = 1e-9j
+    if w == 0:
+        return complex(np.nan, np.nan)
+    da, _, ls = det_from_roots(roots1(w, P, cq), lp, 0, 0.0)
+    val = da * math.exp(ls)
+    return _div(val, -1j * w) if deflate else val
+
+
+@njit(**_JIT)
+def c0_newton(w, on_axis, lp, P, cq, deflate):
+    """Newton on F(., u_e) at c = 0 from w (on the imaginary axis: on the real f(y) = F(i y)),
+    central-difference derivative, |step| <= 1e-11 (1 + |omega|), at most 12 iterations (as
+    `Tracer.newton`); returns (omega, converged)."""
+    x = w.imag if on_axis else w
+    for _ in range(12):
+        h = 1e-7 * (1.0 + abs(x))
+        if on_axis:
+            f0 = _c0f(complex(0.0, x.real), lp, P, cq, deflate).real + 0j
+            d = (_c0f(complex(0.0, x.real + h), lp, P, cq, deflate).real
+                 - _c0f(complex(0.0, x.real - h), lp, P, cq, deflate).real) / (2 * h) + 0j
+        else:
+            f0 = _c0f(x, lp, P, cq, deflate)
+            d = (_c0f(x + h, lp, P, cq, deflate) - _c0f(x - h, lp, P, cq, deflate)) / (2 * h)
+        if not (np.isfinite(f0.real) and np.isfinite(f0.imag)) or d == 0 \
+                or not (np.isfinite(d.real) and np.isfinite(d.imag)):
+            break
+        step = f0 / d
+        x = x - (step.real if on_axis else step)
+        if abs(step) <= 1e-11 * (1.0 + abs(x)):
+            return (complex(0.0, x.real) if on_axis else complex(x)), True
+    return (complex(0.0, x.real) if on_axis else complex(x)), False
+
+
+# --- mode shapes ----------------------------------------------------------------
+
+@njit(**_JIT)
+def shapes(z, x, shift, u):
+    """f^(k)(u) = sum_n x_n z_n^k exp(z_n u - shift_n), k = 0..3, for every row (eigenpair) of
+    z, x, shift (n, 4) at the points u: arrays (4, n, len(u))."""
+    n, m = z.shape[0], u.size
+    out = np.empty((4, n, m), np.complex128)
+    for i in range(n):
+        for j in range(m):
+            f0 = f1 = f2 = f3 = 0j
+            for k in range(4):
+                zk = z[i, k]
+                b = np.exp(u[j] * zk - shift[i, k]) * x[i, k]
+                f0 += b
+                b = b * zk
+                f1 += b
+                b = b * zk
+                f2 += b
+                f3 += b * zk
+            out[0, i, j], out[1, i, j], out[2, i, j], out[3, i, j] = f0, f1, f2, f3
+    return out
