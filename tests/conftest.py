@@ -7,26 +7,6 @@ import pytest
 
 os.environ.setdefault("FLUTTER_CACHE_DIR", tempfile.mkdtemp(prefix="flutter-cache-"))
 
-#: seconds after which a wait gives up: a safety net against a hang, far above what any step takes
-#: on a busy machine. Tests wait for events (wait_until), never for a time tuned to a quiet one.
-HANG = 900
-
-
-def wait_until(predicate, what: str, proc=None, poll: float = 0.2):
-    """Return predicate()'s first true value, checked every `poll` s; fail if proc (a Popen) ends
-    first, or after HANG s."""
-    import time
-    end = time.monotonic() + HANG
-    while True:
-        value = predicate()
-        if value:
-            return value
-        if proc is not None and proc.poll() is not None:
-            out = proc.stdout.read() if proc.stdout else ""
-            raise AssertionError(f"the process ended before {what}: {out[-3000:] if out else ''}")
-        if time.monotonic() > end:
-            raise AssertionError(f"{what}: not after {HANG} s")
-        time.sleep(poll)
 
 #: the tiny atlas: case 3 on 7 x 6 and case 6 on 6 x 6 (gamma, u_e) nodes
 TINY_GRIDS = {3: (np.array([0.1, 0.25, 0.4, 0.55, 0.7, 0.85, 1.0]),

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from conftest import HANG
+from support import HANG
 from solver.__main__ import main as cli_main
 
 CRIT_KEYS = {"actuation", "sensing", "sign", "gamma", "u_e", "beta", "c_cr", "omega_cr", "kind",

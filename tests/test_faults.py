@@ -25,7 +25,7 @@ from app import callbacks
 from app.data import Data
 from app.query import DEFAULT
 from app.server import health
-from conftest import wait_until
+from support import wait_until
 
 KEY, G, U = DEFAULT.key, DEFAULT.gamma, DEFAULT.u_e  # case 3 at (0.85, 5), a tiny-atlas node
 B = solver.BETA_REF

@@ -33,7 +33,7 @@ from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 import solver
-from conftest import HANG
+from support import HANG
 from solver.__main__ import main as cli_main
 from solver._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 

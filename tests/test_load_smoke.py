@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import HANG
+from support import HANG
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -19,7 +19,7 @@ import pytest
 import solver
 
 from app.__main__ import DEFAULTS, parse_args
-from conftest import HANG, wait_until
+from support import HANG, wait_until
 
 ROOT = Path(__file__).resolve().parents[1]
 
