@@ -2,6 +2,9 @@
 module here, since tests/browser has its own)."""
 from __future__ import annotations
 
+import urllib.error
+import urllib.request
+
 #: seconds after which a wait gives up: a safety net against a hang, far above what any step takes
 #: on a busy machine. Tests wait for events (wait_until), never for a time tuned to a quiet one.
 HANG = 900
@@ -22,3 +25,14 @@ def wait_until(predicate, what: str, proc=None, poll: float = 0.2):
         if time.monotonic() > end:
             raise AssertionError(f"{what}: not after {HANG} s")
         time.sleep(poll)
+
+
+def answer(url: str):
+    """(status, body) of GET url, or None while nothing listens there (an HTTP error is raised)."""
+    try:
+        with urllib.request.urlopen(url, timeout=HANG) as r:
+            return r.status, r.read()
+    except urllib.error.HTTPError:
+        raise
+    except OSError:
+        return None

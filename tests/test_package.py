@@ -19,14 +19,14 @@ import socket
 import subprocess
 import sys
 import tarfile
-import time
-import urllib.error
 import urllib.request
 import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+from support import HANG, answer, wait_until
 
 ROOT = Path(__file__).resolve().parents[1]
 IGNORE = shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", "*.pyc",
@@ -109,26 +109,15 @@ def test_installed_app_serves_healthz_and_every_asset_of_the_page(installed):
                             start_new_session=True)
     base = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.monotonic() + 600  # a safety net only: it waits for the server or its end
-        while True:
-            assert proc.poll() is None, proc.stdout.read()
-            assert time.monotonic() < deadline, "the server never answered"
-            try:
-                with urllib.request.urlopen(base + "/healthz", timeout=30) as h:
-                    health = json.loads(h.read())
-                break
-            except urllib.error.HTTPError:
-                raise
-            except OSError:  # not listening yet
-                time.sleep(0.2)
+        health = json.loads(wait_until(lambda: answer(base + "/healthz"), "the server answered", proc)[1])
         assert health["status"] == "ok" and health["atlas"] == "ok", health
-        with urllib.request.urlopen(base + "/", timeout=60) as page:
+        with urllib.request.urlopen(base + "/", timeout=HANG) as page:
             html = page.read().decode()
         links = re.findall(r'(?:href|src)="(/[^"]*)"', html)
         assert any(u.startswith("/assets/style.css") for u in links), links
         for url in links:
-            with urllib.request.urlopen(base + url, timeout=60) as r:
+            with urllib.request.urlopen(base + url, timeout=HANG) as r:
                 assert r.status == 200 and r.read(), url
     finally:
         os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait(60)
+        proc.wait(HANG)

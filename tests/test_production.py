@@ -9,7 +9,6 @@ import signal
 import socket
 import subprocess
 import sys
-import urllib.error
 import urllib.request
 from pathlib import Path
 
@@ -19,7 +18,7 @@ import pytest
 import solver
 
 from app.__main__ import DEFAULTS, parse_args
-from support import HANG, wait_until
+from support import HANG, answer, wait_until
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -62,16 +61,6 @@ def _get(url):
         return r.status, r.read()
 
 
-def _answer(url):
-    """(status, body), or None while nothing listens."""
-    try:
-        return _get(url)
-    except urllib.error.HTTPError:
-        raise
-    except OSError:
-        return None
-
-
 def test_workers_health_private_cache_and_clean_stop(tiny_atlas, tmp_path):
     port, vport = free_port(), free_port()
     proc = subprocess.Popen([sys.executable, "-m", "app", "--production", "--workers", "3",
@@ -79,7 +68,8 @@ def test_workers_health_private_cache_and_clean_stop(tiny_atlas, tmp_path):
                              "--cache-dir", str(tmp_path / "cache")], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        status, body = wait_until(lambda: _answer(f"http://127.0.0.1:{port}/healthz"), "the server answered", proc)
+        status, body = wait_until(lambda: answer(f"http://127.0.0.1:{port}/healthz"), "the server answered",
+                                  proc)
         assert status == 200 and json.loads(body) == {"status": "ok", "version": solver.__version__,
                                                       "atlas": "ok", "cache": "ok"}
         tree = psutil.Process(proc.pid).children(recursive=True)
