@@ -208,35 +208,24 @@ def roots1(w, P, cq):
 
 
 @njit(**_JIT)
+def _column(x):
+    """Column scaling of root x: (max(Re x, 0), s = exp(-max(Re x, 0)), row-2 entry x^2 e^x s)."""
+    h = x.real
+    if h > 0.0:
+        return h, math.exp(-h), x * x * np.exp(x - h)
+    return 0.0, 1.0, x * x * np.exp(x)
+
+
+@njit(**_JIT)
 def weights1(zs):
     """Row-4 weights W_n (row-4 cofactors of the column-scaled Z over the Vandermonde
     product) and logscale = sum_n max(Re z_n, 0): det Z / V = sum_n row4_n W_n e^logscale."""
     z0, z1, z2, z3 = zs[0], zs[1], zs[2], zs[3]
-    ls = 0.0
-    h = z0.real
-    if h > 0.0:
-        ls += h
-        s0, b0 = math.exp(-h), z0 * z0 * np.exp(z0 - h)
-    else:
-        s0, b0 = 1.0, z0 * z0 * np.exp(z0)
-    h = z1.real
-    if h > 0.0:
-        ls += h
-        s1, b1 = math.exp(-h), z1 * z1 * np.exp(z1 - h)
-    else:
-        s1, b1 = 1.0, z1 * z1 * np.exp(z1)
-    h = z2.real
-    if h > 0.0:
-        ls += h
-        s2, b2 = math.exp(-h), z2 * z2 * np.exp(z2 - h)
-    else:
-        s2, b2 = 1.0, z2 * z2 * np.exp(z2)
-    h = z3.real
-    if h > 0.0:
-        ls += h
-        s3, b3 = math.exp(-h), z3 * z3 * np.exp(z3 - h)
-    else:
-        s3, b3 = 1.0, z3 * z3 * np.exp(z3)
+    h0, s0, b0 = _column(z0)
+    h1, s1, b1 = _column(z1)
+    h2, s2, b2 = _column(z2)
+    h3, s3, b3 = _column(z3)
+    ls = 0.0 + h0 + h1 + h2 + h3
     c0, c1, c2, c3 = z0 * b0, z1 * b1, z2 * b2, z3 * b3
     M01 = b0 * c1 - c0 * b1  # 2x2 minors of rows 2, 3
     M02 = b0 * c2 - c0 * b2
