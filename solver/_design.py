@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar, newton
 
 from ._critical import critical
 from ._det import dets, gain_of
@@ -145,6 +144,7 @@ def _candidate(mech, gamma, c_cr, omega_cr, band, mode, m, value, source, refine
 
 def _neutral_near(law, gamma, u_e, beta, start):
     """The real root omega of Im(D_a conj(D_b)) nearest `start` (secant), or None."""
+    from scipy.optimize import newton
     H = lambda w: float((lambda d: (d[0] * np.conj(d[1])).imag[0])(dets(np.array([w]), law, gamma, u_e, beta)))
     try:
         w = newton(H, start, x1=start * (1 + 1e-6) + 1e-9, tol=1e-13 * (1 + start), maxiter=50)
@@ -196,6 +196,7 @@ def _refine(mech, col, i, u_e, beta, objective):
         m = _metrics(mech, [x], u_e, beta, [om], [c])
         return float(_objective(m, objective)[0]), (om, md, m)
 
+    from scipy.optimize import minimize_scalar
     res = minimize_scalar(lambda x: -v if np.isfinite(v := at(x)[0]) else 1e6, bounds=(g[lo], g[hi]),
                           method="bounded", options={"xatol": GAMMA_TOL})
     v, state = at(res.x)

@@ -5,7 +5,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ._cache import cached_json
 from ._continuation import Segment, Tracer
@@ -41,6 +40,12 @@ def mode_label(label) -> str:
 
 @lru_cache(maxsize=8)
 def _natural(bc: str, count: int) -> tuple:
+    """The first `count` natural frequencies (disk-cached: a sweep's worker processes read them)."""
+    return cached_json(("natural", bc, count), lambda: _natural_roots(bc, count), list, tuple)
+
+
+def _natural_roots(bc: str, count: int) -> tuple:
+    from scipy.optimize import brentq
     law = _REF_LAW[bc]
 
     def f(w):  # det Z / V at u_e = 0, c = 0: real on the real axis
