@@ -169,7 +169,7 @@ def _sweep(d):
     mechs = d["mechanisms"]
     which = mechs[0] if len(mechs) == 1 else f"{len(mechs)} mechanisms"
     return (f"wrote {d['out']} ({d['format']}): {which}, {d['points']} points "
-            f"({d['fallbacks']} computed by the per-point method)")
+            f"({d['fallbacks']} decided by the full tracer)")
 
 
 @summarises("atlas")

@@ -32,7 +32,7 @@ class SweepResult:
     'unstable_without_feedback', 'none', 'failed'), band (0 where undefined),
     mode, and the onset-waveform metrics eta, k_bar, psf, wave_speed, eta_star
     (NaN where undefined) and positive_thrust.  fallbacks counts the points
-    computed by the per-point method.  thrust_te, power_te, eta_te: the
+    whose follow-back the full tracer decided.  thrust_te, power_te, eta_te: the
     trailing-edge metrics (see Waveform; NaN where undefined);
     truncation_sensitive: the critical point changes with two more branches
     (see solver.truncation_check).  Each of these four is None when it was not

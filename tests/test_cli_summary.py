@@ -111,7 +111,7 @@ def test_sweep_summary(capsys, tmp_path):
     text, d = both(capsys, "sweep", "--case", "6", "--gamma", "0.5:0.9:2", "--ue", "2:4:2", "--workers", "1",
                    "--out", str(tmp_path / "s.npz"), "--no-truncation")
     assert text.strip() == f"wrote {tmp_path / 's.npz'} (npz): angle/displacement/-, 4 points ({d['fallbacks']} " \
-                           "computed by the per-point method)"
+                           "decided by the full tracer)"
 
 
 @pytest.mark.parametrize("args", [
