@@ -222,6 +222,8 @@ def eigenvalues(law: Law, gamma: float, u_e: float, c: float, beta: float = BETA
         wp, ok, _ = tr.newton(complex(w), 0.0)
         if ok and abs(wp.real) < 1e-9 * (1 + abs(wp)):
             wp = complex(0.0, wp.imag)
+        elif ok and wp.real < 0:  # polished across the axis (a near-double root at 0): its mirror
+            wp = complex(-wp.real, wp.imag)  # -conj(wp), also an eigenvalue (the system is real)
         ok_all &= ok
         pol.append(wp if ok else complex(w))
     pol = np.array(pol, dtype=complex)
