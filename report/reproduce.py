@@ -1237,14 +1237,15 @@ def provenance(source: str, args) -> str:
             "makes no videos.\n")
 
 
-def agreement_summary(rows) -> str:
+def agreement_summary(rows, beta_note: str = "") -> str:
     """The opening of REPORT.md: how many of the study's numbers we reproduce, and what differs why."""
     s = summary(rows)
     differ = [r for r in rows if r.differs and not r.variant]
     by_quantity: dict[str, list] = {}
     for r in differ:
         by_quantity.setdefault(re.split(r"[,(]", r.quantity)[0].strip(), []).append(r)
-    lines = ["## Agreement with the study\n",
+    lines = ["## Agreement with the study\n", *([f"**{beta_note}** The differences below are mostly that.\n"]
+                                                if beta_note else []),
              f"[comparison.csv](comparison.csv) puts {s['rows'] - s['variants']} values printed by the study beside "
              f"ours (and {s['variants']} labelled variants that recompute a printed value another way, to explain "
              f"a difference): **{s['numbers_within']} of {s['numbers']} numbers agree within 1 %**; of the "
@@ -1255,7 +1256,8 @@ def agreement_summary(rows) -> str:
     for q, rs in by_quantity.items():
         rd = [abs(r.rel_diff) for r in rs if r.rel_diff is not None]
         span = f", by {100 * min(rd):.1f}-{100 * max(rd):.1f} %" if rd else ""
-        lines.append(f"- **{q}** ({len(rs)} row{'s' if len(rs) > 1 else ''}{span}): {REASONS.get(q, rs[0].note)}")
+        why = rs[0].note if beta_note else REASONS.get(q, rs[0].note)
+        lines.append(f"- **{q}** ({len(rs)} row{'s' if len(rs) > 1 else ''}{span}): {why}")
     return "\n".join(lines) + "\n"
 
 
@@ -1345,7 +1347,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
     write_csv(out / "comparison.csv", rep.rows)
     rep.files.append("comparison.csv")
-    rep.md.insert(1, agreement_summary(rep.rows) + "\n" + provenance(source, args))
+    rep.md.insert(1, agreement_summary(rep.rows, rep.beta_note) + "\n" + provenance(source, args))
     rep.heading("12. The figures beside the study's")
     rep.text(FIGURE_NOTES)
     rep.text(f"---\nGenerated in {time.perf_counter() - t0:.0f} s.\n")
