@@ -1218,7 +1218,8 @@ FIGURE_NOTES = """Each of the study's figures and where it is here; all were loo
 - Video1.mp4, Video2.mp4: `video1_case6.mp4`, `video2_ue6p9.mp4` (not in quick mode).
 - Beyond the study: `eta_vs_psf`, `positive_thrust`, `finding_island_case4`, `orders_of_magnitude`, `propulsion`.
 """
-RECOMPUTE_TIME = "about 20 minutes on a 2-core machine"   #: measured full `--recompute` (see README)
+#: measured full `--recompute` (cold cache, 2 workers; see README)
+RECOMPUTE_TIME = "38.5 minutes measured on a 2-core machine shared with other jobs (9.5 CPU-minutes)"
 
 
 def provenance(source: str, args) -> str:

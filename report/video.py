@@ -9,8 +9,8 @@ import subprocess
 from pathlib import Path
 
 FPS = 30          #: frames a second of the videos
-FRAMES = 30       #: frames per period (one period lasts FRAMES / FPS seconds)
-LOOPS = 4         #: periods per video
+FRAMES = 20       #: frames per period (one period lasts FRAMES / FPS seconds: 2/3 s)
+LOOPS = 6         #: periods per video (4 s)
 PATTERN = "f%04d.png"
 
 
