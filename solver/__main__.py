@@ -195,8 +195,8 @@ def cmd_loci(a):
             "loci": [{"mode": lo.mode, param: [float(v) for v in lo.values],
                       "omega": _cplx_list(lo.omega), "on_axis": lo.on_axis, "end": lo.end,
                       "message": lo.message} for lo in loci],
-            "crossings": [{param: p, "omega": [_num(w.real), _num(w.imag)], "mode": m,
-                           "destabilising": s < 0} for p, w, m, s in crossings]}
+            "crossings": [{param: x.value, "omega": [_num(x.omega.real), _num(x.omega.imag)], "mode": x.mode,
+                           "destabilising": x.destabilising} for x in crossings]}
 
 
 def _grid(text, name, lo, hi):
@@ -331,6 +331,14 @@ def _failure(exc: Exception) -> int:
     return 1
 
 
+def _command(name: str):
+    """The `name` command registered by an installed package (entry point group
+    beam_flutter.commands), loaded only when asked for; None if none is registered."""
+    from importlib.metadata import entry_points
+    found = entry_points(group="beam_flutter.commands", name=name)
+    return next(iter(found)).load() if found else None
+
+
 def main(argv=None) -> int:
     """Run one command; SIGINT / SIGTERM stop it with one line and exit 130 / 143."""
     try:
@@ -346,8 +354,12 @@ def main(argv=None) -> int:
 
 
 def _run(argv) -> int:
-    if argv[:1] == ["reproduce"]:  # the report lives outside solver/ (it draws figures)
-        from report.reproduce import main as reproduce
+    if argv[:1] == ["reproduce"]:  # the report lives above solver/ (it draws figures)
+        reproduce = _command("reproduce")
+        if reproduce is None:
+            sys.stderr.write("error: the 'reproduce' command is not installed (its entry point "
+                             "beam_flutter.commands:reproduce); reinstall: pip install -e .\n")
+            return 1
         try:
             return reproduce(argv[1:])
         except Exception as exc:  # e.g. a beta the report accepts and the solver refuses

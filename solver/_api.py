@@ -5,6 +5,7 @@ import numpy as np
 
 from ._critical import CriticalPoint, Locus, critical
 from ._laws import BETA_REF, Mechanism, check_beta, check_branches, Law
+from ._records import Crossing
 from ._spectrum import _check_bc, c0_loci, mode_label
 from ._waveform import Waveform, waveform_at
 
@@ -14,8 +15,8 @@ __all__ = ["flow_loci", "waveform"]
 def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: int | None = None):
     """Loci of every considered branch as u_e goes from 0 to u_e_max at c = 0.
 
-    Returns (loci, crossings); crossings are (u_e, omega, mode, sense), sense -1
-    destabilising; the start at u_e = 0, where every eigenvalue is real, is not a crossing.
+    Returns (loci, crossings): Locus and Crossing records (value = u_e); the start at
+    u_e = 0, where every eigenvalue is real, is not a crossing.
     """
     _check_bc(bc)
     beta = check_beta(beta)
@@ -24,7 +25,7 @@ def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: 
     law = Law("moment" if bc == "pinned" else "angle", "slope")
     branches = check_branches(branches, law)
     segs, crossings = c0_loci(bc, beta, branches, float(u_e_max))
-    return _joined(segs, crossings), [(float(p), complex(w), mode_label(lab), int(sense))
+    return _joined(segs, crossings), [Crossing(float(p), complex(w), mode_label(lab), int(sense))
                                       for p, w, lab, sense in crossings if p > START_U_E]
 
 

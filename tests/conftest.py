@@ -7,6 +7,7 @@ import pytest
 
 os.environ.setdefault("FLUTTER_CACHE_DIR", tempfile.mkdtemp(prefix="flutter-cache-"))
 
+
 #: the tiny atlas: case 3 on 7 x 6 and case 6 on 6 x 6 (gamma, u_e) nodes
 TINY_GRIDS = {3: (np.array([0.1, 0.25, 0.4, 0.55, 0.7, 0.85, 1.0]),
                   np.array([0.1, 1.0, 3.0, 5.0, 7.0, 9.0])),
@@ -22,3 +23,21 @@ def tiny_atlas(tmp_path_factory):
     for case, (gamma, u_e) in TINY_GRIDS.items():
         res.update(solver.run_sweep([solver.CASES[case]], gamma, u_e, workers=1))
     return solver.save_atlas(res, tmp_path_factory.mktemp("atlas"), solver.__version__)
+
+
+def pytest_collection_finish(session):
+    """Start the Dockerfile replay's build (a whole install as uid 10001) as soon as its test is
+    selected, in a thread, so that it overlaps the other tests instead of adding to them."""
+    for item in session.items:
+        if item.name == "test_build_and_start_as_the_image_user" and os.geteuid() == 0:
+            item.module.EarlyBuild.start()
+            break
+
+
+def pytest_sessionfinish(session):
+    """Wait for the removal of the Dockerfile replay's folder (started after its test)."""
+    for item in getattr(session, "items", []):
+        if item.name == "test_build_and_start_as_the_image_user":
+            if item.module.EarlyBuild.cleanup is not None:
+                item.module.EarlyBuild.cleanup.join()
+            break

@@ -33,6 +33,7 @@ from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 import solver
+from support import HANG
 from solver.__main__ import main as cli_main
 from solver._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 
@@ -388,9 +389,9 @@ def _check_loci(loci, crossings, parameter):
         assert lo.parameter == parameter and lo.mode and lo.end
         assert len(lo.values) == len(lo.omega) > 0
         assert np.isfinite(lo.values).all() and np.isfinite(lo.omega).all()
-    for p, w, mode, sense in crossings:
-        finite(p, w.real, w.imag)
-        assert mode and sense in (-1, 1)
+    for x in crossings:
+        finite(x.value, x.omega.real, x.omega.imag)
+        assert x.mode and x.sense in (-1, 1)
 
 
 @settings(max_examples=n(30), deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -881,7 +882,7 @@ def _callback(dep: dict) -> SimpleNamespace:
                            name=" ".join(f"{i['id']}.{i['property']}" for i in dep["inputs"]))
 
 
-def _reap_jobs(timeout=30.0) -> int:
+def _reap_jobs(timeout=HANG) -> int:
     """Wait for the processes of background callbacks started by the tests; how many still run."""
     import time
     import multiprocess
