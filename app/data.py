@@ -15,13 +15,14 @@ import math
 import os
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 import solver
 
-__all__ = ["Data", "ATLAS_ENV", "CACHE_ENV", "LIMIT_ENV", "MEMO_LIMIT_MB", "default_cache_dir",
+__all__ = ["Data", "Surface", "ATLAS_ENV", "CACHE_ENV", "LIMIT_ENV", "MEMO_LIMIT_MB", "default_cache_dir",
            "encode_sweep", "decode_sweep", "encode_loci", "band_edges", "coarse_grid", "POINT_FIELDS"]
 
 log = logging.getLogger("app")
@@ -35,6 +36,39 @@ ATLAS_RETRY_S = 10.0  #: a missing atlas is looked for again after this many sec
 POINT_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
                 "eta_star", "positive_thrust")
 COARSE_STEPS = (0.1, 1.0)  #: (gamma, u_e) steps of the surfaces computed on demand
+
+
+@dataclass(frozen=True, eq=False)
+class Surface:
+    """What the surface figures draw: a critical surface on a (gamma, u_e) grid (arrays [i, j] for
+    gamma[i], u_e[j], NaN where undefined) of one mechanism at one beta, from the atlas or a sweep.
+
+    key: the mechanism 'actuation/sensing/sign'; bc: its c = 0 beam ('pinned' for moment laws,
+    'cantilever' for angle laws); kind: 'flutter', 'divergence', 'unstable_without_feedback',
+    'none' or 'failed'; band: j of Omega_cr in (Omega_{j-1}, Omega_j] (0: none); mode: the branch
+    label k or k1-k2; eta: Froude efficiency; psf: phase smoothness factor; positive_thrust.
+    """
+
+    key: str
+    bc: str
+    beta: float
+    gamma: np.ndarray
+    u_e: np.ndarray
+    c_cr: np.ndarray
+    omega_cr: np.ndarray
+    kind: np.ndarray
+    band: np.ndarray
+    mode: np.ndarray
+    eta: np.ndarray
+    psf: np.ndarray
+    positive_thrust: np.ndarray
+
+    @classmethod
+    def of(cls, r: solver.SweepResult) -> "Surface":
+        return cls(r.mechanism.key, r.mechanism.law.bc, float(r.beta), np.asarray(r.gamma, float),
+                   np.asarray(r.u_e, float), np.asarray(r.c_cr, float), np.asarray(r.omega_cr, float),
+                   np.asarray(r.kind).astype(str), np.asarray(r.band, int), np.asarray(r.mode).astype(str),
+                   np.asarray(r.eta, float), np.asarray(r.psf, float), np.asarray(r.positive_thrust, bool))
 
 
 def default_cache_dir() -> Path:
@@ -138,6 +172,7 @@ class Data:
         self._memo = None
         self._discarded: set[str] = set()  # keys of damaged entries not yet reported
         self._atlas: dict | None = None
+        self._records: dict = {}  # id(SweepResult) -> (SweepResult, Surface): one record per surface
         self._atlas_error = ""
         self._atlas_checked = -1e9
         self._lock = threading.Lock()
@@ -214,21 +249,28 @@ class Data:
             return None
         return atlas[key]
 
-    def surface(self, key: str, beta: float):
-        """(SweepResult, source) from the atlas or the memo, else (None, '')."""
+    def _record(self, r: solver.SweepResult) -> Surface:
+        got = self._records.get(id(r))
+        if got is None or got[0] is not r:
+            got = self._records[id(r)] = (r, Surface.of(r))
+        return got[1]
+
+    def surface(self, key: str, beta: float) -> tuple[Surface | None, str]:
+        """(Surface, source) from the atlas ('atlas') or the memo ('computed'), else (None, '').
+        The atlas' records are made once (the same object on every call)."""
         r = self.atlas_surface(key, beta)
         if r is not None:
-            return r, "atlas"
+            return self._record(r), "atlas"
         d = self.memo_get("surface", key, beta)
         if d is not None:
             try:
-                return decode_sweep(d), "computed"
+                return Surface.of(decode_sweep(d)), "computed"
             except (KeyError, ValueError, TypeError):
                 pass
         return None, ""
 
-    def compute_surface(self, key: str, beta: float, progress=None) -> solver.SweepResult:
-        """Sweep on the coarse grid, gamma row by gamma row (progress(done, total))."""
+    def compute_surface(self, key: str, beta: float, progress=None) -> Surface:
+        """Sweep on the coarse grid, gamma row by gamma row (progress(done, total)); memoised."""
         a, s, g = key.split("/")
         mech = solver.Mechanism(a, s, g)
         gamma, u_e = coarse_grid(mech)
@@ -245,7 +287,7 @@ class Data:
                                cat("k_bar"), cat("psf"), cat("wave_speed"), cat("eta_star"),
                                cat("positive_thrust"), sum(p.fallbacks for p in parts))
         self.memo_set(encode_sweep(r), "surface", key, beta)
-        return r
+        return Surface.of(r)
 
     def atlas_point(self, key: str, gamma: float, u_e: float, beta: float) -> dict | None:
         """The atlas values at (gamma, u_e) if it is a node of the atlas grid, else None."""

@@ -14,13 +14,14 @@ from dash import Dash, DiskcacheManager
 
 import solver
 
-from . import callbacks
+from . import beam, controls, flow, point, surfaces
+from .common import Context
 from .jobs import server_copy
 from .data import Data
 from .layout import serve_layout
 from .query import DEFAULT
 
-__all__ = ["create_app", "warm_up", "health", "JobManager"]
+__all__ = ["create_app", "warm_up", "prewarm", "health", "JobManager", "FEATURES"]
 
 log = logging.getLogger("app")
 
@@ -152,20 +153,41 @@ def _register_fork_hook() -> None:
     os.register_at_fork(after_in_child=_in_forked_job)
 
 
-def create_app(data: Data, beams=None, warm: bool = True):
-    """The Dash app serving `data`; beams is an app.beam3d.BeamScenes (or None: no 3D view)."""
+FEATURES = (controls, surfaces, point, flow, beam)  #: each registers its callbacks on the app
+
+
+def prewarm(ctx: Context) -> int:
+    """Build the figures of every atlas surface (and the loci in u_e, if memoised) now, so that
+    no request pays for it; returns how many surfaces were built."""
+    n = surfaces.prewarm(ctx)
+    try:
+        flow.flow_view(ctx, {"beta": solver.BETA_REF})
+    except Exception:  # noqa: BLE001 - PreventUpdate or a missing memo: built on demand later
+        pass
+    return n
+
+
+def create_app(data: Data, beams=None, warm: bool = True, prewarmed: bool = False):
+    """The Dash app serving `data`; beams is an app.beam3d.BeamScenes (or None: no 3D view).
+    Its figures are built at once (prewarmed) or, with warm, after the warm-up in a thread."""
     _register_fork_hook()
-    callbacks.configure(data, beams)
+    ctx = Context(data, beams)
     folder = Path(data.cache_dir) / "jobs"  # Dash pickles job results here: private, ours only
     folder.mkdir(mode=0o700, exist_ok=True)
     jobs = diskcache.Cache(str(folder))
     app = Dash(__name__, title="Beam flutter", update_title=None,
                background_callback_manager=JobManager(jobs),
-               assets_folder=str(Path(__file__).with_name("assets")), on_error=on_callback_error)
+               assets_folder=str(Path(__file__).with_name("assets")), on_error=on_callback_error,
+               compress=True)
+    app.ctx = ctx  # for tests and the WSGI entry point
+    for feature in FEATURES:
+        feature.register(app, ctx)
     app.server.register_error_handler(Exception, _bad_request)
     app.server.add_url_rule("/healthz", "healthz", lambda: health(data))
     app.layout = functools.partial(serve_layout, beams.port if beams is not None else None)
+    if prewarmed:
+        prewarm(ctx)
     if warm:
-        threading.Thread(target=lambda: warm_up(data) or callbacks.prewarm(), name="warm-up",
+        threading.Thread(target=lambda: warm_up(data) or prewarm(ctx), name="warm-up",
                          daemon=True).start()
     return app

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import os
 
-from . import callbacks
 from .beam3d import BUS_FOLDER, VISER_PORT_ENV, BeamBus
 from .data import Data
 from .server import create_app
@@ -25,9 +24,7 @@ def build():
     data = Data()
     port = os.environ.get(VISER_PORT_ENV, "")
     beams = BeamBus(data.cache_dir / BUS_FOLDER, int(port)) if port else None
-    dash_app = create_app(data, beams, warm=False)
-    callbacks.prewarm()
-    return dash_app
+    return create_app(data, beams, warm=False, prewarmed=True)
 
 
 application = build().server

@@ -17,8 +17,9 @@ from dash import Patch, no_update
 from dash.exceptions import PreventUpdate
 
 import solver
-from app import beam3d, callbacks, figures, layout
-from app.data import Data, band_edges, coarse_grid, decode_sweep, encode_sweep
+from app import beam3d, controls, figures, flow, layout, point, surfaces
+from app.common import Context
+from app.data import Data, Surface, band_edges, coarse_grid, decode_sweep, encode_sweep
 from app.query import DEFAULT, Selection, from_controls, parse_query, to_query
 
 CASE3, CASE6 = solver.CASES[3], solver.CASES[6]
@@ -43,11 +44,9 @@ class FakeBeams:
 
 
 @pytest.fixture
-def beams(data):
-    b = FakeBeams()
-    callbacks.configure(data, b)
-    yield b
-    callbacks.configure(data, None)
+def ctx(data):
+    """A fresh app context on the shared data with a fake 3D view."""
+    return Context(data, FakeBeams())
 
 
 @pytest.fixture(scope="session")
@@ -160,7 +159,7 @@ def test_missing_atlas_is_reported(tmp_path):
 
 
 def test_sweep_json_round_trip(data):
-    r, _ = data.surface(CASE6.key, solver.BETA_REF)
+    r = data.atlas_surface(CASE6.key, solver.BETA_REF)
     back = decode_sweep(json.loads(json.dumps(encode_sweep(r))))
     for f in ("c_cr", "omega_cr", "eta", "psf"):
         np.testing.assert_array_equal(getattr(back, f), getattr(r, f))
@@ -195,59 +194,90 @@ def test_band_edges_are_the_natural_frequencies():
 
 # --- figure builders -------------------------------------------------------------------------
 
+def _trace(fig, name):
+    return next(t for t in fig["data"] if t.get("name") == name)
+
+
 def test_frequency_map(data):
     r, _ = data.surface(CASE3.key, solver.BETA_REF)
-    fig = figures.frequency_map(r, band_edges("pinned"), 0.85, 5.0, "t")
-    assert isinstance(fig, go.Figure)
-    assert fig.data[0].type == "scatter" and list(fig.data[0].x) == [5.0] and list(fig.data[0].y) == [0.85]
-    heat = fig.data[1]
-    assert heat.type == "heatmap" and "c_cr" in heat.hovertemplate and "Ω_cr" in heat.hovertemplate
-    assert "band" in heat.hovertemplate and "kind: flutter" in heat.hovertemplate
-    names = [t.name for t in fig.data]
+    fig = surfaces.frequency_map(r, band_edges("pinned"), "t")
+    go.Figure(fig)  # validated by plotly
+    heat = _trace(fig, "flutter")
+    assert heat["type"] == "heatmap" and heat["z"].dtype == np.float32  # typed arrays, float32
+    assert "c<sub>cr</sub>" in heat["hovertemplate"] and "Ω<sub>cr</sub>" in heat["hovertemplate"]
+    assert "band Π" in heat["hovertemplate"] and "mode k = %{text}" in heat["hovertemplate"]
+    i, j = 5, 3  # gamma = 0.85, u_e = 5: the MODEL.md check point, flutter in band 1, mode 0
+    assert heat["customdata"][i, j, 1] == pytest.approx(r.omega_cr[i, j], rel=1e-6)
+    assert heat["customdata"][i, j, 2] == r.band[i, j] and heat["text"][i][j] == r.mode[i, j]
+    kinds = _trace(fig, "kinds")
+    assert "unstable without feedback" in {w for row in kinds["text"] for w in row}  # words, not codes
+    names = [t.get("name") for t in fig["data"]]
     assert "unstable without feedback" in names  # u_e = 9 is past the flow limit 8.99
-    assert "band boundary" in names and any(t.type == "contour" for t in fig.data)
-    labels = {a.text for a in fig.layout.annotations}
-    assert "Π1" in labels and labels <= {f"Π{j}" for j in range(1, 12)}
-    assert fig.layout.uirevision and fig.layout.xaxis.title.text.startswith("u_e")
-    empty = figures.frequency_map(r, band_edges("pinned"))
-    assert len(empty.data[0].x) == 0
+    assert any(n.startswith("band boundary Π<sub>j</sub>") for n in names)
+    labels = {a["text"] for a in fig["layout"]["annotations"]}
+    assert "Π<sub>1</sub>" in labels and labels <= {f"Π<sub>{j}</sub>" for j in range(1, 12)}
+    assert fig["layout"]["uirevision"] and fig["layout"]["xaxis"]["title"]["text"].startswith("u<sub>e</sub>")
+    assert fig["layout"]["meta"] == {"marker": "map"}  # the selected point is drawn by the browser
+
+
+def test_band_boundaries_and_labels(data):
+    r, _ = data.surface(CASE3.key, solver.BETA_REF)
+    x, y = surfaces.band_segments(r)
+    flutter = r.kind == "flutter"
+    band = np.where(flutter, r.band, 0)
+    changes = int(np.sum((band[:, 1:] > 0) & (band[:, :-1] > 0) & (band[:, 1:] != band[:, :-1]))
+                  + np.sum((band[1:] > 0) & (band[:-1] > 0) & (band[1:] != band[:-1])))
+    assert len(x) == len(y) == 3 * changes and np.isnan(x[2::3]).all()
+    for j, u, g in surfaces.band_labels(r):  # each label sits on its band
+        i, k = list(r.gamma).index(g), list(r.u_e).index(u)
+        assert flutter[i, k] and r.band[i, k] == j
 
 
 def test_frequency_map_marks_divergence(data, tmp_path):
     res = solver.sweep([solver.Mechanism("moment", "slope", "-")], np.array([0.5, 1.0]), np.array([1.0, 9.0]))
-    r = next(iter(res.values()))
-    fig = figures.frequency_map(r, band_edges("pinned"), 0.5, 1.0)
-    colours = {t.name: t.colorscale[0][1] for t in fig.data if t.type == "heatmap" and t.name != "flutter"}
-    assert colours["divergence"] != colours["unstable without feedback"]
+    r = Surface.of(next(iter(res.values())))
+    fig = surfaces.frequency_map(r, band_edges("pinned"))
+    squares = {t["name"]: t["marker"]["color"] for t in fig["data"] if t.get("mode") == "markers"}
+    assert squares["divergence"] != squares["unstable without feedback"]
 
 
 def test_stability_surface(data):
     r, _ = data.surface(CASE3.key, solver.BETA_REF)
-    fig = figures.stability_surface(r, 0.85, 5.0)
-    assert fig.data[0].type == "scatter3d" and fig.data[1].type == "surface"
-    assert fig.layout.uirevision == "stability" and fig.layout.scene.camera.eye.z > 0
-    i, j = 5, 3
-    assert fig.data[0].z[1] == pytest.approx(abs(r.c_cr[i, j]))
-    np.testing.assert_array_equal(np.asarray(fig.data[1].z), np.abs(r.c_cr))
-    assert figures.marker_3d(r, None, None) == {"x": [], "y": [], "z": []}
+    fig = surfaces.stability_surface(r)
+    assert fig["data"][0]["type"] == "scatter3d" and fig["data"][1]["type"] == "surface"
+    assert fig["layout"]["uirevision"] == "stability" and fig["layout"]["scene"]["camera"]["eye"]["z"] > 0
+    np.testing.assert_array_equal(fig["data"][1]["z"], np.abs(r.c_cr).astype(np.float32))
+    assert fig["layout"]["meta"]["zmax"] == pytest.approx(np.nanmax(np.abs(r.c_cr)))
 
 
 def test_propulsion_maps_and_metrics(data):
     r, _ = data.surface(CASE3.key, solver.BETA_REF)
-    fig = figures.propulsion_maps(r, 0.85, 5.0)
-    assert [t.type for t in fig.data] == ["scatter", "scatter", "heatmap", "heatmap"]
-    np.testing.assert_array_equal(np.asarray(fig.data[3].z), r.psf)
+    fig = surfaces.propulsion_maps(r)
+    go.Figure(fig)
+    eta = _trace(fig, "η")
+    assert (eta["zmin"], eta["zmax"]) == (0, 1)
+    shown = eta["z"][np.isfinite(eta["z"])]
+    assert shown.size and shown.min() >= 0 and shown.max() <= 1  # inside the scale, nothing clipped
+    above = np.isfinite(r.eta) & r.positive_thrust & (r.eta > 1)
+    assert above.any()  # eta = 6.1 at the check point: marked in its own colour
+    marked = _trace(fig, "eta_above_1")
+    np.testing.assert_array_equal(np.isfinite(marked["z"]), above)
+    np.testing.assert_array_equal(_trace(fig, "PSF")["z"], r.psf.astype(np.float32))
     pt = data.atlas_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
-    rows = dict(figures.metrics_rows(pt))
+    rows = dict(point.metrics_rows(pt))
     assert rows["kind"] == "flutter" and rows["η"] == f"{pt['eta']:.4g}" and rows["PSF"] == f"{pt['psf']:.4g}"
     assert rows["thrust"] in ("positive", "negative (drag)") and rows["source"] == "precomputed atlas"
-    assert figures.metrics_rows(None) == []
-    none_rows = dict(figures.metrics_rows({"kind": "none", "c_cr": None, "eta": float("nan")}))
+    assert any("η = 6.14 > 1" in n and "joint" in n for n in point.metrics_notes(pt))
+    assert point.metrics_rows(None) == []
+    none_rows = dict(point.metrics_rows({"kind": "none", "c_cr": None, "eta": float("nan")}))
     assert none_rows["c_cr"] == "—" and none_rows["η"] == "—" and none_rows["thrust"] == "—"
+    drag = {"kind": "flutter", "eta": -18.0, "positive_thrust": False, "eta_star": None}
+    assert any("drag" in n for n in point.metrics_notes(drag))
+    assert any(n.startswith("η* is empty") for n in point.metrics_notes(drag))
 
 
 def test_argand(point3):
-    fig = go.Figure(figures.argand(point3))  # a dict of plain traces: validated by plotly here
+    fig = go.Figure(point.argand(point3))  # a dict of plain traces: validated by plotly here
     loci = [t for t in fig.data if t.name and t.name.startswith("k = ")]
     assert len(loci) == len(point3["loci"])
     first = loci[0]
@@ -255,45 +285,52 @@ def test_argand(point3):
     assert first.customdata[-1][0] == point3["loci"][0]["values"][-1]
     starts = next(t for t in fig.data if t.name == "c = 0")
     assert len(starts.x) >= 11 and set(starts.text) >= {str(k) for k in range(11)}
-    star = next(t for t in fig.data if t.name == "critical c_cr")
+    star = next(t for t in fig.data if t.name == "critical c<sub>cr</sub>")
     assert star.x[0] == pytest.approx(point3["critical"]["omega_cr"], rel=1e-6)
     assert star.customdata[0][0] == pytest.approx(point3["critical"]["c_cr"], rel=1e-9)
-    assert figures.argand(None).layout.annotations[0].text == "no loci"
-    sample = figures.nearest_sample(point3, "1", 1.0)
-    fig2 = go.Figure(figures.argand(point3, sample))
-    assert fig2.data[-1].name == "inspected" and fig2.data[-1].x[0] == sample[0].real
+    assert point.argand(None)["layout"]["annotations"][0]["text"] == "no loci"
+    sample = point.nearest_sample(point3, "1", 1.0)
+    fig2 = go.Figure(point.argand(point3, sample))
+    assert fig2.data[0].name == "inspected" and fig2.data[0].x[0] == sample[0].real
+    colours = {}
+    for t in fig.data:  # one colour per branch on every segment; the legend in branch order
+        if t.name and t.name.startswith("k = "):
+            assert colours.setdefault(t.name, t.line.color) == t.line.color == t.marker.color
+    assert len(set(colours.values())) == len(colours)
+    ranks = [t.legendrank for t in fig.data if t.name and t.name.startswith("k = ") and t.showlegend]
+    assert ranks == sorted(ranks)
 
 
 def test_nearest_sample_and_crossing(point3):
-    x = figures.critical_crossing(point3)
+    x = point.critical_crossing(point3)
     assert x is not None and x["value"] == pytest.approx(point3["critical"]["c_cr"], rel=1e-6)
-    w, c, mode = figures.nearest_sample(point3, None, None)
+    w, c, mode = point.nearest_sample(point3, None, None)
     assert (w.real, c, mode) == (x["re"], x["value"], x["mode"])
     lc = next(lc for lc in point3["loci"] if lc["mode"] == "2")
     k = len(lc["values"]) // 2
-    w, c, mode = figures.nearest_sample(point3, "2", lc["values"][k])
+    w, c, mode = point.nearest_sample(point3, "2", lc["values"][k])
     assert (w, c, mode) == (complex(lc["re"][k], lc["im"][k]), lc["values"][k], "2")
-    assert figures.nearest_sample(point3, "42", 1.0) is None
-    assert figures.critical_crossing(None) is None
-    assert figures.critical_crossing({**point3, "critical": {"c_cr": None}}) is None
+    assert point.nearest_sample(point3, "42", 1.0) is None
+    assert point.critical_crossing(None) is None
+    assert point.critical_crossing({**point3, "critical": {"c_cr": None}}) is None
 
 
 def test_flow_argand(data):
     fl = data.compute_flow(solver.BETA_REF)
-    fig = figures.flow_argand(fl)
+    fig = go.Figure(flow.flow_argand(fl))
     stars = [t for t in fig.data if t.mode == "markers+text"]
     assert len(stars) == 2  # the flow limits of the two beams
     assert float(stars[0].text[0].split("=")[1]) == pytest.approx(8.99, abs=0.01)
     assert float(stars[1].text[0].split("=")[1]) == pytest.approx(18.12, abs=0.01)
-    assert figures.flow_argand(None).layout.annotations[0].text == "no loci"
+    assert flow.flow_argand(None)["layout"]["annotations"][0]["text"] == "no loci"
 
 
 def test_inspector_figure():
     cp, wf = solver.waveform(CASE3, 0.85, 5.0)
-    fig = go.Figure(figures.inspector(wf, "label"))  # validated by plotly here
+    fig = go.Figure(point.inspector(wf, "label"))  # validated by plotly here
     assert len(fig.data) == 3 + 8 and fig.layout.title.text == "label"
     assert [t.xaxis for t in fig.data[2:4]] == ["x3", "x4"] and fig.layout.xaxis4.range == (0, 1)
-    every = (len(wf.u) - 1) // figures.PLOT_POINTS
+    every = (len(wf.u) - 1) // point.PLOT_POINTS
     np.testing.assert_allclose(fig.data[0].y, np.abs(wf.f)[::every])
     np.testing.assert_allclose(fig.data[2].y, wf.dphase[::every])
     np.testing.assert_allclose(fig.data[3 + 2].y, wf.snapshots(8)[2][::every])
@@ -311,13 +348,13 @@ def _sync(trigger, search=None, current=None, **kw):
     args = dict(case=3, actuation="moment", sensing="slope", sign="+", gamma=0.85, u_e=5.0,
                 beta=solver.BETA_REF, mode="crossing")
     args.update(kw)
-    out = callbacks.sync_view(trigger, search, args["case"], args["actuation"], args["sensing"],
+    out = controls.sync_view(trigger, search, args["case"], args["actuation"], args["sensing"],
                               args["sign"], args["gamma"], args["u_e"], args["beta"], args["mode"],
                               kw.get("map_click"), kw.get("argand_click"), current, None)
     return out
 
 
-def test_sync_initial_and_url(beams):
+def test_sync_initial_and_url(ctx):
     out = _sync(None, "")
     assert out[0] == "?case=3&gamma=0.85&u_e=5" and out[17] == DEFAULT.to_dict()
     assert out[16] == [] and out[18] == {"key": CASE3.key, "beta": solver.BETA_REF}
@@ -327,13 +364,13 @@ def test_sync_initial_and_url(beams):
 
 
 @pytest.mark.parametrize("search", ["?case=99", "?gamma=abc&u_e=[1]", "?%00=%ff", "?beta=-1&mode=x"])
-def test_sync_bad_url_shows_message_and_defaults(beams, search):
+def test_sync_bad_url_shows_message_and_defaults(ctx, search):
     out = _sync("url", search)
     assert out[16] and out[17]["actuation"] in solver.ACTUATIONS
     assert parse_query(out[0] if out[0] is not no_update else search)[0] == Selection(**out[17])
 
 
-def test_sync_controls_and_clicks(beams):
+def test_sync_controls_and_clicks(ctx):
     cur = _sel()
     out = _sync("case", current=cur, case=5, gamma=0.2)
     assert out[17]["sensing"] == "displacement" and out[17]["gamma"] == 0.3  # clamped to [0.3, 1]
@@ -351,7 +388,7 @@ def test_sync_controls_and_clicks(beams):
 
 @pytest.mark.parametrize("click", [None, {}, {"points": []}, {"points": [{"x": "a", "y": 1}]},
                                    {"points": [{"x": True, "y": 0.5}]}, "junk", {"points": [{"x": 1e9, "y": 0.5}]}])
-def test_sync_bad_map_click(beams, click):
+def test_sync_bad_map_click(ctx, click):
     out = _sync("freq-map", current=_sel(), map_click=click)
     assert out[16] and out[17]["gamma"] == 0.85 or out[17]["u_e"] == 5.0
 
@@ -360,119 +397,130 @@ def test_sync_bad_map_click(beams, click):
                                    {"points": [{"customdata": ["x", "2"]}]},
                                    {"points": [{"customdata": [1.0, "drop table"]}]},
                                    {"points": [{"customdata": [float("nan"), "2"]}]}])
-def test_sync_bad_argand_click(beams, click):
+def test_sync_bad_argand_click(ctx, click):
     out = _sync("argand", current=_sel(), argand_click=click)
     assert out[16] and out[17]["mode"] is None
 
 
-def test_surfaces_from_atlas(beams):
-    out = callbacks.surfaces_view({"key": CASE3.key, "beta": solver.BETA_REF}, _sel())
+def test_surfaces_from_atlas(ctx):
+    out = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": solver.BETA_REF}, _sel())
     fm, st, pr, status, request = out
-    assert fm["data"][1]["type"] == "heatmap" and st["data"][1]["type"] == "surface" and request is no_update
+    assert fm["data"][0]["type"] == "heatmap" and st["data"][1]["type"] == "surface" and request is no_update
     assert "atlas" in str(status)
-    # markers at the selection, on copies of figures built once per surface
-    assert (fm["data"][0]["x"], fm["data"][0]["y"]) == ([5.0], [0.85])
-    assert pr["data"][0]["x"] == pr["data"][1]["x"] == [5.0]
-    r = callbacks._data().atlas_surface(CASE3.key, solver.BETA_REF)
-    assert st["data"][0] == {**st["data"][0], **figures.marker_3d(r, 0.85, 5.0)}
-    fm2, st2, pr2, *_ = callbacks.surfaces_view({"key": CASE3.key, "beta": solver.BETA_REF},
-                                                _sel(gamma=0.4, u_e=7.0))
-    assert fm2["data"][0]["y"] == [0.4] and fm["data"][0]["y"] == [0.85]
-    assert fm2["data"][1] is fm["data"][1]  # the heatmap is shared, not rebuilt
-    fresh = figures.frequency_map(r, band_edges("pinned"), 0.4, 7.0,
-                                  f"Critical frequency Ω_cr(γ, u_e): {CASE3.key}").to_plotly_json()
+    assert st["data"][0]["x"] == [5.0, 5.0] and st["data"][0]["y"] == [0.85, 0.85]  # the 3D pin
+    fm2, st2, pr2, *_ = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": solver.BETA_REF},
+                                               _sel(gamma=0.4, u_e=7.0))
+    assert st2["data"][0]["y"] == [0.4, 0.4] and st["data"][0]["y"] == [0.85, 0.85]
+    assert fm2 is fm and st2["data"][1] is st["data"][1]  # built once per surface, not rebuilt
+    r, _ = ctx.data.surface(CASE3.key, solver.BETA_REF)
+    fresh = surfaces.frequency_map(r, band_edges("pinned"), f"Critical frequency Ω<sub>cr</sub>(γ, "
+                                   f"u<sub>e</sub>): {CASE3.key}")
     assert json.dumps(fresh, cls=PlotlyJSONEncoder) == json.dumps(fm2, cls=PlotlyJSONEncoder)
 
 
-def test_surfaces_request_and_job_for_other_beta(beams, data):
+def test_surfaces_request_and_job_for_other_beta(ctx, data):
     sel = _sel(beta=0.5)
-    out = callbacks.surfaces_view({"key": CASE3.key, "beta": 0.5}, sel)
+    out = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": 0.5}, sel)
     assert out[0].layout.annotations[0].text.startswith("computing") and out[4]["beta"] == 0.5
     log, progress = _progress_log()
-    fm, st, pr, status = callbacks.surfaces_job_view(progress, out[4], sel)
+    fm, st, pr, status = surfaces.surfaces_job_view(ctx, progress, out[4], sel)
     g, u = coarse_grid(CASE3)
-    assert fm["data"][1]["z"]["shape"] == f"{len(g)}, {len(u)}" and log[-1] == (str(len(g)),) * 2
-    again = callbacks.surfaces_view({"key": CASE3.key, "beta": 0.5}, sel)  # memoised now
+    assert fm["data"][0]["z"].shape == (len(g), len(u)) and log[-1] == (str(len(g)),) * 2
+    again = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": 0.5}, sel)  # memoised now
     assert again[4] is no_update and "coarse grid" in str(again[3])
 
 
-def test_surfaces_without_atlas_computes(tmp_path, beams):
-    callbacks.configure(Data(tmp_path / "missing", tmp_path / "c"), beams)
-    out = callbacks.surfaces_view({"key": CASE3.key, "beta": solver.BETA_REF}, _sel())
+def test_surfaces_without_atlas_computes(tmp_path, ctx):
+    ctx = Context(Data(tmp_path / "missing", tmp_path / "c"), ctx.beams)
+    out = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": solver.BETA_REF}, _sel())
     assert out[4] is not None and "not available" in str(out[3])
 
 
 @pytest.mark.parametrize("fn, args", [
-    (callbacks.surfaces_view, (None, None)), (callbacks.surfaces_view, ({"key": "x/y/z", "beta": 2}, _sel())),
-    (callbacks.surfaces_view, ({"key": CASE3.key, "beta": 0.9822}, "junk")),
-    (callbacks.surfaces_job_view, (print, "junk", _sel())), (callbacks.marker_view, (None, None)),
-    (callbacks.point_view, ({"gamma": "x"},)), (callbacks.point_job_view, (print, {"key": 1}, _sel())),
-    (callbacks.inspector_view, (None, None, None, None)), (callbacks.pin_view, (1, "junk", _sel())),
-    (callbacks.flow_view, ({"beta": "a"},)), (callbacks.flow_job_view, (print, {"beta": 7})),
+    (surfaces.surfaces_view, (None, None)), (surfaces.surfaces_view, ({"key": "x/y/z", "beta": 2}, _sel())),
+    (surfaces.surfaces_view, ({"key": CASE3.key, "beta": 0.9822}, "junk")),
+    (surfaces.surfaces_job_view, (print, "junk", _sel())), (point.argand_marker_view, (None, None)),
+    (point.point_view, ({"gamma": "x"},)), (point.point_job_view, (print, {"key": 1}, _sel())),
+    (point.inspector_view, (None, None, None, None)), (point.metrics_preview_view, (0.85, 5.0, _sel())),
+    (flow.flow_view, ({"beta": "a"},)), (flow.flow_job_view, (print, {"beta": 7})),
 ])
-def test_callbacks_reject_bad_payloads_quietly(beams, fn, args):
+def test_callbacks_reject_bad_payloads_quietly(ctx, fn, args):
     with pytest.raises(PreventUpdate):
-        fn(*args)
+        fn(ctx, *args)
+    with pytest.raises(PreventUpdate):
+        point.pin_view(1, "junk", _sel())
 
 
-def test_marker_patches(beams):
-    p2, p3, pp = callbacks.marker_view(_sel(gamma=0.4, u_e=7.0), {"key": CASE3.key, "beta": solver.BETA_REF})
-    assert all(isinstance(p, Patch) for p in (p2, p3, pp))
+def test_argand_marker_patch(ctx, point3):
+    token = {"key": CASE3.key, "gamma": 0.85, "u_e": 5.0, "beta": solver.BETA_REF}
+    lc = next(lc for lc in point3["loci"] if lc["mode"] == "2")
+    p = point.argand_marker_view(ctx, _sel(mode="2", c=lc["values"][3]), token)
+    assert isinstance(p, Patch)
+    with pytest.raises(PreventUpdate):  # the Argand diagram shown is another point's
+        point.argand_marker_view(ctx, _sel(gamma=0.4), token)
 
 
-def test_point_inspector_pin(beams, data, point3):
+def test_metrics_preview_while_dragging(ctx):
+    rows = point.metrics_preview_view(ctx, 0.7, None, _sel())
+    pt = ctx.data.atlas_point(CASE3.key, 0.7, 5.0, solver.BETA_REF)
+    assert f"{pt['c_cr']:.4g}" in str(rows)
+
+
+def test_point_inspector_pin(ctx, data, point3):
     sel = _sel()
-    fig, rows, status, request, token = callbacks.point_view(sel)
+    fig, rows, status, request, token = point.point_view(ctx, sel)
     assert request is no_update and token == {"key": CASE3.key, "gamma": 0.85, "u_e": 5.0,
                                               "beta": solver.BETA_REF}
-    assert any(t["name"] == "critical c_cr" for t in fig["data"])
-    fig, text, current = callbacks.inspector_view(sel, token, "a" * 32, None)
+    assert any(t["name"] == "critical c<sub>cr</sub>" for t in fig["data"])
+    fig, text, current = point.inspector_view(ctx, sel, token, "a" * 32, None)
     crit = point3["critical"]
     assert current["mode"] is None and f"c = {crit['c_cr']:.6g}" in str(text)
     assert f"Ω = Re ω = {crit['omega_cr']:.6g}" in str(text)
-    session, wave, compare = beams.calls[-1]
+    session, wave, compare = ctx.beams.calls[-1]
     assert session == "a" * 32 and compare is None and wave.omega.real == pytest.approx(crit["omega_cr"])
-    pinned = callbacks.pin_view(1, current, sel)
+    pinned = point.pin_view(1, current, sel)
     lc = next(lc for lc in point3["loci"] if lc["mode"] == "3")
     sel2 = _sel(mode="3", c=lc["values"][5])
-    fig, text, current2 = callbacks.inspector_view(sel2, token, "a" * 32, pinned)
+    fig, text, current2 = point.inspector_view(ctx, sel2, token, "a" * 32, pinned)
     assert current2["mode"] == "3" and f"c = {lc['values'][5]:.6g}" in str(text)
-    assert beams.calls[-1][2] is not None and beams.calls[-1][2].c == pytest.approx(crit["c_cr"])
-    n = len(beams.calls)
-    callbacks.inspector_view(sel2, token, "not-a-session", None)
-    assert len(beams.calls) == n  # a forged session id reaches no 3D view
+    assert ctx.beams.calls[-1][2] is not None and ctx.beams.calls[-1][2].c == pytest.approx(crit["c_cr"])
+    n = len(ctx.beams.calls)
+    point.inspector_view(ctx, sel2, token, "not-a-session", None)
+    assert len(ctx.beams.calls) == n  # a forged session id reaches no 3D view
 
 
-def test_inspector_messages(beams, data, point3):
+def test_inspector_messages(ctx, data, point3):
     token = {"key": CASE3.key, "gamma": 0.85, "u_e": 5.0, "beta": solver.BETA_REF}
     on_axis = next(lc for lc in point3["loci"] if lc["on_axis"])
-    _, text, cur = callbacks.inspector_view(_sel(mode=on_axis["mode"], c=on_axis["values"][-1]),
+    _, text, cur = point.inspector_view(ctx, _sel(mode=on_axis["mode"], c=on_axis["values"][-1]),
                                             token, None, None)
     assert "imaginary axis" in text and cur is None
-    _, text, _ = callbacks.inspector_view(_sel(mode="55"), token, None, None)
+    _, text, _ = point.inspector_view(ctx, _sel(mode="55"), token, None, None)
     assert "not among the loci" in text
-    _, text, _ = callbacks.inspector_view(_sel(gamma=0.4), token, None, None)
+    _, text, _ = point.inspector_view(ctx, _sel(gamma=0.4), token, None, None)
     assert "waiting" in text
 
 
-def test_point_request_and_job(beams, data):
+def test_point_request_and_job(ctx, data):
     sel = _sel(gamma=0.7, u_e=3.0)
-    fig, rows, status, request, token = callbacks.point_view(sel)
+    fig, rows, status, request, token = point.point_view(ctx, sel)
     assert request["gamma"] == 0.7 and token is None
     assert "atlas" in str(rows) or "computing" in str(rows)
     log, progress = _progress_log()
-    fig, rows, status, token = callbacks.point_job_view(progress, request, sel)
+    fig, rows, status, token = point.point_job_view(ctx, progress, request, sel)
     assert token["gamma"] == 0.7 and log[-1] == ("2", "2") and any(t["name"] == "c = 0" for t in fig["data"])
     with pytest.raises(PreventUpdate):  # a request for another point than the selection
-        callbacks.point_job_view(progress, {**request, "gamma": 0.4}, sel)
+        point.point_job_view(ctx, progress, {**request, "gamma": 0.4}, sel)
 
 
-def test_flow_view_and_job(beams, data):
-    fig, request = callbacks.flow_view({"key": CASE3.key, "beta": solver.BETA_REF})
+def test_flow_view_and_job(ctx, data):
+    fig, request, shown = flow.flow_view(ctx, {"key": CASE3.key, "beta": solver.BETA_REF})
     assert request is no_update or request["beta"] == solver.BETA_REF
     if request is not no_update:
-        fig = callbacks.flow_job_view(lambda p: None, request)
+        fig = flow.flow_job_view(ctx, lambda p: None, request)
     assert len(go.Figure(fig).data) > 10
+    with pytest.raises(PreventUpdate):  # the page has the loci of this beta: nothing sent again
+        flow.flow_view(ctx, {"key": CASE6.key, "beta": solver.BETA_REF}, solver.BETA_REF)
 
 
 def test_layout_and_options():
@@ -491,7 +539,7 @@ def test_layout_and_options():
     assert {"url", "case", "gamma", "u_e", "beta", "mode", "freq-map", "stability", "argand", "flow",
             "inspector", "metrics", "propulsion", "beam-frame", "session"} <= ids
     assert layout.serve_layout(1).children[1].data != layout.serve_layout(1).children[1].data
-    opts = [o["value"] for o in layout.mode_options(CASE6, "1-2")]
+    opts = [o["value"] for o in point.mode_options(CASE6, "1-2")]
     assert opts[0] == "crossing" and opts[1] == "1" and opts[-1] == "1-2"
 
 
@@ -611,67 +659,67 @@ def _flow_click(fig, bc, pick):
                                    {"points": [{"customdata": [1.0, "2", "free"]}]},
                                    {"points": [{"customdata": [1.0, "2", ["pinned"]]}]},
                                    {"points": [{"customdata": 5.0}]}])
-def test_flow_bad_clicks_change_nothing(beams, click):
-    assert callbacks.click_flow(click) is None
+def test_flow_bad_clicks_change_nothing(ctx, click):
+    assert flow.click_flow(click) is None
     with pytest.raises(PreventUpdate):
-        callbacks.flow_pick_view("flow", click, _sel())
+        flow.flow_pick_view("flow", click, _sel())
 
 
-def test_flow_click_opens_the_inspector(beams, data, flow_loci):
-    fig = figures.flow_argand(flow_loci)
+def test_flow_click_opens_the_inspector(ctx, data, flow_loci):
+    fig = go.Figure(flow.flow_argand(flow_loci))
     sel = _sel(gamma=0.4, u_e=7.0)  # the point's loci are not needed: c = 0
-    assert callbacks.flow_pick_view("selection", None, sel) is None  # a new selection clears it
+    assert flow.flow_pick_view("selection", None, sel) is None  # a new selection clears it
     with pytest.raises(PreventUpdate):
-        callbacks.flow_pick_view("flow", fig and _flow_click(fig, "pinned", lambda x, y: x > 5), "junk")
+        flow.flow_pick_view("flow", fig and _flow_click(fig, "pinned", lambda x, y: x > 5), "junk")
     for bc, act in (("pinned", "moment"), ("cantilever", "angle")):
         click = _flow_click(fig, bc, lambda x, y: x > 5 and abs(y) > 1e-3)
         ue, mode, _ = click["points"][0]["customdata"]
-        pick = callbacks.flow_pick_view("flow", click, sel)
+        pick = flow.flow_pick_view("flow", click, sel)
         assert pick == {"bc": bc, "mode": mode, "u_e": ue, "beta": solver.BETA_REF}
-        w, ue2, m = figures.flow_sample(flow_loci, bc, mode, ue)
+        w, ue2, m = flow.flow_sample(flow_loci, bc, mode, ue)
         assert (w.real, w.imag, ue2, m) == (click["points"][0]["x"], click["points"][0]["y"], ue, mode)
-        out, text, current = callbacks.inspector_view(sel, None, "a" * 32, None, pick)
+        out, text, current = point.inspector_view(ctx, sel, None, "a" * 32, None, pick)
         assert current is None  # session-only: not pinnable, not in the URL
         assert f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, u_e = {ue:.6g}" in str(text)
         assert f"branch k = {mode}" in str(text)
         wf = solver.waveform_at(solver.Law(act, "slope"), 0.4, ue, w, 0.0, solver.BETA_REF)
-        every = (len(wf.u) - 1) // figures.PLOT_POINTS
+        every = (len(wf.u) - 1) // point.PLOT_POINTS
         np.testing.assert_allclose(out["data"][0]["y"], np.abs(wf.f)[::every])  # |f(u)|
         np.testing.assert_allclose(out["data"][1]["y"], wf.phase[::every])
         np.testing.assert_allclose(out["data"][2]["y"], wf.dphase[::every])
         np.testing.assert_allclose(out["data"][3 + 2]["y"], wf.snapshots(8)[2][::every])
-        session, wave, compare = beams.calls[-1]
+        session, wave, compare = ctx.beams.calls[-1]
         assert session == "a" * 32 and wave.omega == w and wave.c == 0.0 and "c = 0" in wave.label
 
 
-def test_flow_click_on_axis_crossing_and_forged_picks(beams, data, flow_loci, point3):
-    fig = figures.flow_argand(flow_loci)
+def test_flow_click_on_axis_crossing_and_forged_picks(ctx, data, flow_loci, point3):
+    fig = go.Figure(flow.flow_argand(flow_loci))
     sel = _sel()
     click = _flow_click(fig, "pinned", lambda x, y: x <= 0)
-    pick = callbacks.flow_pick_view("flow", click, sel)
-    n = len(beams.calls)
-    out, text, current = callbacks.inspector_view(sel, None, "a" * 32, None, pick)
+    pick = flow.flow_pick_view("flow", click, sel)
+    n = len(ctx.beams.calls)
+    out, text, current = point.inspector_view(ctx, sel, None, "a" * 32, None, pick)
     assert "imaginary axis" in text and "Re ω > 0" in text and current is None
-    assert out.layout.annotations[0].text == text and len(beams.calls) == n
+    assert out.layout.annotations[0].text == text and len(ctx.beams.calls) == n
     star = next(t for t in fig.data if t.marker.symbol == "star")  # a flow limit: Im omega = 0
     ue, mode, bc = star.customdata[0]
-    w, ue2, _ = figures.flow_sample(flow_loci, bc, mode, ue)
+    w, ue2, _ = flow.flow_sample(flow_loci, bc, mode, ue)
     assert (w.real, w.imag) == (star.x[0], star.y[0]) and ue2 == ue
-    _, text, _ = callbacks.inspector_view(sel, None, "a" * 32, None,
-                                          callbacks.flow_pick_view("flow", {"points": [
+    _, text, _ = point.inspector_view(ctx, sel, None, "a" * 32, None,
+                                          flow.flow_pick_view("flow", {"points": [
                                               {"customdata": list(star.customdata[0])}]}, sel))
-    assert "c = 0" in str(text) and beam3d.growth_per_cycle(beams.calls[-1][1].omega) == pytest.approx(1.0)
+    assert "c = 0" in str(text) and beam3d.growth_per_cycle(ctx.beams.calls[-1][1].omega) == pytest.approx(1.0)
     token = {"key": CASE3.key, "gamma": 0.85, "u_e": 5.0, "beta": solver.BETA_REF}
-    _, text, _ = callbacks.inspector_view(sel, token, None, None,
+    _, text, _ = point.inspector_view(ctx, sel, token, None, None,
                                           {"bc": "pinned", "mode": "55", "u_e": 3.0, "beta": solver.BETA_REF})
     assert "has no point" in text
-    _, text, _ = callbacks.inspector_view(sel, token, None, None,
+    _, text, _ = point.inspector_view(ctx, sel, token, None, None,
                                           {"bc": "pinned", "mode": mode, "u_e": 1e4, "beta": solver.BETA_REF})
     crit = point3["critical"]  # an invalid pick is ignored: the selection's eigenvalue is shown
     assert f"c = {crit['c_cr']:.6g}" in str(text)
     for forged in ("junk", {"bc": "x", "mode": "1", "u_e": 1.0, "beta": solver.BETA_REF},
                    {**pick, "beta": 0.5}, {**pick, "u_e": "1"}):
-        _, text, cur = callbacks.inspector_view(sel, token, None, None, forged)
+        _, text, cur = point.inspector_view(ctx, sel, token, None, None, forged)
         assert f"c = {crit['c_cr']:.6g}" in str(text) and cur["mode"] is None
-    _, text, _ = callbacks.inspector_view(_sel(beta=0.37), None, None, None, {**pick, "beta": 0.37})
+    _, text, _ = point.inspector_view(ctx, _sel(beta=0.37), None, None, None, {**pick, "beta": 0.37})
     assert "waiting for the loci in u_e" in text

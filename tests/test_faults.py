@@ -20,7 +20,8 @@ from dash import no_update
 from dash.exceptions import PreventUpdate
 
 import solver
-from app import callbacks
+from app import flow, jobs, point, surfaces
+from app.common import Context
 from app.data import Data
 from app.query import DEFAULT
 from app.server import health
@@ -41,10 +42,7 @@ class Planted:
 
 @pytest.fixture
 def data(tiny_atlas, tmp_path):
-    d = Data(tiny_atlas, tmp_path / "cache")
-    callbacks.configure(d, None)
-    yield d
-    callbacks.configure(None, None)
+    return Data(tiny_atlas, tmp_path / "cache")
 
 
 def _memo_files(d: Data) -> list[Path]:
@@ -65,7 +63,7 @@ def test_damaged_memo_entries_are_discarded_reported_and_recomputed(data, caplog
         assert data.point(KEY, G, U, B) is None
     assert "damaged memo entry" in caplog.text
     # the page says so once, and files the recomputation
-    fig, rows, status, request, token = callbacks.point_view(_selection())
+    fig, rows, status, request, token = point.point_view(Context(data), _selection())
     assert "damaged" in status and request["key"] == KEY and token is None
     assert not data.discarded("point", KEY, G, U, B)
     again = data.compute_point(KEY, G, U, B)
@@ -129,11 +127,9 @@ def test_cache_size_limit_evicts_old_entries_and_keeps_serving(tiny_atlas, tmp_p
     kept = [d.point(KEY, g, u, B) is not None for g, u in points]
     assert kept == sorted(kept) and 3 <= sum(kept) < len(points)  # the oldest went first
     assert not d.discarded("point", KEY, *points[0], B)  # evicted, not damaged
-    fig, rows, status, request, token = (callbacks.configure(d, None) or
-                                         callbacks.point_view(_selection(gamma=0.85, u_e=3.0)))
+    fig, rows, status, request, token = point.point_view(Context(d), _selection(gamma=0.85, u_e=3.0))
     assert request["gamma"] == 0.85 and status == ""  # an evicted point is simply recomputed
     assert d.compute_point(KEY, *points[0], B) == results[0]
-    callbacks.configure(None, None)
 
 
 def test_failed_memo_write_still_returns_the_result(data, monkeypatch, caplog):
@@ -175,16 +171,13 @@ def test_damaged_atlas_is_reported_and_surfaces_are_computed(tiny_atlas, tmp_pat
     assert got is None and says in msg and str(tmp_path) not in msg
     body, status = health(d)
     assert status == 200 and body["status"] == "degraded" and says in body["atlas"]
-    callbacks.configure(d, None)
-    try:
-        sel = _selection()
-        *figs, status_div, request = callbacks.surfaces_view({"key": KEY, "beta": B}, sel)
-        assert request["key"] == KEY and says in json.dumps(status_div, default=str)
-        assert d.point(KEY, G, U, B) == finished  # not lost
-        fig, rows, status_text, request, token = callbacks.point_view(sel)
-        assert request is no_update and token["key"] == KEY  # answered from the memo
-    finally:
-        callbacks.configure(None, None)
+    ctx = Context(d)
+    sel = _selection()
+    *figs, status_div, request = surfaces.surfaces_view(ctx, {"key": KEY, "beta": B}, sel)
+    assert request["key"] == KEY and says in json.dumps(status_div, default=str)
+    assert d.point(KEY, G, U, B) == finished  # not lost
+    fig, rows, status_text, request, token = point.point_view(ctx, sel)
+    assert request is no_update and token["key"] == KEY  # answered from the memo
 
 
 def test_atlas_errors_never_leak_paths(tmp_path):
@@ -197,22 +190,22 @@ def test_atlas_errors_never_leak_paths(tmp_path):
 
 @pytest.fixture
 def quick_watch(monkeypatch):
-    monkeypatch.setattr(callbacks, "JOB_START_WAIT_S", 0.2)
+    monkeypatch.setattr(jobs, "JOB_START_WAIT_S", 0.2)
 
 
 def test_watch_refiles_a_run_that_ended_without_a_result(data, quick_watch):
     sel = _selection()
     request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
     assert data.point(KEY, G, U, B) is None
-    req, text, seen = callbacks.watch_view("point", False, request, sel, 0, None)
+    req, text, seen = jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)
     assert req["retry"] == 1 and req["t"] > 1.0 and "stopped before it finished" in text \
         and "attempt 2 of 3" in text and seen is no_update
-    req2, text2, _ = callbacks.watch_view("point", False, req, sel, 0, None)
+    req2, text2, _ = jobs.watch_view(Context(data), "point", point.ready, False, req, sel, 0, None)
     assert req2["retry"] == 2 and "attempt 3 of 3" in text2
-    req3, text3, _ = callbacks.watch_view("point", False, req2, sel, 0, None)
+    req3, text3, _ = jobs.watch_view(Context(data), "point", point.ready, False, req2, sel, 0, None)
     assert req3 is no_update and "stopped 3 times" in text3
     # the re-filed run is accepted by the job and says it was retried
-    fig, rows, status, token = callbacks.point_job_view(lambda _p: None, req, sel)
+    fig, rows, status, token = point.point_job_view(Context(data), lambda _p: None, req, sel)
     assert "attempt 2" in status and token["key"] == KEY
 
 
@@ -221,28 +214,28 @@ def test_watch_leaves_finished_cancelled_and_still_working_runs_alone(data, quic
     request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
     # an older run of the same point ended, the run of this request is still at work (its note
     # names a live copy of the server: this process)
-    callbacks._job_started("point", request)
+    jobs.started(Context(data), "point", request)
     with pytest.raises(PreventUpdate):
-        callbacks.watch_view("point", False, request, sel, 0, None)
+        jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)
     data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", KEY, G, U, B)  # gone
-    assert callbacks.watch_view("point", False, request, sel, 0, None)[0]["retry"] == 1
+    assert jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)[0]["retry"] == 1
     data.memo_set({"pid": os.getpid(), "t": 0.5}, "job", "point", KEY, G, U, B)  # an older run's
-    assert callbacks.watch_view("point", False, request, sel, 0, None)[0]["retry"] == 1
+    assert jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)[0]["retry"] == 1
     with pytest.raises(PreventUpdate):  # still running
-        callbacks.watch_view("point", True, request, sel, 0, None)
-    req, text, seen = callbacks.watch_view("point", False, request, sel, 1, {"cancels": 0})
+        jobs.watch_view(Context(data), "point", point.ready, True, request, sel, 0, None)
+    req, text, seen = jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 1, {"cancels": 0})
     assert req is no_update and "cancelled" in text and seen == {"cancels": 1}
     with pytest.raises(PreventUpdate):  # a stale request (the selection moved on)
-        callbacks.watch_view("point", False, {**request, "gamma": 0.7}, sel, 0, None)
+        jobs.watch_view(Context(data), "point", point.ready, False, {**request, "gamma": 0.7}, sel, 0, None)
     data.compute_point(KEY, G, U, B)
     with pytest.raises(PreventUpdate):  # finished: nothing to do
-        callbacks.watch_view("point", False, request, sel, 0, None)
+        jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)
     for forged in (None, "x", [], {"retry": "many"}):  # forged payloads: no update, no error
         with pytest.raises(PreventUpdate):
-            callbacks.watch_view("point", False, forged, sel, "9", forged)
+            jobs.watch_view(Context(data), "point", point.ready, False, forged, sel, "9", forged)
     data.compute_flow(B)
     with pytest.raises(PreventUpdate):
-        callbacks.watch_view("flow", False, {"beta": B}, sel, 0, None)
+        jobs.watch_view(Context(data), "flow", flow.ready, False, {"beta": B}, sel, 0, None)
 
 
 def test_job_manager_kills_only_live_copies_of_the_server_and_never_waits_on_zombies(tmp_path):

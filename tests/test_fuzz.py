@@ -899,67 +899,50 @@ class Site(SimpleNamespace):
         return f"<site: {len(self.callbacks)} callbacks>"
 
 
-@contextlib.contextmanager
-def dash_callbacks_registered():
-    """The app's callbacks in dash's global registry while the block runs, as they were after it.
-
-    app.callbacks registers them with dash.callback, and the first Dash app of a process to answer
-    a request takes them out of the registry (see test_a_second_app_has_the_callbacks): an app
-    made after another one would serve no callbacks at all.
-    """
-    import importlib
-    from dash import _callback as registry
-    from app import callbacks
-    if not registry.GLOBAL_CALLBACK_LIST:  # taken by an earlier app in this process
-        importlib.reload(callbacks)
-    saved = (list(registry.GLOBAL_CALLBACK_LIST), dict(registry.GLOBAL_CALLBACK_MAP),
-             list(registry.GLOBAL_INLINE_SCRIPTS), dict(callbacks.STATE))
-    try:
-        yield
-    finally:
-        registry.GLOBAL_CALLBACK_LIST[:] = saved[0]
-        registry.GLOBAL_CALLBACK_MAP.update(saved[1])
-        registry.GLOBAL_INLINE_SCRIPTS[:] = saved[2]
-        callbacks.configure(saved[3]["data"], saved[3]["beams"])
-
-
 @pytest.fixture(scope="module")
 def site(tiny_atlas, tmp_path_factory):
     """The Dash app on the tiny atlas with a private cache, its test client and its callbacks."""
     from app.data import Data
     from app.server import create_app
     from app.query import DEFAULT
-    with dash_callbacks_registered():
-        cache = tmp_path_factory.mktemp("fuzz-app-cache")
-        data = Data(tiny_atlas, cache)
-        app = create_app(data, warm=False)
-        # the loci of the default point and the loci in u_e in the memo: the inspector, the Argand
-        # diagrams and the flow pick then draw real data for the (hostile) selections below
-        data.compute_point(DEFAULT.key, DEFAULT.gamma, DEFAULT.u_e, DEFAULT.beta)
-        data.compute_flow(solver.BETA_REF)
-        client = app.server.test_client()
-        deps = client.get("/_dash-dependencies").get_json()
-        home = os.path.expanduser("~")
-        forbidden = {str(Path(__file__).resolve().parents[1]), str(tiny_atlas), str(cache), sys.prefix,
-                     "site-packages", tempfile.gettempdir().rstrip(os.sep) + os.sep}
-        forbidden |= {home + os.sep} if len(home) > 1 else set()
-        yield Site(client, [_callback(d) for d in deps], forbidden)
-        _reap_jobs()
+    cache = tmp_path_factory.mktemp("fuzz-app-cache")
+    data = Data(tiny_atlas, cache)
+    app = create_app(data, warm=False)
+    # the loci of the default point and the loci in u_e in the memo: the inspector, the Argand
+    # diagrams and the flow pick then draw real data for the (hostile) selections below
+    data.compute_point(DEFAULT.key, DEFAULT.gamma, DEFAULT.u_e, DEFAULT.beta)
+    data.compute_flow(solver.BETA_REF)
+    client = app.server.test_client()
+    deps = client.get("/_dash-dependencies").get_json()
+    home = os.path.expanduser("~")
+    forbidden = {str(Path(__file__).resolve().parents[1]), str(tiny_atlas), str(cache), sys.prefix,
+                 "site-packages", tempfile.gettempdir().rstrip(os.sep) + os.sep}
+    forbidden |= {home + os.sep} if len(home) > 1 else set()
+    yield Site(client, [_callback(d) for d in deps], forbidden)
+    _reap_jobs()
 
 
-@pytest.mark.xfail(strict=True, reason="app/server.py create_app relies on app/callbacks.py registering its "
-                   "callbacks with dash.callback (a process-wide registry): the first app to answer a "
-                   "request takes them all, so a second create_app() in the same process (a test, a "
-                   "second server) serves /_dash-dependencies == [] and answers every callback with 400")
 def test_a_second_app_has_the_callbacks(tiny_atlas, tmp_path):
     from app.data import Data
     from app.server import create_app
-    with dash_callbacks_registered():
-        first = create_app(Data(tiny_atlas, tmp_path / "a"), warm=False).server.test_client()
-        second = create_app(Data(tiny_atlas, tmp_path / "b"), warm=False).server.test_client()
-        n_first = len(first.get("/_dash-dependencies").get_json())
-        assert n_first >= 5
-        assert len(second.get("/_dash-dependencies").get_json()) == n_first
+    """Each app registers its own callbacks (no process-wide registry): a second app in the same
+    process serves them all, and answers them from its own data."""
+    first = create_app(Data(tiny_atlas, tmp_path / "a"), warm=False).server.test_client()
+    second_app = create_app(Data(tiny_atlas, tmp_path / "b"), warm=False)
+    second = second_app.server.test_client()
+    deps = first.get("/_dash-dependencies").get_json()
+    assert len(deps) >= 5
+    assert second.get("/_dash-dependencies").get_json() == deps
+    sync = next(d for d in deps if d["output"].startswith("..url.search"))
+    outs = [{"id": o.rsplit(".", 1)[0], "property": o.rsplit(".", 1)[1]} for o in sync["output"][2:-2].split("...")]
+    values = {"url": "?case=6&gamma=0.72&u_e=13"}
+    body = {"output": sync["output"], "outputs": outs,
+            "inputs": [{**i, "value": values.get(i["id"])} for i in sync["inputs"]],
+            "state": [{**x, "value": None} for x in sync["state"]], "changedPropIds": ["url.search"]}
+    r = second.post("/_dash-update-component", json=body)
+    assert r.status_code == 200
+    assert r.get_json()["response"]["selection"]["data"]["sensing"] == "displacement"
+    assert second_app.ctx.data.cache_dir == tmp_path / "b"
 
 
 def clean(resp, site, redirect=False):

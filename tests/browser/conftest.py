@@ -20,9 +20,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
 ARTIFACTS = ROOT / "artifacts" / "browser"
+WINDOW = (1600, 2400)  #: tall: every view on screen (an off-screen frame is not drawn)
 CHROME_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                "--window-size=1600,2400")
+                f"--window-size={WINDOW[0]},{WINDOW[1]}")
 
 
 def _install_browser():
@@ -111,36 +112,75 @@ def server(request, browser_installed, tiny_atlas, tmp_path_factory):
         log.close()
 
 
-@pytest.fixture
-def make_driver(browser_installed):
-    """make_driver() -> a fresh headless Chromium (own profile); all are quit afterwards."""
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-    drivers, dirs = [], []
+class Browsers:
+    """Headless Chromiums shared by the whole session: a test takes one (a new one only when none
+    is free) and gives it back at its end, on a blank page with its console log read."""
 
-    def make():
+    def __init__(self):
+        self.free, self.all, self.dirs = [], [], []
+
+    def take(self):
+        return self.free.pop() if self.free else self._new()
+
+    def give(self, drv):
+        try:
+            drv.get("about:blank")
+            drv.get_log("browser")  # read: the next test sees only its own messages
+            drv.set_window_size(*WINDOW)
+            self.free.append(drv)
+        except Exception:  # noqa: BLE001 - a browser that went wrong is not reused
+            self._quit(drv)
+
+    def _new(self):
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
         opts = webdriver.ChromeOptions()
         opts.binary_location = str(CHROMIUM)
         for flag in CHROME_FLAGS:
             opts.add_argument(flag)
         d = tempfile.mkdtemp(prefix="chromium-profile-")
-        dirs.append(d)
+        self.dirs.append(d)
         opts.add_argument(f"--user-data-dir={d}")
         opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
         drv = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=opts)
         drv.set_page_load_timeout(60)
         drv.set_script_timeout(30)
-        drivers.append(drv)
+        self.all.append(drv)
+        return drv
+
+    def _quit(self, drv):
+        try:
+            drv.quit()
+        except Exception:  # noqa: BLE001
+            pass
+
+    def close(self):
+        for drv in self.all:
+            self._quit(drv)
+        for d in self.dirs:
+            shutil.rmtree(d, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def browsers(browser_installed):
+    b = Browsers()
+    yield b
+    b.close()
+
+
+@pytest.fixture
+def make_driver(browsers):
+    """make_driver() -> a headless Chromium of the session's pool, given back after the test."""
+    taken = []
+
+    def make():
+        drv = browsers.take()
+        taken.append(drv)
         return drv
 
     yield make
-    for drv in drivers:
-        try:
-            drv.quit()
-        except Exception:
-            pass
-    for d in dirs:
-        shutil.rmtree(d, ignore_errors=True)
+    for drv in taken:
+        browsers.give(drv)
 
 
 @pytest.fixture(scope="session")

@@ -8,7 +8,6 @@ to artifacts/browser/.
 from __future__ import annotations
 
 import io
-import time
 
 import numpy as np
 try:
@@ -20,63 +19,7 @@ except ImportError:  # the browser_installed fixture fails with a clear message
 
 import solver
 
-WAIT = 90.0  # seconds: the machine may be shared with long computations
-
-FIG_JS = """
-var g = document.querySelector('#' + arguments[0] + ' .js-plotly-plot');
-if (!g || !g.data) { return null; }
-return {title: (g.layout.title && g.layout.title.text) || '',
-        names: g.data.map(function (t) { return t.name || ''; }),
-        types: g.data.map(function (t) { return t.type || 'scatter'; }),
-        annotations: (g.layout.annotations || []).map(function (a) { return a.text; })};
-"""
-
-
-def wait_for(fn, what: str, timeout: float = WAIT, interval: float = 0.25):
-    end = time.monotonic() + timeout
-    last = None
-    while time.monotonic() < end:
-        try:
-            last = fn()
-            if last:
-                return last
-        except Exception as exc:  # noqa: BLE001 - the page is still changing
-            last = exc
-        time.sleep(interval)
-    raise AssertionError(f"timed out after {timeout:g} s waiting for {what} (last: {last!r})")
-
-
-def fig(d, gid):
-    return d.execute_script(FIG_JS, gid)
-
-
-def text(d, eid):
-    return d.find_element(By.ID, eid).text
-
-
-def severe(d):
-    return [e for e in d.get_log("browser") if e["level"] == "SEVERE"]
-
-
-def open_page(d, url):
-    d.get(url)
-    wait_for(lambda: (fig(d, "freq-map") or {}).get("types", [None, None])[1] == "heatmap", "the map")
-    wait_for(lambda: "branch k" in text(d, "inspector-text"), "the inspector")
-
-
-def atlas_value(atlas, key, gamma, u_e, field):
-    r = solver.load_atlas(atlas)[key]
-    i = int(np.argmin(abs(r.gamma - gamma)))
-    j = int(np.argmin(abs(r.u_e - u_e)))
-    return getattr(r, field)[i, j]
-
-
-def metric(d, name):
-    for row in d.find_elements(By.CSS_SELECTOR, "#metrics tr"):
-        cells = row.find_elements(By.CSS_SELECTOR, "th, td")
-        if cells and cells[0].text == name:
-            return cells[1].text
-    return None
+from pages import WAIT, atlas_value, fig, metric, open_page, severe, text, wait_for  # noqa: E402
 
 
 def test_page_loads_without_console_errors_and_viser_is_not_blank(server, make_driver, artifacts):
@@ -84,8 +27,8 @@ def test_page_loads_without_console_errors_and_viser_is_not_blank(server, make_d
     open_page(d, server + "/")
     assert d.current_url.endswith("/?case=3&gamma=0.85&u_e=5")
     f = fig(d, "freq-map")
-    assert "moment/slope/+" in f["title"] and "Π1" in f["annotations"]
-    assert "critical c_cr" in wait_for(lambda: fig(d, "argand")["names"], "the Argand diagram")
+    assert "moment/slope/+" in f["title"] and "Π<sub>1</sub>" in f["annotations"]
+    assert "critical c<sub>cr</sub>" in wait_for(lambda: fig(d, "argand")["names"], "the Argand diagram")
     assert metric(d, "source") == "precomputed atlas" and metric(d, "kind") == "flutter"
     shown, png = _canvas_png(d)
     (artifacts / "viser.png").write_bytes(png)
@@ -141,8 +84,8 @@ def test_map_click_argand_click_inspector(server, make_driver, artifacts):
         return [fl._size.l + fl.xaxis.l2p(3.0), fl._size.t + fl.yaxis.l2p(0.55), r.width, r.height];""", gd)
     ActionChains(d).move_to_element_with_offset(gd, int(x - w / 2), int(y - h / 2)).click().perform()
     wait_for(lambda: "gamma=0.55&u_e=3" in d.current_url, "the clicked point in the URL")
-    wait_for(lambda: "γ = 0.55, u_e = 3" in fig(d, "argand")["title"]
-             and "critical c_cr" in fig(d, "argand")["names"], "the Argand diagram at the new point")
+    wait_for(lambda: "γ = 0.55, u<sub>e</sub> = 3" in fig(d, "argand")["title"]
+             and "critical c<sub>cr</sub>" in fig(d, "argand")["names"], "the Argand diagram at the new point")
     c, re_w, im_w = d.execute_script("""
         var g = document.querySelector('#argand .js-plotly-plot');
         var i = g.data.findIndex(function (t) { return t.name === 'k = 2'; });
@@ -168,8 +111,9 @@ def _canvas_png(d):
         canvas = wait_for(lambda: d.find_element(By.TAG_NAME, "canvas"), "the viser canvas")
         shown = wait_for(lambda: (lambda t: t if "shown:" in t else None)(
             d.find_element(By.TAG_NAME, "body").text), "the beam's label in viser")
-        time.sleep(1.5)
-        png = canvas.screenshot_as_png
+        # the beam drawn: the canvas is no longer blank (it shows more than the background)
+        png = wait_for(lambda: (lambda p: p if _variance(p) > 20.0 else None)(canvas.screenshot_as_png),
+                       "the beam drawn in the 3D canvas")
     finally:
         d.switch_to.default_content()
     return shown, png
@@ -216,9 +160,11 @@ def test_killed_background_run_is_reported_and_recomputed(server, make_driver, a
 
     wait_for(kill_jobs_until_reported, "the page to say the run stopped", timeout=120, interval=0.05)
     assert killed
+    # the recomputation takes as long as the machine allows: wait while its progress bar moves
     wait_for(lambda: "computed on attempt" in text(d, "surface-status"), "the recomputed surfaces",
-             timeout=300)
+             timeout=240, interval=0.5, progress=lambda: d.find_element(By.ID, "surface-progress")
+             .get_attribute("value"))
     f = fig(d, "freq-map")
-    assert f["types"][1] == "heatmap" and "β = 0.5" in f["title"]
+    assert "heatmap" in f["types"] and "β = 0.5" in f["title"]
     d.save_screenshot(str(artifacts / f"killed-job-{server.pid}.png"))
     assert severe(d) == []

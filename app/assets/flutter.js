@@ -1,0 +1,73 @@
+/* The selected point over the surface maps, drawn by the browser (no figure is sent or redrawn):
+   an overlay cross on the frequency map and both propulsion maps, and the 3D pin moved by
+   Plotly.restyle.  It follows the selection store, and the sliders while they are dragged. */
+(function () {
+  var point = null;  // {gamma, u_e} shown
+
+  function gdOf(id) {
+    var host = document.getElementById(id);
+    return host ? [host, host.querySelector('.js-plotly-plot')] : [null, null];
+  }
+
+  function place(id) {
+    var got = gdOf(id), host = got[0], gd = got[1];
+    if (!gd || !gd._fullLayout) { return; }
+    if (!gd.__flutterHooked && gd.on) {
+      gd.__flutterHooked = true;
+      gd.on('plotly_afterplot', function () { place(id); });
+      gd.on('plotly_relayout', function () { place(id); });
+    }
+    var meta = gd.layout && gd.layout.meta, fl = gd._fullLayout;
+    var pairs = meta && meta.marker === 'map' ? [['xaxis', 'yaxis']]
+      : meta && meta.marker === 'propulsion' ? [['xaxis', 'yaxis'], ['xaxis2', 'yaxis2']] : [];
+    var hr = host.getBoundingClientRect(), gr = gd.getBoundingClientRect();
+    for (var i = 0; i < 2; i++) {
+      var el = host.querySelector('.sel-marker[data-i="' + i + '"]');
+      if (!el) {
+        el = document.createElement('div');
+        el.className = 'sel-marker';
+        el.setAttribute('data-i', String(i));
+        el.title = 'selected point';
+        host.appendChild(el);
+      }
+      var xa = pairs[i] && fl[pairs[i][0]], ya = pairs[i] && fl[pairs[i][1]];
+      if (!point || !xa || !ya || !xa.l2p) { el.style.display = 'none'; continue; }
+      var px = xa.l2p(point.u_e), py = ya.l2p(point.gamma);
+      if (!(px >= 0 && px <= xa._length && py >= 0 && py <= ya._length)) { el.style.display = 'none'; continue; }
+      el.style.left = (gr.left - hr.left + xa._offset + px) + 'px';
+      el.style.top = (gr.top - hr.top + ya._offset + py) + 'px';
+      el.style.display = 'block';
+    }
+  }
+
+  function pin() {
+    var gd = gdOf('stability')[1];
+    if (!gd || !gd.data || !gd.data[0] || gd.data[0].type !== 'scatter3d' || !point) { return; }
+    var meta = gd.layout && gd.layout.meta, t = gd.data[0];
+    if (!meta || meta.zmax === undefined) { return; }
+    if (t.x && t.x[0] === point.u_e && t.y && t.y[0] === point.gamma) { return; }
+    window.Plotly.restyle(gd, {x: [[point.u_e, point.u_e]], y: [[point.gamma, point.gamma]],
+                               z: [[0, meta.zmax]]}, [0]);
+  }
+
+  window.dash_clientside = Object.assign({}, window.dash_clientside);
+  window.dash_clientside.flutter = {
+    markers: function (selection, fm, pr, st, gdrag, udrag) {
+      var trig = (window.dash_clientside.callback_context.triggered || []).map(function (t) {
+        return t.prop_id;
+      });
+      var dragged = trig.indexOf('gamma.drag_value') >= 0 || trig.indexOf('u_e.drag_value') >= 0;
+      if (selection) {
+        point = {gamma: selection.gamma, u_e: selection.u_e};
+        if (dragged) {
+          if (typeof gdrag === 'number') { point.gamma = gdrag; }
+          if (typeof udrag === 'number') { point.u_e = udrag; }
+        }
+      }
+      place('freq-map');
+      place('propulsion');
+      pin();
+      return window.dash_clientside.no_update;
+    }
+  };
+})();

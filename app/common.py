@@ -1,0 +1,70 @@
+"""What the features of the page share: the app's context and the selection payload.
+
+Each feature (app.controls, app.surfaces, app.point, app.flow, app.beam, app.jobs) owns its
+piece of the layout, its callbacks and its figures, and registers its callbacks on one Dash app
+(`register(app, ctx)`), so that every app has its own: no state lives in a module.
+"""
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field
+
+from dash import ctx as dash_ctx, html
+
+import solver
+
+from .query import Selection, from_controls
+
+__all__ = ["Context", "selection_of", "messages", "triggered_id", "beta_text", "point_token"]
+
+
+@dataclass
+class Context:
+    """One app's data (app.data.Data), its 3D scenes (app.beam3d.BeamScenes or BeamBus, or None)
+    and the figures it has built (kept per app, built once per surface)."""
+
+    data: object
+    beams: object = None
+    figures: dict = field(default_factory=dict)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def cached(self, key, build):
+        """The figure cached under key, built by build() the first time."""
+        got = self.figures.get(key)
+        if got is None:
+            got = build()
+            with self.lock:
+                self.figures[key] = got
+        return got
+
+
+def selection_of(d) -> Selection | None:
+    """A Selection from the selection store (a callback payload: validated again), or None."""
+    if not isinstance(d, dict):
+        return None
+    sel, msgs = from_controls(None, d.get("actuation"), d.get("sensing"), d.get("sign"), d.get("gamma"),
+                              d.get("u_e"), d.get("beta"), d.get("mode"), d.get("c"))
+    return None if msgs else sel
+
+
+def point_token(sel: Selection) -> dict:
+    """What names the loci of a point: (key, gamma, u_e, beta)."""
+    return {"key": sel.key, "gamma": sel.gamma, "u_e": sel.u_e, "beta": sel.beta}
+
+
+def messages(lines) -> list:
+    return [html.Div(m) for m in lines]
+
+
+def beta_text(beta) -> str:
+    """', β = 0.5' for a beta other than the reference, else ''."""
+    return "" if beta == solver.BETA_REF else f", β = {beta:g}"
+
+
+def triggered_id():
+    """The id of the input that fired (ctx.triggered_id), or None if the request's
+    changedPropIds are not Dash's (a forged payload makes Dash's parser raise)."""
+    try:
+        return dash_ctx.triggered_id
+    except Exception:  # noqa: BLE001 - AttributeError, JSONDecodeError, ...
+        return None

@@ -1,0 +1,164 @@
+"""The selection: URL query <-> controls <-> clicks on the figures, in one callback.
+
+`sync_view` turns whichever input fired into a validated Selection and writes it back to the
+URL, the controls and the stores the features listen to: `selection` (everything), and the
+keys that change only when a surface (`surface-key`) or a point (`point-key`) changes, so that
+picking another eigenvalue sends no surface and no Argand diagram again.
+"""
+from __future__ import annotations
+
+import math
+
+from dash import Input, Output, State, dcc, html, no_update
+
+import solver
+
+from .common import messages, point_token, selection_of, triggered_id
+from .point import mode_options
+from .query import DEFAULT, MODE_RE, Selection, from_controls, parse_query, to_query
+
+__all__ = ["click_point", "click_sample", "sync_view", "case_options", "case_name", "slider_marks",
+           "layout", "register", "SENSING_WORDS"]
+
+SIGN_LABELS = {"+": "+ (positive gain)", "-": "− (negative gain)"}
+SENSING_WORDS = {"curvature": "curvature", "slope": "slope", "displacement": "displacement"}
+
+
+def case_name(n: int) -> str:
+    """'Case 1: moment from curvature, c < 0': a reference case named by its law."""
+    m = solver.CASES[n]
+    return f"Case {n}: {m.actuation} from {SENSING_WORDS[m.sensing]}, c {'>' if m.sign == '+' else '<'} 0"
+
+
+def case_options() -> list[dict]:
+    opts = [{"label": case_name(n), "value": n} for n in solver.CASES]
+    return opts + [{"label": "other (choose below)", "value": "custom"}]
+
+
+def slider_marks(lo: float, hi: float, count: int = 5) -> dict:
+    step = (hi - lo) / (count - 1)
+    return {round(lo + i * step, 2): f"{lo + i * step:.3g}" for i in range(count)}
+
+
+def click_point(click) -> tuple[float, float] | None:
+    """(gamma, u_e) of a click on a surface map, or None if the payload is not one."""
+    try:
+        p = click["points"][0]
+        x, y = p["x"], p["y"]
+    except (TypeError, KeyError, IndexError):
+        return None
+    if isinstance(x, bool) or isinstance(y, bool) or not isinstance(x, (int, float)) \
+            or not isinstance(y, (int, float)) or not (math.isfinite(x) and math.isfinite(y)):
+        return None
+    return float(y), float(x)
+
+
+def click_sample(click) -> tuple[str, float] | None:
+    """(mode, c) of a click on a locus point (customdata [c, mode]), or None."""
+    try:
+        c, mode = click["points"][0]["customdata"][:2]
+    except (TypeError, KeyError, IndexError, ValueError):
+        return None
+    if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c):
+        return None
+    if not isinstance(mode, str) or not MODE_RE.match(mode):
+        return None
+    return mode, float(c)
+
+
+def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
+              map_click=None, argand_click=None, current=None, surface_key=None, point_key=None) -> tuple:
+    """Outputs of the selection callback; trigger is the id of the input that fired."""
+    msgs: list[str] = []
+    cur = selection_of(current)
+    if trigger in (None, "url") or cur is None:
+        sel, msgs = parse_query(search)
+    elif trigger in ("freq-map", "stability", "propulsion"):
+        pt = click_point(map_click)
+        if pt is None:
+            sel, msgs = cur, ["could not read the clicked point; the selection is unchanged"]
+        else:
+            sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign,
+                                      pt[0], pt[1], cur.beta)
+    elif trigger == "argand":
+        pick = click_sample(argand_click)
+        if pick is None:
+            sel, msgs = cur, ["click a point on a locus to inspect it"]
+        else:
+            sel = Selection(cur.actuation, cur.sensing, cur.sign, cur.gamma, cur.u_e, cur.beta, *pick)
+    elif trigger == "mode":
+        sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign,
+                                  cur.gamma, cur.u_e, cur.beta, mode)
+    else:
+        if trigger == "case" and case == "custom":
+            case = None
+        elif trigger in ("actuation", "sensing", "sign"):
+            case = None
+        sel, msgs = from_controls(case, actuation, sensing, sign, gamma, u_e, beta)
+        if cur is not None and (sel.key, sel.gamma, sel.u_e, sel.beta) == \
+                (cur.key, cur.gamma, cur.u_e, cur.beta):
+            sel = cur  # nothing moved: keep the inspected eigenvalue
+    query = to_query(sel)
+    g0, g1 = solver.gamma_domain(sel.sensing)
+    u0, u1 = solver.u_e_domain(sel.actuation)
+    skey = {"key": sel.key, "beta": sel.beta}
+    pkey = point_token(sel)
+    return (query if query != search else no_update,
+            sel.case if sel.case is not None else "custom", sel.actuation, sel.sensing, sel.sign,
+            sel.gamma, g0, g1, slider_marks(g0, g1), sel.u_e, u0, u1, slider_marks(u0, u1),
+            sel.beta, sel.mode or "crossing", mode_options(sel.mechanism, sel.mode),
+            messages(msgs), sel.to_dict(), skey if skey != surface_key else no_update,
+            pkey if pkey != point_key else no_update)
+
+
+def layout() -> html.Aside:
+    """The controls: mechanism, point and beta."""
+    sel = DEFAULT
+    g0, g1 = solver.gamma_domain(sel.sensing)
+    u0, u1 = solver.u_e_domain(sel.actuation)
+    slider = dict(updatemode="mouseup", tooltip={"placement": "top", "always_visible": False})
+    return html.Aside([
+        html.H2("Mechanism"),
+        html.Label("reference case", htmlFor="case"),
+        dcc.RadioItems(id="case", options=case_options(), value=3, className="cases"),
+        html.Div([
+            dcc.Dropdown(id="actuation", options=list(solver.ACTUATIONS), value=sel.actuation,
+                         clearable=False, searchable=False),
+            dcc.Dropdown(id="sensing", options=list(solver.SENSINGS), value=sel.sensing,
+                         clearable=False, searchable=False),
+            dcc.Dropdown(id="sign", options=[{"label": v, "value": k} for k, v in SIGN_LABELS.items()],
+                         value=sel.sign, clearable=False, searchable=False),
+        ], className="mech-any", title="any of the 12 mechanisms: actuation, sensing, sign of c"),
+        html.H2("Point"),
+        html.Label("γ: sensor position", htmlFor="gamma"),
+        dcc.Slider(id="gamma", min=g0, max=g1, step=0.01, value=sel.gamma, marks=slider_marks(g0, g1),
+                   **slider),
+        html.Label(["u", html.Sub("e"), ": flow speed"], htmlFor="u_e"),
+        dcc.Slider(id="u_e", min=u0, max=u1, step=0.1, value=sel.u_e, marks=slider_marks(u0, u1), **slider),
+        html.Label("β: mass fraction (reference 0.9822)", htmlFor="beta"),
+        dcc.Input(id="beta", type="number", value=sel.beta, min=solver.BETA_MIN, max=0.999999, step="any",
+                  debounce=True, className="beta"),
+        html.Div("a non-default β is computed, not read from the atlas", className="hint"),
+    ], className="controls")
+
+
+def register(app, ctx) -> None:
+    @app.callback(
+        Output("url", "search"), Output("case", "value"), Output("actuation", "value"),
+        Output("sensing", "value"), Output("sign", "value"),
+        Output("gamma", "value"), Output("gamma", "min"), Output("gamma", "max"), Output("gamma", "marks"),
+        Output("u_e", "value"), Output("u_e", "min"), Output("u_e", "max"), Output("u_e", "marks"),
+        Output("beta", "value"), Output("mode", "value"), Output("mode", "options"),
+        Output("message", "children"), Output("selection", "data"), Output("surface-key", "data"),
+        Output("point-key", "data"),
+        Input("url", "search"), Input("case", "value"), Input("actuation", "value"),
+        Input("sensing", "value"), Input("sign", "value"), Input("gamma", "value"), Input("u_e", "value"),
+        Input("beta", "value"), Input("mode", "value"), Input("freq-map", "clickData"),
+        Input("stability", "clickData"), Input("propulsion", "clickData"), Input("argand", "clickData"),
+        State("selection", "data"), State("surface-key", "data"), State("point-key", "data"))
+    def sync(search, case, actuation, sensing, sign, gamma, u_e, beta, mode, map_click, surf_click,
+             prop_click, argand_click, current, surface_key, point_key):
+        trigger = triggered_id()
+        click = {"freq-map": map_click, "stability": surf_click, "propulsion": prop_click}.get(trigger)
+        return sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
+                         click, argand_click, current, surface_key, point_key)

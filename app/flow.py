@@ -1,0 +1,231 @@
+"""The loci in u_e at c = 0 (pinned-free beam and cantilever) and picking an eigenvalue on them.
+
+The figure of a beta is built once per app; a click on it names (bc, mode, u_e), which the
+inspector (app.point) shows instead of the selection's eigenvalue until the selection changes.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+import numpy as np
+from dash import Input, Output, State, dcc, html, no_update
+from dash.exceptions import PreventUpdate
+from plotly.subplots import make_subplots
+
+import solver
+
+from . import jobs
+from .common import selection_of, triggered_id
+from .figures import GRAPH_CONFIG, MARGIN, SYM, branch_colour, branch_rank, placeholder
+from .query import MODE_RE, Selection
+
+__all__ = ["ready", "flow_argand", "flow_sample", "click_flow", "pick_of", "eigenpair", "label", "flow_view",
+           "flow_job_view", "flow_pick_view", "tab", "register", "FLOW_BCS", "BC_NAMES"]
+
+log = logging.getLogger("app")
+FLOW_BCS = ("pinned", "cantilever")  #: the c = 0 beams of the loci in u_e (moment, angle laws)
+BC_NAMES = {"pinned": "pinned-free beam", "cantilever": "cantilever"}
+
+
+def flow_sample(flow: dict | None, bc: str, mode: str, u_e: float):
+    """(omega, u_e, mode) of the loci-in-u_e sample named by a click (bc, mode, u_e), or None.
+
+    A crossing of the axis (a flow limit) at that u_e is taken exactly; otherwise the sample
+    of a locus of that branch nearest u_e, provided u_e lies within that locus' range.
+    """
+    if not flow or bc not in FLOW_BCS or not isinstance(flow.get(bc), dict):
+        return None
+    data = flow[bc]
+    for x in data.get("crossings", []):
+        if x["mode"] == mode and abs(x["value"] - u_e) <= 1e-9 * max(1.0, abs(u_e)):
+            return complex(x["re"], x["im"]), float(x["value"]), mode
+    best = None
+    for lc in data.get("loci", []):
+        if lc["mode"] != mode or not lc["values"]:
+            continue
+        v = np.asarray(lc["values"], dtype=float)
+        tol = 1e-9 * max(1.0, abs(u_e))
+        if not v.min() - tol <= u_e <= v.max() + tol:
+            continue
+        k = int(np.argmin(np.abs(v - u_e)))
+        score = (abs(v[k] - u_e), lc["on_axis"])
+        if best is None or score < best[0]:
+            best = (score, complex(lc["re"][k], lc["im"][k]), float(v[k]))
+    if best is None:
+        return None
+    return best[1], best[2], mode
+
+
+def flow_argand(flow: dict | None) -> dict:
+    """Loci versus u_e at c = 0 for the pinned-free beam and the cantilever (two panels); branch k
+    has the colour it has in the Argand diagram in c, and the legend names the branches in order."""
+    if not flow:
+        return placeholder("no loci").to_plotly_json()
+    fig = make_subplots(rows=1, cols=2, subplot_titles=("pinned-free beam (moment laws)",
+                                                        "cantilever (angle laws)"))
+    layout = fig.to_plotly_json()["layout"]
+    traces, seen = [], set()
+    for col, bc in ((1, "pinned"), (2, "cantilever")):
+        axes = dict(xaxis="x" if col == 1 else "x2", yaxis="y" if col == 1 else "y2")
+        data = flow.get(bc) or {"loci": [], "crossings": []}
+        for lc in sorted(data["loci"], key=lambda lc: branch_rank(lc["mode"])):
+            mode = lc["mode"]
+            rank = branch_rank(mode)
+            traces.append(dict(
+                type="scatter", x=lc["re"], y=lc["im"], mode="lines", name=f"k = {mode}", legendgroup=mode,
+                showlegend=mode not in seen, legendrank=10 + 20 * rank[0] + rank[1],
+                customdata=[[v, mode, bc] for v in lc["values"]],
+                line=dict(dash="dot" if lc["on_axis"] else "solid", width=2, color=branch_colour(mode)),
+                hovertemplate=f"{BC_NAMES[bc]}, branch k = {mode}" + f"<br>{SYM['u_e']} = %{{customdata[0]:.4g}}"
+                              "<br>ω = %{x:.5g} %{y:+.5g} i<extra></extra>", **axes))
+            seen.add(mode)
+        bad = [x for x in data["crossings"] if x["sense"] < 0]
+        if bad:
+            traces.append(dict(
+                type="scatter", x=[x["re"] for x in bad], y=[x["im"] for x in bad], mode="markers+text",
+                text=[f"u<sub>e</sub> = {x['value']:.4g}" for x in bad], textposition="bottom right",
+                customdata=[[x["value"], x["mode"], bc] for x in bad], name="flow limit",
+                marker=dict(symbol="star", size=14, color="#d62728"), showlegend=False,
+                hovertemplate="flow limit: %{text}<extra></extra>", **axes))
+        n = "" if col == 1 else "2"
+        layout[f"xaxis{n}"].update(title=dict(text="Re ω"), range=[-5, 130])
+        layout[f"yaxis{n}"].update(title=dict(text="Im ω"))
+    layout.update(margin=dict(MARGIN, t=50), plot_bgcolor="white", clickmode="event", uirevision="flow",
+                  legend=dict(font=dict(size=10), tracegroupgap=0, title=dict(text="branch")),
+                  shapes=[dict(type="line", xref=f"x{n} domain", x0=0, x1=1, yref=f"y{n}", y0=0, y1=0,
+                               line=dict(color="#d62728", width=1, dash="dash")) for n in ("", "2")])
+    return {"data": traces, "layout": layout}
+
+
+def click_flow(click) -> tuple[str, str, float] | None:
+    """(bc, mode, u_e) of a click on a locus in u_e (customdata [u_e, mode, bc]), or None."""
+    try:
+        u_e, mode, bc = click["points"][0]["customdata"][:3]
+    except (TypeError, KeyError, IndexError, ValueError):
+        return None
+    if isinstance(u_e, bool) or not isinstance(u_e, (int, float)) or not math.isfinite(u_e) \
+            or not 0.0 <= u_e <= 1e3:
+        return None
+    if not isinstance(mode, str) or not MODE_RE.match(mode):
+        return None
+    if not isinstance(bc, str) or bc not in FLOW_BCS:
+        return None
+    return bc, mode, float(u_e)
+
+
+def pick_of(d, sel: Selection):
+    """(bc, mode, u_e) of the flow-pick store (a payload: validated again) for the selection's beta."""
+    if not isinstance(d, dict) or d.get("beta") != sel.beta:
+        return None
+    return click_flow({"points": [{"customdata": [d.get("u_e"), d.get("mode"), d.get("bc")]}]})
+
+
+def label(bc, u_e, mode, w) -> str:
+    return f"{BC_NAMES[bc]}, c = 0, u_e = {u_e:.5g}: branch k = {mode}, ω = {w.real:.5g} {w.imag:+.4g} i"
+
+
+def eigenpair(ctx, sel: Selection, bc: str, mode: str, u_e: float):
+    """(omega, u_e, mode, Waveform) of a point of the loci in u_e at c = 0, or (None, message)."""
+    fl = ctx.data.flow(sel.beta)
+    if fl is None:
+        return None, "waiting for the loci in u_e…"
+    sample = flow_sample(fl, bc, mode, u_e)
+    if sample is None:
+        return None, f"branch k = {mode} of the {BC_NAMES[bc]} has no point at u_e = {u_e:.4g}"
+    w, ue, m = sample
+    if not w.real > 0:
+        return None, (f"{BC_NAMES[bc]}, branch k = {m} at u_e = {ue:.4g}, c = 0: ω = {w.imag:.5g} i "
+                      "is on the imaginary axis, not a travelling wave; pick a point with Re ω > 0")
+    try:
+        wf = ctx.data.flow_waveform(bc, sel.sensing, sel.gamma, ue, sel.beta, w)
+    except ValueError as exc:
+        return None, f"cannot show this eigenpair: {exc}"
+    return (w, ue, m, wf), ""
+
+
+def flow_pick_view(trigger, click, selection):
+    """The flow-pick store: (bc, mode, u_e, beta) of a click on the loci in u_e (session-only).
+
+    Any change of the selection clears it (the inspector returns to the selection's eigenvalue);
+    a click that names no locus point changes nothing.
+    """
+    if trigger != "flow":
+        return None
+    sel = selection_of(selection)
+    pick = click_flow(click)
+    if sel is None or pick is None:
+        raise PreventUpdate
+    bc, mode, u_e = pick
+    return {"bc": bc, "mode": mode, "u_e": u_e, "beta": sel.beta}
+
+
+def _beta_ok(beta) -> bool:
+    """Whether a payload's beta is one the solver takes."""
+    return not isinstance(beta, bool) and isinstance(beta, (int, float)) and solver.BETA_MIN <= beta < 1
+
+
+def flow_view(ctx, surface_key, shown=None) -> tuple:
+    """(flow figure, flow-request, flow-shown); shown: the beta whose figure the page has (then
+    nothing is sent again: the loci in u_e depend on beta alone)."""
+    if not isinstance(surface_key, dict):
+        raise PreventUpdate
+    beta = surface_key.get("beta")
+    if not _beta_ok(beta) or beta == shown:
+        raise PreventUpdate
+    fig = ctx.figures.get(("flow", beta))
+    if fig is None:
+        fl = ctx.data.flow(beta)
+        if fl is not None:  # the loci in u_e of a beta never change: built once
+            fig = ctx.figures[("flow", beta)] = flow_argand(fl)
+    if fig is not None:
+        return fig, no_update, beta
+    return placeholder("computing the loci in u_e…"), {"beta": beta, "t": time.time()}, None
+
+
+def flow_job_view(ctx, set_progress, request) -> object:
+    if not isinstance(request, dict):
+        raise PreventUpdate
+    beta = request.get("beta")
+    if not _beta_ok(beta):
+        raise PreventUpdate
+    jobs.started(ctx, "flow", request)
+    try:
+        fl = ctx.data.compute_flow(beta, progress=lambda i, n: set_progress((str(i), str(n))))
+    except Exception as exc:  # noqa: BLE001
+        log.exception("flow loci %s", beta)
+        return placeholder(f"the loci in u_e could not be computed: {exc}")
+    return flow_argand(fl)
+
+
+def tab() -> list:
+    """The children of the 'loci in u_e' tab."""
+    return [jobs.widget("flow", "the loci in u_e"),
+            dcc.Graph(id="flow", className="graph", style={"height": "440px"},
+                      figure=placeholder("loading…"), config=GRAPH_CONFIG),
+            html.Div("click a point on a locus to inspect that eigenvalue (c = 0)", className="hint")]
+
+
+def ready(ctx, sel) -> bool:
+    """Whether the result of this feature's background run for the selection is there."""
+    return ctx.data.flow(sel.beta) is not None
+
+
+def register(app, ctx) -> None:
+    @app.callback(Output("flow-pick", "data"), Input("flow", "clickData"), Input("selection", "data"))
+    def flow_pick(click, selection):
+        return flow_pick_view(triggered_id(), click, selection)
+
+    @app.callback(Output("flow", "figure"), Output("flow-request", "data"), Output("flow-shown", "data"),
+                  Input("surface-key", "data"), State("flow-shown", "data"))
+    def flow(surface_key, shown):
+        return flow_view(ctx, surface_key, shown)
+
+    @app.callback(Output("flow", "figure", allow_duplicate=True), Input("flow-request", "data"),
+                  prevent_initial_call=True, **jobs.background("flow", interval=300))
+    def flow_job(set_progress, request):
+        return flow_job_view(ctx, set_progress, request)
+
+
+    jobs.register_watch(app, ctx, "flow", Output("flow", "figure", allow_duplicate=True), ready, placeholder)

@@ -1,0 +1,511 @@
+"""The selected point: its critical values, the Argand diagram in c, the eigenpair inspector, pin.
+
+The loci at a point are read from the memo or computed by a background run.  The Argand
+diagram is sent when the point changes; picking another eigenvalue on it only moves the
+"inspected" marker (trace 0, a Patch) and redraws the inspector.  Each branch k keeps one
+colour (app.figures.branch_colour) on every segment, here and in the loci in u_e.
+"""
+from __future__ import annotations
+
+import functools
+import logging
+import math
+import time
+
+import numpy as np
+from dash import Input, Output, Patch, State, dcc, html, no_update
+from dash.exceptions import PreventUpdate
+from plotly.subplots import make_subplots
+
+import solver
+
+from . import beam, flow, jobs
+from .beam3d import Wave, growth_per_cycle
+from .common import beta_text, point_token, selection_of
+from .figures import (GRAPH_CONFIG, MARGIN, SYM, TITLE, branch_colour, branch_rank, fmt, kind_label,
+                      placeholder)
+from .query import Selection, from_controls
+
+__all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "critical_crossing", "nearest_sample",
+           "damping_text", "point_view", "metrics_preview_view", "point_job_view", "argand_marker_view", "inspector_view",
+           "pin_view", "layout", "register", "PLOT_POINTS", "mode_options"]
+
+log = logging.getLogger("app")
+PLOT_POINTS = 200  #: samples per curve drawn by the inspector
+DPHASE_CLIP = 50.0  #: dphi/du beyond this many times its median magnitude is drawn clipped
+
+
+def metrics_rows(point: dict | None) -> list[tuple[str, str]]:
+    """(label, value) rows of the critical point's values (from the solver or the atlas)."""
+    if not point:
+        return []
+    thrust = point.get("positive_thrust")
+    return [
+        ("kind", kind_label(point.get("kind"))),
+        ("c_cr", fmt(point.get("c_cr"))),
+        ("Ω_cr", fmt(point.get("omega_cr"))),
+        ("band", "—" if point.get("band") is None else f"Π{point['band']}"),
+        ("mode", point.get("mode") or "—"),
+        ("thrust", "—" if thrust is None else ("positive" if thrust else "negative (drag)")),
+        ("η", fmt(point.get("eta"))),
+        ("k̄", fmt(point.get("k_bar"))),
+        ("PSF", fmt(point.get("psf"))),
+        ("wave speed Ω/k̄", fmt(point.get("wave_speed"))),
+        ("η*", fmt(point.get("eta_star"))),
+        ("source", {"atlas": "precomputed atlas", "solver": "computed"}.get(point.get("source"), "—")),
+    ]
+
+
+def metrics_notes(point: dict | None) -> list[str]:
+    """Why a value a researcher will doubt is what the formula gives (eta > 1, thrust < 0, no eta*)."""
+    if not point or point.get("kind") != "flutter":
+        return []
+    notes = []
+    eta, thrust = point.get("eta"), point.get("positive_thrust")
+    if thrust is False:
+        notes.append("Thrust < 0: the wave pushes the fluid forward (drag), so η = F U / P is negative.")
+    elif isinstance(eta, (int, float)) and math.isfinite(eta) and eta > 1:
+        notes.append(f"η = {eta:.3g} > 1: the thrust term U²|f′(0)|² at the joint is not matched by a "
+                     "power term there (MODEL.md §6); it is reported as the formula gives it "
+                     "(see the README, Notes on the numbers).")
+    if point.get("eta_star") is None:
+        notes.append("η* is empty: the single-wave estimate needs positive thrust and a travelling wave "
+                     "(k̄ ≠ 0)." if thrust is not False else
+                     "η* is empty: the single-wave estimate is defined only with positive thrust.")
+    return notes
+
+
+def critical_crossing(point: dict | None):
+    """The crossing of a point's loci that is its critical point (nearest c to c_cr), or None."""
+    if not point or not point.get("crossings"):
+        return None
+    c_cr = (point.get("critical") or {}).get("c_cr")
+    if c_cr is None:
+        return None
+    bad = [x for x in point["crossings"] if x["sense"] < 0] or point["crossings"]
+    best = min(bad, key=lambda x: abs(x["value"] - c_cr))
+    return best if abs(best["value"] - c_cr) <= 1e-6 * max(1.0, abs(c_cr)) else None
+
+
+def nearest_sample(point: dict, mode: str | None, c: float | None):
+    """(omega, c, mode) of the loci sample picked by (mode, c); the crossing for mode None.
+
+    For a branch without c, the sample nearest c_cr (or the end of the locus).  Returns
+    None when the branch is not among the loci.
+    """
+    crit = point.get("critical") or {}
+    if mode is None:
+        x = critical_crossing(point)
+        if x is None:
+            return None
+        return complex(x["re"], x["im"]), x["value"], x["mode"]
+    target = c if c is not None else crit.get("c_cr")
+    best = None
+    for lc in point.get("loci", []):
+        if lc["mode"] != mode or not lc["values"]:
+            continue
+        v = np.asarray(lc["values"])
+        k = int(np.argmin(np.abs(v - target))) if target is not None else len(v) - 1
+        d = abs(v[k] - target) if target is not None else 0.0
+        score = (d, lc["on_axis"])  # off-axis samples first on ties
+        if best is None or score < best[0]:
+            best = (score, complex(lc["re"][k], lc["im"][k]), float(v[k]))
+    if best is None:
+        return None
+    return best[1], best[2], mode
+
+
+def _zoom(points, crossing) -> list[float]:
+    """A Re(omega) range showing the start of the lowest branches and the crossing."""
+    starts = sorted(p for p in points if p >= 0)
+    x = max([*starts[:3], 10.0])
+    if crossing is not None:
+        x = max(x, 1.4 * crossing["re"])
+    return [-0.05 * x, 1.1 * x]
+
+
+def _inspected(selected) -> dict:
+    """Trace 0 of the Argand diagram: the inspected eigenvalue (empty when there is none)."""
+    x, y = ([selected[0].real], [selected[0].imag]) if selected is not None else ([], [])
+    return dict(type="scatter", x=x, y=y, mode="markers", name="inspected", showlegend=False,
+                marker=dict(symbol="circle-open", size=20, color="#ff7f0e", line=dict(width=3)),
+                hoverinfo="skip")
+
+
+def argand(point: dict | None, selected=None, title: str = "") -> dict:
+    """Loci of every considered branch as c goes from 0 past c_cr, in the complex omega plane.
+
+    selected: (omega, c, mode) of the inspected sample (trace 0).  Each locus point carries
+    customdata [c, mode] so a click names the sample; every segment of branch k has k's colour
+    and the legend lists the branches in order.  A figure dict of plain traces.
+    """
+    if not point or "loci" not in point:
+        return placeholder("no loci").to_plotly_json()
+    traces = [_inspected(selected)]
+    seen = set()
+    starts_x, starts_y, starts_txt = [], [], []
+    for lc in sorted(point["loci"], key=lambda lc: branch_rank(lc["mode"])):
+        mode = lc["mode"]
+        rank = branch_rank(mode)
+        traces.append(dict(
+            type="scatter", x=lc["re"], y=lc["im"], mode="lines+markers", name=f"k = {mode}",
+            legendgroup=mode, showlegend=mode not in seen, legendrank=10 + 20 * rank[0] + rank[1],
+            customdata=[[v, mode] for v in lc["values"]], marker=dict(size=4, color=branch_colour(mode)),
+            line=dict(dash="dot" if lc["on_axis"] else "solid", width=2, color=branch_colour(mode)),
+            hovertemplate="branch k = %{customdata[1]}<br>c = %{customdata[0]:.5g}"
+                          "<br>ω = %{x:.5g} %{y:+.5g} i<extra></extra>"))
+        seen.add(mode)
+        if lc["values"] and lc["values"][0] == 0.0:
+            starts_x.append(lc["re"][0])
+            starts_y.append(lc["im"][0])
+            starts_txt.append(mode)
+    traces.append(dict(type="scatter", x=starts_x, y=starts_y, mode="markers+text", text=starts_txt,
+                       textposition="top center", name="c = 0", hoverinfo="skip", legendrank=900,
+                       marker=dict(symbol="circle-open", size=11, color="black", line=dict(width=2))))
+    crossing = critical_crossing(point)
+    xs = point.get("crossings", [])
+    if xs:
+        traces.append(dict(
+            type="scatter", x=[x["re"] for x in xs], y=[x["im"] for x in xs], mode="markers",
+            name="crossing", legendrank=901, customdata=[[x["value"], x["mode"]] for x in xs],
+            marker=dict(symbol="x", size=10, color="#444"),
+            hovertemplate="crossing, branch k = %{customdata[1]}<br>c = %{customdata[0]:.5g}"
+                          "<br>ω = %{x:.5g}<extra></extra>"))
+    if crossing is not None:
+        traces.append(dict(
+            type="scatter", x=[crossing["re"]], y=[crossing["im"]], mode="markers+text",
+            name=f"critical {SYM['c_cr']}", legendrank=902, text=[f"c<sub>cr</sub> = {crossing['value']:.4g}"],
+            textposition="bottom right", customdata=[[crossing["value"], crossing["mode"]]],
+            marker=dict(symbol="star", size=16, color="#d62728", line=dict(width=1, color="black")),
+            hovertemplate=f"critical crossing<br>{SYM['c_cr']} = %{{customdata[0]:.5g}}<br>"
+                          f"{SYM['Omega_cr']} = %{{x:.5g}}<extra></extra>"))
+    res = [r for lc in point["loci"] for r in lc["re"]]
+    xr = _zoom(starts_x, crossing)
+    ims = [i for lc in point["loci"] for r, i in zip(lc["re"], lc["im"]) if xr[0] <= r <= xr[1]]
+    lo, hi = (min(ims + [0.0]), max(ims + [1.0])) if ims else (-1.0, 1.0)
+    pad = 0.08 * (hi - lo or 1.0)
+    crit = point.get("critical", {})
+    layout = dict(
+        title=dict(TITLE, text=title or "Argand diagram: ω as c grows from 0"),
+        xaxis=dict(title=dict(text="Re ω"), range=xr if res else None, zeroline=True),
+        yaxis=dict(title=dict(text="Im ω  (below 0: growing)"), range=[lo - pad, hi + pad]),
+        margin=dict(MARGIN, r=10), clickmode="event", plot_bgcolor="white",
+        legend=dict(font=dict(size=10), tracegroupgap=0, itemclick="toggleothers"),
+        shapes=[dict(type="rect", xref="paper", x0=0, x1=1, y0=lo - pad, y1=0, fillcolor="#d62728",
+                     opacity=0.06, line=dict(width=0), layer="below"),
+                dict(type="line", xref="paper", x0=0, x1=1, y0=0, y1=0,
+                     line=dict(color="#d62728", width=1, dash="dash"))],
+        uirevision=f"argand {crit.get('gamma')} {crit.get('u_e')}")
+    return {"data": traces, "layout": layout}
+
+
+@functools.lru_cache(maxsize=1)
+def _inspector_layout() -> dict:
+    """The inspector's 2 x 2 subplot layout (built once: make_subplots is slow)."""
+    fig = make_subplots(rows=2, cols=2, vertical_spacing=0.18, horizontal_spacing=0.12,
+                        subplot_titles=("mode shape |f(u)|", "phase φ(u)", "dφ/du",
+                                        "Re v(u, τ) at τ = kπ/(4Ω), k = 0..7"))
+    for row, col in ((1, 1), (1, 2), (2, 1), (2, 2)):
+        fig.update_xaxes(title_text="u", row=row, col=col, range=[0, 1])
+    fig.update_layout(margin=dict(MARGIN, t=70), height=520, plot_bgcolor="white",
+                      legend=dict(font=dict(size=9), x=1.0, y=0.0))
+    return fig.to_plotly_json()["layout"]
+
+
+def damping_text(omega: complex) -> str:
+    """Words for how the waveform grows or decays over one cycle (exp(-2 pi Im omega / Re omega))."""
+    g = growth_per_cycle(omega)
+    if not math.isfinite(g):
+        return "no period (Re ω ≤ 0): not a travelling wave"
+    if abs(g - 1) < 1e-6:
+        return "neutral: the amplitude is the same after every cycle (a critical point)"
+    if g > 1:
+        return f"growing: the amplitude grows by a factor of {fmt(g, 3)} per cycle"
+    return f"damped: the waveform decays by a factor of {fmt(1 / g, 3)} per cycle"
+
+
+def inspector(wf, label: str = "") -> dict:
+    """Mode shape |f(u)|, phase phi(u), dphi/du and Re v over one cycle at pi/4 steps (a figure
+    dict of plain traces on the cached layout).  Where dphi/du has spikes (a node of f, e.g. a
+    strongly damped eigenvalue) its axis shows the bulk of the curve and says it is clipped."""
+    every = max(1, (len(wf.u) - 1) // PLOT_POINTS)  # plotting resolution only
+    u = wf.u[::every].tolist()
+
+    def line(y, axes, name, colour, **kw):
+        return {"type": "scatter", "mode": "lines", "x": u, "y": np.asarray(y)[::every].tolist(),
+                "xaxis": f"x{axes}", "yaxis": f"y{axes}", "name": name,
+                "line": {"color": colour, **kw.pop("line", {})}, **kw}
+
+    data = [line(np.abs(wf.f), "", "|f|", "#1f77b4", showlegend=False),
+            line(wf.phase, "2", "φ", "#2ca02c", showlegend=False),
+            line(wf.dphase, "3", "dφ/du", "#9467bd", showlegend=False)]
+    data += [line(snap, "4", f"{k}π/4", f"hsl({int(360 * k / 8)}, 65%, 45%)", showlegend=True,
+                  legendgroup="snap", line={"width": 1.5})
+             for k, snap in enumerate(wf.snapshots(8))]
+    layout = {**_inspector_layout(), "title": {**TITLE, "text": label, "font": {"size": 12}}}
+    d = np.asarray(wf.dphase, float)
+    d = d[np.isfinite(d)]
+    if d.size:
+        scale = max(float(np.median(np.abs(d))), 1e-9)
+        lo, hi = float(np.percentile(d, 2)), float(np.percentile(d, 98))
+        if float(np.max(np.abs(d))) > DPHASE_CLIP * scale and hi > lo:
+            pad = 0.15 * (hi - lo)
+            layout["yaxis3"] = {**layout.get("yaxis3", {}), "range": [lo - pad, hi + pad]}
+            anns = list(layout.get("annotations", []))
+            anns.append(dict(text=f"clipped: dφ/du reaches {fmt(float(d.min()), 3)} … {fmt(float(d.max()), 3)}",
+                             xref="x3 domain", yref="y3 domain", x=0.02, y=0.02, showarrow=False,
+                             font=dict(size=10, color="#8a4b00"), xanchor="left", yanchor="bottom"))
+            layout["annotations"] = anns
+    return {"data": data, "layout": layout}
+
+
+def mode_options(mech: solver.Mechanism, current: str | None = None) -> list[dict]:
+    """The inspector's branch choices: the critical crossing, then branches k of the c = 0 beam."""
+    first = 0 if mech.law.bc == "pinned" else 1
+    labels = [str(k) for k in range(first, first + solver.default_branches(mech.law))]
+    if current and current not in labels:
+        labels.append(current)
+    return [{"label": "critical crossing", "value": "crossing"}] + \
+           [{"label": f"branch k = {k}", "value": k} for k in labels]
+
+
+# --- callbacks ------------------------------------------------------------------------------
+
+def _metrics(point):
+    rows = [html.Tr([html.Th(k), html.Td(v)]) for k, v in metrics_rows(point)]
+    notes = [html.Tr(html.Td(n, colSpan=2, className="note")) for n in metrics_notes(point)]
+    return rows + notes
+
+
+def _title(sel: Selection) -> str:
+    return f"Argand diagram, {sel.key} at γ = {sel.gamma:g}, {SYM['u_e']} = {sel.u_e:g}{beta_text(sel.beta)}"
+
+
+def _point_outputs(sel: Selection, pt: dict, atlas_pt: dict | None):
+    sample = nearest_sample(pt, sel.mode, sel.c)
+    crit = atlas_pt or pt["critical"]
+    msg = pt["critical"].get("message") or ""
+    return argand(pt, sample, _title(sel)), _metrics(crit), msg
+
+
+def point_view(ctx, selection) -> tuple:
+    """(argand figure, metrics rows, point status, point-request, point-token)."""
+    sel = selection_of(selection)
+    if sel is None:
+        raise PreventUpdate
+    data = ctx.data
+    atlas_pt = data.atlas_point(sel.key, sel.gamma, sel.u_e, sel.beta)
+    pt = data.point(sel.key, sel.gamma, sel.u_e, sel.beta)
+    if pt is not None:
+        fig, rows, msg = _point_outputs(sel, pt, atlas_pt)
+        return fig, rows, msg, no_update, point_token(sel)
+    note = ("the stored loci of this point were damaged and have been discarded; computing them "
+            "again" if data.discarded("point", sel.key, sel.gamma, sel.u_e, sel.beta) else "")
+    return (placeholder("computing the loci at this point…"),
+            _metrics(atlas_pt) if atlas_pt else [html.Tr(html.Td("computing…"))], note,
+            {**point_token(sel), "t": time.time()}, None)
+
+
+def point_job_view(ctx, set_progress, request, selection) -> tuple:
+    sel = selection_of(selection)
+    if sel is None or not isinstance(request, dict) or \
+            {k: request.get(k) for k in ("key", "gamma", "u_e", "beta")} != point_token(sel):
+        raise PreventUpdate
+    data = ctx.data
+    jobs.started(ctx, "point", request)
+    try:
+        pt = data.compute_point(sel.key, sel.gamma, sel.u_e, sel.beta,
+                                progress=lambda i, n: set_progress((str(i), str(n))))
+    except Exception as exc:  # noqa: BLE001
+        log.exception("compute point %s", sel)
+        text = f"the loci could not be computed: {exc}"
+        return placeholder(text), [html.Tr(html.Td(text))], text, None
+    atlas_pt = data.atlas_point(sel.key, sel.gamma, sel.u_e, sel.beta)
+    fig, rows, msg = _point_outputs(sel, pt, atlas_pt)
+    return fig, rows, jobs.retried(request, msg), point_token(sel)
+
+
+def argand_marker_view(ctx, selection, token) -> Patch:
+    """A Patch moving the inspected marker (trace 0) to the selection's eigenvalue."""
+    sel = selection_of(selection)
+    if sel is None or token != point_token(sel):
+        raise PreventUpdate
+    pt = ctx.data.point(sel.key, sel.gamma, sel.u_e, sel.beta)
+    if pt is None:
+        raise PreventUpdate
+    sample = nearest_sample(pt, sel.mode, sel.c)
+    p = Patch()
+    m = _inspected(sample)
+    p["data"][0]["x"], p["data"][0]["y"] = m["x"], m["y"]
+    return p
+
+
+def metrics_preview_view(ctx, gamma, u_e, selection):
+    """The metrics rows of the atlas node under a slider being dragged (before it is released)."""
+    sel = selection_of(selection)
+    if sel is None or (gamma, u_e) == (sel.gamma, sel.u_e):
+        raise PreventUpdate
+    moved, msgs = from_controls(None, sel.actuation, sel.sensing, sel.sign,
+                                sel.gamma if gamma is None else gamma, sel.u_e if u_e is None else u_e, sel.beta)
+    atlas_pt = None if msgs else ctx.data.atlas_point(moved.key, moved.gamma, moved.u_e, moved.beta)
+    if atlas_pt is None:
+        raise PreventUpdate
+    return _metrics(atlas_pt)
+
+
+def _eigenpair(ctx, sel: Selection, mode, c):
+    """(omega, c, mode, Waveform) of a loci sample at the selection, or (None, message)."""
+    pt = ctx.data.point(sel.key, sel.gamma, sel.u_e, sel.beta)
+    if pt is None:
+        return None, "waiting for the loci at this point…"
+    sample = nearest_sample(pt, mode, c)
+    if sample is None:
+        if mode is None:
+            kind = kind_label(pt["critical"].get("kind"))
+            return None, (f"no crossing to inspect here ({kind}); pick a branch or click a "
+                          "point on a locus")
+        return None, f"branch k = {mode} is not among the loci at this point"
+    w, cs, m = sample
+    if not w.real > 0:
+        return None, (f"branch k = {m} at c = {cs:.5g}: ω = {w.imag:.5g} i is on the imaginary axis, "
+                      "not a travelling wave; pick a point with Re ω > 0")
+    try:
+        wf = ctx.data.waveform(sel.key, sel.gamma, sel.u_e, sel.beta, w, cs)
+    except ValueError as exc:
+        return None, f"cannot show this eigenpair: {exc}"
+    return (w, cs, m, wf), ""
+
+
+def _label(sel: Selection, w, c, mode) -> str:
+    return (f"{sel.key}, γ = {sel.gamma:g}, u_e = {sel.u_e:g}: branch k = {mode}, "
+            f"ω = {w.real:.5g} {w.imag:+.4g} i, c = {c:.5g}")
+
+
+def _wave_text(wf, w) -> list:
+    return [html.Br(), f"k̄ = {wf.k_bar:.4g}, PSF = {wf.psf:.3g}, wave speed = "
+            f"{fmt(wf.wave_speed)}, η = {fmt(wf.eta)}, thrust "
+            f"{'positive' if wf.positive_thrust else 'negative'}", html.Br(), damping_text(w)]
+
+
+def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> tuple:
+    """(inspector figure, text, current-wave) and, first, the session's 3D beam.
+
+    flow_pick (the flow-pick store: a click on the loci in u_e, session-only) shows that c = 0
+    eigenvalue instead of the selection's; it is cleared whenever the selection changes.
+    """
+    sel = selection_of(selection)
+    if sel is None:
+        raise PreventUpdate
+    pick = flow.pick_of(flow_pick, sel)
+    if pick is not None:
+        got, why = flow.eigenpair(ctx, sel, *pick)
+        if got is None:
+            return placeholder(why, height=520), why, None
+        w, ue, mode, wf = got
+        c = 0.0
+        label = flow.label(pick[0], ue, mode, w)
+        text = [html.B(f"branch k = {mode}"), f" of the {flow.BC_NAMES[pick[0]]} (loci in u_e): "
+                f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, u_e = {ue:.6g}", *_wave_text(wf, w)]
+        current = None  # not a selection: cannot be pinned
+    else:
+        if token != point_token(sel):
+            return placeholder("waiting for the loci at this point…", height=520), \
+                "waiting for the loci at this point…", None
+        got, why = _eigenpair(ctx, sel, sel.mode, sel.c)
+        if got is None:
+            return placeholder(why, height=520), why, None
+        w, c, mode, wf = got
+        label = _label(sel, w, c, mode)
+        text = [html.B(f"branch k = {mode}"), f": Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, "
+                f"c = {c:.6g}", *_wave_text(wf, w)]
+        current = {**point_token(sel), "mode": sel.mode, "c": sel.c}  # None, None: the crossing
+    cmp_wave = None
+    pinned = selection_of(compare)
+    if pinned is not None:
+        got2, _ = _eigenpair(ctx, pinned, pinned.mode, pinned.c)
+        if got2 is not None:
+            cmp_wave = Wave(got2[3].u, got2[3].f, got2[0], got2[1], _label(pinned, *got2[:3]))
+    beam.show(ctx, session, Wave(wf.u, wf.f, w, c, label), cmp_wave)  # before drawing the figure
+    return inspector(wf, label), text, current
+
+
+def pin_view(n_clicks, current, selection):
+    """The pinned comparison: the inspected eigenpair (its selection, mode and c)."""
+    sel = selection_of(selection)
+    if not n_clicks or sel is None or not isinstance(current, dict):
+        raise PreventUpdate
+    return {**sel.to_dict(), "mode": current.get("mode"), "c": current.get("c")}
+
+
+def layout(mode_choices) -> dict:
+    """The cards of this feature by name; mode_choices: the branch dropdown's first options."""
+    return {
+        "argand": html.Section([
+            html.H2("Argand diagram"), jobs.widget("point", "the loci"),
+            html.Div(id="point-status", className="warn"),
+            dcc.Tabs(id="argand-tabs", value="c", children=[
+                dcc.Tab(label="loci in c at the point", value="c",
+                        children=[dcc.Graph(id="argand", className="graph", style={"height": "440px"},
+                                            figure=placeholder("loading…"), config=GRAPH_CONFIG)]),
+                dcc.Tab(label="loci in uₑ at c = 0", value="u_e", children=flow.tab()),
+            ])], className="card area-argand"),
+        "inspector": html.Section([
+            html.H2("Inspector"),
+            html.Div([html.Label("branch / mode", htmlFor="mode"),
+                      dcc.Dropdown(id="mode", options=mode_choices, value="crossing", clearable=False,
+                                   className="mode-pick"),
+                      html.Button("Pin as comparison for the 3D view", id="pin", n_clicks=0)],
+                     className="row inspector-controls"),
+            html.Div(id="inspector-text", className="inspector-text"),
+            dcc.Graph(id="inspector", className="graph", style={"height": "520px"},
+                      figure=placeholder("loading…"), config=GRAPH_CONFIG)], className="card area-inspector"),
+        "metrics": html.Section([html.H2("Critical point"), html.Table(id="metrics", className="metrics")],
+                                className="card area-metrics"),
+    }
+
+
+def ready(ctx, sel) -> bool:
+    """Whether the result of this feature's background run for the selection is there."""
+    return ctx.data.point(sel.key, sel.gamma, sel.u_e, sel.beta) is not None
+
+
+def register(app, ctx) -> None:
+    @app.callback(Output("argand", "figure"), Output("metrics", "children"),
+                  Output("point-status", "children"), Output("point-request", "data"),
+                  Output("point-token", "data"), Input("point-key", "data"), State("selection", "data"))
+    def point(_key, selection):
+        return point_view(ctx, selection)
+
+    @app.callback(Output("argand", "figure", allow_duplicate=True),
+                  Output("metrics", "children", allow_duplicate=True),
+                  Output("point-status", "children", allow_duplicate=True),
+                  Output("point-token", "data", allow_duplicate=True),
+                  Input("point-request", "data"), State("selection", "data"),
+                  prevent_initial_call=True, **jobs.background("point", interval=100))
+    def point_job(set_progress, request, selection):
+        return point_job_view(ctx, set_progress, request, selection)
+
+    @app.callback(Output("metrics", "children", allow_duplicate=True), Input("gamma", "drag_value"),
+                  Input("u_e", "drag_value"), State("selection", "data"), prevent_initial_call=True)
+    def metrics_preview(gamma, u_e, selection):
+        return metrics_preview_view(ctx, gamma, u_e, selection)
+
+    @app.callback(Output("argand", "figure", allow_duplicate=True), Input("selection", "data"),
+                  State("point-token", "data"), prevent_initial_call=True)
+    def argand_marker(selection, token):
+        return argand_marker_view(ctx, selection, token)
+
+    @app.callback(Output("inspector", "figure"), Output("inspector-text", "children"),
+                  Output("current-wave", "data"),
+                  Input("selection", "data"), Input("point-token", "data"), Input("compare", "data"),
+                  Input("flow-pick", "data"), State("session", "data"))
+    def inspect(selection, token, compare, flow_pick, session):
+        return inspector_view(ctx, selection, token, session, compare, flow_pick)
+
+    @app.callback(Output("compare", "data"), Input("pin", "n_clicks"), State("current-wave", "data"),
+                  State("selection", "data"), prevent_initial_call=True)
+    def pin(n_clicks, current, selection):
+        return pin_view(n_clicks, current, selection)
+
+
+    jobs.register_watch(app, ctx, "point", Output("point-status", "children", allow_duplicate=True), ready)

@@ -1,0 +1,355 @@
+"""The surfaces of a mechanism: frequency map, stability surface, propulsion maps.
+
+Figures are built once per surface (per app) from an app.data.Surface and sent as float32
+typed arrays.  The selected point is not part of the 2D figures: the browser draws it over them
+(assets/flutter.js) and moves the 3D pin itself, so a new point redraws no surface.  A surface
+at another beta (or without the atlas) is computed by a background run.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+import numpy as np
+from dash import ClientsideFunction, Input, Output, State, dcc, html, no_update
+from dash.exceptions import PreventUpdate
+from plotly.subplots import make_subplots
+from scipy import ndimage
+
+import solver
+
+from . import jobs
+from .common import beta_text, selection_of
+from .data import Surface, band_edges
+from .figures import (GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE, f32, fmt,
+                      placeholder)
+
+__all__ = ["ready", "frequency_map", "stability_surface", "propulsion_maps", "band_segments", "band_labels",
+           "surfaces_view", "surfaces_job_view", "layout", "register", "ETA_COLOURS", "FREQ_TICKS"]
+
+log = logging.getLogger("app")
+
+FREQ_TICKS = [1, 3, 10, 30, 100, 300, 1000]
+KIND_CODES = ("divergence", "unstable_without_feedback", "none", "failed")  #: z = 1..4 of the kind layer
+#: eta outside [0, 1] is not clipped into the colour scale: it is marked by its own colour
+ETA_COLOURS = {"eta_above_1": "#7b3294", "negative_thrust": "#5e5e5e"}
+ETA_LABELS = {"eta_above_1": "η > 1 (joint term, see the README)", "negative_thrust": "thrust < 0 (drag)"}
+LABEL_MIN_CELLS = 12  #: a band smaller than this many grid cells gets no Π_j label
+LABEL_MIN_GAP = 0.12  #: labels closer than this (fraction of the axes) are not both drawn
+
+
+def _point_hover() -> str:
+    return f"{SYM['gamma']} = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}"
+
+
+def _legend_square(name: str, colour: str, legendrank: int = 1000) -> dict:
+    return dict(type="scatter", x=[None], y=[None], mode="markers", name=name, showlegend=True,
+                hoverinfo="skip", legendrank=legendrank,
+                marker=dict(symbol="square", size=12, color=colour, line=dict(width=1, color="#888")))
+
+
+def band_segments(s: Surface) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) of the lines between neighbouring grid cells of two different flutter bands (NaN
+    between segments): the band boundaries Pi_j | Pi_j+1, drawn as one line trace."""
+    g, u = s.gamma, s.u_e
+    band = np.where(s.kind == "flutter", s.band, 0)
+    ug = np.r_[u[0], (u[1:] + u[:-1]) / 2, u[-1]]  # cell edges
+    gg = np.r_[g[0], (g[1:] + g[:-1]) / 2, g[-1]]
+    xs, ys = [], []
+    a, b = band[:, :-1], band[:, 1:]  # neighbours along u_e: vertical segments
+    for i, j in zip(*np.nonzero((a > 0) & (b > 0) & (a != b))):
+        xs += [ug[j + 1], ug[j + 1], np.nan]
+        ys += [gg[i], gg[i + 1], np.nan]
+    a, b = band[:-1, :], band[1:, :]  # neighbours along gamma: horizontal segments
+    for i, j in zip(*np.nonzero((a > 0) & (b > 0) & (a != b))):
+        xs += [ug[j], ug[j + 1], np.nan]
+        ys += [gg[i + 1], gg[i + 1], np.nan]
+    return f32(xs), f32(ys)
+
+
+def band_labels(s: Surface) -> list[tuple[int, float, float]]:
+    """(j, u_e, gamma) of the Pi_j labels: each band at its cell farthest from the other bands,
+    the largest bands first, none closer than LABEL_MIN_GAP to another, none on tiny bands."""
+    flutter = s.kind == "flutter"
+    out, placed = [], []
+    sizes = {int(j): int(np.sum(flutter & (s.band == j))) for j in np.unique(s.band[flutter])}
+    span_u = float(s.u_e[-1] - s.u_e[0]) or 1.0
+    span_g = float(s.gamma[-1] - s.gamma[0]) or 1.0
+    for j in sorted(sizes, key=lambda j: -sizes[j]):
+        if sizes[j] < LABEL_MIN_CELLS and len(sizes) > 1:
+            continue
+        mask = flutter & (s.band == j)
+        dist = ndimage.distance_transform_edt(np.pad(mask, 1))[1:-1, 1:-1]
+        i, k = np.unravel_index(int(np.argmax(dist)), dist.shape)
+        x, y = float(s.u_e[k]), float(s.gamma[i])
+        if any(math.hypot((x - px) / span_u, (y - py) / span_g) < LABEL_MIN_GAP for px, py in placed):
+            continue
+        placed.append((x, y))
+        out.append((j, x, y))
+    return sorted(out)
+
+
+def frequency_map(s: Surface, edges, title: str = "") -> dict:
+    """Omega_cr(gamma, u_e) of flutter coloured by frequency (log scale), the other kinds in their
+    colours, band boundaries and Pi_j labels.  edges: Omega_0 < Omega_1 < ... (band j =
+    (Omega_{j-1}, Omega_j]).  Hover: gamma, u_e, c_cr, Omega_cr, band and mode."""
+    flutter = s.kind == "flutter"
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zlog = np.where(flutter & (s.omega_cr > 0), np.log10(np.where(s.omega_cr > 0, s.omega_cr, 1)), np.nan)
+    custom = f32(np.dstack([s.c_cr, s.omega_cr, np.where(flutter, s.band, np.nan)]))
+    point = _point_hover()
+    traces = [dict(
+        type="heatmap", x=f32(s.u_e), y=f32(s.gamma), z=f32(zlog), customdata=custom,
+        text=np.where(flutter, s.mode, "").tolist(), colorscale="Viridis", hoverongaps=False,
+        name="flutter", zmin=0, zmax=math.log10(max(edges[-1], 10)), showlegend=False,
+        colorbar=dict(title=dict(text=SYM["Omega_cr"]), tickvals=[math.log10(t) for t in FREQ_TICKS],
+                      ticktext=[str(t) for t in FREQ_TICKS], len=0.8, thickness=14),
+        hovertemplate=point + f"<br>{SYM['c_cr']} = %{{customdata[0]:.4g}}<br>{SYM['Omega_cr']} = "
+                      "%{customdata[1]:.4g}<br>band Π<sub>%{customdata[2]}</sub>, mode k = %{text}"
+                      "<br>flutter<extra></extra>")]
+    present = [k for k in KIND_CODES if np.any(s.kind == k)]
+    if present:
+        code = np.full(s.kind.shape, np.nan, dtype=np.float32)
+        for n, k in enumerate(KIND_CODES, start=1):
+            code[s.kind == k] = n
+        scale = []
+        for n, k in enumerate(KIND_CODES):
+            scale += [[n / 4, KIND_COLOURS[k]], [(n + 1) / 4, KIND_COLOURS[k]]]
+        words = np.vectorize(lambda k: KIND_LABELS.get(k, k))(np.where(flutter, "", s.kind)).tolist()
+        traces.append(dict(
+            type="heatmap", x=f32(s.u_e), y=f32(s.gamma), z=code, customdata=f32(np.abs(s.c_cr)),
+            text=words, colorscale=scale, zmin=0.5, zmax=4.5, showscale=False, hoverongaps=False,
+            name="kinds", showlegend=False,
+            hovertemplate=point + f"<br>|{SYM['c_cr']}| = %{{customdata:.4g}}<br>%{{text}}<extra></extra>"))
+    bx, by = band_segments(s)
+    traces.append(dict(type="scatter", x=bx, y=by, mode="lines", name="band boundary Π<sub>j</sub> | "
+                       "Π<sub>j+1</sub>", hoverinfo="skip", line=dict(color="white", width=2),
+                       showlegend=True, legendrank=1))
+    for n, k in enumerate(present):
+        traces.append(_legend_square(KIND_LABELS[k], KIND_COLOURS[k], 10 + n))
+    annotations = []
+    for j, x, y in band_labels(s):
+        lo = edges[j - 1] if 0 <= j - 1 < len(edges) else math.nan
+        hi = edges[j] if j < len(edges) else math.nan
+        annotations.append(dict(x=x, y=y, text=f"Π<sub>{j}</sub>", showarrow=False,
+                                font=dict(color="white", size=13), bgcolor="rgba(0,0,0,0.35)",
+                                hovertext=f"band Π{j}: Ω in ({fmt(lo)}, {fmt(hi)}]"))
+    layout = dict(
+        title=dict(TITLE, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
+        xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),
+        yaxis=dict(title=dict(text="γ (sensor position)"), range=[float(s.gamma[0]), float(s.gamma[-1])]),
+        legend=dict(orientation="h", y=-0.16, x=0, yanchor="top", font=dict(size=11)),
+        margin=dict(MARGIN, b=100), annotations=annotations, uirevision="frequency", clickmode="event",
+        plot_bgcolor="white", meta={"marker": "map"})
+    return {"data": traces, "layout": layout}
+
+
+def _zmax(s: Surface) -> float:
+    finite = np.abs(s.c_cr[np.isfinite(s.c_cr)])
+    return float(finite.max()) if finite.size else 1.0
+
+
+def stability_surface(s: Surface, title: str = "") -> dict:
+    """|c_cr|(gamma, u_e) as a 3D surface; the selected point is a pin (trace 0) from the floor
+    to the top of the surface's range (layout.meta.zmax), which the browser moves."""
+    kinds = np.vectorize(lambda k: KIND_LABELS.get(k, k))(s.kind).tolist()
+    zmax = _zmax(s)
+    traces = [
+        dict(type="scatter3d", x=[], y=[], z=[], mode="lines+markers", name="selected point",
+             showlegend=False, line=dict(color="#ff7f0e", width=6), marker=dict(size=[0, 6], color="#ff7f0e"),
+             hovertemplate=f"selected<br>γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<extra></extra>"),
+        dict(type="surface", x=f32(s.u_e), y=f32(s.gamma), z=f32(np.abs(s.c_cr)), colorscale="Cividis",
+             text=kinds, colorbar=dict(title=dict(text=f"|{SYM['c_cr']}|"), len=0.7, thickness=14),
+             hovertemplate=f"γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<br>|{SYM['c_cr']}| = %{{z:.4g}}"
+                           "<br>%{text}<extra></extra>")]
+    layout = dict(
+        title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
+        scene=dict(xaxis_title="u_e", yaxis_title="γ", zaxis_title="|c_cr|",
+                   camera=dict(eye=dict(x=1.55, y=-1.55, z=0.95), center=dict(x=0, y=0, z=-0.1)),
+                   aspectmode="manual", aspectratio=dict(x=1.3, y=1.0, z=0.7)),
+        margin=dict(l=0, r=0, t=64, b=0), uirevision="stability", meta={"zmax": zmax})
+    return {"data": traces, "layout": layout}
+
+
+def propulsion_maps(s: Surface) -> dict:
+    """Maps of eta and PSF at the onset of flutter.  eta in [0, 1] is coloured on its scale; eta > 1
+    (the joint term of the formula) and negative thrust are marked in their own colours, never
+    clipped into the scale."""
+    fig = make_subplots(rows=1, cols=2, subplot_titles=("Froude efficiency η", "phase smoothness PSF"),
+                        horizontal_spacing=0.14)
+    layout = fig.to_plotly_json()["layout"]
+    hover = f"γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<br>"
+    eta = np.asarray(s.eta, float)
+    drag = np.isfinite(eta) & ~s.positive_thrust
+    above = np.isfinite(eta) & s.positive_thrust & (eta > 1)
+    inside = np.isfinite(eta) & ~drag & ~above
+    x, y = f32(s.u_e), f32(s.gamma)
+    bar = dict(orientation="h", len=0.4, thickness=10, y=-0.3, yanchor="top")
+    traces = [
+        dict(type="heatmap", x=x, y=y, z=f32(np.where(inside, eta, np.nan)), colorscale="RdYlGn",
+             zmin=0, zmax=1, hoverongaps=False, name="η", xaxis="x", yaxis="y",
+             colorbar=dict(bar, title=dict(text="η", side="top"), x=0.0, xanchor="left"),
+             hovertemplate=hover + "η = %{z:.4g}<extra></extra>")]
+    for what, mask in (("eta_above_1", above), ("negative_thrust", drag)):
+        if mask.any():
+            traces.append(dict(
+                type="heatmap", x=x, y=y, z=f32(np.where(mask, 1.0, np.nan)), customdata=f32(eta),
+                colorscale=[[0, ETA_COLOURS[what]], [1, ETA_COLOURS[what]]], showscale=False,
+                zmin=0, zmax=1, hoverongaps=False, name=what, xaxis="x", yaxis="y", showlegend=False,
+                hovertemplate=hover + "η = %{customdata:.4g}<br>" + ETA_LABELS[what] + "<extra></extra>"))
+            traces.append(_legend_square(ETA_LABELS[what], ETA_COLOURS[what]))
+    traces.append(dict(type="heatmap", x=x, y=y, z=f32(s.psf), colorscale="Blues", zmin=0, zmax=1,
+                       hoverongaps=False, name="PSF", xaxis="x2", yaxis="y2",
+                       colorbar=dict(bar, title=dict(text="PSF", side="top"), x=1.0, xanchor="right"),
+                       hovertemplate=hover + "PSF = %{z:.4g}<extra></extra>"))
+    for ax in ("xaxis", "xaxis2"):
+        layout[ax].update(title=dict(text=SYM["u_e"]), range=[float(s.u_e[0]), float(s.u_e[-1])])
+    for ax in ("yaxis", "yaxis2"):
+        layout[ax].update(title=dict(text="γ"), range=[float(s.gamma[0]), float(s.gamma[-1])])
+    layout.update(margin=dict(MARGIN, t=40, b=120), uirevision="propulsion", plot_bgcolor="#f4f4f4",
+                  legend=dict(orientation="h", x=0.5, xanchor="center", y=-0.42, yanchor="top",
+                              font=dict(size=11)),
+                  meta={"marker": "propulsion"}, clickmode="event")
+    return {"data": traces, "layout": layout}
+
+
+def _figures(ctx, s: Surface) -> tuple[dict, dict, dict]:
+    """The three figures of a surface, built once per surface object (per app)."""
+    def build():
+        title = f"{s.key}{beta_text(s.beta)}"
+        return (s, (frequency_map(s, band_edges(s.bc), f"Critical frequency {SYM['Omega_cr']}(γ, "
+                                  f"{SYM['u_e']}): {title}"),
+                    stability_surface(s, f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']}): {title}"),
+                    propulsion_maps(s)))
+    got = ctx.figures.get(("surface", s.key, s.beta))
+    if got is None or got[0] is not s:
+        got = build()
+        ctx.figures[("surface", s.key, s.beta)] = got
+    return got[1]
+
+
+def _with_pin(figs, sel, zmax) -> tuple:
+    """The figures with the 3D pin at the selection (a shallow copy of the stability figure)."""
+    fmap, stab, prop = figs
+    if sel is None:
+        return figs
+    data = list(stab["data"])
+    data[0] = {**data[0], "x": [sel.u_e, sel.u_e], "y": [sel.gamma, sel.gamma], "z": [0.0, zmax]}
+    return fmap, {**stab, "data": data}, prop
+
+
+def _placeholders(text):
+    return placeholder(text), placeholder(text), placeholder(text)
+
+
+def _status(atlas_msg, text):
+    return [html.Div(text)] + ([html.Div(atlas_msg, className="warn")] if atlas_msg else [])
+
+
+def prewarm(ctx) -> int:
+    """Build the figures of every atlas surface now, so that no request pays for it."""
+    atlas, _ = ctx.data.atlas()
+    for key, r in (atlas or {}).items():
+        s, _ = ctx.data.surface(key, r.beta)
+        if s is not None:
+            _figures(ctx, s)
+    return len(atlas or {})
+
+
+def surfaces_view(ctx, surface_key, selection) -> tuple:
+    """(freq-map, stability, propulsion figures, status, surface-request)."""
+    if not isinstance(surface_key, dict):
+        raise PreventUpdate
+    sel = selection_of(selection)
+    key, beta = surface_key.get("key"), surface_key.get("beta")
+    if sel is None or key != sel.key or beta != sel.beta:
+        raise PreventUpdate  # a stale or forged key: the selection decides
+    data = ctx.data
+    _, atlas_msg = data.atlas()
+    try:
+        s, source = data.surface(key, beta)
+    except Exception:  # noqa: BLE001 - reported, never a traceback on the page
+        log.exception("surface %s %s", key, beta)
+        s, source = None, ""
+    if s is not None:
+        status = ("surfaces from the precomputed atlas" if source == "atlas"
+                  else f"surfaces computed on a coarse grid (β = {beta:g})")
+        return (*_with_pin(_figures(ctx, s), sel, _zmax(s)), _status(atlas_msg, status), no_update)
+    why = (atlas_msg if atlas_msg and beta == solver.BETA_REF
+           else f"β = {beta:g} is not the atlas' β: computing the surfaces")
+    if data.discarded("surface", key, beta):
+        why += "; the stored surfaces were damaged and have been discarded"
+    return (*_placeholders("computing the surfaces…"), _status(atlas_msg, why),
+            {"key": key, "beta": beta, "t": time.time()})
+
+
+def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
+    if not isinstance(request, dict):
+        raise PreventUpdate
+    sel = selection_of(selection)
+    key, beta = request.get("key"), request.get("beta")
+    if sel is None or key != sel.key or beta != sel.beta:
+        raise PreventUpdate
+    jobs.started(ctx, "surface", request)
+    try:
+        s = ctx.data.compute_surface(key, beta, progress=lambda i, n: set_progress((str(i), str(n))))
+    except Exception as exc:  # noqa: BLE001
+        log.exception("compute surface %s %s", key, beta)
+        text = f"the surfaces could not be computed: {exc}"
+        return (*_placeholders(text), text)
+    _, atlas_msg = ctx.data.atlas()
+    return (*_with_pin(_figures(ctx, s), sel, _zmax(s)),
+            _status(atlas_msg, jobs.retried(request, f"surfaces computed on a coarse grid (β = {beta:g})")))
+
+
+def _graph(gid, height, cls=""):
+    return dcc.Graph(id=gid, className=f"graph {cls}".strip(), style={"height": f"{height}px"},
+                     figure=placeholder("loading…"), config=GRAPH_CONFIG)
+
+
+def layout() -> dict:
+    """The cards of this feature by name."""
+    return {
+        "map": html.Section([
+            html.H2("Critical frequency map"), jobs.widget("surface", "the surfaces"),
+            _graph("freq-map", 460),
+            html.Div("click the map to select (γ, uₑ)", className="hint"),
+            html.Div(id="surface-status", className="status")], className="card area-map"),
+        "stability": html.Section([html.H2("Critical gain |c_cr|"), _graph("stability", 430)],
+                                  className="card area-stability"),
+        "propulsion": html.Section([html.H2("Propulsion at the onset of flutter"),
+                                    _graph("propulsion", 380)], className="card area-propulsion"),
+    }
+
+
+def ready(ctx, sel) -> bool:
+    """Whether the result of this feature's background run for the selection is there."""
+    return ctx.data.surface(sel.key, sel.beta)[0] is not None
+
+
+def register(app, ctx) -> None:
+    @app.callback(Output("freq-map", "figure"), Output("stability", "figure"), Output("propulsion", "figure"),
+                  Output("surface-status", "children"), Output("surface-request", "data"),
+                  Input("surface-key", "data"), State("selection", "data"))
+    def surfaces(surface_key, selection):
+        return surfaces_view(ctx, surface_key, selection)
+
+    @app.callback(Output("freq-map", "figure", allow_duplicate=True),
+                  Output("stability", "figure", allow_duplicate=True),
+                  Output("propulsion", "figure", allow_duplicate=True),
+                  Output("surface-status", "children", allow_duplicate=True),
+                  Input("surface-request", "data"), State("selection", "data"),
+                  prevent_initial_call=True, **jobs.background("surface", interval=300))
+    def surfaces_job(set_progress, request, selection):
+        return surfaces_job_view(ctx, set_progress, request, selection)
+
+    # the selected point over the maps and the 3D pin: moved in the browser (assets/flutter.js)
+    app.clientside_callback(ClientsideFunction("flutter", "markers"), Output("marker-sink", "data"),
+                            Input("selection", "data"), Input("freq-map", "figure"),
+                            Input("propulsion", "figure"), Input("stability", "figure"),
+                            Input("gamma", "drag_value"), Input("u_e", "drag_value"))
+
+
+    jobs.register_watch(app, ctx, "surface", Output("surface-status", "children", allow_duplicate=True),
+                        ready, lambda text: html.Div(text, className="warn"))

@@ -1,0 +1,87 @@
+"""What the browser tests share: reading the page's figures and text, waiting on the page.
+
+Waiting polls a condition on the page (an event the page shows: a figure drawn, a text
+changed), never sleeps a fixed time; the deadline is generous because the machine may be
+shared with long computations, and `wait_for(..., progress=f)` extends it for as long as f()
+keeps changing (a background run still making progress).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+try:
+    from selenium.webdriver.common.by import By
+except ImportError:  # the browser_installed fixture fails with a clear message
+    By = None
+
+import solver
+
+WAIT = 90.0  # seconds: the machine may be shared with long computations
+
+FIG_JS = """
+var g = document.querySelector('#' + arguments[0] + ' .js-plotly-plot');
+if (!g || !g.data) { return null; }
+return {title: (g.layout.title && g.layout.title.text) || '',
+        names: g.data.map(function (t) { return t.name || ''; }),
+        types: g.data.map(function (t) { return t.type || 'scatter'; }),
+        annotations: (g.layout.annotations || []).map(function (a) { return a.text; })};
+"""
+
+
+def wait_for(fn, what: str, timeout: float = WAIT, interval: float = 0.25, progress=None):
+    """fn()'s first truthy value; AssertionError after `timeout` s without one (or, with
+    progress, after `timeout` s during which progress() did not change)."""
+    end = time.monotonic() + timeout
+    last, seen = None, None
+    while time.monotonic() < end:
+        try:
+            last = fn()
+            if last:
+                return last
+        except Exception as exc:  # noqa: BLE001 - the page is still changing
+            last = exc
+        if progress is not None:
+            try:
+                now = progress()
+            except Exception:  # noqa: BLE001
+                now = seen
+            if now != seen:
+                seen, end = now, time.monotonic() + timeout
+        time.sleep(interval)
+    raise AssertionError(f"timed out after {timeout:g} s waiting for {what} (last: {last!r})")
+
+
+def fig(d, gid):
+    return d.execute_script(FIG_JS, gid)
+
+
+def text(d, eid):
+    return d.find_element(By.ID, eid).text
+
+
+def severe(d):
+    return [e for e in d.get_log("browser") if e["level"] == "SEVERE"]
+
+
+def open_page(d, url):
+    d.get(url)
+    wait_for(lambda: "heatmap" in (fig(d, "freq-map") or {}).get("types", []), "the map")
+    wait_for(lambda: "branch k" in text(d, "inspector-text"), "the inspector")
+
+
+def atlas_value(atlas, key, gamma, u_e, field):
+    r = solver.load_atlas(atlas)[key]
+    i = int(np.argmin(abs(r.gamma - gamma)))
+    j = int(np.argmin(abs(r.u_e - u_e)))
+    return getattr(r, field)[i, j]
+
+
+def metric(d, name):
+    for row in d.find_elements(By.CSS_SELECTOR, "#metrics tr"):
+        cells = row.find_elements(By.CSS_SELECTOR, "th, td")
+        if cells and cells[0].text == name:
+            return cells[1].text
+    return None
+
+
