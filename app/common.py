@@ -43,7 +43,8 @@ def selection_of(d) -> Selection | None:
     if not isinstance(d, dict):
         return None
     sel, msgs = from_controls(None, d.get("actuation"), d.get("sensing"), d.get("sign"), d.get("gamma"),
-                              d.get("u_e"), d.get("beta"), d.get("mode"), d.get("c"))
+                              d.get("u_e"), d.get("beta"), d.get("mode"), d.get("c"), d.get("tab"),
+                              d.get("pick"))
     return None if msgs else sel
 
 

@@ -8,14 +8,16 @@ picking another eigenvalue sends no surface and no Argand diagram again.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from dash import Input, Output, State, dcc, html, no_update
 
 import solver
 
 from .common import messages, point_token, selection_of, triggered_id
+from .flow import click_flow
 from .point import mode_options
-from .query import DEFAULT, MODE_RE, Selection, from_controls, parse_query, to_query
+from .query import DEFAULT, MODE_RE, TABS, Selection, from_controls, parse_query, pick_text, to_query
 
 __all__ = ["click_point", "click_sample", "sync_view", "case_options", "case_name", "slider_marks",
            "layout", "register", "SENSING_WORDS"]
@@ -67,14 +69,28 @@ def click_sample(click) -> tuple[str, float] | None:
 
 
 def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
-              map_click=None, argand_click=None, current=None, surface_key=None, point_key=None) -> tuple:
-    """Outputs of the selection callback; trigger is the id of the input that fired."""
+              map_click=None, argand_click=None, current=None, surface_key=None, point_key=None,
+              tab=None, flow_click=None) -> tuple:
+    """Outputs of the selection callback; trigger is the id of the input that fired.  The tab
+    of the Argand diagram is kept, a pick on the loci in u_e only until the selection changes."""
     msgs: list[str] = []
     cur = selection_of(current)
     if trigger in (None, "url") or cur is None:
         sel, msgs = parse_query(search)
+    elif trigger == "argand-tabs":
+        sel = replace(cur, tab=tab if tab in TABS else cur.tab)
+    elif trigger == "flow":
+        pick = click_flow(flow_click)
+        if pick is None:
+            sel, msgs = cur, ["click a point on a locus to inspect it"]
+        else:
+            sel = replace(cur, pick=pick_text(*pick), tab="u_e")
     elif trigger in ("freq-map", "stability", "propulsion"):
         pt = click_point(map_click)
+        g0, g1 = solver.gamma_domain(cur.sensing)
+        u0, u1 = solver.u_e_domain(cur.actuation)
+        if pt is not None and not (g0 - 0.05 <= pt[0] <= g1 + 0.05 and u0 - 0.5 <= pt[1] <= u1 + 0.5):
+            pt = None  # not a point of the map
         if pt is None:
             sel, msgs = cur, ["could not read the clicked point; the selection is unchanged"]
         else:
@@ -98,6 +114,8 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
         if cur is not None and (sel.key, sel.gamma, sel.u_e, sel.beta) == \
                 (cur.key, cur.gamma, cur.u_e, cur.beta):
             sel = cur  # nothing moved: keep the inspected eigenvalue
+    if cur is not None and trigger not in (None, "url", "argand-tabs", "flow"):
+        sel = replace(sel, tab=cur.tab, pick=None)
     query = to_query(sel)
     g0, g1 = solver.gamma_domain(sel.sensing)
     u0, u1 = solver.u_e_domain(sel.actuation)
@@ -108,7 +126,7 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
             sel.gamma, g0, g1, slider_marks(g0, g1), sel.u_e, u0, u1, slider_marks(u0, u1),
             sel.beta, sel.mode or "crossing", mode_options(sel.mechanism, sel.mode),
             messages(msgs), sel.to_dict(), skey if skey != surface_key else no_update,
-            pkey if pkey != point_key else no_update)
+            pkey if pkey != point_key else no_update, sel.tab)
 
 
 def layout() -> html.Aside:
@@ -150,15 +168,16 @@ def register(app, ctx) -> None:
         Output("u_e", "value"), Output("u_e", "min"), Output("u_e", "max"), Output("u_e", "marks"),
         Output("beta", "value"), Output("mode", "value"), Output("mode", "options"),
         Output("message", "children"), Output("selection", "data"), Output("surface-key", "data"),
-        Output("point-key", "data"),
+        Output("point-key", "data"), Output("argand-tabs", "value"),
         Input("url", "search"), Input("case", "value"), Input("actuation", "value"),
         Input("sensing", "value"), Input("sign", "value"), Input("gamma", "value"), Input("u_e", "value"),
         Input("beta", "value"), Input("mode", "value"), Input("freq-map", "clickData"),
         Input("stability", "clickData"), Input("propulsion", "clickData"), Input("argand", "clickData"),
+        Input("argand-tabs", "value"), Input("flow", "clickData"),
         State("selection", "data"), State("surface-key", "data"), State("point-key", "data"))
     def sync(search, case, actuation, sensing, sign, gamma, u_e, beta, mode, map_click, surf_click,
-             prop_click, argand_click, current, surface_key, point_key):
+             prop_click, argand_click, tab, flow_click, current, surface_key, point_key):
         trigger = triggered_id()
         click = {"freq-map": map_click, "stability": surf_click, "propulsion": prop_click}.get(trigger)
         return sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
-                         click, argand_click, current, surface_key, point_key)
+                         click, argand_click, current, surface_key, point_key, tab, flow_click)

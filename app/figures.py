@@ -6,13 +6,14 @@ Plotly's HTML subset (u<sub>e</sub>), so axis titles, hovers and legends read as
 """
 from __future__ import annotations
 
+import base64
 import math
 
 import numpy as np
 import plotly.graph_objects as go
 
 __all__ = ["placeholder", "fmt", "SYM", "KIND_COLOURS", "KIND_LABELS", "kind_label", "branch_colour",
-           "branch_rank", "MARGIN", "TITLE", "GRAPH_CONFIG", "f32"]
+           "branch_rank", "MARGIN", "TITLE", "GRAPH_CONFIG", "typed", "untyped"]
 
 #: typeset symbols (Plotly's HTML subset; the page's text uses the same glyphs)
 SYM = {"u_e": "u<sub>e</sub>", "gamma": "γ", "beta": "β", "c_cr": "c<sub>cr</sub>",
@@ -65,9 +66,22 @@ def fmt(v, digits=4) -> str:
     return f"{float(v):.{digits}g}"
 
 
-def f32(a) -> np.ndarray:
-    """float32 for drawing (Plotly sends it as a typed array of half the size of float64)."""
-    return np.asarray(a, dtype=np.float32)
+def typed(a, dtype="f4") -> dict:
+    """An array as Plotly's typed-array spec (base64 of little-endian float32, or dtype 'f8'),
+    decoded by plotly.js without parsing a JSON number per value; NaN is a gap."""
+    a = np.ascontiguousarray(a, dtype="<" + dtype)
+    spec = {"dtype": dtype, "bdata": base64.b64encode(a.tobytes()).decode("ascii")}
+    if a.ndim > 1:
+        spec["shape"] = ", ".join(str(n) for n in a.shape)
+    return spec
+
+
+def untyped(spec) -> np.ndarray:
+    """The array of a typed-array spec (the inverse of typed); anything else as an array."""
+    if not isinstance(spec, dict):
+        return np.asarray(spec)
+    a = np.frombuffer(base64.b64decode(spec["bdata"]), dtype="<" + spec["dtype"])
+    return a.reshape([int(n) for n in spec["shape"].split(",")]) if "shape" in spec else a
 
 
 def placeholder(text: str, markers: int = 1, height: int | None = None) -> go.Figure:

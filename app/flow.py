@@ -17,12 +17,12 @@ from plotly.subplots import make_subplots
 import solver
 
 from . import jobs
-from .common import selection_of, triggered_id
+from .common import selection_of
 from .figures import GRAPH_CONFIG, MARGIN, SYM, branch_colour, branch_rank, placeholder
-from .query import MODE_RE, Selection
+from .query import MODE_RE, Selection, parse_pick
 
 __all__ = ["ready", "flow_argand", "flow_sample", "click_flow", "pick_of", "eigenpair", "label", "flow_view",
-           "flow_job_view", "flow_pick_view", "tab", "register", "FLOW_BCS", "BC_NAMES"]
+           "flow_job_view", "flow_pick_view", "pick_dict", "tab", "register", "FLOW_BCS", "BC_NAMES"]
 
 log = logging.getLogger("app")
 FLOW_BCS = ("pinned", "cantilever")  #: the c = 0 beams of the loci in u_e (moment, angle laws)
@@ -146,11 +146,9 @@ def eigenpair(ctx, sel: Selection, bc: str, mode: str, u_e: float):
 
 
 def flow_pick_view(trigger, click, selection):
-    """The flow-pick store: (bc, mode, u_e, beta) of a click on the loci in u_e (session-only).
-
-    Any change of the selection clears it (the inspector returns to the selection's eigenvalue);
-    a click that names no locus point changes nothing.
-    """
+    """(bc, mode, u_e, beta) of a click on the loci in u_e, as the inspector takes it, or None
+    when the selection changed instead (the inspector returns to the selection's eigenvalue); a
+    click that names no locus point changes nothing."""
     if trigger != "flow":
         return None
     sel = selection_of(selection)
@@ -159,6 +157,12 @@ def flow_pick_view(trigger, click, selection):
         raise PreventUpdate
     bc, mode, u_e = pick
     return {"bc": bc, "mode": mode, "u_e": u_e, "beta": sel.beta}
+
+
+def pick_dict(sel: Selection) -> dict | None:
+    """The selection's pick on the loci in u_e as the inspector takes it (see flow_pick_view)."""
+    got = parse_pick(sel.pick) if sel is not None else None
+    return None if got is None else {"bc": got[0], "mode": got[1], "u_e": got[2], "beta": sel.beta}
 
 
 def _beta_ok(beta) -> bool:
@@ -213,10 +217,6 @@ def ready(ctx, sel) -> bool:
 
 
 def register(app, ctx) -> None:
-    @app.callback(Output("flow-pick", "data"), Input("flow", "clickData"), Input("selection", "data"))
-    def flow_pick(click, selection):
-        return flow_pick_view(triggered_id(), click, selection)
-
     @app.callback(Output("flow", "figure"), Output("flow-request", "data"), Output("flow-shown", "data"),
                   Input("surface-key", "data"), State("flow-shown", "data"))
     def flow(surface_key, shown):

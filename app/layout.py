@@ -20,8 +20,8 @@ INTRO = ("Where a flexible beam in axial flow, pinned at an actively driven join
          "The Argand diagram shows how its eigenvalues move as the gain c grows; click a locus point to "
          "inspect that eigenpair and watch its waveform in 3D.")
 
-STORES = ("selection", "surface-key", "point-key", "surface-request", "point-request", "point-token",
-          "flow-request", "flow-shown", "flow-pick", "current-wave", "compare", "marker-sink")
+STORES = ("selection", "surface-key", "surface-data", "surface-cached", "point-key", "surface-request", "point-request", "point-token",
+          "flow-request", "flow-shown", "current-wave", "compare", "marker-sink")
 
 
 def serve_layout(viser_port: int | None = None):

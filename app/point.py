@@ -390,13 +390,13 @@ def _wave_text(wf, w) -> list:
 def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> tuple:
     """(inspector figure, text, current-wave) and, first, the session's 3D beam.
 
-    flow_pick (the flow-pick store: a click on the loci in u_e, session-only) shows that c = 0
-    eigenvalue instead of the selection's; it is cleared whenever the selection changes.
+    flow_pick (a pick on the loci in u_e, app.flow.pick_dict; by default the selection's) shows
+    that c = 0 eigenvalue instead of the selection's.
     """
     sel = selection_of(selection)
     if sel is None:
         raise PreventUpdate
-    pick = flow.pick_of(flow_pick, sel)
+    pick = flow.pick_of(flow_pick if flow_pick is not None else flow.pick_dict(sel), sel)
     if pick is not None:
         got, why = flow.eigenpair(ctx, sel, *pick)
         if got is None:
@@ -498,9 +498,9 @@ def register(app, ctx) -> None:
     @app.callback(Output("inspector", "figure"), Output("inspector-text", "children"),
                   Output("current-wave", "data"),
                   Input("selection", "data"), Input("point-token", "data"), Input("compare", "data"),
-                  Input("flow-pick", "data"), State("session", "data"))
-    def inspect(selection, token, compare, flow_pick, session):
-        return inspector_view(ctx, selection, token, session, compare, flow_pick)
+                  State("session", "data"))
+    def inspect(selection, token, compare, session):
+        return inspector_view(ctx, selection, token, session, compare)
 
     @app.callback(Output("compare", "data"), Input("pin", "n_clicks"), State("current-wave", "data"),
                   State("selection", "data"), prevent_initial_call=True)

@@ -15,11 +15,13 @@ from urllib.parse import parse_qsl, urlencode
 import solver
 
 __all__ = ["Selection", "DEFAULT", "parse_query", "to_query", "from_controls", "GAMMA_STEP",
-           "U_E_STEP", "MODE_RE"]
+           "U_E_STEP", "MODE_RE", "TABS", "pick_text", "parse_pick"]
 
 GAMMA_STEP, U_E_STEP = 0.01, 0.1  #: slider steps (the shipped atlas' grid steps)
 MAX_QUERY = 2000  #: longest query string read
-KEYS = ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c")
+KEYS = ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c", "tab", "pick")
+TABS = ("c", "u_e")  #: the Argand diagram's tabs: loci in c at the point, loci in u_e at c = 0
+PICK_BCS = ("pinned", "cantilever")  #: the beams of the loci in u_e
 MODE_RE = re.compile(r"^(\d{1,2})(-\d{1,2})?\Z", re.ASCII)  #: ASCII digits, no trailing newline
 C_MAX_ABS = 1e6
 
@@ -29,7 +31,9 @@ class Selection:
     """What the page shows: a mechanism, a point (gamma, u_e), beta and the inspected eigenvalue.
 
     mode and c pick the inspected eigenvalue on the Argand diagram (branch label and gain);
-    mode None means the critical crossing, c None the sample nearest c_cr on that branch.
+    mode None means the critical crossing, c None the sample nearest c_cr on that branch.  tab
+    is the Argand diagram's tab ('c' or 'u_e'); pick 'bc,mode,u_e' an eigenvalue picked on the
+    loci in u_e at c = 0 (shown by the inspector instead), None without one.
     """
 
     actuation: str = "moment"
@@ -40,6 +44,8 @@ class Selection:
     beta: float = solver.BETA_REF
     mode: str | None = None
     c: float | None = None
+    tab: str = "c"
+    pick: str | None = None
 
     @property
     def mechanism(self) -> solver.Mechanism:
@@ -56,7 +62,7 @@ class Selection:
     def to_dict(self) -> dict:
         return {"actuation": self.actuation, "sensing": self.sensing, "sign": self.sign,
                 "gamma": self.gamma, "u_e": self.u_e, "beta": self.beta, "mode": self.mode,
-                "c": self.c}
+                "c": self.c, "tab": self.tab, "pick": self.pick}
 
 
 DEFAULT = Selection()
@@ -95,12 +101,15 @@ def _fmt(v: float) -> str:
 
 
 def _in_domain(name, value, lo, hi, step, default, what, msgs: list) -> float:
-    """value snapped to step inside [lo, hi], or default with a message naming the parameter."""
+    """value snapped to step inside [lo, hi]; a number outside is moved to the nearest bound and
+    anything else replaced by default, with a message naming the parameter."""
     v = _number(value)
     if v is None or not lo - 1e-9 <= v <= hi + 1e-9:
+        use = default if v is None else (lo if v < lo else hi)
+        how = f"the nearest bound {use:g}" if v is not None else f"{use:g}"
         msgs.append(f"{name} must be a number in [{lo:g}, {hi:g}] for {what}, "
-                    f"got {str(value)[:40]!r}; using {default:g}")
-        v = default
+                    f"got {str(value)[:40]!r}; using {how}")
+        v = use
     return min(max(_snap(v, step), lo), hi)
 
 
@@ -126,7 +135,13 @@ def _beta(value, msgs: list) -> float:
     return float(_fmt(b))
 
 
-def _mode_c(mode, c, msgs: list):
+def _branches(sel: Selection) -> tuple[int, int]:
+    """(first, last) branch k of the mechanism's c = 0 beam."""
+    first = 0 if sel.mechanism.law.bc == "pinned" else 1
+    return first, first + solver.default_branches(sel.mechanism.law) - 1
+
+
+def _mode_c(mode, c, msgs: list, sel: Selection = DEFAULT):
     if mode in (None, "", "crossing"):
         if c not in (None, ""):
             msgs.append("c without mode ignored: give mode (the branch) and c (the gain)")
@@ -134,6 +149,11 @@ def _mode_c(mode, c, msgs: list):
     if not isinstance(mode, str) or not MODE_RE.match(mode):
         msgs.append(f"mode must be a branch label such as 3 or 0-1, got {str(mode)[:20]!r}; "
                     "showing the critical crossing")
+        return None, None
+    lo, hi = _branches(sel)
+    if not all(lo <= int(k) <= hi for k in mode.split("-")):
+        msgs.append(f"mode {mode} is not a branch of the {sel.mechanism.law.bc} beam of {sel.key} "
+                    f"(k = {lo}..{hi}, or k1-k2); showing the critical crossing")
         return None, None
     if c in (None, ""):
         return mode, None
@@ -184,8 +204,46 @@ def parse_query(search) -> tuple[Selection, list[str]]:
     sel = _point(sel, q.get("gamma", DEFAULT.gamma), q.get("u_e", DEFAULT.u_e), msgs)
     if "beta" in q:
         sel = replace(sel, beta=_beta(q["beta"], msgs))
-    mode, c = _mode_c(q.get("mode"), q.get("c"), msgs)
-    return replace(sel, mode=mode, c=c), msgs
+    mode, c = _mode_c(q.get("mode"), q.get("c"), msgs, sel)
+    return replace(sel, mode=mode, c=c, tab=_tab(q.get("tab"), msgs), pick=_pick(q.get("pick"), msgs)), msgs
+
+
+def _tab(value, msgs: list) -> str:
+    if value in (None, ""):
+        return "c"
+    if value in TABS:
+        return value
+    msgs.append(f"tab must be one of {', '.join(TABS)}, got {str(value)[:20]!r}; showing c")
+    return "c"
+
+
+def pick_text(bc: str, mode: str, u_e: float) -> str:
+    """The canonical pick 'bc,mode,u_e' of an eigenvalue on the loci in u_e."""
+    return f"{bc},{mode},{_fmt(u_e)}"
+
+
+def parse_pick(value) -> tuple[str, str, float] | None:
+    """(bc, mode, u_e) of a pick 'bc,mode,u_e', or None if it is not one."""
+    if not isinstance(value, str) or len(value) > 60:
+        return None
+    parts = value.split(",")
+    if len(parts) != 3 or parts[0] not in PICK_BCS or not MODE_RE.match(parts[1]):
+        return None
+    u = _number(parts[2])
+    if u is None or not 0.0 <= u <= 1e3:
+        return None
+    return parts[0], parts[1], u
+
+
+def _pick(value, msgs: list) -> str | None:
+    if value in (None, ""):
+        return None
+    got = parse_pick(value)
+    if got is None:
+        msgs.append(f"pick must be bc,mode,u_e (bc: {' or '.join(PICK_BCS)}), got {str(value)[:40]!r}; "
+                    "ignored")
+        return None
+    return pick_text(*got)
 
 
 def to_query(sel: Selection) -> str:
@@ -202,10 +260,14 @@ def to_query(sel: Selection) -> str:
         items.append(("mode", sel.mode))
         if sel.c is not None:
             items.append(("c", repr(float(sel.c))))
+    if sel.tab != "c":
+        items.append(("tab", sel.tab))
+    if sel.pick is not None:
+        items.append(("pick", sel.pick))
     return "?" + urlencode(items)
 
 
-def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c=None
+def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c=None, tab=None, pick=None
                   ) -> tuple[Selection, list[str]]:
     """Selection from control values (a callback payload: never trusted), with messages.
 
@@ -235,5 +297,5 @@ def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c
         u_e = min(max(uv, u0), u1) if u0 - 10.5 <= uv <= u1 + 10.5 else u_e
     sel = _point(sel, gamma, u_e, msgs)
     sel = replace(sel, beta=_beta(beta, msgs))
-    m, cv = _mode_c(mode, c, msgs)
-    return replace(sel, mode=m, c=cv), msgs
+    m, cv = _mode_c(mode, c, msgs, sel)
+    return replace(sel, mode=m, c=cv, tab=_tab(tab, msgs), pick=_pick(pick, msgs)), msgs

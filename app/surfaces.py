@@ -22,11 +22,11 @@ import solver
 from . import jobs
 from .common import beta_text, selection_of
 from .data import Surface, band_edges
-from .figures import (GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE, f32, fmt,
-                      placeholder)
+from .figures import (GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE, fmt, placeholder,
+                      typed)
 
 __all__ = ["ready", "frequency_map", "stability_surface", "propulsion_maps", "band_segments", "band_labels",
-           "surfaces_view", "surfaces_job_view", "layout", "register", "ETA_COLOURS", "FREQ_TICKS"]
+           "surfaces_view", "surfaces_job_view", "cache_name", "layout", "register", "ETA_COLOURS", "FREQ_TICKS"]
 
 log = logging.getLogger("app")
 
@@ -65,7 +65,7 @@ def band_segments(s: Surface) -> tuple[np.ndarray, np.ndarray]:
     for i, j in zip(*np.nonzero((a > 0) & (b > 0) & (a != b))):
         xs += [ug[j], ug[j + 1], np.nan]
         ys += [gg[i + 1], gg[i + 1], np.nan]
-    return f32(xs), f32(ys)
+    return typed(xs), typed(ys)
 
 
 def band_labels(s: Surface) -> list[tuple[int, float, float]]:
@@ -97,10 +97,11 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
     flutter = s.kind == "flutter"
     with np.errstate(divide="ignore", invalid="ignore"):
         zlog = np.where(flutter & (s.omega_cr > 0), np.log10(np.where(s.omega_cr > 0, s.omega_cr, 1)), np.nan)
-    custom = f32(np.dstack([s.c_cr, s.omega_cr, np.where(flutter, s.band, np.nan)]))
+    custom = typed(np.dstack([s.c_cr, s.omega_cr, np.where(flutter, s.band, np.nan)]))
     point = _point_hover()
+    x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
     traces = [dict(
-        type="heatmap", x=f32(s.u_e), y=f32(s.gamma), z=f32(zlog), customdata=custom,
+        type="heatmap", x=x, y=y, z=typed(zlog), customdata=custom,
         text=np.where(flutter, s.mode, "").tolist(), colorscale="Viridis", hoverongaps=False,
         name="flutter", zmin=0, zmax=math.log10(max(edges[-1], 10)), showlegend=False,
         colorbar=dict(title=dict(text=SYM["Omega_cr"]), tickvals=[math.log10(t) for t in FREQ_TICKS],
@@ -109,19 +110,15 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
                       "%{customdata[1]:.4g}<br>band Π<sub>%{customdata[2]}</sub>, mode k = %{text}"
                       "<br>flutter<extra></extra>")]
     present = [k for k in KIND_CODES if np.any(s.kind == k)]
-    if present:
-        code = np.full(s.kind.shape, np.nan, dtype=np.float32)
-        for n, k in enumerate(KIND_CODES, start=1):
-            code[s.kind == k] = n
-        scale = []
-        for n, k in enumerate(KIND_CODES):
-            scale += [[n / 4, KIND_COLOURS[k]], [(n + 1) / 4, KIND_COLOURS[k]]]
-        words = np.vectorize(lambda k: KIND_LABELS.get(k, k))(np.where(flutter, "", s.kind)).tolist()
+    for k in present:  # each kind its colour; z = |c_cr| where there is one (hover), else 0
+        mask = s.kind == k
+        c = np.abs(s.c_cr)
         traces.append(dict(
-            type="heatmap", x=f32(s.u_e), y=f32(s.gamma), z=code, customdata=f32(np.abs(s.c_cr)),
-            text=words, colorscale=scale, zmin=0.5, zmax=4.5, showscale=False, hoverongaps=False,
-            name="kinds", showlegend=False,
-            hovertemplate=point + f"<br>|{SYM['c_cr']}| = %{{customdata:.4g}}<br>%{{text}}<extra></extra>"))
+            type="heatmap", x=x, y=y, z=typed(np.where(mask, np.where(np.isfinite(c), c, 0.0), np.nan)),
+            colorscale=[[0, KIND_COLOURS[k]], [1, KIND_COLOURS[k]]], showscale=False, hoverongaps=False,
+            name=f"kind: {k}", showlegend=False,
+            hovertemplate=point + (f"<br>|{SYM['c_cr']}| = %{{z:.4g}}" if k in ("divergence",) else "")
+                          + f"<br>{KIND_LABELS[k]}<extra></extra>"))
     bx, by = band_segments(s)
     traces.append(dict(type="scatter", x=bx, y=by, mode="lines", name="band boundary Π<sub>j</sub> | "
                        "Π<sub>j+1</sub>", hoverinfo="skip", line=dict(color="white", width=2),
@@ -153,16 +150,15 @@ def _zmax(s: Surface) -> float:
 def stability_surface(s: Surface, title: str = "") -> dict:
     """|c_cr|(gamma, u_e) as a 3D surface; the selected point is a pin (trace 0) from the floor
     to the top of the surface's range (layout.meta.zmax), which the browser moves."""
-    kinds = np.vectorize(lambda k: KIND_LABELS.get(k, k))(s.kind).tolist()
     zmax = _zmax(s)
     traces = [
         dict(type="scatter3d", x=[], y=[], z=[], mode="lines+markers", name="selected point",
              showlegend=False, line=dict(color="#ff7f0e", width=6), marker=dict(size=[0, 6], color="#ff7f0e"),
              hovertemplate=f"selected<br>γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<extra></extra>"),
-        dict(type="surface", x=f32(s.u_e), y=f32(s.gamma), z=f32(np.abs(s.c_cr)), colorscale="Cividis",
-             text=kinds, colorbar=dict(title=dict(text=f"|{SYM['c_cr']}|"), len=0.7, thickness=14),
+        dict(type="surface", x=typed(s.u_e, "f8"), y=typed(s.gamma, "f8"), z=typed(np.abs(s.c_cr)),
+             colorscale="Cividis", colorbar=dict(title=dict(text=f"|{SYM['c_cr']}|"), len=0.7, thickness=14),
              hovertemplate=f"γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<br>|{SYM['c_cr']}| = %{{z:.4g}}"
-                           "<br>%{text}<extra></extra>")]
+                           "<extra></extra>")]
     layout = dict(
         title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
         scene=dict(xaxis_title="u_e", yaxis_title="γ", zaxis_title="|c_cr|",
@@ -184,22 +180,22 @@ def propulsion_maps(s: Surface) -> dict:
     drag = np.isfinite(eta) & ~s.positive_thrust
     above = np.isfinite(eta) & s.positive_thrust & (eta > 1)
     inside = np.isfinite(eta) & ~drag & ~above
-    x, y = f32(s.u_e), f32(s.gamma)
+    x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
     bar = dict(orientation="h", len=0.4, thickness=10, y=-0.3, yanchor="top")
     traces = [
-        dict(type="heatmap", x=x, y=y, z=f32(np.where(inside, eta, np.nan)), colorscale="RdYlGn",
+        dict(type="heatmap", x=x, y=y, z=typed(np.where(inside, eta, np.nan)), colorscale="RdYlGn",
              zmin=0, zmax=1, hoverongaps=False, name="η", xaxis="x", yaxis="y",
              colorbar=dict(bar, title=dict(text="η", side="top"), x=0.0, xanchor="left"),
              hovertemplate=hover + "η = %{z:.4g}<extra></extra>")]
     for what, mask in (("eta_above_1", above), ("negative_thrust", drag)):
         if mask.any():
             traces.append(dict(
-                type="heatmap", x=x, y=y, z=f32(np.where(mask, 1.0, np.nan)), customdata=f32(eta),
+                type="heatmap", x=x, y=y, z=typed(np.where(mask, eta, np.nan)),
                 colorscale=[[0, ETA_COLOURS[what]], [1, ETA_COLOURS[what]]], showscale=False,
-                zmin=0, zmax=1, hoverongaps=False, name=what, xaxis="x", yaxis="y", showlegend=False,
-                hovertemplate=hover + "η = %{customdata:.4g}<br>" + ETA_LABELS[what] + "<extra></extra>"))
+                hoverongaps=False, name=what, xaxis="x", yaxis="y", showlegend=False,
+                hovertemplate=hover + "η = %{z:.4g}<br>" + ETA_LABELS[what] + "<extra></extra>"))
             traces.append(_legend_square(ETA_LABELS[what], ETA_COLOURS[what]))
-    traces.append(dict(type="heatmap", x=x, y=y, z=f32(s.psf), colorscale="Blues", zmin=0, zmax=1,
+    traces.append(dict(type="heatmap", x=x, y=y, z=typed(s.psf), colorscale="Blues", zmin=0, zmax=1,
                        hoverongaps=False, name="PSF", xaxis="x2", yaxis="y2",
                        colorbar=dict(bar, title=dict(text="PSF", side="top"), x=1.0, xanchor="right"),
                        hovertemplate=hover + "PSF = %{z:.4g}<extra></extra>"))
@@ -257,14 +253,22 @@ def prewarm(ctx) -> int:
     return len(atlas or {})
 
 
-def surfaces_view(ctx, surface_key, selection) -> tuple:
-    """(freq-map, stability, propulsion figures, status, surface-request)."""
+def cache_name(key, beta) -> str:
+    """The name of a surface in the page's cache of figures (the surface-cached store)."""
+    return f"{key}|{beta!r}"
+
+
+def surfaces_view(ctx, surface_key, selection, cached=None) -> tuple:
+    """(freq-map, stability, propulsion figures, status, surface-request); nothing when the page
+    has the figures of this surface already (cached: the names it holds, see cache_name)."""
     if not isinstance(surface_key, dict):
         raise PreventUpdate
     sel = selection_of(selection)
     key, beta = surface_key.get("key"), surface_key.get("beta")
     if sel is None or key != sel.key or beta != sel.beta:
         raise PreventUpdate  # a stale or forged key: the selection decides
+    if isinstance(cached, list) and cache_name(key, beta) in cached:
+        raise PreventUpdate  # the browser shows its copy
     data = ctx.data
     _, atlas_msg = data.atlas()
     try:
@@ -328,21 +332,42 @@ def ready(ctx, sel) -> bool:
     return ctx.data.surface(sel.key, sel.beta)[0] is not None
 
 
-def register(app, ctx) -> None:
-    @app.callback(Output("freq-map", "figure"), Output("stability", "figure"), Output("propulsion", "figure"),
-                  Output("surface-status", "children"), Output("surface-request", "data"),
-                  Input("surface-key", "data"), State("selection", "data"))
-    def surfaces(surface_key, selection):
-        return surfaces_view(ctx, surface_key, selection)
+def _data(surface_key, figs, status, final: bool) -> dict:
+    """The surface-data store: a surface's figures for the page (and its cache, when final)."""
+    return {"name": cache_name(surface_key.get("key"), surface_key.get("beta")), "figures": list(figs),
+            "status": _text(status), "final": final}
 
-    @app.callback(Output("freq-map", "figure", allow_duplicate=True),
-                  Output("stability", "figure", allow_duplicate=True),
-                  Output("propulsion", "figure", allow_duplicate=True),
+
+def _text(status) -> str:
+    if isinstance(status, list):
+        return "; ".join(str(getattr(d, "children", d)) for d in status)
+    return str(status)
+
+
+def register(app, ctx) -> None:
+    @app.callback(Output("surface-data", "data"), Output("surface-status", "children"),
+                  Output("surface-request", "data"),
+                  Input("surface-key", "data"), State("selection", "data"), State("surface-cached", "data"))
+    def surfaces(surface_key, selection, cached):
+        *figs, status, request = surfaces_view(ctx, surface_key, selection, cached)
+        return _data(surface_key, figs, status, request is no_update), status, request
+
+    @app.callback(Output("surface-data", "data", allow_duplicate=True),
                   Output("surface-status", "children", allow_duplicate=True),
                   Input("surface-request", "data"), State("selection", "data"),
                   prevent_initial_call=True, **jobs.background("surface", interval=300))
     def surfaces_job(set_progress, request, selection):
-        return surfaces_job_view(ctx, set_progress, request, selection)
+        *figs, status = surfaces_job_view(ctx, set_progress, request, selection)
+        return _data(request, figs, status, not isinstance(status, str)), status
+
+    # the figures of every surface seen are kept in the page: showing one again sends nothing
+    app.clientside_callback(ClientsideFunction("flutter", "surfaces"),
+                            Output("freq-map", "figure"), Output("stability", "figure"),
+                            Output("propulsion", "figure"), Output("surface-cached", "data"),
+                            Output("surface-status", "children", allow_duplicate=True),
+                            Input("surface-key", "data"), Input("surface-data", "data"),
+                            State("surface-cached", "data"), State("selection", "data"),
+                            prevent_initial_call="initial_duplicate")
 
     # the selected point over the maps and the 3D pin: moved in the browser (assets/flutter.js)
     app.clientside_callback(ClientsideFunction("flutter", "markers"), Output("marker-sink", "data"),

@@ -138,6 +138,11 @@ return {t0: B.t0, inflight: B.inflight, lastNet: B.lastNet, draws: B.draws, muta
 """
 
 
+def _plain(title: str) -> str:
+    """A title without its HTML subscripts and with u_e as ue."""
+    return title.replace("<sub>", "").replace("</sub>", "").replace("u_e", "ue")
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -289,9 +294,10 @@ class Bench:
         self.arm()
         ActionChains(self.d).click().perform()
         t0 = self.t0()
-        last, _ = self.wait(lambda s: want in s["url"] and f"γ = {gamma:g}, u_e = {u_e:g}" in
-                            s["figs"].get("argand", {}).get("title", "") and "branch k" in s["inspector"],
-                            f"the point {want}")
+        shown = f"γ = {gamma:g}, ue = {u_e:g}"  # u_e, or u<sub>e</sub>, in the title
+        last, _ = self.wait(lambda s: want in s["url"] and shown in _plain(s["figs"].get("argand", {})
+                                                                           .get("title", ""))
+                            and "branch k" in s["inspector"], f"the point {want}")
         return last - t0
 
     def click_locus(self, k: int) -> tuple[float, float]:

@@ -107,12 +107,12 @@ SAFE_GAMMA, SAFE_U_E = (0.3, 0.9), (0.1, 9.0)  # inside every mechanism's domain
 CASES = (1, 2, 3, 4, 5, 6)
 
 # (first output id, first input id) -> short name of the callback, for the report
-NAMES = {("url", "url"): "sync", ("freq-map", "surface-key"): "surfaces",
-         ("freq-map", "surface-request"): "surfaces_job", ("freq-map", "selection"): "marker",
-         ("argand", "selection"): "point", ("argand", "point-request"): "point_job",
+NAMES = {("url", "url"): "sync", ("surface-data", "surface-key"): "surfaces",
+         ("surface-data", "surface-request"): "surfaces_job", ("argand", "selection"): "argand_marker",
+         ("argand", "point-key"): "point", ("argand", "point-request"): "point_job",
+         ("metrics", "gamma"): "metrics_preview",
          ("inspector", "selection"): "inspector", ("compare", "pin"): "pin",
-         ("flow-pick", "flow"): "flow_pick", ("flow", "surface-key"): "flow",
-         ("flow", "flow-request"): "flow_job"}
+         ("flow", "surface-key"): "flow", ("flow", "flow-request"): "flow_job"}
 
 
 try:
@@ -624,7 +624,7 @@ class User:
                 self._bad(f"sync: mode {sel.get('mode')!r}, expected {self.expect['mode']!r}")
         elif n == "surfaces":
             status = _text(out.get(("surface-status", "children")))
-            figs = [out.get((g, "figure")) for g in ("freq-map", "stability", "propulsion")]
+            figs = (out.get(("surface-data", "data")) or {}).get("figures") or [None]
             if "atlas" not in status or not all(_figure_has_data(f) for f in figs):
                 self._bad(f"surfaces: not answered from the atlas with data (status {status[:150]!r}, "
                           f"{self.expect})")

@@ -79,6 +79,7 @@ def test_defaults_without_query():
     ("?case=3&mode=2&c=1.25", Selection(mode="2", c=1.25)),
     ("?case=3&mode=0-1", Selection(mode="0-1")),
     ("?case=3&gamma=0.853&u_e=5.04", Selection(gamma=0.85, u_e=5.0)),  # snapped to the slider steps
+    ("?case=3&tab=u_e&pick=pinned,2,4.5", Selection(tab="u_e", pick="pinned,2,4.5")),
 ])
 def test_parse_query(search, expected):
     sel, msgs = parse_query(search)
@@ -87,6 +88,12 @@ def test_parse_query(search, expected):
 
 
 @pytest.mark.parametrize("search, match", [
+    ("?case=3&gamma=0.05", r"gamma must be a number in \[0.1, 1\] for slope sensing, got '0.05'; using the "
+                           "nearest bound 0.1"),
+    ("?case=3&mode=99", r"mode 99 is not a branch of the pinned beam of moment/slope/\+ \(k = 0..10"),
+    ("?case=6&mode=0", r"mode 0 is not a branch of the cantilever beam"),
+    ("?case=3&tab=x", "tab must be one of c, u_e"),
+    ("?case=3&pick=pinned,2", "pick must be bc,mode,u_e"),
     ("?case=9", "case must be an integer in 1..6"),
     ("?case=abc", "case must be an integer in 1..6"),
     ("?case=3&gamma=7", r"gamma must be a number in \[0.1, 1\] for slope sensing"),
@@ -112,6 +119,8 @@ def test_bad_query_gives_message_and_defaults(search, match):
     assert any(__import__("re").search(match, m) for m in msgs), msgs
     g0, g1 = solver.gamma_domain(sel.sensing)
     assert g0 <= sel.gamma <= g1 and 0 < sel.beta < 1
+    if "gamma=0.05" in search:
+        assert sel.gamma == 0.1  # the nearest bound, not the default 0.85
 
 
 def test_to_query_names_case_or_mechanism():
@@ -203,14 +212,17 @@ def test_frequency_map(data):
     fig = surfaces.frequency_map(r, band_edges("pinned"), "t")
     go.Figure(fig)  # validated by plotly
     heat = _trace(fig, "flutter")
-    assert heat["type"] == "heatmap" and heat["z"].dtype == np.float32  # typed arrays, float32
+    assert heat["type"] == "heatmap" and heat["z"]["dtype"] == "f4"  # typed arrays, float32
     assert "c<sub>cr</sub>" in heat["hovertemplate"] and "Ω<sub>cr</sub>" in heat["hovertemplate"]
     assert "band Π" in heat["hovertemplate"] and "mode k = %{text}" in heat["hovertemplate"]
     i, j = 5, 3  # gamma = 0.85, u_e = 5: the MODEL.md check point, flutter in band 1, mode 0
-    assert heat["customdata"][i, j, 1] == pytest.approx(r.omega_cr[i, j], rel=1e-6)
-    assert heat["customdata"][i, j, 2] == r.band[i, j] and heat["text"][i][j] == r.mode[i, j]
-    kinds = _trace(fig, "kinds")
-    assert "unstable without feedback" in {w for row in kinds["text"] for w in row}  # words, not codes
+    custom = figures.untyped(heat["customdata"])
+    assert custom[i, j, 1] == pytest.approx(r.omega_cr[i, j], rel=1e-6)
+    assert custom[i, j, 2] == r.band[i, j] and heat["text"][i][j] == r.mode[i, j]
+    np.testing.assert_array_equal(figures.untyped(heat["x"]), r.u_e)  # the grid exactly (float64)
+    kinds = _trace(fig, "kind: unstable_without_feedback")
+    assert "unstable without feedback<extra>" in kinds["hovertemplate"]  # words, not codes
+    np.testing.assert_array_equal(np.isfinite(figures.untyped(kinds["z"])), r.kind == "unstable_without_feedback")
     names = [t.get("name") for t in fig["data"]]
     assert "unstable without feedback" in names  # u_e = 9 is past the flow limit 8.99
     assert any(n.startswith("band boundary Π<sub>j</sub>") for n in names)
@@ -227,6 +239,7 @@ def test_band_boundaries_and_labels(data):
     band = np.where(flutter, r.band, 0)
     changes = int(np.sum((band[:, 1:] > 0) & (band[:, :-1] > 0) & (band[:, 1:] != band[:, :-1]))
                   + np.sum((band[1:] > 0) & (band[:-1] > 0) & (band[1:] != band[:-1])))
+    x, y = figures.untyped(x), figures.untyped(y)
     assert len(x) == len(y) == 3 * changes and np.isnan(x[2::3]).all()
     for j, u, g in surfaces.band_labels(r):  # each label sits on its band
         i, k = list(r.gamma).index(g), list(r.u_e).index(u)
@@ -246,7 +259,7 @@ def test_stability_surface(data):
     fig = surfaces.stability_surface(r)
     assert fig["data"][0]["type"] == "scatter3d" and fig["data"][1]["type"] == "surface"
     assert fig["layout"]["uirevision"] == "stability" and fig["layout"]["scene"]["camera"]["eye"]["z"] > 0
-    np.testing.assert_array_equal(fig["data"][1]["z"], np.abs(r.c_cr).astype(np.float32))
+    np.testing.assert_array_equal(figures.untyped(fig["data"][1]["z"]), np.abs(r.c_cr).astype(np.float32))
     assert fig["layout"]["meta"]["zmax"] == pytest.approx(np.nanmax(np.abs(r.c_cr)))
 
 
@@ -256,13 +269,14 @@ def test_propulsion_maps_and_metrics(data):
     go.Figure(fig)
     eta = _trace(fig, "η")
     assert (eta["zmin"], eta["zmax"]) == (0, 1)
-    shown = eta["z"][np.isfinite(eta["z"])]
+    z = figures.untyped(eta["z"])
+    shown = z[np.isfinite(z)]
     assert shown.size and shown.min() >= 0 and shown.max() <= 1  # inside the scale, nothing clipped
     above = np.isfinite(r.eta) & r.positive_thrust & (r.eta > 1)
     assert above.any()  # eta = 6.1 at the check point: marked in its own colour
     marked = _trace(fig, "eta_above_1")
-    np.testing.assert_array_equal(np.isfinite(marked["z"]), above)
-    np.testing.assert_array_equal(_trace(fig, "PSF")["z"], r.psf.astype(np.float32))
+    np.testing.assert_array_equal(np.isfinite(figures.untyped(marked["z"])), above)
+    np.testing.assert_array_equal(figures.untyped(_trace(fig, "PSF")["z"]), r.psf.astype(np.float32))
     pt = data.atlas_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
     rows = dict(point.metrics_rows(pt))
     assert rows["kind"] == "flutter" and rows["η"] == f"{pt['eta']:.4g}" and rows["PSF"] == f"{pt['psf']:.4g}"
@@ -425,7 +439,7 @@ def test_surfaces_request_and_job_for_other_beta(ctx, data):
     log, progress = _progress_log()
     fm, st, pr, status = surfaces.surfaces_job_view(ctx, progress, out[4], sel)
     g, u = coarse_grid(CASE3)
-    assert fm["data"][0]["z"].shape == (len(g), len(u)) and log[-1] == (str(len(g)),) * 2
+    assert fm["data"][0]["z"]["shape"] == f"{len(g)}, {len(u)}" and log[-1] == (str(len(g)),) * 2
     again = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": 0.5}, sel)  # memoised now
     assert again[4] is no_update and "coarse grid" in str(again[3])
 
@@ -495,8 +509,11 @@ def test_inspector_messages(ctx, data, point3):
     _, text, cur = point.inspector_view(ctx, _sel(mode=on_axis["mode"], c=on_axis["values"][-1]),
                                             token, None, None)
     assert "imaginary axis" in text and cur is None
-    _, text, _ = point.inspector_view(ctx, _sel(mode="55"), token, None, None)
+    assert "9-10" not in {lc["mode"] for lc in point3["loci"]}
+    _, text, _ = point.inspector_view(ctx, _sel(mode="9-10"), token, None, None)
     assert "not among the loci" in text
+    with pytest.raises(PreventUpdate):  # k = 55 is no branch of the pinned beam: not a selection
+        point.inspector_view(ctx, _sel(mode="55"), token, None, None)
     _, text, _ = point.inspector_view(ctx, _sel(gamma=0.4), token, None, None)
     assert "waiting" in text
 

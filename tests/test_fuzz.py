@@ -1186,6 +1186,7 @@ def _near_valid(prop_id):
               "surface-key.data": st.fixed_dictionaries({"key": st.sampled_from([DEFAULT.key, "angle/slope/-",
                                                                                  "x/y/z", ""]),
                                                         "beta": st.sampled_from([DEFAULT.beta, 0.5, -1, None])}),
+              "argand-tabs.value": st.sampled_from(["c", "u_e", "x"]),
               "flow-pick.data": st.fixed_dictionaries({"bc": st.sampled_from(["pinned", "cantilever", "x"]),
                                                        "mode": st.sampled_from(["0", "1", "2", "9", "0-1", "x"]),
                                                        "u_e": num, "beta": st.sampled_from([DEFAULT.beta, 0.5])}),
@@ -1223,7 +1224,8 @@ def test_every_server_callback_is_fuzzed(site):
     """The callbacks below are found in /_dash-dependencies: a new one is fuzzed without a change here."""
     names_ = {cb.name for cb in _fast_and_background(site)}
     assert "url.search case.value actuation.value sensing.value sign.value gamma.value u_e.value beta.value " \
-           "mode.value freq-map.clickData stability.clickData propulsion.clickData argand.clickData" in names_
+           "mode.value freq-map.clickData stability.clickData propulsion.clickData argand.clickData " \
+           "argand-tabs.value flow.clickData" in names_
 
 
 @settings(max_examples=n(300), deadline=None, suppress_health_check=[HealthCheck.too_slow])

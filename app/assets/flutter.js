@@ -50,8 +50,38 @@
                                z: [[0, meta.zmax]]}, [0]);
   }
 
+  var surfaces = {};  // name -> surface-data of every surface this page has shown
+
+  function withPin(st, selection) {
+    if (!st || !st.data || !st.data[0] || st.data[0].type !== 'scatter3d' || !selection) { return st; }
+    var zmax = st.layout && st.layout.meta && st.layout.meta.zmax;
+    var data = st.data.slice();
+    data[0] = Object.assign({}, data[0], {x: [selection.u_e, selection.u_e],
+                                          y: [selection.gamma, selection.gamma], z: [0, zmax]});
+    return Object.assign({}, st, {data: data});
+  }
+
   window.dash_clientside = Object.assign({}, window.dash_clientside);
   window.dash_clientside.flutter = {
+    /* the surface figures: from the server (surface-data) or, for a surface seen before, from
+       this page's copy (the server then sends nothing: it reads surface-cached) */
+    surfaces: function (key, data, cached, selection) {
+      var C = window.dash_clientside, nu = C.no_update;
+      var trig = (C.callback_context.triggered || []).map(function (t) { return t.prop_id; });
+      var name = key ? key.key + '|' + key.beta : null;
+      if (trig.indexOf('surface-data.data') >= 0 && data) {
+        var names = nu;
+        if (data.final && !surfaces[data.name]) {
+          surfaces[data.name] = data;
+          names = (cached || []).concat([data.name]);
+        }
+        if (data.name !== name) { return [nu, nu, nu, names, nu]; }  // an older surface's answer
+        return [data.figures[0], withPin(data.figures[1], selection), data.figures[2], names, nu];
+      }
+      var hit = name && surfaces[name];
+      if (!hit) { return [nu, nu, nu, nu, nu]; }
+      return [hit.figures[0], withPin(hit.figures[1], selection), hit.figures[2], nu, hit.status];
+    },
     markers: function (selection, fm, pr, st, gdrag, udrag) {
       var trig = (window.dash_clientside.callback_context.triggered || []).map(function (t) {
         return t.prop_id;
