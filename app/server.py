@@ -6,6 +6,7 @@ import logging
 import os
 import stat
 import threading
+from importlib import resources
 from pathlib import Path
 
 import diskcache
@@ -177,7 +178,7 @@ def create_app(data: Data, beams=None, warm: bool = True, prewarmed: bool = Fals
     jobs = diskcache.Cache(str(folder))
     app = Dash(__name__, title="Beam flutter", update_title=None,
                background_callback_manager=JobManager(jobs),
-               assets_folder=str(Path(__file__).with_name("assets")), on_error=on_callback_error,
+               assets_folder=str(resources.files(__package__) / "assets"), on_error=on_callback_error,
                compress=True)
     app.ctx = ctx  # for tests and the WSGI entry point
     for feature in FEATURES:
