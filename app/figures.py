@@ -13,7 +13,7 @@ import numpy as np
 import plotly.graph_objects as go
 
 __all__ = ["placeholder", "fmt", "SYM", "KIND_COLOURS", "KIND_LABELS", "kind_label", "branch_colour",
-           "branch_rank", "MARGIN", "TITLE", "GRAPH_CONFIG", "typed", "untyped"]
+           "branch_rank", "subscript", "MARGIN", "TITLE", "GRAPH_CONFIG", "typed", "untyped"]
 
 #: typeset symbols (Plotly's HTML subset; the page's text uses the same glyphs)
 SYM = {"u_e": "u<sub>e</sub>", "gamma": "γ", "beta": "β", "c_cr": "c<sub>cr</sub>",
@@ -34,6 +34,11 @@ MARGIN = dict(l=60, r=20, t=64, b=50)
 TITLE = dict(x=0.01, xanchor="left", yref="container", y=1, yanchor="top", pad=dict(t=30),
              font=dict(size=13))
 GRAPH_CONFIG = {"displaylogo": False, "scrollZoom": False, "responsive": True}
+
+
+def subscript(n) -> str:
+    """An integer in Unicode subscript digits (Π₃ for band 3), for plain-text labels."""
+    return str(n).translate(str.maketrans("0123456789-", "₀₁₂₃₄₅₆₇₈₉₋"))
 
 
 def kind_label(kind) -> str:

@@ -123,20 +123,20 @@ def pick_of(d, sel: Selection):
 
 
 def label(bc, u_e, mode, w) -> str:
-    return f"{BC_NAMES[bc]}, c = 0, u_e = {u_e:.5g}: branch k = {mode}, ω = {w.real:.5g} {w.imag:+.4g} i"
+    return f"{BC_NAMES[bc]}, c = 0, uₑ = {u_e:.5g}: branch k = {mode}, ω = {w.real:.5g} {w.imag:+.4g} i"
 
 
 def eigenpair(ctx, sel: Selection, bc: str, mode: str, u_e: float):
     """(omega, u_e, mode, Waveform) of a point of the loci in u_e at c = 0, or (None, message)."""
     fl = ctx.data.flow(sel.beta)
     if fl is None:
-        return None, "waiting for the loci in u_e…"
+        return None, "waiting for the loci in uₑ…"
     sample = flow_sample(fl, bc, mode, u_e)
     if sample is None:
-        return None, f"branch k = {mode} of the {BC_NAMES[bc]} has no point at u_e = {u_e:.4g}"
+        return None, f"branch k = {mode} of the {BC_NAMES[bc]} has no point at uₑ = {u_e:.4g}"
     w, ue, m = sample
     if not w.real > 0:
-        return None, (f"{BC_NAMES[bc]}, branch k = {m} at u_e = {ue:.4g}, c = 0: ω = {w.imag:.5g} i "
+        return None, (f"{BC_NAMES[bc]}, branch k = {m} at uₑ = {ue:.4g}, c = 0: ω = {w.imag:.5g} i "
                       "is on the imaginary axis, not a travelling wave; pick a point with Re ω > 0")
     try:
         wf = ctx.data.flow_waveform(bc, sel.sensing, sel.gamma, ue, sel.beta, w)
@@ -185,7 +185,7 @@ def flow_view(ctx, surface_key, shown=None) -> tuple:
             fig = ctx.figures[("flow", beta)] = flow_argand(fl)
     if fig is not None:
         return fig, no_update, beta
-    return placeholder("computing the loci in u_e…"), {"beta": beta, "t": time.time()}, None
+    return placeholder("computing the loci in uₑ…"), {"beta": beta, "t": time.time()}, None
 
 
 def flow_job_view(ctx, set_progress, request) -> object:
@@ -199,13 +199,13 @@ def flow_job_view(ctx, set_progress, request) -> object:
         fl = ctx.data.compute_flow(beta, progress=lambda i, n: set_progress((str(i), str(n))))
     except Exception as exc:  # noqa: BLE001
         log.exception("flow loci %s", beta)
-        return placeholder(f"the loci in u_e could not be computed: {exc}")
+        return placeholder(f"the loci in uₑ could not be computed: {exc}")
     return flow_argand(fl)
 
 
 def tab() -> list:
     """The children of the 'loci in u_e' tab."""
-    return [jobs.widget("flow", "the loci in u_e"),
+    return [jobs.widget("flow", "the loci in uₑ"),
             dcc.Graph(id="flow", className="graph", style={"height": "440px"},
                       figure=placeholder("loading…"), config=GRAPH_CONFIG),
             html.Div("click a point on a locus to inspect that eigenvalue (c = 0)", className="hint")]

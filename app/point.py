@@ -23,7 +23,7 @@ from . import beam, flow, jobs
 from .beam3d import Wave, growth_per_cycle
 from .common import beta_text, point_token, selection_of
 from .figures import (GRAPH_CONFIG, MARGIN, SYM, TITLE, branch_colour, branch_rank, fmt, kind_label,
-                      placeholder)
+                      placeholder, subscript)
 from .query import Selection, from_controls
 
 __all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "critical_crossing", "nearest_sample",
@@ -44,7 +44,7 @@ def metrics_rows(point: dict | None) -> list[tuple[str, str]]:
         ("kind", kind_label(point.get("kind"))),
         ("c_cr", fmt(point.get("c_cr"))),
         ("Ω_cr", fmt(point.get("omega_cr"))),
-        ("band", "—" if point.get("band") is None else f"Π{point['band']}"),
+        ("band", "—" if point.get("band") is None else f"Π{subscript(point['band'])}"),
         ("mode", point.get("mode") or "—"),
         ("thrust", "—" if thrust is None else ("positive" if thrust else "negative (drag)")),
         ("η", fmt(point.get("eta"))),
@@ -271,8 +271,12 @@ def mode_options(mech: solver.Mechanism, current: str | None = None) -> list[dic
 
 # --- callbacks ------------------------------------------------------------------------------
 
+#: the metrics' labels as the page typesets them
+LABELS = {"c_cr": ["c", html.Sub("cr")], "Ω_cr": ["Ω", html.Sub("cr")]}
+
+
 def _metrics(point):
-    rows = [html.Tr([html.Th(k), html.Td(v)]) for k, v in metrics_rows(point)]
+    rows = [html.Tr([html.Th(LABELS.get(k, k)), html.Td(v)], **{"data-name": k}) for k, v in metrics_rows(point)]
     notes = [html.Tr(html.Td(n, colSpan=2, className="note")) for n in metrics_notes(point)]
     return rows + notes
 
@@ -377,7 +381,7 @@ def _eigenpair(ctx, sel: Selection, mode, c):
 
 
 def _label(sel: Selection, w, c, mode) -> str:
-    return (f"{sel.key}, γ = {sel.gamma:g}, u_e = {sel.u_e:g}: branch k = {mode}, "
+    return (f"{sel.key}, γ = {sel.gamma:g}, uₑ = {sel.u_e:g}: branch k = {mode}, "
             f"ω = {w.real:.5g} {w.imag:+.4g} i, c = {c:.5g}")
 
 
@@ -404,8 +408,8 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> t
         w, ue, mode, wf = got
         c = 0.0
         label = flow.label(pick[0], ue, mode, w)
-        text = [html.B(f"branch k = {mode}"), f" of the {flow.BC_NAMES[pick[0]]} (loci in u_e): "
-                f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, u_e = {ue:.6g}", *_wave_text(wf, w)]
+        text = [html.B(f"branch k = {mode}"), f" of the {flow.BC_NAMES[pick[0]]} (loci in uₑ): "
+                f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, uₑ = {ue:.6g}", *_wave_text(wf, w)]
         current = None  # not a selection: cannot be pinned
     else:
         if token != point_token(sel):

@@ -23,7 +23,7 @@ from . import jobs
 from .common import beta_text, selection_of
 from .data import Surface, band_edges
 from .figures import (GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE, fmt, placeholder,
-                      typed)
+                      subscript, typed)
 
 __all__ = ["ready", "frequency_map", "stability_surface", "propulsion_maps", "band_segments", "band_labels",
            "surfaces_view", "surfaces_job_view", "cache_name", "layout", "register", "ETA_COLOURS", "FREQ_TICKS"]
@@ -131,7 +131,7 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
         hi = edges[j] if j < len(edges) else math.nan
         annotations.append(dict(x=x, y=y, text=f"Π<sub>{j}</sub>", showarrow=False,
                                 font=dict(color="white", size=13), bgcolor="rgba(0,0,0,0.35)",
-                                hovertext=f"band Π{j}: Ω in ({fmt(lo)}, {fmt(hi)}]"))
+                                hovertext=f"band Π{subscript(j)}: Ω in ({fmt(lo)}, {fmt(hi)}]"))
     layout = dict(
         title=dict(TITLE, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
         xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),
@@ -161,7 +161,7 @@ def stability_surface(s: Surface, title: str = "") -> dict:
                            "<extra></extra>")]
     layout = dict(
         title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
-        scene=dict(xaxis_title="u_e", yaxis_title="γ", zaxis_title="|c_cr|",
+        scene=dict(xaxis_title="uₑ", yaxis_title="γ", zaxis_title="|c<sub>cr</sub>|",
                    camera=dict(eye=dict(x=1.55, y=-1.55, z=0.95), center=dict(x=0, y=0, z=-0.1)),
                    aspectmode="manual", aspectratio=dict(x=1.3, y=1.0, z=0.7)),
         margin=dict(l=0, r=0, t=64, b=0), uirevision="stability", meta={"zmax": zmax})

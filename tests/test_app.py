@@ -697,7 +697,7 @@ def test_flow_click_opens_the_inspector(ctx, data, flow_loci):
         assert (w.real, w.imag, ue2, m) == (click["points"][0]["x"], click["points"][0]["y"], ue, mode)
         out, text, current = point.inspector_view(ctx, sel, None, "a" * 32, None, pick)
         assert current is None  # session-only: not pinnable, not in the URL
-        assert f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, u_e = {ue:.6g}" in str(text)
+        assert f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, uₑ = {ue:.6g}" in str(text)
         assert f"branch k = {mode}" in str(text)
         wf = solver.waveform_at(solver.Law(act, "slope"), 0.4, ue, w, 0.0, solver.BETA_REF)
         every = (len(wf.u) - 1) // point.PLOT_POINTS
@@ -739,4 +739,4 @@ def test_flow_click_on_axis_crossing_and_forged_picks(ctx, data, flow_loci, poin
         _, text, cur = point.inspector_view(ctx, sel, token, None, None, forged)
         assert f"c = {crit['c_cr']:.6g}" in str(text) and cur["mode"] is None
     _, text, _ = point.inspector_view(ctx, _sel(beta=0.37), None, None, None, {**pick, "beta": 0.37})
-    assert "waiting for the loci in u_e" in text
+    assert "waiting for the loci in uₑ" in text

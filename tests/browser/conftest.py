@@ -81,16 +81,13 @@ class Server(str):
 MODES = {"dev": [], "production": ["--production", "--workers", "3"]}
 
 
-@pytest.fixture(scope="session", params=list(MODES))
-def server(request, browser_installed, tiny_atlas, tmp_path_factory):
-    """The app in a subprocess on free loopback ports, as the development server and as the
-    production server (gunicorn workers, viser in the launcher); yields its base URL."""
-    mode = request.param
+def _serve(mode: str, atlas, tmp_path_factory):
+    """The app in a subprocess on free loopback ports (atlas None: the shipped one); yields its URL."""
     port, vport = free_port(), free_port()
     cache = tmp_path_factory.mktemp("app-cache")
     log = open(tmp_path_factory.mktemp("log") / "server.log", "w+")
     proc = subprocess.Popen([sys.executable, "-m", "app", *MODES[mode], "--port", str(port),
-                             "--viser-port", str(vport), "--atlas", str(tiny_atlas),
+                             "--viser-port", str(vport), *(["--atlas", str(atlas)] if atlas else []),
                              "--cache-dir", str(cache)],
                             cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
     try:
@@ -108,8 +105,21 @@ def server(request, browser_installed, tiny_atlas, tmp_path_factory):
             proc.wait(timeout=15)
         log.seek(0)
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
-        (ARTIFACTS / f"server-{mode}.log").write_text(log.read())
+        (ARTIFACTS / f"server-{mode}{'' if atlas else '-shipped'}.log").write_text(log.read())
         log.close()
+
+
+@pytest.fixture(scope="session", params=list(MODES))
+def server(request, browser_installed, tiny_atlas, tmp_path_factory):
+    """The app on the tiny atlas, as the development server and as the production server
+    (gunicorn workers, viser in the launcher); yields its base URL."""
+    yield from _serve(request.param, tiny_atlas, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def page_server(browser_installed, tmp_path_factory):
+    """The development server on the shipped atlas (the page as a researcher first sees it)."""
+    yield from _serve("dev", None, tmp_path_factory)
 
 
 class Browsers:

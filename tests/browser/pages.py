@@ -78,10 +78,11 @@ def atlas_value(atlas, key, gamma, u_e, field):
 
 
 def metric(d, name):
-    for row in d.find_elements(By.CSS_SELECTOR, "#metrics tr"):
-        cells = row.find_elements(By.CSS_SELECTOR, "th, td")
-        if cells and cells[0].text == name:
-            return cells[1].text
+    """The value of the critical point's row `name` (its data-name: c_cr, Ω_cr, kind, ...)."""
+    for row in d.find_elements(By.CSS_SELECTOR, f"#metrics tr[data-name='{name}']"):
+        cells = row.find_elements(By.CSS_SELECTOR, "td")
+        if cells:
+            return cells[0].text
     return None
 
 

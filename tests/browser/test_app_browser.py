@@ -32,7 +32,7 @@ def test_page_loads_without_console_errors_and_viser_is_not_blank(server, make_d
     assert metric(d, "source") == "precomputed atlas" and metric(d, "kind") == "flutter"
     shown, png = _canvas_png(d)
     (artifacts / "viser.png").write_bytes(png)
-    assert "moment/slope/+, γ = 0.85, u_e = 5" in shown
+    assert "moment/slope/+, γ = 0.85, uₑ = 5" in shown
     assert _variance(png) > 20.0  # the 3D canvas is not blank
     d.save_screenshot(str(artifacts / "page.png"))
     assert severe(d) == []
@@ -132,8 +132,8 @@ def test_two_sessions_see_their_own_beam(server, make_driver, artifacts):
     s2, png2 = _canvas_png(d2)
     (artifacts / "viser-session1.png").write_bytes(png1)
     (artifacts / "viser-session2.png").write_bytes(png2)
-    assert "moment/slope/+, γ = 0.85, u_e = 5" in s1 and "angle/displacement" not in s1
-    assert "angle/displacement/-, γ = 0.72, u_e = 13" in s2 and "moment/slope" not in s2
+    assert "moment/slope/+, γ = 0.85, uₑ = 5" in s1 and "angle/displacement" not in s1
+    assert "angle/displacement/-, γ = 0.72, uₑ = 13" in s2 and "moment/slope" not in s2
     assert png1 != png2
     assert severe(d1) == [] and severe(d2) == []
 
