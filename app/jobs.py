@@ -120,8 +120,8 @@ def watch_view(ctx, kind, ready, running, request, selection, cancels, watch) ->
             return no_update, no_update, {"cancels": cancels}
         return no_update, f"{what} was cancelled; change the selection and back to start it again", \
             {"cancels": cancels}
-    if not matches or ready(ctx, sel) or alive(ctx, kind, request):
-        raise PreventUpdate
+    if not matches or ready(ctx, sel) or alive(ctx, kind, request) or ready(ctx, sel):
+        raise PreventUpdate  # ready again: a run that finished while alive() waited for its note
     tries = _count(request.get("retry"))
     if tries >= JOB_RETRIES:
         log.error("%s stopped %d times without a result: %s", what, tries + 1, sel)

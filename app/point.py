@@ -329,10 +329,11 @@ def point_job_view(ctx, set_progress, request, selection) -> tuple:
     return fig, rows, jobs.retried(request, msg), point_token(sel)
 
 
-def argand_marker_view(ctx, selection, token) -> Patch:
-    """A Patch moving the inspected marker (trace 0) to the selection's eigenvalue."""
+def argand_marker_view(ctx, selection, shown=None) -> Patch:
+    """A Patch moving the inspected marker (trace 0) to the selection's eigenvalue; shown: the
+    point-key of the Argand diagram the page has (a new point's diagram comes with its marker)."""
     sel = selection_of(selection)
-    if sel is None or token != point_token(sel):
+    if sel is None or (shown is not None and shown != point_token(sel)):
         raise PreventUpdate
     pt = ctx.data.point(sel.key, sel.gamma, sel.u_e, sel.beta)
     if pt is None:
@@ -394,6 +395,9 @@ def _wave_text(wf, w) -> list:
 def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> tuple:
     """(inspector figure, text, current-wave) and, first, the session's 3D beam.
 
+    It runs beside the Argand diagram's callback (not after it); token (point-token) changes
+    when a background run has put the loci of a new point in the memo, and it runs again.
+
     flow_pick (a pick on the loci in u_e, app.flow.pick_dict; by default the selection's) shows
     that c = 0 eigenvalue instead of the selection's.
     """
@@ -412,10 +416,7 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> t
                 f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, uₑ = {ue:.6g}", *_wave_text(wf, w)]
         current = None  # not a selection: cannot be pinned
     else:
-        if token != point_token(sel):
-            return placeholder("waiting for the loci at this point…", height=520), \
-                "waiting for the loci at this point…", None
-        got, why = _eigenpair(ctx, sel, sel.mode, sel.c)
+        got, why = _eigenpair(ctx, sel, sel.mode, sel.c)  # waits for the loci in the memo
         if got is None:
             return placeholder(why, height=520), why, None
         w, c, mode, wf = got
@@ -448,10 +449,10 @@ def layout(mode_choices) -> dict:
             html.H2("Argand diagram"), jobs.widget("point", "the loci"),
             html.Div(id="point-status", className="warn"),
             dcc.Tabs(id="argand-tabs", value="c", children=[
-                dcc.Tab(label="loci in c at the point", value="c",
+                dcc.Tab(label="loci in c at the point", value="c", id="tab-c",
                         children=[dcc.Graph(id="argand", className="graph", style={"height": "440px"},
                                             figure=placeholder("loading…"), config=GRAPH_CONFIG)]),
-                dcc.Tab(label="loci in uₑ at c = 0", value="u_e", children=flow.tab()),
+                dcc.Tab(label="loci in uₑ at c = 0", value="u_e", id="tab-u_e", children=flow.tab()),
             ])], className="card area-argand"),
         "inspector": html.Section([
             html.H2("Inspector"),
@@ -476,9 +477,9 @@ def ready(ctx, sel) -> bool:
 def register(app, ctx) -> None:
     @app.callback(Output("argand", "figure"), Output("metrics", "children"),
                   Output("point-status", "children"), Output("point-request", "data"),
-                  Output("point-token", "data"), Input("point-key", "data"), State("selection", "data"))
+                  Input("point-key", "data"), State("selection", "data"))
     def point(_key, selection):
-        return point_view(ctx, selection)
+        return point_view(ctx, selection)[:4]  # point-token: only a background run changes it
 
     @app.callback(Output("argand", "figure", allow_duplicate=True),
                   Output("metrics", "children", allow_duplicate=True),
@@ -495,9 +496,9 @@ def register(app, ctx) -> None:
         return metrics_preview_view(ctx, gamma, u_e, selection)
 
     @app.callback(Output("argand", "figure", allow_duplicate=True), Input("selection", "data"),
-                  State("point-token", "data"), prevent_initial_call=True)
-    def argand_marker(selection, token):
-        return argand_marker_view(ctx, selection, token)
+                  State("point-key", "data"), prevent_initial_call=True)
+    def argand_marker(selection, shown):
+        return argand_marker_view(ctx, selection, shown)
 
     @app.callback(Output("inspector", "figure"), Output("inspector-text", "children"),
                   Output("current-wave", "data"),

@@ -203,7 +203,7 @@ def propulsion_maps(s: Surface) -> dict:
         layout[ax].update(title=dict(text=SYM["u_e"]), range=[float(s.u_e[0]), float(s.u_e[-1])])
     for ax in ("yaxis", "yaxis2"):
         layout[ax].update(title=dict(text="γ"), range=[float(s.gamma[0]), float(s.gamma[-1])])
-    layout.update(margin=dict(MARGIN, t=40, b=120), uirevision="propulsion", plot_bgcolor="#f4f4f4",
+    layout.update(margin=dict(MARGIN, b=120), uirevision="propulsion", plot_bgcolor="#f4f4f4",
                   legend=dict(orientation="h", x=0.5, xanchor="center", y=-0.42, yanchor="top",
                               font=dict(size=11)),
                   meta={"marker": "propulsion"}, clickmode="event")

@@ -432,6 +432,14 @@ def test_surfaces_from_atlas(ctx):
     assert json.dumps(fresh, cls=PlotlyJSONEncoder) == json.dumps(fm2, cls=PlotlyJSONEncoder)
 
 
+def test_surfaces_the_page_holds_are_not_sent_again(ctx):
+    key = {"key": CASE3.key, "beta": solver.BETA_REF}
+    with pytest.raises(PreventUpdate):
+        surfaces.surfaces_view(ctx, key, _sel(), [surfaces.cache_name(CASE3.key, solver.BETA_REF)])
+    assert surfaces.surfaces_view(ctx, key, _sel(), [surfaces.cache_name(CASE6.key, solver.BETA_REF)])[4] \
+        is no_update  # another surface cached: this one is sent
+
+
 def test_surfaces_request_and_job_for_other_beta(ctx, data):
     sel = _sel(beta=0.5)
     out = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": 0.5}, sel)

@@ -238,6 +238,27 @@ def test_watch_leaves_finished_cancelled_and_still_working_runs_alone(data, quic
         jobs.watch_view(Context(data), "flow", flow.ready, False, {"beta": B}, sel, 0, None)
 
 
+def test_watch_after_results_arrived_neither_retries_nor_says_cancelled(data, quick_watch):
+    """Two races of issue 14: a run that finished (its note names a process that has exited)
+    while the watch waited for its note is not filed again ("attempt 2 of 3" beside the results),
+    and a Cancel pressed as the result arrived does not put "cancelled" beside it."""
+    ctx = Context(data)
+    sel = _selection()
+    request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
+    data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", KEY, G, U, B)  # has exited
+    calls = []
+
+    def arrives_meanwhile(ctx_, sel_):  # not there at the first look, there after the wait
+        calls.append(1)
+        return len(calls) > 1
+    with pytest.raises(PreventUpdate):
+        jobs.watch_view(ctx, "point", arrives_meanwhile, False, request, sel, 0, None)
+    req, text, seen = jobs.watch_view(ctx, "point", lambda *_: True, False, request, sel, 1, {"cancels": 0})
+    assert req is no_update and text is no_update and seen == {"cancels": 1}
+    req, text, seen = jobs.watch_view(ctx, "point", lambda *_: False, False, request, sel, 2, seen)
+    assert "cancelled" in text and seen == {"cancels": 2}  # a real cancel is still reported
+
+
 def test_job_manager_kills_only_live_copies_of_the_server_and_never_waits_on_zombies(tmp_path):
     """Dash's job handles carry a pid: a job that finished (a zombie of another worker) is left
     alone at once, and a pid reused by an unrelated process is never killed."""
