@@ -6,7 +6,6 @@ piece of the layout, its callbacks and its figures, and registers its callbacks 
 """
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass, field
 
 from dash import ctx as dash_ctx, html
@@ -26,16 +25,6 @@ class Context:
     data: object
     beams: object = None
     figures: dict = field(default_factory=dict)
-    lock: threading.Lock = field(default_factory=threading.Lock)
-
-    def cached(self, key, build):
-        """The figure cached under key, built by build() the first time."""
-        got = self.figures.get(key)
-        if got is None:
-            got = build()
-            with self.lock:
-                self.figures[key] = got
-        return got
 
 
 def selection_of(d) -> Selection | None:

@@ -19,6 +19,7 @@ __all__ = ["Selection", "DEFAULT", "parse_query", "to_query", "from_controls", "
 
 GAMMA_STEP, U_E_STEP = 0.01, 0.1  #: slider steps (the shipped atlas' grid steps)
 MAX_QUERY = 2000  #: longest query string read
+MAX_FIELDS = 13  #: most fields read from a query (every key once, and a few more)
 KEYS = ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c", "tab", "pick")
 TABS = ("c", "u_e")  #: the Argand diagram's tabs: loci in c at the point, loci in u_e at c = 0
 PICK_BCS = ("pinned", "cantilever")  #: the beams of the loci in u_e
@@ -173,7 +174,7 @@ def parse_query(search) -> tuple[Selection, list[str]]:
     if not isinstance(search, str) or len(search) > MAX_QUERY:
         return DEFAULT, [f"the URL query is longer than {MAX_QUERY} characters; showing the defaults"]
     try:
-        pairs = parse_qsl(search.lstrip("?"), keep_blank_values=True, max_num_fields=len(KEYS) + 4)
+        pairs = parse_qsl(search.lstrip("?"), keep_blank_values=True, max_num_fields=MAX_FIELDS)
     except ValueError:
         return DEFAULT, ["the URL query has too many fields; showing the defaults"]
     q: dict[str, str] = {}

@@ -26,7 +26,7 @@ from .figures import (GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITL
                       subscript, typed)
 
 __all__ = ["ready", "frequency_map", "stability_surface", "propulsion_maps", "band_segments", "band_labels",
-           "surfaces_view", "surfaces_job_view", "cache_name", "layout", "register", "ETA_COLOURS", "FREQ_TICKS"]
+           "surfaces_view", "surfaces_job_view", "cache_name", "SURFACE_NODES", "layout", "register", "ETA_COLOURS", "FREQ_TICKS"]
 
 log = logging.getLogger("app")
 
@@ -147,15 +147,23 @@ def _zmax(s: Surface) -> float:
     return float(finite.max()) if finite.size else 1.0
 
 
+SURFACE_NODES = 60  #: the 3D surface shows at most this many nodes along each axis (every k-th)
+
+
 def stability_surface(s: Surface, title: str = "") -> dict:
-    """|c_cr|(gamma, u_e) as a 3D surface; the selected point is a pin (trace 0) from the floor
-    to the top of the surface's range (layout.meta.zmax), which the browser moves."""
+    """|c_cr|(gamma, u_e) as a 3D surface on every k-th node of the grid (an overview: the map
+    has every node; at most SURFACE_NODES a side, so that a software renderer redraws it fast);
+    the selected point is a pin (trace 0) from the floor to the top of the surface's range
+    (layout.meta.zmax), which the browser moves."""
     zmax = _zmax(s)
+    gi = np.unique(np.r_[np.arange(0, len(s.gamma), -(-len(s.gamma) // SURFACE_NODES)), len(s.gamma) - 1])
+    uj = np.unique(np.r_[np.arange(0, len(s.u_e), -(-len(s.u_e) // SURFACE_NODES)), len(s.u_e) - 1])
     traces = [
         dict(type="scatter3d", x=[], y=[], z=[], mode="lines+markers", name="selected point",
              showlegend=False, line=dict(color="#ff7f0e", width=6), marker=dict(size=[0, 6], color="#ff7f0e"),
              hovertemplate=f"selected<br>γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<extra></extra>"),
-        dict(type="surface", x=typed(s.u_e, "f8"), y=typed(s.gamma, "f8"), z=typed(np.abs(s.c_cr)),
+        dict(type="surface", x=typed(s.u_e[uj], "f8"), y=typed(s.gamma[gi], "f8"),
+             z=typed(np.abs(s.c_cr[np.ix_(gi, uj)])),
              colorscale="Cividis", colorbar=dict(title=dict(text=f"|{SYM['c_cr']}|"), len=0.7, thickness=14),
              hovertemplate=f"γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<br>|{SYM['c_cr']}| = %{{z:.4g}}"
                            "<extra></extra>")]

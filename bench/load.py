@@ -647,9 +647,9 @@ class User:
             if isinstance(cur, dict) and not _figure_has_data(fig):
                 self._bad(f"inspector: an eigenpair without waveform data ({self.expect})")
             if isinstance(cur, dict) and {"key", "gamma", "u_e"} <= set(cur):
-                self.wave_hint = f"{cur['key']}, γ = {cur['gamma']:g}, u_e = {cur['u_e']:g}:"
+                self.wave_hint = f"{cur['key']}, γ = {cur['gamma']:g}, uₑ = {cur['u_e']:g}:"
             elif cur is None and _figure_has_data(fig):  # a point of the loci in u_e
-                self.wave_hint = "c = 0, u_e ="
+                self.wave_hint = "c = 0, uₑ ="
         elif n == "pin":
             if not isinstance(out.get(("compare", "data")), dict):
                 self._bad("pin: no comparison stored")

@@ -260,6 +260,13 @@ def test_stability_surface(data):
     assert fig["data"][0]["type"] == "scatter3d" and fig["data"][1]["type"] == "surface"
     assert fig["layout"]["uirevision"] == "stability" and fig["layout"]["scene"]["camera"]["eye"]["z"] > 0
     np.testing.assert_array_equal(figures.untyped(fig["data"][1]["z"]), np.abs(r.c_cr).astype(np.float32))
+    big = Surface.of(next(iter(solver.load_shipped_atlas().values())))  # 91 x 90 nodes and more
+    sub = surfaces.stability_surface(big)["data"][1]
+    x, y, z = (figures.untyped(sub[k]) for k in ("x", "y", "z"))
+    assert len(x) <= surfaces.SURFACE_NODES + 1 and len(y) <= surfaces.SURFACE_NODES + 1
+    assert (x[0], x[-1], y[0], y[-1]) == (big.u_e[0], big.u_e[-1], big.gamma[0], big.gamma[-1])
+    i, j = list(big.gamma).index(y[1]), list(big.u_e).index(x[1])  # nodes of the grid, exact values
+    assert z[1, 1] == np.float32(abs(big.c_cr[i, j])) or not np.isfinite(z[1, 1])
     assert fig["layout"]["meta"]["zmax"] == pytest.approx(np.nanmax(np.abs(r.c_cr)))
 
 

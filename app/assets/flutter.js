@@ -96,7 +96,7 @@
       }
       place('freq-map');
       place('propulsion');
-      pin();
+      setTimeout(pin, 0);  // the 3D redraw after the page has painted the rest
       return window.dash_clientside.no_update;
     }
   };

@@ -19,7 +19,7 @@ except ImportError:  # the browser_installed fixture fails with a clear message
 
 import solver
 
-from pages import WAIT, atlas_value, fig, metric, open_page, severe, text, wait_for  # noqa: E402
+from pages import atlas_value, fig, metric, open_page, severe, text, wait_for  # noqa: E402
 
 
 def test_page_loads_without_console_errors_and_viser_is_not_blank(server, make_driver, artifacts):
