@@ -20,7 +20,7 @@ INTRO = ("Where a flexible beam in axial flow, pinned at an actively driven join
          "The Argand diagram shows how its eigenvalues move as the gain c grows; click a locus point to "
          "inspect that eigenpair and watch its waveform in 3D.")
 
-STORES = ("selection", "surface-key", "surface-data", "surface-cached", "point-key", "surface-request", "point-request", "point-token",
+STORES = ("selection", "surface-key", "surface-data", "surface-cached", "point-key", "surface-request", "point-request", "point-token", "argand-key",
           "flow-request", "flow-shown", "current-wave", "compare", "marker-sink")
 
 

@@ -331,7 +331,8 @@ def point_job_view(ctx, set_progress, request, selection) -> tuple:
 
 def argand_marker_view(ctx, selection, shown=None) -> Patch:
     """A Patch moving the inspected marker (trace 0) to the selection's eigenvalue; shown: the
-    point-key of the Argand diagram the page has (a new point's diagram comes with its marker)."""
+    point of the Argand diagram the page has (argand-key: a new point's diagram comes with its
+    marker, and is not drawn twice)."""
     sel = selection_of(selection)
     if sel is None or (shown is not None and shown != point_token(sel)):
         raise PreventUpdate
@@ -477,18 +478,21 @@ def ready(ctx, sel) -> bool:
 def register(app, ctx) -> None:
     @app.callback(Output("argand", "figure"), Output("metrics", "children"),
                   Output("point-status", "children"), Output("point-request", "data"),
-                  Input("point-key", "data"), State("selection", "data"))
+                  Output("argand-key", "data"), Input("point-key", "data"), State("selection", "data"))
     def point(_key, selection):
-        return point_view(ctx, selection)[:4]  # point-token: only a background run changes it
+        fig, rows, status, request, token = point_view(ctx, selection)  # point-token: see point_job
+        return fig, rows, status, request, token or no_update
 
     @app.callback(Output("argand", "figure", allow_duplicate=True),
                   Output("metrics", "children", allow_duplicate=True),
                   Output("point-status", "children", allow_duplicate=True),
                   Output("point-token", "data", allow_duplicate=True),
+                  Output("argand-key", "data", allow_duplicate=True),
                   Input("point-request", "data"), State("selection", "data"),
                   prevent_initial_call=True, **jobs.background("point", interval=100))
     def point_job(set_progress, request, selection):
-        return point_job_view(ctx, set_progress, request, selection)
+        out = point_job_view(ctx, set_progress, request, selection)
+        return (*out, out[-1] or no_update)
 
     @app.callback(Output("metrics", "children", allow_duplicate=True), Input("gamma", "drag_value"),
                   Input("u_e", "drag_value"), State("selection", "data"), prevent_initial_call=True)
@@ -496,7 +500,7 @@ def register(app, ctx) -> None:
         return metrics_preview_view(ctx, gamma, u_e, selection)
 
     @app.callback(Output("argand", "figure", allow_duplicate=True), Input("selection", "data"),
-                  State("point-key", "data"), prevent_initial_call=True)
+                  State("argand-key", "data"), prevent_initial_call=True)
     def argand_marker(selection, shown):
         return argand_marker_view(ctx, selection, shown)
 

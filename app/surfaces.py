@@ -22,8 +22,7 @@ import solver
 from . import jobs
 from .common import beta_text, selection_of
 from .data import Surface, band_edges
-from .figures import (GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE, fmt, placeholder,
-                      subscript, typed)
+from .figures import GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE, placeholder, typed
 
 __all__ = ["ready", "frequency_map", "stability_surface", "propulsion_maps", "band_segments", "band_labels",
            "surfaces_view", "surfaces_job_view", "cache_name", "SURFACE_NODES", "layout", "register", "ETA_COLOURS", "FREQ_TICKS"]
@@ -126,12 +125,9 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
     for n, k in enumerate(present):
         traces.append(_legend_square(KIND_LABELS[k], KIND_COLOURS[k], 10 + n))
     annotations = []
-    for j, x, y in band_labels(s):
-        lo = edges[j - 1] if 0 <= j - 1 < len(edges) else math.nan
-        hi = edges[j] if j < len(edges) else math.nan
+    for j, x, y in band_labels(s):  # no hover text: a label never takes the click from the map
         annotations.append(dict(x=x, y=y, text=f"Π<sub>{j}</sub>", showarrow=False,
-                                font=dict(color="white", size=13), bgcolor="rgba(0,0,0,0.35)",
-                                hovertext=f"band Π{subscript(j)}: Ω in ({fmt(lo)}, {fmt(hi)}]"))
+                                font=dict(color="white", size=13), bgcolor="rgba(0,0,0,0.35)"))
     layout = dict(
         title=dict(TITLE, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
         xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),
@@ -147,7 +143,7 @@ def _zmax(s: Surface) -> float:
     return float(finite.max()) if finite.size else 1.0
 
 
-SURFACE_NODES = 60  #: the 3D surface shows at most this many nodes along each axis (every k-th)
+SURFACE_NODES = 45  #: the 3D surface shows at most this many nodes along each axis (every k-th)
 
 
 def stability_surface(s: Surface, title: str = "") -> dict:

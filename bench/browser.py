@@ -55,7 +55,8 @@ KEYS = ("first_load_ms", "first_load_kb", "case_switch_ms", "slider_ms", "new_po
 TARGETS = {"first_load_ms": 1500, "first_load_kb": 500, "case_switch_ms": 250, "slider_ms": 200,
            "new_point_ms": 700, "map_click_ms": 200, "locus_click_ms": 300, "beam_follow_ms": 500}
 ATLAS_FIGURES = ("freq-map", "stability", "propulsion")
-ALL_FIGURES = ATLAS_FIGURES + ("argand", "inspector")
+GRAPHS = ATLAS_FIGURES + ("argand", "inspector")
+ALL_FIGURES = GRAPHS + ("metrics", "inspector-text")  #: the graphs, and the text that changes with them
 
 #: injected into every frame before its own scripts; all times are epoch ms (timeOrigin + now)
 MONITOR = r"""
@@ -205,7 +206,8 @@ class Bench:
             if s and done(s):
                 since_t = since if since is not None else s.get("t0") or 0
                 draws = [x["t"] for x in s["draws"] if x["t"] >= since_t and x["id"] in figures]
-                last = max(draws + [v for k, v in s["mutations"].items() if v >= since_t] + [since_t])
+                last = max(draws + [v for k, v in s["mutations"].items() if v >= since_t and k in figures]
+                           + [since_t])
                 quiet_since = max(last, s["lastNet"], max([x["t"] for x in s["draws"]] + [0]))
                 if s["inflight"] == 0 and s["now"] - quiet_since >= quiet_ms:
                     return last, s
@@ -234,7 +236,7 @@ class Bench:
         self.d.get("about:blank")
         self.d.get(self.base + "/" + search)
         _, s = self.wait(lambda s: all(f in s["figs"] and (s["figs"][f]["title"] or s["figs"][f]["n"] > 2)
-                                       for f in ALL_FIGURES)
+                                       for f in GRAPHS)
                          and "branch k" in s["inspector"] and s["metrics"], "the first load", since=0)
         nav = self.d.execute_script(
             "var n = performance.getEntriesByType('navigation')[0];"
@@ -331,7 +333,8 @@ class Bench:
         ActionChains(self.d).click().perform()
         t0 = self.t0()
         last, s = self.wait(lambda s: "mode=" in s["url"] and s["inspector"] != inspector_before,
-                            "the inspector at the clicked eigenvalue")
+                            "the inspector at the clicked eigenvalue",
+                            figures=("argand", "inspector", "inspector-text"))
         label = self._wait_viser(lambda v: v and v[-1]["text"] != viser_before)
         return last - t0, label - t0
 
