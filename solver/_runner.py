@@ -16,6 +16,7 @@ import signal
 
 import numpy as np
 
+from . import _kernel
 from ._cache import FORMAT, _open
 from ._interrupt import Interrupted, held_back
 from ._io import from_npz_bytes, to_npz_bytes
@@ -71,10 +72,11 @@ def run_sweeps(grids, beta: float = BETA_REF, branches: int | None = None, worke
         by_law = {}
         for m in mechanisms:
             by_law.setdefault((m.actuation, m.sensing), []).append(m.sign)
-        plans.append((mechanisms, [(a, s, tuple(sorted(signs)), tuple(gamma[i:i + CHUNK_ROWS]), u_e, beta,
+        rows = -(-len(gamma) // -(-len(gamma) // CHUNK_ROWS))  # equal chunks of at most CHUNK_ROWS
+        plans.append((mechanisms, [(a, s, tuple(sorted(signs)), tuple(gamma[i:i + rows]), u_e, beta,
                                     branches, bool(truncation))
                                    for (a, s), signs in by_law.items()
-                                   for i in range(0, len(gamma), CHUNK_ROWS)]))
+                                   for i in range(0, len(gamma), rows)]))
     done = _execute([t for _, tasks in plans for t in tasks], workers, scheduler, progress, use_cache, desc)
     return {m.key: concat_rows([from_npz_bytes(done[t][m.key]) for t in tasks  # chunks along gamma
                                 if (t[0], t[1]) == (m.actuation, m.sensing)])
@@ -134,6 +136,7 @@ def _execute(tasks, workers, scheduler, progress, use_cache, desc) -> dict:
             for t in todo:
                 finish(t, _task(*t))
         else:
+            _kernel.warm()  # compiled (first run after an install) here once, not in every worker
             with local_pool(min(workers, len(todo))) as pool:
                 for i, out in pool.imap_unordered(_indexed, list(enumerate(todo))):
                     finish(todo[i], out)
