@@ -681,9 +681,10 @@ def section_feedback_argands(rep: Report, beta: float):
         rep.figure(fig, stem, f"Case {n}, gamma = {fmt(gamma)}, u_e = {fmt(u_e)}", svg=True, data=name)
 
 
-#: branches each zoom must show: Fig. 5(a)'s veering pair, Fig. 9's k = 0 and k = 1
-ZOOM_MODES = {(2, 0.2, 8.87): ("1", "3"), (2, 0.2, 8.93): ("1", "3"), (3, 0.85, 5.0): ("0", "1"),
-              (5, 0.85, 5.0): ("0", "1")}
+#: branches each zoom must show: Fig. 5(a)'s veering pair, Fig. 5(b)'s k = 8 and 9 (the jump of Omega_cr
+#: between gamma = 0.69 and 0.70 in the same window), Fig. 9's k = 0 and k = 1
+ZOOM_MODES = {(2, 0.2, 8.87): ("1", "3"), (2, 0.2, 8.93): ("1", "3"), (2, 0.69, 10.6): ("8", "9"),
+              (2, 0.70, 10.6): ("8", "9"), (3, 0.85, 5.0): ("0", "1"), (5, 0.85, 5.0): ("0", "1")}
 
 
 def _zoom(loci, cp, margin=0.6, modes=()):
@@ -1202,7 +1203,8 @@ FIGURE_NOTES = """Each of the study's figures and where it is here; all were loo
 
 - Fig. 1 and Fig. 11 (schematics of the beam and of the submersible): not reproduced, they carry no data.
 - Fig. 2(a, b): `argand_flow_pinned`, `argand_flow_cantilever`, with u_e marked every 1 (numbered every 3) and the
-  Omega_k where each branch starts; branch 0 of the pinned beam runs on the imaginary axis.
+  Omega_k where each branch starts; branch 0 of the pinned beam runs on the imaginary axis, so
+  `argand_flow_pinned_axis` draws that axis against u_e (up, down, up, then the meeting with branch 1).
 - Figs. 3, 4, 6, 7, 8, 10 (a): `frequency_surface_caseN`, discrete bands Pi_j as in the study, the band limits on
   the colour bar; the continuous Omega_cr is in `surface_caseN.csv` (and in the hover of an interactive view). The
   study's figures are not at hand, so its colours are not copied.
@@ -1211,7 +1213,9 @@ FIGURE_NOTES = """Each of the study's figures and where it is here; all were loo
   five decades over a map and a linear height flattens all but the largest peaks; the study does not state its
   scale.
 - Fig. 5(a, b) and Fig. 9(a, b): `argand_gain_case...`, zoomed on the crossing (Fig. 5(a): branches 1 and 3, the
-  veering visible; Fig. 9: branches 0 and 1, not squashed at the origin).
+  veering visible; Fig. 5(b): branches 8 and 9 in one window for both gamma, the jump of Omega_cr visible; Fig. 9:
+  branches 0 and 1, not squashed at the origin). The study draws each pair in one panel, we draw one file per
+  point.
 - Fig. 12: `phase`, with the line of slope -k_bar through phi(0) and phi(1).
 - Fig. 13(a-c): `waveform_case6_...`, snapshots every pi/4 over one cycle, staggered by Omega tau.
 - Fig. 14: `waveforms_ue6p9`, one instant, case 1 dotted, case 2 dashed, case 4 solid.
