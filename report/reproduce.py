@@ -681,9 +681,10 @@ def section_feedback_argands(rep: Report, beta: float):
         rep.figure(fig, stem, f"Case {n}, gamma = {fmt(gamma)}, u_e = {fmt(u_e)}", svg=True, data=name)
 
 
-#: branches each zoom must show: Fig. 5(a)'s veering pair, Fig. 9's k = 0 and k = 1
-ZOOM_MODES = {(2, 0.2, 8.87): ("1", "3"), (2, 0.2, 8.93): ("1", "3"), (3, 0.85, 5.0): ("0", "1"),
-              (5, 0.85, 5.0): ("0", "1")}
+#: branches each zoom must show: Fig. 5(a)'s veering pair, Fig. 5(b)'s k = 8 and 9 (the jump of Omega_cr
+#: between gamma = 0.69 and 0.70 in the same window), Fig. 9's k = 0 and k = 1
+ZOOM_MODES = {(2, 0.2, 8.87): ("1", "3"), (2, 0.2, 8.93): ("1", "3"), (2, 0.69, 10.6): ("8", "9"),
+              (2, 0.70, 10.6): ("8", "9"), (3, 0.85, 5.0): ("0", "1"), (5, 0.85, 5.0): ("0", "1")}
 
 
 def _zoom(loci, cp, margin=0.6, modes=()):
@@ -1202,7 +1203,8 @@ FIGURE_NOTES = """Each of the study's figures and where it is here; all were loo
 
 - Fig. 1 and Fig. 11 (schematics of the beam and of the submersible): not reproduced, they carry no data.
 - Fig. 2(a, b): `argand_flow_pinned`, `argand_flow_cantilever`, with u_e marked every 1 (numbered every 3) and the
-  Omega_k where each branch starts; branch 0 of the pinned beam runs on the imaginary axis.
+  Omega_k where each branch starts; branch 0 of the pinned beam runs on the imaginary axis, so
+  `argand_flow_pinned_axis` draws that axis against u_e (up, down, up, then the meeting with branch 1).
 - Figs. 3, 4, 6, 7, 8, 10 (a): `frequency_surface_caseN`, discrete bands Pi_j as in the study, the band limits on
   the colour bar; the continuous Omega_cr is in `surface_caseN.csv` (and in the hover of an interactive view). The
   study's figures are not at hand, so its colours are not copied.
@@ -1211,14 +1213,17 @@ FIGURE_NOTES = """Each of the study's figures and where it is here; all were loo
   five decades over a map and a linear height flattens all but the largest peaks; the study does not state its
   scale.
 - Fig. 5(a, b) and Fig. 9(a, b): `argand_gain_case...`, zoomed on the crossing (Fig. 5(a): branches 1 and 3, the
-  veering visible; Fig. 9: branches 0 and 1, not squashed at the origin).
+  veering visible; Fig. 5(b): branches 8 and 9 in one window for both gamma, the jump of Omega_cr visible; Fig. 9:
+  branches 0 and 1, not squashed at the origin). The study draws each pair in one panel, we draw one file per
+  point.
 - Fig. 12: `phase`, with the line of slope -k_bar through phi(0) and phi(1).
 - Fig. 13(a-c): `waveform_case6_...`, snapshots every pi/4 over one cycle, staggered by Omega tau.
 - Fig. 14: `waveforms_ue6p9`, one instant, case 1 dotted, case 2 dashed, case 4 solid.
 - Video1.mp4, Video2.mp4: `video1_case6.mp4`, `video2_ue6p9.mp4` (not in quick mode).
 - Beyond the study: `eta_vs_psf`, `positive_thrust`, `finding_island_case4`, `orders_of_magnitude`, `propulsion`.
 """
-RECOMPUTE_TIME = "about 20 minutes on a 2-core machine"   #: measured full `--recompute` (see README)
+#: measured full `--recompute` (cold cache, 2 workers; see README)
+RECOMPUTE_TIME = "38.5 minutes measured on a 2-core machine shared with other jobs (9.5 CPU-minutes)"
 
 
 def provenance(source: str, args) -> str:
@@ -1237,14 +1242,15 @@ def provenance(source: str, args) -> str:
             "makes no videos.\n")
 
 
-def agreement_summary(rows) -> str:
+def agreement_summary(rows, beta_note: str = "") -> str:
     """The opening of REPORT.md: how many of the study's numbers we reproduce, and what differs why."""
     s = summary(rows)
     differ = [r for r in rows if r.differs and not r.variant]
     by_quantity: dict[str, list] = {}
     for r in differ:
         by_quantity.setdefault(re.split(r"[,(]", r.quantity)[0].strip(), []).append(r)
-    lines = ["## Agreement with the study\n",
+    lines = ["## Agreement with the study\n", *([f"**{beta_note}** The differences below are mostly that.\n"]
+                                                if beta_note else []),
              f"[comparison.csv](comparison.csv) puts {s['rows'] - s['variants']} values printed by the study beside "
              f"ours (and {s['variants']} labelled variants that recompute a printed value another way, to explain "
              f"a difference): **{s['numbers_within']} of {s['numbers']} numbers agree within 1 %**; of the "
@@ -1255,7 +1261,8 @@ def agreement_summary(rows) -> str:
     for q, rs in by_quantity.items():
         rd = [abs(r.rel_diff) for r in rs if r.rel_diff is not None]
         span = f", by {100 * min(rd):.1f}-{100 * max(rd):.1f} %" if rd else ""
-        lines.append(f"- **{q}** ({len(rs)} row{'s' if len(rs) > 1 else ''}{span}): {REASONS.get(q, rs[0].note)}")
+        why = rs[0].note if beta_note else REASONS.get(q, rs[0].note)
+        lines.append(f"- **{q}** ({len(rs)} row{'s' if len(rs) > 1 else ''}{span}): {why}")
     return "\n".join(lines) + "\n"
 
 
@@ -1345,7 +1352,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
     write_csv(out / "comparison.csv", rep.rows)
     rep.files.append("comparison.csv")
-    rep.md.insert(1, agreement_summary(rep.rows) + "\n" + provenance(source, args))
+    rep.md.insert(1, agreement_summary(rep.rows, rep.beta_note) + "\n" + provenance(source, args))
     rep.heading("12. The figures beside the study's")
     rep.text(FIGURE_NOTES)
     rep.text(f"---\nGenerated in {time.perf_counter() - t0:.0f} s.\n")

@@ -5,7 +5,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ._cache import cached_json
 from ._continuation import Segment, Tracer
@@ -41,6 +40,12 @@ def mode_label(label) -> str:
 
 @lru_cache(maxsize=8)
 def _natural(bc: str, count: int) -> tuple:
+    """The first `count` natural frequencies (disk-cached: a sweep's worker processes read them)."""
+    return cached_json(("natural", bc, count), lambda: _natural_roots(bc, count), list, tuple)
+
+
+def _natural_roots(bc: str, count: int) -> tuple:
+    from scipy.optimize import brentq
     law = _REF_LAW[bc]
 
     def f(w):  # det Z / V at u_e = 0, c = 0: real on the real axis
@@ -217,6 +222,8 @@ def eigenvalues(law: Law, gamma: float, u_e: float, c: float, beta: float = BETA
         wp, ok, _ = tr.newton(complex(w), 0.0)
         if ok and abs(wp.real) < 1e-9 * (1 + abs(wp)):
             wp = complex(0.0, wp.imag)
+        elif ok and wp.real < 0:  # polished across the axis (a near-double root at 0): its mirror
+            wp = complex(-wp.real, wp.imag)  # -conj(wp), also an eigenvalue (the system is real)
         ok_all &= ok
         pol.append(wp if ok else complex(w))
     pol = np.array(pol, dtype=complex)

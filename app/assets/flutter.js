@@ -1,0 +1,103 @@
+/* The selected point over the surface maps, drawn by the browser (no figure is sent or redrawn):
+   an overlay cross on the frequency map and both propulsion maps, and the 3D pin moved by
+   Plotly.restyle.  It follows the selection store, and the sliders while they are dragged. */
+(function () {
+  var point = null;  // {gamma, u_e} shown
+
+  function gdOf(id) {
+    var host = document.getElementById(id);
+    return host ? [host, host.querySelector('.js-plotly-plot')] : [null, null];
+  }
+
+  function place(id) {
+    var got = gdOf(id), host = got[0], gd = got[1];
+    if (!gd || !gd._fullLayout) { return; }
+    if (!gd.__flutterHooked && gd.on) {
+      gd.__flutterHooked = true;
+      gd.on('plotly_afterplot', function () { place(id); });
+      gd.on('plotly_relayout', function () { place(id); });
+    }
+    var meta = gd.layout && gd.layout.meta, fl = gd._fullLayout;
+    var pairs = meta && meta.marker === 'map' ? [['xaxis', 'yaxis']]
+      : meta && meta.marker === 'propulsion' ? [['xaxis', 'yaxis'], ['xaxis2', 'yaxis2']] : [];
+    var hr = host.getBoundingClientRect(), gr = gd.getBoundingClientRect();
+    for (var i = 0; i < 2; i++) {
+      var el = host.querySelector('.sel-marker[data-i="' + i + '"]');
+      if (!el) {
+        el = document.createElement('div');
+        el.className = 'sel-marker';
+        el.setAttribute('data-i', String(i));
+        el.title = 'selected point';
+        host.appendChild(el);
+      }
+      var xa = pairs[i] && fl[pairs[i][0]], ya = pairs[i] && fl[pairs[i][1]];
+      if (!point || !xa || !ya || !xa.l2p) { el.style.display = 'none'; continue; }
+      var px = xa.l2p(point.u_e), py = ya.l2p(point.gamma);
+      if (!(px >= 0 && px <= xa._length && py >= 0 && py <= ya._length)) { el.style.display = 'none'; continue; }
+      el.style.left = (gr.left - hr.left + xa._offset + px) + 'px';
+      el.style.top = (gr.top - hr.top + ya._offset + py) + 'px';
+      el.style.display = 'block';
+    }
+  }
+
+  function pin() {
+    var gd = gdOf('stability')[1];
+    if (!gd || !gd.data || !gd.data[0] || gd.data[0].type !== 'scatter3d' || !point) { return; }
+    var meta = gd.layout && gd.layout.meta, t = gd.data[0];
+    if (!meta || meta.zmax === undefined) { return; }
+    if (t.x && t.x[0] === point.u_e && t.y && t.y[0] === point.gamma) { return; }
+    window.Plotly.restyle(gd, {x: [[point.u_e, point.u_e]], y: [[point.gamma, point.gamma]],
+                               z: [[0, meta.zmax]]}, [0]);
+  }
+
+  var surfaces = {};  // name -> surface-data of every surface this page has shown
+
+  function withPin(st, selection) {
+    if (!st || !st.data || !st.data[0] || st.data[0].type !== 'scatter3d' || !selection) { return st; }
+    var zmax = st.layout && st.layout.meta && st.layout.meta.zmax;
+    var data = st.data.slice();
+    data[0] = Object.assign({}, data[0], {x: [selection.u_e, selection.u_e],
+                                          y: [selection.gamma, selection.gamma], z: [0, zmax]});
+    return Object.assign({}, st, {data: data});
+  }
+
+  window.dash_clientside = Object.assign({}, window.dash_clientside);
+  window.dash_clientside.flutter = {
+    /* the surface figures: from the server (surface-data) or, for a surface seen before, from
+       this page's copy (the server then sends nothing: it reads surface-cached) */
+    surfaces: function (key, data, cached, selection) {
+      var C = window.dash_clientside, nu = C.no_update;
+      var trig = (C.callback_context.triggered || []).map(function (t) { return t.prop_id; });
+      var name = key ? key.key + '|' + key.beta : null;
+      if (trig.indexOf('surface-data.data') >= 0 && data) {
+        var names = nu;
+        if (data.final && !surfaces[data.name]) {
+          surfaces[data.name] = data;
+          names = (cached || []).concat([data.name]);
+        }
+        if (data.name !== name) { return [nu, nu, nu, names, nu]; }  // an older surface's answer
+        return [data.figures[0], withPin(data.figures[1], selection), data.figures[2], names, nu];
+      }
+      var hit = name && surfaces[name];
+      if (!hit) { return [nu, nu, nu, nu, nu]; }
+      return [hit.figures[0], withPin(hit.figures[1], selection), hit.figures[2], nu, hit.status];
+    },
+    markers: function (selection, fm, pr, st, gdrag, udrag) {
+      var trig = (window.dash_clientside.callback_context.triggered || []).map(function (t) {
+        return t.prop_id;
+      });
+      var dragged = trig.indexOf('gamma.drag_value') >= 0 || trig.indexOf('u_e.drag_value') >= 0;
+      if (selection) {
+        point = {gamma: selection.gamma, u_e: selection.u_e};
+        if (dragged) {
+          if (typeof gdrag === 'number') { point.gamma = gdrag; }
+          if (typeof udrag === 'number') { point.u_e = udrag; }
+        }
+      }
+      place('freq-map');
+      place('propulsion');
+      setTimeout(pin, 0);  // the 3D redraw after the page has painted the rest
+      return window.dash_clientside.no_update;
+    }
+  };
+})();
