@@ -6,13 +6,14 @@ piece of the layout, its callbacks and its figures, and registers its callbacks 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
 
 from dash import ctx as dash_ctx, html
 
 import solver
 
-from .query import Selection, from_controls
+from .query import GAMMA_STEP, U_E_STEP, Selection, from_controls
 
 __all__ = ["Context", "selection_of", "messages", "triggered_id", "beta_text", "point_token"]
 
@@ -34,7 +35,17 @@ def selection_of(d) -> Selection | None:
     sel, msgs = from_controls(None, d.get("actuation"), d.get("sensing"), d.get("sign"), d.get("gamma"),
                               d.get("u_e"), d.get("beta"), d.get("mode"), d.get("c"), d.get("tab"),
                               d.get("pick"))
-    return None if msgs else sel
+    if msgs:
+        return None
+    # a point off the sliders' steps (a design candidate's continuous optimum) is kept as it is
+    # when it validated (within half a step of where from_controls snapped it)
+    exact = {}
+    for name, step, (lo, hi) in (("gamma", GAMMA_STEP, solver.gamma_domain(sel.sensing)),
+                                 ("u_e", U_E_STEP, solver.u_e_domain(sel.actuation))):
+        v = d.get(name)
+        if isinstance(v, float) and math.isfinite(v) and lo <= v <= hi and abs(v - getattr(sel, name)) <= step / 2:
+            exact[name] = v
+    return replace(sel, **exact)
 
 
 def point_token(sel: Selection) -> dict:

@@ -15,6 +15,7 @@ from dash import Input, Output, State, dcc, html, no_update
 import solver
 
 from .common import messages, point_token, selection_of, triggered_id
+from .design import picked_selection
 from .flow import click_flow
 from .point import mode_options
 from .query import DEFAULT, MODE_RE, TABS, Selection, from_controls, parse_query, pick_text, to_query
@@ -70,7 +71,7 @@ def click_sample(click) -> tuple[str, float] | None:
 
 def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
               map_click=None, argand_click=None, current=None, surface_key=None, point_key=None,
-              tab=None, flow_click=None) -> tuple:
+              tab=None, flow_click=None, design_pick=None) -> tuple:
     """Outputs of the selection callback; trigger is the id of the input that fired.  The tab
     of the Argand diagram is kept, a pick on the loci in u_e only until the selection changes."""
     msgs: list[str] = []
@@ -102,6 +103,9 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
             sel, msgs = cur, ["click a point on a locus to inspect it"]
         else:
             sel = Selection(cur.actuation, cur.sensing, cur.sign, cur.gamma, cur.u_e, cur.beta, *pick)
+    elif trigger == "design-pick":
+        sel, msgs = picked_selection(design_pick)
+        sel = sel or cur
     elif trigger == "mode":
         sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign,
                                   cur.gamma, cur.u_e, cur.beta, mode)
@@ -173,11 +177,11 @@ def register(app, ctx) -> None:
         Input("sensing", "value"), Input("sign", "value"), Input("gamma", "value"), Input("u_e", "value"),
         Input("beta", "value"), Input("mode", "value"), Input("freq-map", "clickData"),
         Input("stability", "clickData"), Input("propulsion", "clickData"), Input("argand", "clickData"),
-        Input("argand-tabs", "value"), Input("flow", "clickData"),
+        Input("argand-tabs", "value"), Input("flow", "clickData"), Input("design-pick", "data"),
         State("selection", "data"), State("surface-key", "data"), State("point-key", "data"))
     def sync(search, case, actuation, sensing, sign, gamma, u_e, beta, mode, map_click, surf_click,
-             prop_click, argand_click, tab, flow_click, current, surface_key, point_key):
+             prop_click, argand_click, tab, flow_click, design_pick, current, surface_key, point_key):
         trigger = triggered_id()
         click = {"freq-map": map_click, "stability": surf_click, "propulsion": prop_click}.get(trigger)
         return sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
-                         click, argand_click, current, surface_key, point_key, tab, flow_click)
+                         click, argand_click, current, surface_key, point_key, tab, flow_click, design_pick)

@@ -9,7 +9,7 @@ import uuid
 
 from dash import dcc, html
 
-from . import beam, controls, point, surfaces
+from . import beam, controls, design, point, surfaces
 from .point import mode_options
 from .query import DEFAULT
 
@@ -21,15 +21,15 @@ INTRO = ("Where a flexible beam in axial flow, pinned at an actively driven join
          "inspect that eigenpair and watch its waveform in 3D.")
 
 STORES = ("selection", "surface-key", "surface-data", "surface-cached", "point-key", "surface-request", "point-request", "point-token", "argand-key",
-          "flow-request", "flow-shown", "current-wave", "compare", "marker-sink")
+          "flow-request", "flow-shown", "current-wave", "compare", "marker-sink", "design-pick")
 
 
 def serve_layout(viser_port: int | None = None):
     """The layout for one page load (a fresh session id, so every browser tab has its own beam)."""
-    cards = {**surfaces.layout(), **point.layout(mode_options(DEFAULT.mechanism)), **beam.layout()}
+    cards = {**surfaces.layout(), **point.layout(mode_options(DEFAULT.mechanism)), **beam.layout(), **design.layout()}
     stores = [dcc.Location(id="url", refresh=False), dcc.Store(id="session", data=uuid.uuid4().hex),
               dcc.Store(id="viser-port", data=viser_port), *(dcc.Store(id=s) for s in STORES)]
-    order = ("map", "argand", "beam", "inspector", "metrics", "propulsion", "stability")
+    order = ("map", "argand", "beam", "inspector", "metrics", "propulsion", "stability", "design", "units")
     return html.Div([
         *stores,
         html.Header([html.H1("Feedback-induced flutter of a beam in axial flow"),

@@ -15,7 +15,7 @@ from dash import Dash, DiskcacheManager
 
 import solver
 
-from . import beam, controls, flow, point, surfaces
+from . import beam, controls, design, flow, point, surfaces
 from .common import Context
 from .jobs import server_copy
 from .data import Data
@@ -154,7 +154,7 @@ def _register_fork_hook() -> None:
     os.register_at_fork(after_in_child=_in_forked_job)
 
 
-FEATURES = (controls, surfaces, point, flow, beam)  #: each registers its callbacks on the app
+FEATURES = (controls, surfaces, point, flow, beam, design)  #: each registers its callbacks on the app
 
 
 def prewarm(ctx: Context) -> int:

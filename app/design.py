@@ -1,0 +1,281 @@
+"""Design answers: the design search and the physical-units panel.
+
+The design search (solver.design) lists, at a flow speed (u_e, or a physical speed of the
+beam of the units panel), the best point of each mechanism for an objective, and draws them
+against their critical frequency with the Pareto set; clicking a row or a point selects that
+mechanism and point everywhere (the `design-pick` store, read by the selection callback).
+The units panel (solver.dimensional) turns a beam in SI units into (beta, u_e, T) and shows
+the selected point in SI units beside its non-dimensional values.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+import plotly.graph_objects as go
+from dash import Input, Output, State, dash_table, dcc, html, no_update
+from dash.exceptions import PreventUpdate
+
+import solver
+
+from . import jobs
+from .common import selection_of, triggered_id
+from .figures import GRAPH_CONFIG, MARGIN, fmt, placeholder
+
+__all__ = ["OBJECTIVE_LABELS", "BEAM_FIELDS", "design_request_view", "design_job_view", "table_view",
+           "pick_view", "picked_selection", "units_view", "beam_of", "layout", "register"]
+
+log = logging.getLogger("app")
+
+OBJECTIVE_LABELS = {"eta_te": "η_te: trailing-edge efficiency (≤ 1)", "eta": "η: the study's Froude efficiency",
+                    "eta_star": "η*: single-wave estimate", "psf": "PSF: phase smoothness"}
+#: (solver.dimensional keyword, label, default): a silicone strip in water
+BEAM_FIELDS = (("length", "L: length (m)", 0.2), ("width", "w: width (m)", 0.02),
+               ("thickness", "h: thickness (m)", 0.001), ("youngs_modulus", "E: Young's modulus (Pa)", 2e6),
+               ("beam_density", "ρ_b: beam density (kg/m³)", 1100.0),
+               ("fluid_density", "ρ_f: fluid density (kg/m³)", 1000.0),
+               ("flow_speed", "U_e: flow speed (m/s)", 0.1))
+COLUMNS = (("mechanism", "mechanism"), ("gamma", "γ"), ("c_cr", "c_cr"), ("omega_cr", "Ω_cr"), ("mode", "mode"),
+           ("eta_te", "η_te"), ("eta", "η"), ("eta_star", "η*"), ("psf", "PSF"), ("objective_value", "objective"))
+DESIGN_UE = 5.0
+
+
+def _num(v):
+    """A finite float from a callback value, else None."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    return float(v) if math.isfinite(v) else None
+
+
+def beam_of(values) -> tuple[solver.Dimensional | None, str]:
+    """solver.dimensional of the units panel's values, or (None, the reason)."""
+    kw = {}
+    for (name, label, _), v in zip(BEAM_FIELDS, values):
+        x = _num(v)
+        if x is None:
+            return None, f"{label.split(':')[0]} must be a number"
+        kw[name] = x
+    try:
+        return solver.dimensional(**kw), ""
+    except (ValueError, TypeError) as exc:
+        return None, str(exc)
+
+
+def design_request_view(kind, u_e, speed, objective, beam_values) -> tuple:
+    """(design-request, status) of a click on Search: validated (u_e, beta, objective)."""
+    if objective not in solver.OBJECTIVES:
+        return no_update, f"objective must be one of {', '.join(solver.OBJECTIVES)}"
+    if kind == "physical":
+        v = _num(speed)
+        if v is None or v <= 0:
+            return no_update, "the physical flow speed must be a number > 0 (m/s)"
+        beam, why = beam_of(list(beam_values[:-1]) + [v])
+        if beam is None:
+            return no_update, f"the beam of the physical-units panel: {why}"
+        u, beta = beam.u_e, beam.beta
+    else:
+        u, beta = _num(u_e), solver.BETA_REF
+        if u is None:
+            return no_update, "u_e must be a number"
+    if u <= 0:
+        return no_update, f"u_e must be > 0, got {u:.4g}"
+    return {"u_e": u, "beta": beta, "objective": objective, "t": time.time()}, \
+        f"searching at uₑ = {u:.4g}, β = {beta:.4g}…"
+
+
+def _encode(d: solver.Design) -> dict:
+    cand = lambda c: {**c.to_dict(), "mechanism": c.mechanism.key}
+    return {"u_e": d.u_e, "beta": d.beta, "objective": d.objective, "message": d.message,
+            "candidates": [cand(c) for c in d.candidates],
+            "pareto": [d.candidates.index(c) for c in d.pareto]}
+
+
+def design_job_view(ctx, set_progress, request) -> tuple:
+    """(design-result, status) of a background search for `request` (memoised)."""
+    if not isinstance(request, dict) or request.get("objective") not in solver.OBJECTIVES:
+        raise PreventUpdate
+    u, beta = _num(request.get("u_e")), _num(request.get("beta"))
+    if u is None or beta is None:
+        raise PreventUpdate
+    set_progress(("0", "1"))
+    got = ctx.data.memo_get("design", u, beta, request["objective"])
+    if not isinstance(got, dict):
+        try:
+            got = ctx.data.memo_set(_encode(solver.design(u, beta, request["objective"])), "design", u, beta,
+                                    request["objective"])
+        except (ValueError, TypeError) as exc:
+            return no_update, f"the design search refused its input: {exc}"
+        except Exception as exc:  # noqa: BLE001 - reported on the page, logged with its traceback
+            log.exception("design search %s", request)
+            return no_update, f"the design search failed: {type(exc).__name__}"
+    set_progress(("1", "1"))
+    n = len(got["candidates"])
+    return got, (f"{n} candidates at uₑ = {got['u_e']:.4g}, β = {got['beta']:.4g} (best first; click a row "
+                 "or a point to select it)" + (f"; {got['message']}" if got["message"] else ""))
+
+
+def table_view(result) -> tuple:
+    """(table rows, Pareto figure) of a design result."""
+    if not isinstance(result, dict) or not isinstance(result.get("candidates"), list):
+        return [], placeholder("run a search")
+    cands = result["candidates"]
+    cell = lambda k, v: v if isinstance(v, str) else fmt(v, 5 if k == "gamma" else 4)
+    rows = [{k: cell(k, c.get(k)) for k, _ in COLUMNS} for c in cands]
+    front = [i for i in result.get("pareto", []) if isinstance(i, int) and 0 <= i < len(cands)]
+    obj = result.get("objective", "")
+    fig = go.Figure([
+        go.Scatter(x=[c["omega_cr"] for c in cands], y=[c["objective_value"] for c in cands], mode="markers+text",
+                   text=[c["mechanism"] for c in cands], textposition="top center", name="candidates",
+                   customdata=list(range(len(cands))), marker={"size": 10, "color": "#888"},
+                   hovertemplate="%{text}<br>Ω_cr = %{x:.4g}<br>objective = %{y:.4g}<extra></extra>"),
+        go.Scatter(x=[cands[i]["omega_cr"] for i in front], y=[cands[i]["objective_value"] for i in front],
+                   mode="lines+markers", name="Pareto set", customdata=front,
+                   marker={"size": 12, "color": "#c0392b"}, line={"dash": "dot"},
+                   hovertemplate="Ω_cr = %{x:.4g}<br>objective = %{y:.4g}<extra>Pareto</extra>")])
+    fig.update_layout(margin=MARGIN, title=f"{obj} against the critical frequency (low Ω_cr: easier to actuate)",
+                      xaxis={"title": "Ω_cr", "type": "log"}, yaxis={"title": obj}, uirevision="design",
+                      legend={"orientation": "h", "y": -0.2})
+    return rows, fig
+
+
+def pick_view(trigger, active_cell, click, result) -> dict:
+    """The design-pick store of a click on a table row or a Pareto-plot point."""
+    if not isinstance(result, dict) or not isinstance(result.get("candidates"), list):
+        raise PreventUpdate
+    i = None
+    if trigger == "design-table" and isinstance(active_cell, dict):
+        i = active_cell.get("row")
+    elif trigger == "design-pareto":
+        try:
+            i = click["points"][0]["customdata"]
+        except (TypeError, KeyError, IndexError):
+            i = None
+    cands = result["candidates"]
+    if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(cands):
+        raise PreventUpdate
+    c = cands[i]
+    return {"actuation": c.get("actuation"), "sensing": c.get("sensing"), "sign": c.get("sign"),
+            "gamma": c.get("gamma"), "u_e": result.get("u_e"), "beta": result.get("beta"), "t": time.time()}
+
+
+def picked_selection(pick):
+    """(Selection, messages) of a design-pick payload (validated: never trusted), or (None, messages).
+
+    The candidate's gamma and u_e are kept as they are (a continuous optimum is not on the
+    sliders' steps)."""
+    from .query import Selection
+    if not isinstance(pick, dict):
+        return None, []
+    try:
+        mech = solver.Mechanism(pick.get("actuation"), pick.get("sensing"), pick.get("sign"))
+    except (ValueError, TypeError):
+        return None, ["the picked design candidate names no mechanism; the selection is unchanged"]
+    g, u, b = _num(pick.get("gamma")), _num(pick.get("u_e")), _num(pick.get("beta"))
+    g0, g1 = solver.gamma_domain(mech.sensing)
+    u0, u1 = solver.u_e_domain(mech.actuation)
+    if g is None or not g0 <= g <= g1 or u is None or not u0 <= u <= u1 or b is None \
+            or not solver.BETA_MIN <= b < 1:
+        return None, [f"the picked design candidate is outside the reference domain of {mech.key} "
+                      f"(γ in [{g0:g}, {g1:g}], uₑ in [{u0:g}, {u1:g}]); the selection is unchanged"]
+    return Selection(mech.actuation, mech.sensing, mech.sign, g, u, b), []
+
+
+def units_view(values, selection) -> tuple:
+    """(groups rows, point rows) of the units panel for the beam `values` and the selection."""
+    beam, why = beam_of(values)
+    if beam is None:
+        return [html.Tr(html.Td(why, className="warn"))], []
+    groups = [("EI", beam.EI, "N m²"), ("m_b", beam.m_b, "kg/m"), ("m_e", beam.m_e, "kg/m"),
+              ("β", beam.beta, ""), ("uₑ", beam.u_e, ""), ("T (τ = t/T)", beam.time_scale, "s")]
+    grows = [html.Tr([html.Th(k), html.Td(f"{v:.5g} {u}".strip())]) for k, v, u in groups]
+    sel = selection_of(selection)
+    if sel is None:
+        return grows, []
+    try:
+        cp, wf = solver.waveform(sel.mechanism, sel.gamma, sel.u_e, sel.beta)
+    except (ValueError, TypeError) as exc:
+        return grows, [html.Tr(html.Td(str(exc), className="warn"))]
+    speed = sel.u_e * math.sqrt(beam.EI / beam.m_e) / beam.length  # U_e = u_e sqrt(EI / m_e) / L
+    rows = [("uₑ", sel.u_e, f"{speed:.4g} m/s (flow speed U_e of this beam)")]
+    if cp.c_cr is not None:
+        gain, unit = beam.gain(sel.mechanism.law, cp.c_cr)
+        rows.append(("c_cr", cp.c_cr, f"{gain:.4g} {unit}"))
+    if cp.omega_cr is not None:
+        rows.append(("Ω_cr", cp.omega_cr, f"{beam.frequency_hz(cp.omega_cr):.4g} Hz"))
+    if wf is not None and wf.wave_speed is not None:
+        rows.append(("wave speed", wf.wave_speed, f"{beam.speed_m_s(wf.wave_speed):.4g} m/s"))
+    prow = [html.Tr([html.Th("selected point"), html.Th("non-dimensional"), html.Th("SI")])]
+    prow += [html.Tr([html.Th(k), html.Td(f"{v:.5g}"), html.Td(s)]) for k, v, s in rows]
+    if abs(sel.beta - beam.beta) > 1e-9:
+        prow.append(html.Tr(html.Td(f"this beam has β = {beam.beta:.4g}, the selection β = {sel.beta:.4g}: the SI "
+                                    "values use this beam's scales L, EI and T", colSpan=3, className="hint")))
+    return grows, prow
+
+
+def layout() -> dict:
+    beam_inputs = []
+    for name, label, default in BEAM_FIELDS:
+        beam_inputs += [html.Label(label, htmlFor=f"units-{name}"),
+                        dcc.Input(id=f"units-{name}", type="number", value=default, step="any", debounce=True)]
+    return {
+        "design": html.Section([
+            html.H2("Design search"),
+            html.Div([
+                dcc.RadioItems(id="design-speed-kind", value="u_e", inline=True,
+                               options=[{"label": "uₑ", "value": "u_e"},
+                                        {"label": "flow speed (m/s) of the beam of the units panel",
+                                         "value": "physical"}]),
+                html.Label("uₑ", htmlFor="design-ue"),
+                dcc.Input(id="design-ue", type="number", value=DESIGN_UE, min=0, step="any", debounce=True),
+                html.Label("or U_e (m/s)", htmlFor="design-speed"),
+                dcc.Input(id="design-speed", type="number", value=0.1, min=0, step="any", debounce=True),
+                dcc.Dropdown(id="design-objective", value="eta_te", clearable=False, searchable=False,
+                             options=[{"label": v, "value": k} for k, v in OBJECTIVE_LABELS.items()]),
+                html.Button("Search", id="design-run", n_clicks=0)], className="row design-controls"),
+            jobs.widget("design", "the design search"),
+            html.Div(id="design-status", className="hint"),
+            dash_table.DataTable(id="design-table", columns=[{"id": k, "name": n} for k, n in COLUMNS], data=[],
+                                 style_table={"overflowX": "auto"}, style_cell={"fontSize": "13px"},
+                                 style_data_conditional=[{"if": {"state": "active"},
+                                                          "backgroundColor": "#fde8e4"}]),
+            dcc.Graph(id="design-pareto", className="graph", style={"height": "380px"},
+                      figure=placeholder("run a search"), config=GRAPH_CONFIG),
+            dcc.Store(id="design-request"), dcc.Store(id="design-result")], className="card area-design"),
+        "units": html.Section(html.Details([
+            html.Summary("Physical units (SI)"),
+            html.Div(beam_inputs, className="units-inputs"),
+            html.Table(id="units-groups", className="metrics"),
+            html.Table(id="units-point", className="metrics")], id="units-details"), className="card area-units"),
+    }
+
+
+def register(app, ctx) -> None:
+    beam_states = [Input(f"units-{name}", "value") for name, _, _ in BEAM_FIELDS]
+
+    @app.callback(Output("design-request", "data"), Output("design-status", "children"),
+                  Input("design-run", "n_clicks"), State("design-speed-kind", "value"), State("design-ue", "value"),
+                  State("design-speed", "value"), State("design-objective", "value"),
+                  *[State(f"units-{name}", "value") for name, _, _ in BEAM_FIELDS], prevent_initial_call=True)
+    def request(_n, kind, u_e, speed, objective, *beam):
+        return design_request_view(kind, u_e, speed, objective, beam)
+
+    @app.callback(Output("design-result", "data"), Output("design-status", "children", allow_duplicate=True),
+                  Input("design-request", "data"), prevent_initial_call=True,
+                  **jobs.background("design", interval=200))
+    def search(set_progress, req):
+        return design_job_view(ctx, set_progress, req)
+
+    @app.callback(Output("design-table", "data"), Output("design-pareto", "figure"), Input("design-result", "data"))
+    def table(result):
+        return table_view(result)
+
+    @app.callback(Output("design-pick", "data"), Input("design-table", "active_cell"),
+                  Input("design-pareto", "clickData"), State("design-result", "data"), prevent_initial_call=True)
+    def pick(active_cell, click, result):
+        return pick_view(triggered_id(), active_cell, click, result)
+
+    @app.callback(Output("units-groups", "children"), Output("units-point", "children"), *beam_states,
+                  Input("selection", "data"))
+    def units(*args):
+        return units_view(args[:-1], args[-1])

@@ -1,0 +1,59 @@
+"""The design panel in headless Chromium: a search, a click on a candidate, and the whole page
+(URL, controls, critical-point metrics, inspector) and the 3D view following that candidate.
+
+Reference: solver.design at the same speed (its own tests compare it with a brute-force grid).
+"""
+from __future__ import annotations
+
+try:
+    from selenium.webdriver.common.by import By
+except ImportError:  # the browser_installed fixture fails with a clear message
+    By = None
+
+import solver
+
+from pages import fig, metric, open_page, severe, text, wait_for  # noqa: E402
+from test_app_browser import _canvas_png  # noqa: E402
+
+
+def _rows(d):
+    return [[c.text for c in r.find_elements(By.CSS_SELECTOR, "td")]
+            for r in d.find_elements(By.CSS_SELECTOR, "#design-table tbody tr")
+            if r.find_elements(By.CSS_SELECTOR, "td")]
+
+
+def test_design_candidate_selects_mechanism_and_point_everywhere(server, make_driver, artifacts):
+    d = make_driver()
+    open_page(d, server + "/?case=3&gamma=0.85&u_e=5")
+    ref = solver.design(5.0)
+    best = ref.candidates[0]
+    run = d.find_element(By.ID, "design-run")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", run)
+    run.click()
+    rows = wait_for(lambda: (lambda r: r if len(r) == len(ref.candidates) else None)(_rows(d)),
+                    "the design candidates")
+    assert rows[0][0] == best.mechanism.key and rows[0][1] == f"{best.gamma:.5g}"
+    assert "Pareto set" in fig(d, "design-pareto")["names"]
+    # a click on the second row (another mechanism than the page's case 3)
+    pick = ref.candidates[1] if ref.candidates[0].mechanism == solver.CASES[3] else best
+    row = [r for r in d.find_elements(By.CSS_SELECTOR, "#design-table tbody tr")
+           if r.find_elements(By.CSS_SELECTOR, "td") and r.find_elements(By.CSS_SELECTOR, "td")[0].text
+           == pick.mechanism.key][0]
+    row.find_elements(By.CSS_SELECTOR, "td")[1].click()
+    case = pick.mechanism.case
+    wait_for(lambda: (f"case={case}" if case else f"sensing={pick.sensing}") in d.current_url
+             and f"gamma={pick.gamma:.10g}"[:12] in d.current_url, "the candidate in the URL")
+    # the critical point of the page is the candidate's (computed at its continuous gamma)
+    wait_for(lambda: metric(d, "c_cr") == f"{pick.c_cr:.4g}" and metric(d, "Ω_cr") == f"{pick.omega_cr:.4g}",
+             "the candidate's critical point in the metrics")
+    wait_for(lambda: f"{pick.mechanism.key} at γ = {pick.gamma:g}" in fig(d, "argand")["title"],
+             "the Argand diagram at the candidate")
+    inspected = wait_for(lambda: (lambda s: s if f"Ω = Re ω = {pick.omega_cr:.6g}" in s else None)(
+        text(d, "inspector-text")), "the inspector on the candidate's crossing")
+    assert f"branch k = {pick.mode}" in inspected and f"c = {pick.c_cr:.6g}" in inspected
+    # and the 3D view shows it
+    shown, png = _canvas_png(d)
+    assert f"{pick.mechanism.key}, γ = {pick.gamma:g}, u_e = 5" in shown, shown
+    (artifacts / "design-3d.png").write_bytes(png)
+    d.save_screenshot(str(artifacts / "design.png"))
+    assert severe(d) == []
