@@ -53,7 +53,7 @@ def test_design_candidate_selects_mechanism_and_point_everywhere(server, make_dr
     assert f"branch k = {pick.mode}" in inspected and f"c = {pick.c_cr:.6g}" in inspected
     # and the 3D view shows it
     shown, png = _canvas_png(d)
-    assert f"{pick.mechanism.key}, γ = {pick.gamma:g}, u_e = 5" in shown, shown
+    assert f"{pick.mechanism.key}, γ = {pick.gamma:g}, uₑ = 5" in shown, shown
     (artifacts / "design-3d.png").write_bytes(png)
     d.save_screenshot(str(artifacts / "design.png"))
     assert severe(d) == []
