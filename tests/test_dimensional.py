@@ -5,7 +5,6 @@ strip in water, written out below; the critical point itself comes from `solver.
 (checked elsewhere) and only its conversion to SI units is under test here.
 """
 import json
-import math
 import subprocess
 import sys
 from pathlib import Path
