@@ -311,9 +311,9 @@ def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
             _status(atlas_msg, jobs.retried(request, f"surfaces computed on a coarse grid (β = {beta:g})")))
 
 
-def _graph(gid, height, cls=""):
-    return dcc.Graph(id=gid, className=f"graph {cls}".strip(), style={"height": f"{height}px"},
-                     figure=placeholder("loading…"), config=GRAPH_CONFIG)
+def _graph(gid, height, config=None):
+    return dcc.Graph(id=gid, className="graph", style={"height": f"{height}px"},
+                     figure=placeholder("loading…"), config={**GRAPH_CONFIG, **(config or {})})
 
 
 def layout() -> dict:
@@ -324,7 +324,7 @@ def layout() -> dict:
             _graph("freq-map", 460),
             html.Div("click the map to select (γ, uₑ)", className="hint"),
             html.Div(id="surface-status", className="status")], className="card area-map"),
-        "stability": html.Section([html.H2("Critical gain |c_cr|"), _graph("stability", 430)],
+        "stability": html.Section([html.H2(["Critical gain |c", html.Sub("cr"), "|"]), _graph("stability", 430, {"plotGlPixelRatio": 1})],
                                   className="card area-stability"),
         "propulsion": html.Section([html.H2("Propulsion at the onset of flutter"),
                                     _graph("propulsion", 380)], className="card area-propulsion"),
