@@ -28,6 +28,8 @@ def tiny_atlas(tmp_path_factory):
 def pytest_collection_finish(session):
     """Start the Dockerfile replay's build (a whole install as uid 10001) as soon as its test is
     selected, in a thread, so that it overlaps the other tests instead of adding to them."""
+    if session.testsfailed:  # collection errors: the run stops before the tests
+        return
     for item in session.items:
         if item.name == "test_build_and_start_as_the_image_user" and os.geteuid() == 0:
             item.module.EarlyBuild.start()
@@ -35,9 +37,16 @@ def pytest_collection_finish(session):
 
 
 def pytest_sessionfinish(session):
-    """Wait for the removal of the Dockerfile replay's folder (started after its test)."""
+    """Wait for the removal of the Dockerfile replay's folder (started after its test); if the
+    test never ran (the run stopped early), wait for its build and remove the folder here."""
+    import shutil
     for item in getattr(session, "items", []):
         if item.name == "test_build_and_start_as_the_image_user":
-            if item.module.EarlyBuild.cleanup is not None:
-                item.module.EarlyBuild.cleanup.join()
+            build = item.module.EarlyBuild
+            if build.cleanup is not None:
+                build.cleanup.join()
+            elif build.started is not None:
+                thread, box = build.started
+                thread.join()
+                shutil.rmtree(box["fs"], ignore_errors=True)
             break
