@@ -73,7 +73,7 @@ def _natural_roots(bc: str, count: int) -> tuple:
 def natural_frequencies(bc: str, count: int = 11) -> np.ndarray:
     """Natural frequencies omega_k at u_e = 0, c = 0: pinned-free from omega_0 = 0, or cantilever."""
     _check_bc(bc)
-    check_count(count, "count", 1, 40)
+    count = check_count(count, "count", 1, 40)
     return np.array(_natural(bc, count))
 
 
@@ -203,8 +203,8 @@ def eigenvalues(law: Law, gamma: float, u_e: float, c: float, beta: float = BETA
     check_law(law)
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
     c = check_gain(c, "gain")
-    check_count(count, "count", 1, 30)
-    check_count(n, "n", 8, 400)
+    count = check_count(count, "count", 1, 30)
+    n = check_count(n, "n", 8, 400)
     raw = collocation_eigenvalues(law.actuation, law.sensing, gamma, u_e, c, beta, n=n)
     raw = raw[raw.real >= -1e-6 * (1 + np.abs(raw))]
     raw = raw[np.argsort(np.abs(raw), kind="stable")][:count]  # the count nearest omega = 0

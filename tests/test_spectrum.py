@@ -77,6 +77,17 @@ def test_natural_frequencies_exact(bc, count):
         np.testing.assert_allclose(nat, cantilever_exact(count), rtol=1e-9)
 
 
+
+@pytest.mark.parametrize("bc", ["pinned", "cantilever"])
+def test_natural_frequencies_numpy_integer_count(bc):
+    # a numpy integer count (e.g. from an array) is taken as the int it is; the disk cache
+    # keys on it as JSON, which refused np.int64 (found by test_fuzz)
+    nat = solver.natural_frequencies(bc, np.int64(7))
+    np.testing.assert_array_equal(nat, solver.natural_frequencies(bc, 7))
+    law = Law("moment" if bc == "pinned" else "angle", "slope")
+    ev = solver.eigenvalues(law, 0.5, 2.0, c=0.0, count=np.int64(4), n=np.int64(48))
+    assert len(ev.omega) == 4
+
 # --------------------------------------------------------------------------- flow limits
 
 @pytest.mark.parametrize("bc, expected", [("pinned", 8.99), ("cantilever", 18.12)])
