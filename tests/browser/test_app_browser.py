@@ -7,7 +7,10 @@ to artifacts/browser/.
 """
 from __future__ import annotations
 
+import contextlib
 import io
+import threading
+import time
 
 import numpy as np
 try:
@@ -146,19 +149,32 @@ def _descendants(pid: int) -> dict:
 def test_killed_background_run_is_reported_and_recomputed(server, make_driver, artifacts):
     """Kill every background job while the surfaces at another beta are being computed: the page
     says what happened, starts them again and shows the surfaces (fault test)."""
+    import psutil
     d = make_driver()
     serving = _descendants(server.pid)  # gunicorn's master and workers (production), or none
-    d.get(server + "/?case=3&gamma=0.85&u_e=5&beta=0.5")
-    killed = set()
+    killed, stop = set(), threading.Event()
 
-    def kill_jobs_until_reported():  # a job is forked when it starts; which one is which is unknown
-        for pid, p in _descendants(server.pid).items():
-            if pid not in serving and pid not in killed:
-                killed.add(pid)
-                p.kill()
-        return "stopped before it finished" in text(d, "surface-status")
+    def kill_jobs():  # a job is forked when it starts; which one is which is unknown
+        while not stop.is_set():
+            for pid, p in _descendants(server.pid).items():
+                if pid not in serving and pid not in killed:
+                    killed.add(pid)
+                    with contextlib.suppress(psutil.Error):
+                        p.kill()
+            time.sleep(0.02)
 
-    wait_for(kill_jobs_until_reported, "the page to say the run stopped", timeout=120, interval=0.05)
+    # killing starts before the page is opened: the page's first callbacks fork the jobs while
+    # the browser is still loading (the 3D view's frame), and the surfaces at beta = 0.5 may be
+    # done before d.get returns (seen: only the u_e-loci job was caught, 3 times, no surfaces retry)
+    killer = threading.Thread(target=kill_jobs, daemon=True)
+    killer.start()
+    try:
+        d.get(server + "/?case=3&gamma=0.85&u_e=5&beta=0.5")
+        wait_for(lambda: "stopped before it finished" in text(d, "surface-status"),
+                 "the page to say the run stopped", timeout=120, interval=0.05)
+    finally:
+        stop.set()
+        killer.join()
     assert killed
     # the recomputation takes as long as the machine allows: wait while its progress bar moves
     wait_for(lambda: "computed on attempt" in text(d, "surface-status"), "the recomputed surfaces",
