@@ -30,22 +30,23 @@ least 5); the spread (min-max) is printed too.  Keys of --json:
 - map_click_ms: a click on the map at a point whose loci are cached until every figure shows it,
 - locus_click_ms: a click on a locus point (cached loci) until the inspector is drawn,
 - beam_follow_ms: the same click until the 3D view (viser) shows the new waveform.
+
+An action whose signal does not come within TIMEOUT_S prints one line (stderr) naming the
+action and what it waited for; its keys are null and the others are still measured.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
-import os
-import socket
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
-import urllib.request
-from pathlib import Path
+from urllib.parse import parse_qsl
 
-ROOT = Path(__file__).resolve().parents[1]
+from _serve import App
+
 CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 QUIET_MS = 600  #: the page counts as quiet after this long without a fetch or a redraw
 TIMEOUT_S = 60.0  #: one action may take this long at most
@@ -64,7 +65,7 @@ MONITOR = r"""
   if (window.__bench) { return; }
   var now = function () { return performance.timeOrigin + performance.now(); };
   var B = window.__bench = {t0: null, armed: false, inflight: 0, lastNet: 0, draws: [],
-                            mutations: {}, viser: []};
+                            mutations: {}, viser: [], net: [], tasks: []};
   B.arm = function () { B.armed = true; B.t0 = null; };
   ['pointerdown', 'mousedown', 'keydown'].forEach(function (type) {
     window.addEventListener(type, function () {
@@ -74,8 +75,14 @@ MONITOR = r"""
   var top = window.top === window;  // the dashboard; the 3D view is a frame inside it
   var fetch0 = top && window.fetch;
   if (fetch0) {
-    window.fetch = function () {
+    window.fetch = function (input, init) {
       B.inflight++; B.lastNet = now();
+      // for --trace: what each request asks (a callback's outputs), when it starts and ends
+      var url = String(typeof input === 'string' ? input : input.url).replace(location.origin, '');
+      var rec = {url: url.split('?')[0], out: '', t: B.lastNet, end: null};
+      try { rec.out = JSON.parse(init.body).output || ''; } catch (e) { /* not a callback */ }
+      B.net.push(rec);
+      var done = function () { B.inflight--; B.lastNet = rec.end = now(); };
       return fetch0.apply(this, arguments).then(function (r) {
         // the body is read by the caller: count it in flight until it has been read
         var clone = r.clone();
@@ -83,8 +90,16 @@ MONITOR = r"""
         return r;
       }, function (e) { done(); throw e; });
     };
+    if (window.PerformanceObserver) {  // main-thread tasks over 50 ms (drawing, parsing)
+      try {
+        new PerformanceObserver(function (list) {
+          list.getEntries().forEach(function (e) {
+            B.tasks.push({t: performance.timeOrigin + e.startTime, d: e.duration});
+          });
+        }).observe({entryTypes: ['longtask']});
+      } catch (e) { /* no long-task timing in this browser */ }
+    }
   }
-  function done() { B.inflight--; B.lastNet = now(); }
   // Plotly's Events.init assigns gd.emit: wrap it to see every plotly_afterplot
   if (top) Object.defineProperty(HTMLElement.prototype, 'emit', {
     configurable: true, get: function () { return undefined; },
@@ -133,10 +148,24 @@ document.querySelectorAll('.js-plotly-plot').forEach(function (gd) {
                    types: gd.data.map(function (d) { return d.type || 'scatter'; })};
 });
 return {t0: B.t0, inflight: B.inflight, lastNet: B.lastNet, draws: B.draws, mutations: B.mutations,
+        net: B.net, tasks: B.tasks,
         figs: figs, url: location.search, now: performance.timeOrigin + performance.now(),
         inspector: (document.getElementById('inspector-text') || {}).innerText || '',
         metrics: (document.getElementById('metrics') || {}).innerText || ''};
 """
+
+
+class ActionFailed(Exception):
+    """An action's signal did not come (its message names what was waited for)."""
+
+
+def _point_of(search: str):
+    """(gamma, u_e) of a URL query, or None."""
+    q = dict(parse_qsl(search.lstrip("?")))
+    try:
+        return float(q["gamma"]), float(q["u_e"])
+    except (KeyError, ValueError):
+        return None
 
 
 def _plain(title: str) -> str:
@@ -144,33 +173,25 @@ def _plain(title: str) -> str:
     return title.replace("<sub>", "").replace("</sub>", "").replace("u_e", "ue")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _wait_http(url: str, proc=None, timeout: float = 120.0) -> None:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if proc is not None and proc.poll() is not None:
-            sys.exit(f"the app exited with status {proc.returncode}")
-        try:
-            with urllib.request.urlopen(url, timeout=2) as r:
-                if r.status == 200:
-                    return
-        except OSError:
-            time.sleep(0.2)
-    sys.exit(f"{url} did not answer within {timeout:g} s")
+def waterfall(what: str, t0: float, s: dict) -> str:
+    """What happened after t0 (the input event) until the page was quiet: every request (a
+    callback named by its outputs) with its start and end, every figure drawn, every main-thread
+    task over 50 ms; ms after t0."""
+    rows = [(x["t"], f"  {x['t'] - t0:7.0f} .. {(x['end'] or s['now']) - t0:7.0f}  "
+                     f"{x['url'].rsplit('/', 1)[-1]} {x['out'][:110]}") for x in s["net"] if x["t"] >= t0]
+    rows += [(x["t"], f"  {x['t'] - t0:7.0f}             drawn: {x['id']}") for x in s["draws"] if x["t"] >= t0]
+    rows += [(x["t"], f"  {x['t'] - t0:7.0f} .. {x['t'] + x['d'] - t0:7.0f}  main-thread task")
+             for x in s["tasks"] if x["t"] + x["d"] >= t0]
+    return "\n".join([f"trace of {what} (ms after the input):"] + [r for _, r in sorted(rows)])
 
 
 class Bench:
     """One headless Chromium on the app; each method times one user action (ms)."""
 
-    def __init__(self, base: str):
+    def __init__(self, base: str, trace=None):
         from selenium import webdriver
         from selenium.webdriver.chrome.service import Service
-        self.base = base
+        self.base, self.trace = base, trace
         self.profile = tempfile.mkdtemp(prefix="bench-chromium-")
         opts = webdriver.ChromeOptions()
         opts.binary_location = CHROMIUM
@@ -210,9 +231,11 @@ class Bench:
                            + [since_t])
                 quiet_since = max(last, s["lastNet"], max([x["t"] for x in s["draws"]] + [0]))
                 if s["inflight"] == 0 and s["now"] - quiet_since >= quiet_ms:
+                    if self.trace is not None and figures:
+                        self.trace(waterfall(what, since_t, s))
                     return last, s
             time.sleep(0.05)
-        raise RuntimeError(f"timed out after {TIMEOUT_S:g} s waiting for {what}")
+        raise ActionFailed(f"timed out after {TIMEOUT_S:g} s waiting for {what}")
 
     def quiet(self):
         self.wait(lambda s: True, "a quiet page", since=0, figures=())
@@ -224,7 +247,7 @@ class Bench:
     def t0(self) -> float:
         t = self.d.execute_script("return window.__bench.t0;")
         if t is None:
-            raise RuntimeError("the input event was not seen")
+            raise ActionFailed("the input event was not seen")
         return t
 
     # --- the actions -------------------------------------------------------------------------
@@ -286,21 +309,29 @@ class Bench:
             var g = arguments[0], fl = g._fullLayout, r = g.getBoundingClientRect();
             return [fl._size.l + fl.xaxis.l2p(arguments[1]), fl._size.t + fl.yaxis.l2p(arguments[2]),
                     r.width, r.height];""", gd, u_e, gamma)
-        return gd, int(x - w / 2), int(y - h / 2)
+        return gd, round(x - w / 2), round(y - h / 2)
 
-    def click_map(self, gamma: float, u_e: float) -> float:
+    def click_map(self, gamma: float, u_e: float) -> tuple[float, tuple[float, float]]:
+        """Click the map at the pixel of (gamma, u_e): (ms until the Argand diagram and the
+        inspector show the point selected, that point).  A map cell may be narrower than a
+        pixel: the point is the cell clicked, read from the URL (the same pixel, the same cell)."""
         from selenium.webdriver.common.action_chains import ActionChains
         gd, dx, dy = self.map_pixel(gamma, u_e)
-        want = f"gamma={gamma:g}&u_e={u_e:g}"
+        before = _point_of(self.state()["url"])
         ActionChains(self.d).move_to_element_with_offset(gd, dx, dy).perform()
         self.arm()
         ActionChains(self.d).click().perform()
         t0 = self.t0()
-        shown = f"γ = {gamma:g}, ue = {u_e:g}"  # u_e, or u<sub>e</sub>, in the title
-        last, _ = self.wait(lambda s: want in s["url"] and shown in _plain(s["figs"].get("argand", {})
-                                                                           .get("title", ""))
-                            and "branch k" in s["inspector"], f"the point {want}")
-        return last - t0
+
+        def shown(s):
+            pt = _point_of(s["url"])
+            if pt is None or pt == before:
+                return False
+            title = _plain(s["figs"].get("argand", {}).get("title", ""))
+            return f"γ = {pt[0]:g}, ue = {pt[1]:g}" in title and "branch k" in s["inspector"]
+        last, s = self.wait(shown, f"the URL, the Argand diagram's title and the inspector to show a "
+                                   f"point near γ = {gamma:g}, uₑ = {u_e:g}")
+        return last - t0, _point_of(s["url"])
 
     def click_locus(self, k: int) -> tuple[float, float]:
         """Click the k-th sample of the longest locus: (ms to the inspector, ms to the 3D view)."""
@@ -324,7 +355,7 @@ class Bench:
             }
             return null;""", gd, k)
         if got is None:
-            raise RuntimeError("no locus point on screen to click")
+            raise ActionFailed("no locus point on screen to click")
         dx, dy, c = got
         viser_before = self._viser_label()
         inspector_before = self.state()["inspector"]
@@ -357,18 +388,25 @@ class Bench:
             if done(v):
                 return v[-1]["t"]
             time.sleep(0.05)
-        raise RuntimeError("the 3D view did not show the new waveform")
+        raise ActionFailed("the 3D view did not show the new waveform")
 
 
-def run(base: str, reps: int, log=print) -> tuple[dict, dict]:
-    """(medians, samples) of every key."""
-    b = Bench(base)
+SEARCH = "?case=3&gamma=0.85&u_e=5"  #: the page every run starts from (its loci computed at the load)
+
+
+def run(base: str, reps: int, log=print, fail=print, trace=None) -> tuple[dict, dict]:
+    """(medians, samples) of every key; a key whose action failed is None (fail() gets one line
+    saying which action and what it waited for) and the page is loaded again for the next.
+    trace: called with the waterfall of every action (see waterfall), or None."""
+    from selenium.common.exceptions import WebDriverException
+    b = Bench(base, trace)
     samples: dict[str, list[float]] = {k: [] for k in KEYS}
-    try:
-        search = "?case=3&gamma=0.85&u_e=5"
-        cold = b.first_load(search, cold=True)  # also the server's first page (figures built)
+    failed: set[str] = set()
+
+    def first_load():
+        cold = b.first_load(SEARCH, cold=True)  # also the server's first page (figures built)
         for _ in range(reps):
-            ms, kb = b.first_load(search)
+            ms, kb = b.first_load(SEARCH)
             samples["first_load_ms"].append(ms)
             samples["first_load_kb"].append(kb)
         log(f"  first load: {[round(x) for x in samples['first_load_ms']]} ms, "
@@ -376,34 +414,73 @@ def run(base: str, reps: int, log=print) -> tuple[dict, dict]:
             f"own client: {b.viser_kb():.0f} kB more); with an empty browser cache, once: "
             f"{cold[0]:.0f} ms, {cold[1]:.0f} kB")
         b._wait_viser(lambda v: bool(v))
+
+    def case_switch():
         b.click_case(6)  # untimed: the loci at case 6's point into the memo
         b.click_case(3)
         for i in range(reps):
             samples["case_switch_ms"].append(b.click_case(6 if i % 2 == 0 else 3))
-        if samples["case_switch_ms"] and len(samples["case_switch_ms"]) % 2:
+        if len(samples["case_switch_ms"]) % 2:
             b.click_case(3)
         log(f"  case switch: {[round(x) for x in samples['case_switch_ms']]} ms")
+
+    def slider():
         for i in range(reps):
             samples["slider_ms"].append(b.slider_key("\ue014" if i % 2 == 0 else "\ue012"))  # right, left
         log(f"  slider: {[round(x) for x in samples['slider_ms']]} ms")
-        points = [(0.35 + 0.05 * i, round(1.5 + 0.7 * i, 1)) for i in range(reps)]  # never computed
-        for g, u in points:
-            samples["new_point_ms"].append(b.click_map(round(g, 2), u))
-        log(f"  new point: {[round(x) for x in samples['new_point_ms']]} ms")
+
+    targets = [(round(0.35 + 0.05 * i, 2), round(1.5 + 0.7 * i, 1)) for i in range(reps)]  # never computed
+    hit = []
+
+    def new_point():
+        for g, u in targets:
+            ms, pt = b.click_map(g, u)
+            samples["new_point_ms"].append(ms)
+            hit.append(pt)
+        log(f"  new point: {[round(x) for x in samples['new_point_ms']]} ms at {hit}")
+
+    def map_click():
+        if len(hit) < len(targets):
+            raise ActionFailed("the new points were not all computed (see new_point_ms)")
         for i in range(reps):
-            g, u = points[(i + 1) % len(points)]
-            samples["map_click_ms"].append(b.click_map(round(g, 2), u))
+            ms, pt = b.click_map(*targets[(i + 1) % len(targets)])  # the same pixel: a cell computed
+            if pt != hit[(i + 1) % len(targets)]:
+                raise ActionFailed(f"the click selected {pt}, not the point computed there before")
+            samples["map_click_ms"].append(ms)
         log(f"  map click (cached loci): {[round(x) for x in samples['map_click_ms']]} ms")
-        b.click_map(0.85, 5.0)
+
+    def locus_click():
+        b.first_load(SEARCH)  # untimed: the start page, its loci computed
+        b._wait_viser(lambda v: bool(v))  # and its waveform in the 3D view
         for i in range(reps):
             a, v = b.click_locus(i)
             samples["locus_click_ms"].append(a)
             samples["beam_follow_ms"].append(v)
         log(f"  locus click: {[round(x) for x in samples['locus_click_ms']]} ms; "
             f"3D view: {[round(x) for x in samples['beam_follow_ms']]} ms")
+
+    steps = ((("first_load_ms", "first_load_kb"), "the first load", first_load),
+             (("case_switch_ms",), "the case switch", case_switch),
+             (("slider_ms",), "the slider key", slider),
+             (("new_point_ms",), "the map click at a new point", new_point),
+             (("map_click_ms",), "the map click at a computed point", map_click),
+             (("locus_click_ms", "beam_follow_ms"), "the locus click", locus_click))
+    try:
+        for keys, what, step in steps:
+            try:
+                step()
+            except (ActionFailed, WebDriverException) as exc:
+                failed.update(keys)
+                why = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                fail(f"{' and '.join(keys)}: {what} failed: {why}")
+                try:
+                    b.first_load(SEARCH)  # a known page for the next action
+                except (ActionFailed, WebDriverException):
+                    pass
     finally:
         b.close()
-    return {k: round(statistics.median(v), 1) for k, v in samples.items()}, samples
+    med = {k: None if k in failed or not v else round(statistics.median(v), 1) for k, v in samples.items()}
+    return med, samples
 
 
 def main(argv=None):
@@ -412,39 +489,24 @@ def main(argv=None):
     p.add_argument("--reps", type=int, default=5, help="repetitions per action (at least 5)")
     p.add_argument("--atlas", help="atlas folder for the app it starts (default: the shipped one)")
     p.add_argument("--url", help="drive this running app instead of starting one")
+    p.add_argument("--trace", action="store_true",
+                   help="print every action's requests, redraws and long main-thread tasks (stderr)")
     a = p.parse_args(argv)
     if a.reps < 5:
         p.error("--reps must be at least 5")
-    proc, tmp = None, None
-    base = a.url
-    if base is None:
-        tmp = tempfile.TemporaryDirectory(prefix="bench-browser-")
-        port, vport = _free_port(), _free_port()
-        cmd = [sys.executable, "-m", "app", "--port", str(port), "--viser-port", str(vport),
-               "--cache-dir", str(Path(tmp.name) / "cache")]
-        if a.atlas:
-            cmd += ["--atlas", a.atlas]
-        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                env=dict(os.environ))
-        base = f"http://127.0.0.1:{port}"
-        _wait_http(base + "/healthz", proc)
-        _wait_http(f"http://127.0.0.1:{vport}/", proc)
     log = (lambda *_: None) if a.json else print
-    try:
-        med, samples = run(base, a.reps, log)
-    finally:
-        if proc is not None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-            tmp.cleanup()
+    with contextlib.ExitStack() as stack:
+        base = a.url or stack.enter_context(App(atlas=a.atlas)).base
+        err = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
+        med, samples = run(base, a.reps, log, err, err if a.trace else None)
     if a.json:
         print(json.dumps({k: med[k] for k in KEYS}))
         return
     for k in KEYS:
         v = samples[k]
+        if med[k] is None:
+            print(f"{k:16s} failed (see above)")
+            continue
         ok = "ok" if med[k] <= TARGETS[k] else "over"
         print(f"{k:16s} median {med[k]:8.1f}  (min {min(v):.0f}, max {max(v):.0f})  "
               f"target <= {TARGETS[k]}: {ok}")

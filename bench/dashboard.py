@@ -19,30 +19,19 @@ Targets: p50 < 150 ms, loci < 1 s, first load < 3 s.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
-import os
 import random
 import re
-import socket
 import statistics
-import subprocess
-import sys
-import tempfile
 import time
 import urllib.error
 import urllib.request
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from _serve import App
 POLL_S = 0.02
 MAX_POLLS = 3000  # 60 s per background job at most
 MAX_FIRES = 200  # callbacks fired per user action at most
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _split_outputs(spec: str):
@@ -239,40 +228,12 @@ def main(argv=None):
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--seed", type=int, default=1)
     a = p.parse_args(argv)
-    proc, tmp = None, None
-    base = a.url
-    if base is None:
-        tmp = tempfile.TemporaryDirectory(prefix="bench-dashboard-")
-        port, vport = _free_port(), _free_port()
-        cmd = [sys.executable, "-m", "app", "--port", str(port), "--viser-port", str(vport),
-               "--cache-dir", str(Path(tmp.name) / "cache")]
-        if a.atlas:
-            cmd += ["--atlas", a.atlas]
-        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                env=dict(os.environ))
-        base = f"http://127.0.0.1:{port}"
-        for _ in range(600):
-            try:
-                urllib.request.urlopen(base + "/_dash-layout", timeout=2).read()
-                break
-            except OSError:
-                if proc.poll() is not None:
-                    sys.exit(f"the app exited with status {proc.returncode}")
-                time.sleep(0.1)
-        else:
-            proc.terminate()
-            sys.exit("the app did not start within 60 s")
-        time.sleep(5.0)  # let the warm-up fill the memo for the default view, as a started app would
-    try:
+    with contextlib.ExitStack() as stack:
+        base = a.url
+        if base is None:
+            base = stack.enter_context(App(atlas=a.atlas)).base
+            time.sleep(5.0)  # let the warm-up fill the memo for the default view, as a started app would
         r = session(Client(base), random.Random(a.seed))
-    finally:
-        if proc is not None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-            tmp.cleanup()
     out = {"p50_ms": round(_pct(r["atlas_ms"], 0.5), 1), "p95_ms": round(_pct(r["atlas_ms"], 0.95), 1),
            "loci_ms": round(statistics.median(r["loci"]), 1) if r["loci"] else None,
            "first_load_ms": round(r["first_load_ms"], 1),

@@ -81,25 +81,20 @@ import argparse
 import importlib.metadata
 import json
 import math
-import os
 import random
 import re
 import resource
-import shutil
 import signal
-import socket
 import statistics
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-from pathlib import Path
 
 import requests
 
-ROOT = Path(__file__).resolve().parents[1]
+from _serve import ROOT, App
 TARGET_P95_MS = 1000.0
 MAX_FIRES = 100  # callbacks fired per user action at most (a runaway chain is an error)
 GAMMA_STEP, U_E_STEP = 0.01, 0.1  # slider steps = the atlas grid
@@ -216,12 +211,6 @@ class Stats:
 
 # --- the server ------------------------------------------------------------------------------
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _stale_connection(exc) -> bool:
     """Did a reused keep-alive connection fail before any answer (reset, closed)?"""
     text = repr(exc)
@@ -235,81 +224,10 @@ def _has_production() -> bool:
     return "--production" in p.stdout
 
 
-class Server:
-    """`python -m app` in its own process group, on free loopback ports, with a fresh cache folder."""
-
-    def __init__(self, workers=None, production=None, startup_timeout=180.0):
-        self.production = _has_production() if production is None else production
-        self.workers = workers
-        self.startup_timeout = startup_timeout
-        self.proc = None
-        self.tmp = None
-
-    def start(self):
-        self.tmp = tempfile.mkdtemp(prefix="bench-load-")
-        self.port, self.viser_port = _free_port(), _free_port()
-        while self.viser_port == self.port:
-            self.viser_port = _free_port()
-        cmd = [sys.executable, "-m", "app"] + (["--production"] if self.production else []) + \
-              ["--host", "127.0.0.1", "--port", str(self.port), "--viser-port", str(self.viser_port),
-               "--cache-dir", str(Path(self.tmp) / "cache")]
-        if self.production and self.workers:
-            cmd += ["--workers", str(self.workers)]
-        self.log_path = Path(self.tmp) / "server.log"
-        env = {k: v for k, v in os.environ.items() if k not in ("FLUTTER_ATLAS_DIR",)}
-        with open(self.log_path, "wb") as log:
-            self.proc = subprocess.Popen(cmd, cwd=ROOT, stdin=subprocess.DEVNULL, stdout=log,
-                                         stderr=subprocess.STDOUT, env=env, start_new_session=True)
-        self.base = f"http://127.0.0.1:{self.port}"
-        probe = "/healthz" if self.production else "/"
-        t0 = time.monotonic()
-        while True:
-            if self.proc.poll() is not None:
-                raise RuntimeError(f"the server exited with status {self.proc.returncode}:\n"
-                                   + self.log_tail())
-            if time.monotonic() - t0 > self.startup_timeout:
-                raise RuntimeError(f"the server was not ready within {self.startup_timeout:g} s:\n"
-                                   + self.log_tail())
-            try:
-                r = requests.get(self.base + probe, timeout=5)
-                if r.status_code == 200 and (not self.production or isinstance(r.json(), dict)):
-                    break
-            except (requests.RequestException, ValueError):
-                pass
-            time.sleep(0.2)
-        self.ready_s = time.monotonic() - t0
-        return self
-
-    def log_tail(self, n=40) -> str:
-        try:
-            lines = self.log_path.read_text(errors="replace").splitlines()
-        except OSError:
-            return ""
-        return "\n".join(lines[-n:])
-
-    def stop(self):
-        """SIGTERM to the whole process group, SIGKILL to whatever is left; delete the cache."""
-        if self.proc is not None:
-            for sig, wait in ((signal.SIGTERM, 20), (signal.SIGKILL, 10)):
-                try:
-                    os.killpg(self.proc.pid, sig)
-                    self.proc.wait(timeout=wait)
-                except (ProcessLookupError, subprocess.TimeoutExpired):
-                    pass
-            self.proc = None
-        if self.tmp is not None:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-            self.tmp = None
-
-    def __enter__(self):
-        try:
-            return self.start()
-        except BaseException:
-            self.stop()
-            raise
-
-    def __exit__(self, *exc):
-        self.stop()
+def app_server(workers=None, startup_timeout=180.0) -> App:
+    """The production server (`workers` processes) when `python -m app --help` lists
+    --production, else the development server (bench/_serve.py)."""
+    return App(production=_has_production(), workers=workers, startup_timeout=startup_timeout)
 
 
 # --- response checks ---------------------------------------------------------------------------
@@ -905,7 +823,7 @@ class User:
 # --- one run ----------------------------------------------------------------------------------
 
 def run_load(n_users: int, opts) -> dict:
-    server = Server(opts.workers, startup_timeout=opts.startup_timeout)
+    server = app_server(opts.workers, opts.startup_timeout)
     stats = Stats()
     cpu0 = resource.getrusage(resource.RUSAGE_SELF)
     with server:

@@ -1,7 +1,9 @@
 """Helpers shared by the test modules (imported as `support`; conftest.py is not importable as a
-module here, since tests/browser has its own)."""
+module here, since tests/browser has its own) and by the benchmarks that start the app
+(bench/_serve.py)."""
 from __future__ import annotations
 
+import socket
 import urllib.error
 import urllib.request
 
@@ -10,11 +12,11 @@ import urllib.request
 HANG = 900
 
 
-def wait_until(predicate, what: str, proc=None, poll: float = 0.2):
+def wait_until(predicate, what: str, proc=None, poll: float = 0.2, timeout: float = HANG):
     """Return predicate()'s first true value, checked every `poll` s; fail if proc (a Popen) ends
-    first, or after HANG s."""
+    first, or after `timeout` s (HANG)."""
     import time
-    end = time.monotonic() + HANG
+    end = time.monotonic() + timeout
     while True:
         value = predicate()
         if value:
@@ -23,7 +25,7 @@ def wait_until(predicate, what: str, proc=None, poll: float = 0.2):
             out = proc.stdout.read() if proc.stdout else ""
             raise AssertionError(f"the process ended before {what}: {out[-3000:] if out else ''}")
         if time.monotonic() > end:
-            raise AssertionError(f"{what}: not after {HANG} s")
+            raise AssertionError(f"{what}: not after {timeout:g} s")
         time.sleep(poll)
 
 
@@ -36,3 +38,21 @@ def answer(url: str):
         raise
     except OSError:
         return None
+
+
+def wait_http(url: str, proc=None, timeout: float = HANG) -> None:
+    """Wait until GET url answers 200 (see wait_until: fails if proc ends first)."""
+    def ok():
+        try:
+            got = answer(url)
+        except urllib.error.HTTPError:  # e.g. 503 while the app starts
+            return False
+        return got is not None and got[0] == 200
+    wait_until(ok, f"{url} answering", proc, timeout=timeout)
+
+
+def free_port() -> int:
+    """A free TCP port on the loopback interface."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]

@@ -7,15 +7,14 @@ from __future__ import annotations
 
 import os
 import shutil
-import socket
 import subprocess
 import sys
 import tempfile
-import time
-import urllib.request
 from pathlib import Path
 
 import pytest
+
+from support import free_port, wait_http
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
@@ -53,26 +52,6 @@ def browser_installed():
     return True
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _wait_http(url: str, proc, timeout: float = 90.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if proc.poll() is not None:
-            raise RuntimeError(f"the app exited with status {proc.returncode}")
-        try:
-            with urllib.request.urlopen(url, timeout=2) as r:
-                if r.status == 200:
-                    return
-        except OSError:
-            time.sleep(0.3)
-    raise RuntimeError(f"{url} did not answer within {timeout:g} s")
-
-
 class Server(str):
     """The base URL of a running app; .pid is its (launcher) process id."""
     pid: int
@@ -91,8 +70,8 @@ def _serve(mode: str, atlas, tmp_path_factory):
                              "--cache-dir", str(cache)],
                             cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
     try:
-        _wait_http(f"http://127.0.0.1:{port}/healthz", proc)
-        _wait_http(f"http://127.0.0.1:{vport}/", proc)
+        wait_http(f"http://127.0.0.1:{port}/healthz", proc)
+        wait_http(f"http://127.0.0.1:{vport}/", proc)
         url = Server(f"http://127.0.0.1:{port}")
         url.pid = proc.pid
         yield url
