@@ -7,6 +7,7 @@ piece of the layout, its callbacks and its figures, and registers its callbacks 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field, replace
 
 from dash import ctx as dash_ctx, html
@@ -15,7 +16,8 @@ import solver
 
 from .query import GAMMA_STEP, U_E_STEP, Selection, from_controls
 
-__all__ = ["Context", "selection_of", "messages", "triggered_id", "beta_text", "point_token"]
+__all__ = ["Context", "selection_of", "messages", "triggered_id", "beta_text", "point_token",
+           "travelling_eigenpair"]
 
 
 @dataclass
@@ -26,6 +28,14 @@ class Context:
     data: object
     beams: object = None
     figures: dict = field(default_factory=dict)
+    _locks: dict = field(default_factory=dict, repr=False)
+    _guard: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def lock(self, *key) -> threading.Lock:
+        """One lock per key in this app, so that callbacks running at once (threads of one
+        server process) share one computation of the same result."""
+        with self._guard:
+            return self._locks.setdefault(key, threading.Lock())
 
 
 def selection_of(d) -> Selection | None:
@@ -51,6 +61,21 @@ def selection_of(d) -> Selection | None:
 def point_token(sel: Selection) -> dict:
     """What names the loci of a point: (key, gamma, u_e, beta)."""
     return {"key": sel.key, "gamma": sel.gamma, "u_e": sel.u_e, "beta": sel.beta}
+
+
+def travelling_eigenpair(sample, where: str, waveform):
+    """((omega, value, mode, Waveform), '') of a loci sample (omega, value, mode), or (None, message):
+    an eigenvalue on the imaginary axis is no travelling wave (`where` names it in the message);
+    waveform(omega, value) computes the Waveform (a ValueError is the message)."""
+    w, value, mode = sample
+    if not w.real > 0:
+        return None, (f"{where}: ω = {w.imag:.5g} i is on the imaginary axis, not a travelling wave; "
+                      "pick a point with Re ω > 0")
+    try:
+        wf = waveform(w, value)
+    except ValueError as exc:
+        return None, f"cannot show this eigenpair: {exc}"
+    return (w, value, mode, wf), ""
 
 
 def messages(lines) -> list:

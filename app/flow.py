@@ -17,7 +17,7 @@ from plotly.subplots import make_subplots
 import solver
 
 from . import jobs
-from .common import selection_of
+from .common import selection_of, travelling_eigenpair
 from .figures import GRAPH_CONFIG, MARGIN, SYM, branch_colour, branch_rank, placeholder
 from .query import MODE_RE, Selection, parse_pick
 
@@ -134,15 +134,9 @@ def eigenpair(ctx, sel: Selection, bc: str, mode: str, u_e: float):
     sample = flow_sample(fl, bc, mode, u_e)
     if sample is None:
         return None, f"branch k = {mode} of the {BC_NAMES[bc]} has no point at uₑ = {u_e:.4g}"
-    w, ue, m = sample
-    if not w.real > 0:
-        return None, (f"{BC_NAMES[bc]}, branch k = {m} at uₑ = {ue:.4g}, c = 0: ω = {w.imag:.5g} i "
-                      "is on the imaginary axis, not a travelling wave; pick a point with Re ω > 0")
-    try:
-        wf = ctx.data.flow_waveform(bc, sel.sensing, sel.gamma, ue, sel.beta, w)
-    except ValueError as exc:
-        return None, f"cannot show this eigenpair: {exc}"
-    return (w, ue, m, wf), ""
+    _, ue, m = sample
+    return travelling_eigenpair(sample, f"{BC_NAMES[bc]}, branch k = {m} at uₑ = {ue:.4g}, c = 0",
+                                lambda w, ue: ctx.data.flow_waveform(bc, sel.sensing, sel.gamma, ue, sel.beta, w))
 
 
 def flow_pick_view(trigger, click, selection):

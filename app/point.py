@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import logging
 import math
+import threading
 import time
 
 import numpy as np
@@ -21,7 +22,7 @@ import solver
 
 from . import beam, flow, jobs
 from .beam3d import Wave, growth_per_cycle
-from .common import beta_text, point_token, selection_of
+from .common import beta_text, point_token, selection_of, travelling_eigenpair
 from .figures import (GRAPH_CONFIG, MARGIN, SYM, TITLE, branch_colour, branch_rank, fmt, kind_label,
                       placeholder, subscript)
 from .query import Selection, from_controls
@@ -31,6 +32,7 @@ __all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "cri
            "pin_view", "layout", "register", "PLOT_POINTS", "mode_options"]
 
 log = logging.getLogger("app")
+QUICK_S = 1.0  #: loci computed within this long are answered at once; a longer run goes on in the background
 PLOT_POINTS = 200  #: samples per curve drawn by the inspector
 DPHASE_CLIP = 50.0  #: dphi/du beyond this many times its median magnitude is drawn clipped
 
@@ -292,19 +294,44 @@ def _point_outputs(sel: Selection, pt: dict, atlas_pt: dict | None):
     return argand(pt, sample, _title(sel)), _metrics(crit), msg
 
 
-def point_view(ctx, selection) -> tuple:
-    """(argand figure, metrics rows, point status, point-request, point-token)."""
+def loci(ctx, sel: Selection, wait: float = QUICK_S) -> dict | None:
+    """The loci at the selection's point: from the memo, or computed now when that takes at most
+    `wait` s (a point takes tens of ms; the computation goes on into the memo if it takes longer,
+    and None says: file a background run).  Callbacks asking at once share one computation."""
+    data, args = ctx.data, (sel.key, sel.gamma, sel.u_e, sel.beta)
+    pt = data.point(*args)
+    if pt is not None or wait <= 0:
+        return pt
+    got = {}
+
+    def compute():
+        with ctx.lock("point", *args):
+            try:
+                got["pt"] = data.point(*args) or data.compute_point(*args)
+            except Exception:  # noqa: BLE001 - the background run reports it on the page
+                log.exception("compute point %s", sel)
+    worker = threading.Thread(target=compute, name="point", daemon=True)
+    worker.start()
+    worker.join(wait)
+    return got.get("pt")
+
+
+def point_view(ctx, selection, wait: float = QUICK_S) -> tuple:
+    """(argand figure, metrics rows, point status, point-request, point-token); loci not in the
+    memo are computed at once if that takes at most `wait` s, else by a background run."""
     sel = selection_of(selection)
     if sel is None:
         raise PreventUpdate
     data = ctx.data
     atlas_pt = data.atlas_point(sel.key, sel.gamma, sel.u_e, sel.beta)
-    pt = data.point(sel.key, sel.gamma, sel.u_e, sel.beta)
+    pt = loci(ctx, sel, wait)
+    damaged = "the stored loci of this point were damaged and have been discarded; " if data.discarded(
+        "point", sel.key, sel.gamma, sel.u_e, sel.beta) else ""
     if pt is not None:
         fig, rows, msg = _point_outputs(sel, pt, atlas_pt)
-        return fig, rows, msg, no_update, point_token(sel)
-    note = ("the stored loci of this point were damaged and have been discarded; computing them "
-            "again" if data.discarded("point", sel.key, sel.gamma, sel.u_e, sel.beta) else "")
+        return fig, rows, (f"{damaged}computed again. {msg}" if damaged else msg).strip(), no_update, \
+            point_token(sel)
+    note = f"{damaged}computing them again" if damaged else ""
     return (placeholder("computing the loci at this point…"),
             _metrics(atlas_pt) if atlas_pt else [html.Tr(html.Td("computing…"))], note,
             {**point_token(sel), "t": time.time()}, None)
@@ -317,9 +344,9 @@ def point_job_view(ctx, set_progress, request, selection) -> tuple:
         raise PreventUpdate
     data = ctx.data
     jobs.started(ctx, "point", request)
-    try:
-        pt = data.compute_point(sel.key, sel.gamma, sel.u_e, sel.beta,
-                                progress=lambda i, n: set_progress((str(i), str(n))))
+    try:  # the memo may have them: a computation that outlasted point_view's wait
+        pt = data.point(sel.key, sel.gamma, sel.u_e, sel.beta) or data.compute_point(
+            sel.key, sel.gamma, sel.u_e, sel.beta, progress=lambda i, n: set_progress((str(i), str(n))))
     except Exception as exc:  # noqa: BLE001
         log.exception("compute point %s", sel)
         text = f"the loci could not be computed: {exc}"
@@ -359,9 +386,10 @@ def metrics_preview_view(ctx, gamma, u_e, selection):
     return _metrics(atlas_pt)
 
 
-def _eigenpair(ctx, sel: Selection, mode, c):
-    """(omega, c, mode, Waveform) of a loci sample at the selection, or (None, message)."""
-    pt = ctx.data.point(sel.key, sel.gamma, sel.u_e, sel.beta)
+def _eigenpair(ctx, sel: Selection, mode, c, wait: float = QUICK_S):
+    """(omega, c, mode, Waveform) of a loci sample at the selection, or (None, message); loci
+    not in the memo as in loci()."""
+    pt = loci(ctx, sel, wait)
     if pt is None:
         return None, "waiting for the loci at this point…"
     sample = nearest_sample(pt, mode, c)
@@ -371,15 +399,9 @@ def _eigenpair(ctx, sel: Selection, mode, c):
             return None, (f"no crossing to inspect here ({kind}); pick a branch or click a "
                           "point on a locus")
         return None, f"branch k = {mode} is not among the loci at this point"
-    w, cs, m = sample
-    if not w.real > 0:
-        return None, (f"branch k = {m} at c = {cs:.5g}: ω = {w.imag:.5g} i is on the imaginary axis, "
-                      "not a travelling wave; pick a point with Re ω > 0")
-    try:
-        wf = ctx.data.waveform(sel.key, sel.gamma, sel.u_e, sel.beta, w, cs)
-    except ValueError as exc:
-        return None, f"cannot show this eigenpair: {exc}"
-    return (w, cs, m, wf), ""
+    _, cs, m = sample
+    return travelling_eigenpair(sample, f"branch k = {m} at c = {cs:.5g}",
+                                lambda w, c: ctx.data.waveform(sel.key, sel.gamma, sel.u_e, sel.beta, w, c))
 
 
 def _label(sel: Selection, w, c, mode) -> str:
@@ -393,14 +415,15 @@ def _wave_text(wf, w) -> list:
             f"{'positive' if wf.positive_thrust else 'negative'}", html.Br(), damping_text(w)]
 
 
-def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> tuple:
+def inspector_view(ctx, selection, token, session, compare, flow_pick=None, wait: float = QUICK_S) -> tuple:
     """(inspector figure, text, current-wave) and, first, the session's 3D beam.
 
     It runs beside the Argand diagram's callback (not after it); token (point-token) changes
     when a background run has put the loci of a new point in the memo, and it runs again.
 
     flow_pick (a pick on the loci in u_e, app.flow.pick_dict; by default the selection's) shows
-    that c = 0 eigenvalue instead of the selection's.
+    that c = 0 eigenvalue instead of the selection's.  Loci not in the memo: as in loci() (the
+    Argand diagram's callback, asking at once, shares the computation).
     """
     sel = selection_of(selection)
     if sel is None:
@@ -417,7 +440,7 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> t
                 f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, uₑ = {ue:.6g}", *_wave_text(wf, w)]
         current = None  # not a selection: cannot be pinned
     else:
-        got, why = _eigenpair(ctx, sel, sel.mode, sel.c)  # waits for the loci in the memo
+        got, why = _eigenpair(ctx, sel, sel.mode, sel.c, wait)
         if got is None:
             return placeholder(why, height=520), why, None
         w, c, mode, wf = got
@@ -428,7 +451,7 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> t
     cmp_wave = None
     pinned = selection_of(compare)
     if pinned is not None:
-        got2, _ = _eigenpair(ctx, pinned, pinned.mode, pinned.c)
+        got2, _ = _eigenpair(ctx, pinned, pinned.mode, pinned.c, wait=0)  # its loci were shown
         if got2 is not None:
             cmp_wave = Wave(got2[3].u, got2[3].f, got2[0], got2[1], _label(pinned, *got2[:3]))
     beam.show(ctx, session, Wave(wf.u, wf.f, w, c, label), cmp_wave)  # before drawing the figure

@@ -114,6 +114,13 @@ MONITOR = r"""
       }});
     }
   });
+  function label(t) {  // the 3D view's "shown: ..." line, each time it changes
+    var body = document.body ? document.body.innerText : '';
+    var m = body.match(/shown: [^\n]*/);
+    if (m && (!B.viser.length || B.viser[B.viser.length - 1].text !== m[0])) {
+      B.viser.push({text: m[0], t: t});
+    }
+  }
   function watch() {
     var obs = new MutationObserver(function (records) {
       var t = now();
@@ -122,14 +129,10 @@ MONITOR = r"""
         var host = el && el.closest && el.closest('#metrics, #inspector-text');
         if (host) { B.mutations[host.id] = t; }
       });
-      if (top) { return; }
-      var body = document.body ? document.body.innerText : '';
-      var m = body.match(/shown: [^\n]*/);
-      if (m && (!B.viser.length || B.viser[B.viser.length - 1].text !== m[0])) {
-        B.viser.push({text: m[0], t: t});
-      }
+      if (!top) { label(t); }
     });
     obs.observe(document.documentElement, {subtree: true, childList: true, characterData: true});
+    if (!top) { label(now()); }
   }
   if (document.documentElement) { watch(); } else { document.addEventListener('DOMContentLoaded', watch); }
 })();
@@ -148,7 +151,7 @@ document.querySelectorAll('.js-plotly-plot').forEach(function (gd) {
                    types: gd.data.map(function (d) { return d.type || 'scatter'; })};
 });
 return {t0: B.t0, inflight: B.inflight, lastNet: B.lastNet, draws: B.draws, mutations: B.mutations,
-        net: B.net, tasks: B.tasks,
+        net: B.net, tasks: B.tasks, origin: performance.timeOrigin,
         figs: figs, url: location.search, now: performance.timeOrigin + performance.now(),
         inspector: (document.getElementById('inspector-text') || {}).innerText || '',
         metrics: (document.getElementById('metrics') || {}).innerText || ''};
@@ -174,7 +177,7 @@ def _plain(title: str) -> str:
 
 
 def waterfall(what: str, t0: float, s: dict) -> str:
-    """What happened after t0 (the input event) until the page was quiet: every request (a
+    """What happened after t0 (the input event, or the navigation's start) until the page was quiet: every request (a
     callback named by its outputs) with its start and end, every figure drawn, every main-thread
     task over 50 ms; ms after t0."""
     rows = [(x["t"], f"  {x['t'] - t0:7.0f} .. {(x['end'] or s['now']) - t0:7.0f}  "
@@ -182,7 +185,8 @@ def waterfall(what: str, t0: float, s: dict) -> str:
     rows += [(x["t"], f"  {x['t'] - t0:7.0f}             drawn: {x['id']}") for x in s["draws"] if x["t"] >= t0]
     rows += [(x["t"], f"  {x['t'] - t0:7.0f} .. {x['t'] + x['d'] - t0:7.0f}  main-thread task")
              for x in s["tasks"] if x["t"] + x["d"] >= t0]
-    return "\n".join([f"trace of {what} (ms after the input):"] + [r for _, r in sorted(rows)])
+    return "\n".join([f"trace of {what} (ms after the input or the navigation):"]
+                     + [r for _, r in sorted(rows)])
 
 
 class Bench:
@@ -232,7 +236,7 @@ class Bench:
                 quiet_since = max(last, s["lastNet"], max([x["t"] for x in s["draws"]] + [0]))
                 if s["inflight"] == 0 and s["now"] - quiet_since >= quiet_ms:
                     if self.trace is not None and figures:
-                        self.trace(waterfall(what, since_t, s))
+                        self.trace(waterfall(what, since_t or s["origin"], s))
                     return last, s
             time.sleep(0.05)
         raise ActionFailed(f"timed out after {TIMEOUT_S:g} s waiting for {what}")
@@ -372,8 +376,8 @@ class Bench:
     def _viser_entries(self):
         frame = self.d.find_element("id", "beam-frame")
         self.d.switch_to.frame(frame)
-        try:
-            return self.d.execute_script("return window.__bench ? window.__bench.viser : [];") or []
+        try:  # a frame of another site runs in its own process: the monitor is put in it here
+            return self.d.execute_script(MONITOR + "; return window.__bench.viser;") or []
         finally:
             self.d.switch_to.default_content()
 

@@ -21,6 +21,7 @@ from app import beam3d, controls, figures, flow, layout, point, surfaces
 from app.common import Context
 from app.data import Data, Surface, band_edges, coarse_grid, decode_sweep, encode_sweep
 from app.query import DEFAULT, Selection, from_controls, parse_query, to_query
+from support import HANG
 
 CASE3, CASE6 = solver.CASES[3], solver.CASES[6]
 
@@ -529,13 +530,27 @@ def test_inspector_messages(ctx, data, point3):
     assert "not among the loci" in text
     with pytest.raises(PreventUpdate):  # k = 55 is no branch of the pinned beam: not a selection
         point.inspector_view(ctx, _sel(mode="55"), token, None, None)
-    _, text, _ = point.inspector_view(ctx, _sel(gamma=0.4), token, None, None)
-    assert "waiting" in text
+    _, text, _ = point.inspector_view(ctx, _sel(gamma=0.4), token, None, None, wait=0)
+    assert "waiting" in text  # no time to compute: the background run's result is awaited
+
+
+def test_new_point_answered_at_once(ctx, data):
+    """A point never computed: the Argand diagram's and the inspector's callbacks compute its
+    loci at once (one computation), with the numbers of the solver."""
+    sel = _sel(gamma=0.62, u_e=4.4)
+    assert data.point(CASE3.key, 0.62, 4.4, solver.BETA_REF) is None
+    fig, rows, status, request, token = point.point_view(ctx, sel, wait=HANG)  # no time limit here
+    assert request is no_update and token["gamma"] == 0.62 and status == ""
+    cp = solver.critical(solver.CASES[3], 0.62, 4.4)
+    star = next(t for t in fig["data"] if t["name"] == "critical c<sub>cr</sub>")
+    assert star["customdata"][0][0] == pytest.approx(cp.c_cr, rel=1e-6)  # the loci cross where critical() says
+    _, text, current = point.inspector_view(ctx, sel, None, None, None, wait=HANG)
+    assert current["gamma"] == 0.62 and f"c = {cp.c_cr:.6g}" in str(text)
 
 
 def test_point_request_and_job(ctx, data):
     sel = _sel(gamma=0.7, u_e=3.0)
-    fig, rows, status, request, token = point.point_view(ctx, sel)
+    fig, rows, status, request, token = point.point_view(ctx, sel, wait=0)  # no time: a background run
     assert request["gamma"] == 0.7 and token is None
     assert "atlas" in str(rows) or "computing" in str(rows)
     log, progress = _progress_log()
