@@ -9,6 +9,7 @@ inputs as JSON (never pickle) in a diskcache under the app's cache folder.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -35,7 +36,10 @@ MEMO_LIMIT_MB = 1024  #: default size limit of the memo; beyond it the oldest en
 MEMO_VERSION = 1  #: bump when the meaning of a memoised value changes
 ATLAS_RETRY_S = 10.0  #: a missing atlas is looked for again after this many seconds
 POINT_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
-                "eta_star", "positive_thrust")
+                "eta_star", "positive_thrust", "thrust_te", "power_te", "eta_te", "truncation_sensitive")
+METRICS = ("eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te", "eta_te")  #: waveform numbers
+#: the fields of a sweep that are None where they were not computed (thrust_te, ..., truncation_sensitive)
+OPTIONAL = tuple(f.name for f in dataclasses.fields(solver.SweepResult) if f.default is None)
 COARSE_STEPS = (0.1, 1.0)  #: (gamma, u_e) steps of the surfaces computed on demand
 
 
@@ -47,7 +51,11 @@ class Surface:
     key: the mechanism 'actuation/sensing/sign'; bc: its c = 0 beam ('pinned' for moment laws,
     'cantilever' for angle laws); kind: 'flutter', 'divergence', 'unstable_without_feedback',
     'none' or 'failed'; band: j of Omega_cr in (Omega_{j-1}, Omega_j] (0: none); mode: the branch
-    label k or k1-k2; eta: Froude efficiency; psf: phase smoothness factor; positive_thrust.
+    label k or k1-k2; eta: the study's Froude efficiency; psf: phase smoothness factor;
+    positive_thrust; thrust_te, eta_te: trailing-edge thrust and efficiency (eta_te <= 1 where
+    thrust_te > 0); truncation_sensitive: the critical point changes with two more branches.
+    These last three are None where the surface does not carry them (an atlas of format
+    version 1; a sweep without the truncation check).
     """
 
     key: str
@@ -63,13 +71,18 @@ class Surface:
     eta: np.ndarray
     psf: np.ndarray
     positive_thrust: np.ndarray
+    thrust_te: np.ndarray | None = None
+    eta_te: np.ndarray | None = None
+    truncation_sensitive: np.ndarray | None = None
 
     @classmethod
     def of(cls, r: solver.SweepResult) -> "Surface":
+        opt = lambda v, t: None if v is None else np.asarray(v, t)
         return cls(r.mechanism.key, r.mechanism.law.bc, float(r.beta), np.asarray(r.gamma, float),
                    np.asarray(r.u_e, float), np.asarray(r.c_cr, float), np.asarray(r.omega_cr, float),
                    np.asarray(r.kind).astype(str), np.asarray(r.band, int), np.asarray(r.mode).astype(str),
-                   np.asarray(r.eta, float), np.asarray(r.psf, float), np.asarray(r.positive_thrust, bool))
+                   np.asarray(r.eta, float), np.asarray(r.psf, float), np.asarray(r.positive_thrust, bool),
+                   opt(r.thrust_te, float), opt(r.eta_te, float), opt(r.truncation_sensitive, bool))
 
 
 def default_cache_dir() -> Path:
@@ -101,18 +114,22 @@ def encode_sweep(r: solver.SweepResult) -> dict:
             "kind": r.kind.tolist(), "mode": r.mode.tolist(), "band": r.band.tolist(),
             "positive_thrust": r.positive_thrust.tolist(),
             **{k: _arr(getattr(r, k)) for k in ("c_cr", "omega_cr", "eta", "k_bar", "psf",
-                                                  "wave_speed", "eta_star")}}
+                                                  "wave_speed", "eta_star")},
+            **{k: None if getattr(r, k) is None else (getattr(r, k).tolist() if k == "truncation_sensitive"
+                                                      else _arr(getattr(r, k))) for k in OPTIONAL}}
 
 
 def decode_sweep(d: dict) -> solver.SweepResult:
     a, s, g = d["mechanism"].split("/")
     f = {k: _unarr(d[k]) for k in ("c_cr", "omega_cr", "eta", "k_bar", "psf", "wave_speed", "eta_star")}
+    opt = {k: None if d.get(k) is None else (np.array(d[k], dtype=bool) if k == "truncation_sensitive"
+                                             else _unarr(d[k])) for k in OPTIONAL}
     return solver.SweepResult(solver.Mechanism(a, s, g), np.array(d["gamma"], float),
                               np.array(d["u_e"], float), float(d["beta"]), int(d["branches"]),
                               f["c_cr"], f["omega_cr"], np.array(d["kind"], dtype="<U26"),
                               np.array(d["band"], dtype=int), np.array(d["mode"], dtype="<U16"),
                               f["eta"], f["k_bar"], f["psf"], f["wave_speed"], f["eta_star"],
-                              np.array(d["positive_thrust"], dtype=bool), int(d["fallbacks"]))
+                              np.array(d["positive_thrust"], dtype=bool), int(d["fallbacks"]), **opt)
 
 
 def encode_loci(loci, crossings) -> dict:
@@ -146,7 +163,7 @@ def _point_from_critical(cp: solver.CriticalPoint, wf) -> dict:
     d = {"gamma": cp.gamma, "u_e": cp.u_e, "beta": cp.beta, "c_cr": cp.c_cr,
          "omega_cr": cp.omega_cr, "kind": cp.kind, "band": cp.band, "mode": cp.mode,
          "branches": cp.branches, "success": cp.success, "message": cp.message, "source": "solver"}
-    for k in ("eta", "k_bar", "psf", "wave_speed", "eta_star"):
+    for k in METRICS:
         d[k] = _num(getattr(wf, k)) if wf is not None else None
     d["positive_thrust"] = bool(wf.positive_thrust) if wf is not None else None
     return d
@@ -282,11 +299,13 @@ class Data:
             parts.append(solver.sweep([mech], np.array([gi]), u_e, beta)[key])
         if progress:
             progress(len(gamma), len(gamma))
-        cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=0)
+        cat = lambda name: (None if getattr(parts[0], name) is None
+                            else np.concatenate([getattr(p, name) for p in parts], axis=0))
         r = solver.SweepResult(mech, gamma, u_e, beta, parts[0].branches, cat("c_cr"),
                                cat("omega_cr"), cat("kind"), cat("band"), cat("mode"), cat("eta"),
                                cat("k_bar"), cat("psf"), cat("wave_speed"), cat("eta_star"),
-                               cat("positive_thrust"), sum(p.fallbacks for p in parts))
+                               cat("positive_thrust"), sum(p.fallbacks for p in parts),
+                               **{k: cat(k) for k in OPTIONAL})
         self.memo_set(encode_sweep(r), "surface", key, beta)
         return Surface.of(r)
 
@@ -306,9 +325,12 @@ class Data:
              "kind": str(r.kind[i, j]), "band": band if band > 0 else None,
              "mode": str(r.mode[i, j]) or None, "branches": r.branches, "success": True,
              "message": "", "source": "atlas",
-             "positive_thrust": bool(r.positive_thrust[i, j]) if r.kind[i, j] == "flutter" else None}
-        for k in ("eta", "k_bar", "psf", "wave_speed", "eta_star"):
-            d[k] = _num(getattr(r, k)[i, j])
+             "positive_thrust": bool(r.positive_thrust[i, j]) if r.kind[i, j] == "flutter" else None,
+             "truncation_sensitive": (None if r.truncation_sensitive is None
+                                      else bool(r.truncation_sensitive[i, j]))}
+        for k in METRICS:
+            v = getattr(r, k)
+            d[k] = None if v is None else _num(v[i, j])
         return d
 
     # --- a point: critical point, waveform metrics, gain loci --------------

@@ -48,6 +48,7 @@ def metrics_rows(point: dict | None) -> list[tuple[str, str]]:
         ("mode", point.get("mode") or "—"),
         ("thrust", "—" if thrust is None else ("positive" if thrust else "negative (drag)")),
         ("η", fmt(point.get("eta"))),
+        ("η_te", fmt(point.get("eta_te"))),
         ("k̄", fmt(point.get("k_bar"))),
         ("PSF", fmt(point.get("psf"))),
         ("wave speed Ω/k̄", fmt(point.get("wave_speed"))),
@@ -66,7 +67,8 @@ def metrics_notes(point: dict | None) -> list[str]:
         notes.append("Thrust < 0: the wave pushes the fluid forward (drag), so η = F U / P is negative.")
     elif isinstance(eta, (int, float)) and math.isfinite(eta) and eta > 1:
         notes.append(f"η = {eta:.3g} > 1: the thrust term U²|f′(0)|² at the joint is not matched by a "
-                     "power term there (MODEL.md §6); it is reported as the formula gives it "
+                     "power term there (docs/model.md §6); it is reported as the formula gives it; η_te, "
+                     "with thrust and power both at the free end, is bounded by 1 where its thrust is > 0 "
                      "(see the README, Notes on the numbers).")
     if point.get("eta_star") is None:
         notes.append("η* is empty: the single-wave estimate needs positive thrust and a travelling wave "

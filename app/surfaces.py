@@ -24,7 +24,7 @@ from .common import beta_text, selection_of
 from .data import Surface, band_edges
 from .figures import GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE, placeholder, typed
 
-__all__ = ["ready", "frequency_map", "stability_surface", "propulsion_maps", "band_segments", "band_labels",
+__all__ = ["EFFICIENCIES", "EFFICIENCY_WORDS", "TRUNCATION_WORDS", "ready", "frequency_map", "stability_surface", "propulsion_maps", "band_segments", "band_labels",
            "surfaces_view", "surfaces_job_view", "cache_name", "SURFACE_NODES", "layout", "register", "ETA_COLOURS", "FREQ_TICKS"]
 
 log = logging.getLogger("app")
@@ -89,6 +89,27 @@ def band_labels(s: Surface) -> list[tuple[int, float, float]]:
     return sorted(out)
 
 
+TRUNCATION_COLOUR = "rgba(255, 255, 255, 0.6)"  #: the shade over truncation-sensitive cells
+TRUNCATION_WORDS = ("truncation-sensitive: with two more branches c<sub>cr</sub> changes by > 1 % "
+                    "or the kind or mode changes")
+
+
+def _truncation_traces(s: Surface, x, y) -> list:
+    """The shade over the truncation-sensitive cells and its legend entry (trace group
+    'truncation', hidden: the page's toggle shows them); where the surface has no truncation
+    check, only a legend entry that says so."""
+    group = dict(meta={"group": "truncation"}, visible=False)
+    if s.truncation_sensitive is None:
+        return [dict(_legend_square("no truncation check on this surface (computed on demand)", "#ffffff"),
+                     **group)]
+    mask = np.asarray(s.truncation_sensitive, bool)
+    share = 100.0 * mask.mean()  # of every node of the map, as the README's table
+    return [dict(type="heatmap", x=x, y=y, z=typed(np.where(mask, 1.0, np.nan)), hoverongaps=False,
+                 colorscale=[[0, TRUNCATION_COLOUR], [1, TRUNCATION_COLOUR]], showscale=False,
+                 name="truncation-sensitive", showlegend=False, hoverinfo="skip", **group),
+            dict(_legend_square(f"{TRUNCATION_WORDS} ({share:.1f} % of the map)", TRUNCATION_COLOUR, 2), **group)]
+
+
 def frequency_map(s: Surface, edges, title: str = "") -> dict:
     """Omega_cr(gamma, u_e) of flutter coloured by frequency (log scale), the other kinds in their
     colours, band boundaries and Pi_j labels.  edges: Omega_0 < Omega_1 < ... (band j =
@@ -118,6 +139,7 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
             name=f"kind: {k}", showlegend=False,
             hovertemplate=point + (f"<br>|{SYM['c_cr']}| = %{{z:.4g}}" if k in ("divergence",) else "")
                           + f"<br>{KIND_LABELS[k]}<extra></extra>"))
+    traces += _truncation_traces(s, x, y)
     bx, by = band_segments(s)
     traces.append(dict(type="scatter", x=bx, y=by, mode="lines", name="band boundary Π<sub>j</sub> | "
                        "Π<sub>j+1</sub>", hoverinfo="skip", line=dict(color="white", width=2),
@@ -172,33 +194,64 @@ def stability_surface(s: Surface, title: str = "") -> dict:
     return {"data": traces, "layout": layout}
 
 
-def propulsion_maps(s: Surface) -> dict:
-    """Maps of eta and PSF at the onset of flutter.  eta in [0, 1] is coloured on its scale; eta > 1
-    (the joint term of the formula) and negative thrust are marked in their own colours, never
-    clipped into the scale."""
-    fig = make_subplots(rows=1, cols=2, subplot_titles=("Froude efficiency η", "phase smoothness PSF"),
-                        horizontal_spacing=0.14)
-    layout = fig.to_plotly_json()["layout"]
-    hover = f"γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<br>"
-    eta = np.asarray(s.eta, float)
-    drag = np.isfinite(eta) & ~s.positive_thrust
-    above = np.isfinite(eta) & s.positive_thrust & (eta > 1)
+#: the efficiencies the propulsion panel offers: (field, thrust field, subplot title, symbol)
+EFFICIENCIES = {"eta": ("eta", None, "Froude efficiency η (the study's)", "η"),
+                "eta_te": ("eta_te", "thrust_te", "trailing-edge efficiency η<sub>te</sub>", "η<sub>te</sub>")}
+EFFICIENCY_WORDS = {
+    "eta": "η = F U / P, the study's Froude efficiency: its thrust F counts a joint term U²|f′(0)|²/4 "
+           "that no power term matches, so η exceeds 1 in large regions (6.1 at case 3, γ = 0.85, uₑ = 5).",
+    "eta_te": "η_te = F_te U / P_te, the trailing-edge efficiency of elongated-body theory (thrust and power "
+              "both at the free end): P_te − F_te U = (U/4)|iΩf(1) + U f′(1)|² ≥ 0, so η_te ≤ 1 wherever "
+              "the trailing-edge thrust F_te > 0."}
+
+
+def _efficiency_traces(s: Surface, which: str, hover: str) -> list:
+    """The heatmaps of one efficiency (group `which`): inside [0, 1] on the scale, above 1 and
+    negative thrust in their own colours; visible only for the study's eta (the page switches)."""
+    field, thrust_field, _, sym = EFFICIENCIES[which]
+    eta = np.asarray(getattr(s, field), float)
+    thrust = s.positive_thrust if thrust_field is None else np.asarray(getattr(s, thrust_field), float) > 0
+    drag = np.isfinite(eta) & ~thrust
+    above = np.isfinite(eta) & thrust & (eta > 1)
     inside = np.isfinite(eta) & ~drag & ~above
     x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
+    group = dict(meta={"group": which}, visible=which == "eta")
     bar = dict(orientation="h", len=0.4, thickness=10, y=-0.3, yanchor="top")
-    traces = [
-        dict(type="heatmap", x=x, y=y, z=typed(np.where(inside, eta, np.nan)), colorscale="RdYlGn",
-             zmin=0, zmax=1, hoverongaps=False, name="η", xaxis="x", yaxis="y",
-             colorbar=dict(bar, title=dict(text="η", side="top"), x=0.0, xanchor="left"),
-             hovertemplate=hover + "η = %{z:.4g}<extra></extra>")]
+    traces = [dict(type="heatmap", x=x, y=y, z=typed(np.where(inside, eta, np.nan)), colorscale="RdYlGn",
+                   zmin=0, zmax=1, hoverongaps=False, name=sym, xaxis="x", yaxis="y",
+                   colorbar=dict(bar, title=dict(text=sym, side="top"), x=0.0, xanchor="left"),
+                   hovertemplate=hover + sym + " = %{z:.4g}<extra></extra>", **group)]
+    labels = dict(ETA_LABELS, **({} if thrust_field is None else {"negative_thrust": "thrust_te ≤ 0 (no thrust at the free end)"}))
     for what, mask in (("eta_above_1", above), ("negative_thrust", drag)):
         if mask.any():
+            name = what if which == "eta" else f"{which}_{what}"
             traces.append(dict(
                 type="heatmap", x=x, y=y, z=typed(np.where(mask, eta, np.nan)),
                 colorscale=[[0, ETA_COLOURS[what]], [1, ETA_COLOURS[what]]], showscale=False,
-                hoverongaps=False, name=what, xaxis="x", yaxis="y", showlegend=False,
-                hovertemplate=hover + "η = %{z:.4g}<br>" + ETA_LABELS[what] + "<extra></extra>"))
-            traces.append(_legend_square(ETA_LABELS[what], ETA_COLOURS[what]))
+                hoverongaps=False, name=name, xaxis="x", yaxis="y", showlegend=False,
+                hovertemplate=hover + sym + " = %{z:.4g}<br>" + labels[what] + "<extra></extra>", **group))
+            traces.append(dict(_legend_square(labels[what], ETA_COLOURS[what]), **group))
+    return traces
+
+
+def propulsion_maps(s: Surface) -> dict:
+    """Maps of an efficiency and PSF at the onset of flutter: the study's eta (shown) and the
+    trailing-edge eta_te (trace group 'eta_te', hidden: the page switches, layout.meta.titles
+    gives each its subplot title).  An efficiency in [0, 1] is coloured on its scale; above 1
+    and negative thrust are marked in their own colours, never clipped into the scale."""
+    fig = make_subplots(rows=1, cols=2, subplot_titles=(EFFICIENCIES["eta"][2], "phase smoothness PSF"),
+                        horizontal_spacing=0.14)
+    layout = fig.to_plotly_json()["layout"]
+    hover = f"γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<br>"
+    traces = _efficiency_traces(s, "eta", hover)
+    titles = {"eta": EFFICIENCIES["eta"][2]}
+    if s.eta_te is not None and s.thrust_te is not None:
+        traces += _efficiency_traces(s, "eta_te", hover)
+        titles["eta_te"] = EFFICIENCIES["eta_te"][2]
+    else:
+        titles["eta_te"] = "η<sub>te</sub>: not in this surface (an atlas of format version 1)"
+    x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
+    bar = dict(orientation="h", len=0.4, thickness=10, y=-0.3, yanchor="top")
     traces.append(dict(type="heatmap", x=x, y=y, z=typed(s.psf), colorscale="Blues", zmin=0, zmax=1,
                        hoverongaps=False, name="PSF", xaxis="x2", yaxis="y2",
                        colorbar=dict(bar, title=dict(text="PSF", side="top"), x=1.0, xanchor="right"),
@@ -210,7 +263,7 @@ def propulsion_maps(s: Surface) -> dict:
     layout.update(margin=dict(MARGIN, b=120), uirevision="propulsion", plot_bgcolor="#f4f4f4",
                   legend=dict(orientation="h", x=0.5, xanchor="center", y=-0.42, yanchor="top",
                               font=dict(size=11)),
-                  meta={"marker": "propulsion"}, clickmode="event")
+                  meta={"marker": "propulsion", "titles": titles}, clickmode="event")
     return {"data": traces, "layout": layout}
 
 
@@ -322,12 +375,21 @@ def layout() -> dict:
         "map": html.Section([
             html.H2("Critical frequency map"), jobs.widget("surface", "the surfaces"),
             _graph("freq-map", 460),
-            html.Div("click the map to select (γ, uₑ)", className="hint"),
+            dcc.Checklist(id="truncation-shade", value=[], inline=True, className="view-option",
+                          options=[{"label": " shade the truncation-sensitive regions", "value": "on"}]),
+            html.Div("click the map to select (γ, uₑ); shaded (when ticked): " + TRUNCATION_WORDS.replace(
+                "c<sub>cr</sub>", "c_cr") + " (K + 2, see the README)", className="hint"),
             html.Div(id="surface-status", className="status")], className="card area-map"),
         "stability": html.Section([html.H2(["Critical gain |c", html.Sub("cr"), "|"]), _graph("stability", 430, {"plotGlPixelRatio": 1})],
                                   className="card area-stability"),
-        "propulsion": html.Section([html.H2("Propulsion at the onset of flutter"),
-                                    _graph("propulsion", 380)], className="card area-propulsion"),
+        "propulsion": html.Section([
+            html.H2("Propulsion at the onset of flutter"),
+            dcc.RadioItems(id="propulsion-eta", value="eta", inline=True, className="view-option",
+                           options=[{"label": " η (the study's)", "value": "eta"},
+                                    {"label": " η_te (trailing edge)", "value": "eta_te"}]),
+            html.Div([html.Div(EFFICIENCY_WORDS[k]) for k in EFFICIENCIES], id="propulsion-eta-words",
+                     className="hint"),
+            _graph("propulsion", 380)], className="card area-propulsion"),
     }
 
 
@@ -370,6 +432,7 @@ def register(app, ctx) -> None:
                             Output("propulsion", "figure"), Output("surface-cached", "data"),
                             Output("surface-status", "children", allow_duplicate=True),
                             Input("surface-key", "data"), Input("surface-data", "data"),
+                            Input("propulsion-eta", "value"), Input("truncation-shade", "value"),
                             State("surface-cached", "data"), State("selection", "data"),
                             prevent_initial_call="initial_duplicate")
 

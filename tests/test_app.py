@@ -6,6 +6,7 @@ c_cr = 2.28) or from the solver itself (the app must show the solver's numbers u
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -160,6 +161,27 @@ def test_atlas_surface_and_point(data):
     assert data.surface(solver.CASES[1].key, solver.BETA_REF) == (None, "")  # not in the atlas
 
 
+def test_surface_and_point_carry_the_trailing_edge_fields(data, point3):
+    """The te fields reach the page's records unchanged: against solver.waveform at the node (an
+    independent evaluation of the mode shape at u = 1) and the atlas' own arrays."""
+    r, _ = data.surface(CASE3.key, solver.BETA_REF)
+    raw = data.atlas_surface(CASE3.key, solver.BETA_REF)
+    np.testing.assert_array_equal(r.eta_te, raw.eta_te)
+    np.testing.assert_array_equal(r.thrust_te, raw.thrust_te)
+    assert r.truncation_sensitive is None  # the tiny atlas was swept without the check
+    pt = data.atlas_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
+    _, wf = solver.waveform(CASE3, 0.85, 5.0)
+    for k in ("eta_te", "thrust_te", "power_te"):
+        assert pt[k] == pytest.approx(getattr(wf, k), rel=1e-5)  # float32 in the atlas
+        assert point3["critical"][k] == pytest.approx(getattr(wf, k), rel=1e-9)
+    # the check point: the study's eta = 6.1, but no thrust at the free end (thrust_te < 0, eta_te < 0)
+    assert pt["eta"] > 1 and pt["thrust_te"] < 0 < pt["power_te"] and pt["eta_te"] < 0
+    assert pt["truncation_sensitive"] is None
+    assert dict(point.metrics_rows(pt))["η_te"] == f"{pt['eta_te']:.4g}"
+    shipped = Surface.of(solver.load_shipped_atlas()[solver.CASES[1].key])
+    assert shipped.truncation_sensitive.dtype == bool and shipped.truncation_sensitive.shape == shipped.c_cr.shape
+
+
 def test_missing_atlas_is_reported(tmp_path):
     d = Data(tmp_path / "nowhere", tmp_path / "cache")
     atlas, msg = d.atlas()
@@ -170,9 +192,13 @@ def test_missing_atlas_is_reported(tmp_path):
 def test_sweep_json_round_trip(data):
     r = data.atlas_surface(CASE6.key, solver.BETA_REF)
     back = decode_sweep(json.loads(json.dumps(encode_sweep(r))))
-    for f in ("c_cr", "omega_cr", "eta", "psf"):
+    for f in ("c_cr", "omega_cr", "eta", "psf", "thrust_te", "power_te", "eta_te"):
         np.testing.assert_array_equal(getattr(back, f), getattr(r, f))
     assert (back.kind == r.kind).all() and (back.mode == r.mode).all()
+    assert back.truncation_sensitive is None  # not computed stays not computed
+    checked = dataclasses.replace(r, truncation_sensitive=np.arange(r.c_cr.size).reshape(r.c_cr.shape) % 3 == 0)
+    back = decode_sweep(json.loads(json.dumps(encode_sweep(checked))))
+    np.testing.assert_array_equal(back.truncation_sensitive, checked.truncation_sensitive)
 
 
 def test_memo_is_json_and_survives_damage(data):
@@ -292,9 +318,56 @@ def test_propulsion_maps_and_metrics(data):
     assert point.metrics_rows(None) == []
     none_rows = dict(point.metrics_rows({"kind": "none", "c_cr": None, "eta": float("nan")}))
     assert none_rows["c_cr"] == "—" and none_rows["η"] == "—" and none_rows["thrust"] == "—"
+    assert "η_te" in rows and rows["η_te"] == f"{pt['eta_te']:.4g}"
     drag = {"kind": "flutter", "eta": -18.0, "positive_thrust": False, "eta_star": None}
     assert any("drag" in n for n in point.metrics_notes(drag))
     assert any(n.startswith("η* is empty") for n in point.metrics_notes(drag))
+
+
+def test_propulsion_offers_the_trailing_edge_efficiency(data):
+    """eta_te as a choice: its own hidden trace group; <= 1 wherever thrust_te > 0 (the identity
+    P_te - F_te U = (U/4)|i Omega f(1) + U f'(1)|^2), so nothing of it is marked above 1 there;
+    thrust_te <= 0 marked as such; the study's eta shown by default."""
+    r, _ = data.surface(CASE3.key, solver.BETA_REF)
+    fig = surfaces.propulsion_maps(r)
+    group = lambda g: [t for t in fig["data"] if (t.get("meta") or {}).get("group") == g]
+    assert all(t["visible"] for t in group("eta")) and not any(t["visible"] for t in group("eta_te"))
+    te = next(t for t in group("eta_te") if t["type"] == "heatmap" and t["name"] == "η<sub>te</sub>")
+    z = figures.untyped(te["z"])
+    pos = np.isfinite(r.eta_te) & (r.thrust_te > 0)
+    assert pos.any() and np.all(r.eta_te[pos] <= 1 + 1e-6)
+    np.testing.assert_array_equal(np.isfinite(z), pos & (r.eta_te >= 0))
+    names = {t["name"] for t in group("eta_te")}
+    assert "eta_te_eta_above_1" not in names  # bounded where it has thrust
+    drag = np.isfinite(r.eta_te) & ~(r.thrust_te > 0)
+    if drag.any():
+        marked = next(t for t in group("eta_te") if t["name"] == "eta_te_negative_thrust")
+        np.testing.assert_array_equal(np.isfinite(figures.untyped(marked["z"])), drag)
+    titles = fig["layout"]["meta"]["titles"]
+    assert fig["layout"]["annotations"][0]["text"] == titles["eta"] and "te" in titles["eta_te"]
+    v1 = Surface(**{**{f.name: getattr(r, f.name) for f in dataclasses.fields(r)}, "eta_te": None, "thrust_te": None})
+    old = surfaces.propulsion_maps(v1)  # an atlas of format version 1: says so, draws no eta_te
+    assert "version 1" in old["layout"]["meta"]["titles"]["eta_te"]
+    assert not [t for t in old["data"] if (t.get("meta") or {}).get("group") == "eta_te"]
+    assert "≤ 1" in surfaces.EFFICIENCY_WORDS["eta_te"] and "joint" in surfaces.EFFICIENCY_WORDS["eta"]
+
+
+def test_frequency_map_shades_truncation_sensitive_regions():
+    """The shade covers exactly the truncation-sensitive nodes (hidden until the toggle); its legend
+    says what it means and the share of the map (case 1: 44.5 % in the README's table)."""
+    r = Surface.of(solver.load_shipped_atlas()[solver.CASES[1].key])
+    fig = surfaces.frequency_map(r, band_edges("pinned"))
+    shade = _trace(fig, "truncation-sensitive")
+    assert shade["visible"] is False and shade["meta"] == {"group": "truncation"}
+    np.testing.assert_array_equal(np.isfinite(figures.untyped(shade["z"])), r.truncation_sensitive)
+    legend = next(t for t in fig["data"] if (t.get("meta") or {}).get("group") == "truncation"
+                  and t.get("mode") == "markers")
+    assert "two more branches" in legend["name"] and "> 1 %" in legend["name"]
+    assert f"({100 * r.truncation_sensitive.mean():.1f} % of the map)" in legend["name"]
+    assert "44.5 %" in legend["name"]
+    unchecked = surfaces.frequency_map(dataclasses.replace(r, truncation_sensitive=None), band_edges("pinned"))
+    assert not any(t.get("name") == "truncation-sensitive" for t in unchecked["data"])
+    assert any("no truncation check" in (t.get("name") or "") for t in unchecked["data"])
 
 
 def test_argand(point3):

@@ -61,14 +61,36 @@
     return Object.assign({}, st, {data: data});
   }
 
+  /* a figure with its optional trace groups shown or hidden (meta.group: 'eta', 'eta_te',
+     'truncation') and the propulsion panel's title of the efficiency shown */
+  function viewed(fig, eta, shade) {
+    if (!fig || !fig.data) { return fig; }
+    var on = {eta: eta !== 'eta_te', eta_te: eta === 'eta_te', truncation: shade};
+    var data = fig.data.map(function (t) {
+      var g = t.meta && t.meta.group;
+      return g in on && t.visible !== on[g] ? Object.assign({}, t, {visible: on[g]}) : t;
+    });
+    var titles = fig.layout && fig.layout.meta && fig.layout.meta.titles, layout = fig.layout;
+    if (titles && layout.annotations && layout.annotations.length) {
+      var ann = layout.annotations.slice();
+      ann[0] = Object.assign({}, ann[0], {text: titles[on.eta_te ? 'eta_te' : 'eta']});
+      layout = Object.assign({}, layout, {annotations: ann});
+    }
+    return Object.assign({}, fig, {data: data, layout: layout});
+  }
+
   window.dash_clientside = Object.assign({}, window.dash_clientside);
   window.dash_clientside.flutter = {
     /* the surface figures: from the server (surface-data) or, for a surface seen before, from
        this page's copy (the server then sends nothing: it reads surface-cached) */
-    surfaces: function (key, data, cached, selection) {
+    surfaces: function (key, data, eta, shade, cached, selection) {
       var C = window.dash_clientside, nu = C.no_update;
       var trig = (C.callback_context.triggered || []).map(function (t) { return t.prop_id; });
       var name = key ? key.key + '|' + key.beta : null;
+      var on = (shade || []).indexOf('on') >= 0;
+      var show = function (figs) {
+        return [viewed(figs[0], eta, on), withPin(figs[1], selection), viewed(figs[2], eta, on)];
+      };
       if (trig.indexOf('surface-data.data') >= 0 && data) {
         var names = nu;
         if (data.final && !surfaces[data.name]) {
@@ -76,11 +98,14 @@
           names = (cached || []).concat([data.name]);
         }
         if (data.name !== name) { return [nu, nu, nu, names, nu]; }  // an older surface's answer
-        return [data.figures[0], withPin(data.figures[1], selection), data.figures[2], names, nu];
+        return show(data.figures).concat([names, nu]);
       }
       var hit = name && surfaces[name];
       if (!hit) { return [nu, nu, nu, nu, nu]; }
-      return [hit.figures[0], withPin(hit.figures[1], selection), hit.figures[2], nu, hit.status];
+      var figs = show(hit.figures);
+      if (trig.indexOf('propulsion-eta.value') >= 0 && trig.length === 1) { figs[0] = figs[1] = nu; }
+      if (trig.indexOf('truncation-shade.value') >= 0 && trig.length === 1) { figs[1] = figs[2] = nu; }
+      return figs.concat([nu, hit.status]);
     },
     markers: function (selection, fm, pr, st, gdrag, udrag) {
       var trig = (window.dash_clientside.callback_context.triggered || []).map(function (t) {
