@@ -15,7 +15,7 @@ import solver
 
 from .query import GAMMA_STEP, U_E_STEP, Selection, from_controls
 
-__all__ = ["Context", "selection_of", "messages", "triggered_id", "beta_text", "point_token"]
+__all__ = ["Context", "selection_of", "keep_exact", "off_step", "point_text", "messages", "triggered_id", "beta_text", "point_token"]
 
 
 @dataclass
@@ -28,6 +28,19 @@ class Context:
     figures: dict = field(default_factory=dict)
 
 
+def keep_exact(sel: Selection, values: dict) -> Selection:
+    """sel with the exact gamma / u_e of `values` where from_controls only snapped them to the
+    sliders' steps (within half a step, inside the mechanism's domain): a point off the steps (a
+    design candidate's continuous optimum) is kept as it is, never moved to the nearest step."""
+    exact = {}
+    for name, step, (lo, hi) in (("gamma", GAMMA_STEP, solver.gamma_domain(sel.sensing)),
+                                 ("u_e", U_E_STEP, solver.u_e_domain(sel.actuation))):
+        v = values.get(name)
+        if isinstance(v, float) and math.isfinite(v) and lo <= v <= hi and abs(v - getattr(sel, name)) <= step / 2:
+            exact[name] = v
+    return replace(sel, **exact)
+
+
 def selection_of(d) -> Selection | None:
     """A Selection from the selection store (a callback payload: validated again), or None."""
     if not isinstance(d, dict):
@@ -37,15 +50,27 @@ def selection_of(d) -> Selection | None:
                               d.get("pick"))
     if msgs:
         return None
-    # a point off the sliders' steps (a design candidate's continuous optimum) is kept as it is
-    # when it validated (within half a step of where from_controls snapped it)
-    exact = {}
-    for name, step, (lo, hi) in (("gamma", GAMMA_STEP, solver.gamma_domain(sel.sensing)),
-                                 ("u_e", U_E_STEP, solver.u_e_domain(sel.actuation))):
-        v = d.get(name)
-        if isinstance(v, float) and math.isfinite(v) and lo <= v <= hi and abs(v - getattr(sel, name)) <= step / 2:
-            exact[name] = v
-    return replace(sel, **exact)
+    return keep_exact(sel, d)
+
+
+def off_step(sel: Selection) -> list[str]:
+    """The names of the selection's coordinates that are not on the sliders' steps."""
+    return [name for name, step in (("gamma", GAMMA_STEP), ("u_e", U_E_STEP))
+            if abs(getattr(sel, name) / step - round(getattr(sel, name) / step)) > 1e-6]
+
+
+def point_text(sel: Selection | None) -> str:
+    """The selected point in words, exactly (10 significant digits), and why it is between the
+    sliders' steps when it is."""
+    if sel is None:
+        return ""
+    text = f"selected: γ = {sel.gamma:.10g}, uₑ = {sel.u_e:.10g}"
+    off = off_step(sel)
+    if off:
+        text += (f" ({' and '.join('γ' if n == 'gamma' else 'uₑ' for n in off)} between the sliders' steps, "
+                 "e.g. a design candidate's continuous optimum: computed at this exact value, not read "
+                 "from the atlas; the slider shows the nearest position)")
+    return text
 
 
 def point_token(sel: Selection) -> dict:

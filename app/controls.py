@@ -14,7 +14,7 @@ from dash import Input, Output, State, dcc, html, no_update
 
 import solver
 
-from .common import messages, point_token, selection_of, triggered_id
+from .common import keep_exact, messages, point_text, point_token, selection_of, triggered_id
 from .design import picked_selection
 from .flow import click_flow
 from .point import mode_options
@@ -109,12 +109,15 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
     elif trigger == "mode":
         sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign,
                                   cur.gamma, cur.u_e, cur.beta, mode)
+        sel = keep_exact(sel, cur.to_dict())
     else:
         if trigger == "case" and case == "custom":
             case = None
         elif trigger in ("actuation", "sensing", "sign"):
             case = None
         sel, msgs = from_controls(case, actuation, sensing, sign, gamma, u_e, beta)
+        # a coordinate whose slider did not move keeps its exact value (an off-step candidate's)
+        sel = keep_exact(sel, {n: getattr(cur, n) for n in ("gamma", "u_e") if n != trigger})
         if cur is not None and (sel.key, sel.gamma, sel.u_e, sel.beta) == \
                 (cur.key, cur.gamma, cur.u_e, cur.beta):
             sel = cur  # nothing moved: keep the inspected eigenvalue
@@ -157,6 +160,7 @@ def layout() -> html.Aside:
                    **slider),
         html.Label(["u", html.Sub("e"), ": flow speed"], htmlFor="u_e"),
         dcc.Slider(id="u_e", min=u0, max=u1, step=0.1, value=sel.u_e, marks=slider_marks(u0, u1), **slider),
+        html.Div(point_text(sel), id="point-text", className="hint"),
         html.Label("β: mass fraction (reference 0.9822)", htmlFor="beta"),
         dcc.Input(id="beta", type="number", value=sel.beta, min=solver.BETA_MIN, max=0.999999, step="any",
                   debounce=True, className="beta"),
@@ -165,6 +169,10 @@ def layout() -> html.Aside:
 
 
 def register(app, ctx) -> None:
+    @app.callback(Output("point-text", "children"), Input("selection", "data"))
+    def point_words(selection):
+        return point_text(selection_of(selection))
+
     @app.callback(
         Output("url", "search"), Output("case", "value"), Output("actuation", "value"),
         Output("sensing", "value"), Output("sign", "value"),

@@ -101,9 +101,17 @@ def _fmt(v: float) -> str:
     return format(float(v), ".10g")
 
 
-def _in_domain(name, value, lo, hi, step, default, what, msgs: list) -> float:
-    """value snapped to step inside [lo, hi]; a number outside is moved to the nearest bound and
-    anything else replaced by default, with a message naming the parameter."""
+def _exact(v: float) -> str:
+    """v as written in the URL: 10 significant digits, or every digit when it needs more (a
+    continuous optimum), so that the link gives back exactly this value."""
+    text = _fmt(v)
+    return text if float(text) == float(v) else repr(float(v))
+
+
+def _in_domain(name, value, lo, hi, step, default, what, msgs: list, exact: bool = False) -> float:
+    """value snapped to step inside [lo, hi] (exact: kept as it is when inside); a number outside
+    is moved to the nearest bound and anything else replaced by default, with a message naming
+    the parameter."""
     v = _number(value)
     if v is None or not lo - 1e-9 <= v <= hi + 1e-9:
         use = default if v is None else (lo if v < lo else hi)
@@ -111,19 +119,22 @@ def _in_domain(name, value, lo, hi, step, default, what, msgs: list) -> float:
         msgs.append(f"{name} must be a number in [{lo:g}, {hi:g}] for {what}, "
                     f"got {str(value)[:40]!r}; using {how}")
         v = use
+    elif exact:
+        return min(max(v, lo), hi)  # the URL's value as written (off the steps too)
     return min(max(_snap(v, step), lo), hi)
 
 
-def _point(sel: Selection, gamma, u_e, msgs: list) -> Selection:
-    """Validate gamma and u_e against the mechanism's reference domain."""
+def _point(sel: Selection, gamma, u_e, msgs: list, exact: bool = False) -> Selection:
+    """Validate gamma and u_e against the mechanism's reference domain (snapped to the sliders'
+    steps, or with exact kept as given)."""
     if gamma is not None:
         g0, g1 = solver.gamma_domain(sel.sensing)
         sel = replace(sel, gamma=_in_domain("gamma", gamma, g0, g1, GAMMA_STEP, DEFAULT.gamma,
-                                            f"{sel.sensing} sensing", msgs))
+                                            f"{sel.sensing} sensing", msgs, exact))
     if u_e is not None:
         u0, u1 = solver.u_e_domain(sel.actuation)
         sel = replace(sel, u_e=_in_domain("u_e", u_e, u0, u1, U_E_STEP, DEFAULT.u_e,
-                                          f"{sel.actuation} actuation", msgs))
+                                          f"{sel.actuation} actuation", msgs, exact))
     return sel
 
 
@@ -202,7 +213,7 @@ def parse_query(search) -> tuple[Selection, list[str]]:
         else:
             msgs.append("a mechanism needs actuation (moment, angle), sensing (curvature, slope, "
                         "displacement) and sign (+, -); using case 3")
-    sel = _point(sel, q.get("gamma", DEFAULT.gamma), q.get("u_e", DEFAULT.u_e), msgs)
+    sel = _point(sel, q.get("gamma", DEFAULT.gamma), q.get("u_e", DEFAULT.u_e), msgs, exact=True)
     if "beta" in q:
         sel = replace(sel, beta=_beta(q["beta"], msgs))
     mode, c = _mode_c(q.get("mode"), q.get("c"), msgs, sel)
@@ -254,7 +265,7 @@ def to_query(sel: Selection) -> str:
         items.append(("case", str(sel.case)))
     else:
         items += [("actuation", sel.actuation), ("sensing", sel.sensing), ("sign", sel.sign)]
-    items += [("gamma", _fmt(sel.gamma)), ("u_e", _fmt(sel.u_e))]
+    items += [("gamma", _exact(sel.gamma)), ("u_e", _exact(sel.u_e))]
     if sel.beta != solver.BETA_REF:
         items.append(("beta", _fmt(sel.beta)))
     if sel.mode is not None:

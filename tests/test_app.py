@@ -79,7 +79,8 @@ def test_defaults_without_query():
     ("?case=3&beta=0.5", Selection(beta=0.5)),
     ("?case=3&mode=2&c=1.25", Selection(mode="2", c=1.25)),
     ("?case=3&mode=0-1", Selection(mode="0-1")),
-    ("?case=3&gamma=0.853&u_e=5.04", Selection(gamma=0.85, u_e=5.0)),  # snapped to the slider steps
+    ("?case=3&gamma=0.853&u_e=5.04", Selection(gamma=0.853, u_e=5.04)),  # as written, off the slider steps
+    ("?case=3&gamma=0.7538123456789012", Selection(gamma=0.7538123456789012)),  # a continuous optimum
     ("?case=3&tab=u_e&pick=pinned,2,4.5", Selection(tab="u_e", pick="pinned,2,4.5")),
 ])
 def test_parse_query(search, expected):
@@ -478,6 +479,29 @@ def test_sync_controls_and_clicks(ctx):
     assert (out[17]["mode"], out[17]["c"]) == ("3", None)
     out = _sync("beta", current=cur, beta=0.5)
     assert out[17]["beta"] == 0.5 and out[18] == {"key": CASE3.key, "beta": 0.5}
+
+
+def test_sync_keeps_an_off_step_point_exactly(ctx):
+    """A design candidate's continuous gamma survives the URL, the other controls and the mode
+    picker (only moving its own slider or clicking the map puts it back on the steps)."""
+    g = 0.7538123456789012
+    cur = _sel(gamma=g)
+    out = _sync("u_e", current=cur, gamma=g, u_e=6.0)  # the gamma slider holds the exact value
+    assert (out[17]["gamma"], out[17]["u_e"], out[5]) == (g, 6.0, g) and f"gamma={g!r}" in out[0]
+    assert parse_query(out[0])[0].gamma == g  # the link gives back the exact value
+    out = _sync("mode", current=cur, gamma=g, mode="2")
+    assert out[17]["gamma"] == g and out[17]["mode"] == "2"
+    out = _sync("sign", current=cur, case=3, gamma=g, sign="-")  # same domain: kept
+    assert out[17]["gamma"] == g and out[17]["sign"] == "-"
+    out = _sync("case", current=cur, case=5, gamma=g)  # displacement sensing: [0.3, 1], still inside
+    assert out[17]["gamma"] == g
+    out = _sync("gamma", current=cur, gamma=0.76)  # the user moved gamma's slider: on its steps
+    assert out[17]["gamma"] == 0.76
+    out = _sync("url", f"?case=3&gamma={g!r}&u_e=5")
+    assert out[17]["gamma"] == g and out[5] == g and out[0] is no_update
+    words = controls.point_text(Selection(gamma=g))
+    assert "γ = 0.7538123457" in words and "between the sliders' steps" in words and "exact" in words
+    assert controls.point_text(Selection()) == "selected: γ = 0.85, uₑ = 5"
 
 
 @pytest.mark.parametrize("click", [None, {}, {"points": []}, {"points": [{"x": "a", "y": 1}]},
