@@ -116,6 +116,36 @@ def test_flow_limit_against_collocation(bc):
     assert abs(w.real - fl.omega_cr) < 0.05 * fl.omega_cr
 
 
+@pytest.mark.parametrize("bc, law, stable_again, unstable_again", [
+    ("cantilever", Law("angle", "slope"), 19.05, 21.70), ("pinned", Law("moment", "slope"), 10.21, 12.03)])
+def test_beam_restabilises_above_the_flow_limit(bc, law, stable_again, unstable_again):
+    """Above the flow limit the c = 0 beam is stable again for a while (docs/model.md section 4):
+    the loci in u_e cross back (sense +1), and collocation (an independent method, no
+    continuation) finds every eigenvalue decaying inside that window and one growing on either
+    side.  Cantilever: least-damped eigenvalue Im omega -0.22 at u_e 18.5, +1.06 at 20."""
+    _, crossings = solver.flow_loci(bc, 25.0)
+    back = min((x for x in crossings if x.sense > 0), key=lambda x: x.value)
+    again = min((x for x in crossings if x.sense < 0 and x.value > back.value), key=lambda x: x.value)
+    assert back.value == pytest.approx(stable_again, abs=0.005)
+    assert again.value == pytest.approx(unstable_again, abs=0.005)
+    for u_e, stable in ((back.value - 0.05, False), ((back.value + again.value) / 2, True),
+                        (again.value + 0.05, False)):
+        ev = solver.eigenvalues(law, 0.5, u_e, 0.0, count=8)
+        assert ev.success and (np.all(ev.omega.imag > -1e-9) if stable else np.any(ev.omega.imag < -1e-6)), \
+            (u_e, ev.omega)
+    if bc == "cantilever":
+        least = lambda u: min(solver.eigenvalues(law, 0.5, u, 0.0, count=8).omega.imag)
+        assert least(18.5) == pytest.approx(-0.2217, abs=2e-3) and least(20.0) == pytest.approx(1.0559, abs=2e-3)
+        # what the code does there: unstable without feedback only where the beam is; an
+        # ordinary critical point in the stable window
+        assert solver.critical(solver.CASES[4], 0.8, 18.5).kind == "unstable_without_feedback"
+        cp = solver.critical(solver.CASES[4], 0.8, 20.0)
+        assert cp.kind == "flutter" and cp.c_cr == pytest.approx(-0.2469, abs=1e-3) and cp.mode == "2"
+    else:
+        cp = solver.critical(solver.CASES[3], 0.5, 11.0)
+        assert cp.kind == "flutter" and cp.mode == "0-1"
+
+
 # --------------------------------------------------------------------------- eigenvalues()
 
 def _draws(seed=20240611, count=12):
