@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ._interrupt import end_leftovers
-from ._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX
+from ._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 from ._summary import summary
 from . import (BETA_REF, METHODS, CASES, Interrupted, __version__, Law, all_mechanisms, critical, dimensional, eigenvalues,
                flow_limit, flow_loci, design, OBJECTIVES, Mechanism, gain_loci, interrupts, mechanism,
@@ -127,6 +127,12 @@ def cmd_dimensional(a):
     if a.gamma is None or not chosen:
         raise ValueError("give --gamma together with a mechanism (--case N or --actuation/--sensing/--sign)")
     mech = _mech(a)
+    if not BETA_MIN <= d.beta < 1.0:  # named by the flags that give it, not by beta or u_e alone
+        raise ValueError(f"--fluid-density and --beam-density give this beam beta = {d.beta:.4g}; a critical "
+                         f"point needs beta in [{BETA_MIN:g}, 1) (beta = m_e / (m_e + m_b))")
+    if not U_E_MIN <= d.u_e <= U_E_MAX:
+        raise ValueError(f"--flow-speed {a.flow_speed:g} m/s gives this beam u_e = {d.u_e:.4g}; a critical "
+                         f"point needs u_e in [{U_E_MIN:g}, {U_E_MAX:g}] (u_e = U_e L sqrt(m_e / EI))")
     cp, wf = waveform(mech, a.gamma, d.u_e, d.beta)
     gain, unit = d.gain(mech.law, cp.c_cr) if cp.c_cr is not None else (None, d.gain(mech.law, 0.0)[1])
     out.update(c_cr=_num(cp.c_cr), omega_cr=_num(cp.omega_cr), kind=cp.kind, gain=_num(gain), gain_unit=unit,
@@ -146,13 +152,17 @@ def _mechanism_list(text):
         return None
     out = []
     for item in (t.strip() for t in text.split(",")):
-        if item.isdigit():
-            out.append(mechanism(case=int(item)))
-        elif item.count("/") == 2:
-            out.append(Mechanism(*item.split("/")))
-        else:
-            raise ValueError(f"--mechanisms must be 'all' or a comma list of case numbers 1-6 and "
-                             f"'actuation/sensing/sign' keys (e.g. 1,3,angle/slope/+), got {item!r}")
+        try:
+            if item.isascii() and item.isdigit():
+                out.append(mechanism(case=int(item)))
+                continue
+            if item.count("/") == 2:
+                out.append(Mechanism(*item.split("/")))
+                continue
+        except ValueError as exc:
+            raise ValueError(f"--mechanisms item {item!r}: {exc}") from None
+        raise ValueError(f"--mechanisms must be 'all' or a comma list of case numbers 1-6 and "
+                         f"'actuation/sensing/sign' keys (e.g. 1,3,angle/slope/+), got {item!r}")
     return out
 
 

@@ -838,6 +838,105 @@ def test_cli_slow_subcommands_reject_bad_input_at_once(command, examples, capsys
     run()
 
 
+#: a silicone strip in water (README, physical units): u_e = 3.07, beta = 0.935
+BEAM = {"--length": "0.2", "--width": "0.02", "--thickness": "0.001", "--youngs-modulus": "2e6",
+        "--beam-density": "1100", "--fluid-density": "1000", "--flow-speed": "0.1"}
+_NOT_POSITIVE = ["0", "-1", "nan", "inf", "-inf", "", "x", "1e309", "1,5", "--"]
+#: values that are wrong whatever else the command line says: (option, values)
+DESIGN_BAD = {"--ue": ["0", "-1", "41", "nan", "inf", "", "x", "1e309", "1e-300"],
+              "--beta": ["0", "1", "1.5", "nan", "", "1e-9", "x"], "--top": ["0", "13", "-1", "1.5", "x", ""],
+              "--objective": ["x", "", "ETA", "eta te"],
+              "--mechanisms": ["7", "0", ",", "", "1/2/3", "x/y/z", "moment/slope", "\u0661", "1,,3", "3;6"]}
+DIMENSIONAL_BAD = {**{k: _NOT_POSITIVE for k in BEAM if k != "--flow-speed"},
+                   "--flow-speed": ["-1", "nan", "inf", "", "x", "1e309"],
+                   "--gamma": ["0", "2", "-0.5", "nan", "", "x"], "--case": ["0", "7", "x", ""]}
+
+
+@st.composite
+def design_or_dimensional(draw, command):
+    """(argv, culprits, sure): a valid command line of `design` or `dimensional` with up to two
+    options replaced by a value that is wrong whatever the rest says (sure) and maybe one by any
+    hostile text; culprits: the options an error may name."""
+    if command == "design":
+        groups = {"--ue": draw(st.sampled_from(["2", "5"])), "--objective": draw(st.sampled_from(solver.OBJECTIVES)),
+                  "--mechanisms": draw(st.sampled_from(["all", "3", "1,6", "angle/slope/+", "3,moment/slope/+"])),
+                  "--top": str(draw(st.integers(1, 12))), "--beta": "0.9822"}
+        bad_values = DESIGN_BAD
+    else:
+        groups = dict(BEAM)
+        if draw(st.booleans()):  # with a mechanism and gamma: the critical point in SI units too
+            groups["--gamma"] = draw(st.sampled_from(["0.5", "0.85", "1"]))
+            if draw(st.booleans()):
+                groups["--case"] = draw(st.sampled_from("123456"))
+            else:
+                groups.update({"--actuation": draw(st.sampled_from(solver.ACTUATIONS)),
+                               "--sensing": draw(st.sampled_from(solver.SENSINGS)),
+                               "--sign": draw(st.sampled_from(solver.SIGNS))})
+        bad_values = DIMENSIONAL_BAD
+    sure = draw(st.lists(st.sampled_from(sorted(bad_values)), max_size=2, unique=True))
+    for opt in sure:
+        groups[opt] = draw(st.sampled_from(bad_values[opt]))
+    culprits = set(sure)
+    if draw(st.integers(0, 3)) == 0:
+        opt = draw(st.sampled_from(sorted(groups)))
+        groups[opt] = draw(HOSTILE_TEXT)
+        culprits.add(opt)
+    if command == "dimensional" and culprits & {"--gamma", "--case", "--actuation", "--sensing", "--sign"}:
+        culprits |= {"--gamma", "--case", "--actuation", "--sensing", "--sign"}  # which one is missing
+    if draw(st.integers(0, 5)) == 0:  # a required option left out
+        opt = draw(st.sampled_from(["--ue"] if command == "design" else sorted(BEAM)))
+        groups.pop(opt, None)
+        sure.append(opt)
+        culprits.add(opt)
+    argv = [command]
+    for opt, value in draw(st.permutations(list(groups.items()))):
+        _put(draw, argv, opt, value)
+    return argv + draw(st.sampled_from([[], ["--json"]])), culprits, bool(sure)
+
+
+@pytest.mark.parametrize("command, examples", [("design", 25), ("dimensional", 40)])
+def test_cli_design_and_dimensional(command, examples, capsys):
+    """Bad input to design and dimensional: one line naming the option (or the quantity it gives)
+    and its range, exit 2, never a traceback; valid lines give clean output."""
+    @settings(max_examples=n(examples), **CLI_SETTINGS)
+    @given(design_or_dimensional(command))
+    def run(call):
+        argv, culprits, sure = call
+        code, out, err = run_cli(argv, capsys)
+        event(f"exit {code}")
+        if sure:
+            assert code == 2, (argv, code, out[-300:], err)
+        d = check_exit(argv, culprits, code, out, err)
+        if d is not None and command == "design":
+            assert d["candidates"] and all(c["objective_value"] is not None for c in d["candidates"])
+        elif d is not None:
+            finite(d["EI"], d["m_b"], d["m_e"], d["beta"], d["u_e"], d["time_scale"])
+    run()
+
+
+@pytest.mark.parametrize("argv, names", [
+    # quantities the flags give together: named by the flags, with the range of what they give
+    (["--flow-speed=100", "--case=3", "--gamma=0.5"], ["--flow-speed", "u_e = 307.4", "[1e-06, 40]"]),
+    (["--flow-speed=0", "--case=3", "--gamma=0.5"], ["--flow-speed", "u_e = 0", "[1e-06, 40]"]),
+    (["--fluid-density=1e-300", "--case=3", "--gamma=0.5"], ["--fluid-density", "beta = 1.432e-302", "[1e-06, 1)"]),
+    (["--case=3"], ["--gamma"]), (["--gamma=0.5"], ["--case"]),
+    (["--case=3", "--sign=+", "--gamma=0.5"], ["--case", "--actuation/--sensing/--sign"]),
+])
+def test_cli_dimensional_derived_values_are_named(argv, names, capsys):
+    full = ["dimensional"] + [f"{k}={v}" for k, v in BEAM.items() if not any(a.startswith(k + "=") for a in argv)] + argv
+    code, out, err = run_cli(full, capsys)
+    assert code == 2 and not out and err.count("\n") == 1 and "Traceback" not in err, (code, err)
+    for name in names:
+        assert name in err, err
+
+
+def test_cli_design_names_the_mechanisms_option(capsys):
+    for item, why in (("7", "case must be an integer in 1..6"), ("1/2/3", "actuation must be one of"),
+                      ("\u0661", "comma list of case numbers")):  # a non-ASCII digit is no case number
+        code, out, err = run_cli(["design", "--ue", "5", "--mechanisms", item], capsys)
+        assert code == 2 and err.startswith("error: --mechanisms") and why in err and err.count("\n") == 1, err
+
+
 def test_cli_reproduce_with_a_beta_the_solver_refuses(capsys, tmp_path):
     """beta < BETA_MIN is refused in one line, exit 2, before any work (it used to end the study in a
     traceback)."""
