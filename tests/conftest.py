@@ -28,7 +28,7 @@ def tiny_atlas(tmp_path_factory):
 def pytest_collection_finish(session):
     """Start the Dockerfile replay's build (a whole install as uid 10001) as soon as its test is
     selected, in a thread, so that it overlaps the other tests instead of adding to them."""
-    if session.testsfailed:  # collection errors: the run stops before the tests
+    if session.testsfailed or session.config.option.collectonly:  # no tests will run
         return
     for item in session.items:
         if item.name == "test_build_and_start_as_the_image_user" and os.geteuid() == 0:

@@ -2,6 +2,10 @@
 module here, since tests/browser has its own)."""
 from __future__ import annotations
 
+import contextlib
+import io
+import subprocess
+import sys
 import urllib.error
 import urllib.request
 
@@ -36,3 +40,20 @@ def answer(url: str):
         raise
     except OSError:
         return None
+
+
+def cli(*args, process=False, cwd=None):
+    """(exit code, stdout, stderr) of `python -m solver ARGS`: solver.__main__.main in this
+    process (the same code, without an interpreter start per call), or a real process."""
+    if process:
+        p = subprocess.run([sys.executable, "-m", "solver", *args], capture_output=True, text=True,
+                           timeout=HANG, cwd=cwd)
+        return p.returncode, p.stdout, p.stderr
+    from solver.__main__ import main
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:  # argparse: --help, --version, bad flags
+            code = exc.code
+    return code, out.getvalue(), err.getvalue()

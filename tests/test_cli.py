@@ -1,14 +1,9 @@
 """The command line contract: JSON keys, exit codes, one-line errors naming the parameter."""
-import contextlib
-import io
 import json
-import subprocess
-import sys
 
 import pytest
 
-from support import HANG
-from solver.__main__ import main as cli_main
+from support import cli
 
 CRIT_KEYS = {"actuation", "sensing", "sign", "gamma", "u_e", "beta", "c_cr", "omega_cr", "kind",
              "band", "mode", "branches", "method"}
@@ -16,20 +11,7 @@ WAVE_KEYS = CRIT_KEYS | {"thrust", "power", "eta", "k_bar", "psf", "wave_speed",
                          "positive_thrust", "thrust_te", "power_te", "eta_te"}
 
 
-def run(*args, process=False):
-    """(exit code, stdout, stderr) of `python -m solver ARGS`: solver.__main__.main in this
-    process (the same code, without an interpreter start per call), or a real process."""
-    if process:
-        p = subprocess.run([sys.executable, "-m", "solver", *args], capture_output=True, text=True,
-                           timeout=HANG)
-        return p.returncode, p.stdout, p.stderr
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = cli_main(list(args))
-        except SystemExit as exc:  # argparse: --help, --version, bad flags
-            code = exc.code
-    return code, out.getvalue(), err.getvalue()
+run = cli  #: (exit code, stdout, stderr) of `python -m solver ARGS` (support.cli)
 
 
 def test_critical_case3_json():

@@ -8,8 +8,6 @@ the best node: a mode island narrower than a grid cell (a third mode between two
 modes) can be missed, and the test checks that this is the only way the brute force beats it.
 """
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +15,7 @@ import pytest
 
 import solver
 from solver._waveform import onset_metrics
+from support import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 U_E = 5.0  # an atlas column: the design takes its grid from the shipped atlas
@@ -108,9 +107,10 @@ def test_computed_grid_other_beta_and_objective():
 
 
 def test_design_cli_json():
-    out = subprocess.run([sys.executable, "-m", "solver", "design", "--ue", "5", "--mechanisms", "3,angle/slope/-",
-                          "--top", "2", "--json"], capture_output=True, text=True, cwd=ROOT, check=True, timeout=300)
-    d = json.loads(out.stdout)
+    rc, out, err = cli("design", "--ue", "5", "--mechanisms", "3,angle/slope/-", "--top", "2", "--json",
+                       process=True, cwd=ROOT)  # the one real process: the command as a user runs it
+    assert rc == 0, err
+    d = json.loads(out)
     assert {"u_e", "beta", "objective", "candidates", "pareto"} <= set(d)
     keys = {"actuation", "sensing", "sign", "gamma", "c_cr", "omega_cr", "band", "mode", "eta", "eta_te",
             "eta_star", "psf", "k_bar", "wave_speed", "objective_value"}
@@ -134,6 +134,5 @@ def test_bad_input(kwargs, name):
                                         (["--ue", "5", "--mechanisms", "moment-slope"], "--mechanisms"),
                                         (["--ue", "5", "--objective", "x"], "objective")])
 def test_cli_bad_input_one_line(args, name):
-    p = subprocess.run([sys.executable, "-m", "solver", "design", *args], capture_output=True, text=True,
-                       cwd=ROOT, timeout=300)
-    assert p.returncode == 2 and p.stdout == "" and name in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    rc, out, err = cli("design", *args)
+    assert rc == 2 and out == "" and name in err and len(err.strip().splitlines()) == 1

@@ -5,13 +5,12 @@ strip in water, written out below; the critical point itself comes from `solver.
 (checked elsewhere) and only its conversion to SI units is under test here.
 """
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 import solver
+from support import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 BEAM = ["--length", "0.2", "--width", "0.02", "--thickness", "0.001", "--youngs-modulus", "2e6",
@@ -30,14 +29,13 @@ HAND = {"EI": 1.33333e-3, "m_b": 0.022, "m_e": 0.314945, "beta": 0.934707, "u_e"
         "time_scale": 0.635873}
 
 
-def run(*args):
-    p = subprocess.run([sys.executable, "-m", "solver", "dimensional", *BEAM, *args], capture_output=True,
-                       text=True, cwd=ROOT, timeout=300)
-    return p.returncode, p.stdout, p.stderr
+def run(*args, process=False):
+    """`python -m solver dimensional BEAM ARGS` in this process (or, process=True, a real one)."""
+    return cli("dimensional", *BEAM, *args, process=process, cwd=ROOT)
 
 
 def test_groups_against_hand_calculation():
-    rc, out, err = run("--json")
+    rc, out, err = run("--json", process=True)  # the one real process: the command as a user runs it
     assert rc == 0, err
     d = json.loads(out)
     assert set(d) == set(HAND)
@@ -95,6 +93,5 @@ def test_bad_input_exit_2_one_line(args, name):
 
 
 def test_bad_beam_input_names_the_parameter():
-    p = subprocess.run([sys.executable, "-m", "solver", "dimensional", *BEAM[:2], "--width", "-1",
-                        *BEAM[4:]], capture_output=True, text=True, cwd=ROOT, timeout=300)
-    assert p.returncode == 2 and "width" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    rc, out, err = cli("dimensional", *BEAM[:2], "--width", "-1", *BEAM[4:])
+    assert rc == 2 and "width" in err and len(err.strip().splitlines()) == 1

@@ -838,7 +838,7 @@ def test_cli_slow_subcommands_reject_bad_input_at_once(command, examples, capsys
     run()
 
 
-#: a silicone strip in water (README, physical units): u_e = 3.07, beta = 0.935
+#: a silicone strip in water (tests/test_dimensional.py): u_e = 0.307, beta = 0.935
 BEAM = {"--length": "0.2", "--width": "0.02", "--thickness": "0.001", "--youngs-modulus": "2e6",
         "--beam-density": "1100", "--fluid-density": "1000", "--flow-speed": "0.1"}
 _NOT_POSITIVE = ["0", "-1", "nan", "inf", "-inf", "", "x", "1e309", "1,5", "--"]

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+from support import HANG
+
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
 ARTIFACTS = ROOT / "artifacts" / "browser"
@@ -59,7 +61,7 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def _wait_http(url: str, proc, timeout: float = 90.0):
+def _wait_http(url: str, proc, timeout: float = HANG):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if proc.poll() is not None:
@@ -153,8 +155,8 @@ class Browsers:
         opts.add_argument(f"--user-data-dir={d}")
         opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
         drv = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=opts)
-        drv.set_page_load_timeout(60)
-        drv.set_script_timeout(30)
+        drv.set_page_load_timeout(HANG)  # safety nets against a hang, not bounds for a quiet machine
+        drv.set_script_timeout(HANG)
         self.all.append(drv)
         return drv
 

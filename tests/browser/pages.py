@@ -1,9 +1,10 @@
 """What the browser tests share: reading the page's figures and text, waiting on the page.
 
 Waiting polls a condition on the page (an event the page shows: a figure drawn, a text
-changed), never sleeps a fixed time; the deadline is generous because the machine may be
-shared with long computations, and `wait_for(..., progress=f)` extends it for as long as f()
-keeps changing (a background run still making progress).
+changed), never sleeps a fixed time.  The deadline is only a safety net against a hang (the
+suite's HANG, far above what any step takes on a busy machine: a test must never fail because
+the machine is slow), and `wait_for(..., progress=f)` extends it for as long as f() keeps
+changing (a background run still making progress).
 """
 from __future__ import annotations
 
@@ -17,7 +18,9 @@ except ImportError:  # the browser_installed fixture fails with a clear message
 
 import solver
 
-WAIT = 90.0  # seconds: the machine may be shared with long computations
+from support import HANG
+
+WAIT = float(HANG)  #: seconds: a safety net against a hang, never a bound tuned to a quiet machine
 
 FIG_JS = """
 var g = document.querySelector('#' + arguments[0] + ' .js-plotly-plot');

@@ -171,14 +171,14 @@ def test_killed_background_run_is_reported_and_recomputed(server, make_driver, a
     try:
         d.get(server + "/?case=3&gamma=0.85&u_e=5&beta=0.5")
         wait_for(lambda: "stopped before it finished" in text(d, "surface-status"),
-                 "the page to say the run stopped", timeout=120, interval=0.05)
+                 "the page to say the run stopped", interval=0.05)
     finally:
         stop.set()
         killer.join()
     assert killed
     # the recomputation takes as long as the machine allows: wait while its progress bar moves
     wait_for(lambda: "computed on attempt" in text(d, "surface-status"), "the recomputed surfaces",
-             timeout=240, interval=0.5, progress=lambda: d.find_element(By.ID, "surface-progress")
+             interval=0.5, progress=lambda: d.find_element(By.ID, "surface-progress")
              .get_attribute("value"))
     f = fig(d, "freq-map")
     assert "heatmap" in f["types"] and "β = 0.5" in f["title"]

@@ -60,7 +60,7 @@ def test_branch_keeps_one_colour_in_both_tabs_and_legend_in_order(page_server, m
     d = make_driver()
     d.get(page_server + "/?case=6&gamma=0.3&u_e=3.2")
     wait_for(lambda: "γ = 0.3" in fig(d, "argand")["title"] and "k = 5" in fig(d, "argand")["names"],
-             "the Argand diagram of case 6 at (0.3, 3.2)", timeout=180)
+             "the Argand diagram of case 6 at (0.3, 3.2)")
     loci = d.execute_script(LOCI_JS, "argand")
     colours = {name: set(c) for name, c in loci["colours"].items()}
     assert all(len(c) == 1 for c in colours.values()), colours  # one colour per branch
@@ -71,7 +71,7 @@ def test_branch_keeps_one_colour_in_both_tabs_and_legend_in_order(page_server, m
     d.find_element(By.ID, "tab-u_e").click()
     wait_for(lambda: "tab=u_e" in d.current_url, "the tab in the URL")
     flow = wait_for(lambda: (lambda f: f if f and f["legend"] else None)(d.execute_script(LOCI_JS, "flow")),
-                    "the labelled loci in u_e", timeout=240)
+                    "the labelled loci in u_e")
     assert any(t.startswith("k = ") for t in flow["legend"])  # the u_e tab labels its branches
     for name, c in flow["colours"].items():
         assert set(c) == colours.get(name, set(c)), (name, c, colours.get(name))
@@ -124,8 +124,7 @@ def test_layout_fits_a_phone_and_shows_map_argand_and_beam_together(page_server,
     d.set_window_size(1600, 1000)
     d.execute_script("window.scrollTo(0, 0);")
     wait_for(lambda: _in_view(d, "#freq-map .main-svg") and _in_view(d, "#argand .main-svg")
-             and _in_view(d, "#beam-frame"), "the map, the Argand diagram and the beam on one screen",
-             timeout=20)
+             and _in_view(d, "#beam-frame"), "the map, the Argand diagram and the beam on one screen")
     d.save_screenshot(str(artifacts / "wide-1600.png"))
 
 
@@ -184,7 +183,7 @@ def test_beta_box_and_background_runs_say_what_happened(page_server, make_driver
     box.send_keys("0.5", Keys.ENTER)
     wait_for(lambda: "beta=0.5" in d.current_url, "beta in the URL")
     wait_for(lambda: "β = 0.5" in fig(d, "freq-map")["title"] and "β = 0.5" in fig(d, "argand")["title"]
-             and "branch k" in text(d, "inspector-text"), "the results at beta = 0.5", timeout=600,
+             and "branch k" in text(d, "inspector-text"), "the results at beta = 0.5",
              progress=lambda: d.find_element(By.ID, "surface-progress").get_attribute("value"))
     idle = wait_for(lambda: all(not e.is_displayed() for e in d.find_elements(By.CSS_SELECTOR, ".job")),
                     "every background run to have stopped")

@@ -12,7 +12,6 @@ import numpy as np
 import solver
 
 from pages import metric, open_page, severe, text, wait_for
-from support import HANG
 
 try:
     from selenium.webdriver.common.by import By
@@ -86,7 +85,7 @@ def test_off_step_gamma_is_kept_by_url_slider_and_point(page_server, make_driver
     d.get(page_server + f"/?case=3&gamma={g}&u_e=5")
     box = lambda sid: d.find_element(By.CSS_SELECTOR, f"#{sid} input[type=number]")
     wait_for(lambda: metric(d, "c_cr") == f"{want.c_cr:.4g}" and metric(d, "Ω_cr") == f"{want.omega_cr:.4g}",
-             "the critical point at the exact gamma", timeout=HANG)  # loci computed in the background
+             "the critical point at the exact gamma")
     assert f"gamma={g}" in d.current_url and float(box("gamma").get_attribute("value")) == g
     words = text(d, "point-text")
     assert f"γ = {g:.10g}" in words and "between the sliders' steps" in words
@@ -95,7 +94,7 @@ def test_off_step_gamma_is_kept_by_url_slider_and_point(page_server, make_driver
     box("u_e").send_keys("6", Keys.TAB)  # the slider commits a typed value on blur
     at6 = solver.critical(solver.CASES[3], g, 6.0)
     wait_for(lambda: "u_e=6" in d.current_url and metric(d, "c_cr") == f"{at6.c_cr:.4g}",
-             "the critical point at (exact gamma, 6)", timeout=HANG)
+             "the critical point at (exact gamma, 6)")
     assert f"gamma={g}" in d.current_url and float(box("gamma").get_attribute("value")) == g
     assert f"γ = {g:.10g}, uₑ = 6" in text(d, "point-text")
     assert severe(d) == []
