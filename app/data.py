@@ -21,10 +21,12 @@ from pathlib import Path
 import numpy as np
 
 import solver
+from solver import codec
+from solver.codec import number as _num
 from solver.store import open_cache
 
 __all__ = ["Data", "Surface", "ATLAS_ENV", "CACHE_ENV", "LIMIT_ENV", "MEMO_LIMIT_MB", "default_cache_dir",
-           "encode_sweep", "decode_sweep", "encode_loci", "band_edges", "coarse_grid", "POINT_FIELDS"]
+           "encode_sweep", "decode_sweep", "band_edges", "coarse_grid"]
 
 log = logging.getLogger("app")
 
@@ -32,10 +34,8 @@ ATLAS_ENV = "FLUTTER_ATLAS_DIR"  #: environment variable naming the atlas folder
 CACHE_ENV = "FLUTTER_APP_CACHE_DIR"  #: environment variable naming the app's cache folder
 LIMIT_ENV = "FLUTTER_APP_CACHE_LIMIT_MB"  #: environment variable: the memo's size limit in MiB
 MEMO_LIMIT_MB = 1024  #: default size limit of the memo; beyond it the oldest entries are evicted
-MEMO_VERSION = 1  #: bump when the meaning of a memoised value changes
+MEMO_VERSION = 2  #: bump when the meaning of a memoised value changes (2: the codec's loci schema)
 ATLAS_RETRY_S = 10.0  #: a missing atlas is looked for again after this many seconds
-POINT_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
-                "eta_star", "positive_thrust")
 COARSE_STEPS = (0.1, 1.0)  #: (gamma, u_e) steps of the surfaces computed on demand
 
 
@@ -77,55 +77,6 @@ def default_cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "beam-flutter-app"
 
 
-def _num(v):
-    """float or None (NaN and None become None) for JSON."""
-    if v is None:
-        return None
-    v = float(v)
-    return v if math.isfinite(v) else None
-
-
-def _arr(a) -> list:
-    a = np.asarray(a, dtype=float)
-    return [[None if not math.isfinite(x) else x for x in row] for row in a.tolist()]
-
-
-def _unarr(rows) -> np.ndarray:
-    return np.array([[np.nan if x is None else x for x in row] for row in rows], dtype=float)
-
-
-def encode_sweep(r: solver.SweepResult) -> dict:
-    """A SweepResult as JSON-able dict (NaN as null)."""
-    return {"mechanism": r.mechanism.key, "gamma": r.gamma.tolist(), "u_e": r.u_e.tolist(),
-            "beta": r.beta, "branches": r.branches, "fallbacks": r.fallbacks,
-            "kind": r.kind.tolist(), "mode": r.mode.tolist(), "band": r.band.tolist(),
-            "positive_thrust": r.positive_thrust.tolist(),
-            **{k: _arr(getattr(r, k)) for k in ("c_cr", "omega_cr", "eta", "k_bar", "psf",
-                                                  "wave_speed", "eta_star")}}
-
-
-def decode_sweep(d: dict) -> solver.SweepResult:
-    a, s, g = d["mechanism"].split("/")
-    f = {k: _unarr(d[k]) for k in ("c_cr", "omega_cr", "eta", "k_bar", "psf", "wave_speed", "eta_star")}
-    return solver.SweepResult(solver.Mechanism(a, s, g), np.array(d["gamma"], float),
-                              np.array(d["u_e"], float), float(d["beta"]), int(d["branches"]),
-                              f["c_cr"], f["omega_cr"], np.array(d["kind"], dtype="<U26"),
-                              np.array(d["band"], dtype=int), np.array(d["mode"], dtype="<U16"),
-                              f["eta"], f["k_bar"], f["psf"], f["wave_speed"], f["eta_star"],
-                              np.array(d["positive_thrust"], dtype=bool), int(d["fallbacks"]))
-
-
-def encode_loci(loci, crossings) -> dict:
-    """Loci and crossings (solver results) as JSON-able dict."""
-    return {"loci": [{"mode": lc.mode, "parameter": lc.parameter,
-                      "values": [float(v) for v in lc.values],
-                      "re": [float(w.real) for w in lc.omega], "im": [float(w.imag) for w in lc.omega],
-                      "on_axis": bool(lc.on_axis), "end": lc.end, "message": lc.message}
-                     for lc in loci],
-            "crossings": [{"value": x.value, "re": x.omega.real, "im": x.omega.imag,
-                           "mode": x.mode, "sense": x.sense} for x in crossings]}
-
-
 def band_edges(bc: str) -> list[float]:
     """Omega_j of the c = 0 beam at u_e = 0 (band j = (Omega_{j-1}, Omega_j]), from the solver."""
     if bc == "pinned":
@@ -142,14 +93,24 @@ def coarse_grid(mech: solver.Mechanism):
     return gamma, u_e
 
 
+#: the onset-waveform metrics of a point (as the sweep files and the atlas hold them)
+METRICS = ("eta", "k_bar", "psf", "wave_speed", "eta_star", "positive_thrust")
+
+
+def encode_sweep(r: solver.SweepResult) -> dict:
+    """A SweepResult as the codec's JSON-able payload (the memo's surfaces)."""
+    return codec.encode(r)
+
+
+def decode_sweep(d: dict) -> solver.SweepResult:
+    """The SweepResult of encode_sweep; solver.CodecError if d is not one."""
+    return codec.decode("SweepResult", d)
+
+
 def _point_from_critical(cp: solver.CriticalPoint, wf) -> dict:
-    d = {"gamma": cp.gamma, "u_e": cp.u_e, "beta": cp.beta, "c_cr": cp.c_cr,
-         "omega_cr": cp.omega_cr, "kind": cp.kind, "band": cp.band, "mode": cp.mode,
-         "branches": cp.branches, "success": cp.success, "message": cp.message, "source": "solver"}
-    for k in ("eta", "k_bar", "psf", "wave_speed", "eta_star"):
-        d[k] = _num(getattr(wf, k)) if wf is not None else None
-    d["positive_thrust"] = bool(wf.positive_thrust) if wf is not None else None
-    return d
+    """The point's critical values: the codec's CriticalPoint payload with the waveform metrics."""
+    metrics = codec.encode(wf) if wf is not None else {}
+    return {**codec.encode(cp), **{k: metrics.get(k) for k in METRICS}, "source": "solver"}
 
 
 class Data:
@@ -266,7 +227,7 @@ class Data:
         if d is not None:
             try:
                 return Surface.of(decode_sweep(d)), "computed"
-            except (KeyError, ValueError, TypeError):
+            except (KeyError, ValueError, TypeError):  # CodecError is a ValueError
                 pass
         return None, ""
 
@@ -307,7 +268,7 @@ class Data:
              "mode": str(r.mode[i, j]) or None, "branches": r.branches, "success": True,
              "message": "", "source": "atlas",
              "positive_thrust": bool(r.positive_thrust[i, j]) if r.kind[i, j] == "flutter" else None}
-        for k in ("eta", "k_bar", "psf", "wave_speed", "eta_star"):
+        for k in METRICS[:-1]:
             d[k] = _num(getattr(r, k)[i, j])
         return d
 
@@ -326,7 +287,7 @@ class Data:
         loci, crossings = solver.gain_loci(mech, gamma, u_e, beta=beta)
         if progress:
             progress(2, 2)
-        out = {"critical": _point_from_critical(cp, wf), **encode_loci(loci, crossings)}
+        out = {"critical": _point_from_critical(cp, wf), **codec.encode_loci(loci, crossings, "c")}
         return self.memo_set(out, "point", key, gamma, u_e, beta)
 
     # --- loci in u_e at c = 0 ------------------------------------------------
@@ -339,7 +300,7 @@ class Data:
             if progress:
                 progress(n, 2)
             u_e_max = solver.u_e_domain(act)[1] + 1.0
-            out[bc] = encode_loci(*solver.flow_loci(bc, u_e_max, beta))
+            out[bc] = codec.encode_loci(*solver.flow_loci(bc, u_e_max, beta), "u_e")
         if progress:
             progress(2, 2)
         return self.memo_set(out, "flow", beta)

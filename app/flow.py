@@ -39,20 +39,20 @@ def flow_sample(flow: dict | None, bc: str, mode: str, u_e: float):
         return None
     data = flow[bc]
     for x in data.get("crossings", []):
-        if x["mode"] == mode and abs(x["value"] - u_e) <= 1e-9 * max(1.0, abs(u_e)):
-            return complex(x["re"], x["im"]), float(x["value"]), mode
+        if x["mode"] == mode and abs(x["u_e"] - u_e) <= 1e-9 * max(1.0, abs(u_e)):
+            return complex(*x["omega"]), float(x["u_e"]), mode
     best = None
     for lc in data.get("loci", []):
-        if lc["mode"] != mode or not lc["values"]:
+        if lc["mode"] != mode or not lc["u_e"]:
             continue
-        v = np.asarray(lc["values"], dtype=float)
+        v = np.asarray(lc["u_e"], dtype=float)
         tol = 1e-9 * max(1.0, abs(u_e))
         if not v.min() - tol <= u_e <= v.max() + tol:
             continue
         k = int(np.argmin(np.abs(v - u_e)))
         score = (abs(v[k] - u_e), lc["on_axis"])
         if best is None or score < best[0]:
-            best = (score, complex(lc["re"][k], lc["im"][k]), float(v[k]))
+            best = (score, complex(*lc["omega"][k]), float(v[k]))
     if best is None:
         return None
     return best[1], best[2], mode
@@ -74,19 +74,19 @@ def flow_argand(flow: dict | None) -> dict:
             mode = lc["mode"]
             rank = branch_rank(mode)
             traces.append(dict(
-                type="scatter", x=lc["re"], y=lc["im"], mode="lines", name=f"k = {mode}", legendgroup=mode,
+                type="scatter", x=[w[0] for w in lc["omega"]], y=[w[1] for w in lc["omega"]], mode="lines", name=f"k = {mode}", legendgroup=mode,
                 showlegend=mode not in seen, legendrank=10 + 20 * rank[0] + rank[1],
-                customdata=[[v, mode, bc] for v in lc["values"]],
+                customdata=[[v, mode, bc] for v in lc["u_e"]],
                 line=dict(dash="dot" if lc["on_axis"] else "solid", width=2, color=branch_colour(mode)),
                 hovertemplate=f"{BC_NAMES[bc]}, branch k = {mode}" + f"<br>{SYM['u_e']} = %{{customdata[0]:.4g}}"
                               "<br>ω = %{x:.5g} %{y:+.5g} i<extra></extra>", **axes))
             seen.add(mode)
-        bad = [x for x in data["crossings"] if x["sense"] < 0]
+        bad = [x for x in data["crossings"] if x["destabilising"]]
         if bad:
             traces.append(dict(
-                type="scatter", x=[x["re"] for x in bad], y=[x["im"] for x in bad], mode="markers+text",
+                type="scatter", x=[x["omega"][0] for x in bad], y=[x["omega"][1] for x in bad], mode="markers+text",
                 text=[f"u<sub>e</sub> = {x['value']:.4g}" for x in bad], textposition="bottom right",
-                customdata=[[x["value"], x["mode"], bc] for x in bad], name="flow limit",
+                customdata=[[x["u_e"], x["mode"], bc] for x in bad], name="flow limit",
                 marker=dict(symbol="star", size=14, color="#d62728"), showlegend=False,
                 hovertemplate="flow limit: %{text}<extra></extra>", **axes))
         n = "" if col == 1 else "2"

@@ -82,9 +82,9 @@ def critical_crossing(point: dict | None):
     c_cr = (point.get("critical") or {}).get("c_cr")
     if c_cr is None:
         return None
-    bad = [x for x in point["crossings"] if x["sense"] < 0] or point["crossings"]
-    best = min(bad, key=lambda x: abs(x["value"] - c_cr))
-    return best if abs(best["value"] - c_cr) <= 1e-6 * max(1.0, abs(c_cr)) else None
+    bad = [x for x in point["crossings"] if x["destabilising"]] or point["crossings"]
+    best = min(bad, key=lambda x: abs(x["c"] - c_cr))
+    return best if abs(best["c"] - c_cr) <= 1e-6 * max(1.0, abs(c_cr)) else None
 
 
 def nearest_sample(point: dict, mode: str | None, c: float | None):
@@ -98,18 +98,18 @@ def nearest_sample(point: dict, mode: str | None, c: float | None):
         x = critical_crossing(point)
         if x is None:
             return None
-        return complex(x["re"], x["im"]), x["value"], x["mode"]
+        return complex(*x["omega"]), x["c"], x["mode"]
     target = c if c is not None else crit.get("c_cr")
     best = None
     for lc in point.get("loci", []):
-        if lc["mode"] != mode or not lc["values"]:
+        if lc["mode"] != mode or not lc["c"]:
             continue
-        v = np.asarray(lc["values"])
+        v = np.asarray(lc["c"])
         k = int(np.argmin(np.abs(v - target))) if target is not None else len(v) - 1
         d = abs(v[k] - target) if target is not None else 0.0
         score = (d, lc["on_axis"])  # off-axis samples first on ties
         if best is None or score < best[0]:
-            best = (score, complex(lc["re"][k], lc["im"][k]), float(v[k]))
+            best = (score, complex(*lc["omega"][k]), float(v[k]))
     if best is None:
         return None
     return best[1], best[2], mode
@@ -120,7 +120,7 @@ def _zoom(points, crossing) -> list[float]:
     starts = sorted(p for p in points if p >= 0)
     x = max([*starts[:3], 10.0])
     if crossing is not None:
-        x = max(x, 1.4 * crossing["re"])
+        x = max(x, 1.4 * crossing["omega"][0])
     return [-0.05 * x, 1.1 * x]
 
 
@@ -148,16 +148,16 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
         mode = lc["mode"]
         rank = branch_rank(mode)
         traces.append(dict(
-            type="scatter", x=lc["re"], y=lc["im"], mode="lines+markers", name=f"k = {mode}",
+            type="scatter", x=[w[0] for w in lc["omega"]], y=[w[1] for w in lc["omega"]], mode="lines+markers", name=f"k = {mode}",
             legendgroup=mode, showlegend=mode not in seen, legendrank=10 + 20 * rank[0] + rank[1],
-            customdata=[[v, mode] for v in lc["values"]], marker=dict(size=4, color=branch_colour(mode)),
+            customdata=[[v, mode] for v in lc["c"]], marker=dict(size=4, color=branch_colour(mode)),
             line=dict(dash="dot" if lc["on_axis"] else "solid", width=2, color=branch_colour(mode)),
             hovertemplate="branch k = %{customdata[1]}<br>c = %{customdata[0]:.5g}"
                           "<br>ω = %{x:.5g} %{y:+.5g} i<extra></extra>"))
         seen.add(mode)
-        if lc["values"] and lc["values"][0] == 0.0:
-            starts_x.append(lc["re"][0])
-            starts_y.append(lc["im"][0])
+        if lc["c"] and lc["c"][0] == 0.0:
+            starts_x.append(lc["omega"][0][0])
+            starts_y.append(lc["omega"][0][1])
             starts_txt.append(mode)
     traces.append(dict(type="scatter", x=starts_x, y=starts_y, mode="markers+text", text=starts_txt,
                        textposition="top center", name="c = 0", hoverinfo="skip", legendrank=900,
@@ -166,22 +166,22 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
     xs = point.get("crossings", [])
     if xs:
         traces.append(dict(
-            type="scatter", x=[x["re"] for x in xs], y=[x["im"] for x in xs], mode="markers",
-            name="crossing", legendrank=901, customdata=[[x["value"], x["mode"]] for x in xs],
+            type="scatter", x=[x["omega"][0] for x in xs], y=[x["omega"][1] for x in xs], mode="markers",
+            name="crossing", legendrank=901, customdata=[[x["c"], x["mode"]] for x in xs],
             marker=dict(symbol="x", size=10, color="#444"),
             hovertemplate="crossing, branch k = %{customdata[1]}<br>c = %{customdata[0]:.5g}"
                           "<br>ω = %{x:.5g}<extra></extra>"))
     if crossing is not None:
         traces.append(dict(
-            type="scatter", x=[crossing["re"]], y=[crossing["im"]], mode="markers+text",
+            type="scatter", x=[crossing["omega"][0]], y=[crossing["omega"][1]], mode="markers+text",
             name=f"critical {SYM['c_cr']}", legendrank=902, text=[f"c<sub>cr</sub> = {crossing['value']:.4g}"],
-            textposition="bottom right", customdata=[[crossing["value"], crossing["mode"]]],
+            textposition="bottom right", customdata=[[crossing["c"], crossing["mode"]]],
             marker=dict(symbol="star", size=16, color="#d62728", line=dict(width=1, color="black")),
             hovertemplate=f"critical crossing<br>{SYM['c_cr']} = %{{customdata[0]:.5g}}<br>"
                           f"{SYM['Omega_cr']} = %{{x:.5g}}<extra></extra>"))
-    res = [r for lc in point["loci"] for r in lc["re"]]
+    res = [w[0] for lc in point["loci"] for w in lc["omega"]]
     xr = _zoom(starts_x, crossing)
-    ims = [i for lc in point["loci"] for r, i in zip(lc["re"], lc["im"]) if xr[0] <= r <= xr[1]]
+    ims = [i for lc in point["loci"] for r, i in lc["omega"] if xr[0] <= r <= xr[1]]
     lo, hi = (min(ims + [0.0]), max(ims + [1.0])) if ims else (-1.0, 1.0)
     pad = 0.08 * (hi - lo or 1.0)
     crit = point.get("critical", {})

@@ -9,7 +9,7 @@ from ._laws import (ACTUATIONS, BETA_MIN, BETA_REF, CASES, SENSINGS, SIGNS, Law,
 from ._spectrum import Eigenvalues, FlowLimit, eigenvalues, flow_limit, natural_frequencies
 from ._waveform import Waveform, waveform_at
 from ._api import flow_loci, waveform
-from ._records import Crossing, SpectrumEntry
+from ._records import Crossing, Label, SpectrumEntry
 from ._sweep import SweepResult, sweep
 from ._truncation import TruncationCheck, truncation_check
 from ._design import OBJECTIVES, Candidate, Design, design
@@ -17,6 +17,8 @@ from ._runner import run_sweep, run_sweeps
 from ._interrupt import Interrupted, interrupts
 from ._io import AtlasError, load_atlas, save_atlas, write_sweep
 from ._atlas import atlas_grid, build_atlas, load_shipped_atlas
+from . import codec
+from .codec import CodecError
 
 __version__ = "0.1.0"
 
@@ -24,9 +26,9 @@ __all__ = [
     "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "BETA_MIN", "CASES", "METHODS", "Law", "Mechanism",
     "mechanism", "all_mechanisms", "default_branches", "gamma_domain", "u_e_domain",
     "natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",
-    "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus", "Crossing", "SpectrumEntry",
+    "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus", "Crossing", "SpectrumEntry", "Label",
     "waveform", "waveform_at", "Waveform", "dimensional", "Dimensional",
     "truncation_check", "TruncationCheck", "design", "Design", "Candidate", "OBJECTIVES",
     "sweep", "SweepResult", "run_sweep", "run_sweeps", "Interrupted", "interrupts", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
-    "atlas_grid", "build_atlas", "load_shipped_atlas",
+    "atlas_grid", "build_atlas", "load_shipped_atlas", "codec", "CodecError",
 ]

@@ -13,6 +13,8 @@ import numpy as np
 from ._interrupt import end_leftovers
 from ._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX
 from ._summary import summary
+from . import codec
+from .codec import number as _num
 from . import (BETA_REF, METHODS, CASES, Interrupted, __version__, Law, all_mechanisms, critical, dimensional, eigenvalues,
                flow_limit, flow_loci, design, OBJECTIVES, Mechanism, gain_loci, interrupts, mechanism,
                natural_frequencies, truncation_check, waveform)
@@ -22,17 +24,6 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, no usage dump
         sys.stderr.write(f"error: {message}\n")
         raise SystemExit(2)
-
-
-def _num(x):
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _cplx_list(ws):
-    return [[_num(w.real), _num(w.imag)] for w in np.asarray(ws, dtype=complex)]
 
 
 def _g(x) -> str:
@@ -85,31 +76,26 @@ def _law(a):
     return Law(a.actuation, a.sensing)
 
 
-_CRIT_KEYS = ("actuation", "sensing", "sign", "gamma", "u_e", "beta", "c_cr", "omega_cr", "kind",
-              "band", "mode", "branches", "method", "success", "message")
-
-
-def _critical_dict(cp):
-    d = cp.to_dict()
-    return {k: (_num(d[k]) if k in ("c_cr", "omega_cr", "gamma", "u_e", "beta") else d[k])
-            for k in _CRIT_KEYS}
+def _pick(record, keys) -> dict:
+    """The codec's payload of `record` restricted to `keys` (all None without a record)."""
+    d = codec.encode(record) if record is not None else {}
+    return {k: d.get(k) for k in keys}
 
 
 def cmd_critical(a):
     tc = truncation_check(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method)
-    return {**_critical_dict(tc.critical), "c_cr_k2": _num(tc.c_cr_k2), "branches_k2": tc.branches_k2,
-            "truncation_sensitive": tc.truncation_sensitive}
+    return {**codec.encode(tc.critical), "c_cr_k2": _pick(tc.critical_k2, ["c_cr"])["c_cr"],
+            "branches_k2": tc.branches_k2, "truncation_sensitive": tc.truncation_sensitive}
+
+
+#: the waveform metrics the waveform subcommand prints (after the critical point's keys)
+WAVE_KEYS = ("thrust", "power", "eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te",
+             "eta_te", "positive_thrust")
 
 
 def cmd_waveform(a):
     cp, wf = waveform(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method)
-    out = _critical_dict(cp)
-    keys = ("thrust", "power", "eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te",
-            "eta_te")
-    for k in keys:
-        out[k] = _num(getattr(wf, k)) if wf is not None else None
-    out["positive_thrust"] = wf.positive_thrust if wf is not None else None
-    return out
+    return {**codec.encode(cp), **_pick(wf, WAVE_KEYS)}
 
 
 _DIM_FLAGS = (("length", "L", "beam length (m)"), ("width", "W", "width w (m), I = h w^3 / 12"),
@@ -120,7 +106,7 @@ _DIM_FLAGS = (("length", "L", "beam length (m)"), ("width", "W", "width w (m), I
 
 def cmd_dimensional(a):
     d = dimensional(**{f.replace("-", "_"): getattr(a, f.replace("-", "_")) for f, _, _ in _DIM_FLAGS})
-    out = {"EI": d.EI, "m_b": d.m_b, "m_e": d.m_e, "beta": d.beta, "u_e": d.u_e, "time_scale": d.time_scale}
+    out = _pick(d, ("EI", "m_b", "m_e", "beta", "u_e", "time_scale"))
     chosen = a.case is not None or a.actuation or a.sensing or a.sign
     if a.gamma is None and not chosen:
         return out
@@ -129,7 +115,7 @@ def cmd_dimensional(a):
     mech = _mech(a)
     cp, wf = waveform(mech, a.gamma, d.u_e, d.beta)
     gain, unit = d.gain(mech.law, cp.c_cr) if cp.c_cr is not None else (None, d.gain(mech.law, 0.0)[1])
-    out.update(c_cr=_num(cp.c_cr), omega_cr=_num(cp.omega_cr), kind=cp.kind, gain=_num(gain), gain_unit=unit,
+    out.update(_pick(cp, ("c_cr", "omega_cr", "kind")), gain=_num(gain), gain_unit=unit,
                frequency_hz=_num(d.frequency_hz(cp.omega_cr)) if cp.omega_cr is not None else None,
                wave_speed_m_s=_num(d.speed_m_s(wf.wave_speed))
                if wf is not None and wf.wave_speed is not None else None)
@@ -158,8 +144,7 @@ def _mechanism_list(text):
 
 def cmd_design(a):
     d = design(a.u_e, a.beta, a.objective, _mechanism_list(a.mechanisms), a.top)
-    cand = lambda c: {k: (_num(getattr(c, k)) if isinstance(getattr(c, k), float) else getattr(c, k))
-                      for k in _CAND_KEYS}
+    cand = lambda c: _pick(c, _CAND_KEYS)
     return {"u_e": d.u_e, "beta": d.beta, "objective": d.objective,
             "candidates": [cand(c) for c in d.candidates], "pareto": [cand(c) for c in d.pareto],
             "message": d.message}
@@ -167,7 +152,7 @@ def cmd_design(a):
 
 def cmd_eigs(a):
     ev = eigenvalues(_law(a), a.gamma, a.u_e, a.gain, a.beta, a.count)
-    return {"omega": _cplx_list(ev.omega), "success": ev.success, "message": ev.message}
+    return _pick(ev, ("omega", "success", "message"))
 
 
 def cmd_natural(a):
@@ -191,12 +176,7 @@ def cmd_loci(a):
             raise ValueError("--gamma and --ue are required with --over c")
         loci, crossings = gain_loci(_mech(a), a.gamma, a.u_e, a.to, a.beta)
         param = "c"
-    return {"parameter": param,
-            "loci": [{"mode": lo.mode, param: [float(v) for v in lo.values],
-                      "omega": _cplx_list(lo.omega), "on_axis": lo.on_axis, "end": lo.end,
-                      "message": lo.message} for lo in loci],
-            "crossings": [{param: x.value, "omega": [_num(x.omega.real), _num(x.omega.imag)], "mode": x.mode,
-                           "destabilising": x.destabilising} for x in crossings]}
+    return codec.encode_loci(loci, crossings, param)
 
 
 def _grid(text, name, lo, hi):

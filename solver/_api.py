@@ -5,8 +5,7 @@ import numpy as np
 
 from ._critical import CriticalPoint, Locus, critical
 from ._laws import BETA_REF, Mechanism, check_beta, check_branches, Law
-from ._records import Crossing
-from ._spectrum import _check_bc, c0_loci, mode_label
+from ._spectrum import _check_bc, c0_loci
 from ._waveform import Waveform, waveform_at
 
 __all__ = ["flow_loci", "waveform"]
@@ -15,7 +14,7 @@ __all__ = ["flow_loci", "waveform"]
 def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: int | None = None):
     """Loci of every considered branch as u_e goes from 0 to u_e_max at c = 0.
 
-    Returns (loci, crossings): Locus and Crossing records (value = u_e); the start at
+    Returns (loci, crossings): Locus and Crossing records (parameter 'u_e'); the start at
     u_e = 0, where every eigenvalue is real, is not a crossing.
     """
     _check_bc(bc)
@@ -25,8 +24,7 @@ def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: 
     law = Law("moment" if bc == "pinned" else "angle", "slope")
     branches = check_branches(branches, law)
     segs, crossings = c0_loci(bc, beta, branches, float(u_e_max))
-    return _joined(segs, crossings), [Crossing(float(p), complex(w), mode_label(lab), int(sense))
-                                      for p, w, lab, sense in crossings if p > START_U_E]
+    return _joined(segs, crossings), [x for x in crossings if x.value > START_U_E]
 
 
 #: u_e below which a located "crossing" is the start of the loci: without flow the beam is
@@ -37,7 +35,7 @@ START_U_E = 1e-7
 def _joined(segs, crossings) -> list[Locus]:
     """Loci of the segments, each piece that the tracer ended at such a start "crossing" joined
     to the piece that continues it (same branch, starting where it ended)."""
-    starts = {lab for p, _, lab, _ in crossings if p <= START_U_E}
+    starts = {x.label for x in crossings if x.value <= START_U_E}
     heads, out = {}, []
     for s in segs:
         if s.end == "crossing" and s.label in starts and s.p[0] == 0.0 and s.label not in heads:
@@ -49,8 +47,8 @@ def _joined(segs, crossings) -> list[Locus]:
             p, w = np.r_[head.p, s.p[1:]], np.r_[head.omega, s.omega[1:]]
         else:
             p, w = s.p, s.omega
-        out.append(Locus(mode_label(s.label), "u_e", p, w, s.on_axis, s.end, s.message))
-    return out + [Locus(mode_label(s.label), "u_e", s.p, s.omega, s.on_axis, s.end, s.message)
+        out.append(Locus(str(s.label), "u_e", p, w, s.on_axis, s.end, s.message))
+    return out + [Locus(str(s.label), "u_e", s.p, s.omega, s.on_axis, s.end, s.message)
                   for s in heads.values()]
 
 

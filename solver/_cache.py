@@ -12,7 +12,7 @@ from pathlib import Path
 
 from .store import open_cache
 
-FORMAT = 1  #: bump when the meaning of a cached value changes
+FORMAT = 2  #: bump when the meaning of a cached value changes
 
 _cache = None
 

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._records import Crossing, Label
+
 __all__ = ["Segment", "Tracer"]
 
 
@@ -28,7 +30,7 @@ __all__ = ["Segment", "Tracer"]
 class Segment:
     """One smooth piece of a locus: parameter values p and eigenvalues omega."""
 
-    label: frozenset  #: branches it descends from (one: single mode; two: coupled)
+    label: Label  #: branches it descends from (one: single mode; two: coupled)
     p: np.ndarray
     omega: np.ndarray
     on_axis: bool  #: True while the eigenvalue is purely imaginary
@@ -48,12 +50,13 @@ class Tracer:
     """Follow zeros of F(omega, p) in p.  `func(omega_array, p)` -> F values.
 
     `scale` is a typical |omega| (sets tolerances); `h0` and `h_max` the initial
-    and largest parameter step.
+    and largest parameter step; parameter: the name of p in the crossings ('c' or 'u_e').
     """
 
     def __init__(self, func, scale: float = 1.0, h0: float = 1e-3, h_max: float = 0.5,
-                 max_steps: int = 4000, gain=None):
+                 max_steps: int = 4000, gain=None, parameter: str = "c"):
         self.func = func
+        self.parameter = parameter
         #: for an affine family F = D_a - p D_b: gain(omega) = D_a / D_b, real on the axis
         self.gain = gain
         self.scale = scale
@@ -256,18 +259,18 @@ class Tracer:
 
     # -- the tree of segments from a set of starts ---------------------------
     def follow(self, starts, p0, p1, in_scope=None, max_segments=200):
-        """Follow every start (omega, label) from p0 to p1, through axis meetings.
+        """Follow every start (omega, Label) from p0 to p1, through axis meetings.
 
         Tracks are advanced in order of their start parameter, so when two
         imaginary eigenvalues meet (a fold), both arrivals are known and the
         complex eigenvalue leaving gets the union of their labels (a coupled
-        mode).  A fold reached by one tracked eigenvalue only adds '?' (an
-        untracked partner) to its label.
+        mode).  A fold reached by one tracked eigenvalue only marks its label
+        untracked (an untracked partner, '?').
         If `in_scope(label)` is given, following stops at the first
         destabilising crossing (Im omega from > 0 to < 0) of an in-scope label.
 
-        Returns (segments, crossings); crossings are (p, omega, label, sense)
-        with sense -1 for a destabilising crossing, +1 for a stabilising one.
+        Returns (segments, crossings): Segment and Crossing records (value = p,
+        sense -1 for a destabilising crossing, +1 for a stabilising one).
         """
         import heapq
         direction = 1.0 if p1 >= p0 else -1.0
@@ -275,7 +278,7 @@ class Tracer:
         for w, lab in starts:
             w = complex(w)
             ax = bool(abs(w.real) <= 1e-9 * (self.scale + abs(w)))
-            heap.append((0.0, seq, "run", (1j * w.imag if ax else w, p0, ax, frozenset(lab), None)))
+            heap.append((0.0, seq, "run", (1j * w.imag if ax else w, p0, ax, lab, None)))
             seq += 1
         heapq.heapify(heap)
         folds: dict = {}
@@ -288,9 +291,9 @@ class Tracer:
             if kind == "fold":
                 (wf, pf, fkey) = data
                 labs = folds.pop(fkey)
-                lab = frozenset().union(*labs)
+                lab = Label.union(*labs)
                 if len(labs) < 2:
-                    lab = lab | {"?"}
+                    lab = lab | Label(untracked=True)
                 new = self._through_fold(wf, pf, direction)
                 if new is None:
                     segments.append(Segment(lab, np.array([pf]), np.array([wf]), True, "lost",
@@ -308,7 +311,7 @@ class Tracer:
             end, msg = ev.kind, ev.message
             if end == "crossing":
                 pc, wc, sense = self._locate_crossing(ps, ws, ax)
-                crossings.append((pc, wc, lab, sense))
+                crossings.append(Crossing(float(pc), complex(wc), lab, sense, self.parameter))
                 if in_scope is not None and sense < 0 and in_scope(lab):
                     if (pc - limit) * direction < 0:
                         limit = pc
@@ -344,7 +347,7 @@ class Tracer:
         if pending and len(segments) >= max_segments:  # incomplete: say so on every pending track
             for _, _, kind, data in pending:
                 w, p = (data[0], data[1])
-                lab = data[3] if kind == "run" else frozenset({"?"})
+                lab = data[3] if kind == "run" else Label(untracked=True)
                 segments.append(Segment(lab, np.array([p]), np.array([complex(w)]), kind == "run"
                                         and data[2], "lost", f"stopped after {max_segments} segments"))
         return segments, crossings

@@ -10,7 +10,7 @@ from ._engine import in_scope, start_spectrum, tracer
 from ._laws import (BETA_REF, Law, Mechanism, check_beta, check_branches, check_gain, check_gamma,
                     check_law, check_u_e)
 from ._records import Crossing
-from ._spectrum import mode_label, natural_frequencies
+from ._spectrum import natural_frequencies
 
 __all__ = ["CriticalPoint", "critical", "gain_bound", "gain_loci", "Locus", "METHODS"]
 
@@ -79,7 +79,7 @@ def critical(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
     unstable = _unstable(spec)
     if unstable:
         return CriticalPoint(**base, c_cr=0.0, omega_cr=float(abs(unstable.omega.real)),
-                             kind="unstable_without_feedback", band=None, mode=mode_label(unstable.label))
+                             kind="unstable_without_feedback", band=None, mode=str(unstable.label))
     if not spec or not all(s.converged for s in spec):
         return CriticalPoint(**base, c_cr=None, omega_cr=None, kind="none", band=None, mode=None,
                              success=False, message="could not converge the spectrum at c = 0")
@@ -102,12 +102,12 @@ def _unstable(spec):
     return min((s for s in spec if s.unstable), key=lambda s: s.omega.imag, default=None)
 
 
-def _result(base, mech, c, w, lab, ok=True, msg=""):
-    kind = "divergence" if w == 0 else "flutter"
-    omega = 0.0 if w == 0 else float(abs(w.real))
+def _result(base, mech, x: Crossing, ok=True, msg=""):
+    kind = "divergence" if x.omega == 0 else "flutter"
+    omega = 0.0 if x.omega == 0 else float(abs(x.omega.real))
     band = _band(mech.law.bc, omega) if kind == "flutter" else None
-    return CriticalPoint(**base, c_cr=float(mech.s * abs(c)) if c != 0 else 0.0, omega_cr=omega, kind=kind,
-                         band=band, mode=mode_label(lab), success=ok, message=msg)
+    return CriticalPoint(**base, c_cr=float(mech.s * abs(x.value)) if x.value != 0 else 0.0, omega_cr=omega,
+                         kind=kind, band=band, mode=x.mode, success=ok, message=msg)
 
 
 def _none(base, mech, success=True, msg=""):
@@ -126,13 +126,13 @@ def _tracking(mech, gamma, u_e, beta, branches, spec, base):
     scope = in_scope(law.bc, branches)
     segs, crossings = tr.follow([(s.omega, s.label) for s in spec], 0.0, mech.s * cmax,
                                 in_scope=scope, max_segments=300)
-    bad = [c for c in crossings if c[3] < 0 and scope(c[2])]
+    bad = [x for x in crossings if x.destabilising and scope(x.label)]
     lost = [s for s in segs if s.end == "lost" and scope(s.label)]
     if bad:
-        pc, wc, lab, _ = min(bad, key=lambda c: abs(c[0]))
-        lost = [s for s in lost if abs(s.p[-1]) < abs(pc)]
+        first = min(bad, key=lambda x: abs(x.value))
+        lost = [s for s in lost if abs(s.p[-1]) < abs(first.value)]
         msg = "; ".join(s.message for s in lost)
-        return _result(base, mech, pc, wc, lab, ok=not lost, msg=msg)
+        return _result(base, mech, first, ok=not lost, msg=msg)
     if lost:
         return _none(base, mech, False, "; ".join(s.message for s in lost))
     return _none(base, mech)
@@ -168,5 +168,4 @@ def gain_loci(mech: Mechanism, gamma: float, u_e: float, c_end: float | None = N
     spec = start_spectrum(law, u_e, beta, branches)
     tr = tracer(law, gamma, u_e, beta, max(abs(c_end), 1e-6))
     segs, crossings = tr.follow([(s.omega, s.label) for s in spec], 0.0, float(c_end), max_segments=300)
-    loci = [Locus(mode_label(s.label), "c", s.p, s.omega, s.on_axis, s.end, s.message) for s in segs]
-    return loci, [Crossing(float(p), complex(w), mode_label(lab), int(sense)) for p, w, lab, sense in crossings]
+    return [Locus(str(s.label), "c", s.p, s.omega, s.on_axis, s.end, s.message) for s in segs], crossings

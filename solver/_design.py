@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._critical import critical
-from ._det import dets, gain_of
+from ._engine import neutral_near
 from ._laws import (BETA_REF, Mechanism, all_mechanisms, check_beta, check_count, check_law, check_u_e)
 from ._sweep import sweep
 from ._waveform import onset_metrics
@@ -142,17 +142,6 @@ def _candidate(mech, gamma, c_cr, omega_cr, band, mode, m, value, source, refine
                      float(m["k_bar"][0]), opt("wave_speed"), float(value), source, refined)
 
 
-def _neutral_near(law, gamma, u_e, beta, start):
-    """The real root omega of Im(D_a conj(D_b)) nearest `start` (secant), or None."""
-    from scipy.optimize import newton
-    H = lambda w: float((lambda d: (d[0] * np.conj(d[1])).imag[0])(dets(np.array([w]), law, gamma, u_e, beta)))
-    try:
-        w = newton(H, start, x1=start * (1 + 1e-6) + 1e-9, tol=1e-13 * (1 + start), maxiter=50)
-    except (RuntimeError, OverflowError, ZeroDivisionError):
-        return None
-    return float(w) if np.isfinite(w) else None
-
-
 def _refine(mech, col, i, u_e, beta, objective):
     """Continuous optimum of the objective on the two grid cells beside node i:
     (True, (value, gamma, c_cr, omega_cr, band, mode, metrics)), (False, None) if there is
@@ -184,10 +173,10 @@ def _refine(mech, col, i, u_e, beta, objective):
             if not flutter(node):
                 continue
             start = float(w[node] + slope(node) * (x - g[node]))
-            om = _neutral_near(law, x, u_e, beta, start)
-            if om is None or om <= 0 or abs(om - start) > 0.1 * (1 + start):
+            got = neutral_near(law, x, u_e, beta, start)  # within 0.1 (1 + start) of start
+            if got is None or got[0] <= 0:
                 continue
-            c = gain_of(np.array([om]), law, x, u_e, beta)[0].real
+            om, c = got
             if np.isfinite(c) and np.sign(c) == mech.s:
                 roots.append((abs(c), om, c, mode[node]))
         if not roots:

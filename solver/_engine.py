@@ -32,9 +32,10 @@ from . import _kernel
 from ._continuation import Tracer
 from ._det import char_roots, dets, gain_of, static_dets
 from ._laws import Law
-from ._spectrum import c0_spectrum, first_branch, mode_label, natural_frequencies
+from ._records import Label
+from ._spectrum import c0_spectrum, first_branch, natural_frequencies
 
-__all__ = ["NPOLISH", "gain_bound", "neutral", "start_spectrum", "tracer", "in_scope"]
+__all__ = ["NPOLISH", "gain_bound", "neutral", "neutral_near", "start_spectrum", "tracer", "in_scope"]
 
 NPOLISH = 6  #: interval candidates polished per point at a time
 
@@ -80,10 +81,10 @@ def tracer(law: Law, gamma: float, u_e: float, beta: float, cmax: float) -> Trac
 
 
 def in_scope(bc: str, branches: int):
-    """Test of a label: True if it names considered branches only."""
+    """Test of a Label: True if it names considered branches only."""
     k0 = first_branch(bc)
-    allowed = set(range(k0, k0 + branches))
-    return lambda lab: bool(lab) and all(isinstance(k, int) and k in allowed for k in lab)
+    allowed = frozenset(range(k0, k0 + branches))
+    return lambda lab: lab.within(allowed)
 
 
 def start_spectrum(law: Law, u_e: float, beta: float, branches: int):
@@ -105,31 +106,30 @@ def scan_grid(law: Law, branches: int) -> np.ndarray:
 def origin(tr: Tracer, w, c, spec, c_scale):
     """Label of the c = 0 eigenvalue(s) the locus through (w, c) comes from, by the full tracer.
 
-    Returns (label, ok, message).  A locus that stops within 1e-6 c_scale of c = 0
+    Returns (Label, ok, message).  A locus that stops within 1e-6 c_scale of c = 0
     (at a cluster of c = 0 eigenvalues, where meetings cannot be resolved further)
     takes the labels of the c = 0 eigenvalues within 1e-3 (scale + |omega|) of where
-    it stopped.
+    it stopped.  An end on no c = 0 eigenvalue marks the label untracked.
     """
-    segs, _ = tr.follow([(w, {"x"})], c, 0.0, max_segments=40)
-    labels, msgs = set(), []
+    segs, _ = tr.follow([(w, Label())], c, 0.0, max_segments=40)  # the probe has no label yet
+    labels, msgs = [], []
+    untracked = Label(untracked=True)
     for s in segs:
         end = s.omega[-1]
         if s.end == "target" and s.p[-1] == 0.0:
             best = min(spec, key=lambda t: abs(t.omega - end))
-            if abs(best.omega - end) > 1e-5 * (tr.scale + abs(end)):
-                labels.add("?")
-            else:
-                labels |= set(best.label)
+            labels.append(untracked if abs(best.omega - end) > 1e-5 * (tr.scale + abs(end)) else best.label)
         elif s.end in ("lost", "saddle", "fold") and abs(s.p[-1]) <= 1e-6 * c_scale:
             near = [t.label for t in spec if abs(t.omega - end) <= 1e-3 * (tr.scale + abs(end))]
-            labels |= set().union(*near) if near else {"?"}
+            labels += near or [untracked]
         elif s.end == "lost":
             msgs.append(s.message)
+    lab = Label.union(*labels)
     if msgs:
-        return frozenset(labels), False, "; ".join(msgs)
+        return lab, False, "; ".join(msgs)
     if not labels:
-        return frozenset(), False, "the locus through the crossing did not reach c = 0"
-    return frozenset(labels), True, ""
+        return lab, False, "the locus through the crossing did not reach c = 0"
+    return lab, True, ""
 
 
 def _omega0(law: Law, gamma: np.ndarray, u_e: float, beta: float):
@@ -163,6 +163,39 @@ def _scan(law: Law, gamma: np.ndarray, u_e: float, beta: float, branches: int, b
         if counts.max(initial=0) <= cap:
             return grid, out_c, out_i
         cap = int(counts.max())
+
+
+def neutral_near(law: Law, gamma: float, u_e: float, beta: float, start: float, reach: float = 0.1,
+                 steps: int = 100):
+    """The neutral point nearest the real frequency `start` at one gamma: (omega, c) with
+    H(omega) = Im(D_a conj(D_b)) = 0 and c = D_a / D_b there (the engine's polish on the
+    nearest sign change of H within reach (1 + start), found in `steps` steps each side),
+    or None if H keeps its sign there."""
+    P, cq = float(u_e) ** 2, 2j * math.sqrt(beta) * u_e
+    h = reach * (1 + start) / steps
+    H = lambda x: _kernel._h1(x, law.p, law.q, gamma, P, cq)
+    f0 = H(start)
+    if f0 == 0:
+        lo = hi = start
+    else:
+        ends = {1: (start, f0), -1: (start, f0)}
+        lo = hi = None
+        for k in range(1, steps + 1):
+            for side in (1, -1):
+                x0, f_0 = ends[side]
+                x1 = start + side * k * h
+                if x1 <= 0:
+                    continue
+                f1 = H(x1)
+                ends[side] = (x1, f1)
+                if lo is None and (f1 == 0 or (f1 > 0) != (f_0 > 0)):
+                    lo, hi = min(x0, x1), max(x0, x1)
+            if lo is not None:
+                break
+        if lo is None:
+            return None
+    x, c = _kernel.polish(np.array([lo]), np.array([hi]), np.array([float(gamma)]), law.p, law.q, P, cq)
+    return float(x[0]), float(c[0])
 
 
 def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec):
@@ -240,9 +273,8 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
             for n, k in enumerate(idx.tolist()):
                 if status[n] == _kernel.OK:
                     m = int(mask[n])
-                    lab = frozenset().union(*(spec[i].label for i in range(len(spec)) if m >> i & 1))
-                    if m >> 62 & 1:
-                        lab = lab | {"?"}  # an end on no c = 0 eigenvalue considered
+                    lab = Label.union(*(spec[i].label for i in range(len(spec)) if m >> i & 1),
+                                      Label(untracked=bool(m >> 62 & 1)))  # an end on no c = 0 eigenvalue
                 else:  # the compiled follow-back could not decide: the full tracer does
                     d["traced"][k] = True
                     tr = tracer(law, float(gamma[k]), u_e, beta, bound)
@@ -256,12 +288,12 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
                 open_[k] = False
                 if sense[n] > 0:
                     d["success"][k] = False
-                    d["message"][k] = (f"an eigenvalue of branch {mode_label(lab)} crosses back to "
+                    d["message"][k] = (f"an eigenvalue of branch {lab} crosses back to "
                                        f"stability at c = {s * cc[n]:.6g} before any instability")
                     continue
                 d["c_cr"][k] = s * cc[n]
                 d["omega_cr"][k] = 0.0 if dv[n] else wc[n]
                 d["kind"][k] = "divergence" if dv[n] else "flutter"
-                d["mode"][k] = mode_label(lab)
+                d["mode"][k] = str(lab)
         res[sg] = d
     return res

@@ -21,80 +21,30 @@ from pathlib import Path
 
 import numpy as np
 
-from ._laws import Mechanism
+from . import codec
+from .codec import KINDS, OPTIONAL, SWEEP_FIELDS, _cells, _sweep_arrays
 from ._sweep import SweepResult
 
 __all__ = ["KINDS", "SWEEP_FIELDS", "ATLAS_VERSION", "to_npz_bytes", "from_npz_bytes", "write_sweep",
            "save_atlas", "load_atlas", "AtlasError"]
 
-KINDS = ("none", "flutter", "divergence", "unstable_without_feedback", "failed")
 ATLAS_VERSION = 2
 READS_VERSIONS = (1, 2)  #: atlas versions load_atlas accepts
 ATLAS_FORMAT = "beam-flutter-atlas"
-_FLOAT32 = ("eta", "k_bar", "psf", "wave_speed", "eta_star")
-OPTIONAL = ("thrust_te", "power_te", "eta_te", "truncation_sensitive")  #: None when not computed
 
 
 class AtlasError(RuntimeError):
     """The atlas is missing, of another version, or fails its checksum."""
 
 
-def _arrays(r: SweepResult) -> dict:
-    code = {k: i for i, k in enumerate(KINDS)}
-    out = {"gamma": r.gamma, "u_e": r.u_e, "c_cr": r.c_cr, "omega_cr": r.omega_cr,
-           "kind": np.vectorize(code.__getitem__, otypes=[np.int8])(r.kind),
-           "band": r.band.astype(np.int8), "mode": r.mode.astype("<U16"),
-           "positive_thrust": r.positive_thrust.astype(bool)}
-    for k in _FLOAT32:
-        out[k] = getattr(r, k).astype(np.float32)
-    for k in OPTIONAL:
-        v = getattr(r, k)
-        if v is not None:
-            out[k] = v.astype(bool if k == "truncation_sensitive" else np.float32)
-    return out
-
-
 def to_npz_bytes(r: SweepResult) -> bytes:
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **_arrays(r), meta=np.array(json.dumps(
-        {"mechanism": r.mechanism.key, "beta": r.beta, "branches": r.branches,
-         "fallbacks": r.fallbacks})))
-    return buf.getvalue()
+    """The npz bytes of a sweep result (solver.codec, the atlas' layout)."""
+    return codec.to_npz(r)
 
 
 def from_npz_bytes(data: bytes) -> SweepResult:
-    with np.load(io.BytesIO(data), allow_pickle=False) as z:
-        meta = json.loads(str(z["meta"]))
-        a, s, g = meta["mechanism"].split("/")
-        kind = np.array(KINDS, dtype="<U26")[z["kind"].astype(int)]
-        opt = {k: (z[k].astype(bool if k == "truncation_sensitive" else float) if k in z.files else None)
-               for k in OPTIONAL}
-        return SweepResult(Mechanism(a, s, g), z["gamma"], z["u_e"], float(meta["beta"]),
-                           int(meta["branches"]), z["c_cr"], z["omega_cr"], kind,
-                           z["band"].astype(int), z["mode"], *(z[k].astype(float) for k in _FLOAT32),
-                           z["positive_thrust"], int(meta["fallbacks"]), **opt)
-
-
-#: the per-point fields of a sweep as the sweep files write them (in this order after
-#: actuation, sensing, sign, gamma, u_e in CSV)
-SWEEP_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
-                "eta_star", "positive_thrust") + OPTIONAL
-
-
-def _cells(r: SweepResult, name: str) -> list | None:
-    """Field `name` as nested lists [i][j] of plain Python values, None where undefined: NaN,
-    `band` and `positive_thrust` where the point is not flutter, an empty `mode`; None for a
-    field not computed (OPTIONAL)."""
-    if getattr(r, name) is None:
-        return None
-    a = np.asarray(getattr(r, name))
-    undefined = {"band": r.kind != "flutter", "positive_thrust": r.kind != "flutter",
-                 "mode": a == ""}.get(name)
-    if undefined is None:
-        undefined = ~np.isfinite(a) if a.dtype.kind == "f" else np.zeros(a.shape, bool)
-    out = np.array(a.tolist(), dtype=object)
-    out[undefined] = None
-    return out.tolist()
+    """The sweep result of to_npz_bytes (solver.codec); CodecError if it is not one."""
+    return codec.from_npz(data, "SweepResult")
 
 
 def _csv_text(v) -> str:
@@ -102,15 +52,14 @@ def _csv_text(v) -> str:
 
 
 def write_sweep(results: dict, path, fmt: str = "npz") -> None:
-    """Write {key: SweepResult} as npz, csv or json (MODEL names, null / empty where undefined)."""
+    """Write {key: SweepResult} as npz, csv or json (MODEL names, null / empty where undefined;
+    json: the codec's SweepResult payloads, one object per mechanism unless there is one)."""
     path = Path(path)
     rs = list(results.values())
     if fmt == "json":
-        per = {k: {"gamma": r.gamma.tolist(), "u_e": r.u_e.tolist(), **{f: _cells(r, f) for f in SWEEP_FIELDS}}
-               for k, r in results.items()}
+        per = {k: codec.encode(r) for k, r in results.items()}
         if len(per) == 1:
-            (key, obj), = per.items()
-            obj = {**obj, "beta": rs[0].beta, "mechanism": key}
+            (obj,) = per.values()
         else:  # one object per 'actuation/sensing/sign'; the grid also on top when they share it
             shared = all(d["gamma"] == rs[0].gamma.tolist() and d["u_e"] == rs[0].u_e.tolist()
                          for d in per.values())
@@ -130,7 +79,7 @@ def write_sweep(results: dict, path, fmt: str = "npz") -> None:
     elif fmt == "npz":
         buf = {}
         for k, r in results.items():
-            for name, arr in _arrays(r).items():
+            for name, arr in _sweep_arrays(r).items():
                 buf[f"{_stem(k)}__{name}"] = arr
         np.savez_compressed(path, **buf, kinds=np.array(KINDS))
     else:
@@ -157,7 +106,7 @@ def save_atlas(results: dict, folder, solver_version: str) -> Path:
     files = {}
     for key, r in results.items():
         p = folder / _fname(key)
-        p.write_bytes(to_npz_bytes(r))
+        p.write_bytes(codec.to_npz(r))
         files[key] = {"path": p.name, "sha256": _sha256(p), "branches": r.branches,
                       "gamma": [float(r.gamma[0]), float(r.gamma[-1]), len(r.gamma)],
                       "u_e": [float(r.u_e[0]), float(r.u_e[-1]), len(r.u_e)],
@@ -202,7 +151,7 @@ def load_atlas(folder, keys=None) -> dict:
         if hashlib.sha256(data).hexdigest() != sha:
             raise AtlasError(f"atlas file for {key} fails its checksum (damaged or edited)")
         try:
-            out[key] = from_npz_bytes(data)
+            out[key] = codec.from_npz(data, "SweepResult")
         except Exception as exc:  # noqa: BLE001 - a manifest and file edited together
             raise AtlasError(f"atlas file for {key} cannot be read ({type(exc).__name__})") from None
     return out

@@ -2,18 +2,69 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import reduce
 
-__all__ = ["SpectrumEntry", "Crossing"]
+__all__ = ["Label", "SpectrumEntry", "Crossing"]
+
+
+@dataclass(frozen=True)
+class Label:
+    """The branches an eigenvalue descends from: branches, the numbers k of the c = 0 branches
+    (one: a single mode; two: a coupled mode, two imaginary eigenvalues merged); untracked: a
+    partner or the c = 0 eigenvalue reached is not among those followed (written '?').
+
+    str(label) is the mode as printed everywhere: 'k', 'k1-k2', '3-?' ('' for no branch)."""
+
+    branches: frozenset = frozenset()
+    untracked: bool = False
+
+    def __post_init__(self):
+        ks = frozenset(self.branches)
+        if not all(isinstance(k, int) and not isinstance(k, bool) and k >= 0 for k in ks):
+            raise TypeError(f"branches must be non-negative ints, got {sorted(ks, key=str)!r}")
+        object.__setattr__(self, "branches", ks)
+        object.__setattr__(self, "untracked", bool(self.untracked))
+
+    @classmethod
+    def of(cls, *branches: int) -> "Label":
+        """The label of the given branch numbers."""
+        return cls(frozenset(branches))
+
+    @classmethod
+    def parse(cls, text: str) -> "Label":
+        """The label printed as `text` ('3', '0-1', '3-?', ''); ValueError for anything else."""
+        if not isinstance(text, str):
+            raise TypeError(f"a branch label must be a str such as '3' or '0-1', got {text!r}")
+        parts = text.split("-") if text else []
+        rest = [p for p in parts if p != "?"]
+        if len(rest) + (len(parts) > len(rest)) != len(parts) or \
+                not all(p.isascii() and p.isdigit() for p in rest):
+            raise ValueError(f"a branch label must be like '3', '0-1' or '3-?', got {text!r}")
+        return cls(frozenset(int(p) for p in rest), len(parts) > len(rest))
+
+    @staticmethod
+    def union(*labels: "Label") -> "Label":
+        """The label of a mode descending from all of `labels`."""
+        return reduce(Label.__or__, labels, Label())
+
+    def __or__(self, other: "Label") -> "Label":
+        return Label(self.branches | other.branches, self.untracked or other.untracked)
+
+    def within(self, allowed) -> bool:
+        """True if the label names considered branches only (at least one, none untracked)."""
+        return bool(self.branches) and not self.untracked and self.branches <= allowed
+
+    def __str__(self) -> str:
+        return "-".join([str(k) for k in sorted(self.branches)] + ["?"] * self.untracked)
 
 
 @dataclass(frozen=True)
 class SpectrumEntry:
     """One eigenvalue of the c = 0 spectrum: omega (Re >= 0), the branches it descends from
-    (label: a frozenset of branch numbers; two for a coupled mode), converged: its Newton polish
-    converged."""
+    (label, a Label; two branches for a coupled mode), converged: its Newton polish converged."""
 
     omega: complex
-    label: frozenset
+    label: Label
     converged: bool
 
     @property
@@ -24,14 +75,26 @@ class SpectrumEntry:
 
 @dataclass(frozen=True)
 class Crossing:
-    """An eigenvalue crossing the real omega axis on a locus: at parameter `value` (c or u_e), at
-    omega, of branch `mode` ('k' or 'k1-k2'); sense -1 destabilising (Im omega from > 0 to < 0),
-    +1 stabilising."""
+    """An eigenvalue crossing the real omega axis on a locus: at `parameter` ('c', the gain, or
+    'u_e', the flow speed) = value, at omega, of the branches label (a Label; a str such as '3'
+    or '0-1' is read as one); sense -1 destabilising (Im omega from > 0 to < 0), +1 stabilising."""
 
     value: float
     omega: complex
-    mode: str
+    label: Label
     sense: int
+    parameter: str = "c"
+
+    def __post_init__(self):
+        if isinstance(self.label, str):
+            object.__setattr__(self, "label", Label.parse(self.label))
+        if self.sense not in (-1, 1):
+            raise ValueError(f"sense must be -1 or +1, got {self.sense!r}")
+
+    @property
+    def mode(self) -> str:
+        """The label as printed: 'k' or 'k1-k2'."""
+        return str(self.label)
 
     @property
     def destabilising(self) -> bool:

@@ -8,14 +8,14 @@ import numpy as np
 
 from ._cache import cached_json
 from ._continuation import Segment, Tracer
-from ._records import SpectrumEntry
+from ._records import Label, SpectrumEntry
 from . import _kernel
 from ._det import dets
 from ._laws import BETA_REF, Law, MAX_BRANCHES, check_beta, check_count, check_gain, \
     check_gamma, check_law, check_u_e
 
 __all__ = ["natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",
-           "c0_loci", "c0_spectrum", "mode_label"]
+           "c0_loci", "c0_spectrum"]
 
 _REF_LAW = {"pinned": Law("moment", "slope"), "cantilever": Law("angle", "slope")}
 
@@ -29,13 +29,6 @@ def _check_bc(bc: str) -> str:
 def first_branch(bc: str) -> int:
     """Number of the lowest branch: 0 (rigid rotation, pinned) or 1 (cantilever)."""
     return 0 if bc == "pinned" else 1
-
-
-def mode_label(label) -> str:
-    """'k' for a single mode, 'k1-k2' for a coupled one ('?' marks an untracked branch)."""
-    ints = sorted(x for x in label if isinstance(x, int))
-    rest = sorted(str(x) for x in label if not isinstance(x, int))
-    return "-".join([str(k) for k in ints] + rest)
 
 
 @lru_cache(maxsize=8)
@@ -95,20 +88,15 @@ def _c0_function(bc: str, beta: float):
 
 
 def _encode_follow(result):
+    from . import codec
     segments, crossings = result
-    lab = lambda l: sorted(l, key=str)
-    return {"segments": [{"label": lab(s.label), "p": s.p.tolist(), "re": s.omega.real.tolist(),
-                          "im": s.omega.imag.tolist(), "on_axis": bool(s.on_axis), "end": s.end,
-                          "message": s.message} for s in segments],
-            "crossings": [[float(p), float(w.real), float(w.imag), lab(l), int(sense)] for p, w, l, sense in crossings]}
+    return {"segments": [codec.encode(s) for s in segments], "crossings": [codec.encode(x) for x in crossings]}
 
 
 def _decode_follow(d):
-    segs = [Segment(frozenset(s["label"]), np.array(s["p"], dtype=float),
-                    np.array(s["re"], dtype=float) + 1j * np.array(s["im"], dtype=float),
-                    bool(s["on_axis"]), str(s["end"]), str(s["message"])) for s in d["segments"]]
-    cr = [(float(p), complex(re, im), frozenset(l), int(sense)) for p, re, im, l, sense in d["crossings"]]
-    return segs, cr
+    from . import codec
+    return ([codec.decode("Segment", s) for s in d["segments"]],
+            [codec.decode("Crossing", x) for x in d["crossings"]])
 
 
 @lru_cache(maxsize=16)
@@ -124,8 +112,8 @@ def c0_loci(bc: str, beta: float = BETA_REF, branches: int | None = None, u_e_ma
     k0 = first_branch(bc)
     count = branches if branches is not None else (11 if bc == "pinned" else 10)
     nat = natural_frequencies(bc, count)
-    tr = Tracer(_c0_function(bc, beta), scale=max(10.0, nat[-1] / 20), h0=1e-3, h_max=0.1)
-    starts = [(w, {k0 + i}) for i, w in enumerate(nat)]
+    tr = Tracer(_c0_function(bc, beta), scale=max(10.0, nat[-1] / 20), h0=1e-3, h_max=0.1, parameter="u_e")
+    starts = [(w, Label.of(k0 + i)) for i, w in enumerate(nat)]
     return cached_json(("c0_loci", bc, beta, count, u_e_max),
                        lambda: tr.follow(starts, 0.0, u_e_max, max_segments=400),
                        _encode_follow, _decode_follow)
@@ -148,7 +136,7 @@ def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | Non
         w, ok = _kernel.c0_newton(complex(w), bool(s.on_axis), law.p, P, cq, bc == "pinned")
         out.append(SpectrumEntry(complex(w), s.label, bool(ok)))
     if bc == "pinned":
-        out.append(SpectrumEntry(0j, frozenset({0}), True))
+        out.append(SpectrumEntry(0j, Label.of(0), True))
     out.sort(key=lambda t: (t.omega.real, t.omega.imag))
     return tuple(out)
 
@@ -172,11 +160,11 @@ def flow_limit(bc: str, beta: float = BETA_REF) -> FlowLimit:
 @lru_cache(maxsize=16)
 def _flow_limit(bc: str, beta: float) -> FlowLimit:
     _, crossings = c0_loci(bc, beta, None, 20.0)
-    bad = [c for c in crossings if c[3] < 0 and c[0] > 1e-9]
+    bad = [x for x in crossings if x.destabilising and x.value > 1e-9]
     if not bad:
         raise RuntimeError(f"no flow limit found for the {bc} beam below u_e = 20")
-    p, w, lab, _ = min(bad, key=lambda c: c[0])
-    return FlowLimit(bc, beta, float(p), float(abs(w.real)), mode_label(lab))
+    x = min(bad, key=lambda x: x.value)
+    return FlowLimit(bc, beta, x.value, float(abs(x.omega.real)), x.mode)
 
 
 # --- eigenvalues at any (law, gamma, u_e, c) ---------------------------------

@@ -14,7 +14,6 @@ import numpy as np
 from . import _engine
 from ._critical import _band, _unstable
 from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_law, check_u_e
-from ._spectrum import mode_label
 from ._truncation import branches_k2, sensitive
 from ._waveform import onset_metrics
 
@@ -92,7 +91,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
                 d["c_cr"][:] = 0.0
                 d["omega_cr"][:] = abs(unstable.omega.real)
                 d["kind"][:] = "unstable_without_feedback"
-                d["mode"][:] = mode_label(unstable.label)
+                d["mode"][:] = str(unstable.label)
             else:
                 d["kind"][:] = "failed"
             res[sg] = d

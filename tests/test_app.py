@@ -303,7 +303,7 @@ def test_argand(point3):
     assert len(loci) == len(point3["loci"])
     first = loci[0]
     assert first.customdata[0][1] == point3["loci"][0]["mode"]
-    assert first.customdata[-1][0] == point3["loci"][0]["values"][-1]
+    assert first.customdata[-1][0] == point3["loci"][0]["c"][-1]
     starts = next(t for t in fig.data if t.name == "c = 0")
     assert len(starts.x) >= 11 and set(starts.text) >= {str(k) for k in range(11)}
     star = next(t for t in fig.data if t.name == "critical c<sub>cr</sub>")
@@ -324,13 +324,13 @@ def test_argand(point3):
 
 def test_nearest_sample_and_crossing(point3):
     x = point.critical_crossing(point3)
-    assert x is not None and x["value"] == pytest.approx(point3["critical"]["c_cr"], rel=1e-6)
+    assert x is not None and x["c"] == pytest.approx(point3["critical"]["c_cr"], rel=1e-6)
     w, c, mode = point.nearest_sample(point3, None, None)
-    assert (w.real, c, mode) == (x["re"], x["value"], x["mode"])
+    assert (w.real, c, mode) == (x["omega"][0], x["c"], x["mode"])
     lc = next(lc for lc in point3["loci"] if lc["mode"] == "2")
-    k = len(lc["values"]) // 2
-    w, c, mode = point.nearest_sample(point3, "2", lc["values"][k])
-    assert (w, c, mode) == (complex(lc["re"][k], lc["im"][k]), lc["values"][k], "2")
+    k = len(lc["c"]) // 2
+    w, c, mode = point.nearest_sample(point3, "2", lc["c"][k])
+    assert (w, c, mode) == (complex(*lc["omega"][k]), lc["c"][k], "2")
     assert point.nearest_sample(point3, "42", 1.0) is None
     assert point.critical_crossing(None) is None
     assert point.critical_crossing({**point3, "critical": {"c_cr": None}}) is None
@@ -483,7 +483,7 @@ def test_callbacks_reject_bad_payloads_quietly(ctx, fn, args):
 def test_argand_marker_patch(ctx, point3):
     token = {"key": CASE3.key, "gamma": 0.85, "u_e": 5.0, "beta": solver.BETA_REF}
     lc = next(lc for lc in point3["loci"] if lc["mode"] == "2")
-    p = point.argand_marker_view(ctx, _sel(mode="2", c=lc["values"][3]), token)
+    p = point.argand_marker_view(ctx, _sel(mode="2", c=lc["c"][3]), token)
     assert isinstance(p, Patch)
     with pytest.raises(PreventUpdate):  # the Argand diagram shown is another point's
         point.argand_marker_view(ctx, _sel(gamma=0.4), token)
@@ -509,9 +509,9 @@ def test_point_inspector_pin(ctx, data, point3):
     assert session == "a" * 32 and compare is None and wave.omega.real == pytest.approx(crit["omega_cr"])
     pinned = point.pin_view(1, current, sel)
     lc = next(lc for lc in point3["loci"] if lc["mode"] == "3")
-    sel2 = _sel(mode="3", c=lc["values"][5])
+    sel2 = _sel(mode="3", c=lc["c"][5])
     fig, text, current2 = point.inspector_view(ctx, sel2, token, "a" * 32, pinned)
-    assert current2["mode"] == "3" and f"c = {lc['values'][5]:.6g}" in str(text)
+    assert current2["mode"] == "3" and f"c = {lc['c'][5]:.6g}" in str(text)
     assert ctx.beams.calls[-1][2] is not None and ctx.beams.calls[-1][2].c == pytest.approx(crit["c_cr"])
     n = len(ctx.beams.calls)
     point.inspector_view(ctx, sel2, token, "not-a-session", None)
@@ -521,7 +521,7 @@ def test_point_inspector_pin(ctx, data, point3):
 def test_inspector_messages(ctx, data, point3):
     token = {"key": CASE3.key, "gamma": 0.85, "u_e": 5.0, "beta": solver.BETA_REF}
     on_axis = next(lc for lc in point3["loci"] if lc["on_axis"])
-    _, text, cur = point.inspector_view(ctx, _sel(mode=on_axis["mode"], c=on_axis["values"][-1]),
+    _, text, cur = point.inspector_view(ctx, _sel(mode=on_axis["mode"], c=on_axis["c"][-1]),
                                             token, None, None)
     assert "imaginary axis" in text and cur is None
     assert "9-10" not in {lc["mode"] for lc in point3["loci"]}
