@@ -85,7 +85,7 @@ def flow_argand(flow: dict | None) -> dict:
         if bad:
             traces.append(dict(
                 type="scatter", x=[x["omega"][0] for x in bad], y=[x["omega"][1] for x in bad], mode="markers+text",
-                text=[f"u<sub>e</sub> = {x['value']:.4g}" for x in bad], textposition="bottom right",
+                text=[f"u<sub>e</sub> = {x['u_e']:.4g}" for x in bad], textposition="bottom right",
                 customdata=[[x["u_e"], x["mode"], bc] for x in bad], name="flow limit",
                 marker=dict(symbol="star", size=14, color="#d62728"), showlegend=False,
                 hovertemplate="flow limit: %{text}<extra></extra>", **axes))

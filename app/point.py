@@ -174,7 +174,7 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
     if crossing is not None:
         traces.append(dict(
             type="scatter", x=[crossing["omega"][0]], y=[crossing["omega"][1]], mode="markers+text",
-            name=f"critical {SYM['c_cr']}", legendrank=902, text=[f"c<sub>cr</sub> = {crossing['value']:.4g}"],
+            name=f"critical {SYM['c_cr']}", legendrank=902, text=[f"c<sub>cr</sub> = {crossing['c']:.4g}"],
             textposition="bottom right", customdata=[[crossing["c"], crossing["mode"]]],
             marker=dict(symbol="star", size=16, color="#d62728", line=dict(width=1, color="black")),
             hovertemplate=f"critical crossing<br>{SYM['c_cr']} = %{{customdata[0]:.5g}}<br>"
