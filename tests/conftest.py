@@ -38,15 +38,12 @@ def pytest_collection_finish(session):
 
 def pytest_sessionfinish(session):
     """Wait for the removal of the Dockerfile replay's folder (started after its test); if the
-    test never ran (the run stopped early), wait for its build and remove the folder here."""
-    import shutil
+    test never ran (the run stopped early), wait for its build, stop its server, remove the folder."""
     for item in getattr(session, "items", []):
         if item.name == "test_build_and_start_as_the_image_user":
             build = item.module.EarlyBuild
             if build.cleanup is not None:
                 build.cleanup.join()
             elif build.started is not None:
-                thread, box = build.started
-                thread.join()
-                shutil.rmtree(box["fs"], ignore_errors=True)
+                build.abandon()
             break

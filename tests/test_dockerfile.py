@@ -21,6 +21,8 @@ from pathlib import Path
 
 import pytest
 
+from support import HANG
+
 ROOT = Path(__file__).resolve().parents[1]
 DOCKERFILE = ROOT / "Dockerfile"
 
@@ -221,9 +223,32 @@ def build(fs: Path) -> tuple[Replay, list[str]]:
     return image, failures
 
 
+def serve(image: Replay, log) -> tuple[subprocess.Popen, int]:
+    """Start the image's CMD with its ENV as its user (ports moved to free loopback ports, the
+    host to 127.0.0.1), output to `log`: (the process, the page's port)."""
+    port, vport = free_port(), free_port()
+    image.env.update(FLUTTER_HOST="127.0.0.1", FLUTTER_PORT=str(port), FLUTTER_VISER_PORT=str(vport))
+    proc = subprocess.Popen(image.as_user(exec_form(dict(instructions())["CMD"])), cwd=image.host("."),
+                            env=image.env_for_run(), start_new_session=True, stdout=log,
+                            stderr=subprocess.STDOUT)
+    return proc, port
+
+
+def stop(proc: subprocess.Popen) -> None:
+    """SIGTERM to the CMD's process group; SIGKILL if it has not ended within 60 s."""
+    os.killpg(proc.pid, signal.SIGTERM)
+    try:
+        proc.wait(60)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        raise
+
+
 class EarlyBuild:
-    """The build runs in a thread from the end of collection on (tests/conftest.py starts it when
-    this test is selected), so that its install overlaps the other tests; the test joins it."""
+    """The build, then the start of the CMD, run in a thread from the end of collection on
+    (tests/conftest.py starts it when this test is selected), so that the install and the server's
+    first start (the compile of a fresh install) overlap the other tests; the test joins it."""
     started = cleanup = None
 
     @classmethod
@@ -231,9 +256,13 @@ class EarlyBuild:
         if cls.started is None:
             fs = Path(tempfile.mkdtemp(prefix="image-"))  # every user can enter it; tmp_path is private
             fs.chmod(0o755)
-            box = {"fs": fs}
-            thread = threading.Thread(target=lambda: box.update(zip(("image", "failures"), _guard(build, fs))),
-                                      name="dockerfile-build", daemon=True)
+            box = {"fs": fs, "log": tempfile.TemporaryFile("w+")}
+
+            def work():
+                box.update(zip(("image", "failures"), _guard(build, fs)))
+                if not isinstance(box["image"], BaseException) and not box["failures"]:
+                    box["server"] = _guard(serve, box["image"], box["log"])
+            thread = threading.Thread(target=work, name="dockerfile-build", daemon=True)
             thread.start()
             cls.started = (thread, box)
         return cls.started
@@ -242,7 +271,18 @@ class EarlyBuild:
     def result(cls):
         thread, box = cls.start()
         thread.join()
-        return box["fs"], box["image"], box["failures"]
+        return box["fs"], box["image"], box["failures"], box.get("server"), box["log"]
+
+    @classmethod
+    def abandon(cls):
+        """The session ends without the test (an early stop): the build's server stopped, its folder gone."""
+        thread, box = cls.started
+        thread.join()
+        proc = (box.get("server") or (None,))[0]
+        if isinstance(proc, subprocess.Popen) and proc.poll() is None:
+            stop(proc)
+        box["log"].close()
+        shutil.rmtree(box["fs"], ignore_errors=True)
 
 
 def _guard(fn, *args):
@@ -254,8 +294,9 @@ def _guard(fn, *args):
 
 @pytest.fixture
 def built_image():
-    fs, image, failures = EarlyBuild.result()
-    yield image, failures
+    fs, image, failures, server, log = EarlyBuild.result()
+    yield image, failures, server, log
+    log.close()
     EarlyBuild.cleanup = threading.Thread(target=shutil.rmtree, args=(fs, True), name="dockerfile-cleanup")
     EarlyBuild.cleanup.start()  # the image folder goes while other tests run; joined at the session's end
 
@@ -265,37 +306,32 @@ def test_build_and_start_as_the_image_user(built_image):
     """Replay the Dockerfile (see Replay): its RUN install as uid 10001 in the folder WORKDIR and
     COPY leave, its CMD with its ENV (ports moved to free loopback ports, the host to 127.0.0.1)
     as 10001; its HEALTHCHECK passes with the shipped atlas, the page is served."""
-    image, failures = built_image
+    image, failures, server, log = built_image
     if isinstance(image, BaseException):
         raise image
     assert not failures, failures[0]
+    proc, port = server  # the CMD, started as soon as the build was done (EarlyBuild)
+    if isinstance(proc, BaseException):
+        raise proc
     ins = instructions()
-    port, vport = free_port(), free_port()
-    image.env.update(FLUTTER_HOST="127.0.0.1", FLUTTER_PORT=str(port), FLUTTER_VISER_PORT=str(vport))
     assert image.user[0] == 10001
     env = image.env_for_run()
-    proc = subprocess.Popen(image.as_user(exec_form(dict(ins)["CMD"])), cwd=image.host("."), env=env,
-                            start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
     health = image.as_user(exec_form(dict(ins)["HEALTHCHECK"].split("CMD", 1)[1].strip()))
     try:
-        deadline = time.monotonic() + 600  # a safety net: the loop waits for health or the end
+        deadline = time.monotonic() + HANG  # a safety net: the loop waits for health or the end
         while True:
             h = subprocess.run(health, cwd=image.host("."), env=env, capture_output=True, text=True)
             if h.returncode == 0:
                 break
-            assert proc.poll() is None, proc.stdout.read()
+            if proc.poll() is not None:
+                log.seek(0)
+                raise AssertionError(f"the CMD ended ({proc.returncode}): {log.read()[-3000:]}")
             assert time.monotonic() < deadline, "the healthcheck never passed"
             time.sleep(0.5)
         body = json.loads(h.stdout)
         assert body["status"] == "ok" and body["atlas"] == "ok", body  # the shipped atlas is inside
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=60) as page:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=HANG) as page:
             assert page.status == 200 and b"_dash-config" in page.read()
     finally:
-        os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(60)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            raise
+        stop(proc)
     assert proc.returncode == 0

@@ -25,11 +25,11 @@ def _rows(d):
 def test_design_candidate_selects_mechanism_and_point_everywhere(server, make_driver, artifacts):
     d = make_driver()
     open_page(d, server + "/?case=3&gamma=0.85&u_e=5")
-    ref = solver.design(5.0)
-    best = ref.candidates[0]
     run = d.find_element(By.ID, "design-run")
     d.execute_script("arguments[0].scrollIntoView({block: 'center'});", run)
     run.click()
+    ref = solver.design(5.0)  # the reference, computed while the page's search runs
+    best = ref.candidates[0]
     rows = wait_for(lambda: (lambda r: r if len(r) == len(ref.candidates) else None)(_rows(d)),
                     "the design candidates")
     assert rows[0][0] == best.mechanism.key and rows[0][1] == f"{best.gamma:.5g}"
