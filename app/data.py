@@ -21,10 +21,12 @@ from pathlib import Path
 import numpy as np
 
 import solver
+from solver import codec
+from solver.codec import number as _num
 from solver.store import open_cache
 
 __all__ = ["Data", "Surface", "ATLAS_ENV", "CACHE_ENV", "LIMIT_ENV", "MEMO_LIMIT_MB", "default_cache_dir",
-           "encode_sweep", "decode_sweep", "encode_loci", "band_edges", "coarse_grid", "POINT_FIELDS"]
+           "encode_sweep", "decode_sweep", "band_edges", "coarse_grid"]
 
 log = logging.getLogger("app")
 
@@ -32,10 +34,8 @@ ATLAS_ENV = "FLUTTER_ATLAS_DIR"  #: environment variable naming the atlas folder
 CACHE_ENV = "FLUTTER_APP_CACHE_DIR"  #: environment variable naming the app's cache folder
 LIMIT_ENV = "FLUTTER_APP_CACHE_LIMIT_MB"  #: environment variable: the memo's size limit in MiB
 MEMO_LIMIT_MB = 1024  #: default size limit of the memo; beyond it the oldest entries are evicted
-MEMO_VERSION = 1  #: bump when the meaning of a memoised value changes
+MEMO_VERSION = 2  #: bump when the meaning of a memoised value changes (2: the codec's loci schema)
 ATLAS_RETRY_S = 10.0  #: a missing atlas is looked for again after this many seconds
-POINT_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
-                "eta_star", "positive_thrust")
 COARSE_STEPS = (0.1, 1.0)  #: (gamma, u_e) steps of the surfaces computed on demand
 
 
@@ -47,7 +47,11 @@ class Surface:
     key: the mechanism 'actuation/sensing/sign'; bc: its c = 0 beam ('pinned' for moment laws,
     'cantilever' for angle laws); kind: 'flutter', 'divergence', 'unstable_without_feedback',
     'none' or 'failed'; band: j of Omega_cr in (Omega_{j-1}, Omega_j] (0: none); mode: the branch
-    label k or k1-k2; eta: Froude efficiency; psf: phase smoothness factor; positive_thrust.
+    label k or k1-k2; eta: the study's Froude efficiency; psf: phase smoothness factor;
+    positive_thrust; thrust_te, eta_te: trailing-edge thrust and efficiency (eta_te <= 1 where
+    thrust_te > 0); truncation_sensitive: the critical point changes with two more branches.
+    These last three are None where the surface does not carry them (an atlas of format
+    version 1; a sweep without the truncation check).
     """
 
     key: str
@@ -63,67 +67,23 @@ class Surface:
     eta: np.ndarray
     psf: np.ndarray
     positive_thrust: np.ndarray
+    thrust_te: np.ndarray | None = None
+    eta_te: np.ndarray | None = None
+    truncation_sensitive: np.ndarray | None = None
 
     @classmethod
     def of(cls, r: solver.SweepResult) -> "Surface":
+        opt = lambda v, t: None if v is None else np.asarray(v, t)
         return cls(r.mechanism.key, r.mechanism.law.bc, float(r.beta), np.asarray(r.gamma, float),
                    np.asarray(r.u_e, float), np.asarray(r.c_cr, float), np.asarray(r.omega_cr, float),
                    np.asarray(r.kind).astype(str), np.asarray(r.band, int), np.asarray(r.mode).astype(str),
-                   np.asarray(r.eta, float), np.asarray(r.psf, float), np.asarray(r.positive_thrust, bool))
+                   np.asarray(r.eta, float), np.asarray(r.psf, float), np.asarray(r.positive_thrust, bool),
+                   opt(r.thrust_te, float), opt(r.eta_te, float), opt(r.truncation_sensitive, bool))
 
 
 def default_cache_dir() -> Path:
     env = os.environ.get(CACHE_ENV)
     return Path(env) if env else Path.home() / ".cache" / "beam-flutter-app"
-
-
-def _num(v):
-    """float or None (NaN and None become None) for JSON."""
-    if v is None:
-        return None
-    v = float(v)
-    return v if math.isfinite(v) else None
-
-
-def _arr(a) -> list:
-    a = np.asarray(a, dtype=float)
-    return [[None if not math.isfinite(x) else x for x in row] for row in a.tolist()]
-
-
-def _unarr(rows) -> np.ndarray:
-    return np.array([[np.nan if x is None else x for x in row] for row in rows], dtype=float)
-
-
-def encode_sweep(r: solver.SweepResult) -> dict:
-    """A SweepResult as JSON-able dict (NaN as null)."""
-    return {"mechanism": r.mechanism.key, "gamma": r.gamma.tolist(), "u_e": r.u_e.tolist(),
-            "beta": r.beta, "branches": r.branches, "fallbacks": r.fallbacks,
-            "kind": r.kind.tolist(), "mode": r.mode.tolist(), "band": r.band.tolist(),
-            "positive_thrust": r.positive_thrust.tolist(),
-            **{k: _arr(getattr(r, k)) for k in ("c_cr", "omega_cr", "eta", "k_bar", "psf",
-                                                  "wave_speed", "eta_star")}}
-
-
-def decode_sweep(d: dict) -> solver.SweepResult:
-    a, s, g = d["mechanism"].split("/")
-    f = {k: _unarr(d[k]) for k in ("c_cr", "omega_cr", "eta", "k_bar", "psf", "wave_speed", "eta_star")}
-    return solver.SweepResult(solver.Mechanism(a, s, g), np.array(d["gamma"], float),
-                              np.array(d["u_e"], float), float(d["beta"]), int(d["branches"]),
-                              f["c_cr"], f["omega_cr"], np.array(d["kind"], dtype="<U26"),
-                              np.array(d["band"], dtype=int), np.array(d["mode"], dtype="<U16"),
-                              f["eta"], f["k_bar"], f["psf"], f["wave_speed"], f["eta_star"],
-                              np.array(d["positive_thrust"], dtype=bool), int(d["fallbacks"]))
-
-
-def encode_loci(loci, crossings) -> dict:
-    """Loci and crossings (solver results) as JSON-able dict."""
-    return {"loci": [{"mode": lc.mode, "parameter": lc.parameter,
-                      "values": [float(v) for v in lc.values],
-                      "re": [float(w.real) for w in lc.omega], "im": [float(w.imag) for w in lc.omega],
-                      "on_axis": bool(lc.on_axis), "end": lc.end, "message": lc.message}
-                     for lc in loci],
-            "crossings": [{"value": x.value, "re": x.omega.real, "im": x.omega.imag,
-                           "mode": x.mode, "sense": x.sense} for x in crossings]}
 
 
 def band_edges(bc: str) -> list[float]:
@@ -142,14 +102,24 @@ def coarse_grid(mech: solver.Mechanism):
     return gamma, u_e
 
 
+#: the onset-waveform metrics of a point (as the sweep files and the atlas hold them)
+METRICS = ("eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te", "eta_te", "positive_thrust")
+
+
+def encode_sweep(r: solver.SweepResult) -> dict:
+    """A SweepResult as the codec's JSON-able payload (the memo's surfaces)."""
+    return codec.encode(r)
+
+
+def decode_sweep(d: dict) -> solver.SweepResult:
+    """The SweepResult of encode_sweep; solver.CodecError if d is not one."""
+    return codec.decode("SweepResult", d)
+
+
 def _point_from_critical(cp: solver.CriticalPoint, wf) -> dict:
-    d = {"gamma": cp.gamma, "u_e": cp.u_e, "beta": cp.beta, "c_cr": cp.c_cr,
-         "omega_cr": cp.omega_cr, "kind": cp.kind, "band": cp.band, "mode": cp.mode,
-         "branches": cp.branches, "success": cp.success, "message": cp.message, "source": "solver"}
-    for k in ("eta", "k_bar", "psf", "wave_speed", "eta_star"):
-        d[k] = _num(getattr(wf, k)) if wf is not None else None
-    d["positive_thrust"] = bool(wf.positive_thrust) if wf is not None else None
-    return d
+    """The point's critical values: the codec's CriticalPoint payload with the waveform metrics."""
+    metrics = codec.encode(wf) if wf is not None else {}
+    return {**codec.encode(cp), **{k: metrics.get(k) for k in METRICS}, "source": "solver"}
 
 
 class Data:
@@ -266,7 +236,7 @@ class Data:
         if d is not None:
             try:
                 return Surface.of(decode_sweep(d)), "computed"
-            except (KeyError, ValueError, TypeError):
+            except (KeyError, ValueError, TypeError):  # CodecError is a ValueError
                 pass
         return None, ""
 
@@ -282,11 +252,13 @@ class Data:
             parts.append(solver.sweep([mech], np.array([gi]), u_e, beta)[key])
         if progress:
             progress(len(gamma), len(gamma))
-        cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=0)
+        cat = lambda name: (None if getattr(parts[0], name) is None
+                            else np.concatenate([getattr(p, name) for p in parts], axis=0))
         r = solver.SweepResult(mech, gamma, u_e, beta, parts[0].branches, cat("c_cr"),
                                cat("omega_cr"), cat("kind"), cat("band"), cat("mode"), cat("eta"),
                                cat("k_bar"), cat("psf"), cat("wave_speed"), cat("eta_star"),
-                               cat("positive_thrust"), sum(p.fallbacks for p in parts))
+                               cat("positive_thrust"), sum(p.fallbacks for p in parts),
+                               **{k: cat(k) for k in codec.OPTIONAL})
         self.memo_set(encode_sweep(r), "surface", key, beta)
         return Surface.of(r)
 
@@ -306,9 +278,12 @@ class Data:
              "kind": str(r.kind[i, j]), "band": band if band > 0 else None,
              "mode": str(r.mode[i, j]) or None, "branches": r.branches, "success": True,
              "message": "", "source": "atlas",
-             "positive_thrust": bool(r.positive_thrust[i, j]) if r.kind[i, j] == "flutter" else None}
-        for k in ("eta", "k_bar", "psf", "wave_speed", "eta_star"):
-            d[k] = _num(getattr(r, k)[i, j])
+             "positive_thrust": bool(r.positive_thrust[i, j]) if r.kind[i, j] == "flutter" else None,
+             "truncation_sensitive": (None if r.truncation_sensitive is None
+                                      else bool(r.truncation_sensitive[i, j]))}
+        for k in METRICS[:-1]:  # None where the atlas does not carry it (format version 1)
+            v = getattr(r, k)
+            d[k] = None if v is None else _num(v[i, j])
         return d
 
     # --- a point: critical point, waveform metrics, gain loci --------------
@@ -326,7 +301,7 @@ class Data:
         loci, crossings = solver.gain_loci(mech, gamma, u_e, beta=beta)
         if progress:
             progress(2, 2)
-        out = {"critical": _point_from_critical(cp, wf), **encode_loci(loci, crossings)}
+        out = {"critical": _point_from_critical(cp, wf), **codec.encode_loci(loci, crossings, "c")}
         return self.memo_set(out, "point", key, gamma, u_e, beta)
 
     # --- loci in u_e at c = 0 ------------------------------------------------
@@ -339,7 +314,7 @@ class Data:
             if progress:
                 progress(n, 2)
             u_e_max = solver.u_e_domain(act)[1] + 1.0
-            out[bc] = encode_loci(*solver.flow_loci(bc, u_e_max, beta))
+            out[bc] = codec.encode_loci(*solver.flow_loci(bc, u_e_max, beta), "u_e")
         if progress:
             progress(2, 2)
         return self.memo_set(out, "flow", beta)

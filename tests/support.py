@@ -3,7 +3,11 @@ module here, since tests/browser has its own) and by the benchmarks that start t
 (bench/_serve.py)."""
 from __future__ import annotations
 
+import contextlib
+import io
 import socket
+import subprocess
+import sys
 import urllib.error
 import urllib.request
 
@@ -56,3 +60,20 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def cli(*args, process=False, cwd=None):
+    """(exit code, stdout, stderr) of `python -m solver ARGS`: solver.__main__.main in this
+    process (the same code, without an interpreter start per call), or a real process."""
+    if process:
+        p = subprocess.run([sys.executable, "-m", "solver", *args], capture_output=True, text=True,
+                           timeout=HANG, cwd=cwd)
+        return p.returncode, p.stdout, p.stderr
+    from solver.__main__ import main
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:  # argparse: --help, --version, bad flags
+            code = exc.code
+    return code, out.getvalue(), err.getvalue()

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from support import free_port, wait_http
+from support import HANG, free_port, wait_http
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
@@ -132,8 +132,8 @@ class Browsers:
         opts.add_argument(f"--user-data-dir={d}")
         opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
         drv = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=opts)
-        drv.set_page_load_timeout(60)
-        drv.set_script_timeout(30)
+        drv.set_page_load_timeout(HANG)  # safety nets against a hang, not bounds for a quiet machine
+        drv.set_script_timeout(HANG)
         self.all.append(drv)
         return drv
 
