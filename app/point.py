@@ -10,7 +10,6 @@ from __future__ import annotations
 import functools
 import logging
 import math
-import threading
 import time
 
 import numpy as np
@@ -32,7 +31,6 @@ __all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "cri
            "pin_view", "layout", "register", "PLOT_POINTS", "mode_options"]
 
 log = logging.getLogger("app")
-QUICK_S = 1.0  #: loci computed within this long are answered at once; a longer run goes on in the background
 PLOT_POINTS = 200  #: samples per curve drawn by the inspector
 DPHASE_CLIP = 50.0  #: dphi/du beyond this many times its median magnitude is drawn clipped
 
@@ -296,37 +294,33 @@ def _point_outputs(sel: Selection, pt: dict, atlas_pt: dict | None):
     return argand(pt, sample, _title(sel)), _metrics(crit), msg
 
 
-def loci(ctx, sel: Selection, wait: float = QUICK_S) -> dict | None:
-    """The loci at the selection's point: from the memo, or computed now when that takes at most
-    `wait` s (a point takes tens of ms; the computation goes on into the memo if it takes longer,
-    and None says: file a background run).  Callbacks asking at once share one computation."""
+def loci(ctx, sel: Selection, compute: bool = True) -> dict | None:
+    """The loci at the selection's point: from the memo, or (compute) computed now, in this
+    request: a point takes tens of ms with the compiled engine, so no background process is
+    forked for it (forking while another thread computes could copy a held lock into the job).
+    Callbacks asking at once (threads of one server) share one computation; None without them."""
     data, args = ctx.data, (sel.key, sel.gamma, sel.u_e, sel.beta)
     pt = data.point(*args)
-    if pt is not None or wait <= 0:
+    if pt is not None or not compute:
         return pt
-    got = {}
-
-    def compute():
-        with ctx.lock("point", *args):
-            try:
-                got["pt"] = data.point(*args) or data.compute_point(*args)
-            except Exception:  # noqa: BLE001 - the background run reports it on the page
-                log.exception("compute point %s", sel)
-    worker = threading.Thread(target=compute, name="point", daemon=True)
-    worker.start()
-    worker.join(wait)
-    return got.get("pt")
+    with ctx.lock("point", *args):
+        return data.point(*args) or data.compute_point(*args)
 
 
-def point_view(ctx, selection, wait: float = QUICK_S) -> tuple:
+def point_view(ctx, selection, compute: bool = True) -> tuple:
     """(argand figure, metrics rows, point status, point-request, point-token); loci not in the
-    memo are computed at once if that takes at most `wait` s, else by a background run."""
+    memo are computed now (compute), else by a background run (its progress bar and Cancel)."""
     sel = selection_of(selection)
     if sel is None:
         raise PreventUpdate
     data = ctx.data
     atlas_pt = data.atlas_point(sel.key, sel.gamma, sel.u_e, sel.beta)
-    pt = loci(ctx, sel, wait)
+    try:
+        pt = loci(ctx, sel, compute)
+    except Exception as exc:  # noqa: BLE001 - reported on the page, never a traceback
+        log.exception("compute point %s", sel)
+        text = f"the loci could not be computed: {exc}"
+        return placeholder(text), [html.Tr(html.Td(text))], text, no_update, None
     damaged = "the stored loci of this point were damaged and have been discarded; " if data.discarded(
         "point", sel.key, sel.gamma, sel.u_e, sel.beta) else ""
     if pt is not None:
@@ -346,7 +340,7 @@ def point_job_view(ctx, set_progress, request, selection) -> tuple:
         raise PreventUpdate
     data = ctx.data
     jobs.started(ctx, "point", request)
-    try:  # the memo may have them: a computation that outlasted point_view's wait
+    try:
         pt = data.point(sel.key, sel.gamma, sel.u_e, sel.beta) or data.compute_point(
             sel.key, sel.gamma, sel.u_e, sel.beta, progress=lambda i, n: set_progress((str(i), str(n))))
     except Exception as exc:  # noqa: BLE001
@@ -388,10 +382,13 @@ def metrics_preview_view(ctx, gamma, u_e, selection):
     return _metrics(atlas_pt)
 
 
-def _eigenpair(ctx, sel: Selection, mode, c, wait: float = QUICK_S):
+def _eigenpair(ctx, sel: Selection, mode, c, compute: bool = True):
     """(omega, c, mode, Waveform) of a loci sample at the selection, or (None, message); loci
     not in the memo as in loci()."""
-    pt = loci(ctx, sel, wait)
+    try:
+        pt = loci(ctx, sel, compute)
+    except Exception as exc:  # noqa: BLE001 - logged by the Argand diagram's callback
+        return None, f"the loci could not be computed: {exc}"
     if pt is None:
         return None, "waiting for the loci at this point…"
     sample = nearest_sample(pt, mode, c)
@@ -417,7 +414,7 @@ def _wave_text(wf, w) -> list:
             f"{'positive' if wf.positive_thrust else 'negative'}", html.Br(), damping_text(w)]
 
 
-def inspector_view(ctx, selection, token, session, compare, flow_pick=None, wait: float = QUICK_S) -> tuple:
+def inspector_view(ctx, selection, token, session, compare, flow_pick=None, compute: bool = True) -> tuple:
     """(inspector figure, text, current-wave) and, first, the session's 3D beam.
 
     It runs beside the Argand diagram's callback (not after it); token (point-token) changes
@@ -425,7 +422,8 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None, wait
 
     flow_pick (a pick on the loci in u_e, app.flow.pick_dict; by default the selection's) shows
     that c = 0 eigenvalue instead of the selection's.  Loci not in the memo: as in loci() (the
-    Argand diagram's callback, asking at once, shares the computation).
+    Argand diagram's callback, asking at once, shares the computation; without compute, it
+    waits for the background run's point-token).
     """
     sel = selection_of(selection)
     if sel is None:
@@ -442,7 +440,7 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None, wait
                 f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, uₑ = {ue:.6g}", *_wave_text(wf, w)]
         current = None  # not a selection: cannot be pinned
     else:
-        got, why = _eigenpair(ctx, sel, sel.mode, sel.c, wait)
+        got, why = _eigenpair(ctx, sel, sel.mode, sel.c, compute)
         if got is None:
             return placeholder(why, height=520), why, None
         w, c, mode, wf = got
@@ -453,7 +451,7 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None, wait
     cmp_wave = None
     pinned = selection_of(compare)
     if pinned is not None:
-        got2, _ = _eigenpair(ctx, pinned, pinned.mode, pinned.c, wait=0)  # its loci were shown
+        got2, _ = _eigenpair(ctx, pinned, pinned.mode, pinned.c, compute=False)  # its loci were shown
         if got2 is not None:
             cmp_wave = Wave(got2[3].u, got2[3].f, got2[0], got2[1], _label(pinned, *got2[:3]))
     beam.show(ctx, session, Wave(wf.u, wf.f, w, c, label), cmp_wave)  # before drawing the figure

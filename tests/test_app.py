@@ -22,7 +22,6 @@ from app import beam3d, controls, figures, flow, layout, point, surfaces
 from app.common import Context
 from app.data import Data, Surface, band_edges, coarse_grid, decode_sweep, encode_sweep
 from app.query import DEFAULT, Selection, from_controls, parse_query, to_query
-from support import HANG
 
 CASE3, CASE6 = solver.CASES[3], solver.CASES[6]
 
@@ -627,8 +626,8 @@ def test_inspector_messages(ctx, data, point3):
     assert "not among the loci" in text
     with pytest.raises(PreventUpdate):  # k = 55 is no branch of the pinned beam: not a selection
         point.inspector_view(ctx, _sel(mode="55"), token, None, None)
-    _, text, _ = point.inspector_view(ctx, _sel(gamma=0.4), token, None, None, wait=0)
-    assert "waiting" in text  # no time to compute: the background run's result is awaited
+    _, text, _ = point.inspector_view(ctx, _sel(gamma=0.4), token, None, None, compute=False)
+    assert "waiting" in text  # not computed here: the background run's result is awaited
 
 
 def test_new_point_answered_at_once(ctx, data):
@@ -636,18 +635,32 @@ def test_new_point_answered_at_once(ctx, data):
     loci at once (one computation), with the numbers of the solver."""
     sel = _sel(gamma=0.62, u_e=4.4)
     assert data.point(CASE3.key, 0.62, 4.4, solver.BETA_REF) is None
-    fig, rows, status, request, token = point.point_view(ctx, sel, wait=HANG)  # no time limit here
+    fig, rows, status, request, token = point.point_view(ctx, sel)
     assert request is no_update and token["gamma"] == 0.62 and status == ""
     cp = solver.critical(solver.CASES[3], 0.62, 4.4)
     star = next(t for t in fig["data"] if t["name"] == "critical c<sub>cr</sub>")
     assert star["customdata"][0][0] == pytest.approx(cp.c_cr, rel=1e-6)  # the loci cross where critical() says
-    _, text, current = point.inspector_view(ctx, sel, None, None, None, wait=HANG)
+    _, text, current = point.inspector_view(ctx, sel, None, None, None)
     assert current["gamma"] == 0.62 and f"c = {cp.c_cr:.6g}" in str(text)
+
+
+def test_callbacks_asking_at_once_share_one_computation(ctx, data, monkeypatch):
+    import threading
+    calls, real = [], data.compute_point
+    monkeypatch.setattr(data, "compute_point", lambda *a, **k: calls.append(a) or real(*a, **k))
+    sel = from_controls(3, None, None, None, 0.58, 6.1, solver.BETA_REF)[0]
+    got = []
+    threads = [threading.Thread(target=lambda: got.append(point.loci(ctx, sel))) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1 and len(got) == 3 and got[0] == got[1] == got[2] == data.point(*calls[0])
 
 
 def test_point_request_and_job(ctx, data):
     sel = _sel(gamma=0.7, u_e=3.0)
-    fig, rows, status, request, token = point.point_view(ctx, sel, wait=0)  # no time: a background run
+    fig, rows, status, request, token = point.point_view(ctx, sel, compute=False)  # a background run
     assert request["gamma"] == 0.7 and token is None
     assert "atlas" in str(rows) or "computing" in str(rows)
     log, progress = _progress_log()

@@ -26,7 +26,7 @@ from app.common import Context
 from app.data import Data
 from app.query import DEFAULT
 from app.server import health
-from support import HANG, wait_until
+from support import wait_until
 
 KEY, G, U = DEFAULT.key, DEFAULT.gamma, DEFAULT.u_e  # case 3 at (0.85, 5), a tiny-atlas node
 B = solver.BETA_REF
@@ -64,16 +64,16 @@ def test_damaged_memo_entries_are_discarded_reported_and_recomputed(data, caplog
     with caplog.at_level(logging.WARNING, logger="app"):
         assert data.point(KEY, G, U, B) is None
     assert "damaged memo entry" in caplog.text
-    # the page says so once, and files the recomputation (a background run: no time to wait)
-    fig, rows, status, request, token = point.point_view(Context(data), _selection(), wait=0)
+    # the page says so once, and files the recomputation (a background run)
+    fig, rows, status, request, token = point.point_view(Context(data), _selection(), compute=False)
     assert "damaged" in status and request["key"] == KEY and token is None
     assert not data.discarded("point", KEY, G, U, B)
     again = data.compute_point(KEY, G, U, B)
     assert again == first and data.point(KEY, G, U, B) == first
-    # with time to wait, the page computes them at once, and says so
+    # computed in the request, and the page says so
     for f in _memo_files(data):
         f.write_bytes(b"\x00\xffnot json")
-    fig, rows, status, request, token = point.point_view(Context(data), _selection(), wait=HANG)
+    fig, rows, status, request, token = point.point_view(Context(data), _selection())
     assert "damaged" in status and "computed again" in status and request is no_update and token["key"] == KEY
     assert data.point(KEY, G, U, B) == first
 
@@ -135,7 +135,7 @@ def test_cache_size_limit_evicts_old_entries_and_keeps_serving(tiny_atlas, tmp_p
     kept = [d.point(KEY, g, u, B) is not None for g, u in points]
     assert kept == sorted(kept) and 3 <= sum(kept) < len(points)  # the oldest went first
     assert not d.discarded("point", KEY, *points[0], B)  # evicted, not damaged
-    fig, rows, status, request, token = point.point_view(Context(d), _selection(gamma=0.85, u_e=3.0), wait=0)
+    fig, rows, status, request, token = point.point_view(Context(d), _selection(gamma=0.85, u_e=3.0), compute=False)
     assert request["gamma"] == 0.85 and status == ""  # an evicted point is simply recomputed
     assert d.compute_point(KEY, *points[0], B) == results[0]
 
