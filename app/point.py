@@ -20,7 +20,7 @@ from plotly.subplots import make_subplots
 import solver
 
 from . import beam, flow, jobs
-from .beam3d import Wave, growth_per_cycle
+from .beam3d import Wave
 from .common import beta_text, point_token, selection_of, travelling_eigenpair
 from .figures import (GRAPH_CONFIG, MARGIN, SYM, TITLE, branch_colour, branch_rank, fmt, kind_label,
                       placeholder, subscript)
@@ -216,14 +216,17 @@ def _inspector_layout() -> dict:
 
 def damping_text(omega: complex) -> str:
     """Words for how the waveform grows or decays over one cycle (exp(-2 pi Im omega / Re omega))."""
-    g = growth_per_cycle(omega)
-    if not math.isfinite(g):
+    omega = complex(omega)
+    if not omega.real > 0 or not math.isfinite(omega.imag):
         return "no period (Re ω ≤ 0): not a travelling wave"
-    if abs(g - 1) < 1e-6:
+    ln_g = -2 * math.pi * omega.imag / omega.real  # the factor's logarithm: no overflow to 0 or inf
+    if abs(ln_g) < 1e-6:
         return "neutral: the amplitude is the same after every cycle (a critical point)"
-    if g > 1:
-        return f"growing: the amplitude grows by a factor of {fmt(g, 3)} per cycle"
-    return f"damped: the waveform decays by a factor of {fmt(1 / g, 3)} per cycle"
+    a = abs(ln_g)
+    factor = fmt(math.exp(a), 3) if a < 700 else f"about 10^{a / math.log(10):.0f}"
+    if ln_g > 0:
+        return f"growing: the amplitude grows by a factor of {factor} per cycle"
+    return f"damped: the waveform decays by a factor of {factor} per cycle"
 
 
 def inspector(wf, label: str = "") -> dict:

@@ -9,11 +9,12 @@ background callbacks polled every 20 ms), firing each callback whose inputs
 changed, as the browser would.  A session: first page load, change the case,
 move the gamma and u_e sliders, click the map, open the inspector on a locus
 point, each answered from the atlas and the memo; then points the memo has
-never seen (loci computed in the background).
+never seen (loci computed in the request, or in the background).
 
 Reported: p50_ms and p95_ms of every callback request answered without a
-background job (atlas and memo), loci_ms (median time until the loci at a new
-point arrive), first_load_ms (GET / and its scripts until every initial callback has answered).
+background job (atlas and memo), loci_ms (median time from a click at a new point until
+every callback it fires has answered: the loci, in the request or from a background run, and
+the inspector), first_load_ms (GET / and its scripts until every initial callback has answered).
 Targets: p50 < 150 ms, loci < 1 s, first load < 3 s.
 """
 from __future__ import annotations
@@ -207,12 +208,12 @@ def session(c: Client, rng: random.Random) -> dict:
     c.set("mode", "value", "1")
     atlas_ms = [ms for _, ms, bg in c.latency[n0:] if not bg]
     loci = []
-    for _ in range(5):  # points never computed before: loci in the background
+    for _ in range(5):  # points never computed before: the click until every callback has answered
         g = round(rng.uniform(0.2, 0.95), 2)
         u = round(rng.uniform(0.5, 8.5), 1)
-        n = len(c.latency)
+        t0 = time.perf_counter()
         c.set("freq-map", "clickData", {"points": [{"x": u, "y": g}]})
-        loci += [ms for name, ms, bg in c.latency[n:] if bg and "argand" in name]
+        loci.append(1000 * (time.perf_counter() - t0))
     return {"first_load_ms": first, "atlas_ms": atlas_ms, "loci": loci}
 
 

@@ -644,6 +644,16 @@ def test_new_point_answered_at_once(ctx, data):
     assert current["gamma"] == 0.62 and f"c = {cp.c_cr:.6g}" in str(text)
 
 
+def test_damping_words_for_factors_past_the_floats():
+    """exp(2 pi Im/Re) past 1e308 (a strongly damped eigenvalue of the loci in u_e) is given
+    in decades, not divided by an underflowed 0: 2 pi 1000 / ln 10 = 2728.7 decades."""
+    assert point.damping_text(complex(1.0, 1e3)) == "damped: the waveform decays by a factor of about 10^2729 per cycle"
+    assert point.damping_text(complex(1.0, -1e3)) == "growing: the amplitude grows by a factor of about 10^2729 per cycle"
+    assert point.damping_text(complex(2.0, 2.0 * math.log(3.0) / (2 * math.pi))) == \
+        f"damped: the waveform decays by a factor of {figures.fmt(3.0, 3)} per cycle"
+    assert point.damping_text(complex(-1.0, 1.0)).startswith("no period")
+
+
 def test_callbacks_asking_at_once_share_one_computation(ctx, data, monkeypatch):
     import threading
     calls, real = [], data.compute_point
