@@ -5,8 +5,10 @@ otherwise the session fails with a clear message (never skipped).
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -91,7 +93,8 @@ def _serve(mode: str, atlas, tmp_path_factory):
     proc = subprocess.Popen([sys.executable, "-m", "app", *MODES[mode], "--port", str(port),
                              "--viser-port", str(vport), *(["--atlas", str(atlas)] if atlas else []),
                              "--cache-dir", str(cache)],
-                            cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
+                            cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ),
+                            start_new_session=True)  # its own process group: its jobs end with it
     try:
         _wait_http(f"http://127.0.0.1:{port}/healthz", proc)
         _wait_http(f"http://127.0.0.1:{vport}/", proc)
@@ -105,6 +108,8 @@ def _serve(mode: str, atlas, tmp_path_factory):
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait(timeout=15)
+        with contextlib.suppress(ProcessLookupError):  # a background job left behind (seen: forked
+            os.killpg(proc.pid, signal.SIGKILL)  # jobs stuck on a lock held at fork time) goes too
         log.seek(0)
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
         (ARTIFACTS / f"server-{mode}{'' if atlas else '-shipped'}.log").write_text(log.read())
