@@ -15,7 +15,8 @@ import solver
 
 from .query import GAMMA_STEP, U_E_STEP, Selection, from_controls
 
-__all__ = ["Context", "selection_of", "keep_exact", "off_step", "point_text", "messages", "triggered_id", "beta_text", "point_token"]
+__all__ = ["Context", "selection_of", "keep_exact", "off_step", "point_text", "messages", "triggered_id",
+           "beta_text", "point_token"]
 
 
 @dataclass

@@ -24,7 +24,8 @@ from .common import beta_text, selection_of
 from .data import Surface, band_edges
 from .figures import GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE, placeholder, typed
 
-__all__ = ["EFFICIENCIES", "EFFICIENCY_WORDS", "TRUNCATION_WORDS", "ready", "frequency_map", "stability_surface", "propulsion_maps", "band_segments", "band_labels",
+__all__ = ["EFFICIENCIES", "EFFICIENCY_WORDS", "TRUNCATION_WORDS", "ready", "frequency_map", "stability_surface",
+           "propulsion_maps", "band_segments", "band_labels",
            "surfaces_view", "surfaces_job_view", "cache_name", "SURFACE_NODES", "layout", "register", "ETA_COLOURS", "FREQ_TICKS"]
 
 log = logging.getLogger("app")
@@ -221,7 +222,8 @@ def _efficiency_traces(s: Surface, which: str, hover: str) -> list:
                    zmin=0, zmax=1, hoverongaps=False, name=sym, xaxis="x", yaxis="y",
                    colorbar=dict(bar, title=dict(text=sym, side="top"), x=0.0, xanchor="left"),
                    hovertemplate=hover + sym + " = %{z:.4g}<extra></extra>", **group)]
-    labels = dict(ETA_LABELS, **({} if thrust_field is None else {"negative_thrust": "thrust_te ≤ 0 (no thrust at the free end)"}))
+    labels = dict(ETA_LABELS) if thrust_field is None else \
+        dict(ETA_LABELS, negative_thrust="thrust_te ≤ 0 (no thrust at the free end)")
     for what, mask in (("eta_above_1", above), ("negative_thrust", drag)):
         if mask.any():
             name = what if which == "eta" else f"{which}_{what}"

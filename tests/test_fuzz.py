@@ -923,7 +923,8 @@ def test_cli_design_and_dimensional(command, examples, capsys):
     (["--case=3", "--sign=+", "--gamma=0.5"], ["--case", "--actuation/--sensing/--sign"]),
 ])
 def test_cli_dimensional_derived_values_are_named(argv, names, capsys):
-    full = ["dimensional"] + [f"{k}={v}" for k, v in BEAM.items() if not any(a.startswith(k + "=") for a in argv)] + argv
+    given = {a.split("=")[0] for a in argv}
+    full = ["dimensional"] + [f"{k}={v}" for k, v in BEAM.items() if k not in given] + argv
     code, out, err = run_cli(full, capsys)
     assert code == 2 and not out and err.count("\n") == 1 and "Traceback" not in err, (code, err)
     for name in names:
