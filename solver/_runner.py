@@ -13,6 +13,7 @@ import json
 import multiprocessing as mp
 import os
 import signal
+import threading
 
 import numpy as np
 
@@ -154,25 +155,39 @@ def _indexed(item):
     return i, _task(*t)
 
 
+def _ignore_sigint():
+    """A pool worker's initializer: SIGINT ignored (only the parent decides), then unblocked
+    (the worker started with it blocked, see local_pool: a Ctrl-C meanwhile is dropped)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 @contextlib.contextmanager
 def local_pool(processes: int):
-    """A pool of spawned worker processes that ignore SIGINT (inherited through exec: a terminal's
-    Ctrl-C reaches the whole process group, and only the parent decides; a Ctrl-C in the
-    milliseconds the pool takes to start is lost). A SIGTERM while it starts is raised once it
-    has started (a half-started pool cannot be stopped). On any exit but success, e.g. an
-    interrupt, the workers are terminated at once, not waited for."""
-    pending = []
-    term = signal.signal(signal.SIGTERM, lambda signum, frame: pending.append(signum))
-    intr = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """A pool of spawned worker processes that ignore SIGINT: a terminal's Ctrl-C reaches the
+    whole process group, and only the parent decides.  The workers start with SIGINT blocked
+    (the signal mask is inherited through exec) and ignore it from their initializer on, so a
+    Ctrl-C while they start up cannot end one with a traceback.  A SIGINT or SIGTERM to the
+    parent while the pool starts is raised once it has started (a half-started pool cannot be
+    stopped), never lost.  On any exit but success, e.g. an interrupt, the workers are
+    terminated at once, not waited for.  Outside the main thread signals are left alone."""
+    main = threading.current_thread() is threading.main_thread()
+    pending, old, mask = [], {}, None
+    if main:
+        old = {s: signal.signal(s, lambda signum, frame: pending.append(signum))
+               for s in (signal.SIGINT, signal.SIGTERM)}
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
 
     def restore():
-        signal.signal(signal.SIGINT, intr)
-        signal.signal(signal.SIGTERM, term)
-        if pending:
-            signal.raise_signal(signal.SIGTERM)
+        if main:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a SIGINT held back lands in pending
+            for s, h in old.items():
+                signal.signal(s, h)
+            if pending:
+                signal.raise_signal(pending[0])
 
     try:
-        pool = mp.get_context("spawn").Pool(processes)
+        pool = mp.get_context("spawn").Pool(processes, initializer=_ignore_sigint)
     except BaseException:
         restore()
         raise

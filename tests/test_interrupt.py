@@ -138,3 +138,34 @@ def test_reproduce_stops_cleanly(tmp_path, signum, code):
     else:
         assert line == "interrupted; run the same command to resume (finished results are cached)" \
             or LINE.match(line), line
+
+
+def test_ctrl_c_while_the_pool_starts_is_raised_not_lost(monkeypatch):
+    """A Ctrl-C that lands while the worker processes are being started (reproduce starts a pool
+    per case, so a terminal's Ctrl-C can fall in that window) is raised once the pool has
+    started; the workers ignore SIGINT and do not keep it blocked."""
+    import multiprocessing as mp
+
+    from solver import Interrupted, interrupts
+    from solver._runner import local_pool
+
+    spawn = type(mp.get_context("spawn"))
+    start = spawn.Pool
+
+    def pool_hit_by_ctrl_c(self, *args, **kwargs):
+        os.kill(os.getpid(), signal.SIGINT)  # arrives during the pool's start
+        return start(self, *args, **kwargs)
+
+    monkeypatch.setattr(spawn, "Pool", pool_hit_by_ctrl_c)
+    seen = []
+    with pytest.raises(Interrupted) as stopped, interrupts():
+        with local_pool(1) as pool:
+            seen.append(pool.apply(signal.getsignal, (signal.SIGINT,)))
+            seen.append(pool.apply(signal.pthread_sigmask, (signal.SIG_BLOCK, ())))
+    assert stopped.value.signum == signal.SIGINT
+    assert seen == [], "the Ctrl-C was held until the pool ran a task"
+    monkeypatch.setattr(spawn, "Pool", start)
+    with local_pool(1) as pool:  # no signal: the workers ignore SIGINT, with it unblocked
+        assert pool.apply(signal.getsignal, (signal.SIGINT,)) == signal.SIG_IGN
+        assert signal.SIGINT not in pool.apply(signal.pthread_sigmask, (signal.SIG_BLOCK, ()))
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
