@@ -1,7 +1,7 @@
 """Where the dashboard's numbers come from: the shipped atlas, or the solver, memoised on disk.
 
-Every number is a solver result: the atlas (`solver.load_atlas`), a sweep on a
-coarse grid (`solver.sweep`, for a non-default beta or a missing atlas), a
+Every number is a solver result: the atlas (`solver.load_atlas`), a sweep at the
+atlas' resolution (`solver.sweep`, for a non-default beta or a missing atlas), a
 critical point with its waveform and loci (`solver.waveform`,
 `solver.gain_loci`), the loci in u_e (`solver.flow_loci`) and the waveform of
 an eigenpair (`solver.waveform_at`).  Results are memoised on disk by their
@@ -26,7 +26,7 @@ from solver.codec import number as _num
 from solver.store import open_cache
 
 __all__ = ["Data", "Surface", "ATLAS_ENV", "CACHE_ENV", "LIMIT_ENV", "MEMO_LIMIT_MB", "default_cache_dir",
-           "encode_sweep", "decode_sweep", "band_edges", "coarse_grid"]
+           "encode_sweep", "decode_sweep", "band_edges", "surface_grid", "STREAM_S", "BLOCK_COLUMNS"]
 
 log = logging.getLogger("app")
 
@@ -36,7 +36,8 @@ LIMIT_ENV = "FLUTTER_APP_CACHE_LIMIT_MB"  #: environment variable: the memo's si
 MEMO_LIMIT_MB = 1024  #: default size limit of the memo; beyond it the oldest entries are evicted
 MEMO_VERSION = 2  #: bump when the meaning of a memoised value changes (2: the codec's loci schema)
 ATLAS_RETRY_S = 10.0  #: a missing atlas is looked for again after this many seconds
-COARSE_STEPS = (0.1, 1.0)  #: (gamma, u_e) steps of the surfaces computed on demand
+STREAM_S = 1.0  #: a surface computed on demand is handed on, part done, at most this often
+BLOCK_COLUMNS = 4  #: u_e columns swept at a time by a surface computed on demand
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,13 +85,9 @@ def band_edges(bc: str) -> list[float]:
     return [0.0] + [float(w) for w in solver.natural_frequencies("cantilever", 10)]
 
 
-def coarse_grid(mech: solver.Mechanism):
-    """(gamma, u_e) of a surface computed on demand: the reference domain at COARSE_STEPS."""
-    g0, g1 = solver.gamma_domain(mech.sensing)
-    u0, u1 = solver.u_e_domain(mech.actuation)
-    gamma = np.round(np.linspace(g0, g1, int(round((g1 - g0) / COARSE_STEPS[0])) + 1), 10)
-    u_e = np.round(np.unique(np.r_[np.arange(u0, u1, COARSE_STEPS[1] * (2 if u1 > 10 else 1)), u1]), 10)
-    return gamma, u_e
+def surface_grid(mech: solver.Mechanism):
+    """(gamma, u_e) of the shipped atlas for the mechanism (full resolution)."""
+    return solver.atlas_grid(mech.actuation, mech.sensing)
 
 
 #: the onset-waveform metrics of a point (as the sweep files and the atlas hold them)
@@ -202,7 +199,7 @@ class Data:
                     self._atlas_error = ""
                 except solver.AtlasError as exc:
                     self._atlas_error = (f"The precomputed atlas is not available ({exc}); "
-                                         "surfaces are computed on a coarse grid instead.")
+                                         "surfaces are computed instead (at its resolution).")
             return self._atlas, self._atlas_error
 
     def atlas_surface(self, key: str, beta: float):
@@ -231,23 +228,31 @@ class Data:
                 pass
         return None, ""
 
-    def compute_surface(self, key: str, beta: float, progress=None) -> Surface:
-        """Sweep on the coarse grid, gamma row by gamma row (progress(done, total)); memoised."""
+    def surface_grid(self, mech: solver.Mechanism):
+        """(gamma, u_e) of a surface computed on demand: the grid of the atlas served for the
+        mechanism's law (its resolution: the shipped atlas' unless another one is served), else
+        the shipped atlas' grid (surface_grid)."""
+        atlas, _ = self.atlas()
+        law = next((r for r in (atlas or {}).values() if r.mechanism.law == mech.law), None)
+        return (law.gamma, law.u_e) if law is not None else surface_grid(mech)
+
+    def compute_surface(self, key: str, beta: float, progress=None, partial=None) -> Surface:
+        """Sweep at the atlas' resolution (surface_grid), BLOCK_COLUMNS u_e columns at a time (the
+        engine's unit: every gamma at once); progress(done, total) after each block and
+        partial(Surface of the columns done so far) at most every STREAM_S seconds; memoised."""
         a, s, g = key.split("/")
         mech = solver.Mechanism(a, s, g)
-        gamma, u_e = coarse_grid(mech)
-        parts = []
-        for i, gi in enumerate(gamma):
+        gamma, u_e = self.surface_grid(mech)
+        parts, shown = [], time.monotonic()
+        for j in range(0, len(u_e), BLOCK_COLUMNS):
+            parts.append(solver.sweep([mech], gamma, u_e[j:j + BLOCK_COLUMNS], beta)[key])
+            done = min(j + BLOCK_COLUMNS, len(u_e))
             if progress:
-                progress(i, len(gamma))
-            parts.append(solver.sweep([mech], np.array([gi]), u_e, beta)[key])
-        if progress:
-            progress(len(gamma), len(gamma))
-        cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=0)
-        r = solver.SweepResult(mech, gamma, u_e, beta, parts[0].branches, cat("c_cr"),
-                               cat("omega_cr"), cat("kind"), cat("band"), cat("mode"), cat("eta"),
-                               cat("k_bar"), cat("psf"), cat("wave_speed"), cat("eta_star"),
-                               cat("positive_thrust"), sum(p.fallbacks for p in parts))
+                progress(done, len(u_e))
+            if partial and done < len(u_e) and time.monotonic() - shown >= STREAM_S:
+                partial(Surface.of(solver.concat_columns(parts)))
+                shown = time.monotonic()
+        r = solver.concat_columns(parts)
         self.memo_set(encode_sweep(r), "surface", key, beta)
         return Surface.of(r)
 

@@ -53,11 +53,14 @@ def widget(prefix: str, what: str):
     ], id=f"{prefix}-busy", className="job", style={"display": "none"})
 
 
-def background(prefix: str, interval: int) -> dict:
+def background(prefix: str, interval: int, stream: Output | None = None) -> dict:
     """The keywords of a background callback driving the widgets of widget(prefix): progress
-    bar, cancel button, busy indicator and the running store the watch listens to."""
+    bar, cancel button, busy indicator and the running store the watch listens to.  With
+    stream, set_progress((done, total, value)) also sets that property (a part of the result
+    shown while the run goes on; its observers run as for any update)."""
     return dict(background=True, interval=interval,
-                progress=[Output(f"{prefix}-progress", "value"), Output(f"{prefix}-progress", "max")],
+                progress=[Output(f"{prefix}-progress", "value"), Output(f"{prefix}-progress", "max")]
+                + ([stream] if stream is not None else []),
                 running=[(Output(f"{prefix}-cancel", "disabled"), False, True),
                          (Output(f"{prefix}-busy", "style"), {"display": "flex"}, {"display": "none"}),
                          (Output(f"{prefix}-running", "data"), True, False)],

@@ -281,8 +281,7 @@ def surfaces_view(ctx, surface_key, selection, cached=None) -> tuple:
         log.exception("surface %s %s", key, beta)
         s, source = None, ""
     if s is not None:
-        status = ("surfaces from the precomputed atlas" if source == "atlas"
-                  else f"surfaces computed on a coarse grid (β = {beta:g})")
+        status = "surfaces from the precomputed atlas" if source == "atlas" else _computed(beta)
         return (*_with_pin(_figures(ctx, s), sel, _zmax(s)), _status(atlas_msg, status), no_update)
     why = (atlas_msg if atlas_msg and beta == solver.BETA_REF
            else f"β = {beta:g} is not the atlas' β: computing the surfaces")
@@ -292,7 +291,15 @@ def surfaces_view(ctx, surface_key, selection, cached=None) -> tuple:
             {"key": key, "beta": beta, "t": time.time()})
 
 
+def _computed(beta) -> str:
+    return f"surfaces computed at the atlas' resolution (β = {beta:g})"
+
+
 def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
+    """(figures..., status) of the surfaces computed in the background at full resolution.
+
+    set_progress((done, total, surface-data)) while it runs: the u_e columns done so far are
+    drawn on the page at most every app.data.STREAM_S seconds (not kept in its cache)."""
     if not isinstance(request, dict):
         raise PreventUpdate
     sel = selection_of(selection)
@@ -300,15 +307,25 @@ def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
     if sel is None or key != sel.key or beta != sel.beta:
         raise PreventUpdate
     jobs.started(ctx, "surface", request)
+    count = {"done": "0", "total": "1"}
+
+    def progress(done, total):
+        count.update(done=str(done), total=str(total))
+
+    def partial(s):
+        text = f"computing the surfaces at the atlas' resolution: {count['done']} of {count['total']} uₑ columns"
+        figs = _with_pin(_figures(ctx, s), sel, _zmax(s))
+        set_progress((count["done"], count["total"], _data(request, figs, text, final=False)))
+
     try:
-        s = ctx.data.compute_surface(key, beta, progress=lambda i, n: set_progress((str(i), str(n))))
+        s = ctx.data.compute_surface(key, beta, progress=progress, partial=partial)
     except Exception as exc:  # noqa: BLE001
         log.exception("compute surface %s %s", key, beta)
         text = f"the surfaces could not be computed: {exc}"
         return (*_placeholders(text), text)
     _, atlas_msg = ctx.data.atlas()
     return (*_with_pin(_figures(ctx, s), sel, _zmax(s)),
-            _status(atlas_msg, jobs.retried(request, f"surfaces computed on a coarse grid (β = {beta:g})")))
+            _status(atlas_msg, jobs.retried(request, _computed(beta))))
 
 
 def _graph(gid, height, config=None):
@@ -359,7 +376,8 @@ def register(app, ctx) -> None:
     @app.callback(Output("surface-data", "data", allow_duplicate=True),
                   Output("surface-status", "children", allow_duplicate=True),
                   Input("surface-request", "data"), State("selection", "data"),
-                  prevent_initial_call=True, **jobs.background("surface", interval=300))
+                  prevent_initial_call=True,
+                  **jobs.background("surface", interval=300, stream=Output("surface-data", "data")))
     def surfaces_job(set_progress, request, selection):
         *figs, status = surfaces_job_view(ctx, set_progress, request, selection)
         return _data(request, figs, status, not isinstance(status, str)), status

@@ -13,7 +13,7 @@ from ._records import Crossing, Label, SpectrumEntry
 from ._sweep import SweepResult, sweep
 from ._truncation import TruncationCheck, truncation_check
 from ._design import OBJECTIVES, Candidate, Design, design
-from ._runner import run_sweep, run_sweeps
+from ._runner import concat_columns, concat_rows, run_sweep, run_sweeps
 from ._interrupt import Interrupted, interrupts
 from ._io import AtlasError, load_atlas, save_atlas, write_sweep
 from ._atlas import atlas_grid, build_atlas, load_shipped_atlas
@@ -29,6 +29,6 @@ __all__ = [
     "critical", "CriticalPoint", "gain_bound", "gain_loci", "flow_loci", "Locus", "Crossing", "SpectrumEntry", "Label",
     "waveform", "waveform_at", "Waveform", "dimensional", "Dimensional",
     "truncation_check", "TruncationCheck", "design", "Design", "Candidate", "OBJECTIVES",
-    "sweep", "SweepResult", "run_sweep", "run_sweeps", "Interrupted", "interrupts", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
+    "sweep", "SweepResult", "run_sweep", "run_sweeps", "concat_rows", "concat_columns", "Interrupted", "interrupts", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
     "atlas_grid", "build_atlas", "load_shipped_atlas", "codec", "CodecError",
 ]

@@ -23,7 +23,7 @@ from ._io import from_npz_bytes, to_npz_bytes
 from ._laws import BETA_REF, Mechanism, check_count
 from ._sweep import SweepResult, check_sweep, sweep
 
-__all__ = ["run_sweep", "run_sweeps"]
+__all__ = ["run_sweep", "run_sweeps", "concat_rows", "concat_columns"]
 
 CHUNK_ROWS = 24  #: gamma rows per task (roots are shared within a chunk)
 
@@ -189,10 +189,20 @@ def local_pool(processes: int):
 
 def concat_rows(parts) -> SweepResult:
     """SweepResults of consecutive gamma rows (one mechanism, one u_e grid) as one."""
+    return _concat(parts, "gamma", 0)
+
+
+def concat_columns(parts) -> SweepResult:
+    """SweepResults of consecutive u_e columns (one mechanism, one gamma grid) as one."""
+    return _concat(parts, "u_e", 1)
+
+
+def _concat(parts, grid: str, axis: int) -> SweepResult:
     first, arrays = parts[0], {}
     for f in dataclasses.fields(SweepResult):
         vals = [getattr(p, f.name) for p in parts]
-        if f.name == "gamma" or any(isinstance(v, np.ndarray) and v.ndim == 2 for v in vals):
+        if f.name == grid or any(isinstance(v, np.ndarray) and v.ndim == 2 for v in vals):
             # a field not computed in some part (None) is not computed in the whole
-            arrays[f.name] = None if any(v is None for v in vals) else np.concatenate(vals, axis=0)
+            arrays[f.name] = None if any(v is None for v in vals) else \
+                np.concatenate(vals, axis=0 if f.name == grid else axis)
     return dataclasses.replace(first, **arrays, fallbacks=sum(p.fallbacks for p in parts))

@@ -19,7 +19,7 @@ from dash.exceptions import PreventUpdate
 import solver
 from app import beam3d, controls, figures, flow, layout, point, surfaces
 from app.common import Context
-from app.data import Data, Surface, band_edges, coarse_grid, decode_sweep, encode_sweep
+from app.data import Data, Surface, band_edges, decode_sweep, encode_sweep, surface_grid
 from app.query import DEFAULT, Selection, from_controls, parse_query, to_query
 
 CASE3, CASE6 = solver.CASES[3], solver.CASES[6]
@@ -189,11 +189,14 @@ def test_point_is_memoised(data, point3):
     assert {lc["mode"] for lc in point3["loci"]} >= {str(k) for k in range(11)}
 
 
-def test_coarse_grid_in_domain():
+def test_surface_grid_is_the_atlas_grid():
+    """A surface computed on demand has the shipped atlas' resolution (issue 10), on the domain."""
+    atlas = solver.load_shipped_atlas()
     for m in solver.all_mechanisms():
-        g, u = coarse_grid(m)
+        g, u = surface_grid(m)
         assert (g[0], g[-1]) == solver.gamma_domain(m.sensing)
         assert (u[0], u[-1]) == solver.u_e_domain(m.actuation) and np.all(np.diff(u) > 0)
+        assert np.array_equal(g, atlas[m.key].gamma) and np.array_equal(u, atlas[m.key].u_e)
 
 
 def test_band_edges_are_the_natural_frequencies():
@@ -453,10 +456,10 @@ def test_surfaces_request_and_job_for_other_beta(ctx, data):
     assert out[0].layout.annotations[0].text.startswith("computing") and out[4]["beta"] == 0.5
     log, progress = _progress_log()
     fm, st, pr, status = surfaces.surfaces_job_view(ctx, progress, out[4], sel)
-    g, u = coarse_grid(CASE3)
-    assert fm["data"][0]["z"]["shape"] == f"{len(g)}, {len(u)}" and log[-1] == (str(len(g)),) * 2
+    g, u = ctx.data.surface_grid(CASE3)
+    assert fm["data"][0]["z"]["shape"] == f"{len(g)}, {len(u)}"  # the atlas' resolution
     again = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": 0.5}, sel)  # memoised now
-    assert again[4] is no_update and "coarse grid" in str(again[3])
+    assert again[4] is no_update and "atlas' resolution" in str(again[3])
 
 
 def test_surfaces_without_atlas_computes(tmp_path, ctx):
@@ -755,3 +758,35 @@ def test_flow_click_on_axis_crossing_and_forged_picks(ctx, data, flow_loci, poin
         assert f"c = {crit['c_cr']:.6g}" in str(text) and cur["mode"] is None
     _, text, _ = point.inspector_view(ctx, _sel(beta=0.37), None, None, None, {**pick, "beta": 0.37})
     assert "waiting for the loci in uₑ" in text
+
+
+def test_a_new_beta_streams_its_columns_and_ends_equal_to_sweep(tmp_path, monkeypatch):
+    """A beta change computes the surfaces at full resolution in the background: the columns done
+    so far reach the page while it runs (set_progress, never cached as final), each part the
+    first columns of the end result, which is solver.sweep on the shipped atlas' grid."""
+    import app.data
+    monkeypatch.setattr(app.data, "STREAM_S", 0.0)  # every block of columns is shown
+    ctx = Context(Data(None, tmp_path / "cache"), FakeBeams())  # the shipped atlas: full resolution
+    beta = 0.75
+    sel = _sel(beta=beta)
+    request = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": beta}, sel)[4]
+    log, progress = _progress_log()
+    fm, st, pr, status = surfaces.surfaces_job_view(ctx, progress, request, sel)
+    g, u = surface_grid(CASE3)
+    assert (len(g), len(u)) == (91, 90) and ctx.data.surface_grid(CASE3)[1].tolist() == u.tolist()
+    ref = solver.sweep([CASE3], g, u, beta)[CASE3.key]
+    s, source = ctx.data.surface(CASE3.key, beta)
+    assert source == "computed"
+    for f in ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "psf", "positive_thrust"):
+        assert np.array_equal(getattr(s, f), np.asarray(getattr(ref, f)), equal_nan=f not in ("kind", "mode")), f
+    assert len(log) == -(-len(u) // app.data.BLOCK_COLUMNS) - 1  # every block but the last
+    widths = []
+    for done, total, part in log:
+        assert total == str(len(u)) and part["name"] == surfaces.cache_name(CASE3.key, beta)
+        assert part["final"] is False  # the page shows it and does not keep it
+        z = part["figures"][0]["data"][0]["z"]
+        rows, cols = map(int, z["shape"].split(", "))
+        assert rows == len(g) and cols == int(done) < len(u)
+        widths.append(cols)
+    assert widths == sorted(widths) and widths[0] == app.data.BLOCK_COLUMNS
+    assert fm["data"][0]["z"]["shape"] == f"{len(g)}, {len(u)}"

@@ -70,6 +70,7 @@
       var trig = (C.callback_context.triggered || []).map(function (t) { return t.prop_id; });
       var name = key ? key.key + '|' + key.beta : null;
       if (trig.indexOf('surface-data.data') >= 0 && data) {
+        if (!data.final && surfaces[data.name]) { return [nu, nu, nu, nu, nu]; }  // a part after the whole
         var names = nu;
         if (data.final && !surfaces[data.name]) {
           surfaces[data.name] = data;

@@ -70,9 +70,9 @@ def test_mechanism_and_sliders_update_surfaces_and_metrics(server, make_driver, 
     wait_for(lambda: d.find_element(By.XPATH, "//*[@role='option'][contains(., 'positive')]"),
              "the sign options").click()
     wait_for(lambda: "sign=%2B" in d.current_url, "the + sign in the URL")
-    # not in the tiny atlas: computed in the background on a coarse grid
+    # not in the tiny atlas: computed in the background at the atlas' resolution
     wait_for(lambda: "angle/displacement/+" in fig(d, "freq-map")["title"], "the computed surfaces")
-    assert "coarse grid" in text(d, "surface-status")
+    wait_for(lambda: "atlas' resolution" in text(d, "surface-status"), "the computed surfaces' status")
     d.save_screenshot(str(artifacts / "mechanism.png"))
     assert severe(d) == []
 

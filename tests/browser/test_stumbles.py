@@ -261,3 +261,37 @@ def test_inspector_words_for_damping_and_map_hover_names_mode_and_band(page_serv
     if span[1] > 1e3:
         assert "clipped" in " ".join(fig(d, "inspector")["annotations"])
     assert severe(d) == []
+
+
+SHAPE_JS = """
+var g = document.querySelector('#freq-map .js-plotly-plot');
+if (!g || !g.data || !g.data[0] || g.data[0].type !== 'heatmap') { return null; }
+var z = g.data[0].z;
+if (z && z.shape) { return String(z.shape).replace(/\\s/g, ''); }
+if (z && z.length) { return z.length + ',' + z[0].length; }
+return null;
+"""
+
+
+def test_a_new_beta_streams_the_surfaces_at_full_resolution(page_server, make_driver):
+    """A beta the atlas does not hold: the map fills in u_e columns as the background run goes
+    (parts drawn before the end) and ends on the atlas' grid, 91 x 90 for case 3."""
+    d = make_driver()
+    d.get(page_server + "/?case=3&beta=0.6")
+    shapes = []
+
+    def final():
+        shape = d.execute_script(SHAPE_JS)
+        if shape and (not shapes or shapes[-1] != shape):
+            shapes.append(shape)
+        return shape == "91,90" and "atlas' resolution" in text(d, "surface-status")
+
+    wait_for(final, "the surfaces at the atlas' resolution", timeout=240, interval=0.1,
+             progress=lambda: d.find_element(By.ID, "surface-progress").get_attribute("value"))
+    parts = [s for s in shapes if s != "91,90"]
+    assert parts, shapes  # drawn part by part
+    assert all(int(s.split(",")[0]) == 91 and int(s.split(",")[1]) < 90 for s in parts), shapes
+    cols = [int(s.split(",")[1]) for s in parts]
+    assert cols == sorted(cols) and shapes[-1] == "91,90", shapes
+    assert "β = 0.6" in fig(d, "freq-map")["title"]
+    assert severe(d) == []
