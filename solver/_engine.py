@@ -215,6 +215,7 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
     spec_w = np.array([s.omega for s in spec], dtype=complex)
     grid, c_est, c_int = _scan(law, gamma, u_e, beta, branches, 1.5 * bound)
     c_div, kappa, da0, db0 = _omega0(law, gamma, u_e, beta)
+    labels = {}  # follow-back mask -> Label
     res = {}
     for sg in signs:
         s = 1 if sg == "+" else -1
@@ -273,8 +274,10 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
             for n, k in enumerate(idx.tolist()):
                 if status[n] == _kernel.OK:
                     m = int(mask[n])
-                    lab = Label.union(*(spec[i].label for i in range(len(spec)) if m >> i & 1),
-                                      Label(untracked=bool(m >> 62 & 1)))  # an end on no c = 0 eigenvalue
+                    lab = labels.get(m)
+                    if lab is None:  # bit 62: an end on no c = 0 eigenvalue considered
+                        lab = labels[m] = Label.union(*(spec[i].label for i in range(len(spec)) if m >> i & 1),
+                                                      Label(untracked=bool(m >> 62 & 1)))
                 else:  # the compiled follow-back could not decide: the full tracer does
                     d["traced"][k] = True
                     tr = tracer(law, float(gamma[k]), u_e, beta, bound)

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import reduce
 
 __all__ = ["Label", "SpectrumEntry", "Crossing"]
 
@@ -45,7 +44,7 @@ class Label:
     @staticmethod
     def union(*labels: "Label") -> "Label":
         """The label of a mode descending from all of `labels`."""
-        return reduce(Label.__or__, labels, Label())
+        return Label(frozenset().union(*(lab.branches for lab in labels)), any(lab.untracked for lab in labels))
 
     def __or__(self, other: "Label") -> "Label":
         return Label(self.branches | other.branches, self.untracked or other.untracked)
