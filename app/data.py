@@ -34,7 +34,7 @@ ATLAS_ENV = "FLUTTER_ATLAS_DIR"  #: environment variable naming the atlas folder
 CACHE_ENV = "FLUTTER_APP_CACHE_DIR"  #: environment variable naming the app's cache folder
 LIMIT_ENV = "FLUTTER_APP_CACHE_LIMIT_MB"  #: environment variable: the memo's size limit in MiB
 MEMO_LIMIT_MB = 1024  #: default size limit of the memo; beyond it the oldest entries are evicted
-MEMO_VERSION = 2  #: bump when the meaning of a memoised value changes (2: the codec's loci schema)
+MEMO_VERSION = 3  #: bump when the meaning of a memoised value changes (3: surfaces at full resolution)
 ATLAS_RETRY_S = 10.0  #: a missing atlas is looked for again after this many seconds
 STREAM_S = 1.0  #: a surface computed on demand is handed on, part done, at most this often
 BLOCK_COLUMNS = 4  #: u_e columns swept at a time by a surface computed on demand
@@ -90,10 +90,6 @@ def surface_grid(mech: solver.Mechanism):
     return solver.atlas_grid(mech.actuation, mech.sensing)
 
 
-#: the onset-waveform metrics of a point (as the sweep files and the atlas hold them)
-METRICS = ("eta", "k_bar", "psf", "wave_speed", "eta_star", "positive_thrust")
-
-
 def encode_sweep(r: solver.SweepResult) -> dict:
     """A SweepResult as the codec's JSON-able payload (the memo's surfaces)."""
     return codec.encode(r)
@@ -107,7 +103,7 @@ def decode_sweep(d: dict) -> solver.SweepResult:
 def _point_from_critical(cp: solver.CriticalPoint, wf) -> dict:
     """The point's critical values: the codec's CriticalPoint payload with the waveform metrics."""
     metrics = codec.encode(wf) if wf is not None else {}
-    return {**codec.encode(cp), **{k: metrics.get(k) for k in METRICS}, "source": "solver"}
+    return {**codec.encode(cp), **{k: metrics.get(k) for k in codec.METRICS}, "source": "solver"}
 
 
 class Data:
@@ -273,7 +269,7 @@ class Data:
              "mode": str(r.mode[i, j]) or None, "branches": r.branches, "success": True,
              "message": "", "source": "atlas",
              "positive_thrust": bool(r.positive_thrust[i, j]) if r.kind[i, j] == "flutter" else None}
-        for k in METRICS[:-1]:
+        for k in codec.METRICS[:-1]:
             d[k] = _num(getattr(r, k)[i, j])
         return d
 

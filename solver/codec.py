@@ -39,7 +39,7 @@ from functools import lru_cache
 import numpy as np
 
 __all__ = ["FORMAT", "VERSION", "CodecError", "RECORDS", "encode", "decode", "dumps", "loads",
-           "to_npz", "from_npz", "encode_loci", "decode_loci", "number", "SWEEP_FIELDS", "KINDS"]
+           "to_npz", "from_npz", "encode_loci", "decode_loci", "number", "SWEEP_FIELDS", "METRICS", "KINDS"]
 
 FORMAT = "beam-flutter"  #: the envelope's format name
 VERSION = 1  #: the codec's format version (bump when a payload's meaning changes)
@@ -49,11 +49,12 @@ READS = (1,)  #: versions this codec reads
 KINDS = ("none", "flutter", "divergence", "unstable_without_feedback", "failed")
 #: fields of a sweep computed only on request (None when not computed)
 OPTIONAL = ("thrust_te", "power_te", "eta_te", "truncation_sensitive")
+#: the onset-waveform metrics of a sweep's point (NaN / false where undefined)
+METRICS = ("eta", "k_bar", "psf", "wave_speed", "eta_star", "positive_thrust")
 #: the per-point fields of a sweep as the sweep files write them (in this order after
 #: actuation, sensing, sign, gamma, u_e in CSV)
-SWEEP_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode", "eta", "k_bar", "psf", "wave_speed",
-                "eta_star", "positive_thrust") + OPTIONAL
-_FLOAT32 = ("eta", "k_bar", "psf", "wave_speed", "eta_star")  #: sweep metrics stored as float32
+SWEEP_FIELDS = ("c_cr", "omega_cr", "kind", "band", "mode") + METRICS + OPTIONAL
+_FLOAT32 = METRICS[:-1]  #: sweep metrics stored as float32
 
 
 class CodecError(ValueError):
