@@ -48,7 +48,11 @@ class Surface:
     key: the mechanism 'actuation/sensing/sign'; bc: its c = 0 beam ('pinned' for moment laws,
     'cantilever' for angle laws); kind: 'flutter', 'divergence', 'unstable_without_feedback',
     'none' or 'failed'; band: j of Omega_cr in (Omega_{j-1}, Omega_j] (0: none); mode: the branch
-    label k or k1-k2; eta: Froude efficiency; psf: phase smoothness factor; positive_thrust.
+    label k or k1-k2; eta: the study's Froude efficiency; psf: phase smoothness factor;
+    positive_thrust; thrust_te, eta_te: trailing-edge thrust and efficiency (eta_te <= 1 where
+    thrust_te > 0); truncation_sensitive: the critical point changes with two more branches.
+    These last three are None where the surface does not carry them (an atlas of format
+    version 1; a sweep without the truncation check).
     """
 
     key: str
@@ -64,13 +68,18 @@ class Surface:
     eta: np.ndarray
     psf: np.ndarray
     positive_thrust: np.ndarray
+    thrust_te: np.ndarray | None = None
+    eta_te: np.ndarray | None = None
+    truncation_sensitive: np.ndarray | None = None
 
     @classmethod
     def of(cls, r: solver.SweepResult) -> "Surface":
+        opt = lambda v, t: None if v is None else np.asarray(v, t)
         return cls(r.mechanism.key, r.mechanism.law.bc, float(r.beta), np.asarray(r.gamma, float),
                    np.asarray(r.u_e, float), np.asarray(r.c_cr, float), np.asarray(r.omega_cr, float),
                    np.asarray(r.kind).astype(str), np.asarray(r.band, int), np.asarray(r.mode).astype(str),
-                   np.asarray(r.eta, float), np.asarray(r.psf, float), np.asarray(r.positive_thrust, bool))
+                   np.asarray(r.eta, float), np.asarray(r.psf, float), np.asarray(r.positive_thrust, bool),
+                   opt(r.thrust_te, float), opt(r.eta_te, float), opt(r.truncation_sensitive, bool))
 
 
 def default_cache_dir() -> Path:
@@ -90,6 +99,10 @@ def surface_grid(mech: solver.Mechanism):
     return solver.atlas_grid(mech.actuation, mech.sensing)
 
 
+#: the onset-waveform metrics of a point (as the sweep files and the atlas hold them)
+METRICS = ("eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te", "eta_te", "positive_thrust")
+
+
 def encode_sweep(r: solver.SweepResult) -> dict:
     """A SweepResult as the codec's JSON-able payload (the memo's surfaces)."""
     return codec.encode(r)
@@ -103,7 +116,7 @@ def decode_sweep(d: dict) -> solver.SweepResult:
 def _point_from_critical(cp: solver.CriticalPoint, wf) -> dict:
     """The point's critical values: the codec's CriticalPoint payload with the waveform metrics."""
     metrics = codec.encode(wf) if wf is not None else {}
-    return {**codec.encode(cp), **{k: metrics.get(k) for k in codec.METRICS}, "source": "solver"}
+    return {**codec.encode(cp), **{k: metrics.get(k) for k in METRICS}, "source": "solver"}
 
 
 class Data:
@@ -268,9 +281,12 @@ class Data:
              "kind": str(r.kind[i, j]), "band": band if band > 0 else None,
              "mode": str(r.mode[i, j]) or None, "branches": r.branches, "success": True,
              "message": "", "source": "atlas",
-             "positive_thrust": bool(r.positive_thrust[i, j]) if r.kind[i, j] == "flutter" else None}
-        for k in codec.METRICS[:-1]:
-            d[k] = _num(getattr(r, k)[i, j])
+             "positive_thrust": bool(r.positive_thrust[i, j]) if r.kind[i, j] == "flutter" else None,
+             "truncation_sensitive": (None if r.truncation_sensitive is None
+                                      else bool(r.truncation_sensitive[i, j]))}
+        for k in METRICS[:-1]:  # None where the atlas does not carry it (format version 1)
+            v = getattr(r, k)
+            d[k] = None if v is None else _num(v[i, j])
         return d
 
     # --- a point: critical point, waveform metrics, gain loci --------------
