@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import io
 import json
 import os
 from pathlib import Path
@@ -22,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import codec
-from .codec import KINDS, OPTIONAL, SWEEP_FIELDS, _cells, _sweep_arrays
+from .codec import KINDS, OPTIONAL, SWEEP_FIELDS, _cells, _sweep_arrays  # noqa: F401 - OPTIONAL: solver._io.OPTIONAL
 from ._sweep import SweepResult
 
 __all__ = ["KINDS", "SWEEP_FIELDS", "ATLAS_VERSION", "to_npz_bytes", "from_npz_bytes", "write_sweep",

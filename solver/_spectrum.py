@@ -7,7 +7,7 @@ from functools import lru_cache
 import numpy as np
 
 from ._cache import cached_json
-from ._continuation import Segment, Tracer
+from ._continuation import Tracer
 from ._records import Label, SpectrumEntry
 from . import _kernel
 from ._det import dets
