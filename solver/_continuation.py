@@ -20,6 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+# imported here, never inside a function: the dashboard forks its background runs from a threaded
+# server, and a child forked while another thread imports a module waits for its import lock forever
+from scipy.optimize import brentq
 
 from ._records import Crossing, Label
 
@@ -208,7 +211,6 @@ class Tracer:
         """Follow an imaginary eigenvalue of an affine family along the real function
         p = G(iy), from y0 (where G = p0) until G reaches p1, turns back (a fold) or
         y crosses 0.  Steps in y adapt so that G changes by at most a fifth of |p1 - p0|."""
-        from scipy.optimize import brentq
         G = lambda y: float(self.gain(np.array([1j * y]))[0].real)
         span = abs(p1 - p0) + 1e-300
         tiny = 1e-9 * (1 + abs(y0))
@@ -355,7 +357,6 @@ class Tracer:
     def _locate_crossing(self, ps, ws, on_axis):
         sense = -1 if ws[-1].imag < ws[-2].imag else 1
         if on_axis:  # divergence: imaginary eigenvalue through omega = 0
-            from scipy.optimize import brentq
             f = lambda p: self.axis_f(np.array([0.0]), p)[0]
             try:
                 pc = brentq(f, ps[-2], ps[-1], xtol=1e-14, rtol=1e-13)

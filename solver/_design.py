@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from scipy.optimize import minimize_scalar  # at import, not in a function (see solver._continuation)
 
 from ._critical import critical
 from ._engine import neutral_near
@@ -185,7 +186,6 @@ def _refine(mech, col, i, u_e, beta, objective):
         m = _metrics(mech, [x], u_e, beta, [om], [c])
         return float(_objective(m, objective)[0]), (om, md, m)
 
-    from scipy.optimize import minimize_scalar
     res = minimize_scalar(lambda x: -v if np.isfinite(v := at(x)[0]) else 1e6, bounds=(g[lo], g[hi]),
                           method="bounded", options={"xatol": GAMMA_TOL})
     v, state = at(res.x)

@@ -5,6 +5,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from scipy.optimize import brentq  # at import, not in a function (see solver._continuation)
 
 from ._cache import cached_json
 from ._continuation import Tracer
@@ -38,7 +39,6 @@ def _natural(bc: str, count: int) -> tuple:
 
 
 def _natural_roots(bc: str, count: int) -> tuple:
-    from scipy.optimize import brentq
     law = _REF_LAW[bc]
 
     def f(w):  # det Z / V at u_e = 0, c = 0: real on the real axis
