@@ -92,6 +92,7 @@
         return [viewed(figs[0], eta, on), withPin(figs[1], selection), viewed(figs[2], eta, on)];
       };
       if (trig.indexOf('surface-data.data') >= 0 && data) {
+        if (!data.final && surfaces[data.name]) { return [nu, nu, nu, nu, nu]; }  // a part after the whole
         var names = nu;
         if (data.final && !surfaces[data.name]) {
           surfaces[data.name] = data;
