@@ -155,11 +155,12 @@ def _scan(law: Law, gamma: np.ndarray, u_e: float, beta: float, branches: int, b
     z = char_roots(grid, u_e, beta)
     W, _ = _kernel.weights_many(z)
     Da = (z ** law.p * W).sum(-1)
+    Bq = z ** law.q * W  # the part of D_b that does not depend on gamma, once for all of them
     cap = 64
     while True:
         out_c = np.full((len(gamma), cap), np.nan)
         out_i = np.zeros((len(gamma), cap), dtype=np.int64)
-        counts = _kernel.scan(z, Da, W, grid, gamma, law.q, bound, out_c, out_i)
+        counts = _kernel.scan(z, Da, Bq, grid, gamma, bound, out_c, out_i)
         if counts.max(initial=0) <= cap:
             return grid, out_c, out_i
         cap = int(counts.max())

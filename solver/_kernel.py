@@ -304,11 +304,12 @@ def _h1(x, lp, lq, gamma, P, cq):
 # --- scan ---------------------------------------------------------------------
 
 @njit(**_JIT)
-def scan(zg, Wa, Wb_rows, grid, gamma, lq, bound, out_c, out_i):
+def scan(zg, Wa, Bq, grid, gamma, bound, out_c, out_i):
     """Sign changes of H on the grid for every gamma: the interpolated gain c_est there.
 
-    zg (n, 4): roots at the grid; Wa (n,): D_a there (independent of gamma); Wb_rows (n, 4):
-    the weights W_n (row-4 cofactors over V).  Writes for gamma[i] the candidates with
+    zg (n, 4): roots at the grid; Wa (n,): D_a there (independent of gamma); Bq (n, 4): the
+    gamma-independent part z_n^q W_n of D_b = sum_n z_n^q exp(gamma z_n) W_n (W_n the row-4
+    cofactors over V), computed once for every gamma.  Writes for gamma[i] the candidates with
     |c_est| <= bound into out_c[i, :] (signed c_est) and out_i[i, :] (interval index),
     -1 terminated; returns the counts (the rest is dropped when more than fit).
     """
@@ -324,8 +325,7 @@ def scan(zg, Wa, Wb_rows, grid, gamma, lq, bound, out_c, out_i):
         for k in range(n):
             db = 0j
             for j in range(4):
-                x = zg[k, j]
-                db += _ipow(x, lq) * np.exp(g * x) * Wb_rows[k, j]
+                db += np.exp(g * zg[k, j]) * Bq[k, j]
             da = Wa[k]
             h = (da * db.conjugate()).imag
             if k > 0 and np.sign(h) != np.sign(hp):
@@ -690,7 +690,7 @@ def warm() -> None:
     one, g = np.array([1.0]), np.array([0.5])
     weights_many(z)
     dets_from_roots(z, g, 2, 1)
-    scan(z, np.ones(2, np.complex128), np.ones((2, 4), np.complex128), w.real.copy(), g, 1, 1.0,
+    scan(z, np.ones(2, np.complex128), np.ones((2, 4), np.complex128), w.real.copy(), g, 1.0,
          np.zeros((1, 4)), np.zeros((1, 4), np.int64))
     polish(one, 2 * one, g, 2, 1, 4.0, 2j)
     sense(one, 1, g, 2, 1, 4.0, 2j)
