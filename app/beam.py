@@ -30,9 +30,7 @@ def register(app, ctx) -> None:
     app.clientside_callback(
         """function(session, port) {
             if (!session || !port) { return ""; }
-            var h = window.location.hostname;
-            h = h === "127.0.0.1" ? "localhost" : h === "localhost" ? "127.0.0.1" : h;
-            var base = window.location.protocol + "//" + h + ":" + port;
+            var h = window.location.hostname, base = window.location.protocol + "//" + h + ":" + port;
             return base + "/?websocket=" + encodeURIComponent("ws://" + h + ":" + port + "/session/" + session);
         }""",
         Output("beam-frame", "src"), Input("session", "data"), Input("viser-port", "data"))

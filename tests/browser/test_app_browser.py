@@ -37,11 +37,6 @@ def test_page_loads_without_console_errors_and_viser_is_not_blank(server, make_d
     (artifacts / "viser.png").write_bytes(png)
     assert "moment/slope/+, γ = 0.85, uₑ = 5" in shown
     assert _variance(png) > 20.0  # the 3D canvas is not blank
-    # the 3D view is a frame of another site (localhost for a page on 127.0.0.1): the browser
-    # runs it in its own process, so its drawing never holds up the page's
-    src = d.find_element(By.ID, "beam-frame").get_attribute("src")
-    assert server.startswith("http://127.0.0.1:") and src.startswith("http://localhost:"), src
-    assert "ws%3A%2F%2Flocalhost%3A" in src or "ws://localhost:" in src, src
     d.save_screenshot(str(artifacts / "page.png"))
     assert severe(d) == []
 
