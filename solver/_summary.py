@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from ._laws import CASES
+from ._laws import BETA_MIN, CASES, U_E_MAX, U_E_MIN
 
 __all__ = ["summary", "summarises", "num", "cplx"]
 
@@ -181,6 +181,12 @@ def _atlas(d):
 def _dimensional(d):
     lines = [f"EI = {num(d['EI'])} N m^2, m_b = {num(d['m_b'])} kg/m, m_e = {num(d['m_e'])} kg/m",
              f"beta = {num(d['beta'])}, u_e = {num(d['u_e'])}, time scale = {num(d['time_scale'])} s"]
+    out_of_range = [f"{name} = {num(v)} is outside {rng}" for name, v, ok, rng in (
+        ("u_e", d["u_e"], d["u_e"] == 0 or U_E_MIN <= d["u_e"] <= U_E_MAX, f"[{U_E_MIN:g}, {U_E_MAX:g}]"),
+        ("beta", d["beta"], BETA_MIN <= d["beta"] < 1, f"[{BETA_MIN:g}, 1)")) if not ok]
+    if out_of_range:
+        lines.append(f"note: {' and '.join(out_of_range)}, the range the solver computes: "
+                     "no critical point for this beam and flow")
     if "kind" in d:
         lines.append(f"{d['kind']}: c_cr = {num(d['c_cr'])} (C = {num(d['gain'])} {d['gain_unit']}), "
                      f"Omega_cr = {num(d['omega_cr'])} ({num(d['frequency_hz'])} Hz), "

@@ -138,3 +138,18 @@ def test_json_keys_are_the_readmes(capsys, args):
         assert set(d) == {"omega", "success", "message"}
     else:
         assert set(d) == set(documented.strip("`").split(", ")), (set(d), documented)
+
+
+def test_dimensional_summary_says_when_the_flow_is_outside_the_solver(capsys):
+    """A soft beam in a fast flow: u_e = U L sqrt(m_e / EI) far above 40 (hand calculation below);
+    the summary says no critical point can be computed; an ordinary beam gets no such note."""
+    beam = ["--length", "1", "--width", "0.02", "--thickness", "0.0001", "--youngs-modulus", "2e6",
+            "--beam-density", "1200", "--fluid-density", "1000"]
+    ei = 2e6 * 1e-4 * 0.02 ** 3 / 12  # I = h w^3 / 12
+    m_e = 1000 * 3.141592653589793 * (0.02 ** 2 + 0.0001 ** 2) / 4  # fluid in the circumscribing cylinder
+    u_e = 50 * 1 * (m_e / ei) ** 0.5
+    text, data = both(capsys, "dimensional", *beam, "--flow-speed", "50")
+    assert data["u_e"] == pytest.approx(u_e, rel=1e-12) and u_e > 40
+    assert f"note: u_e = {num(u_e)} is outside [1e-06, 40]" in text, text
+    text, data = both(capsys, "dimensional", *beam, "--flow-speed", "0.5")
+    assert data["u_e"] == pytest.approx(u_e / 100, rel=1e-12) and "note" not in text, text
