@@ -20,8 +20,8 @@ from plotly.subplots import make_subplots
 import solver
 
 from . import beam, flow, jobs
-from .beam3d import Wave, growth_per_cycle
-from .common import beta_text, point_token, selection_of
+from .beam3d import Wave
+from .common import beta_text, point_token, selection_of, travelling_eigenpair
 from .figures import (GRAPH_CONFIG, MARGIN, SYM, TITLE, branch_colour, branch_rank, fmt, kind_label,
                       placeholder, subscript)
 from .query import Selection, from_controls
@@ -216,14 +216,17 @@ def _inspector_layout() -> dict:
 
 def damping_text(omega: complex) -> str:
     """Words for how the waveform grows or decays over one cycle (exp(-2 pi Im omega / Re omega))."""
-    g = growth_per_cycle(omega)
-    if not math.isfinite(g):
+    omega = complex(omega)
+    if not omega.real > 0 or not math.isfinite(omega.imag):
         return "no period (Re ω ≤ 0): not a travelling wave"
-    if abs(g - 1) < 1e-6:
+    ln_g = -2 * math.pi * omega.imag / omega.real  # the factor's logarithm: no overflow to 0 or inf
+    if abs(ln_g) < 1e-6:
         return "neutral: the amplitude is the same after every cycle (a critical point)"
-    if g > 1:
-        return f"growing: the amplitude grows by a factor of {fmt(g, 3)} per cycle"
-    return f"damped: the waveform decays by a factor of {fmt(1 / g, 3)} per cycle"
+    a = abs(ln_g)
+    factor = fmt(math.exp(a), 3) if a < 700 else f"about 10^{a / math.log(10):.0f}"
+    if ln_g > 0:
+        return f"growing: the amplitude grows by a factor of {factor} per cycle"
+    return f"damped: the waveform decays by a factor of {factor} per cycle"
 
 
 def inspector(wf, label: str = "") -> dict:
@@ -294,19 +297,40 @@ def _point_outputs(sel: Selection, pt: dict, atlas_pt: dict | None):
     return argand(pt, sample, _title(sel)), _metrics(crit), msg
 
 
-def point_view(ctx, selection) -> tuple:
-    """(argand figure, metrics rows, point status, point-request, point-token)."""
+def loci(ctx, sel: Selection, compute: bool = True) -> dict | None:
+    """The loci at the selection's point: from the memo, or (compute) computed now, in this
+    request: a point takes tens of ms with the compiled engine, so no background process is
+    forked for it (forking while another thread computes could copy a held lock into the job).
+    Callbacks asking at once (threads of one server) share one computation; None without them."""
+    data, args = ctx.data, (sel.key, sel.gamma, sel.u_e, sel.beta)
+    pt = data.point(*args)
+    if pt is not None or not compute:
+        return pt
+    with ctx.lock("point", *args):
+        return data.point(*args) or data.compute_point(*args)
+
+
+def point_view(ctx, selection, compute: bool = True) -> tuple:
+    """(argand figure, metrics rows, point status, point-request, point-token); loci not in the
+    memo are computed now (compute), else by a background run (its progress bar and Cancel)."""
     sel = selection_of(selection)
     if sel is None:
         raise PreventUpdate
     data = ctx.data
     atlas_pt = data.atlas_point(sel.key, sel.gamma, sel.u_e, sel.beta)
-    pt = data.point(sel.key, sel.gamma, sel.u_e, sel.beta)
+    try:
+        pt = loci(ctx, sel, compute)
+    except Exception as exc:  # noqa: BLE001 - reported on the page, never a traceback
+        log.exception("compute point %s", sel)
+        text = f"the loci could not be computed: {exc}"
+        return placeholder(text), [html.Tr(html.Td(text))], text, no_update, None
+    damaged = "the stored loci of this point were damaged and have been discarded; " if data.discarded(
+        "point", sel.key, sel.gamma, sel.u_e, sel.beta) else ""
     if pt is not None:
         fig, rows, msg = _point_outputs(sel, pt, atlas_pt)
-        return fig, rows, msg, no_update, point_token(sel)
-    note = ("the stored loci of this point were damaged and have been discarded; computing them "
-            "again" if data.discarded("point", sel.key, sel.gamma, sel.u_e, sel.beta) else "")
+        return fig, rows, (f"{damaged}computed again. {msg}" if damaged else msg).strip(), no_update, \
+            point_token(sel)
+    note = f"{damaged}computing them again" if damaged else ""
     return (placeholder("computing the loci at this point…"),
             _metrics(atlas_pt) if atlas_pt else [html.Tr(html.Td("computing…"))], note,
             {**point_token(sel), "t": time.time()}, None)
@@ -320,8 +344,8 @@ def point_job_view(ctx, set_progress, request, selection) -> tuple:
     data = ctx.data
     jobs.started(ctx, "point", request)
     try:
-        pt = data.compute_point(sel.key, sel.gamma, sel.u_e, sel.beta,
-                                progress=lambda i, n: set_progress((str(i), str(n))))
+        pt = data.point(sel.key, sel.gamma, sel.u_e, sel.beta) or data.compute_point(
+            sel.key, sel.gamma, sel.u_e, sel.beta, progress=lambda i, n: set_progress((str(i), str(n))))
     except Exception as exc:  # noqa: BLE001
         log.exception("compute point %s", sel)
         text = f"the loci could not be computed: {exc}"
@@ -361,9 +385,13 @@ def metrics_preview_view(ctx, gamma, u_e, selection):
     return _metrics(atlas_pt)
 
 
-def _eigenpair(ctx, sel: Selection, mode, c):
-    """(omega, c, mode, Waveform) of a loci sample at the selection, or (None, message)."""
-    pt = ctx.data.point(sel.key, sel.gamma, sel.u_e, sel.beta)
+def _eigenpair(ctx, sel: Selection, mode, c, compute: bool = True):
+    """(omega, c, mode, Waveform) of a loci sample at the selection, or (None, message); loci
+    not in the memo as in loci()."""
+    try:
+        pt = loci(ctx, sel, compute)
+    except Exception as exc:  # noqa: BLE001 - logged by the Argand diagram's callback
+        return None, f"the loci could not be computed: {exc}"
     if pt is None:
         return None, "waiting for the loci at this point…"
     sample = nearest_sample(pt, mode, c)
@@ -373,15 +401,9 @@ def _eigenpair(ctx, sel: Selection, mode, c):
             return None, (f"no crossing to inspect here ({kind}); pick a branch or click a "
                           "point on a locus")
         return None, f"branch k = {mode} is not among the loci at this point"
-    w, cs, m = sample
-    if not w.real > 0:
-        return None, (f"branch k = {m} at c = {cs:.5g}: ω = {w.imag:.5g} i is on the imaginary axis, "
-                      "not a travelling wave; pick a point with Re ω > 0")
-    try:
-        wf = ctx.data.waveform(sel.key, sel.gamma, sel.u_e, sel.beta, w, cs)
-    except ValueError as exc:
-        return None, f"cannot show this eigenpair: {exc}"
-    return (w, cs, m, wf), ""
+    _, cs, m = sample
+    return travelling_eigenpair(sample, f"branch k = {m} at c = {cs:.5g}",
+                                lambda w, c: ctx.data.waveform(sel.key, sel.gamma, sel.u_e, sel.beta, w, c))
 
 
 def _label(sel: Selection, w, c, mode) -> str:
@@ -395,14 +417,16 @@ def _wave_text(wf, w) -> list:
             f"{'positive' if wf.positive_thrust else 'negative'}", html.Br(), damping_text(w)]
 
 
-def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> tuple:
+def inspector_view(ctx, selection, token, session, compare, flow_pick=None, compute: bool = True) -> tuple:
     """(inspector figure, text, current-wave) and, first, the session's 3D beam.
 
     It runs beside the Argand diagram's callback (not after it); token (point-token) changes
     when a background run has put the loci of a new point in the memo, and it runs again.
 
     flow_pick (a pick on the loci in u_e, app.flow.pick_dict; by default the selection's) shows
-    that c = 0 eigenvalue instead of the selection's.
+    that c = 0 eigenvalue instead of the selection's.  Loci not in the memo: as in loci() (the
+    Argand diagram's callback, asking at once, shares the computation; without compute, it
+    waits for the background run's point-token).
     """
     sel = selection_of(selection)
     if sel is None:
@@ -419,7 +443,7 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> t
                 f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, uₑ = {ue:.6g}", *_wave_text(wf, w)]
         current = None  # not a selection: cannot be pinned
     else:
-        got, why = _eigenpair(ctx, sel, sel.mode, sel.c)  # waits for the loci in the memo
+        got, why = _eigenpair(ctx, sel, sel.mode, sel.c, compute)
         if got is None:
             return placeholder(why, height=520), why, None
         w, c, mode, wf = got
@@ -430,7 +454,7 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None) -> t
     cmp_wave = None
     pinned = selection_of(compare)
     if pinned is not None:
-        got2, _ = _eigenpair(ctx, pinned, pinned.mode, pinned.c)
+        got2, _ = _eigenpair(ctx, pinned, pinned.mode, pinned.c, compute=False)  # its loci were shown
         if got2 is not None:
             cmp_wave = Wave(got2[3].u, got2[3].f, got2[0], got2[1], _label(pinned, *got2[:3]))
     beam.show(ctx, session, Wave(wf.u, wf.f, w, c, label), cmp_wave)  # before drawing the figure

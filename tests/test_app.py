@@ -629,13 +629,51 @@ def test_inspector_messages(ctx, data, point3):
     assert "not among the loci" in text
     with pytest.raises(PreventUpdate):  # k = 55 is no branch of the pinned beam: not a selection
         point.inspector_view(ctx, _sel(mode="55"), token, None, None)
-    _, text, _ = point.inspector_view(ctx, _sel(gamma=0.4), token, None, None)
-    assert "waiting" in text
+    _, text, _ = point.inspector_view(ctx, _sel(gamma=0.4), token, None, None, compute=False)
+    assert "waiting" in text  # not computed here: the background run's result is awaited
+
+
+def test_new_point_answered_at_once(ctx, data):
+    """A point never computed: the Argand diagram's and the inspector's callbacks compute its
+    loci at once (one computation), with the numbers of the solver."""
+    sel = _sel(gamma=0.62, u_e=4.4)
+    assert data.point(CASE3.key, 0.62, 4.4, solver.BETA_REF) is None
+    fig, rows, status, request, token = point.point_view(ctx, sel)
+    assert request is no_update and token["gamma"] == 0.62 and status == ""
+    cp = solver.critical(solver.CASES[3], 0.62, 4.4)
+    star = next(t for t in fig["data"] if t["name"] == "critical c<sub>cr</sub>")
+    assert star["customdata"][0][0] == pytest.approx(cp.c_cr, rel=1e-6)  # the loci cross where critical() says
+    _, text, current = point.inspector_view(ctx, sel, None, None, None)
+    assert current["gamma"] == 0.62 and f"c = {cp.c_cr:.6g}" in str(text)
+
+
+def test_damping_words_for_factors_past_the_floats():
+    """exp(2 pi Im/Re) past 1e308 (a strongly damped eigenvalue of the loci in u_e) is given
+    in decades, not divided by an underflowed 0: 2 pi 1000 / ln 10 = 2728.7 decades."""
+    assert point.damping_text(complex(1.0, 1e3)) == "damped: the waveform decays by a factor of about 10^2729 per cycle"
+    assert point.damping_text(complex(1.0, -1e3)) == "growing: the amplitude grows by a factor of about 10^2729 per cycle"
+    assert point.damping_text(complex(2.0, 2.0 * math.log(3.0) / (2 * math.pi))) == \
+        f"damped: the waveform decays by a factor of {figures.fmt(3.0, 3)} per cycle"
+    assert point.damping_text(complex(-1.0, 1.0)).startswith("no period")
+
+
+def test_callbacks_asking_at_once_share_one_computation(ctx, data, monkeypatch):
+    import threading
+    calls, real = [], data.compute_point
+    monkeypatch.setattr(data, "compute_point", lambda *a, **k: calls.append(a) or real(*a, **k))
+    sel = from_controls(3, None, None, None, 0.58, 6.1, solver.BETA_REF)[0]
+    got = []
+    threads = [threading.Thread(target=lambda: got.append(point.loci(ctx, sel))) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1 and len(got) == 3 and got[0] == got[1] == got[2] == data.point(*calls[0])
 
 
 def test_point_request_and_job(ctx, data):
     sel = _sel(gamma=0.7, u_e=3.0)
-    fig, rows, status, request, token = point.point_view(ctx, sel)
+    fig, rows, status, request, token = point.point_view(ctx, sel, compute=False)  # a background run
     assert request["gamma"] == 0.7 and token is None
     assert "atlas" in str(rows) or "computing" in str(rows)
     log, progress = _progress_log()

@@ -9,17 +9,14 @@ import contextlib
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
-import time
-import urllib.request
 from pathlib import Path
 
 import pytest
 
-from support import HANG
+from support import HANG, free_port, wait_http
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
@@ -57,26 +54,6 @@ def browser_installed():
     return True
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _wait_http(url: str, proc, timeout: float = HANG):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if proc.poll() is not None:
-            raise RuntimeError(f"the app exited with status {proc.returncode}")
-        try:
-            with urllib.request.urlopen(url, timeout=2) as r:
-                if r.status == 200:
-                    return
-        except OSError:
-            time.sleep(0.3)
-    raise RuntimeError(f"{url} did not answer within {timeout:g} s")
-
-
 class Server(str):
     """The base URL of a running app; .pid is its (launcher) process id."""
     pid: int
@@ -96,8 +73,8 @@ def _serve(mode: str, atlas, tmp_path_factory):
                             cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ),
                             start_new_session=True)  # its own process group: its jobs end with it
     try:
-        _wait_http(f"http://127.0.0.1:{port}/healthz", proc)
-        _wait_http(f"http://127.0.0.1:{vport}/", proc)
+        wait_http(f"http://127.0.0.1:{port}/healthz", proc)
+        wait_http(f"http://127.0.0.1:{vport}/", proc)
         url = Server(f"http://127.0.0.1:{port}")
         url.pid = proc.pid
         yield url
