@@ -165,7 +165,8 @@ def test_ctrl_c_while_the_pool_starts_is_raised_not_lost(monkeypatch):
     assert stopped.value.signum == signal.SIGINT
     assert seen == [], "the Ctrl-C was held until the pool ran a task"
     monkeypatch.setattr(spawn, "Pool", start)
+    before = signal.getsignal(signal.SIGINT)  # another test's library may have set its own
     with local_pool(1) as pool:  # no signal: the workers ignore SIGINT, with it unblocked
         assert pool.apply(signal.getsignal, (signal.SIGINT,)) == signal.SIG_IGN
         assert signal.SIGINT not in pool.apply(signal.pthread_sigmask, (signal.SIG_BLOCK, ()))
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before  # restored
