@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from ._laws import BETA_MIN, CASES, U_E_MAX, U_E_MIN
+from ._laws import BETA_MIN, CASES, U_E_MAX, U_E_MIN, check_beta, check_u_e
 
 __all__ = ["summary", "summarises", "num", "cplx"]
 
@@ -177,13 +177,22 @@ def _atlas(d):
     return f"wrote the atlas to {d['out']}"
 
 
+def _accepted(check, value) -> bool:
+    """Whether the solver's own input check (check_u_e, check_beta) accepts value."""
+    try:
+        check(value)
+    except ValueError:
+        return False
+    return True
+
+
 @summarises("dimensional")
 def _dimensional(d):
     lines = [f"EI = {num(d['EI'])} N m^2, m_b = {num(d['m_b'])} kg/m, m_e = {num(d['m_e'])} kg/m",
              f"beta = {num(d['beta'])}, u_e = {num(d['u_e'])}, time scale = {num(d['time_scale'])} s"]
-    out_of_range = [f"{name} = {num(v)} is outside {rng}" for name, v, ok, rng in (
-        ("u_e", d["u_e"], d["u_e"] == 0 or U_E_MIN <= d["u_e"] <= U_E_MAX, f"[{U_E_MIN:g}, {U_E_MAX:g}]"),
-        ("beta", d["beta"], BETA_MIN <= d["beta"] < 1, f"[{BETA_MIN:g}, 1)")) if not ok]
+    out_of_range = [f"{name} = {num(d[name])} is outside {rng}" for name, check, rng in (
+        ("u_e", check_u_e, f"[{U_E_MIN:g}, {U_E_MAX:g}]"), ("beta", check_beta, f"[{BETA_MIN:g}, 1)"))
+        if not _accepted(check, d[name])]
     if out_of_range:
         lines.append(f"note: {' and '.join(out_of_range)}, the range the solver computes: "
                      "no critical point for this beam and flow")
