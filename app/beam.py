@@ -5,7 +5,7 @@ app.beam3d.BeamScenes in this process, or a BeamBus read by the launcher's viser
 """
 from __future__ import annotations
 
-from dash import Input, Output, html
+from dash import ClientsideFunction, Input, Output, html
 
 from .beam3d import SESSION_RE
 
@@ -27,10 +27,6 @@ def layout() -> dict:
 
 
 def register(app, ctx) -> None:
-    app.clientside_callback(
-        """function(session, port) {
-            if (!session || !port) { return ""; }
-            var h = window.location.hostname, base = window.location.protocol + "//" + h + ":" + port;
-            return base + "/?websocket=" + encodeURIComponent("ws://" + h + ":" + port + "/session/" + session);
-        }""",
-        Output("beam-frame", "src"), Input("session", "data"), Input("viser-port", "data"))
+    # the address is set once the page's figures are drawn (assets/flutter.js)
+    app.clientside_callback(ClientsideFunction("flutter", "frame"),
+                            Output("beam-frame", "src"), Input("session", "data"), Input("viser-port", "data"))

@@ -184,6 +184,10 @@ class BeamScenes:
         import viser
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.scene.set_up_direction("+z")
+        # no shadow maps: every animation frame is drawn again, and in a browser without a GPU
+        # (software WebGL shares the page's main thread) shadows made the 3D view take most of
+        # the dashboard's main thread (bench/browser.py; README, Benchmarks)
+        self.server.scene.configure_default_lights(cast_shadow=False)
         self._lock = threading.RLock()
         self._waves: OrderedDict[str, tuple[Wave | None, Wave | None]] = OrderedDict()
         self._views: dict[int, _View] = {}
@@ -270,9 +274,11 @@ class BeamScenes:
         g = _Gui(play, speed, phase, amplitude, aspect, overlay, info)
         scene = client.scene
         verts, faces = ribbon(self.U, np.zeros_like(self.U), aspect.value)
-        beam = scene.add_mesh_simple("/beam/surface", verts, faces, color=BEAM_COLOUR, side="double")
+        beam = scene.add_mesh_simple("/beam/surface", verts, faces, color=BEAM_COLOUR, side="double",
+                                     cast_shadow=False, receive_shadow=False)
         compare = scene.add_mesh_simple("/beam/compare", verts, faces, color=COMPARE_COLOUR,
-                                        side="double", opacity=0.55, visible=False)
+                                        side="double", opacity=0.55, visible=False,
+                                        cast_shadow=False, receive_shadow=False)
         scene.add_cylinder("/hinge", radius=0.025, height=0.5, color=(60, 60, 60))
         scene.add_box("/body", dimensions=(0.4, 0.1, 0.22), position=(-0.21, 0.0, 0.0),
                       color=(150, 150, 150))

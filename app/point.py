@@ -360,8 +360,8 @@ def argand_marker_view(ctx, selection, shown=None) -> Patch:
     point of the Argand diagram the page has (argand-key: a new point's diagram comes with its
     marker, and is not drawn twice)."""
     sel = selection_of(selection)
-    if sel is None or (shown is not None and shown != point_token(sel)):
-        raise PreventUpdate
+    if sel is None or shown != point_token(sel):
+        raise PreventUpdate  # no diagram yet, or another point's: the point's own comes with its marker
     pt = ctx.data.point(sel.key, sel.gamma, sel.u_e, sel.beta)
     if pt is None:
         raise PreventUpdate

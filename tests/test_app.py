@@ -587,6 +587,8 @@ def test_argand_marker_patch(ctx, point3):
     assert isinstance(p, Patch)
     with pytest.raises(PreventUpdate):  # the Argand diagram shown is another point's
         point.argand_marker_view(ctx, _sel(gamma=0.4), token)
+    with pytest.raises(PreventUpdate):  # no diagram yet (the first load): it comes with its marker
+        point.argand_marker_view(ctx, _sel(mode="2", c=lc["c"][3]), None)
 
 
 def test_metrics_preview_while_dragging(ctx):

@@ -79,6 +79,47 @@
     return Object.assign({}, fig, {data: data, layout: layout});
   }
 
+  /* Plotly.Plots.resize relayouts a graph to its container's size.  Dash's dcc.Graph calls it
+     after a graph's first plot (and on every resize of its container), which on this page means
+     a second layout pass of every figure at the first load although nothing changed size: a
+     resize to the size the graph already has is skipped here (any real change goes through). */
+  function guardResize(P) {
+    if (!P || !P.Plots || P.Plots.__flutterGuard) { return; }
+    var resize0 = P.Plots.resize;
+    P.Plots.resize = function (gd) {
+      var el = typeof gd === 'string' ? document.getElementById(gd) : gd;
+      var fl = el && el._fullLayout;
+      if (fl && el.layout && el.layout.autosize !== false && el.offsetParent !== null) {
+        var cs = window.getComputedStyle(el);
+        var w = parseFloat(cs.width) || el.clientWidth, h = parseFloat(cs.height) || el.clientHeight;
+        if (Math.abs(w - fl.width) < 1 && Math.abs(h - fl.height) < 1) { return Promise.resolve(el); }
+      }
+      return resize0.apply(this, arguments);
+    };
+    P.Plots.__flutterGuard = true;
+  }
+  if (window.Plotly) {
+    guardResize(window.Plotly);
+  } else {  // plotly.js loads after this script (Dash loads it asynchronously): patch it on arrival
+    var plotly;
+    Object.defineProperty(window, 'Plotly', {configurable: true, enumerable: true,
+      get: function () { return plotly; },
+      set: function (v) { plotly = v; try { guardResize(v); } catch (e) { /* keep Plotly as it is */ } }});
+  }
+
+  /* whether the figures of the page have been drawn with their content (not the "loading…"
+     placeholder the layout starts with) */
+  var FIGURES = ['freq-map', 'stability', 'propulsion', 'argand', 'inspector'];
+  function figuresDrawn() {
+    return FIGURES.every(function (id) {
+      var gd = gdOf(id)[1];
+      if (!gd || !gd._fullLayout || gd.classList.contains('dash-graph--pending')) { return false; }
+      var ann = gd.layout && gd.layout.annotations;
+      return !(ann && ann.length === 1 && ann[0].text === 'loading…');
+    });
+  }
+  var FRAME_WAIT_MS = 10000;  //: the 3D view is loaded at the latest this long after the page
+
   window.dash_clientside = Object.assign({}, window.dash_clientside);
   window.dash_clientside.flutter = {
     /* the surface figures: from the server (surface-data) or, for a surface seen before, from
@@ -107,6 +148,23 @@
       if (trig.indexOf('propulsion-eta.value') >= 0 && trig.length === 1) { figs[0] = figs[1] = nu; }
       if (trig.indexOf('truncation-shade.value') >= 0 && trig.length === 1) { figs[1] = figs[2] = nu; }
       return figs.concat([nu, hit.status]);
+    },
+    /* the 3D view's address, once the page's figures are drawn: its client (a WebGL scene in
+       the page's own main thread) starts after them, not in the middle of the first load */
+    frame: function (session, port) {
+      if (!session || !port) { return ''; }
+      var h = window.location.hostname, base = window.location.protocol + '//' + h + ':' + port;
+      var src = base + '/?websocket=' + encodeURIComponent('ws://' + h + ':' + port + '/session/' + session);
+      var t0 = Date.now();
+      return new Promise(function (resolve) {
+        (function poll() {
+          if (figuresDrawn() || Date.now() - t0 > FRAME_WAIT_MS) {
+            window.requestAnimationFrame(function () { setTimeout(function () { resolve(src); }, 0); });
+          } else {
+            setTimeout(poll, 100);
+          }
+        })();
+      });
     },
     markers: function (selection, fm, pr, st, gdrag, udrag) {
       var trig = (window.dash_clientside.callback_context.triggered || []).map(function (t) {
