@@ -1,4 +1,4 @@
-"""Feedback-induced flutter of a pinned-free beam in axial flow (see MODEL.md).
+"""Feedback-induced flutter of a pinned-free beam in axial flow (see docs/model.md).
 
 Public API: laws and mechanisms, spectra, critical points, loci, waveforms.
 """

@@ -1,4 +1,4 @@
-"""The shipped atlas: all 12 mechanisms on their reference domains (MODEL.md section 2)."""
+"""The shipped atlas: all 12 mechanisms on their reference domains (docs/model.md section 2)."""
 from __future__ import annotations
 
 from importlib import resources

@@ -1,4 +1,4 @@
-"""Critical feedback gain c_cr and frequency omega_cr of a mechanism (MODEL.md section 4)."""
+"""Critical feedback gain c_cr and frequency omega_cr of a mechanism (docs/model.md section 4)."""
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass

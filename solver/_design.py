@@ -8,7 +8,7 @@ F otherwise; a ratio of two negative numbers is not an efficiency) are kept, and
 best node of each mechanism is refined to a continuous optimum by a bounded scalar
 minimisation (scipy) over its neighbouring grid cells on the same mode: there the
 critical frequency is followed as the root of the neutral condition Im(D_a conj(D_b))
-= 0 (MODEL.md section 3), and the optimum is checked by the full per-point
+= 0 (docs/model.md section 3), and the optimum is checked by the full per-point
 `solver.critical` (same kind, mode and omega_cr, else the node is kept and the result
 says so).  The refined point replaces the node only if it is better.
 """

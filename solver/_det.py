@@ -1,4 +1,4 @@
-"""The exact characteristic determinant det Z(omega) (MODEL.md section 3).
+"""The exact characteristic determinant det Z(omega) (docs/model.md section 3).
 
 For v = f(u) exp(i omega tau), f = sum_n A_n exp(z_n u) with z_n the roots of
 

@@ -1,4 +1,4 @@
-"""Dimensional helper: from SI beam and flow data to (beta, u_e) and back (MODEL.md sections 1-2)."""
+"""Dimensional helper: from SI beam and flow data to (beta, u_e) and back (docs/model.md sections 1-2)."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,7 @@ from ._laws import Law, _real, check_gain, check_law
 
 __all__ = ["Dimensional", "dimensional"]
 
-#: dimensional gain C = c * factor, factor per law (MODEL.md section 2) and its SI unit
+#: dimensional gain C = c * factor, factor per law (docs/model.md section 2) and its SI unit
 _GAIN = {("moment", "curvature"): (lambda EI, L: EI, "N m^2"),
          ("moment", "slope"): (lambda EI, L: EI / L, "N m"),
          ("moment", "displacement"): (lambda EI, L: EI / L ** 2, "N"),
@@ -66,7 +66,7 @@ def dimensional(length: float, width: float, thickness: float, youngs_modulus: f
                 beam_density: float, fluid_density: float, flow_speed: float) -> Dimensional:
     """Non-dimensional groups of a rectangular beam (width w, thickness h) in axial flow U_e.
 
-    I = h w^3 / 12, m_b = rho_b w h, m_e = rho_f pi (w^2 + h^2) / 4 (MODEL.md section 1).
+    I = h w^3 / 12, m_b = rho_b w h, m_e = rho_f pi (w^2 + h^2) / 4 (docs/model.md section 1).
     """
     L = _positive("length", length)
     w = _positive("width", width)

@@ -39,7 +39,7 @@ __all__ = ["NPOLISH", "gain_bound", "neutral", "neutral_near", "start_spectrum",
 
 NPOLISH = 6  #: interval candidates polished per point at a time
 
-#: order of magnitude of |c_cr| per law over the reference domains (MODEL.md section 4)
+#: order of magnitude of |c_cr| per law over the reference domains (docs/model.md section 4)
 _ORDER = {("moment", "curvature"): 1.0, ("moment", "slope"): 10.0, ("moment", "displacement"): 100.0,
           ("angle", "curvature"): 0.1, ("angle", "slope"): 1.0, ("angle", "displacement"): 10.0}
 

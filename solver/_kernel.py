@@ -1,6 +1,6 @@
 """Compiled kernels of the engine: the characteristic determinant and the neutral-method loops.
 
-One implementation of det Z / V (MODEL.md section 3, formulas in `_det`) point by
+One implementation of det Z / V (docs/model.md section 3, formulas in `_det`) point by
 point in compiled code (numba, machine code cached on disk next to this file, so
 only the first import after an install compiles), and the loops of the neutral
 method built on it: the scan of H = Im(D_a conj(D_b)) over the omega grid, the

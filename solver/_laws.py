@@ -1,4 +1,4 @@
-"""Feedback laws, reference cases, domains and input validation (MODEL.md section 2)."""
+"""Feedback laws, reference cases, domains and input validation (docs/model.md section 2)."""
 from __future__ import annotations
 
 import math
@@ -122,14 +122,14 @@ def default_branches(law: Law) -> int:
 
 
 def gamma_domain(sensing: str) -> tuple[float, float]:
-    """Reference gamma range of a sensing (MODEL.md section 2)."""
+    """Reference gamma range of a sensing (docs/model.md section 2)."""
     if not isinstance(sensing, str) or sensing not in SENSINGS:
         raise ValueError(f"sensing must be one of {SENSINGS}, got {sensing!r}")
     return {"curvature": (0.1, 0.9), "slope": (0.1, 1.0), "displacement": (0.3, 1.0)}[sensing]
 
 
 def u_e_domain(actuation: str) -> tuple[float, float]:
-    """Reference u_e range of an actuation (MODEL.md section 2)."""
+    """Reference u_e range of an actuation (docs/model.md section 2)."""
     if not isinstance(actuation, str) or actuation not in ACTUATIONS:
         raise ValueError(f"actuation must be one of {ACTUATIONS}, got {actuation!r}")
     return {"moment": (0.1, 9.0), "angle": (0.1, 19.0)}[actuation]

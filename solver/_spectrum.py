@@ -153,7 +153,7 @@ class FlowLimit:
 
 
 def flow_limit(bc: str, beta: float = BETA_REF) -> FlowLimit:
-    """First destabilising crossing of the c = 0 loci as u_e grows (MODEL.md section 4)."""
+    """First destabilising crossing of the c = 0 loci as u_e grows (docs/model.md section 4)."""
     return _flow_limit(_check_bc(bc), check_beta(beta))  # validated before the (hashing) cache
 
 

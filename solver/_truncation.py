@@ -1,6 +1,6 @@
 """How much of a critical point is truncation: the same point with two more branches.
 
-MODEL.md section 4 keeps the K lowest branches (11 pinned, 10 cantilever); an
+docs/model.md section 4 keeps the K lowest branches (11 pinned, 10 cantilever); an
 instability that comes from the highest of them often walks up to whatever
 branch is highest.  A critical point is *truncation-sensitive* when, with
 K + 2 branches, its kind or its mode class (single 'k' or coupled 'k1-k2')

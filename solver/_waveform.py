@@ -1,4 +1,4 @@
-"""Waveform at an eigenpair and its propulsive metrics (MODEL.md sections 5 and 6)."""
+"""Waveform at an eigenpair and its propulsive metrics (docs/model.md sections 5 and 6)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -100,13 +100,13 @@ def _shapes(law: Law, gamma, u_e: float, beta: float, omega, c, points: int):
 
 
 def _metrics(omega_re, u_e: float, beta: float, f, df, phase, dphase) -> dict:
-    """Propulsion metrics of MODEL.md sections 5-6 per row (NaN where undefined)."""
+    """Propulsion metrics of docs/model.md sections 5-6 per row (NaN where undefined)."""
     k_bar = phase[:, 0] - phase[:, -1]
     a = np.abs(dphase)
     amax = a.max(axis=1)
     psf = np.where(amax > 0, a.min(axis=1) / np.where(amax > 0, amax, 1.0), 0.0)
     U = u_e / np.sqrt(beta)
-    # [.]_0^1 of MODEL.md section 6; at u = 0 only the slope term survives (f(0) = 0)
+    # [.]_0^1 of docs/model.md section 6; at u = 0 only the slope term survives (f(0) = 0)
     thrust_te = 0.25 * (omega_re ** 2 * np.abs(f[:, -1]) ** 2 - U ** 2 * np.abs(df[:, -1]) ** 2)
     thrust = thrust_te + 0.25 * U ** 2 * np.abs(df[:, 0]) ** 2
     w_dot = 1j * omega_re * f[:, -1]

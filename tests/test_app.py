@@ -1,7 +1,7 @@
 """Dashboard unit tests: selection/URL, data access, every figure builder and callback, called directly.
 
 A tiny atlas (two mechanisms on 7x6 and 6x6 grids) is generated once per session.
-Reference values come from MODEL.md (case 3 at gamma = 0.85, u_e = 5: Omega_cr = 3.94,
+Reference values come from docs/model.md (case 3 at gamma = 0.85, u_e = 5: Omega_cr = 3.94,
 c_cr = 2.28) or from the solver itself (the app must show the solver's numbers unchanged).
 """
 from __future__ import annotations
@@ -52,7 +52,7 @@ def ctx(data):
 
 @pytest.fixture(scope="session")
 def point3(data):
-    """Critical point and loci of case 3 at the MODEL.md check point (computed once)."""
+    """Critical point and loci of case 3 at the docs/model.md check point (computed once)."""
     return data.compute_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
 
 
@@ -245,7 +245,7 @@ def test_frequency_map(data):
     assert heat["type"] == "heatmap" and heat["z"]["dtype"] == "f4"  # typed arrays, float32
     assert "c<sub>cr</sub>" in heat["hovertemplate"] and "Ω<sub>cr</sub>" in heat["hovertemplate"]
     assert "band Π" in heat["hovertemplate"] and "mode k = %{text}" in heat["hovertemplate"]
-    i, j = 5, 3  # gamma = 0.85, u_e = 5: the MODEL.md check point, flutter in band 1, mode 0
+    i, j = 5, 3  # gamma = 0.85, u_e = 5: the docs/model.md check point, flutter in band 1, mode 0
     custom = figures.untyped(heat["customdata"])
     assert custom[i, j, 1] == pytest.approx(r.omega_cr[i, j], rel=1e-6)
     assert custom[i, j, 2] == r.band[i, j] and heat["text"][i][j] == r.mode[i, j]

@@ -19,7 +19,7 @@ def test_critical_case3_json():
     assert rc == 0, err
     d = json.loads(out)
     assert CRIT_KEYS | {"c_cr_k2", "branches_k2", "truncation_sensitive"} <= set(d)
-    # MODEL.md check (case 3, u_e = 5.0, gamma = 0.85): c_cr = 2.28, Omega_cr = 3.94
+    # docs/model.md check (case 3, u_e = 5.0, gamma = 0.85): c_cr = 2.28, Omega_cr = 3.94
     assert d["c_cr"] == pytest.approx(2.28, abs=0.005)
     assert d["omega_cr"] == pytest.approx(3.94, rel=5e-3)
     assert d["kind"] == "flutter" and d["sign"] == "+" and d["branches"] == 11
@@ -36,12 +36,12 @@ def test_waveform_json_keys():
 
 def test_natural_and_flow_limit():
     rc, out, _ = run("natural", "--bc", "cantilever", "--json")
-    # MODEL.md: cantilever 3.52, 22.0, 61.7, ... (10 by default)
+    # docs/model.md: cantilever 3.52, 22.0, 61.7, ... (10 by default)
     w = json.loads(out)["omega"]
     assert rc == 0 and len(w) == 10 and w[0] == pytest.approx(3.52, abs=0.005)
     rc, out, _ = run("flow-limit", "--bc", "pinned", "--json")
     d = json.loads(out)
-    assert rc == 0 and d["u_e_cr"] == pytest.approx(8.99, abs=0.005)  # MODEL.md check
+    assert rc == 0 and d["u_e_cr"] == pytest.approx(8.99, abs=0.005)  # docs/model.md check
 
 
 def test_eigs_sorted_right_half_plane():

@@ -1,4 +1,4 @@
-"""Tests of critical points (MODEL.md section 4): checks, orders of magnitude, neutral vs
+"""Tests of critical points (docs/model.md section 4): checks, orders of magnitude, neutral vs
 tracking, divergence, flow limit, input validation.
 
 Provenance of every reference value is given next to it.  Values printed by the
@@ -18,11 +18,11 @@ import solver  # noqa: E402
 from solver import Law, Mechanism  # noqa: E402
 
 BETA = solver.BETA_REF
-# MODEL.md section 4, orders of magnitude of |c_cr| over the reference domains
+# docs/model.md section 4, orders of magnitude of |c_cr| over the reference domains
 ORDER = {("moment", "curvature"): 1.0, ("moment", "slope"): 10.0,
          ("moment", "displacement"): 100.0, ("angle", "curvature"): 0.1,
          ("angle", "slope"): 1.0, ("angle", "displacement"): 10.0}
-# MODEL.md section 4: flow alone destabilises at u_e = 8.99 (pinned) / 18.12 (cantilever)
+# docs/model.md section 4: flow alone destabilises at u_e = 8.99 (pinned) / 18.12 (cantilever)
 FLOW_LIMIT = {"moment": 8.99, "angle": 18.12}
 
 
@@ -34,7 +34,7 @@ def _mech(key):
 
 def _band_top(bc):
     """Top of the considered frequency range: the natural frequency of the last considered
-    branch (MODEL.md: bands Pi_1..Pi_K, 11 pinned branches omega_0..omega_10, 10 cantilever)."""
+    branch (docs/model.md: bands Pi_1..Pi_K, 11 pinned branches omega_0..omega_10, 10 cantilever)."""
     return solver.natural_frequencies(bc, 11 if bc == "pinned" else 10)[-1]
 
 
@@ -43,7 +43,7 @@ def _in_range(w, bc):
     (0, Omega_K].  Purely imaginary ones: only near omega = 0 (|omega| <= Omega_1, the top of
     the first band), where a divergence of a considered branch starts; far down the
     imaginary axis sit the halves of higher-branch pairs that met on the axis, or eigenvalues
-    arriving from infinity (both outside the model's scope, MODEL.md section 4; e.g.
+    arriving from infinity (both outside the model's scope, docs/model.md section 4; e.g.
     angle/curvature/+ at gamma = 0.1, u_e = 0.5 has w = -575i at c = 1.4)."""
     first = solver.natural_frequencies(bc, 2)[1 if bc == "pinned" else 0]
     w = np.asarray(w)
@@ -108,7 +108,7 @@ def spectrum_check(mech, gamma, u_e, cp):
     return f"unexpected kind {cp.kind!r}"
 
 
-# --------------------------------------------------------------------------- MODEL.md check
+# --------------------------------------------------------------------------- docs/model.md check
 
 @pytest.mark.parametrize("method", solver.METHODS)
 def test_case3_model_md_check(method):
@@ -116,16 +116,16 @@ def test_case3_model_md_check(method):
     assert cp.success and cp.kind == "flutter"
     assert (cp.actuation, cp.sensing, cp.sign) == ("moment", "slope", "+")
     assert cp.branches == 11 and cp.method == method
-    # MODEL.md: "Check (case 3, u_e = 5.0, gamma = 0.85): Omega_cr = 3.94, c_cr = 2.28"
+    # docs/model.md: "Check (case 3, u_e = 5.0, gamma = 0.85): Omega_cr = 3.94, c_cr = 2.28"
     assert abs(cp.c_cr - 2.28) <= 0.005
-    # MODEL.md quotes 3.94; the solver gives ~3.93, so the tolerance is 0.5 % relative
+    # docs/model.md quotes 3.94; the solver gives ~3.93, so the tolerance is 0.5 % relative
     assert abs(cp.omega_cr - 3.94) <= 0.005 * 3.94
-    # the band is Pi_1 = (0, Omega_1 = 15.4] (MODEL.md definition of the bands)
+    # the band is Pi_1 = (0, Omega_1 = 15.4] (docs/model.md definition of the bands)
     assert cp.band == 1
 
 
 def test_case3_spectrum_check():
-    """Independent confirmation of the MODEL.md check by collocation."""
+    """Independent confirmation of the docs/model.md check by collocation."""
     mech = solver.CASES[3]
     cp = solver.critical(mech, 0.85, 5.0)
     assert spectrum_check(mech, 0.85, 5.0, cp) is None
@@ -152,7 +152,7 @@ def test_order_of_magnitude(case):
         assert cp.kind in ("flutter", "divergence"), cp
         assert np.sign(cp.c_cr) == mech.s  # the gain carries the mechanism's sign
         vals.append(abs(cp.c_cr))
-    order = ORDER[(mech.actuation, mech.sensing)]  # MODEL.md section 4
+    order = ORDER[(mech.actuation, mech.sensing)]  # docs/model.md section 4
     assert abs(math.log10(np.median(vals) / order)) < 1, (vals, order)
 
 
@@ -281,7 +281,7 @@ def _static_params():
 @pytest.mark.parametrize("key, gamma, u_e, method", _static_params())
 def test_static_divergence_gain(key, gamma, u_e, method):
     """Analytic: the static solution of the free-ended beam is f = u (the trigonometric part
-    of MODEL.md's basis 1, u, cos(u_e u), sin(u_e u) is killed by f''(1) = f'''(1) = 0), so
+    of docs/model.md's basis 1, u, cos(u_e u), sin(u_e u) is killed by f''(1) = f'''(1) = 0), so
     v'(0) = c v'(gamma) diverges at c = 1 and v'(0) = c v(gamma) at c = 1/gamma."""
     mech = _mech(key)
     cp = solver.critical(mech, gamma, u_e, method=method)
@@ -303,7 +303,7 @@ def test_static_divergence_confirmed_by_spectrum(key, gamma, u_e):
 
 
 def test_moment_curvature_rigid_rotation_never_moves():
-    """MODEL.md: curvature sensing never moves the rigid rotation: omega = 0 stays an exact
+    """docs/model.md: curvature sensing never moves the rigid rotation: omega = 0 stays an exact
     eigenvalue for every c (moment-curvature), and it is not reported as an instability."""
     law = Law("moment", "curvature")
     for c in (-5.0, -0.3, 0.3, 5.0):
@@ -318,7 +318,7 @@ def test_moment_curvature_rigid_rotation_never_moves():
 @pytest.mark.parametrize("method", solver.METHODS)
 @pytest.mark.parametrize("mech", solver.all_mechanisms(), ids=lambda m: m.key)
 def test_unstable_without_feedback(mech, method):
-    # u_e above the MODEL.md flow limits (8.99 pinned, 18.12 cantilever): c_cr = 0
+    # u_e above the docs/model.md flow limits (8.99 pinned, 18.12 cantilever): c_cr = 0
     u_e = 9.0 if mech.actuation == "moment" else 18.5
     assert u_e > FLOW_LIMIT[mech.actuation]
     gamma = solver.gamma_domain(mech.sensing)[1]

@@ -1,4 +1,4 @@
-"""Tests of the characteristic determinant solver._det (MODEL.md section 3).
+"""Tests of the characteristic determinant solver._det (docs/model.md section 3).
 
 Provenance of every reference value is given next to it.  Values printed by the
 solver are never used as expected values.
@@ -20,7 +20,7 @@ from solver import Law  # noqa: E402
 BETA = solver.BETA_REF
 LAWS = [Law(a, s) for a in solver.ACTUATIONS for s in solver.SENSINGS]
 LAW_IDS = [f"{law.actuation}-{law.sensing}" for law in LAWS]
-P = {"moment": 2, "angle": 1}  # MODEL.md: a_n = z^2 (moment) or z (angle)
+P = {"moment": 2, "angle": 1}  # docs/model.md: a_n = z^2 (moment) or z (angle)
 Q = {"curvature": 2, "slope": 1, "displacement": 0}  # b_n = z^q e^{z gamma}
 
 
@@ -95,7 +95,7 @@ def test_char_roots_share_shape():
 @pytest.mark.parametrize("law", LAWS, ids=LAW_IDS)
 def test_dets_against_direct_determinant(law):
     """Independent: det Z built directly from numpy.roots and divided by the Vandermonde
-    product equals (D_a - c D_b) exp(logscale) (MODEL.md section 3, |omega| moderate so the
+    product equals (D_a - c D_b) exp(logscale) (docs/model.md section 3, |omega| moderate so the
     unscaled matrix does not overflow)."""
     rng = np.random.default_rng(7 + LAWS.index(law))
     p, qq = P[law.actuation], Q[law.sensing]
@@ -115,7 +115,7 @@ def test_dets_against_direct_determinant(law):
 
 @pytest.mark.parametrize("law", LAWS, ids=LAW_IDS)
 def test_dets_permutation_invariant(law, monkeypatch):
-    """MODEL.md: D_a and D_b (det / Vandermonde) are symmetric in the roots: the same for
+    """docs/model.md: D_a and D_b (det / Vandermonde) are symmetric in the roots: the same for
     all 24 orderings of char_roots."""
     rng = np.random.default_rng(11 + LAWS.index(law))
     w = random_omegas(rng, 25)
@@ -170,7 +170,7 @@ def test_confluent_limit_continuous(law, u_e, gamma):
         g = fa / fb
         order = solver.gain_bound(law) / 100
         assert np.all(np.abs(g - g[0]) <= 1e-4 * max(abs(g[0]), order)), g
-        # analytic static gains (the static solution is f = u, MODEL.md's basis 1, u,
+        # analytic static gains (the static solution is f = u, docs/model.md's basis 1, u,
         # cos(u_e u), sin(u_e u) with a free end forces the trigonometric part to 0):
         # moment: f''(0) = 0 -> c = 0; angle-slope: 1 = c * 1; angle-displacement 1 = c gamma
         expected = {("moment", "slope"): 0.0, ("moment", "displacement"): 0.0,
@@ -212,7 +212,7 @@ def test_natural_frequencies_are_zeros_of_D_a(law):
 
 @pytest.mark.parametrize("law", LAWS, ids=LAW_IDS)
 def test_gain_of_is_the_gain_that_makes_omega_a_root(law):
-    """MODEL.md: det Z is affine in c, so char_function(w, c(w)) = 0 with c = gain_of(w)."""
+    """docs/model.md: det Z is affine in c, so char_function(w, c(w)) = 0 with c = gain_of(w)."""
     rng = np.random.default_rng(31 + LAWS.index(law))
     w = random_omegas(rng, 20, -1, 2.5)
     gamma, u_e = 0.73, 4.2

@@ -1,6 +1,6 @@
 """`python -m solver dimensional`: SI inputs to the study's groups and back (issue 11, part 4).
 
-Reference: a hand calculation of the study's section 2 (MODEL.md sections 1-2) for a silicone
+Reference: a hand calculation of the study's section 2 (docs/model.md sections 1-2) for a silicone
 strip in water, written out below; the critical point itself comes from `solver.critical`
 (checked elsewhere) and only its conversion to SI units is under test here.
 """

@@ -1,4 +1,4 @@
-"""Tests of the spectra: natural frequencies, flow limits, eigenvalues (MODEL.md sections 3-4).
+"""Tests of the spectra: natural frequencies, flow limits, eigenvalues (docs/model.md sections 3-4).
 
 Provenance of every reference value is given next to it.  Values printed by the
 solver are never used as expected values.
@@ -20,7 +20,7 @@ BETA = solver.BETA_REF
 LAWS = [Law(a, s) for a in solver.ACTUATIONS for s in solver.SENSINGS]
 LAW_IDS = [f"{law.actuation}-{law.sensing}" for law in LAWS]
 
-# MODEL.md section 4, "Natural frequencies ... These are checks, to 3 significant
+# docs/model.md section 4, "Natural frequencies ... These are checks, to 3 significant
 # figures".  Kept as strings so that the tolerance is half a unit of the last
 # quoted digit (1037 is quoted with 4 digits, 50.0 with 3).
 PINNED_MODEL = ["0", "15.4", "50.0", "104", "178", "272", "386", "519", "672", "844", "1037"]
@@ -92,7 +92,7 @@ def test_natural_frequencies_numpy_integer_count(bc):
 
 @pytest.mark.parametrize("bc, expected", [("pinned", 8.99), ("cantilever", 18.12)])
 def test_flow_limit_model_md(bc, expected):
-    # MODEL.md section 4: flow alone destabilises at u_e = 8.99 / 18.12 (beta = 0.9822)
+    # docs/model.md section 4: flow alone destabilises at u_e = 8.99 / 18.12 (beta = 0.9822)
     fl = solver.flow_limit(bc)
     assert fl.bc == bc and fl.beta == BETA
     assert abs(fl.u_e_cr - expected) <= 0.005
@@ -200,7 +200,7 @@ def test_eigenvalues_at_rest_are_natural_frequencies(law):
 
 @pytest.mark.parametrize("seed, law", list(enumerate(LAWS)), ids=LAW_IDS)
 def test_gain_of_mirror_symmetry(seed, law):
-    """MODEL.md: the system is real, so c(-conj w) = conj(c(w)) (D_a, D_b mirror alike)."""
+    """docs/model.md: the system is real, so c(-conj w) = conj(c(w)) (D_a, D_b mirror alike)."""
     rng = np.random.default_rng(100 + seed)
     for _ in range(4):
         gamma, u_e = rng.uniform(0.1, 1.0), rng.uniform(0.0, 20.0)

@@ -62,7 +62,7 @@ def test_sweep_matches_per_point(swept, m):
 
 
 def test_kinds_present(swept):
-    # u_e = 9.0 is above the pinned flow limit 8.99 (MODEL.md): no stable state without feedback
+    # u_e = 9.0 is above the pinned flow limit 8.99 (docs/model.md): no stable state without feedback
     assert (swept[solver.CASES[1].key].kind[:, -1] == "unstable_without_feedback").all()
     assert (swept[solver.CASES[1].key].c_cr[:, -1] == 0).all()
     # moment/slope/-: the rigid rotation diverges as soon as c < 0

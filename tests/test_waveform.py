@@ -1,10 +1,10 @@
-"""Tests of the onset waveform and its propulsion metrics (MODEL.md sections 5 and 6).
+"""Tests of the onset waveform and its propulsion metrics (docs/model.md sections 5 and 6).
 
 Provenance of every reference value is given next to it.  Values printed by the
 solver are never used as expected values: the mode shape is rebuilt independently
 (numpy.roots + the null vector of the three law-independent boundary rows), the ODE
 and boundary conditions are checked by finite differences on the returned grid, and
-the metrics are recomputed from their MODEL.md definitions.
+the metrics are recomputed from their docs/model.md definitions.
 """
 import math
 import pathlib
@@ -22,11 +22,11 @@ from solver import Law  # noqa: E402
 from solver._det import gain_of  # noqa: E402
 
 BETA = solver.BETA_REF
-P = {"moment": 2, "angle": 1}  # MODEL.md: actuation f''(0) (moment) or f'(0) (angle)
+P = {"moment": 2, "angle": 1}  # docs/model.md: actuation f''(0) (moment) or f'(0) (angle)
 Q = {"curvature": 2, "slope": 1, "displacement": 0}  # sensing f''(g), f'(g), f(g)
 
 # flutter critical points of reference cases inside their domains (case 6 at u_e = 3.4,
-# gamma = 0.9 is the README example; case 3 is the MODEL.md check point)
+# gamma = 0.9 is the README example; case 3 is the docs/model.md check point)
 POINTS = [(6, 0.9, 3.4), (3, 0.85, 5.0), (1, 0.30, 6.9), (2, 0.11, 6.9), (5, 1.0, 4.5)]
 
 _cache = {}
@@ -45,7 +45,7 @@ def flutter_waveform(case, gamma, u_e, points=1001):
 
 
 def independent_mode(u_e, omega, u, beta=BETA):
-    """f, f', f'', f''' on u from MODEL.md section 3 alone: roots by numpy.roots and the null
+    """f, f', f'', f''' on u from docs/model.md section 3 alone: roots by numpy.roots and the null
     vector of the rows f(0) = 0, f''(1) = 0, f'''(1) = 0 (law-independent, so for a real
     system they fix f up to a factor); normalised as documented: max|f| = 1, f(1) real > 0."""
     z = np.roots([1.0, 0.0, u_e ** 2, 2j * np.sqrt(beta) * u_e * omega, -omega ** 2])
@@ -113,7 +113,7 @@ def test_phase_and_metrics(case, gamma, u_e):
     mech, cp, wf = flutter_waveform(case, gamma, u_e, points=20001)
     u, f, df = wf.u, wf.f, wf.df
     Om = cp.omega_cr
-    # dphi/du = Im(f'/f) (MODEL.md section 5), away from u = 0 where f = 0
+    # dphi/du = Im(f'/f) (docs/model.md section 5), away from u = 0 where f = 0
     ok = np.abs(f) > 1e-3
     ok[0] = False
     np.testing.assert_allclose(wf.dphase[ok], (df[ok] / f[ok]).imag, rtol=1e-10, atol=1e-10)
@@ -127,7 +127,7 @@ def test_phase_and_metrics(case, gamma, u_e):
     # and equals arg f up to multiples of 2 pi
     d = np.angle(np.exp(1j * (wf.phase[1:] - np.angle(f[1:]))))
     assert np.abs(d).max() < 1e-9
-    # definitions of MODEL.md sections 5 and 6
+    # definitions of docs/model.md sections 5 and 6
     assert wf.k_bar == pytest.approx(wf.phase[0] - wf.phase[-1], rel=1e-12)
     assert wf.wave_speed == pytest.approx(Om / wf.k_bar, rel=1e-12)
     a = np.abs(wf.dphase)
@@ -149,7 +149,7 @@ def test_phase_and_metrics(case, gamma, u_e):
         assert wf.eta_star == pytest.approx(1 - 0.5 * (1 - U / wf.wave_speed), rel=1e-12)
     else:
         assert wf.wave_speed is None or wf.wave_speed <= U
-    # MODEL.md: "thrust is positive when the wave speed exceeds the flow" is a single-wave
+    # docs/model.md: "thrust is positive when the wave speed exceeds the flow" is a single-wave
     # statement; on a sum of four waves it need not hold: reported, not asserted
     if (wf.thrust > 0) != (wf.wave_speed is not None and wf.wave_speed > U):
         warnings.warn(f"case {case} gamma={gamma} u_e={u_e}: thrust {wf.thrust:.4g} but wave "
@@ -176,7 +176,7 @@ def test_residual_detects_non_eigenpair():
 # --------------------------------------------------------------------------- law independence
 
 def test_waveform_depends_only_on_u_e_and_omega():
-    """MODEL.md observation.  Why: f(0) = 0, f''(1) = 0, f'''(1) = 0 do not involve the law
+    """docs/model.md observation.  Why: f(0) = 0, f''(1) = 0, f'''(1) = 0 do not involve the law
     and leave one free factor, so at a given (u_e, Omega) f is fixed up to a scalar; the law
     only selects Omega.  Case 1 at (gamma 0.30, u_e 6.9) and case 2 at (gamma 0.11, u_e 6.9)
     have close Omega_cr, hence close metrics (5 %)."""
@@ -190,7 +190,7 @@ def test_waveform_depends_only_on_u_e_and_omega():
 def test_waveform_identical_for_two_laws_at_the_same_eigenfrequency():
     """Exact form of the observation: tune the sensor position of a second law (angle-
     curvature) so that case 1's Omega_cr is also one of its neutral frequencies (Im c(Omega)
-    = 0, MODEL.md c(omega) = D_a / D_b), then both laws give the same waveform."""
+    = 0, docs/model.md c(omega) = D_a / D_b), then both laws give the same waveform."""
     mech1, cp1, w1 = flutter_waveform(1, 0.30, 6.9)
     law2, om = Law("angle", "curvature"), cp1.omega_cr
     im = lambda g: gain_of(np.array([om]), law2, g, 6.9, BETA)[0].imag
