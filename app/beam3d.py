@@ -29,6 +29,10 @@ __all__ = ["Wave", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection"
 
 SESSION_RE = re.compile(r"^[0-9a-f]{32}$")
 FPS = 20.0
+#: after a new wave is shown, it is held still this long (drawn once) before it moves again:
+#: every animation frame is drawn again in the browser, in the dashboard's main thread when
+#: WebGL is software, and the dashboard is drawing the same selection's figures meanwhile
+HOLD_S = 1.5
 VISER_PORT_ENV = "FLUTTER_VISER_PORT"  #: environment variable: the viser port (empty: no 3D view)
 BUS_FOLDER = "beams"  #: sub-folder of the app's cache folder holding the BeamBus
 BUS_POLL_S = 0.03  #: how often the viser process looks for new waves from the web workers
@@ -173,6 +177,7 @@ class _View:
     playing: bool = True
     dirty: bool = True
     last_scrub: float = 0.0
+    hold_until: float = 0.0  #: time.monotonic() until which the animation stands still (HOLD_S)
 
 
 class BeamScenes:
@@ -245,6 +250,7 @@ class BeamScenes:
                 self._waves.popitem(last=False)
             views = [v for v in self._views.values() if v.session == session]
         for v in views:
+            v.hold_until = time.monotonic() + HOLD_S
             self._refresh(v)
 
     def shown(self) -> dict:
@@ -356,7 +362,7 @@ class BeamScenes:
                 views = list(self._views.values())
             for view in views:
                 try:
-                    if view.playing:
+                    if view.playing and now >= view.hold_until:
                         view.phase = (view.phase + 2 * np.pi * float(view.gui.speed.value) * dt) % (2 * np.pi)
                         if now - view.last_scrub > 0.25:
                             view.last_scrub = now

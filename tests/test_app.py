@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import time
 
 import numpy as np
 import plotly.graph_objects as go
@@ -769,6 +770,30 @@ def test_beam_scenes_keep_sessions_apart():
         scenes.show("../etc", beam3d.Wave(u, u + 0j, 2 + 0j, 2.0, "bad"))
         assert scenes.shown() == {"a" * 32: ("first", None), "b" * 32: ("second", None)}
         assert scenes.port > 0
+    finally:
+        scenes.stop()
+
+
+def test_beam_scenes_hold_a_new_wave_still_then_animate():
+    """A wave just shown is drawn at once and stands still for HOLD_S (the dashboard draws its
+    figures meanwhile), then moves again."""
+    from types import SimpleNamespace as NS
+    scenes = beam3d.BeamScenes("127.0.0.1", 0)
+    try:
+        gui = NS(play=NS(label=""), speed=NS(value=0.5), phase=NS(value=0), amplitude=NS(value=0.15),
+                 aspect=NS(value=0.12), overlay=NS(value=True), info=NS(content=""))
+        view = beam3d._View(None, "a" * 32, gui, NS(vertices=None), NS(vertices=None, visible=False))
+        with scenes._lock:
+            scenes._views[1] = view
+        u = np.linspace(0, 1, len(beam3d.BeamScenes.U))
+        t0 = time.monotonic()
+        scenes.show("a" * 32, beam3d.Wave(u, np.sin(u) + 0j, 3 + 0j, 1.0, "held"))
+        assert "held" in gui.info.content and view.beam.vertices is not None  # drawn at once
+        assert view.hold_until == pytest.approx(t0 + beam3d.HOLD_S, abs=0.2)
+        time.sleep(0.5 * beam3d.HOLD_S)
+        assert view.phase == 0.0  # still
+        time.sleep(0.5 * beam3d.HOLD_S + 0.5)
+        assert view.phase > 0.0  # moving again
     finally:
         scenes.stop()
 
