@@ -21,7 +21,6 @@ from pathlib import Path
 
 import numpy as np
 
-import solver
 from solver.store import open_cache
 
 __all__ = ["Wave", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection", "growth_per_cycle",

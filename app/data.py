@@ -99,8 +99,10 @@ def surface_grid(mech: solver.Mechanism):
     return solver.atlas_grid(mech.actuation, mech.sensing)
 
 
-#: the onset-waveform metrics of a point (as the sweep files and the atlas hold them)
-METRICS = ("eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te", "eta_te", "positive_thrust")
+#: the onset-waveform metrics of a point as numbers (the codec's sweep metrics and trailing-edge
+#: fields), then positive_thrust (a flag, defined only for flutter)
+_NUMBERS = tuple(k for k in codec.METRICS + codec.OPTIONAL if k not in ("positive_thrust", "truncation_sensitive"))
+METRICS = _NUMBERS + ("positive_thrust",)
 
 
 def encode_sweep(r: solver.SweepResult) -> dict:
@@ -275,16 +277,15 @@ class Data:
         if not len(i) or not len(j):
             return None
         i, j = int(i[0]), int(j[0])
-        band = int(r.band[i, j])
-        d = {"gamma": float(r.gamma[i]), "u_e": float(r.u_e[j]), "beta": r.beta,
-             "c_cr": _num(r.c_cr[i, j]), "omega_cr": _num(r.omega_cr[i, j]),
-             "kind": str(r.kind[i, j]), "band": band if band > 0 else None,
-             "mode": str(r.mode[i, j]) or None, "branches": r.branches, "success": True,
-             "message": "", "source": "atlas",
-             "positive_thrust": bool(r.positive_thrust[i, j]) if r.kind[i, j] == "flutter" else None,
+        m, band, kind = r.mechanism, int(r.band[i, j]), str(r.kind[i, j])
+        cp = solver.CriticalPoint(m.actuation, m.sensing, m.sign, float(r.gamma[i]), float(r.u_e[j]), r.beta,
+                                  float(r.c_cr[i, j]), float(r.omega_cr[i, j]), kind, band if band > 0 else None,
+                                  str(r.mode[i, j]) or None, r.branches, "neutral")  # the sweep's method
+        d = {**codec.encode(cp), "source": "atlas",
+             "positive_thrust": bool(r.positive_thrust[i, j]) if kind == "flutter" else None,
              "truncation_sensitive": (None if r.truncation_sensitive is None
                                       else bool(r.truncation_sensitive[i, j]))}
-        for k in METRICS[:-1]:  # None where the atlas does not carry it (format version 1)
+        for k in _NUMBERS:  # None where the atlas does not carry it (format version 1)
             v = getattr(r, k)
             d[k] = None if v is None else _num(v[i, j])
         return d

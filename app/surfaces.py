@@ -269,13 +269,17 @@ def propulsion_maps(s: Surface) -> dict:
     return {"data": traces, "layout": layout}
 
 
+def _map(s: Surface) -> dict:
+    """The frequency map of a surface, titled with its mechanism and beta."""
+    return frequency_map(s, band_edges(s.bc), f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']}): "
+                                              f"{s.key}{beta_text(s.beta)}")
+
+
 def _figures(ctx, s: Surface) -> tuple[dict, dict, dict]:
     """The three figures of a surface, built once per surface object (per app)."""
     def build():
-        title = f"{s.key}{beta_text(s.beta)}"
-        return (s, (frequency_map(s, band_edges(s.bc), f"Critical frequency {SYM['Omega_cr']}(γ, "
-                                  f"{SYM['u_e']}): {title}"),
-                    stability_surface(s, f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']}): {title}"),
+        return (s, (_map(s), stability_surface(s, f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']}): "
+                                                  f"{s.key}{beta_text(s.beta)}"),
                     propulsion_maps(s)))
     got = ctx.figures.get(("surface", s.key, s.beta))
     if got is None or got[0] is not s:
@@ -353,8 +357,11 @@ def _computed(beta) -> str:
 def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
     """(figures..., status) of the surfaces computed in the background at full resolution.
 
-    set_progress((done, total, surface-data)) while it runs: the u_e columns done so far are
-    drawn on the page at most every app.data.STREAM_S seconds (not kept in its cache)."""
+    set_progress((done, total, surface-data)) while it runs: the frequency map of the u_e
+    columns done so far, at most every app.data.STREAM_S seconds (not kept in the page's cache).
+    A part carries the map only: the 3D surface and the propulsion maps come with the whole
+    (drawing the WebGL surface of every part kept a software-rendered page busy for seconds,
+    so that no part was drawn before the end)."""
     if not isinstance(request, dict):
         raise PreventUpdate
     sel = selection_of(selection)
@@ -369,8 +376,7 @@ def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
 
     def partial(s):
         text = f"computing the surfaces at the atlas' resolution: {count['done']} of {count['total']} uₑ columns"
-        figs = _with_pin(_figures(ctx, s), sel, _zmax(s))
-        set_progress((count["done"], count["total"], _data(request, figs, text, final=False)))
+        set_progress((count["done"], count["total"], _data(request, (_map(s), None, None), text, final=False)))
 
     try:
         s = ctx.data.compute_surface(key, beta, progress=progress, partial=partial)
@@ -418,7 +424,8 @@ def ready(ctx, sel) -> bool:
 
 
 def _data(surface_key, figs, status, final: bool) -> dict:
-    """The surface-data store: a surface's figures for the page (and its cache, when final)."""
+    """The surface-data store: a surface's figures for the page (and its cache, when final);
+    None for a figure a part does not carry (the page leaves it as it is)."""
     return {"name": cache_name(surface_key.get("key"), surface_key.get("beta")), "figures": list(figs),
             "status": _text(status), "final": final}
 

@@ -15,7 +15,7 @@ from ._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 from ._summary import summary
 from . import codec
 from .codec import number as _num
-from . import (BETA_REF, METHODS, CASES, Interrupted, __version__, Law, all_mechanisms, critical, dimensional, eigenvalues,
+from . import (BETA_REF, METHODS, Interrupted, __version__, Law, all_mechanisms, dimensional, eigenvalues,
                flow_limit, flow_loci, design, OBJECTIVES, Mechanism, gain_loci, interrupts, mechanism,
                natural_frequencies, truncation_check, waveform)
 

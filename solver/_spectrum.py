@@ -12,7 +12,7 @@ from ._continuation import Tracer
 from ._records import Label, SpectrumEntry
 from . import _kernel
 from ._det import dets
-from ._laws import BETA_REF, Law, MAX_BRANCHES, check_beta, check_count, check_gain, \
+from ._laws import BETA_REF, Law, check_beta, check_count, check_gain, \
     check_gamma, check_law, check_u_e
 
 __all__ = ["natural_frequencies", "flow_limit", "FlowLimit", "eigenvalues", "Eigenvalues",

@@ -919,6 +919,7 @@ def test_a_new_beta_streams_its_columns_and_ends_equal_to_sweep(tmp_path, monkey
     for done, total, part in log:
         assert total == str(len(u)) and part["name"] == surfaces.cache_name(CASE3.key, beta)
         assert part["final"] is False  # the page shows it and does not keep it
+        assert part["figures"][1] is None and part["figures"][2] is None  # the map only: 3D at the end
         z = part["figures"][0]["data"][0]["z"]
         rows, cols = map(int, z["shape"].split(", "))
         assert rows == len(g) and cols == int(done) < len(u)

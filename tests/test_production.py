@@ -4,7 +4,6 @@ this server too; the Dockerfile test starts it as the container would.)"""
 from __future__ import annotations
 
 import json
-import os
 import signal
 import socket
 import subprocess

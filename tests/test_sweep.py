@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import solver
-from solver import _engine, _io, _sweep
+from solver import _engine, _io
 from solver._io import AtlasError, from_npz_bytes, load_atlas, save_atlas, to_npz_bytes, write_sweep
 from solver._laws import Mechanism
 from solver._runner import run_sweep

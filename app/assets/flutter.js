@@ -88,8 +88,9 @@
       var trig = (C.callback_context.triggered || []).map(function (t) { return t.prop_id; });
       var name = key ? key.key + '|' + key.beta : null;
       var on = (shade || []).indexOf('on') >= 0;
-      var show = function (figs) {
-        return [viewed(figs[0], eta, on), withPin(figs[1], selection), viewed(figs[2], eta, on)];
+      var show = function (figs) {  // a figure a part does not carry (null) is left as it is
+        return [figs[0] ? viewed(figs[0], eta, on) : nu, figs[1] ? withPin(figs[1], selection) : nu,
+                figs[2] ? viewed(figs[2], eta, on) : nu];
       };
       if (trig.indexOf('surface-data.data') >= 0 && data) {
         if (!data.final && surfaces[data.name]) { return [nu, nu, nu, nu, nu]; }  // a part after the whole

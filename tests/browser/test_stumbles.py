@@ -273,11 +273,10 @@ return null;
 
 
 def test_a_new_beta_streams_the_surfaces_at_full_resolution(page_server, make_driver):
-    """A beta the atlas does not hold: the map ends on the atlas' grid, 91 x 90 for case 3, and any
-    part drawn before the end is the first u_e columns of that grid.  That parts are handed on as
-    the run goes is asserted server-side (tests/test_app.py); here they are not required: after
-    another beta's run in the same server none was drawn (progress stuck for 9 s, then the end;
-    an open defect of issue 10, see CHANGELOG)."""
+    """A beta the atlas does not hold: the map fills in u_e columns as the background run goes
+    (parts drawn before the end, each the first columns of the grid) and ends on the atlas' grid,
+    91 x 90 for case 3.  Run after another beta's run in the same server (the order in which no
+    part was drawn while every part redrew the WebGL 3D surface too)."""
     d = make_driver()
     d.get(page_server + "/?case=3&beta=0.6")
     shapes = []
@@ -291,6 +290,7 @@ def test_a_new_beta_streams_the_surfaces_at_full_resolution(page_server, make_dr
     wait_for(final, "the surfaces at the atlas' resolution", interval=0.1,
              progress=lambda: d.find_element(By.ID, "surface-progress").get_attribute("value"))
     parts = [s for s in shapes if s != "91,90"]
+    assert parts, shapes  # drawn part by part
     assert all(int(s.split(",")[0]) == 91 and int(s.split(",")[1]) < 90 for s in parts), shapes
     cols = [int(s.split(",")[1]) for s in parts]
     assert cols == sorted(cols) and shapes[-1] == "91,90", shapes

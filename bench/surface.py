@@ -1,0 +1,76 @@
+"""Benchmark: a surface at a new beta, at the atlas' resolution, as the dashboard computes it.
+
+python bench/surface.py [--json]
+
+For case 3 (91 x 90) and the largest grid (angle/slope/+, 91 x 190): the time to the whole
+surface, swept app.data.BLOCK_COLUMNS u_e columns at a time in one process (what the
+dashboard's background run does), and the same blocks shared by two forked processes (taken
+in order, so the columns still arrive from the first), side by side in one run.  Each
+measurement uses a beta of its own (no stored c = 0 spectra: a new beta), the kernels loaded.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+os.environ.setdefault("FLUTTER_CACHE_DIR", tempfile.mkdtemp(prefix="flutter-bench-"))
+import solver  # noqa: E402
+from app.data import BLOCK_COLUMNS  # noqa: E402
+
+_JOB = {}
+
+
+def _block(j):
+    mech, gamma, u_e, beta = _JOB["args"]
+    return j, solver.sweep([mech], gamma, u_e[j:j + BLOCK_COLUMNS], beta)[mech.key]
+
+
+def surface(mech, beta, processes: int) -> dict:
+    """{'first_part_s', 'whole_s'} of one surface at beta in `processes` processes."""
+    gamma, u_e = solver.atlas_grid(mech.actuation, mech.sensing)
+    _JOB["args"] = (mech, gamma, u_e, beta)
+    starts = range(0, len(u_e), BLOCK_COLUMNS)
+    t0 = time.perf_counter()
+    first = None
+    if processes == 1:
+        parts = []
+        for j in starts:
+            parts.append(_block(j)[1])
+            first = first or time.perf_counter() - t0
+    else:
+        with mp.get_context("fork").Pool(processes) as pool:
+            parts = []
+            for _, r in pool.imap(_block, starts):
+                parts.append(r)
+                first = first or time.perf_counter() - t0
+    r = solver.concat_columns(parts)
+    whole = time.perf_counter() - t0
+    assert r.c_cr.shape == (len(gamma), len(u_e))
+    return {"first_part_s": first, "whole_s": whole, "points": int(r.c_cr.size)}
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--json", action="store_true")
+    a = p.parse_args(argv)
+    solver.critical(solver.Mechanism("moment", "slope", "+"), 0.85, 5.0)  # the kernels loaded
+    out, beta = {}, 0.61
+    for mech in (solver.Mechanism("moment", "slope", "+"), solver.Mechanism("angle", "slope", "+")):
+        for processes in (1, 2, 1, 2):  # alternated: both see the same machine
+            beta = round(beta + 0.01, 4)
+            out.setdefault(f"{mech.key} {processes}", []).append(surface(mech, beta, processes))
+    res = {k: {"whole_s": [round(r["whole_s"], 2) for r in v], "first_part_s": [round(r["first_part_s"], 2) for r in v],
+               "points": v[0]["points"]} for k, v in out.items()}
+    res["load_average"] = os.getloadavg()[0]
+    print(json.dumps(res) if a.json else json.dumps(res, indent=1))
+
+
+if __name__ == "__main__":
+    main()
