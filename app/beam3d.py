@@ -28,6 +28,10 @@ __all__ = ["Wave", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection"
 
 SESSION_RE = re.compile(r"^[0-9a-f]{32}$")
 FPS = 20.0
+#: after a new wave is shown, it is held still this long (drawn once) before it moves again:
+#: every animation frame is drawn again in the browser, in the dashboard's main thread when
+#: WebGL is software, and the dashboard is drawing the same selection's figures meanwhile
+HOLD_S = 1.5
 VISER_PORT_ENV = "FLUTTER_VISER_PORT"  #: environment variable: the viser port (empty: no 3D view)
 BUS_FOLDER = "beams"  #: sub-folder of the app's cache folder holding the BeamBus
 BUS_POLL_S = 0.03  #: how often the viser process looks for new waves from the web workers
@@ -172,6 +176,7 @@ class _View:
     playing: bool = True
     dirty: bool = True
     last_scrub: float = 0.0
+    hold_until: float = 0.0  #: time.monotonic() until which the animation stands still (HOLD_S)
 
 
 class BeamScenes:
@@ -183,6 +188,10 @@ class BeamScenes:
         import viser
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.scene.set_up_direction("+z")
+        # no shadow maps: every animation frame is drawn again, and in a browser without a GPU
+        # (software WebGL shares the page's main thread) shadows made the 3D view take most of
+        # the dashboard's main thread (bench/browser.py; README, Benchmarks)
+        self.server.scene.configure_default_lights(cast_shadow=False)
         self._lock = threading.RLock()
         self._waves: OrderedDict[str, tuple[Wave | None, Wave | None]] = OrderedDict()
         self._views: dict[int, _View] = {}
@@ -240,6 +249,7 @@ class BeamScenes:
                 self._waves.popitem(last=False)
             views = [v for v in self._views.values() if v.session == session]
         for v in views:
+            v.hold_until = time.monotonic() + HOLD_S
             self._refresh(v)
 
     def shown(self) -> dict:
@@ -269,9 +279,11 @@ class BeamScenes:
         g = _Gui(play, speed, phase, amplitude, aspect, overlay, info)
         scene = client.scene
         verts, faces = ribbon(self.U, np.zeros_like(self.U), aspect.value)
-        beam = scene.add_mesh_simple("/beam/surface", verts, faces, color=BEAM_COLOUR, side="double")
+        beam = scene.add_mesh_simple("/beam/surface", verts, faces, color=BEAM_COLOUR, side="double",
+                                     cast_shadow=False, receive_shadow=False)
         compare = scene.add_mesh_simple("/beam/compare", verts, faces, color=COMPARE_COLOUR,
-                                        side="double", opacity=0.55, visible=False)
+                                        side="double", opacity=0.55, visible=False,
+                                        cast_shadow=False, receive_shadow=False)
         scene.add_cylinder("/hinge", radius=0.025, height=0.5, color=(60, 60, 60))
         scene.add_box("/body", dimensions=(0.4, 0.1, 0.22), position=(-0.21, 0.0, 0.0),
                       color=(150, 150, 150))
@@ -349,7 +361,7 @@ class BeamScenes:
                 views = list(self._views.values())
             for view in views:
                 try:
-                    if view.playing:
+                    if view.playing and now >= view.hold_until:
                         view.phase = (view.phase + 2 * np.pi * float(view.gui.speed.value) * dt) % (2 * np.pi)
                         if now - view.last_scrub > 0.25:
                             view.last_scrub = now

@@ -1,7 +1,7 @@
 """Dashboard unit tests: selection/URL, data access, every figure builder and callback, called directly.
 
 A tiny atlas (two mechanisms on 7x6 and 6x6 grids) is generated once per session.
-Reference values come from MODEL.md (case 3 at gamma = 0.85, u_e = 5: Omega_cr = 3.94,
+Reference values come from docs/model.md (case 3 at gamma = 0.85, u_e = 5: Omega_cr = 3.94,
 c_cr = 2.28) or from the solver itself (the app must show the solver's numbers unchanged).
 """
 from __future__ import annotations
@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import time
 
 import numpy as np
 import plotly.graph_objects as go
@@ -52,7 +53,7 @@ def ctx(data):
 
 @pytest.fixture(scope="session")
 def point3(data):
-    """Critical point and loci of case 3 at the MODEL.md check point (computed once)."""
+    """Critical point and loci of case 3 at the docs/model.md check point (computed once)."""
     return data.compute_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
 
 
@@ -245,7 +246,7 @@ def test_frequency_map(data):
     assert heat["type"] == "heatmap" and heat["z"]["dtype"] == "f4"  # typed arrays, float32
     assert "c<sub>cr</sub>" in heat["hovertemplate"] and "Ω<sub>cr</sub>" in heat["hovertemplate"]
     assert "band Π" in heat["hovertemplate"] and "mode k = %{text}" in heat["hovertemplate"]
-    i, j = 5, 3  # gamma = 0.85, u_e = 5: the MODEL.md check point, flutter in band 1, mode 0
+    i, j = 5, 3  # gamma = 0.85, u_e = 5: the docs/model.md check point, flutter in band 1, mode 0
     custom = figures.untyped(heat["customdata"])
     assert custom[i, j, 1] == pytest.approx(r.omega_cr[i, j], rel=1e-6)
     assert custom[i, j, 2] == r.band[i, j] and heat["text"][i][j] == r.mode[i, j]
@@ -587,6 +588,8 @@ def test_argand_marker_patch(ctx, point3):
     assert isinstance(p, Patch)
     with pytest.raises(PreventUpdate):  # the Argand diagram shown is another point's
         point.argand_marker_view(ctx, _sel(gamma=0.4), token)
+    with pytest.raises(PreventUpdate):  # no diagram yet (the first load): it comes with its marker
+        point.argand_marker_view(ctx, _sel(mode="2", c=lc["c"][3]), None)
 
 
 def test_metrics_preview_while_dragging(ctx):
@@ -767,6 +770,30 @@ def test_beam_scenes_keep_sessions_apart():
         scenes.show("../etc", beam3d.Wave(u, u + 0j, 2 + 0j, 2.0, "bad"))
         assert scenes.shown() == {"a" * 32: ("first", None), "b" * 32: ("second", None)}
         assert scenes.port > 0
+    finally:
+        scenes.stop()
+
+
+def test_beam_scenes_hold_a_new_wave_still_then_animate():
+    """A wave just shown is drawn at once and stands still for HOLD_S (the dashboard draws its
+    figures meanwhile), then moves again."""
+    from types import SimpleNamespace as NS
+    scenes = beam3d.BeamScenes("127.0.0.1", 0)
+    try:
+        gui = NS(play=NS(label=""), speed=NS(value=0.5), phase=NS(value=0), amplitude=NS(value=0.15),
+                 aspect=NS(value=0.12), overlay=NS(value=True), info=NS(content=""))
+        view = beam3d._View(None, "a" * 32, gui, NS(vertices=None), NS(vertices=None, visible=False))
+        with scenes._lock:
+            scenes._views[1] = view
+        u = np.linspace(0, 1, len(beam3d.BeamScenes.U))
+        t0 = time.monotonic()
+        scenes.show("a" * 32, beam3d.Wave(u, np.sin(u) + 0j, 3 + 0j, 1.0, "held"))
+        assert "held" in gui.info.content and view.beam.vertices is not None  # drawn at once
+        assert view.hold_until == pytest.approx(t0 + beam3d.HOLD_S, abs=0.2)
+        time.sleep(0.5 * beam3d.HOLD_S)
+        assert view.phase == 0.0  # still
+        time.sleep(0.5 * beam3d.HOLD_S + 0.5)
+        assert view.phase > 0.0  # moving again
     finally:
         scenes.stop()
 
