@@ -27,18 +27,30 @@ def tiny_atlas(tmp_path_factory):
 
 def pytest_collection_finish(session):
     """Start the Dockerfile replay's build (a whole install as uid 10001) as soon as its test is
-    selected, in a thread, so that it overlaps the other tests instead of adding to them."""
+    selected, in a thread, and the other long set-ups in processes (class Early of a test module),
+    so that they overlap the other tests instead of adding to them."""
     if session.testsfailed or session.config.option.collectonly:  # no tests will run
         return
     for item in session.items:
         if item.name == "test_build_and_start_as_the_image_user" and os.geteuid() == 0:
             item.module.EarlyBuild.start()
             break
+    # likewise the other set-ups that take long and need nothing of the session: the wheel and
+    # the sdist (test_package.py) and `reproduce --quick` (test_reproduce.py), each in a process
+    early = {id(i.module): i.module.Early for i in session.items
+             if hasattr(i.module, "Early") and i.module.Early.fixture in i.fixturenames}
+    for e in early.values():
+        e.start()
+    EARLY.extend(early.values())
+
+
+EARLY = []  #: the set-ups started at the end of collection (pytest_collection_finish)
 
 
 def pytest_sessionfinish(session):
     """Wait for the removal of the Dockerfile replay's folder (started after its test); if the
-    test never ran (the run stopped early), wait for its build, stop its server, remove the folder."""
+    test never ran (the run stopped early), wait for its build, stop its server, remove the folder.
+    Stop and remove what the other early set-ups left (see pytest_collection_finish)."""
     for item in getattr(session, "items", []):
         if item.name == "test_build_and_start_as_the_image_user":
             build = item.module.EarlyBuild
@@ -47,3 +59,5 @@ def pytest_sessionfinish(session):
             elif build.started is not None:
                 build.abandon()
             break
+    for e in EARLY:
+        e.abandon()

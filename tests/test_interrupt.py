@@ -18,7 +18,7 @@ import time
 import psutil
 import pytest
 
-HANG = 300  #: s: a safety net, far above what any step takes on a loaded machine
+from support import HANG  # a safety net against a hang, far above what any step takes on a busy machine
 LINE = re.compile(r"^interrupted: (\d+) of (\d+) chunks saved; run the same command to resume$", re.M)
 
 

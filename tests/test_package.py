@@ -9,6 +9,7 @@ the wheel carries, offline and in seconds.  Everything runs from an empty tempor
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -19,6 +20,7 @@ import socket
 import subprocess
 import sys
 import tarfile
+import tempfile
 import urllib.request
 import zipfile
 from pathlib import Path
@@ -41,17 +43,48 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+class Early:
+    """The build (pypa/build in a process) from a copy of the source tree, started at the end of
+    collection (tests/conftest.py) so that it overlaps the tests before this module."""
+    fixture = "dist"  #: started when a selected test uses this fixture
+    proc = tmp = out = None
+
+    @classmethod
+    def start(cls):
+        if cls.proc is None:
+            cls.tmp = Path(tempfile.mkdtemp(prefix="beam-flutter-dist-"))
+            src, cls.out = cls.tmp / "src" / "beam-flutter", cls.tmp / "dist"
+            shutil.copytree(ROOT, src, ignore=IGNORE)
+            cls.proc = subprocess.Popen(
+                [sys.executable, "-m", "build", "--no-isolation", "--outdir", str(cls.out), str(src)],
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+
+    @classmethod
+    def result(cls):
+        """(sdist, wheel) once the build has ended; fails with its output if it failed."""
+        log, _ = cls.proc.communicate(timeout=HANG)
+        assert cls.proc.returncode == 0, log[-4000:]
+        (sdist,), (wheel,) = cls.out.glob("*.tar.gz"), cls.out.glob("*.whl")
+        return sdist, wheel
+
+    @classmethod
+    def abandon(cls):
+        """At the session's end: stop the build if it is still going, remove its folder."""
+        if cls.proc is None:
+            return
+        if cls.proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(cls.proc.pid, signal.SIGKILL)
+            cls.proc.communicate(timeout=HANG)
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+
 @pytest.fixture(scope="module")
-def dist(tmp_path_factory):
-    """(sdist, wheel) built from a copy of the source tree, the wheel from the sdist."""
-    src = tmp_path_factory.mktemp("src") / "beam-flutter"
-    shutil.copytree(ROOT, src, ignore=IGNORE)
-    out = tmp_path_factory.mktemp("dist")
-    r = subprocess.run([sys.executable, "-m", "build", "--no-isolation", "--outdir", str(out), str(src)],
-                       capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    (sdist,), (wheel,) = out.glob("*.tar.gz"), out.glob("*.whl")
-    return sdist, wheel
+def dist():
+    """(sdist, wheel) built from a copy of the source tree, the wheel from the sdist (the early
+    build, or one started now when the module was imported after collection)."""
+    Early.start()
+    return Early.result()
 
 
 @pytest.fixture(scope="module")

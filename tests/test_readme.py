@@ -14,6 +14,8 @@ import psutil
 import pytest
 import yaml
 
+from support import HANG
+
 import solver
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -121,8 +123,8 @@ def test_cluster_recipe_runs_as_written_on_loopback(tmp_path):
         procs.append(subprocess.Popen(local(worker), cwd=tmp_path, stdout=subprocess.DEVNULL,
                                       stderr=subprocess.DEVNULL, start_new_session=True))
         from distributed import Client
-        with Client(f"tcp://127.0.0.1:{port}", timeout="300s") as client:
-            client.wait_for_workers(int(worker[worker.index("--nworkers") + 1]), timeout=300)
+        with Client(f"tcp://127.0.0.1:{port}", timeout=f"{HANG}s") as client:  # safety nets
+            client.wait_for_workers(int(worker[worker.index("--nworkers") + 1]), timeout=HANG)
         small = local(sweep)
         small[small.index("--gamma") + 1], small[small.index("--ue") + 1] = "0.5:0.9:2", "2:4:2"
         small[small.index("--out") + 1] = str(tmp_path / "small.npz")

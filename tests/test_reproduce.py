@@ -1,15 +1,25 @@
 """`reproduce --quick` into a temporary folder: every file present, every table filled, numbers from the solver."""
+import contextlib
 import csv
+import io
+import os
 import pathlib
 import re
+import shutil
+import signal
+import subprocess
 import sys
+import tempfile
+from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
 import solver  # noqa: E402
 from report import reproduce  # noqa: E402
+from support import HANG  # noqa: E402
 
 CSVS = [
     "natural_frequencies.csv", "flow_limits.csv", "argand_flow_pinned.csv", "argand_flow_cantilever.csv",
@@ -33,11 +43,49 @@ FIGURES = [
 NAN = re.compile(r"\bnan\b", re.IGNORECASE)
 
 
+class Early:
+    """`reproduce --quick` (reproduce.main) in a process of its own, started at the end of
+    collection (tests/conftest.py) so that its run overlaps the tests before this module."""
+    fixture = "quick"  #: started when a selected test uses this fixture
+    proc = out = err = None
+
+    @classmethod
+    def start(cls):
+        if cls.proc is None:
+            cls.out = Path(tempfile.mkdtemp(prefix="reproduce-quick-"))
+            cls.err = tempfile.TemporaryFile("w+")
+            cls.proc = subprocess.Popen(
+                [sys.executable, "-c", "import sys; from report import reproduce; "
+                 "sys.exit(reproduce.main(sys.argv[1:]))", "--out", str(cls.out), "--quick"],
+                cwd=ROOT, stdout=subprocess.DEVNULL, stderr=cls.err, start_new_session=True)
+
+    @classmethod
+    def result(cls):
+        """(out, exit code, stderr) once the run has ended."""
+        code = cls.proc.wait(HANG)
+        cls.err.seek(0)
+        return cls.out, code, cls.err.read()
+
+    @classmethod
+    def abandon(cls):
+        """At the session's end: stop the run if it is still going, remove its folder."""
+        if cls.proc is None:
+            return
+        if cls.proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(cls.proc.pid, signal.SIGKILL)
+            cls.proc.wait(HANG)
+        cls.err.close()
+        shutil.rmtree(cls.out, ignore_errors=True)
+
+
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
+    """(out, exit code, stderr) of `reproduce --quick`: the early run's, or one run now in this
+    process when the early run was not started (the module imported after collection)."""
+    if Early.proc is not None:
+        return Early.result()
     out = tmp_path_factory.mktemp("reproduce")
-    import contextlib
-    import io
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
         code = reproduce.main(["--out", str(out), "--quick"])

@@ -62,23 +62,36 @@ class Server(str):
 MODES = {"dev": [], "production": ["--production", "--workers", "3"]}
 
 
-def _serve(mode: str, atlas, tmp_path_factory):
-    """The app in a subprocess on free loopback ports (atlas None: the shipped one); yields its URL."""
-    port, vport = free_port(), free_port()
-    cache = tmp_path_factory.mktemp("app-cache")
-    log = open(tmp_path_factory.mktemp("log") / "server.log", "w+")
-    proc = subprocess.Popen([sys.executable, "-m", "app", *MODES[mode], "--port", str(port),
-                             "--viser-port", str(vport), *(["--atlas", str(atlas)] if atlas else []),
-                             "--cache-dir", str(cache)],
-                            cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ),
-                            start_new_session=True)  # its own process group: its jobs end with it
-    try:
-        wait_http(f"http://127.0.0.1:{port}/healthz", proc)
-        wait_http(f"http://127.0.0.1:{vport}/", proc)
-        url = Server(f"http://127.0.0.1:{port}")
-        url.pid = proc.pid
-        yield url
-    finally:
+class Launch:
+    """An app subprocess started on free loopback ports (atlas None: the shipped one), not yet
+    waited for: the servers of the session start early (see pytest_collection_finish and the
+    server fixture) so that their start-up overlaps collection, the tiny atlas and other tests."""
+
+    def __init__(self, mode: str, atlas):
+        self.mode, self.atlas, self.port, self.vport = mode, atlas, free_port(), free_port()
+        self.cache = tempfile.mkdtemp(prefix="app-cache-")
+        self.log = tempfile.TemporaryFile("w+")
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "app", *MODES[mode], "--port", str(self.port),
+             "--viser-port", str(self.vport), *(["--atlas", str(atlas)] if atlas else []),
+             "--cache-dir", self.cache],
+            cwd=ROOT, stdout=self.log, stderr=subprocess.STDOUT, env=dict(os.environ),
+            start_new_session=True)  # its own process group: its jobs end with it
+        self.stopped = False
+
+    def ready(self) -> Server:
+        """Wait until the page and the 3D view answer; the base URL."""
+        wait_http(f"http://127.0.0.1:{self.port}/healthz", self.proc)
+        wait_http(f"http://127.0.0.1:{self.vport}/", self.proc)
+        url = Server(f"http://127.0.0.1:{self.port}")
+        url.pid = self.proc.pid
+        return url
+
+    def stop(self):
+        if self.stopped:
+            return
+        self.stopped = True
+        proc = self.proc
         proc.terminate()
         try:
             proc.wait(timeout=30)
@@ -87,23 +100,67 @@ def _serve(mode: str, atlas, tmp_path_factory):
             proc.wait(timeout=15)
         with contextlib.suppress(ProcessLookupError):  # a background job left behind (seen: forked
             os.killpg(proc.pid, signal.SIGKILL)  # jobs stuck on a lock held at fork time) goes too
-        log.seek(0)
+        self.log.seek(0)
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
-        (ARTIFACTS / f"server-{mode}{'' if atlas else '-shipped'}.log").write_text(log.read())
-        log.close()
+        (ARTIFACTS / f"server-{self.mode}{'' if self.atlas else '-shipped'}.log").write_text(self.log.read())
+        self.log.close()
+        shutil.rmtree(self.cache, ignore_errors=True)
+
+
+#: the session's servers by (mode, atlas or None), started once each
+LAUNCHED: dict[tuple, Launch] = {}
+#: the modes of the `server` fixture that the selected tests use (set at collection)
+WANTED: list[str] = []
+
+
+def _launch(mode: str, atlas) -> Launch:
+    key = (mode, str(atlas) if atlas else None)
+    if key not in LAUNCHED:
+        LAUNCHED[key] = Launch(mode, atlas)
+    return LAUNCHED[key]
+
+
+def pytest_collection_finish(session):
+    """Start the shipped-atlas server now if a selected test uses it (it needs no tiny atlas),
+    and note which modes of `server` are used (they start together once the tiny atlas exists)."""
+    if session.testsfailed or session.config.option.collectonly:  # no tests will run
+        return
+    items = [i for i in session.items if i.path.parent == Path(__file__).parent]
+    WANTED[:] = [m for m in MODES if any(getattr(i, "callspec", None) is not None
+                                         and i.callspec.params.get("server") == m for i in items)]
+    if any("page_server" in i.fixturenames for i in items):
+        _launch("dev", None)
+
+
+def pytest_sessionfinish(session):
+    """Stop every server started early that no fixture stopped (the run ended before its tests)."""
+    for launch in LAUNCHED.values():
+        launch.stop()
+
+
+def _serve(mode: str, atlas):
+    """The app in a subprocess (atlas None: the shipped one), started now or earlier; yields its URL."""
+    launch = _launch(mode, atlas)
+    try:
+        yield launch.ready()
+    finally:
+        launch.stop()
 
 
 @pytest.fixture(scope="session", params=list(MODES))
-def server(request, browser_installed, tiny_atlas, tmp_path_factory):
+def server(request, browser_installed, tiny_atlas):
     """The app on the tiny atlas, as the development server and as the production server
-    (gunicorn workers, viser in the launcher); yields its base URL."""
-    yield from _serve(request.param, tiny_atlas, tmp_path_factory)
+    (gunicorn workers, viser in the launcher); yields its base URL. Every mode the selected
+    tests use is started at the first request, so the later ones start while the first is used."""
+    for mode in WANTED or [request.param]:
+        _launch(mode, tiny_atlas)
+    yield from _serve(request.param, tiny_atlas)
 
 
 @pytest.fixture(scope="session")
-def page_server(browser_installed, tmp_path_factory):
+def page_server(browser_installed):
     """The development server on the shipped atlas (the page as a researcher first sees it)."""
-    yield from _serve("dev", None, tmp_path_factory)
+    yield from _serve("dev", None)
 
 
 class Browsers:

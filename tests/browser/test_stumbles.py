@@ -7,6 +7,7 @@ symbols, the beta box and background-run messages, URL fallbacks and the inspect
 from __future__ import annotations
 
 import re
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -157,43 +158,6 @@ def test_nothing_overlaps(page_server, make_driver, artifacts):
 RAW = re.compile(r"u_e|c_cr|Ω_cr|omega_cr|Pi_j|Π_j|_without_|\bunstable_")
 
 
-def test_symbols_are_typeset_and_cases_named_by_their_law(page_server, make_driver):
-    d = make_driver()
-    open_page(d, page_server + "/")
-    wait_for(lambda: "critical c<sub>cr</sub>" in fig(d, "argand")["names"], "the Argand diagram")
-    shown = d.execute_script("return Array.prototype.map.call(document.querySelectorAll("
-                             "'.js-plotly-plot text'), function (e) { return e.textContent; });")
-    raw = sorted({t for t in shown if RAW.search(t)})
-    assert not raw, raw
-    assert not RAW.search(text(d, "metrics")) and not RAW.search(text(d, "inspector-text"))
-    cases = text(d, "case")
-    assert "Case 1: moment from curvature, c < 0" in cases and "Case 6: angle from displacement, c < 0" in cases
-    intro = [e.text for e in d.find_elements(By.CSS_SELECTOR, "header .intro")]
-    assert len(intro) == 2 and "click" in intro[0] and "click" in intro[1]
-    assert severe(d) == []
-
-
-def test_beta_box_and_background_runs_say_what_happened(page_server, make_driver):
-    d = make_driver()
-    open_page(d, page_server + "/")
-    box = d.find_element(By.CSS_SELECTOR, "input#beta")
-    assert box.get_attribute("value") == "0.9822"
-    assert d.execute_script("return arguments[0].scrollWidth <= arguments[0].clientWidth;", box)  # all shown
-    box.send_keys(Keys.CONTROL, "a")
-    box.send_keys("0.5", Keys.ENTER)
-    wait_for(lambda: "beta=0.5" in d.current_url, "beta in the URL")
-    wait_for(lambda: "β = 0.5" in fig(d, "freq-map")["title"] and "β = 0.5" in fig(d, "argand")["title"]
-             and "branch k" in text(d, "inspector-text"), "the results at beta = 0.5",
-             progress=lambda: d.find_element(By.ID, "surface-progress").get_attribute("value"))
-    idle = wait_for(lambda: all(not e.is_displayed() for e in d.find_elements(By.CSS_SELECTOR, ".job")),
-                    "every background run to have stopped")
-    assert idle
-    status = text(d, "surface-status") + text(d, "point-status")
-    assert "stopped before it finished" not in status and "attempt" not in status, status  # no false retry
-    assert "cancelled" not in status
-    assert severe(d) == []
-
-
 def test_url_fallbacks_say_so_and_tab_and_pick_are_in_the_url(page_server, make_driver):
     d = make_driver()
     d.get(page_server + "/?case=3&gamma=0.05&u_e=5")
@@ -227,9 +191,45 @@ def test_url_fallbacks_say_so_and_tab_and_pick_are_in_the_url(page_server, make_
     assert severe(d) == []
 
 
-def test_inspector_words_for_damping_and_map_hover_names_mode_and_band(page_server, make_driver):
-    d = make_driver()
-    open_page(d, page_server + "/")
+@pytest.fixture(scope="module")
+def shared(page_server, browsers):
+    """One Chromium for the last tests of this module, in the order of the file: the page as first
+    opened ("/": case 3 at (0.85, 5)) is read by the symbols test, clicked by the inspector test
+    (a click that the beta test does not depend on), given another beta by the beta test; the
+    streaming test then navigates it to a third beta. One page load instead of three, and no
+    idle page left drawing its 3D views while the others run. .home: the page is still as opened."""
+    drv = browsers.take()
+    holder = SimpleNamespace(d=drv, home=False)
+    yield holder
+    browsers.give(drv)
+
+
+@pytest.fixture
+def home(shared, page_server):
+    """The shared Chromium on the page as first opened (loaded now unless it still is)."""
+    if not shared.home:
+        open_page(shared.d, page_server + "/")
+        shared.home = True
+    return shared.d  # its console log: what came since the last test read it (severe)
+
+
+def test_symbols_are_typeset_and_cases_named_by_their_law(home):
+    d = home
+    wait_for(lambda: "critical c<sub>cr</sub>" in fig(d, "argand")["names"], "the Argand diagram")
+    shown = d.execute_script("return Array.prototype.map.call(document.querySelectorAll("
+                             "'.js-plotly-plot text'), function (e) { return e.textContent; });")
+    raw = sorted({t for t in shown if RAW.search(t)})
+    assert not raw, raw
+    assert not RAW.search(text(d, "metrics")) and not RAW.search(text(d, "inspector-text"))
+    cases = text(d, "case")
+    assert "Case 1: moment from curvature, c < 0" in cases and "Case 6: angle from displacement, c < 0" in cases
+    intro = [e.text for e in d.find_elements(By.CSS_SELECTOR, "header .intro")]
+    assert len(intro) == 2 and "click" in intro[0] and "click" in intro[1]
+    assert severe(d) == []
+
+
+def test_inspector_words_for_damping_and_map_hover_names_mode_and_band(home):
+    d = home  # after test_symbols...: the page as opened; its click is the change
     hover = d.execute_script("""
         var g = document.querySelector('#freq-map .js-plotly-plot');
         return g.data.filter(function (t) { return t.type === 'heatmap'; })[0].hovertemplate;""")
@@ -262,6 +262,27 @@ def test_inspector_words_for_damping_and_map_hover_names_mode_and_band(page_serv
     assert severe(d) == []
 
 
+def test_beta_box_and_background_runs_say_what_happened(home, shared):
+    d = home
+    box = d.find_element(By.CSS_SELECTOR, "input#beta")
+    assert box.get_attribute("value") == "0.9822"
+    assert d.execute_script("return arguments[0].scrollWidth <= arguments[0].clientWidth;", box)  # all shown
+    shared.home = False  # from here on the page is at another beta
+    box.send_keys(Keys.CONTROL, "a")
+    box.send_keys("0.5", Keys.ENTER)
+    wait_for(lambda: "beta=0.5" in d.current_url, "beta in the URL")
+    wait_for(lambda: "β = 0.5" in fig(d, "freq-map")["title"] and "β = 0.5" in fig(d, "argand")["title"]
+             and "branch k" in text(d, "inspector-text"), "the results at beta = 0.5",
+             progress=lambda: d.find_element(By.ID, "surface-progress").get_attribute("value"))
+    idle = wait_for(lambda: all(not e.is_displayed() for e in d.find_elements(By.CSS_SELECTOR, ".job")),
+                    "every background run to have stopped")
+    assert idle
+    status = text(d, "surface-status") + text(d, "point-status")
+    assert "stopped before it finished" not in status and "attempt" not in status, status  # no false retry
+    assert "cancelled" not in status
+    assert severe(d) == []
+
+
 SHAPE_JS = """
 var g = document.querySelector('#freq-map .js-plotly-plot');
 if (!g || !g.data || !g.data[0] || g.data[0].type !== 'heatmap') { return null; }
@@ -272,12 +293,14 @@ return null;
 """
 
 
-def test_a_new_beta_streams_the_surfaces_at_full_resolution(page_server, make_driver):
+def test_a_new_beta_streams_the_surfaces_at_full_resolution(page_server, shared):
     """A beta the atlas does not hold: the map fills in u_e columns as the background run goes
     (parts drawn before the end, each the first columns of the grid) and ends on the atlas' grid,
     91 x 90 for case 3.  Run after another beta's run in the same server (the order in which no
-    part was drawn while every part redrew the WebGL 3D surface too)."""
-    d = make_driver()
+    part was drawn while every part redrew the WebGL 3D surface too), in the module's shared
+    browser (navigated from that run's page)."""
+    d = shared.d
+    shared.home = False
     d.get(page_server + "/?case=3&beta=0.6")
     shapes = []
 
