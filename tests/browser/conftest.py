@@ -55,7 +55,7 @@ def browser_installed():
 
 
 class Server(str):
-    """The base URL of a running app; .pid is its (launcher) process id."""
+    """The base URL of a running app; .pid is its (launcher) process id, .log() what it printed."""
     pid: int
 
 
@@ -84,8 +84,13 @@ class Launch:
         wait_http(f"http://127.0.0.1:{self.port}/healthz", self.proc)
         wait_http(f"http://127.0.0.1:{self.vport}/", self.proc)
         url = Server(f"http://127.0.0.1:{self.port}")
-        url.pid = self.proc.pid
+        url.pid, url.log = self.proc.pid, self.output
         return url
+
+    def output(self) -> str:
+        """What the server has printed so far (its log file read from the start)."""
+        fd = self.log.fileno()
+        return os.pread(fd, os.fstat(fd).st_size, 0).decode(errors="replace")
 
     def stop(self):
         if self.stopped:

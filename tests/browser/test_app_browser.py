@@ -154,8 +154,13 @@ def test_killed_background_run_is_reported_and_recomputed(server, make_driver, a
     serving = _descendants(server.pid)  # gunicorn's master and workers (production), or none
     killed, stop = set(), threading.Event()
 
+    retried = "the computation of the surfaces stopped without a result, starting it again"
+    before = server.log().count(retried)
+
     def kill_jobs():  # a job is forked when it starts; which one is which is unknown
-        while not stop.is_set():
+        # until the server says it starts the surfaces again (its own event, not the page's: on a
+        # busy machine the page says so late, and the killer got all three attempts)
+        while not stop.is_set() and server.log().count(retried) == before:
             for pid, p in _descendants(server.pid).items():
                 if pid not in serving and pid not in killed:
                     killed.add(pid)
