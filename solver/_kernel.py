@@ -15,11 +15,20 @@ gives inf/nan as in numpy (error_model="numpy"); callers flag non-finite values.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from numba import njit
+from numba.core.compiler_lock import global_compiler_lock
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
+
+# A process forked while another of its threads compiles or loads a kernel (numba's global
+# compiler lock held) would inherit the lock held by a thread that does not exist in the child,
+# and block for ever at its own first compile or load: a fork waits until the lock is free
+# (the forking thread holds it across the fork and both sides release it).
+os.register_at_fork(before=global_compiler_lock.acquire, after_in_parent=global_compiler_lock.release,
+                    after_in_child=global_compiler_lock.release)
 _RES_TOL = 1e-12  #: relative residual above which the roots come from the companion matrix
 _IK = 0.5j * math.sqrt(3.0)  #: exp(+-2 i pi / 3) = -1/2 +- _IK
 
