@@ -90,7 +90,10 @@ def test_pinned_free(sensing):
     assert float(f"{pos[0]:.3g}") == 15.4 and float(f"{pos[9]:.4g}") == 1037
     exact = pinned_exact(11)
     np.testing.assert_allclose(pos[:11], exact, rtol=1e-8)
-    np.testing.assert_allclose(pos[:6], exact[:6], rtol=1e-11)
+    # the six lowest to 1e-10: spectral accuracy at n = 48, above the rounding of the eigensolver,
+    # which depends on the CPU's LAPACK kernels (the sixth: 1.9e-11 on an AMD EPYC, below 1e-11
+    # on the machine where 1e-11 was first asserted)
+    np.testing.assert_allclose(pos[:6], exact[:6], rtol=1e-10)
 
 
 @pytest.mark.parametrize("sensing", SENSINGS)
