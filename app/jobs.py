@@ -19,12 +19,13 @@ from dash.exceptions import PreventUpdate
 from .common import selection_of
 
 __all__ = ["server_copy", "widget", "background", "started", "alive", "retried", "watch_view",
-           "register_watch", "JOB_RETRIES", "JOB_START_WAIT_S", "JOB_WHAT", "JOB_TOKENS"]
+           "register_watch", "JOB_RETRIES", "JOB_START_WAIT_S", "JOB_START_MAX_S", "JOB_WHAT", "JOB_TOKENS"]
 
 log = logging.getLogger("app")
 
 JOB_RETRIES = 2  #: a run whose process ended without a result is started again this many times
 JOB_START_WAIT_S = 2.0  #: how long the watch waits for a just-filed run to say it has started
+JOB_START_MAX_S = 120.0  #: ... and, while a copy of the server forked since it was filed lives, at most
 JOB_WHAT = {"surface": "the computation of the surfaces", "point": "the computation of the loci",
             "flow": "the computation of the loci in u_e"}
 JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta"), "surface": ("key", "beta"), "flow": ("beta",)}
@@ -77,16 +78,34 @@ def started(ctx, kind, request: dict) -> None:
     ctx.data.memo_set({"pid": os.getpid(), "t": request.get("t")}, "job", kind, *_token(kind, request))
 
 
+def _forked_since(t) -> bool:
+    """Whether a live copy of this server (a background job) was forked at or after time t."""
+    if not isinstance(t, (int, float)) or isinstance(t, bool):
+        return False
+    me = psutil.Process()
+    cmd = me.cmdline()
+    for p in psutil.process_iter(["cmdline", "create_time", "status"]):
+        info = p.info
+        if (p.pid != me.pid and info["cmdline"] == cmd and info["status"] != psutil.STATUS_ZOMBIE
+                and (info["create_time"] or 0.0) >= t - 1.0):
+            return True
+    return False
+
+
 def alive(ctx, kind, request: dict) -> bool:
     """Whether a job still works on `request`: its note names a live copy of the server.  A run
     superseded by a newer one ends (running turns False) while the newer one goes on; a run
-    filed a moment ago may not have written its note yet: wait JOB_START_WAIT_S for it."""
-    end = time.monotonic() + JOB_START_WAIT_S
+    filed a moment ago may not have written its note yet: wait JOB_START_WAIT_S for it, and
+    longer (at most JOB_START_MAX_S) while a copy of the server forked since the request lives
+    (a niced job on a busy machine can take seconds to start: a fixed wait took it for a run
+    that had stopped and filed the run again)."""
+    start = time.monotonic()
     while True:
         note = ctx.data.memo_get("job", kind, *_token(kind, request))
         if isinstance(note, dict) and note.get("t") == request.get("t"):
             return server_copy(note.get("pid")) is not None
-        if time.monotonic() > end:
+        waited = time.monotonic() - start
+        if waited > JOB_START_WAIT_S and (waited > JOB_START_MAX_S or not _forked_since(request.get("t"))):
             return False
         time.sleep(0.1)
 

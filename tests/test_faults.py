@@ -11,6 +11,7 @@ import logging
 import os
 import shutil
 import sqlite3
+import time
 from pathlib import Path
 
 import diskcache
@@ -215,6 +216,30 @@ def test_watch_refiles_a_run_that_ended_without_a_result(data, quick_watch):
     # the re-filed run is accepted by the job and says it was retried
     fig, rows, status, token = point.point_job_view(Context(data), lambda _p: None, req, sel)
     assert "attempt 2" in status and token["key"] == KEY
+
+
+def test_watch_waits_for_a_run_slow_to_start(data, quick_watch):
+    """A run forked after its request but slow to write its note (niced, on a busy machine) is
+    still starting, not stopped: the watch waits for its note instead of filing it again."""
+    sel = _selection()
+    request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": time.time()}
+    pid = os.fork()
+    if pid == 0:  # the job: a copy of this process that says it has started only after 1 s
+        try:
+            time.sleep(1.0)
+            jobs.started(Context(data), "point", request)
+            time.sleep(2.0)
+        finally:
+            os._exit(0)
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(PreventUpdate):  # still at work: nothing to do
+            jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)
+        assert time.monotonic() - t0 >= 0.9  # it waited for the note (JOB_START_WAIT_S is 0.2 here)
+    finally:
+        os.waitpid(pid, 0)
+    # once that copy has ended, the same request is a run that stopped: filed again
+    assert jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)[0]["retry"] == 1
 
 
 def test_watch_leaves_finished_cancelled_and_still_working_runs_alone(data, quick_watch):
