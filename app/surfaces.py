@@ -2,7 +2,9 @@
 
 Figures are built once per surface (per app) from an app.data.Surface and sent as float32
 typed arrays.  The selected point is not part of the 2D figures: the browser draws it over them
-(assets/flutter.js) and moves the 3D pin itself, so a new point redraws no surface.  A surface
+(assets/flutter.js), so a new point redraws no surface.  |c_cr| is shown as a map; its 3D
+surface travels with it and is drawn only when asked (its pin, moved by the browser, redraws the
+whole WebGL scene: seconds in a software renderer).  A surface
 at another beta (or without the atlas) is computed by a background run.
 """
 from __future__ import annotations
@@ -167,6 +169,58 @@ def _zmax(s: Surface) -> float:
 
 
 SURFACE_NODES = 45  #: the 3D surface shows at most this many nodes along each axis (every k-th)
+GAIN_TICKS = [m * 10.0 ** e for e in range(-6, 6) for m in (1, 3)]  #: colour-bar ticks of |c_cr|
+
+
+def _gain_tick(v: float) -> str:
+    return f"{v:g}" if 1e-3 <= v < 1e4 else f"{v:.0e}".replace("e-0", "e-").replace("e+0", "e")
+
+
+def stability_map(s: Surface, title: str = "") -> dict:
+    """|c_cr|(gamma, u_e) as a map on every node, on the frequency map's axes: a positive |c_cr|
+    coloured on a log scale (it spans orders of magnitude), c_cr = 0 and the kinds without a
+    c_cr in the frequency map's kind colours.  Hover: gamma, u_e, |c_cr| and the kind.  The
+    selected point is drawn over it by the browser (layout.meta.marker, as on the frequency map)."""
+    c = np.abs(np.asarray(s.c_cr, float))
+    on_scale = np.isfinite(c) & (c > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zlog = np.where(on_scale, np.log10(np.where(on_scale, c, 1.0)), np.nan)
+    lo = float(np.floor(np.nanmin(zlog))) if on_scale.any() else -1.0
+    hi = float(np.ceil(np.nanmax(zlog))) if on_scale.any() else 1.0
+    hi = hi if hi > lo else lo + 1.0
+    ticks = [t for t in GAIN_TICKS if lo - 1e-9 <= math.log10(t) <= hi + 1e-9]
+    point = _point_hover()
+    x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
+    traces = []
+    for k in ("flutter", "divergence"):  # a positive |c_cr|: on the shared log scale (coloraxis)
+        mask = on_scale & (s.kind == k)
+        if mask.any():
+            traces.append(dict(
+                type="heatmap", x=x, y=y, z=typed(np.where(mask, zlog, np.nan)),
+                customdata=typed(np.where(mask, c, np.nan)), coloraxis="coloraxis", hoverongaps=False,
+                name=f"|c_cr|: {k}", showlegend=False,
+                hovertemplate=point + f"<br>|{SYM['c_cr']}| = %{{customdata:.4g}}<br>{KIND_LABELS[k]}<extra></extra>"))
+    off = ~on_scale
+    present = [k for k in KIND_CODES if np.any(off & (s.kind == k))]
+    for n, k in enumerate(present):  # c_cr = 0 or none: the kind's colour, as on the frequency map
+        mask = off & (s.kind == k)
+        words = KIND_LABELS[k] + (f", |{SYM['c_cr']}| = 0" if k in ("divergence", "unstable_without_feedback") else "")
+        traces.append(dict(
+            type="heatmap", x=x, y=y, z=typed(np.where(mask, 0.0, np.nan)),
+            colorscale=[[0, KIND_COLOURS[k]], [1, KIND_COLOURS[k]]], showscale=False, hoverongaps=False,
+            name=f"kind: {k}", showlegend=False, hovertemplate=point + f"<br>{words}<extra></extra>"))
+        traces.append(_legend_square(words, KIND_COLOURS[k], 10 + n))
+    layout = dict(
+        title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
+        xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),
+        yaxis=dict(title=dict(text="γ (sensor position)"), range=[float(s.gamma[0]), float(s.gamma[-1])]),
+        legend=dict(orientation="h", y=-0.16, x=0, yanchor="top", font=dict(size=11)),
+        margin=dict(MARGIN, b=100), uirevision="stability-map", clickmode="event", plot_bgcolor="white",
+        coloraxis=dict(colorscale="Cividis", cmin=lo, cmax=hi, colorbar=dict(
+            title=dict(text=f"|{SYM['c_cr']}|"), tickvals=[math.log10(t) for t in ticks],
+            ticktext=[_gain_tick(t) for t in ticks], len=0.8, thickness=14)),
+        meta={"marker": "map"})
+    return {"data": traces, "layout": layout}
 
 
 def stability_surface(s: Surface, title: str = "") -> dict:
@@ -275,12 +329,17 @@ def _map(s: Surface) -> dict:
                                               f"{s.key}{beta_text(s.beta)}")
 
 
+def _stability(s: Surface) -> dict:
+    """The stability figure of a surface: the |c_cr| map, carrying the 3D surface under
+    'surface3d' (the page shows one of them, its toggle decides; assets/flutter.js)."""
+    title = f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']}): {s.key}{beta_text(s.beta)}"
+    return {**stability_map(s, title), "surface3d": stability_surface(s, title)}
+
+
 def _figures(ctx, s: Surface) -> tuple[dict, dict, dict]:
     """The three figures of a surface, built once per surface object (per app)."""
     def build():
-        return (s, (_map(s), stability_surface(s, f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']}): "
-                                                  f"{s.key}{beta_text(s.beta)}"),
-                    propulsion_maps(s)))
+        return (s, (_map(s), _stability(s), propulsion_maps(s)))
     got = ctx.figures.get(("surface", s.key, s.beta))
     if got is None or got[0] is not s:
         got = build()
@@ -289,13 +348,14 @@ def _figures(ctx, s: Surface) -> tuple[dict, dict, dict]:
 
 
 def _with_pin(figs, sel, zmax) -> tuple:
-    """The figures with the 3D pin at the selection (a shallow copy of the stability figure)."""
+    """The figures with the 3D surface's pin at the selection (shallow copies)."""
     fmap, stab, prop = figs
     if sel is None:
         return figs
-    data = list(stab["data"])
+    surf = stab["surface3d"]
+    data = list(surf["data"])
     data[0] = {**data[0], "x": [sel.u_e, sel.u_e], "y": [sel.gamma, sel.gamma], "z": [0.0, zmax]}
-    return fmap, {**stab, "data": data}, prop
+    return fmap, {**stab, "surface3d": {**surf, "data": data}}, prop
 
 
 def _placeholders(text):
@@ -405,8 +465,12 @@ def layout() -> dict:
             html.Div("click the map to select (γ, uₑ); shaded (when ticked): " + TRUNCATION_WORDS.replace(
                 "c<sub>cr</sub>", "c_cr") + " (K + 2, see the README)", className="hint"),
             html.Div(id="surface-status", className="status")], className="card area-map"),
-        "stability": html.Section([html.H2(["Critical gain |c", html.Sub("cr"), "|"]), _graph("stability", 430, {"plotGlPixelRatio": 1})],
-                                  className="card area-stability"),
+        "stability": html.Section([
+            html.H2(["Critical gain |c", html.Sub("cr"), "|"]),
+            dcc.RadioItems(id="stability-view", value="map", inline=True, className="view-option",
+                           options=[{"label": " map (log scale)", "value": "map"},
+                                    {"label": " 3D surface", "value": "surface"}]),
+            _graph("stability", 430, {"plotGlPixelRatio": 1})], className="card area-stability"),
         "propulsion": html.Section([
             html.H2("Propulsion at the onset of flutter"),
             dcc.RadioItems(id="propulsion-eta", value="eta", inline=True, className="view-option",
@@ -460,10 +524,12 @@ def register(app, ctx) -> None:
                             Output("surface-status", "children", allow_duplicate=True),
                             Input("surface-key", "data"), Input("surface-data", "data"),
                             Input("propulsion-eta", "value"), Input("truncation-shade", "value"),
+                            Input("stability-view", "value"),
                             State("surface-cached", "data"), State("selection", "data"),
                             prevent_initial_call="initial_duplicate")
 
-    # the selected point over the maps and the 3D pin: moved in the browser (assets/flutter.js)
+    # the selected point over the maps and, while the 3D surface is shown, its pin: moved in the
+    # browser (assets/flutter.js)
     app.clientside_callback(ClientsideFunction("flutter", "markers"), Output("marker-sink", "data"),
                             Input("selection", "data"), Input("freq-map", "figure"),
                             Input("propulsion", "figure"), Input("stability", "figure"),

@@ -301,6 +301,48 @@ def test_stability_surface(data):
     assert fig["layout"]["meta"]["zmax"] == pytest.approx(np.nanmax(np.abs(r.c_cr)))
 
 
+@pytest.mark.parametrize("key", [solver.CASES[3].key, solver.CASES[1].key, "moment/slope/-"])
+def test_stability_map(key):
+    """|c_cr| on every node of the shipped atlas: log10 on one colour scale (flutter and
+    divergence), c_cr = 0 and the kinds without one in the frequency map's kind colours; the
+    frequency map's axes; the selected point drawn by the browser (meta.marker)."""
+    s = Surface.of(solver.load_shipped_atlas()[key])
+    fig = surfaces.stability_map(s, "t")
+    fmap = surfaces.frequency_map(s, band_edges(s.bc))
+    for ax in ("xaxis", "yaxis"):
+        assert fig["layout"][ax]["range"] == fmap["layout"][ax]["range"]
+        assert fig["layout"][ax]["title"] == fmap["layout"][ax]["title"]
+    assert fig["layout"]["meta"] == {"marker": "map"} and "scene" not in fig["layout"]
+    c = np.abs(s.c_cr)
+    covered = np.zeros(c.shape, int)
+    scale = [t for t in fig["data"] if t.get("coloraxis") == "coloraxis"]
+    for t in scale:
+        z, cd = figures.untyped(t["z"]), figures.untyped(t["customdata"])
+        on = np.isfinite(z)
+        covered += on
+        kind = t["name"].split(": ")[1]
+        assert np.all(s.kind[on] == kind) and kind in t["hovertemplate"]
+        np.testing.assert_allclose(cd[on], c[on], rtol=1e-6)
+        np.testing.assert_allclose(z[on], np.log10(c[on]), atol=1e-6)
+    for t in fig["data"]:
+        if t["name"].startswith("kind: "):
+            k = t["name"][6:]
+            on = np.isfinite(figures.untyped(t["z"]))
+            covered += on
+            assert np.all(s.kind[on] == k) and np.all(~(c[on] > 0))
+            assert t["colorscale"][0][1] == figures.KIND_COLOURS[k]
+    assert np.all(covered == 1)  # every node drawn once
+    axis = fig["layout"]["coloraxis"]
+    positive = c[np.isfinite(c) & (c > 0)]
+    if positive.size:
+        assert axis["cmin"] <= np.log10(positive.min()) and axis["cmax"] >= np.log10(positive.max())
+        ticks = [float(v) for v in axis["colorbar"]["ticktext"]]
+        np.testing.assert_allclose(np.log10(ticks), axis["colorbar"]["tickvals"], atol=1e-12)
+    squares = {t["name"] for t in fig["data"] if t.get("mode") == "markers"}
+    assert ("unstable without feedback, |c<sub>cr</sub>| = 0" in squares) == bool(np.any(c == 0))
+    go.Figure(fig)  # a valid figure (plotly validates every property)
+
+
 def test_propulsion_maps_and_metrics(data):
     r, _ = data.surface(CASE3.key, solver.BETA_REF)
     fig = surfaces.propulsion_maps(r)
@@ -527,13 +569,15 @@ def test_sync_bad_argand_click(ctx, click):
 def test_surfaces_from_atlas(ctx):
     out = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": solver.BETA_REF}, _sel())
     fm, st, pr, status, request = out
-    assert fm["data"][0]["type"] == "heatmap" and st["data"][1]["type"] == "surface" and request is no_update
+    assert fm["data"][0]["type"] == "heatmap" and st["data"][0]["type"] == "heatmap" and request is no_update
     assert "atlas" in str(status)
-    assert st["data"][0]["x"] == [5.0, 5.0] and st["data"][0]["y"] == [0.85, 0.85]  # the 3D pin
+    s3 = st["surface3d"]  # the 3D surface travels with the |c_cr| map, its pin at the selection
+    assert s3["data"][1]["type"] == "surface" and CASE3.key in s3["layout"]["title"]["text"]
+    assert s3["data"][0]["x"] == [5.0, 5.0] and s3["data"][0]["y"] == [0.85, 0.85]
     fm2, st2, pr2, *_ = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": solver.BETA_REF},
                                                _sel(gamma=0.4, u_e=7.0))
-    assert st2["data"][0]["y"] == [0.4, 0.4] and st["data"][0]["y"] == [0.85, 0.85]
-    assert fm2 is fm and st2["data"][1] is st["data"][1]  # built once per surface, not rebuilt
+    assert st2["surface3d"]["data"][0]["y"] == [0.4, 0.4] and s3["data"][0]["y"] == [0.85, 0.85]
+    assert fm2 is fm and st2["data"] is st["data"] and st2["surface3d"]["data"][1] is s3["data"][1]  # built once
     r, _ = ctx.data.surface(CASE3.key, solver.BETA_REF)
     fresh = surfaces.frequency_map(r, band_edges("pinned"), f"Critical frequency Ω<sub>cr</sub>(γ, "
                                    f"u<sub>e</sub>): {CASE3.key}")

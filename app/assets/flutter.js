@@ -1,6 +1,8 @@
 /* The selected point over the surface maps, drawn by the browser (no figure is sent or redrawn):
-   an overlay cross on the frequency map and both propulsion maps, and the 3D pin moved by
-   Plotly.restyle.  It follows the selection store, and the sliders while they are dragged. */
+   an overlay cross on the frequency map, the |c_cr| map and both propulsion maps, and, only
+   while the 3D surface is shown instead of the |c_cr| map, its pin moved by Plotly.restyle (a
+   redraw of the whole WebGL scene).  It follows the selection store, and the sliders while they
+   are dragged. */
 (function () {
   var point = null;  // {gamma, u_e} shown
 
@@ -51,6 +53,14 @@
   }
 
   var surfaces = {};  // name -> surface-data of every surface this page has shown
+
+  /* the stability figure shown: the |c_cr| map, or (view 'surface') its 3D surface with the pin
+     at the selection; never the 3D figure the map carries (surface3d) */
+  function stability(fig, view, selection) {
+    if (!fig || !fig.data) { return fig; }
+    if (view === 'surface' && fig.surface3d) { return withPin(fig.surface3d, selection); }
+    return fig.surface3d ? {data: fig.data, layout: fig.layout} : fig;
+  }
 
   function withPin(st, selection) {
     if (!st || !st.data || !st.data[0] || st.data[0].type !== 'scatter3d' || !selection) { return st; }
@@ -124,13 +134,13 @@
   window.dash_clientside.flutter = {
     /* the surface figures: from the server (surface-data) or, for a surface seen before, from
        this page's copy (the server then sends nothing: it reads surface-cached) */
-    surfaces: function (key, data, eta, shade, cached, selection) {
+    surfaces: function (key, data, eta, shade, view, cached, selection) {
       var C = window.dash_clientside, nu = C.no_update;
       var trig = (C.callback_context.triggered || []).map(function (t) { return t.prop_id; });
       var name = key ? key.key + '|' + key.beta : null;
       var on = (shade || []).indexOf('on') >= 0;
       var show = function (figs) {  // a figure a part does not carry (null) is left as it is
-        return [figs[0] ? viewed(figs[0], eta, on) : nu, figs[1] ? withPin(figs[1], selection) : nu,
+        return [figs[0] ? viewed(figs[0], eta, on) : nu, figs[1] ? stability(figs[1], view, selection) : nu,
                 figs[2] ? viewed(figs[2], eta, on) : nu];
       };
       if (trig.indexOf('surface-data.data') >= 0 && data) {
@@ -148,6 +158,7 @@
       var figs = show(hit.figures);
       if (trig.indexOf('propulsion-eta.value') >= 0 && trig.length === 1) { figs[0] = figs[1] = nu; }
       if (trig.indexOf('truncation-shade.value') >= 0 && trig.length === 1) { figs[1] = figs[2] = nu; }
+      if (trig.indexOf('stability-view.value') >= 0 && trig.length === 1) { figs[0] = figs[2] = nu; }
       return figs.concat([nu, hit.status]);
     },
     /* the 3D view's address, once the page's figures are drawn: its client (a WebGL scene in
@@ -180,8 +191,9 @@
         }
       }
       place('freq-map');
+      place('stability');
       place('propulsion');
-      setTimeout(pin, 0);  // the 3D redraw after the page has painted the rest
+      setTimeout(pin, 0);  // with the 3D surface shown: its redraw after the page has painted the rest
       return window.dash_clientside.no_update;
     }
   };

@@ -1,13 +1,17 @@
 """The view choices of issue 11 in headless Chromium (dev server, shipped atlas): eta_te next to the
 study's eta on the propulsion panel, the truncation-sensitive shade on the frequency map, and an
 off-step point (a design candidate's continuous gamma) kept exactly by the URL, the sliders and
-the critical point.
+the critical point; |c_cr| as a map (no WebGL scene on the way of a selection) and its 3D surface
+on request.
 
 References: the shipped atlas (solver.load_shipped_atlas) and solver.critical at the exact point.
 """
 from __future__ import annotations
 
+from urllib.parse import parse_qsl, urlsplit
+
 import numpy as np
+import pytest
 
 import solver
 
@@ -97,4 +101,86 @@ def test_off_step_gamma_is_kept_by_url_slider_and_point(page_server, make_driver
              "the critical point at (exact gamma, 6)")
     assert f"gamma={g}" in d.current_url and float(box("gamma").get_attribute("value")) == g
     assert f"γ = {g:.10g}, uₑ = 6" in text(d, "point-text")
+    assert severe(d) == []
+
+
+STABILITY_JS = """
+var host = document.getElementById('stability'), g = host.querySelector('.js-plotly-plot');
+if (!g || !g.data || !g._fullLayout) { return null; }
+var out = {title: (g.layout.title && g.layout.title.text) || '', gl3d: !!g._fullLayout._has('gl3d'),
+           types: g.data.map(function (t) { return t.type || 'scatter'; }), surface3d: 'surface3d' in g.layout,
+           canvases: host.querySelectorAll('.gl-container canvas').length, marker: null, at: null, pin: null};
+if (g.data[0].type === 'scatter3d') {
+  out.pin = [Array.from(g.data[0].x || []), Array.from(g.data[0].y || [])];
+} else {
+  var fl = g._fullLayout, el = host.querySelector('.sel-marker[data-i="0"]');
+  var hr = host.getBoundingClientRect(), gr = g.getBoundingClientRect();
+  if (el && el.style.display === 'block') {  // the cross's centre, in data coordinates
+    out.marker = [fl.xaxis.p2l(parseFloat(el.style.left) - (gr.left - hr.left) - fl.xaxis._offset),
+                  fl.yaxis.p2l(parseFloat(el.style.top) - (gr.top - hr.top) - fl.yaxis._offset)];
+  }
+  var t = g._fullData[0], i = arguments[0], j = arguments[1];  // |c_cr| of node (i, j) as drawn
+  out.at = t.customdata ? [t.customdata[i][j], t.z[i][j]] : null;
+  out.px = [fl._size.l + fl.xaxis.l2p(arguments[2]) - gr.width / 2,
+            fl._size.t + fl.yaxis.l2p(arguments[3]) - gr.height / 2];
+}
+return out;
+"""
+
+
+def _point(d):
+    """(gamma, u_e) of the page's URL, or None."""
+    q = dict(parse_qsl(urlsplit(d.current_url).query))
+    try:
+        return float(q["gamma"]), float(q["u_e"])
+    except (KeyError, ValueError):
+        return None
+
+
+def test_stability_map_by_default_and_3d_surface_on_request(page_server, make_driver, artifacts):
+    """|c_cr| is a 2D map (log colour scale, the selected point a cross the browser moves, no
+    WebGL scene); the toggle shows the 3D surface with its pin at the selection, which follows a
+    new selection; back to the map, the cross is at the point."""
+    from selenium.webdriver.common.action_chains import ActionChains
+    d = make_driver()
+    open_page(d, page_server + "/?case=3&gamma=0.85&u_e=5")
+    r = solver.load_shipped_atlas()[solver.CASES[3].key]
+    i, j = int(np.argmin(abs(r.gamma - 0.85))), int(np.argmin(abs(r.u_e - 5.0)))
+    st = lambda *a: d.execute_script(STABILITY_JS, *(a or (i, j, 5.0, 0.85)))  # noqa: E731
+    got = wait_for(lambda: (lambda s: s if s and s["marker"] and s["at"] else None)(st()),
+                   "the |c_cr| map with the selected point")
+    assert not got["gl3d"] and got["canvases"] == 0 and set(got["types"]) <= {"heatmap", "scatter"}
+    assert not got["surface3d"] and "moment/slope/+" in got["title"] and "Critical gain" in got["title"]
+    c = abs(r.c_cr[i, j])  # the atlas' value at the node, on a log colour scale
+    assert got["at"][0] == pytest.approx(c, rel=1e-6) and got["at"][1] == pytest.approx(np.log10(c), abs=1e-6)
+    assert got["marker"] == pytest.approx([5.0, 0.85], abs=0.02)
+    drawn = d.execute_script("return Array.prototype.map.call(document.querySelectorAll("
+                             "'#stability .cbtitle, #stability .legendtext'), function (e) {"
+                             " return e.textContent.replace(/\u200b/g, ''); });")
+    assert "|ccr|" in drawn and any("unstable without feedback" in t for t in drawn), drawn
+    # a click on the |c_cr| map selects that point (the cross follows, still no WebGL)
+    gd = d.find_element(By.CSS_SELECTOR, "#stability .js-plotly-plot")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", gd)
+    dx, dy = st(i, j, 8.0, 0.5)["px"]
+    ActionChains(d).move_to_element_with_offset(gd, int(dx), int(dy)).click().perform()
+    g, u = wait_for(lambda: (lambda p: p if p and p != (0.85, 5.0) else None)(_point(d)),
+                    "the point clicked on the |c_cr| map")
+    assert g == pytest.approx(0.5, abs=0.02) and u == pytest.approx(8.0, abs=0.1)  # the cell clicked
+    wait_for(lambda: st()["marker"] == pytest.approx([u, g], abs=0.02), "the cross at the clicked point")
+    assert not st()["gl3d"]
+    # the 3D surface on request: its pin at the selection
+    d.find_element(By.CSS_SELECTOR, "#stability-view input[value='surface']").click()
+    got = wait_for(lambda: (lambda s: s if s and s["gl3d"] and s["pin"] else None)(st()), "the 3D surface")
+    assert got["types"] == ["scatter3d", "surface"] and "moment/slope/+" in got["title"]
+    assert got["pin"] == [[u, u], [g, g]]
+    d.save_screenshot(str(artifacts / "stability-3d.png"))
+    # a new selection moves the pin (the gamma slider, one step up)
+    d.find_element(By.CSS_SELECTOR, "#gamma [role=slider]").send_keys(Keys.ARROW_RIGHT)
+    g2, _ = wait_for(lambda: (lambda p: p if p and p[0] > g else None)(_point(d)), "the slider's point")
+    assert g2 == pytest.approx(g + 0.01, abs=1e-9)
+    wait_for(lambda: st()["pin"] == [[u, u], [g2, g2]], "the pin at the new point")
+    # back to the map: no WebGL scene, the cross at the point
+    d.find_element(By.CSS_SELECTOR, "#stability-view input[value='map']").click()
+    wait_for(lambda: (lambda s: s and not s["gl3d"] and s["marker"]
+                      and s["marker"] == pytest.approx([u, g2], abs=0.02))(st()), "the map again")
     assert severe(d) == []
