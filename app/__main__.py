@@ -173,7 +173,7 @@ def main(argv=None):
         if a.production:
             threading.Thread(target=warm_up, args=(data,), name="warm-up", daemon=True).start()
             return serve_production(a, data, beams)
-        create_app(data, beams).run(host=a.host, port=a.port, debug=a.debug)
+        create_app(data, beams, job_host=True).run(host=a.host, port=a.port, debug=a.debug)
     finally:
         if beams is not None:
             beams.stop()

@@ -4,9 +4,12 @@ from __future__ import annotations
 import functools
 import logging
 import os
+import signal
 import stat
+import sys
 import threading
 from importlib import resources
+from multiprocessing.connection import Connection
 from pathlib import Path
 
 import diskcache
@@ -14,6 +17,7 @@ import psutil
 from dash import Dash, DiskcacheManager
 
 import solver
+from solver.store import close_tracked, track
 
 from . import beam, controls, design, flow, point, surfaces
 from .common import Context
@@ -83,9 +87,95 @@ class JobManager(DiskcacheManager):
     process that is a copy of this server (same command line) is ever killed: a job's pid that
     has been reused by an unrelated process is not.  psutil errors (the job exiting meanwhile)
     never escape, and a result written as its job ends is not lost (get_result).
+
+    Jobs are forked by a job host (start_host): a copy of the server made once, when it had no
+    database connection open, that does nothing but fork.  A job forked from the threaded
+    server itself inherited the state of the SQLite connections its other threads had open
+    (SQLite forbids carrying a connection across fork()): a job forked while a request wrote to
+    the memo could never write (tests/test_jobhost.py), and a job's committed surface was seen
+    by the job alone, so the page filed it again and again.
     """
 
     _seen = threading.local()
+    _host = None  #: (pid, requests, replies, lock) of the job host, once started
+
+    def start_host(self) -> None:
+        """Fork the job host now; this thread's connections are closed first (they reopen when
+        next used), so call it before other threads use a cache (create_app does)."""
+        close_tracked()
+        req_r, req_w = os.pipe()  # pipes, not sockets: _in_forked_job leaves them alone
+        rep_r, rep_w = os.pipe()
+        pid = os.fork()
+        if pid == 0:
+            code = 1
+            try:
+                os.close(req_w)
+                os.close(rep_r)
+                self._serve(Connection(req_r, writable=False), Connection(rep_w, readable=False))
+                code = 0
+            finally:
+                os._exit(code)
+        os.close(req_r)
+        os.close(rep_w)
+        self._host = (pid, Connection(req_w, readable=False), Connection(rep_r, writable=False),
+                      threading.Lock())
+
+    def stop_host(self) -> None:
+        """Close the job host's pipe: it ends (its running jobs go on)."""
+        host, self._host = self._host, None
+        if host is not None:
+            host[1].close()
+            host[2].close()
+
+    def _serve(self, requests: Connection, replies: Connection) -> None:
+        """The job host: fork a job for every request until the server closes its end.  The
+        requests are pickles, written by the server process itself on a pipe only it holds."""
+        signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # the kernel reaps its jobs
+        try:
+            solver.load_kernels()  # loaded (or compiled) once here, not in every job
+        except Exception:  # noqa: BLE001 - a job compiles what it needs
+            log.exception("the job host could not load the compiled kernels")
+        while True:
+            try:
+                bkey, *args = requests.recv()
+            except EOFError:
+                return
+            pid = os.fork()
+            if pid == 0:
+                code = 1
+                try:
+                    signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+                    requests.close()
+                    replies.close()
+                    *args, expire = args
+                    self.func_registry[bkey](*args, expire=expire)
+                    code = 0
+                finally:
+                    sys.stdout.flush()
+                    sys.stderr.flush()
+                    os._exit(code)
+            replies.send(pid)
+
+    def call_job_fn(self, key, job_fn, args, context):
+        """Start a job (Dash's call): by the job host if there is one, else forked here."""
+        bkey = next((k for k, f in self.func_registry.items() if f is job_fn), None)
+        if self._host is None or bkey is None:
+            return super().call_job_fn(key, job_fn, args, context)
+        expire = self.expire
+        if expire is None and self.cache_by is None:
+            expire = self.UNCACHED_RESULT_EXPIRE
+        _, requests, replies, lock = self._host
+        try:
+            with lock:
+                requests.send((bkey, key, self._make_progress_key(key), args, context, expire))
+                if replies.poll(HOST_REPLY_MAX_S):
+                    return replies.recv()
+            why = f"did not answer in {HOST_REPLY_MAX_S:g} s"
+        except (OSError, EOFError) as exc:
+            why = f"has gone ({type(exc).__name__})"
+        log.error("the job host %s; background jobs are forked by the server from now on", why)
+        self.stop_host()
+        return super().call_job_fn(key, job_fn, args, context)
 
     def get_result(self, key, job):
         """The result, also of a job that finished between Dash's read and its job_running
@@ -123,15 +213,16 @@ class JobManager(DiskcacheManager):
         return job is not None and server_copy(job) is not None
 
 
+HOST_REPLY_MAX_S = 120.0  #: the longest wait for the job host to fork a job (it loads the kernels first)
 JOB_NICENESS = 5  #: background jobs run at a lower priority than the requests of the page
 
 
-def _in_forked_job() -> None:
-    """In a forked background job: lower its priority, and point every inherited socket at
-    /dev/null, so that a client connection, a listening port or a websocket of the server is
-    never held open by a job."""
+def _in_forked_job(niceness: int) -> None:
+    """In a forked background job (or the job host): run at `niceness` (the server's plus
+    JOB_NICENESS), and point every inherited socket at /dev/null, so that a client connection,
+    a listening port or a websocket of the server is never held open by a job."""
     try:
-        os.nice(JOB_NICENESS)
+        os.setpriority(os.PRIO_PROCESS, 0, niceness)
     except OSError:
         pass
     try:
@@ -151,7 +242,8 @@ def _in_forked_job() -> None:
 @functools.cache
 def _register_fork_hook() -> None:
     """Once per process: every child forked from now on is a background job (_in_forked_job)."""
-    os.register_at_fork(after_in_child=_in_forked_job)
+    niceness = os.getpriority(os.PRIO_PROCESS, 0) + JOB_NICENESS
+    os.register_at_fork(after_in_child=lambda: _in_forked_job(niceness))
 
 
 FEATURES = (controls, surfaces, point, flow, beam, design)  #: each registers its callbacks on the app
@@ -168,16 +260,20 @@ def prewarm(ctx: Context) -> int:
     return n
 
 
-def create_app(data: Data, beams=None, warm: bool = True, prewarmed: bool = False):
+def create_app(data: Data, beams=None, warm: bool = True, prewarmed: bool = False,
+               job_host: bool = False):
     """The Dash app serving `data`; beams is an app.beam3d.BeamScenes (or None: no 3D view).
-    Its figures are built at once (prewarmed) or, with warm, after the warm-up in a thread."""
+    Its figures are built at once (prewarmed) or, with warm, after the warm-up in a thread.
+    With job_host (the servers: python -m app, app.wsgi), background jobs are forked by a job
+    host started here, with the atlas loaded (JobManager.start_host); without it (an app in a
+    test's process), by the server."""
     _register_fork_hook()
     ctx = Context(data, beams)
     folder = Path(data.cache_dir) / "jobs"  # Dash pickles job results here: private, ours only
     folder.mkdir(mode=0o700, exist_ok=True)
-    jobs = diskcache.Cache(str(folder))
+    jobs = track(diskcache.Cache(str(folder)))
     app = Dash(__name__, title="Beam flutter", update_title=None,
-               background_callback_manager=JobManager(jobs),
+               background_callback_manager=(manager := JobManager(jobs)),
                assets_folder=str(resources.files(__package__) / "assets"), on_error=on_callback_error,
                compress=True)
     app.ctx = ctx  # for tests and the WSGI entry point
@@ -188,6 +284,9 @@ def create_app(data: Data, beams=None, warm: bool = True, prewarmed: bool = Fals
     app.layout = functools.partial(serve_layout, beams.port if beams is not None else None)
     if prewarmed:
         prewarm(ctx)
+    if job_host:
+        data.atlas()
+        manager.start_host()
     if warm:
         threading.Thread(target=lambda: warm_up(data) or prewarm(ctx), name="warm-up",
                          daemon=True).start()

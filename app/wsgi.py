@@ -24,7 +24,7 @@ def build():
     data = Data()
     port = os.environ.get(VISER_PORT_ENV, "")
     beams = BeamBus(data.cache_dir / BUS_FOLDER, int(port)) if port else None
-    return create_app(data, beams, warm=False, prewarmed=True)
+    return create_app(data, beams, warm=False, prewarmed=True, job_host=True)
 
 
 application = build().server

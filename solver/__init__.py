@@ -15,6 +15,7 @@ from ._truncation import TruncationCheck, truncation_check
 from ._design import OBJECTIVES, Candidate, Design, design
 from ._runner import concat_columns, concat_rows, run_sweep, run_sweeps
 from ._interrupt import Interrupted, interrupts
+from ._kernel import warm as load_kernels
 from ._io import AtlasError, load_atlas, save_atlas, write_sweep
 from ._atlas import atlas_grid, build_atlas, load_shipped_atlas
 from . import codec
@@ -31,4 +32,5 @@ __all__ = [
     "truncation_check", "TruncationCheck", "design", "Design", "Candidate", "OBJECTIVES",
     "sweep", "SweepResult", "run_sweep", "run_sweeps", "concat_rows", "concat_columns", "Interrupted", "interrupts", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
     "atlas_grid", "build_atlas", "load_shipped_atlas", "codec", "CodecError",
+    "load_kernels",
 ]

@@ -6,12 +6,47 @@ callers); a pickled entry is refused on reading instead of unpickled.
 """
 from __future__ import annotations
 
+import gc
+import os
+import threading
+import weakref
 from pathlib import Path
 
 import diskcache
 from diskcache.core import MODE_PICKLE, UNKNOWN
 
-__all__ = ["SafeDisk", "open_cache"]
+__all__ = ["SafeDisk", "open_cache", "track", "close_tracked"]
+
+_OPEN: "weakref.WeakSet[diskcache.Cache]" = weakref.WeakSet()  #: the caches of this process (track)
+_INHERITED: list = []  #: in a forked child: its parent's connections, kept open, never used
+
+
+def track(cache: diskcache.Cache) -> diskcache.Cache:
+    """Note a cache of this process, so that a forked child never uses its parent's connections
+    (open_cache does this)."""
+    _OPEN.add(cache)
+    return cache
+
+
+def close_tracked() -> None:
+    """Close this thread's connections of every tracked cache (they reopen when next used)."""
+    for cache in list(_OPEN):
+        cache.close()
+
+
+def _abandon_inherited() -> None:
+    """In a forked child.  SQLite forbids using or closing a connection carried across fork();
+    diskcache closes an inherited one when it sees a new pid.  Every tracked cache gets a fresh
+    thread-local store instead (it opens its own connection when first used), and what the
+    parent had open, including connections of its other threads awaiting collection, is kept
+    and never collected (gc.freeze)."""
+    for cache in list(_OPEN):
+        _INHERITED.append(cache._local)
+        cache._local = threading.local()
+    gc.freeze()
+
+
+os.register_at_fork(after_in_child=_abandon_inherited)
 
 
 class SafeDisk(diskcache.Disk):
@@ -46,4 +81,4 @@ def open_cache(folder, size_limit: int, cull_limit: int = 10) -> diskcache.Cache
     cull_limit: how many of the oldest entries a write past size_limit evicts at once (0: none;
     then call `cull()` after writing, which evicts only as many as needed)."""
     Path(folder).mkdir(parents=True, exist_ok=True, mode=0o700)
-    return diskcache.Cache(str(folder), size_limit=size_limit, cull_limit=cull_limit, disk=SafeDisk)
+    return track(diskcache.Cache(str(folder), size_limit=size_limit, cull_limit=cull_limit, disk=SafeDisk))

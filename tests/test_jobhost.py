@@ -1,0 +1,95 @@
+"""Background jobs and SQLite across fork(): why the servers fork their jobs from a job host.
+
+SQLite forbids carrying a connection across fork().  A job forked from the threaded server
+inherits the state of the connections its other threads have open; forked while one of them
+writes, the job can never write (the first test shows it on a bare diskcache).  The job host
+(app.server.JobManager.start_host) is a copy of the server made when it had nothing open: its
+jobs write while the server writes.
+"""
+from __future__ import annotations
+
+import os
+import threading
+import time
+
+import diskcache
+import psutil
+from dash import Input, Output
+
+from support import HANG
+
+
+def _hold_a_write(cache, release):
+    """A thread in a write transaction on cache until release is set; returns (thread, held)."""
+    held = threading.Event()
+
+    def hold():
+        with cache.transact():
+            cache.set("server", "writing")
+            held.set()
+            release.wait(HANG)
+
+    t = threading.Thread(target=hold)
+    t.start()
+    held.wait(HANG)
+    return t
+
+
+def test_a_child_forked_during_a_write_can_never_write(tmp_path):
+    """The hazard itself (the control of the test below): a plain fork while another thread of
+    the parent holds a write transaction; the child's write times out although the parent's
+    transaction ends 0.3 s after the fork."""
+    cache = diskcache.Cache(str(tmp_path / "c"), timeout=3)
+    release = threading.Event()
+    t = _hold_a_write(cache, release)
+    pid = os.fork()
+    if pid == 0:
+        try:
+            cache.set("child", "wrote")
+            os._exit(0)
+        except diskcache.Timeout:
+            os._exit(3)
+        except BaseException:  # noqa: BLE001
+            os._exit(4)
+    time.sleep(0.3)
+    release.set()
+    t.join()
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 3  # diskcache.Timeout: the lock is never free
+    assert cache.get("child") is None
+
+
+def test_a_job_from_the_host_writes_while_the_server_writes(tiny_atlas, tmp_path):
+    """A background job started (through Dash's manager) while a server thread holds a write
+    transaction on the memo: its memo write and its result land, and the server reads both."""
+    from app.data import Data
+    from app.server import create_app
+
+    data = Data(tiny_atlas, tmp_path / "cache")
+    app = create_app(data, warm=False)
+    manager = app._background_manager
+
+    @app.callback(Output("jobhost-out", "data"), Input("jobhost-in", "data"), background=True,
+                  prevent_initial_call=True)
+    def job(value):
+        data.memo_set({"pid": os.getpid(), "value": value}, "jobhost-test")
+        return value * 2
+
+    manager.start_host()
+    host = manager._host[0]
+    assert psutil.Process(host).ppid() == os.getpid()
+    job_fn = list(manager.func_registry.values())[-1]  # the callback registered last: job
+    release = threading.Event()
+    t = _hold_a_write(data.memo(), release)
+    pid = manager.call_job_fn("jobhost-key", job_fn, [21], {})
+    assert psutil.Process(pid).ppid() == host  # forked by the host, not by this process
+    time.sleep(0.3)
+    release.set()
+    t.join()
+    end = time.monotonic() + HANG
+    while manager.job_running(pid) and time.monotonic() < end:
+        time.sleep(0.05)
+    assert data.memo_get("jobhost-test") == {"pid": pid, "value": 21}
+    assert manager.get_result("jobhost-key", pid) == 42
+    manager.stop_host()
+    assert psutil.Process(host).wait(HANG) == 0  # the host ends with its server's pipe
