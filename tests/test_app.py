@@ -23,6 +23,7 @@ from app import beam3d, controls, figures, flow, layout, point, surfaces
 from app.common import Context
 from app.data import Data, Surface, band_edges, decode_sweep, encode_sweep, surface_grid
 from app.query import DEFAULT, Selection, from_controls, parse_query, to_query
+from support import wait_until
 
 CASE3, CASE6 = solver.CASES[3], solver.CASES[6]
 
@@ -788,12 +789,16 @@ def test_beam_scenes_hold_a_new_wave_still_then_animate():
         u = np.linspace(0, 1, len(beam3d.BeamScenes.U))
         t0 = time.monotonic()
         scenes.show("a" * 32, beam3d.Wave(u, np.sin(u) + 0j, 3 + 0j, 1.0, "held"))
+        t1 = time.monotonic()
         assert "held" in gui.info.content and view.beam.vertices is not None  # drawn at once
-        assert view.hold_until == pytest.approx(t0 + beam3d.HOLD_S, abs=0.2)
-        time.sleep(0.5 * beam3d.HOLD_S)
-        assert view.phase == 0.0  # still
-        time.sleep(0.5 * beam3d.HOLD_S + 0.5)
-        assert view.phase > 0.0  # moving again
+        assert t0 + beam3d.HOLD_S <= view.hold_until <= t1 + beam3d.HOLD_S
+        # watched until it moves (every 10 ms): the phase is read before the clock, so a moved
+        # phase with the clock still before hold_until means it moved during the hold; a busy
+        # machine only delays what is seen, it cannot make this fail
+        moved = lambda: (lambda phase, now: (phase, now) if phase != 0.0 else None)(
+            view.phase, time.monotonic())
+        _, now = wait_until(moved, "the wave moving again", poll=0.01)
+        assert now >= view.hold_until  # it stood still for HOLD_S
     finally:
         scenes.stop()
 
