@@ -262,8 +262,9 @@ def test_inspector_words_for_damping_and_map_hover_names_mode_and_band(home):
     assert severe(d) == []
 
 
-def test_beta_box_and_background_runs_say_what_happened(home, shared):
+def test_beta_box_and_background_runs_say_what_happened(home, shared, page_server):
     d = home
+    seen = len(page_server.log())
     box = d.find_element(By.CSS_SELECTOR, "input#beta")
     assert box.get_attribute("value") == "0.9822"
     assert d.execute_script("return arguments[0].scrollWidth <= arguments[0].clientWidth;", box)  # all shown
@@ -279,6 +280,9 @@ def test_beta_box_and_background_runs_say_what_happened(home, shared):
     assert idle
     status = text(d, "surface-status") + text(d, "point-status")
     assert "stopped before it finished" not in status and "attempt" not in status, status  # no false retry
+    assert "without a result" not in status, status  # nor a run filed until it gave up ("stopped 3 times")
+    log = page_server.log()[seen:]
+    assert "without a result" not in log, log[-2000:]  # the server filed no run again
     assert "cancelled" not in status
     assert severe(d) == []
 
@@ -301,6 +305,7 @@ def test_a_new_beta_streams_the_surfaces_at_full_resolution(page_server, shared)
     browser (navigated from that run's page)."""
     d = shared.d
     shared.home = False
+    seen = len(page_server.log())
     d.get(page_server + "/?case=3&beta=0.6")
     shapes = []
 
@@ -318,4 +323,6 @@ def test_a_new_beta_streams_the_surfaces_at_full_resolution(page_server, shared)
     cols = [int(s.split(",")[1]) for s in parts]
     assert cols == sorted(cols) and shapes[-1] == "91,90", shapes
     assert "β = 0.6" in fig(d, "freq-map")["title"]
+    log = page_server.log()[seen:]
+    assert "without a result" not in log, log[-2000:]  # computed once, never filed again
     assert severe(d) == []
