@@ -55,10 +55,14 @@ class CriticalPoint:
 
 
 def _band(bc: str, omega: float) -> int:
+    return int(_bands(bc, np.array([omega]))[0])
+
+
+def _bands(bc: str, omega: np.ndarray) -> np.ndarray:
+    """Band of each flutter frequency: j with omega_{j-1} < omega <= omega_j (at least 1)."""
     nat = natural_frequencies(bc, 30)
     edges = nat if bc == "pinned" else np.concatenate([[0.0], nat])
-    j = int(np.searchsorted(edges, omega, side="left"))
-    return max(j, 1)
+    return np.maximum(np.searchsorted(edges, omega, side="left"), 1)
 
 
 def critical(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,

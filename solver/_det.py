@@ -105,9 +105,20 @@ def static_dets(law: Law, gamma, u_e: float):
     """(D_a, D_b) at omega = 0 (the confluent limit of `weights` and the rows a_n, b_n), per gamma."""
     g = np.atleast_1d(np.asarray(gamma, dtype=float))
     W = _static_weights(u_e)
-    out = np.array([[(r * W).sum() for r in _static_rows(law, float(x), u_e)] for x in np.unique(g)])
-    idx = np.searchsorted(np.unique(g), g)
-    return out[idx, 0], out[idx, 1]
+    if u_e == 0.0:
+        out = np.array([[(r * W).sum() for r in _static_rows(law, float(x), u_e)] for x in np.unique(g)])
+        idx = np.searchsorted(np.unique(g), g)
+        return out[idx, 0], out[idx, 1]
+    # the rows of _static_rows at every gamma at once: a does not depend on gamma
+    a, _ = _static_rows(law, 0.0, u_e)
+    q, k = law.q, 1j * u_e
+    b = np.empty(g.shape + (4,), dtype=complex)
+    b[:, 0] = 1.0 if q == 0 else 0.0
+    b[:, 1] = g if q == 0 else (1.0 if q == 1 else 0.0)
+    b[:, 2] = k ** q * np.exp(k * g)
+    b[:, 3] = (-k) ** q * np.exp(-k * g)
+    da = (a * W).sum()
+    return np.full(g.shape, da), b[:, 0] * W[0] + b[:, 1] * W[1] + b[:, 2] * W[2] + b[:, 3] * W[3]
 
 
 def dets(omega, law: Law, gamma, u_e: float, beta: float):

@@ -60,24 +60,24 @@ def _deflated(law: Law) -> bool:
 
 
 def family(law: Law, gamma: float, u_e: float, beta: float):
-    """F(omega, c) = det Z / V (deflated by the rigid rotation when it never moves)."""
+    """F(omega, c) = det Z / V (deflated by the rigid rotation when it never moves), compiled."""
     deflate = _deflated(law)
-
-    def func(w, c):
-        w = np.asarray(w, dtype=complex)
-        if deflate:
-            w = np.where(w == 0, 1e-9j, w)
-        da, db, ls = dets(w, law, gamma, u_e, beta)
-        val = (da - c * db) * np.exp(ls)
-        return val / (-1j * w) if deflate else val
-
-    return func
+    P, cq = float(u_e) ** 2, 2j * math.sqrt(beta) * u_e
+    da0, db0 = (complex(v[0]) for v in static_dets(law, float(gamma), u_e))
+    lp, lq, g = law.p, law.q, float(gamma)
+    return lambda w, c: _kernel.family_many(np.asarray(w, dtype=complex).reshape(-1), float(c), lp, lq, g,
+                                            P, cq, da0, db0, deflate)
 
 
 def tracer(law: Law, gamma: float, u_e: float, beta: float, cmax: float) -> Tracer:
     """The continuation of the loci in c (the reference procedure and the follow-back's fallback)."""
+    P, cq = float(u_e) ** 2, 2j * math.sqrt(beta) * u_e
+    da0, db0 = (complex(v[0]) for v in static_dets(law, float(gamma), u_e))
+    lp, lq, g = law.p, law.q, float(gamma)
     return Tracer(family(law, gamma, u_e, beta), scale=_scale(law.bc), h0=1e-4 * cmax, h_max=cmax / 40,
-                  gain=lambda w: gain_of(w, law, gamma, u_e, beta))
+                  gain=lambda w: _kernel.gain_many(np.asarray(w, dtype=complex).reshape(-1), lp, lq, g,
+                                                   P, cq, da0, db0),
+                  compiled=(_kernel.FAMILY_C, lp, lq, g, P, cq, da0, db0, 0.0, _deflated(law)))
 
 
 def in_scope(bc: str, branches: int):

@@ -705,6 +705,13 @@ def warm() -> None:
     sense(one, 1, g, 2, 1, 4.0, 2j)
     origins(w[:1], one, g, 2, 1, 4.0, 2j, np.zeros(1, np.complex128), np.zeros(1, np.complex128), 10.0, w)
     c0_newton(w[0], False, 2, 4.0, 2j, True)
+    zero = np.zeros(1, np.complex128)[0]
+    family_many(w, 1.0, 2, 1, 0.5, 4.0, 2j, zero, zero, True)
+    gain_many(w, 2, 1, 0.5, 4.0, 2j, zero, zero)
+    c0_many(w, 2, 4.0, 2j, True)
+    for kind in (FAMILY_C, FAMILY_U):
+        tracer_newton(w[0], 1.0, 2, 10.0, kind, 2, 1, 0.5, 4.0, 2j, zero, zero, 0.7, True)
+        tracer_newton_axis(1.0, 1.0, 2, 10.0, kind, 2, 1, 0.5, 4.0, 2j, zero, zero, 0.7, True)
     shapes(z, z, z.real.copy(), w.real.copy())
 
 
@@ -769,3 +776,99 @@ def shapes(z, x, shift, u):
                 f3 += b * zk
             out[0, i, j], out[1, i, j], out[2, i, j], out[3, i, j] = f0, f1, f2, f3
     return out
+
+
+# --- the tracer's functions (solver._continuation.Tracer: loci, fallback, tracking) ---------
+
+@njit(**_JIT)
+def family_many(w, c, lp, lq, gamma, P, cq, da0, db0, deflate):
+    """F(omega, c) = (D_a - c D_b) e^logscale at each omega (divided by -i omega where the rigid
+    rotation is deflated, omega = 0 taken as 1e-9 i there; da0, db0 at omega = 0 otherwise)."""
+    out = np.empty(w.size, np.complex128)
+    for k in range(w.size):
+        x = w[k]
+        if deflate and x == 0:
+            x = 1e-9j
+        if x == 0:
+            da, db, ls = da0, db0, 0.0
+        else:
+            da, db, ls = det_from_roots(roots1(x, P, cq), lp, lq, gamma)
+        val = (da - c * db) * math.exp(ls)
+        out[k] = _div(val, -1j * x) if deflate else val
+    return out
+
+
+@njit(**_JIT)
+def gain_many(w, lp, lq, gamma, P, cq, da0, db0):
+    """c(omega) = D_a / D_b at each omega (nan where D_b = 0)."""
+    out = np.empty(w.size, np.complex128)
+    for k in range(w.size):
+        out[k] = gain1(w[k], lp, lq, gamma, P, cq, da0, db0)
+    return out
+
+
+@njit(**_JIT)
+def c0_many(w, lp, P, cq, deflate):
+    """`_c0f` at each omega (c = 0, one u_e)."""
+    out = np.empty(w.size, np.complex128)
+    for k in range(w.size):
+        out[k] = _c0f(w[k], lp, P, cq, deflate)
+    return out
+
+
+#: the tracer's two families of F(omega, p): the gain c (one law, gamma, u_e) and u_e at c = 0
+FAMILY_C, FAMILY_U = 0, 1
+
+
+@njit(**_JIT)
+def _fam(w, p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate):
+    """F(omega, p) of `family_many` (kind FAMILY_C, p = c) or `c0_many` (FAMILY_U, p = u_e)."""
+    if kind == FAMILY_U:
+        return _c0f(w, lp, p * p, 2j * root * p, deflate)
+    x = w
+    if deflate and x == 0:
+        x = 1e-9j
+    if x == 0:
+        da, db, ls = da0, db0, 0.0
+    else:
+        da, db, ls = det_from_roots(roots1(x, P, cq), lp, lq, gamma)
+    val = (da - p * db) * math.exp(ls)
+    return _div(val, -1j * x) if deflate else val
+
+
+@njit(**_JIT)
+def tracer_newton(x, p, maxit, scale, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate):
+    """`Tracer.newton`: complex Newton on F(., p) from x, central-difference derivative,
+    |step| <= 1e-11 (scale + |x|); returns (x, converged, iterations)."""
+    for it in range(1, maxit + 1):
+        h = 1e-7 * (1.0 + abs(x))
+        f0 = _fam(x, p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate)
+        fp = _fam(x + h, p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate)
+        fm = _fam(x - h, p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate)
+        d = (fp - fm) / (2 * h)
+        if not (np.isfinite(f0.real) and np.isfinite(f0.imag)) or d == 0 \
+                or not (np.isfinite(d.real) and np.isfinite(d.imag)):
+            return x, False, it
+        step = f0 / d
+        x = x - step
+        if abs(step) <= 1e-11 * (scale + abs(x)):
+            return x, True, it
+    return x, False, maxit
+
+
+@njit(**_JIT)
+def tracer_newton_axis(y, p, maxit, scale, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate):
+    """`Tracer.newton_axis`: real Newton on f(y) = F(i y, p) from y, as `tracer_newton`."""
+    for it in range(1, maxit + 1):
+        h = 1e-7 * (1.0 + abs(y))
+        f0 = _fam(complex(0.0, y), p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate).real
+        fp = _fam(complex(0.0, y + h), p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate).real
+        fm = _fam(complex(0.0, y - h), p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate).real
+        d = (fp - fm) / (2 * h)
+        if not np.isfinite(f0) or d == 0 or not np.isfinite(d):
+            return y, False, it
+        step = f0 / d
+        y = y - step
+        if abs(step) <= 1e-11 * (scale + abs(y)):
+            return y, True, it
+    return y, False, maxit

@@ -1,6 +1,7 @@
 """Spectra: natural frequencies, the labelled spectrum at c = 0, flow limits, eigenvalues."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -73,16 +74,17 @@ def natural_frequencies(bc: str, count: int = 11) -> np.ndarray:
 # --- the spectrum at c = 0 as u_e grows -------------------------------------
 
 def _c0_function(bc: str, beta: float):
+    """F(omega, u_e) = D_a e^logscale at c = 0 (divided by -i omega for the pinned beam), compiled."""
     law = _REF_LAW[bc]
     deflate = bc == "pinned"  # the rigid rotation omega = 0 never moves at c = 0
+    root = math.sqrt(beta)
 
     def func(w, u):
-        w = np.asarray(w, dtype=complex)
-        if deflate:
-            w = np.where(w == 0, 1e-9j, w)
-        da, _, ls = dets(w, law, 0.5, u, beta)
-        val = da * np.exp(ls)
-        return val / (-1j * w) if deflate else val  # real on the imaginary axis
+        w = np.asarray(w, dtype=complex).reshape(-1)
+        if not deflate and not w.all():  # omega = 0: the confluent limit
+            da, _, ls = dets(w, law, 0.5, u, beta)
+            return da * np.exp(ls)
+        return _kernel.c0_many(w, law.p, float(u) ** 2, 2j * root * u, deflate)
 
     return func
 
@@ -112,7 +114,9 @@ def c0_loci(bc: str, beta: float = BETA_REF, branches: int | None = None, u_e_ma
     k0 = first_branch(bc)
     count = branches if branches is not None else (11 if bc == "pinned" else 10)
     nat = natural_frequencies(bc, count)
-    tr = Tracer(_c0_function(bc, beta), scale=max(10.0, nat[-1] / 20), h0=1e-3, h_max=0.1, parameter="u_e")
+    tr = Tracer(_c0_function(bc, beta), scale=max(10.0, nat[-1] / 20), h0=1e-3, h_max=0.1, parameter="u_e",
+                compiled=(_kernel.FAMILY_U, _REF_LAW[bc].p, 0, 0.0, 0.0, 0j, 0j, 0j, math.sqrt(beta),
+                          bc == "pinned"))
     starts = [(w, Label.of(k0 + i)) for i, w in enumerate(nat)]
     return cached_json(("c0_loci", bc, beta, count, u_e_max),
                        lambda: tr.follow(starts, 0.0, u_e_max, max_segments=400),

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _engine
-from ._critical import _band, _unstable
+from ._critical import _bands, _unstable
 from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_law, check_u_e
 from ._truncation import branches_k2, sensitive
 from ._waveform import onset_metrics
@@ -103,7 +103,7 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
         d["kind"][~e["success"]] = "failed"
         d["fallback"] = e["traced"]
         fl = d["kind"] == "flutter"
-        d["band"][fl] = [_band(law.bc, w) for w in d["omega_cr"][fl]]
+        d["band"][fl] = _bands(law.bc, d["omega_cr"][fl])
         met = onset_metrics(law, gamma[fl], u_e, beta, d["omega_cr"][fl], d["c_cr"][fl])
         for key, val in met.items():
             d[key][fl] = val
