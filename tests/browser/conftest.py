@@ -13,6 +13,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -237,6 +238,31 @@ def make_driver(browsers):
     yield make
     for drv in taken:
         browsers.give(drv)
+
+
+@pytest.fixture(scope="session")
+def shared_page(server, browsers):
+    """One Chromium per server mode for the tests that start on the page as first opened (HOME):
+    loaded once (.loaded), and brought back to HOME by navigating within the page (pages.goto)
+    rather than by loading it again (a load costs Chromium 10-20 s of CPU). A test that loads
+    another page in it sets .loaded False."""
+    drv = browsers.take()
+    holder = SimpleNamespace(d=drv, loaded=False)
+    yield holder
+    browsers.give(drv)
+
+
+@pytest.fixture
+def home(shared_page, server):
+    """The shared Chromium showing HOME (loaded now, or navigated back to it)."""
+    from pages import HOME, at_home, goto, open_page
+    d = shared_page.d
+    if not shared_page.loaded:
+        open_page(d, server + HOME)
+        shared_page.loaded = True
+    elif not at_home(d):
+        goto(d, HOME, at_home)
+    return d  # its console log: what came since the last test read it (severe)
 
 
 @pytest.fixture(scope="session")

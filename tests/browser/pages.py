@@ -73,6 +73,30 @@ def open_page(d, url):
     wait_for(lambda: "branch k" in text(d, "inspector-text"), "the inspector")
 
 
+HOME = "/?case=3&gamma=0.85&u_e=5"  #: the URL the page gives "/" (case 3 at (0.85, 5))
+
+
+def goto(d, path, settled):
+    """Navigate a loaded page to path ("/?...") the way its links do (history.pushState and Dash's
+    location event: no reload of the page or its 3D frame), then wait until settled(d) (the page
+    shows the new selection)."""
+    d.execute_script("window.history.pushState({}, '', arguments[0]);"
+                     "window.dispatchEvent(new CustomEvent('_dashprivate_pushstate'));", path)
+    wait_for(lambda: settled(d), f"the page at {path}")
+
+
+def at_home(d):
+    """Whether the page shows HOME: its URL, case 3's surfaces, its point's Argand diagram and
+    inspector."""
+    f, a = fig(d, "freq-map") or {}, fig(d, "argand") or {}
+    return (d.current_url.endswith(HOME) and "moment/slope/+" in f.get("title", "") and "β" not in f.get("title", "")
+            and "heatmap" in f.get("types", [])
+            and a.get("title", "").endswith("moment/slope/+ at γ = 0.85, u<sub>e</sub> = 5")
+            and "critical c<sub>cr</sub>" in a.get("names", []) and "branch k" in text(d, "inspector-text")
+            and (fig(d, "inspector") or {}).get("title", "").startswith(
+                "moment/slope/+, γ = 0.85, uₑ = 5: branch k"))
+
+
 def atlas_value(atlas, key, gamma, u_e, field):
     r = solver.load_atlas(atlas)[key]
     i = int(np.argmin(abs(r.gamma - gamma)))

@@ -25,22 +25,6 @@ import solver
 from pages import atlas_value, fig, metric, open_page, severe, text, wait_for  # noqa: E402
 
 
-def test_page_loads_without_console_errors_and_viser_is_not_blank(server, make_driver, artifacts):
-    d = make_driver()
-    open_page(d, server + "/")
-    assert d.current_url.endswith("/?case=3&gamma=0.85&u_e=5")
-    f = fig(d, "freq-map")
-    assert "moment/slope/+" in f["title"] and "Π<sub>1</sub>" in f["annotations"]
-    assert "critical c<sub>cr</sub>" in wait_for(lambda: fig(d, "argand")["names"], "the Argand diagram")
-    assert metric(d, "source") == "precomputed atlas" and metric(d, "kind") == "flutter"
-    shown, png = _canvas_png(d)
-    (artifacts / "viser.png").write_bytes(png)
-    assert "moment/slope/+, γ = 0.85, uₑ = 5" in shown
-    assert _variance(png) > 20.0  # the 3D canvas is not blank
-    d.save_screenshot(str(artifacts / "page.png"))
-    assert severe(d) == []
-
-
 def test_bad_url_shows_message_not_error(server, make_driver):
     d = make_driver()
     d.get(server + "/?case=12&gamma=abc&beta=7")
@@ -50,9 +34,25 @@ def test_bad_url_shows_message_not_error(server, make_driver):
     assert severe(d) == []
 
 
-def test_mechanism_and_sliders_update_surfaces_and_metrics(server, make_driver, tiny_atlas, artifacts):
-    d = make_driver()
+def test_page_loads_without_console_errors_and_viser_is_not_blank(server, shared_page, artifacts):
+    d = shared_page.d  # loaded here ("/"); the tests that start on HOME then navigate it back there
     open_page(d, server + "/")
+    shared_page.loaded = True
+    assert d.current_url.endswith("/?case=3&gamma=0.85&u_e=5")
+    f = fig(d, "freq-map")
+    assert "moment/slope/+" in f["title"] and "Π<sub>1</sub>" in f["annotations"]
+    assert "critical c<sub>cr</sub>" in wait_for(lambda: fig(d, "argand")["names"], "the Argand diagram")
+    assert metric(d, "source") == "precomputed atlas" and metric(d, "kind") == "flutter"
+    shown, png = _canvas_png(d, "moment/slope/+, γ = 0.85, uₑ = 5")
+    (artifacts / "viser.png").write_bytes(png)
+    assert "moment/slope/+, γ = 0.85, uₑ = 5" in shown
+    assert _variance(png) > 20.0  # the 3D canvas is not blank
+    d.save_screenshot(str(artifacts / "page.png"))
+    assert severe(d) == []
+
+
+def test_mechanism_and_sliders_update_surfaces_and_metrics(home, tiny_atlas, artifacts):
+    d = home
     d.find_element(By.CSS_SELECTOR, '#case label[data-option-index="5"]').click()  # case 6
     wait_for(lambda: "angle/displacement/-" in fig(d, "freq-map")["title"], "case 6 surfaces")
     wait_for(lambda: "case=6" in d.current_url, "case 6 in the URL")
@@ -77,9 +77,8 @@ def test_mechanism_and_sliders_update_surfaces_and_metrics(server, make_driver, 
     assert severe(d) == []
 
 
-def test_map_click_argand_click_inspector(server, make_driver, artifacts):
-    d = make_driver()
-    open_page(d, server + "/?case=3&gamma=0.85&u_e=5")
+def test_map_click_argand_click_inspector(home, artifacts):
+    d = home  # the page at case 3, (0.85, 5)
     gd = d.find_element(By.CSS_SELECTOR, "#freq-map .js-plotly-plot")
     d.execute_script("arguments[0].scrollIntoView({block: 'center'});", gd)
     x, y, w, h = d.execute_script("""
@@ -105,15 +104,16 @@ def test_map_click_argand_click_inspector(server, make_driver, artifacts):
     assert severe(d) == []
 
 
-def _canvas_png(d):
+def _canvas_png(d, label=""):
+    """(the 3D view's text, a PNG of its canvas) once the text shows label and the beam is drawn."""
     frame = wait_for(lambda: d.find_element(By.ID, "beam-frame") if
                      d.find_element(By.ID, "beam-frame").get_attribute("src") else None, "the 3D frame src")
     d.execute_script("arguments[0].scrollIntoView({block: 'center'});", frame)
     d.switch_to.frame(frame)
     try:
         canvas = wait_for(lambda: d.find_element(By.TAG_NAME, "canvas"), "the viser canvas")
-        shown = wait_for(lambda: (lambda t: t if "shown:" in t else None)(
-            d.find_element(By.TAG_NAME, "body").text), "the beam's label in viser")
+        shown = wait_for(lambda: (lambda t: t if "shown:" in t and label in t else None)(
+            d.find_element(By.TAG_NAME, "body").text), f"the beam's label {label!r} in viser")
         # the beam drawn: the canvas is no longer blank (it shows more than the background)
         png = wait_for(lambda: (lambda p: p if _variance(p) > 20.0 else None)(canvas.screenshot_as_png),
                        "the beam drawn in the 3D canvas")
@@ -127,12 +127,11 @@ def _variance(png: bytes) -> float:
     return float(np.asarray(Image.open(io.BytesIO(png)).convert("L"), dtype=float).var())
 
 
-def test_two_sessions_see_their_own_beam(server, make_driver, artifacts):
-    d1, d2 = make_driver(), make_driver()
-    open_page(d1, server + "/?case=3&gamma=0.85&u_e=5")
+def test_two_sessions_see_their_own_beam(server, home, make_driver, artifacts):
+    d1, d2 = home, make_driver()  # d1: the page at case 3, (0.85, 5)
     open_page(d2, server + "/?case=6&gamma=0.72&u_e=13")
-    s1, png1 = _canvas_png(d1)
-    s2, png2 = _canvas_png(d2)
+    s1, png1 = _canvas_png(d1, "moment/slope/+, γ = 0.85, uₑ = 5")
+    s2, png2 = _canvas_png(d2, "angle/displacement/-, γ = 0.72, uₑ = 13")
     (artifacts / "viser-session1.png").write_bytes(png1)
     (artifacts / "viser-session2.png").write_bytes(png2)
     assert "moment/slope/+, γ = 0.85, uₑ = 5" in s1 and "angle/displacement" not in s1
@@ -146,10 +145,12 @@ def _descendants(pid: int) -> dict:
     return {p.pid: p for p in psutil.Process(pid).children(recursive=True)}
 
 
-def test_killed_background_run_is_reported_and_recomputed(server, make_driver, artifacts):
+def test_killed_background_run_is_reported_and_recomputed(server, shared_page, make_driver, artifacts):
     """Kill every background job while the surfaces at another beta are being computed: the page
     says what happened, starts them again and shows the surfaces (fault test)."""
     import psutil
+    shared_page.d.get("about:blank")  # no idle page left drawing its 3D views meanwhile
+    shared_page.loaded = False
     d = make_driver()
     serving = _descendants(server.pid)  # gunicorn's master and workers (production), or none
     killed, stop = set(), threading.Event()

@@ -12,7 +12,7 @@ except ImportError:  # the browser_installed fixture fails with a clear message
 
 import solver
 
-from pages import fig, metric, open_page, severe, text, wait_for  # noqa: E402
+from pages import fig, metric, severe, text, wait_for  # noqa: E402
 from test_app_browser import _canvas_png  # noqa: E402
 
 
@@ -22,9 +22,8 @@ def _rows(d):
             if r.find_elements(By.CSS_SELECTOR, "td")]
 
 
-def test_design_candidate_selects_mechanism_and_point_everywhere(server, make_driver, artifacts):
-    d = make_driver()
-    open_page(d, server + "/?case=3&gamma=0.85&u_e=5")
+def test_design_candidate_selects_mechanism_and_point_everywhere(home, artifacts):
+    d = home  # the page at case 3, (0.85, 5)
     run = d.find_element(By.ID, "design-run")
     d.execute_script("arguments[0].scrollIntoView({block: 'center'});", run)
     run.click()
@@ -52,7 +51,7 @@ def test_design_candidate_selects_mechanism_and_point_everywhere(server, make_dr
         text(d, "inspector-text")), "the inspector on the candidate's crossing")
     assert f"branch k = {pick.mode}" in inspected and f"c = {pick.c_cr:.6g}" in inspected
     # and the 3D view shows it
-    shown, png = _canvas_png(d)
+    shown, png = _canvas_png(d, f"{pick.mechanism.key}, γ = {pick.gamma:g}, uₑ = 5")
     assert f"{pick.mechanism.key}, γ = {pick.gamma:g}, uₑ = 5" in shown, shown
     (artifacts / "design-3d.png").write_bytes(png)
     d.save_screenshot(str(artifacts / "design.png"))
