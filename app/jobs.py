@@ -31,14 +31,17 @@ JOB_WHAT = {"surface": "the computation of the surfaces", "point": "the computat
 JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta"), "surface": ("key", "beta"), "flow": ("beta",)}
 
 
+def _is_copy(status, cmdline) -> bool:
+    """Whether a process of this status and command line is a live copy of this server."""
+    return status != psutil.STATUS_ZOMBIE and cmdline == psutil.Process().cmdline()
+
+
 def server_copy(pid) -> psutil.Process | None:
     """The process `pid` if it is alive (not a zombie) and runs this server's command line (a
     forked job, or a worker of the same server), else None (gone, or a reused pid)."""
     try:
         proc = psutil.Process(int(pid))
-        if proc.status() == psutil.STATUS_ZOMBIE or proc.cmdline() != psutil.Process().cmdline():
-            return None
-        return proc
+        return proc if _is_copy(proc.status(), proc.cmdline()) else None
     except (psutil.Error, TypeError, ValueError, OverflowError):
         return None
 
@@ -82,14 +85,9 @@ def _forked_since(t) -> bool:
     """Whether a live copy of this server (a background job) was forked at or after time t."""
     if not isinstance(t, (int, float)) or isinstance(t, bool):
         return False
-    me = psutil.Process()
-    cmd = me.cmdline()
-    for p in psutil.process_iter(["cmdline", "create_time", "status"]):
-        info = p.info
-        if (p.pid != me.pid and info["cmdline"] == cmd and info["status"] != psutil.STATUS_ZOMBIE
-                and (info["create_time"] or 0.0) >= t - 1.0):
-            return True
-    return False
+    return any(p.pid != os.getpid() and (p.info["create_time"] or 0.0) >= t - 1.0
+               and _is_copy(p.info["status"], p.info["cmdline"])
+               for p in psutil.process_iter(["cmdline", "create_time", "status"]))
 
 
 def alive(ctx, kind, request: dict) -> bool:
