@@ -104,7 +104,8 @@ def test_cantilever(sensing):
     np.testing.assert_allclose(pos[:10], CANTILEVER_3SF, rtol=5e-3)
     exact = cantilever_exact(10)
     np.testing.assert_allclose(pos[:10], exact, rtol=1e-8)
-    np.testing.assert_allclose(pos[:6], exact[:6], rtol=1e-11)
+    # as for the pinned beam, 1e-10: the sixth differs by 1.2e-11 on another AMD EPYC
+    np.testing.assert_allclose(pos[:6], exact[:6], rtol=1e-10)
 
 
 @pytest.mark.parametrize("n", [32, 40, 48, 56, 64])
