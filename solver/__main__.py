@@ -34,7 +34,7 @@ _GAMMA = "sensor position gamma in (0, 1]"
 _BETA = f"mass fraction beta = m_e/(m_e + m_b) in [{_g(BETA_MIN)}, 1) (default {BETA_REF})"
 _BRANCHES = f"branches considered, 1..{MAX_BRANCHES} (default 11 moment, 10 angle)"
 _BC = "pinned (pinned-free: the moment laws at c = 0) or cantilever (the angle laws)"
-_PROCESSES = "local worker processes (default: all cores)"
+_PROCESSES = "processes that compute: this one and N - 1 spawned workers (default: all cores)"
 _SCHEDULER = "run the chunks on the Dask scheduler at tcp://HOST:PORT (README: On a cluster)"
 LIMITS = (f"limits: gamma in (0, 1]; 0 < u_e <= {U_E_MAX:g}; beta in [{_g(BETA_MIN)}, 1); "
           f"branches 1..{MAX_BRANCHES}; |c| <= {_g(C_MAX_ABS)}")

@@ -313,6 +313,20 @@ def _h1(x, lp, lq, gamma, P, cq):
 # --- scan ---------------------------------------------------------------------
 
 @njit(**_JIT)
+def _uniform(gamma):
+    """True if gamma is equally spaced to round-off (a sweep's chunk of rows)."""
+    n = gamma.size
+    if n < 3:
+        return False
+    d = (gamma[n - 1] - gamma[0]) / (n - 1)
+    tol = 4e-16 * max(abs(gamma[0]), abs(gamma[n - 1]))
+    for i in range(1, n):
+        if abs(gamma[i] - (gamma[0] + i * d)) > tol:
+            return False
+    return True
+
+
+@njit(**_JIT)
 def scan(zg, Wa, Bq, grid, gamma, bound, out_c, out_i):
     """Sign changes of H on the grid for every gamma: the interpolated gain c_est there.
 
@@ -321,35 +335,48 @@ def scan(zg, Wa, Bq, grid, gamma, bound, out_c, out_i):
     cofactors over V), computed once for every gamma.  Writes for gamma[i] the candidates with
     |c_est| <= bound into out_c[i, :] (signed c_est) and out_i[i, :] (interval index),
     -1 terminated; returns the counts (the rest is dropped when more than fit).
+    Equally spaced gamma (d apart): exp(gamma_i z) = exp(gamma_0 z) exp(d z)^i by products,
+    taken afresh from exp every 8 rows (a relative error of a few ulp in D_b; the
+    scan only finds candidates, which the polish evaluates exactly).
     """
     ng = gamma.size
     n = grid.size
     cap = out_c.shape[1]
     counts = np.zeros(ng, np.int64)
-    for i in range(ng):
-        g = gamma[i]
-        hp = 0.0
-        dbp = 0j
-        cnt = 0
-        for k in range(n):
-            db = 0j
+    hp = np.zeros(ng)
+    dbp = np.zeros(ng, np.complex128)
+    uni = _uniform(gamma)
+    d = (gamma[ng - 1] - gamma[0]) / (ng - 1) if ng > 1 else 0.0
+    e = np.empty(4, np.complex128)
+    step = np.empty(4, np.complex128)
+    for k in range(n):
+        if uni:
             for j in range(4):
-                db += np.exp(g * zg[k, j]) * Bq[k, j]
-            da = Wa[k]
+                step[j] = np.exp(d * zg[k, j])
+        da = Wa[k]
+        for i in range(ng):
+            if not uni or i % 8 == 0:
+                for j in range(4):
+                    e[j] = np.exp(gamma[i] * zg[k, j])
+            db = e[0] * Bq[k, 0] + e[1] * Bq[k, 1] + e[2] * Bq[k, 2] + e[3] * Bq[k, 3]
+            if uni:
+                for j in range(4):
+                    e[j] *= step[j]
             h = (da * db.conjugate()).imag
-            if k > 0 and np.sign(h) != np.sign(hp):
-                t = hp / (hp - h)
-                ce = (1 - t) * _div(Wa[k - 1], dbp).real + t * _div(da, db).real
+            if k > 0 and np.sign(h) != np.sign(hp[i]):
+                t = hp[i] / (hp[i] - h)
+                ce = (1 - t) * _div(Wa[k - 1], dbp[i]).real + t * _div(da, db).real
                 if np.isfinite(ce) and abs(ce) <= bound:
+                    cnt = counts[i]
                     if cnt < cap:
                         out_c[i, cnt] = ce
                         out_i[i, cnt] = k - 1
-                    cnt += 1
-            hp = h
-            dbp = db
-        counts[i] = cnt
-        if cnt < cap:
-            out_i[i, cnt] = -1
+                    counts[i] = cnt + 1
+            hp[i] = h
+            dbp[i] = db
+    for i in range(ng):
+        if counts[i] < cap:
+            out_i[i, counts[i]] = -1
     return counts
 
 

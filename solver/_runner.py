@@ -7,6 +7,7 @@ one costs nothing.  Workers return npz bytes, never pickled objects.
 """
 from __future__ import annotations
 
+import collections
 import contextlib
 import dataclasses
 import json
@@ -46,7 +47,8 @@ def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | No
               use_cache: bool = True, truncation: bool = False) -> dict:
     """Critical surfaces {key: SweepResult} computed in parallel, chunk by chunk.
 
-    workers: local processes (default: all cores); scheduler: address of a running
+    workers: local processes that compute, this one and workers - 1 spawned (default: all
+    cores); scheduler: address of a running
     Dask distributed scheduler ('tcp://host:port') to run the chunks there instead;
     truncation: fill truncation_sensitive as solver.sweep does.  Interrupted (Ctrl-C, or
     SIGTERM under solver.interrupts()): the workers are stopped and `Interrupted` is raised
@@ -137,10 +139,7 @@ def _execute(tasks, workers, scheduler, progress, use_cache, desc) -> dict:
             for t in todo:
                 finish(t, _task(*t))
         else:
-            _kernel.warm()  # compiled (first run after an install) here once, not in every worker
-            with local_pool(min(workers, len(todo))) as pool:
-                for i, out in pool.imap_unordered(_indexed, list(enumerate(todo))):
-                    finish(todo[i], out)
+            _shared(todo, min(workers, len(todo)) - 1, finish)
     except KeyboardInterrupt as exc:  # Ctrl-C, or Interrupted from solver.interrupts()
         raise Interrupted(getattr(exc, "signum", signal.SIGINT), len(saved), len(tasks),
                           cache is not None) from None
@@ -150,44 +149,119 @@ def _execute(tasks, workers, scheduler, progress, use_cache, desc) -> dict:
     return done
 
 
-def _indexed(item):
-    i, t = item
-    return i, _task(*t)
+def _ready():
+    """A worker's first call: it answers once the worker has started up."""
+
+
+def _shared(todo, processes, finish):
+    """The tasks shared between this process and a pool of `processes` spawned workers.
+
+    A worker starts up in about a second (imports, compiled code loaded); meanwhile this
+    process computes, taking tasks from the back of the list, and a worker is handed a task
+    from the front only once it has answered `_ready` and each time it finishes one, so no
+    task waits on a worker still starting.  finish(task, out) runs in this thread.
+    """
+    import queue as queue_
+
+    _kernel.warm()  # compiled (first run after an install) here once, not in every worker
+    left = collections.deque(todo)
+    lock = threading.Lock()
+    results = queue_.SimpleQueue()  # (task, out or exception) from the pool's result thread
+    in_flight = [0]
+
+    with local_pool(processes) as pool:
+        def feed(_=None):
+            with lock:
+                if not left:
+                    return
+                t = left.popleft()
+                in_flight[0] += 1
+            try:
+                pool.apply_async(_task, t, callback=lambda out: (results.put((t, out)), feed()),
+                                 error_callback=lambda exc: results.put((t, exc)))
+            except ValueError:  # the pool was stopped (an interrupt): nothing more to hand out
+                results.put((t, None))
+
+        def take(block):
+            t, out = results.get() if block else results.get_nowait()
+            with lock:
+                in_flight[0] -= 1
+            if isinstance(out, BaseException):
+                raise out
+            if out is not None:
+                finish(t, out)
+
+        for _ in range(processes):
+            pool.apply_async(_ready, callback=feed, error_callback=feed)
+        while True:
+            with lock:
+                t = left.pop() if left else None
+            if t is None:
+                break
+            finish(t, _task(*t))
+            while not results.empty():
+                take(False)
+        while True:
+            with lock:
+                if not in_flight[0] and results.empty():
+                    break
+            take(True)
 
 
 def _ignore_sigint():
-    """A pool worker's initializer: SIGINT ignored (only the parent decides), then unblocked
-    (the worker started with it blocked, see local_pool: a Ctrl-C meanwhile is dropped)."""
+    """A pool worker's initializer: SIGINT ignored (only the parent decides; it started
+    ignored, see local_pool) and not blocked."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+class _SpawnIgnoringSigint(mp.context.SpawnProcess):
+    """A spawned process started with SIGINT ignored (from the main thread; see local_pool)."""
+
+    @staticmethod
+    def _Popen(process_obj):
+        if threading.current_thread() is not threading.main_thread():
+            return mp.context.SpawnProcess._Popen(process_obj)
+        held = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            return mp.context.SpawnProcess._Popen(process_obj)
+        finally:
+            signal.signal(signal.SIGINT, held)
+
+
+class _SpawnContext(mp.context.SpawnContext):
+    Process = _SpawnIgnoringSigint
+
+
+_SPAWN = _SpawnContext()
 
 
 @contextlib.contextmanager
 def local_pool(processes: int):
     """A pool of spawned worker processes that ignore SIGINT: a terminal's Ctrl-C reaches the
-    whole process group, and only the parent decides.  The workers start with SIGINT blocked
-    (the signal mask is inherited through exec) and ignore it from their initializer on, so a
-    Ctrl-C while they start up cannot end one with a traceback.  A SIGINT or SIGTERM to the
-    parent while the pool starts is raised once it has started (a half-started pool cannot be
-    stopped), never lost.  On any exit but success, e.g. an interrupt, the workers are
-    terminated at once, not waited for.  Outside the main thread signals are left alone."""
+    whole process group, and only the parent decides.  Each worker is started while SIGINT is
+    ignored here (an ignored signal stays ignored through exec, and Python then installs no
+    KeyboardInterrupt handler; a few milliseconds per worker), so a Ctrl-C while they start up
+    (about a second of imports) cannot end one with a traceback; their initializer ignores it
+    again.  A SIGINT or SIGTERM to the parent while the pool starts is raised once it has
+    started (a half-started pool cannot be stopped), never lost.  On any exit but success, e.g.
+    an interrupt, the workers are terminated at once, not waited for.  Outside the main thread
+    signals are left alone."""
     main = threading.current_thread() is threading.main_thread()
-    pending, old, mask = [], {}, None
+    pending, old = [], {}
     if main:
         old = {s: signal.signal(s, lambda signum, frame: pending.append(signum))
                for s in (signal.SIGINT, signal.SIGTERM)}
-        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
 
     def restore():
         if main:
-            signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a SIGINT held back lands in pending
             for s, h in old.items():
                 signal.signal(s, h)
             if pending:
                 signal.raise_signal(pending[0])
 
     try:
-        pool = mp.get_context("spawn").Pool(processes, initializer=_ignore_sigint)
+        pool = _SPAWN.Pool(processes, initializer=_ignore_sigint)
     except BaseException:
         restore()
         raise

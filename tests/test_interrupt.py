@@ -19,6 +19,8 @@ import psutil
 import pytest
 
 from support import HANG  # a safety net against a hang, far above what any step takes on a busy machine
+#: spawned workers of `--workers 2`: the command computes beside them, so one
+SPAWNED = 1
 LINE = re.compile(r"^interrupted: (\d+) of (\d+) chunks saved; run the same command to resume$", re.M)
 
 
@@ -92,7 +94,7 @@ def test_sweep_ctrl_c_stops_workers_and_resumes(tmp_path):
             "--out", str(tmp_path / "s.npz")]
     run = Run(args, tmp_path / "cache", tmp_path)
     run.wait_for(lambda: (run.bar("sweep") or (0,))[0] >= 1, "a chunk saved")
-    assert len(run.workers()) == 2
+    assert len(run.workers()) == SPAWNED
     code, took, alive = run.stop(signal.SIGINT, group=True)  # as a terminal's Ctrl-C
     line = check_stopped(run, code, took, alive, 130)
     saved, total = map(int, LINE.match(line).groups())
@@ -109,7 +111,7 @@ def test_sweep_ctrl_c_stops_workers_and_resumes(tmp_path):
 
 def test_atlas_sigterm_one_bar_for_everything(tmp_path):
     run = Run(["atlas", "--out", str(tmp_path / "atlas"), "--workers", "2"], tmp_path / "cache", tmp_path)
-    run.wait_for(lambda: run.bar("atlas") is not None and len(run.workers()) == 2, "the bar and the workers")
+    run.wait_for(lambda: run.bar("atlas") is not None and len(run.workers()) == SPAWNED, "the bar and the workers")
     import solver
     from solver._runner import CHUNK_ROWS
     chunks = sum(-(-len(solver.atlas_grid(a, s)[0]) // CHUNK_ROWS)
@@ -128,7 +130,7 @@ def test_reproduce_stops_cleanly(tmp_path, signum, code):
     args = ["reproduce", "--out", str(tmp_path / "out"), "--recompute", "--workers", "2"]
     run = Run(args, tmp_path / "cache", tmp_path)
     if signum == signal.SIGTERM:
-        run.wait_for(lambda: len(run.workers()) == 2, "the sweep's workers")
+        run.wait_for(lambda: len(run.workers()) == SPAWNED, "the sweep's workers")
     else:
         run.wait_for(lambda: (tmp_path / "out").is_dir(), "the report started")
     got, took, alive = run.stop(signum, group=signum == signal.SIGINT)
