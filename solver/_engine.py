@@ -152,10 +152,8 @@ def _scan(law: Law, gamma: np.ndarray, u_e: float, beta: float, branches: int, b
     """Signed c_est (ng, n) of every sign change of H with |c_est| <= bound, NaN-padded, and
     the grid interval of each."""
     grid = scan_grid(law, branches)
-    z = char_roots(grid, u_e, beta)
-    W, _ = _kernel.weights_many(z)
-    Da = (z ** law.p * W).sum(-1)
-    Bq = z ** law.q * W  # the part of D_b that does not depend on gamma, once for all of them
+    # D_a and the part of D_b that does not depend on gamma, once for all of them
+    z, Da, Bq = _kernel.scan_parts(grid, float(u_e) ** 2, 2j * math.sqrt(beta) * u_e, law.p, law.q)
     cap = 64
     while True:
         out_c = np.full((len(gamma), cap), np.nan)

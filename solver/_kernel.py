@@ -97,12 +97,18 @@ def _bad(x, P, q, r):
 
 @njit(**_JIT)
 def _newton2(x, P, q, r):
-    """2 Newton steps on z^4 + P z^2 + q z + r from x."""
+    """Up to 2 Newton steps on z^4 + P z^2 + q z + r from x: the second only if the first
+    moved x by more than 1e-8 |x| (below that, quadratic convergence leaves a second step
+    nothing above round-off to correct)."""
     for _ in range(2):
         y = x * x
         df = (4.0 * y + 2.0 * P) * x + q
-        if df != 0:
-            x = x - (y * (y + P) + (q * x + r)) / df
+        if df == 0:
+            break
+        d = (y * (y + P) + (q * x + r)) / df
+        x = x - d
+        if _a2(d) <= 1e-16 * _a2(x):
+            break
     return x
 
 
@@ -217,6 +223,117 @@ def roots1(w, P, cq):
 
 
 @njit(**_JIT)
+def _cubic_max(A2, A1, A0):
+    """Largest real root of m^3 + A2 m^2 + A1 m + A0 (Cardano or the trigonometric form),
+    then Newton on the cubic to round-off."""
+    t = A2 / 3.0
+    p = A1 - A2 * t
+    qh = 0.5 * ((2.0 * t * t - A1) * t + A0)  # half the depressed constant term
+    D = qh * qh + (p / 3.0) ** 3
+    if D > 0:
+        u = np.cbrt(-qh - math.copysign(math.sqrt(D), qh))
+        x = u - p / (3.0 * u) if u != 0 else 0.0
+    else:
+        r = math.sqrt(max(-p / 3.0, 0.0))
+        x = 2.0 * r * math.cos(math.acos(min(max(-qh / (r * r * r), -1.0), 1.0)) / 3.0) if r > 0 else 0.0
+    m = x - t
+    for _ in range(4):
+        f = ((m + A2) * m + A1) * m + A0
+        df = (3.0 * m + 2.0 * A2) * m + A1
+        if df == 0:
+            break
+        dm = f / df
+        m -= dm
+        if abs(dm) <= 1e-15 * abs(m):
+            break
+    return m
+
+
+@njit(**_JIT)
+def _quad(B, C):
+    """The two roots of y^2 + B y + C (real B, C) without cancellation."""
+    disc = B * B - 4.0 * C
+    if disc >= 0:
+        big = -0.5 * (B + math.copysign(math.sqrt(disc), B))
+        return complex(big, 0.0), complex(C / big if big != 0 else 0.0, 0.0)
+    im = 0.5 * math.sqrt(-disc)
+    return complex(-0.5 * B, im), complex(-0.5 * B, -im)
+
+
+@njit(**_JIT)
+def _newton_y(y, a, b, c0):
+    """Up to 2 Newton steps on y^4 + a y^2 + b y + c0 (real a, b, c0), in real arithmetic for
+    a real y; the second only if the first moved y by more than 1e-11 |y|."""
+    if y.imag == 0:
+        x = y.real
+        for _ in range(2):
+            x2 = x * x
+            df = (4.0 * x2 + 2.0 * a) * x + b
+            if df == 0:
+                break
+            d = ((x2 + a) * x2 + (b * x + c0)) / df
+            x -= d
+            if d * d <= 1e-22 * x * x:
+                break
+        return complex(x, 0.0)
+    for _ in range(2):
+        y2 = y * y
+        df = (4.0 * y2 + 2.0 * a) * y + b
+        if df == 0:
+            break
+        d = ((y2 + a) * y2 + (b * y + c0)) / df
+        y = y - d
+        if _a2(d) <= 1e-22 * _a2(y):
+            break
+    return y
+
+
+@njit(**_JIT)
+def roots_real(w, P, cq):
+    """roots1 at real w > 0 (the scan's grid) in real arithmetic, to the same residual test.
+
+    With cq = 2 i sqrt(beta) u_e imaginary, z = i y turns the quartic into one with real
+    coefficients, y^4 - P y^2 - 2 sqrt(beta) u_e w y - w^2: Ferrari with the resolvent cubic's
+    largest root m > 0 (Cardano, real), two real quadratics y^2 +- s y + t, s = sqrt(2 m);
+    each root polished by Newton (a complex pair by complex steps), then the residual test of
+    roots1 on z; roots1 itself where m is not positive or the test fails.
+    """
+    a = -P
+    b = -cq.imag * w  # cq w z = (i cq.imag w)(i y)
+    c0 = -w * w
+    m = _cubic_max(a, 0.25 * a * a - c0, -0.125 * b * b)
+    if not m > 0:
+        return roots1(complex(w, 0.0), P, cq)
+    sq = math.sqrt(2.0 * m)
+    h = b / (2.0 * sq)
+    base = 0.5 * a + m
+    t1, t2 = base - h, base + h
+    if abs(t1) < abs(t2):  # the smaller from t1 t2 = c0, without the cancellation
+        t1 = c0 / t2
+    elif t1 != 0:
+        t2 = c0 / t1
+    s2 = 2.0 * m  # sq^2
+    if abs(s2 - 4.0 * t1) <= 1e-4 * s2 or abs(s2 - 4.0 * t2) <= 1e-4 * s2:
+        return roots1(complex(w, 0.0), P, cq)  # a near-double root: Vieta's small roots there
+    y0, y1 = _quad(sq, t1)
+    y2, y3 = _quad(-sq, t2)
+    y0 = _newton_y(y0, a, b, c0)
+    y1 = _newton_y(y1, a, b, c0)
+    y2 = _newton_y(y2, a, b, c0)
+    y3 = _newton_y(y3, a, b, c0)
+    z0, z1, z2, z3 = complex(-y0.imag, y0.real), complex(-y1.imag, y1.real), \
+        complex(-y2.imag, y2.real), complex(-y3.imag, y3.real)
+    q = cq * w
+    r = complex(c0, 0.0)
+    tol = _RES_TOL * _RES_TOL * _a2(r)
+    if not (_res2(z0, P, q, r) <= tol and _res2(z1, P, q, r) <= tol and _res2(z2, P, q, r) <= tol
+            and _res2(z3, P, q, r) <= tol) \
+            and (_bad(z0, P, q, r) or _bad(z1, P, q, r) or _bad(z2, P, q, r) or _bad(z3, P, q, r)):
+        return roots1(complex(w, 0.0), P, cq)
+    return z0, z1, z2, z3
+
+
+@njit(**_JIT)
 def _column(x):
     """Column scaling of root x: (max(Re x, 0), s = exp(-max(Re x, 0)), row-2 entry x^2 e^x s)."""
     h = x.real
@@ -267,6 +384,26 @@ def weights_many(z):
     for k in range(n):
         W[k, 0], W[k, 1], W[k, 2], W[k, 3], ls[k] = weights1(z[k])
     return W, ls
+
+
+@njit(**_JIT)
+def scan_parts(w, P, cq, lp, lq):
+    """The gamma-independent parts of the scan at real omega w (n,) > 0: roots z (n, 4),
+    D_a = sum_n z_n^lp W_n (n,) and z_n^lq W_n (n, 4), in one pass."""
+    n = w.size
+    z = np.empty((n, 4), np.complex128)
+    Da = np.empty(n, np.complex128)
+    Bq = np.empty((n, 4), np.complex128)
+    for k in range(n):
+        z[k, 0], z[k, 1], z[k, 2], z[k, 3] = roots_real(w[k], P, cq)
+        W0, W1, W2, W3, _ = weights1(z[k])
+        Da[k] = (_ipow(z[k, 0], lp) * W0 + _ipow(z[k, 1], lp) * W1 + _ipow(z[k, 2], lp) * W2
+                 + _ipow(z[k, 3], lp) * W3)
+        Bq[k, 0] = _ipow(z[k, 0], lq) * W0
+        Bq[k, 1] = _ipow(z[k, 1], lq) * W1
+        Bq[k, 2] = _ipow(z[k, 2], lq) * W2
+        Bq[k, 3] = _ipow(z[k, 3], lq) * W3
+    return z, Da, Bq
 
 
 @njit(**_JIT)
@@ -725,6 +862,7 @@ def warm() -> None:
     z = roots_many(w, 4.0, 2j)
     one, g = np.array([1.0]), np.array([0.5])
     weights_many(z)
+    scan_parts(w.real.copy(), 4.0, 2j, 2, 1)
     dets_from_roots(z, g, 2, 1)
     scan(z, np.ones(2, np.complex128), np.ones((2, 4), np.complex128), w.real.copy(), g, 1.0,
          np.zeros((1, 4)), np.zeros((1, 4), np.int64))

@@ -71,6 +71,32 @@ def test_char_roots_residual_and_numpy_roots(u_e, beta):
         assert cost[a, b].max() <= 1e-9 * np.abs(ref).max(), (w[i], z[i], ref)
 
 
+@pytest.mark.parametrize("u_e", U_ES)
+@pytest.mark.parametrize("beta", [BETA, 0.3, 1e-6, 0.999999])
+def test_scan_roots_in_real_arithmetic(u_e, beta):
+    """The scan's roots at real omega > 0 (z = i y, a quartic in y with real coefficients,
+    _kernel.scan_parts) to the same residual test as char_roots, equal to char_roots'
+    roots as sets to 1e-9 of the largest (both are within round-off of the exact roots, which
+    near a double root are ill-conditioned), and D_a, z^q W as from char_roots' roots."""
+    from solver import _kernel
+    rng = np.random.default_rng(int(1000 * u_e) + int(1e4 * beta))
+    w = np.concatenate([10 ** rng.uniform(-8, np.log10(3000), 400),
+                        solver._engine.scan_grid(LAWS[3], 14)])  # cantilever's grid
+    pp, cq = u_e ** 2, 2j * np.sqrt(beta) * u_e
+    z, Da, Bq = _kernel.scan_parts(w, pp, cq, 2, 1)
+    q, r = cq * w, -w * w
+    az = np.abs(z)
+    scale = az ** 4 + pp * az ** 2 + np.abs(q)[:, None] * az + np.abs(r)[:, None]
+    assert np.all(np.abs(((z * z + pp) * z + q[:, None]) * z + r[:, None]) <= 1e-12 * scale)
+    ref = det.char_roots(w, u_e, beta)
+    cost = np.abs(z[:, :, None] - ref[:, None, :])
+    worst = max(cost[i][linear_sum_assignment(cost[i])].max() / np.abs(ref[i]).max()
+                for i in range(w.size))
+    assert worst <= 1e-9
+    W, _ = _kernel.weights_many(ref)
+    np.testing.assert_allclose(Da, (ref ** 2 * W).sum(-1), rtol=1e-7, atol=1e-12 * np.abs(Da).max())
+
+
 def test_char_roots_analytic_u_e_zero():
     """Analytic: at u_e = 0 the quartic is z^4 = omega^2, roots sqrt(omega) * (1, i, -1, -i)."""
     w = np.array([1.0, 15.4, 3.0 - 2.0j, 1e-8j])
