@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._interrupt import end_leftovers
+from ._interrupt import end_leftovers, interrupt_in
 from ._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 from ._summary import summary
 from . import codec
@@ -313,7 +313,11 @@ def build_parser():
 
 
 def _failure(exc: Exception) -> int:
-    """Exit code of an exception, said in one line: 2 for bad input (ValueError), else 1."""
+    """Exit code of an exception, said in one line: 2 for bad input (ValueError), else 1; an
+    exception caused by an interrupt (e.g. a signal inside compiled code) is the interrupt."""
+    stop = interrupt_in(exc)
+    if stop is not None:
+        raise stop if isinstance(stop, Interrupted) else Interrupted() from None
     if isinstance(exc, ValueError):
         sys.stderr.write(f"error: {exc}\n")
         return 2

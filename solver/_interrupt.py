@@ -11,7 +11,7 @@ import contextlib
 import signal
 import threading
 
-__all__ = ["Interrupted", "interrupts", "held_back", "end_leftovers"]
+__all__ = ["Interrupted", "interrupts", "held_back", "deferred", "checkpoint", "interrupt_in", "end_leftovers"]
 
 
 class Interrupted(KeyboardInterrupt):
@@ -57,10 +57,58 @@ def end_leftovers(timeout: float = 5.0) -> bool:
     return any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread())
 
 
+_deferring = [0]  #: depth of deferred() blocks in the main thread
+_held: list[int] = []  #: signals that came inside them, raised at the next checkpoint()
+
+
 def _raise(signum, frame):
     for s in (signal.SIGINT, signal.SIGTERM):  # a second Ctrl-C must not break the clean-up
         signal.signal(s, signal.SIG_IGN)
+    if _deferring[0]:
+        _held.append(signum)
+        return
     raise Interrupted(signum)
+
+
+def _main() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+@contextlib.contextmanager
+def deferred():
+    """Inside (main thread), a signal that `interrupts()` turns into Interrupted is held until
+    the next `checkpoint()` or the end of the block.  An exception raised by the signal handler
+    while compiled code runs (numba calls back into Python) cannot leave it cleanly: it
+    becomes a SystemError, reported as a failed computation instead of an interrupt."""
+    if not _main():
+        yield
+        return
+    _deferring[0] += 1
+    try:
+        yield
+    finally:
+        _deferring[0] -= 1
+    checkpoint()
+
+
+def checkpoint() -> None:
+    """Raise Interrupted for a signal held by `deferred()` (main thread; else nothing)."""
+    if _held and _main():
+        signum = _held[0]
+        _held.clear()
+        raise Interrupted(signum)
+
+
+def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt behind exc (exc itself, or its cause or context), if any: e.g. the
+    SystemError of a signal raised inside compiled code outside a `deferred()` block."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 @contextlib.contextmanager

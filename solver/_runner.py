@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _kernel
 from ._cache import FORMAT, _open
-from ._interrupt import Interrupted, held_back
+from ._interrupt import Interrupted, checkpoint, deferred, held_back, interrupt_in
 from ._io import from_npz_bytes, to_npz_bytes
 from ._laws import BETA_REF, Mechanism, check_count
 from ._sweep import SweepResult, check_sweep, sweep
@@ -33,7 +33,9 @@ CHUNK_ROWS = 24  #: gamma rows per task (roots are shared within a chunk)
 def _task(actuation, sensing, signs, gamma, u_e, beta, branches, truncation):
     """One chunk: {key: npz bytes}. Module level so processes and Dask can run it."""
     mechs = [Mechanism(actuation, sensing, s) for s in signs]
-    res = sweep(mechs, np.array(gamma), np.array(u_e), beta, branches, truncation=truncation)
+    with deferred():  # a signal here stops the chunk between columns, never inside compiled code
+        res = sweep(mechs, np.array(gamma), np.array(u_e), beta, branches,
+                    progress=lambda done, total: checkpoint(), truncation=truncation)
     return {k: to_npz_bytes(r) for k, r in res.items()}
 
 
@@ -140,8 +142,11 @@ def _execute(tasks, workers, scheduler, progress, use_cache, desc) -> dict:
                 finish(t, _task(*t))
         else:
             _shared(todo, min(workers, len(todo)) - 1, finish)
-    except KeyboardInterrupt as exc:  # Ctrl-C, or Interrupted from solver.interrupts()
-        raise Interrupted(getattr(exc, "signum", signal.SIGINT), len(saved), len(tasks),
+    except BaseException as exc:  # Ctrl-C, or Interrupted from solver.interrupts()
+        stop = interrupt_in(exc)
+        if stop is None:
+            raise
+        raise Interrupted(getattr(stop, "signum", signal.SIGINT), len(saved), len(tasks),
                           cache is not None) from None
     finally:
         if bar:

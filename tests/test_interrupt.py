@@ -172,3 +172,31 @@ def test_ctrl_c_while_the_pool_starts_is_raised_not_lost(monkeypatch):
         assert pool.apply(signal.getsignal, (signal.SIGINT,)) == signal.SIG_IGN
         assert signal.SIGINT not in pool.apply(signal.pthread_sigmask, (signal.SIG_BLOCK, ()))
     assert signal.getsignal(signal.SIGINT) is before  # restored
+
+
+def test_a_signal_in_a_deferred_block_waits_for_the_checkpoint():
+    """Inside `deferred()` (a sweep's chunk computed in this process) a SIGTERM is raised at the
+    next checkpoint (the sweep's next column), not inside whatever runs, e.g. compiled code
+    (numba turns an exception raised there by the handler into a SystemError: seen as
+    'computation failed: SystemError' after a Ctrl-C)."""
+    from solver import Interrupted, interrupts
+    from solver._interrupt import checkpoint, deferred, interrupt_in
+
+    reached = []
+    with pytest.raises(Interrupted) as stopped, interrupts():
+        with deferred():
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # the handler has run by now (it runs between bytecodes)
+                pass
+            reached.append("after the signal")
+            checkpoint()
+            reached.append("after the checkpoint")
+    assert reached == ["after the signal"] and stopped.value.signum == signal.SIGTERM
+    try:  # the SystemError numba raises carries the interrupt as its cause
+        try:
+            raise Interrupted(signal.SIGINT)
+        except Interrupted as exc:
+            raise SystemError("returned a result with an exception set") from exc
+    except SystemError as exc:
+        assert isinstance(interrupt_in(exc), Interrupted)
+    assert interrupt_in(ValueError("no")) is None
