@@ -21,15 +21,16 @@ import subprocess
 import sys
 import threading
 
-from .beam3d import BUS_FOLDER, VISER_PORT_ENV
+from .beam3d import BUS_FOLDER, FPS, FPS_RANGE, VISER_PORT_ENV
 from .data import ATLAS_ENV, CACHE_ENV, LIMIT_ENV, MEMO_LIMIT_MB
 
 #: flag -> environment variable giving its default
 ENV = {"host": "FLUTTER_HOST", "port": "FLUTTER_PORT", "viser_port": VISER_PORT_ENV,
        "cache_dir": CACHE_ENV, "cache_limit_mb": LIMIT_ENV, "atlas": ATLAS_ENV,
-       "workers": "FLUTTER_WORKERS"}
+       "workers": "FLUTTER_WORKERS", "beam_fps": "FLUTTER_BEAM_FPS"}
 DEFAULTS = {"host": "127.0.0.1", "port": 8050, "viser_port": 8080, "cache_dir": None,
-            "cache_limit_mb": float(MEMO_LIMIT_MB), "atlas": None, "workers": min(2 * (os.cpu_count() or 1) + 1, 9)}
+            "cache_limit_mb": float(MEMO_LIMIT_MB), "atlas": None, "workers": min(2 * (os.cpu_count() or 1) + 1, 9),
+            "beam_fps": FPS}
 MAX_WORKERS = 64
 
 
@@ -65,8 +66,19 @@ def _megabytes(text: str) -> float:
     return mb
 
 
+def _fps(text: str) -> float:
+    lo, hi = FPS_RANGE
+    try:
+        f = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of frames per second, got {text!r}") from None
+    if not lo <= f <= hi:
+        raise argparse.ArgumentTypeError(f"must be in {lo:g}..{hi:g} frames per second, got {text}")
+    return f
+
+
 TYPES = {"port": _port, "viser_port": _port, "workers": _count(MAX_WORKERS),
-         "cache_limit_mb": _megabytes}
+         "cache_limit_mb": _megabytes, "beam_fps": _fps}
 
 
 def parse_args(argv=None, environ=None):
@@ -87,6 +99,10 @@ def parse_args(argv=None, environ=None):
     p.add_argument("--workers", type=TYPES["workers"],
                    help=f"--production: worker processes, 1..{MAX_WORKERS} (default 2 x cores + 1, "
                         "at most 9; $FLUTTER_WORKERS)")
+    p.add_argument("--beam-fps", type=TYPES["beam_fps"],
+                   help=f"frames per second the 3D view's animation is sent, {FPS_RANGE[0]:g}..{FPS_RANGE[1]:g} "
+                        f"(default {FPS:g}; lower it where the browser draws WebGL in software; "
+                        "$FLUTTER_BEAM_FPS)")
     p.add_argument("--no-3d", action="store_true", help="do not start the viser server")
     p.add_argument("--debug", action="store_true", help="Dash debug mode (never on by default; "
                                                         "not with --production)")
@@ -162,7 +178,7 @@ def main(argv=None):
     beams = None
     if not a.no_3d:
         try:
-            beams = BeamScenes(a.host, a.viser_port)
+            beams = BeamScenes(a.host, a.viser_port, a.beam_fps)
         except OSError as exc:
             print(f"python -m app: --viser-port {a.viser_port}: {exc.strerror or exc}", file=sys.stderr)
             return 2

@@ -27,7 +27,8 @@ __all__ = ["Wave", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection"
            "frames"]
 
 SESSION_RE = re.compile(r"^[0-9a-f]{32}$")
-FPS = 20.0
+FPS = 20.0  #: frames per second pushed to a 3D view (python -m app --beam-fps)
+FPS_RANGE = (0.1, 60.0)
 #: after a new wave is shown, it is held still this long (drawn once) before it moves again:
 #: every animation frame is drawn again in the browser, in the dashboard's main thread when
 #: WebGL is software, and the dashboard is drawing the same selection's figures meanwhile
@@ -184,8 +185,9 @@ class BeamScenes:
 
     U = np.linspace(0.0, 1.0, 121)
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080):
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, fps: float = FPS):
         import viser
+        self.fps = fps
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.scene.set_up_direction("+z")
         # no shadow maps: every animation frame is drawn again, and in a browser without a GPU
@@ -354,7 +356,7 @@ class BeamScenes:
 
     def _animate(self) -> None:
         last = time.monotonic()
-        while not self._stop.wait(1.0 / FPS):
+        while not self._stop.wait(1.0 / self.fps):
             now = time.monotonic()
             dt, last = now - last, now
             with self._lock:

@@ -39,6 +39,9 @@ def test_options_flag_over_environment_over_default():
         ("0.0.0.0", 9000, 5, "c", "a", 64.0)
     a = parse_args(["--port", "9001", "--host", "127.0.0.1"], environ=env)
     assert (a.host, a.port, a.workers) == ("127.0.0.1", 9001, 5)
+    assert parse_args([], environ={}).beam_fps == 20.0
+    assert parse_args([], environ={"FLUTTER_BEAM_FPS": "2.5"}).beam_fps == 2.5
+    assert parse_args(["--beam-fps", "1"], environ={"FLUTTER_BEAM_FPS": "2.5"}).beam_fps == 1.0
 
 
 @pytest.mark.parametrize("argv, env, says", [
@@ -48,6 +51,8 @@ def test_options_flag_over_environment_over_default():
     (["--workers", "x"], {}, "--workers: must be an integer"),
     (["--cache-limit-mb", "nan"], {}, "--cache-limit-mb: must be in 1..1048576 MiB"),
     (["--production", "--debug"], {}, "--debug is for the development server"),
+    (["--beam-fps", "0"], {}, "--beam-fps: must be in 0.1..60 frames per second"),
+    ([], {"FLUTTER_BEAM_FPS": "fast"}, "FLUTTER_BEAM_FPS: must be a number of frames per second"),
 ])
 def test_bad_options_name_the_option(argv, env, says, capsys):
     with pytest.raises(SystemExit) as e:

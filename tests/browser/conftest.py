@@ -61,6 +61,11 @@ class Server(str):
 
 
 MODES = {"dev": [], "production": ["--production", "--workers", "3"]}
+#: the servers push the 3D view 1 frame a second, not 20: headless Chromium draws WebGL in
+#: software, and a page at rest took about 1.9 cores of this 2-core machine at 20 frames a second
+#: (1 core at 2, 0.2 at 0.2), slowing every other test; nothing here watches the animation itself
+#: (tests/test_app.py does, at the default rate)
+BEAM_FPS = {"FLUTTER_BEAM_FPS": os.environ.get("FLUTTER_BEAM_FPS", "1")}
 
 
 class Launch:
@@ -76,7 +81,7 @@ class Launch:
             [sys.executable, "-m", "app", *MODES[mode], "--port", str(self.port),
              "--viser-port", str(self.vport), *(["--atlas", str(atlas)] if atlas else []),
              "--cache-dir", self.cache],
-            cwd=ROOT, stdout=self.log, stderr=subprocess.STDOUT, env=dict(os.environ),
+            cwd=ROOT, stdout=self.log, stderr=subprocess.STDOUT, env={**os.environ, **BEAM_FPS},
             start_new_session=True)  # its own process group: its jobs end with it
         self.stopped = False
 
