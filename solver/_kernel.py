@@ -261,31 +261,27 @@ def _quad(B, C):
 
 
 @njit(**_JIT)
-def _newton_y(y, a, b, c0):
-    """Up to 2 Newton steps on y^4 + a y^2 + b y + c0 (real a, b, c0), in real arithmetic for
-    a real y; the second only if the first moved y by more than 1e-11 |y|."""
-    if y.imag == 0:
-        x = y.real
-        for _ in range(2):
-            x2 = x * x
-            df = (4.0 * x2 + 2.0 * a) * x + b
-            if df == 0:
-                break
-            d = ((x2 + a) * x2 + (b * x + c0)) / df
-            x -= d
-            if d * d <= 1e-22 * x * x:
-                break
-        return complex(x, 0.0)
+def _newton_quartic(x, a, b, c0):
+    """Up to 2 Newton steps on y^4 + a y^2 + b y + c0 (real a, b, c0) from x, real or complex
+    (compiled for each); the second only if the first moved x by more than 1e-11 |x|."""
     for _ in range(2):
-        y2 = y * y
-        df = (4.0 * y2 + 2.0 * a) * y + b
+        x2 = x * x
+        df = (4.0 * x2 + 2.0 * a) * x + b
         if df == 0:
             break
-        d = ((y2 + a) * y2 + (b * y + c0)) / df
-        y = y - d
-        if _a2(d) <= 1e-22 * _a2(y):
+        d = ((x2 + a) * x2 + (b * x + c0)) / df
+        x = x - d
+        if _a2(d) <= 1e-22 * _a2(x):
             break
-    return y
+    return x
+
+
+@njit(**_JIT)
+def _newton_y(y, a, b, c0):
+    """_newton_quartic in real arithmetic for a real y."""
+    if y.imag == 0:
+        return complex(_newton_quartic(y.real, a, b, c0), 0.0)
+    return _newton_quartic(y, a, b, c0)
 
 
 @njit(**_JIT)
