@@ -290,9 +290,10 @@ def roots_real(w, P, cq):
 
     With cq = 2 i sqrt(beta) u_e imaginary, z = i y turns the quartic into one with real
     coefficients, y^4 - P y^2 - 2 sqrt(beta) u_e w y - w^2: Ferrari with the resolvent cubic's
-    largest root m > 0 (Cardano, real), two real quadratics y^2 +- s y + t, s = sqrt(2 m);
-    each root polished by Newton (a complex pair by complex steps), then the residual test of
-    roots1 on z; roots1 itself where m is not positive or the test fails.
+    largest root m > 0 (`_cubic_max`), two real quadratics y^2 +- s y + t, s = sqrt(2 m), the
+    smaller t from t1 t2 = -w^2; each root polished by Newton (a complex one by complex steps),
+    then the residual test of roots1 on z.  roots1 itself where m is not positive, near a double
+    root (a quadratic's discriminant within 1e-4 s^2 of 0) or where the test fails.
     """
     a = -P
     b = -cq.imag * w  # cq w z = (i cq.imag w)(i y)
