@@ -250,11 +250,12 @@ class Data:
     def compute_surface(self, key: str, beta: float, progress=None, partial=None) -> Surface:
         """Sweep at the atlas' resolution (surface_grid), BLOCK_COLUMNS u_e columns at a time (the
         engine's unit: every gamma at once); progress(done, total) after each block and
-        partial(Surface of the columns done so far) at most every STREAM_S seconds; memoised."""
+        partial(Surface of the columns done so far) after the first block, then at most every
+        STREAM_S seconds; memoised."""
         a, s, g = key.split("/")
         mech = solver.Mechanism(a, s, g)
         gamma, u_e = self.surface_grid(mech)
-        parts, shown = [], time.monotonic()
+        parts, shown = [], -math.inf  # the first block is handed on at once
         for j in range(0, len(u_e), BLOCK_COLUMNS):
             parts.append(solver.sweep([mech], gamma, u_e[j:j + BLOCK_COLUMNS], beta)[key])
             done = min(j + BLOCK_COLUMNS, len(u_e))

@@ -418,7 +418,8 @@ def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
     """(figures..., status) of the surfaces computed in the background at full resolution.
 
     set_progress((done, total, surface-data)) while it runs: the frequency map of the u_e
-    columns done so far, at most every app.data.STREAM_S seconds (not kept in the page's cache).
+    columns done so far, after the first block and then at most every app.data.STREAM_S seconds
+    (not kept in the page's cache).
     A part carries the map only: the 3D surface and the propulsion maps come with the whole
     (drawing the WebGL surface of every part kept a software-rendered page busy for seconds,
     so that no part was drawn before the end)."""
