@@ -26,13 +26,6 @@ def tiny_atlas(tmp_path_factory):
     return solver.save_atlas(res, tmp_path_factory.mktemp("atlas"), solver.__version__)
 
 
-def pytest_collection_modifyitems(session, config, items):
-    """The Dockerfile replay's test runs last: its build (a whole install) starts with the first
-    test that is not a browser test and has all the tests after it to finish."""
-    last = [i for i in items if i.name == "test_build_and_start_as_the_image_user"]
-    items[:] = [i for i in items if i not in last] + last
-
-
 def pytest_collection_finish(session):
     """Note the long set-ups that need nothing of the session: the Dockerfile replay's build (a
     whole install as uid 10001, in a thread), the wheel and the sdist (test_package.py) and
