@@ -1,7 +1,6 @@
 """Shared fixtures: a private, empty solver cache per test session; a tiny atlas."""
 import os
 import tempfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,35 +26,25 @@ def tiny_atlas(tmp_path_factory):
 
 
 def pytest_collection_finish(session):
-    """Note the long set-ups that need nothing of the session: the Dockerfile replay's build (a
-    whole install as uid 10001, in a thread), the wheel and the sdist (test_package.py) and
-    `reproduce --quick` (test_reproduce.py), each in a process (class Early of a test module).
-    They start with the first test that is not a browser test (pytest_runtest_setup), so that
-    they overlap the other tests instead of adding to them: the browser tests, which run first,
-    keep both cores busy, while the tests after them leave about a third of the machine idle."""
+    """Start the Dockerfile replay's build (a whole install as uid 10001) as soon as its test is
+    selected, in a thread, and the other long set-ups in processes (class Early of a test module),
+    so that they overlap the other tests instead of adding to them."""
     if session.testsfailed or session.config.option.collectonly:  # no tests will run
         return
     for item in session.items:
         if item.name == "test_build_and_start_as_the_image_user" and os.geteuid() == 0:
-            PENDING.append(item.module.EarlyBuild)
+            item.module.EarlyBuild.start()
             break
+    # likewise the other set-ups that take long and need nothing of the session: the wheel and
+    # the sdist (test_package.py) and `reproduce --quick` (test_reproduce.py), each in a process
     early = {id(i.module): i.module.Early for i in session.items
              if hasattr(i.module, "Early") and i.module.Early.fixture in i.fixturenames}
-    PENDING.extend(early.values())
+    for e in early.values():
+        e.start()
     EARLY.extend(early.values())
 
 
-def pytest_runtest_setup(item):
-    """Start the noted long set-ups (see pytest_collection_finish) at the first test that is not
-    a browser test."""
-    if PENDING and Path(__file__).parent / "browser" not in Path(item.path).parents:
-        for e in PENDING:
-            e.start()
-        PENDING.clear()
-
-
-PENDING = []  #: the long set-ups not started yet
-EARLY = []  #: the set-ups of the Early classes (pytest_collection_finish)
+EARLY = []  #: the set-ups started at the end of collection (pytest_collection_finish)
 
 
 def pytest_sessionfinish(session):

@@ -246,10 +246,9 @@ def stop(proc: subprocess.Popen) -> None:
 
 
 class EarlyBuild:
-    """The build, then the start of the CMD, run in a thread from the session's first test that
-    is not a browser test on (tests/conftest.py starts it when this test is selected), so that the
-    install and the server's first start (the compile of a fresh install) overlap the other tests;
-    the test joins it."""
+    """The build, then the start of the CMD, run in a thread from the end of collection on
+    (tests/conftest.py starts it when this test is selected), so that the install and the server's
+    first start (the compile of a fresh install) overlap the other tests; the test joins it."""
     started = cleanup = None
 
     @classmethod

@@ -44,9 +44,8 @@ def free_port() -> int:
 
 
 class Early:
-    """The build (pypa/build in a process) from a copy of the source tree, started with the
-    session's first test that is not a browser test (tests/conftest.py) so that it overlaps the
-    tests before this module."""
+    """The build (pypa/build in a process) from a copy of the source tree, started at the end of
+    collection (tests/conftest.py) so that it overlaps the tests before this module."""
     fixture = "dist"  #: started when a selected test uses this fixture
     proc = tmp = out = None
 

@@ -44,9 +44,8 @@ NAN = re.compile(r"\bnan\b", re.IGNORECASE)
 
 
 class Early:
-    """`reproduce --quick` (reproduce.main) in a process of its own, started with the session's
-    first test that is not a browser test (tests/conftest.py) so that its run overlaps the tests
-    before this module."""
+    """`reproduce --quick` (reproduce.main) in a process of its own, started at the end of
+    collection (tests/conftest.py) so that its run overlaps the tests before this module."""
     fixture = "quick"  #: started when a selected test uses this fixture
     proc = out = err = None
 
