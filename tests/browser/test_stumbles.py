@@ -298,22 +298,31 @@ return null;
 
 
 def test_a_new_beta_streams_the_surfaces_at_full_resolution(page_server, shared):
-    """A beta the atlas does not hold: the map fills in u_e columns as the background run goes
-    (parts drawn before the end, each the first columns of the grid) and ends on the atlas' grid,
-    91 x 90 for case 3.  Run after another beta's run in the same server (the order in which no
-    part was drawn while every part redrew the WebGL 3D surface too), in the module's shared
-    browser (navigated from that run's page)."""
+    """A beta the atlas does not hold, typed into the beta box of a page at rest: the map fills
+    in u_e columns as the background run goes (parts drawn before the end, each the first columns
+    of the grid) and ends on the atlas' grid, 91 x 90 for case 3.  Run after another beta's run in
+    the same server (the order in which no part was drawn while every part redrew the WebGL 3D
+    surface too), in the module's shared browser, on that run's page.  Not a new page load: a
+    case-3 surface takes about 3 s, and a page's own first drawing (seconds in software WebGL)
+    took the whole run, so that no part could be drawn."""
     d = shared.d
+    if not d.current_url.startswith(page_server):  # run alone: the page as first opened (case 3)
+        open_page(d, page_server + "/")
     shared.home = False
+    wait_for(lambda: all(not e.is_displayed() for e in d.find_elements(By.CSS_SELECTOR, ".job"))
+             and "branch k" in text(d, "inspector-text"), "the page at rest")
     seen = len(page_server.log())
-    d.get(page_server + "/?case=3&beta=0.6")
+    box = d.find_element(By.CSS_SELECTOR, "input#beta")
+    box.send_keys(Keys.CONTROL, "a")
+    box.send_keys("0.6", Keys.ENTER)
     shapes = []
 
     def final():
         shape = d.execute_script(SHAPE_JS)
         if shape and (not shapes or shapes[-1] != shape):
             shapes.append(shape)
-        return shape == "91,90" and "atlas' resolution" in text(d, "surface-status")
+        return shape == "91,90" and "atlas' resolution" in text(d, "surface-status") \
+            and "β = 0.6" in fig(d, "freq-map")["title"]
 
     wait_for(final, "the surfaces at the atlas' resolution", interval=0.1,
              progress=lambda: d.find_element(By.ID, "surface-progress").get_attribute("value"))
