@@ -30,7 +30,7 @@ import numpy as np
 
 from . import _kernel
 from ._continuation import Tracer
-from ._det import char_roots, dets, gain_of, static_dets
+from ._det import dets, gain_of, static_dets
 from ._laws import Law
 from ._records import Label
 from ._spectrum import c0_spectrum, first_branch, natural_frequencies

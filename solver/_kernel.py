@@ -126,6 +126,17 @@ def _res2(x, P, q, r):
 
 
 @njit(**_JIT)
+def _roots_ok(z0, z1, z2, z3, P, q, r):
+    """True if no root's residual is above _RES_TOL of its terms' size (`_bad`), checked first
+    against |r| (below _RES_TOL |r|, squared, no residual can fail the full test)."""
+    tol = _RES_TOL * _RES_TOL * _a2(r)
+    if _res2(z0, P, q, r) <= tol and _res2(z1, P, q, r) <= tol and _res2(z2, P, q, r) <= tol \
+            and _res2(z3, P, q, r) <= tol:
+        return True
+    return not (_bad(z0, P, q, r) or _bad(z1, P, q, r) or _bad(z2, P, q, r) or _bad(z3, P, q, r))
+
+
+@njit(**_JIT)
 def roots1(w, P, cq):
     """The 4 roots of z^4 + P z^2 + cq w z - w^2 as a tuple.
 
@@ -210,11 +221,7 @@ def roots1(w, P, cq):
     z1 = _newton2(z1, P, q, r)
     z2 = _newton2(z2, P, q, r)
     z3 = _newton2(z3, P, q, r)
-    tol = _RES_TOL * _RES_TOL * _a2(r)  # below it (squared) no residual can fail the full test
-    if not (_res2(z0, P, q, r) <= tol and _res2(z1, P, q, r) <= tol and _res2(z2, P, q, r) <= tol
-            and _res2(z3, P, q, r) <= tol) \
-            and (_bad(z0, P, q, r) or _bad(z1, P, q, r) or _bad(z2, P, q, r) or _bad(z3, P, q, r)) \
-            and np.isfinite(w.real) and np.isfinite(w.imag):
+    if not _roots_ok(z0, z1, z2, z3, P, q, r) and np.isfinite(w.real) and np.isfinite(w.imag):
         zs = np.empty(4, np.complex128)
         zs[0], zs[1], zs[2], zs[3] = z0, z1, z2, z3
         _aberth(zs, complex(P), q, r)
@@ -322,10 +329,7 @@ def roots_real(w, P, cq):
         complex(-y2.imag, y2.real), complex(-y3.imag, y3.real)
     q = cq * w
     r = complex(c0, 0.0)
-    tol = _RES_TOL * _RES_TOL * _a2(r)
-    if not (_res2(z0, P, q, r) <= tol and _res2(z1, P, q, r) <= tol and _res2(z2, P, q, r) <= tol
-            and _res2(z3, P, q, r) <= tol) \
-            and (_bad(z0, P, q, r) or _bad(z1, P, q, r) or _bad(z2, P, q, r) or _bad(z3, P, q, r)):
+    if not _roots_ok(z0, z1, z2, z3, P, q, r):
         return roots1(complex(w, 0.0), P, cq)
     return z0, z1, z2, z3
 
