@@ -2,7 +2,8 @@
 
 The loci at a point are read from the memo or computed by a background run.  The Argand
 diagram is sent when the point changes; picking another eigenvalue on it only moves the
-"inspected" marker (trace 0, a Patch) and redraws the inspector.  Each branch k keeps one
+"inspected" ring (a layout shape, patched: plotly.js then redraws the shapes only, not the
+loci) and redraws the inspector.  Each branch k keeps one
 colour (app.figures.branch_colour) on every segment, here and in the loci in u_e.
 """
 from __future__ import annotations
@@ -126,33 +127,40 @@ def _zoom(points, crossing) -> list[float]:
     return [-0.05 * x, 1.1 * x]
 
 
+INSPECTED = 2  #: the index of the inspected ring among the Argand diagram's layout shapes
+
+
 def _inspected(selected) -> dict:
-    """Trace 0 of the Argand diagram: the inspected eigenvalue (empty when there is none)."""
-    x, y = ([selected[0].real], [selected[0].imag]) if selected is not None else ([], [])
-    return dict(type="scatter", x=x, y=y, mode="markers", name="inspected", showlegend=False,
-                marker=dict(symbol="circle-open", size=20, color="#ff7f0e", line=dict(width=3)),
-                hoverinfo="skip")
+    """The ring around the inspected eigenvalue: a layout shape of 20 px at omega (hidden when
+    there is none), so that moving it redraws the shapes only (Plotly's arraydraw), not the loci."""
+    w = selected[0] if selected is not None else 0j
+    return dict(type="circle", name="inspected", xref="x", yref="y", xsizemode="pixel",
+                ysizemode="pixel", xanchor=w.real, yanchor=w.imag, x0=-10, x1=10, y0=-10, y1=10,
+                line=dict(color="#ff7f0e", width=3), visible=selected is not None)
 
 
 def argand(point: dict | None, selected=None, title: str = "") -> dict:
     """Loci of every considered branch as c goes from 0 past c_cr, in the complex omega plane.
 
-    selected: (omega, c, mode) of the inspected sample (trace 0).  Each locus point carries
+    selected: (omega, c, mode) of the inspected sample (its ring: layout shape INSPECTED).  Each locus point carries
     customdata [c, mode] so a click names the sample; every segment of branch k has k's colour
     and the legend lists the branches in order.  A figure dict of plain traces.
     """
     if not point or "loci" not in point:
         return placeholder("no loci").to_plotly_json()
-    traces = [_inspected(selected)]
+    traces = []
     seen = set()
     starts_x, starts_y, starts_txt = [], [], []
     for lc in sorted(point["loci"], key=lambda lc: branch_rank(lc["mode"])):
         mode = lc["mode"]
         rank = branch_rank(mode)
         traces.append(dict(
-            type="scatter", x=[w[0] for w in lc["omega"]], y=[w[1] for w in lc["omega"]], mode="lines+markers", name=f"k = {mode}",
-            legendgroup=mode, showlegend=mode not in seen, legendrank=10 + 20 * rank[0] + rank[1],
-            customdata=[[v, mode] for v in lc["c"]], marker=dict(size=4, color=branch_colour(mode)),
+            # lines only: hover and click still pick the nearest sample, and a redraw of the
+            # diagram costs about half of what it did with a marker at every one of ~800 samples
+            type="scatter", x=[w[0] for w in lc["omega"]], y=[w[1] for w in lc["omega"]], mode="lines",
+            name=f"k = {mode}", legendgroup=mode, showlegend=mode not in seen,
+            legendrank=10 + 20 * rank[0] + rank[1], customdata=[[v, mode] for v in lc["c"]],
+            marker=dict(color=branch_colour(mode)),
             line=dict(dash="dot" if lc["on_axis"] else "solid", width=2, color=branch_colour(mode)),
             hovertemplate="branch k = %{customdata[1]}<br>c = %{customdata[0]:.5g}"
                           "<br>ω = %{x:.5g} %{y:+.5g} i<extra></extra>"))
@@ -196,7 +204,8 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
         shapes=[dict(type="rect", xref="paper", x0=0, x1=1, y0=lo - pad, y1=0, fillcolor="#d62728",
                      opacity=0.06, line=dict(width=0), layer="below"),
                 dict(type="line", xref="paper", x0=0, x1=1, y0=0, y1=0,
-                     line=dict(color="#d62728", width=1, dash="dash"))],
+                     line=dict(color="#d62728", width=1, dash="dash")),
+                _inspected(selected)],
         uirevision=f"argand {crit.get('gamma')} {crit.get('u_e')}")
     return {"data": traces, "layout": layout}
 
@@ -356,7 +365,7 @@ def point_job_view(ctx, set_progress, request, selection) -> tuple:
 
 
 def argand_marker_view(ctx, selection, shown=None) -> Patch:
-    """A Patch moving the inspected marker (trace 0) to the selection's eigenvalue; shown: the
+    """A Patch moving the inspected ring (layout shape INSPECTED) to the selection's eigenvalue; shown: the
     point of the Argand diagram the page has (argand-key: a new point's diagram comes with its
     marker, and is not drawn twice)."""
     sel = selection_of(selection)
@@ -367,18 +376,19 @@ def argand_marker_view(ctx, selection, shown=None) -> Patch:
         raise PreventUpdate
     sample = nearest_sample(pt, sel.mode, sel.c)
     p = Patch()
-    m = _inspected(sample)
-    p["data"][0]["x"], p["data"][0]["y"] = m["x"], m["y"]
+    p["layout"]["shapes"][INSPECTED] = _inspected(sample)
     return p
 
 
 def metrics_preview_view(ctx, gamma, u_e, selection):
     """The metrics rows of the atlas node under a slider being dragged (before it is released)."""
     sel = selection_of(selection)
-    if sel is None or (gamma, u_e) == (sel.gamma, sel.u_e):
+    if sel is None:
         raise PreventUpdate
-    moved, msgs = from_controls(None, sel.actuation, sel.sensing, sel.sign,
-                                sel.gamma if gamma is None else gamma, sel.u_e if u_e is None else u_e, sel.beta)
+    gamma, u_e = sel.gamma if gamma is None else gamma, sel.u_e if u_e is None else u_e
+    if (gamma, u_e) == (sel.gamma, sel.u_e):  # a slider at rest (its drag_value is set as it mounts)
+        raise PreventUpdate
+    moved, msgs = from_controls(None, sel.actuation, sel.sensing, sel.sign, gamma, u_e, sel.beta)
     atlas_pt = None if msgs else ctx.data.atlas_point(moved.key, moved.gamma, moved.u_e, moved.beta)
     if atlas_pt is None:
         raise PreventUpdate

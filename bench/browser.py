@@ -338,26 +338,30 @@ class Bench:
         return last - t0, _point_of(s["url"])
 
     def click_locus(self, k: int) -> tuple[float, float]:
-        """Click the k-th sample of the longest locus: (ms to the inspector, ms to the 3D view)."""
+        """Click a locus sample with no sample of another trace within 10 px (the click is
+        unambiguous), the k-th of a spread of them: (ms to the inspector, ms to the 3D view)."""
         from selenium.webdriver.common.action_chains import ActionChains
         gd = self.d.find_element("css selector", "#argand .js-plotly-plot")
         self.d.execute_script("arguments[0].scrollIntoView({block: 'center'});", gd)
         got = self.d.execute_script("""
-            var g = arguments[0], fl = g._fullLayout, r = g.getBoundingClientRect(), best = null;
+            var g = arguments[0], fl = g._fullLayout, r = g.getBoundingClientRect(), xa = fl.xaxis, ya = fl.yaxis;
+            var loci = [], seen = [];
             g.data.forEach(function (t, i) {
-              if (!t.customdata || !t.x || t.x.length < 8 || /crossing|c_cr/.test(t.name || '')) { return; }
-              if (!best || t.x.length > g.data[best].x.length) { best = i; }
+              if (t.customdata && t.x && t.x.length >= 8 && !/crossing|c_cr/.test(t.name || '')) { loci.push(i); }
+              if (t.x) { for (var j = 0; j < t.x.length; j++) { seen.push([i, xa.l2p(t.x[j]), ya.l2p(t.y[j])]); } }
             });
-            if (best === null) { return null; }
-            var t = g.data[best], n = t.x.length, k = Math.floor(n * (0.2 + 0.6 * (arguments[1] % 7) / 7));
-            var xa = fl.xaxis, ya = fl.yaxis;
-            for (; k < n; k++) {
-              var x = xa.l2p(t.x[k]), y = ya.l2p(t.y[k]);
-              if (x > 5 && x < xa._length - 5 && y > 5 && y < ya._length - 5) {
-                return [fl._size.l + x - r.width / 2, fl._size.t + y - r.height / 2, t.customdata[k][0]];
+            var picks = [];  // samples on screen with no sample of another trace within 10 px
+            loci.forEach(function (i) {
+              var t = g.data[i];
+              for (var k = 0; k < t.x.length; k++) {
+                var x = xa.l2p(t.x[k]), y = ya.l2p(t.y[k]);
+                if (!(x > 5 && x < xa._length - 5 && y > 5 && y < ya._length - 5)) { continue; }
+                if (seen.every(function (p) { return p[0] === i || Math.hypot(p[1] - x, p[2] - y) >= 10; })) {
+                  picks.push([fl._size.l + x - r.width / 2, fl._size.t + y - r.height / 2, t.customdata[k][0]]);
+                }
               }
-            }
-            return null;""", gd, k)
+            });
+            return picks.length ? picks[Math.floor(picks.length * (0.2 + 0.6 * (arguments[1] % 7) / 7))] : null;""", gd, k)
         if got is None:
             raise ActionFailed("no locus point on screen to click")
         dx, dy, c = got

@@ -28,7 +28,9 @@ if (!g || !g.data) { return null; }
 return {title: (g.layout.title && g.layout.title.text) || '',
         names: g.data.map(function (t) { return t.name || ''; }),
         types: g.data.map(function (t) { return t.type || 'scatter'; }),
-        annotations: (g.layout.annotations || []).map(function (a) { return a.text; })};
+        annotations: (g.layout.annotations || []).map(function (a) { return a.text; }),
+        shapes: (g._fullLayout.shapes || []).map(function (s) {
+          return {name: s.name || '', visible: s.visible, x: s.xanchor, y: s.yanchor}; })};
 """
 
 
