@@ -51,22 +51,55 @@ def _legend_square(name: str, colour: str, legendrank: int = 1000) -> dict:
                 marker=dict(symbol="square", size=12, color=colour, line=dict(width=1, color="#888")))
 
 
-def band_segments(s: Surface) -> tuple[np.ndarray, np.ndarray]:
-    """(x, y) of the lines between neighbouring grid cells of two different flutter bands (NaN
-    between segments): the band boundaries Pi_j | Pi_j+1, drawn as one line trace."""
-    g, u = s.gamma, s.u_e
+def band_edges_of(s: Surface) -> set[tuple[tuple[int, int], tuple[int, int]]]:
+    """The cell edges between neighbouring grid cells of two different flutter bands, each as its
+    two corners (i, j) on the lattice of cell edges (gamma edge i, u_e edge j), the smaller first."""
     band = np.where(s.kind == "flutter", s.band, 0)
+    a, b = band[:, :-1], band[:, 1:]  # neighbours along u_e: an edge along gamma at u_e edge j + 1
+    edges = {((i, j + 1), (i + 1, j + 1)) for i, j in zip(*np.nonzero((a > 0) & (b > 0) & (a != b)))}
+    a, b = band[:-1, :], band[1:, :]  # neighbours along gamma: an edge along u_e at gamma edge i + 1
+    edges |= {((i + 1, j), (i + 1, j + 1)) for i, j in zip(*np.nonzero((a > 0) & (b > 0) & (a != b)))}
+    return {((int(p[0]), int(p[1])), (int(q[0]), int(q[1]))) for p, q in edges}
+
+
+def _chains(edges) -> list[list[tuple[int, int]]]:
+    """The edges joined into polylines (each edge in one of them once), straight on where a
+    corner allows it, and only the corners where a polyline turns kept."""
+    adj: dict = {}
+    for p, q in edges:
+        adj.setdefault(p, []).append(q)
+        adj.setdefault(q, []).append(p)
+    used, lines = set(), []
+    for start in [n for n in adj if len(adj[n]) % 2] + list(adj):  # ends of lines first
+        while True:
+            free = [m for m in adj[start] if (min(start, m), max(start, m)) not in used]
+            if not free:
+                break
+            path, prev, cur, nxt = [start], None, start, free[0]
+            while nxt is not None:
+                used.add((min(cur, nxt), max(cur, nxt)))
+                prev, cur = cur, nxt
+                free = [m for m in adj[cur] if (min(cur, m), max(cur, m)) not in used]
+                ahead = [m for m in free if (m[0] - cur[0], m[1] - cur[1]) == (cur[0] - prev[0], cur[1] - prev[1])]
+                path.append(cur)
+                nxt = (ahead or free or [None])[0]
+            turns = [k for k in range(1, len(path) - 1) if (path[k][0] - path[k - 1][0], path[k][1] - path[k - 1][1])
+                     != (path[k + 1][0] - path[k][0], path[k + 1][1] - path[k][1])]
+            lines.append([path[k] for k in [0, *turns, len(path) - 1]])
+    return lines
+
+
+def band_segments(s: Surface) -> tuple[dict, dict]:
+    """(x, y) of the band boundaries Pi_j | Pi_j+1 (the edges of band_edges_of) as polylines with
+    NaN between them, for one line trace: joined, a boundary is a few long lines rather than
+    thousands of cell-sized pieces (plotly.js draws it in about a tenth of the time)."""
+    g, u = s.gamma, s.u_e
     ug = np.r_[u[0], (u[1:] + u[:-1]) / 2, u[-1]]  # cell edges
     gg = np.r_[g[0], (g[1:] + g[:-1]) / 2, g[-1]]
     xs, ys = [], []
-    a, b = band[:, :-1], band[:, 1:]  # neighbours along u_e: vertical segments
-    for i, j in zip(*np.nonzero((a > 0) & (b > 0) & (a != b))):
-        xs += [ug[j + 1], ug[j + 1], np.nan]
-        ys += [gg[i], gg[i + 1], np.nan]
-    a, b = band[:-1, :], band[1:, :]  # neighbours along gamma: horizontal segments
-    for i, j in zip(*np.nonzero((a > 0) & (b > 0) & (a != b))):
-        xs += [ug[j], ug[j + 1], np.nan]
-        ys += [gg[i + 1], gg[i + 1], np.nan]
+    for line in _chains(band_edges_of(s)):
+        xs += [ug[j] for _, j in line] + [np.nan]
+        ys += [gg[i] for i, _ in line] + [np.nan]
     return typed(xs), typed(ys)
 
 

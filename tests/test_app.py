@@ -264,15 +264,44 @@ def test_frequency_map(data):
     assert fig["layout"]["meta"] == {"marker": "map"}  # the selected point is drawn by the browser
 
 
+def _assert_polylines_cover(r, edges):
+    """band_segments' polylines, cut at every lattice corner they pass, are exactly `edges`
+    (each once); returns their x."""
+    ue_edges = np.r_[r.u_e[0], (r.u_e[1:] + r.u_e[:-1]) / 2, r.u_e[-1]]
+    g_edges = np.r_[r.gamma[0], (r.gamma[1:] + r.gamma[:-1]) / 2, r.gamma[-1]]
+    x, y = (figures.untyped(a).astype(float) for a in surfaces.band_segments(r))
+    cut = []
+    for line in np.split(np.c_[x, y], np.nonzero(np.isnan(x))[0]):
+        line = line[np.isfinite(line[:, 0])]
+        if not len(line):  # after the last NaN
+            continue
+        pts = [(int(np.argmin(np.abs(g_edges - b))), int(np.argmin(np.abs(ue_edges - a)))) for a, b in line]
+        assert len(pts) >= 2
+        for p, q in zip(pts, pts[1:]):
+            assert p[0] == q[0] or p[1] == q[1]  # along a lattice line
+            axis = 0 if p[1] == q[1] else 1
+            lo, hi = sorted((p[axis], q[axis]))
+            for k in range(lo, hi):
+                a = (k, p[1]) if axis == 0 else (p[0], k)
+                b = (k + 1, p[1]) if axis == 0 else (p[0], k + 1)
+                cut.append((a, b))
+    assert len(cut) == len(set(cut)) and set(cut) == edges
+    return x
+
+
 def test_band_boundaries_and_labels(data):
     r, _ = data.surface(CASE3.key, solver.BETA_REF)
-    x, y = surfaces.band_segments(r)
     flutter = r.kind == "flutter"
     band = np.where(flutter, r.band, 0)
     changes = int(np.sum((band[:, 1:] > 0) & (band[:, :-1] > 0) & (band[:, 1:] != band[:, :-1]))
                   + np.sum((band[1:] > 0) & (band[:-1] > 0) & (band[1:] != band[:-1])))
-    x, y = figures.untyped(x), figures.untyped(y)
-    assert len(x) == len(y) == 3 * changes and np.isnan(x[2::3]).all()
+    edges = surfaces.band_edges_of(r)
+    assert len(edges) == changes > 0
+    _assert_polylines_cover(r, edges)
+    big = Surface.of(solver.load_shipped_atlas()[CASE3.key])  # the atlas's: ~2,000 cell edges
+    big_edges = surfaces.band_edges_of(big)
+    x = _assert_polylines_cover(big, big_edges)
+    assert len(x) < len(big_edges)  # joined: fewer vertices than the pieces' 3 each
     for j, u, g in surfaces.band_labels(r):  # each label sits on its band
         i, k = list(r.gamma).index(g), list(r.u_e).index(u)
         assert flutter[i, k] and r.band[i, k] == j
