@@ -51,29 +51,29 @@ window.fetch = function (url, opts) {
 """
 
 
-@pytest.mark.parametrize("referrer", [True, False], ids=["referrer", "no-referrer"])
-def test_page_starts_with_its_selection(server, make_driver, referrer):
+def test_page_starts_with_its_selection(server, make_driver):
     """A page whose layout request names it (the Referer) starts with its selection: the bad
     URL's message, the canonical URL (replacing the page's, no history entry) and the figures,
-    without calling the selection callback; with the Referer withheld it calls it once and ends
-    the same."""
+    without calling the selection callback; with the Referer withheld (development server: the
+    same layout code serves both) it calls it once and ends the same."""
     d = make_driver()
-    script = d.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {
-        "source": ("window.__noReferrer = false;" if referrer else "window.__noReferrer = true;") + COUNT_SYNC})
-    try:
-        d.get(server + "/?case=6&gamma=0.05&u_e=13&mode=99")
-        msg = wait_for(lambda: text(d, "message"), "the message")
-        assert "mode 99 is not a branch" in msg and "gamma" in msg
-        wait_for(lambda: d.current_url.endswith("/?case=6&gamma=0.3&u_e=13"), "the canonical URL")
-        wait_for(lambda: "angle/displacement/-" in fig(d, "freq-map")["title"], "case 6's map")
-        wait_for(lambda: "γ = 0.3, u<sub>e</sub> = 13" in fig(d, "argand")["title"], "the Argand diagram")
-        wait_for(lambda: "branch k" in text(d, "inspector-text"), "the inspector")
-        assert d.execute_script("return window.__syncCalls;") == (0 if referrer else 1)
-        entries = d.execute_script("return window.history.length - window.__history0;")
-        assert entries == (0 if referrer else 1)  # replaced / pushed by the selection callback
-        assert severe(d) == []
-    finally:
-        d.execute_cdp_cmd("Page.removeScriptToEvaluateOnNewDocument", {"identifier": script["identifier"]})
+    for referrer in (True, False) if server.mode == "dev" else (True,):
+        script = d.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {
+            "source": f"window.__noReferrer = {'false' if referrer else 'true'};" + COUNT_SYNC})
+        try:
+            d.get(server + "/?case=6&gamma=0.05&u_e=13&mode=99")
+            msg = wait_for(lambda: text(d, "message"), "the message")
+            assert "mode 99 is not a branch" in msg and "gamma" in msg
+            wait_for(lambda: d.current_url.endswith("/?case=6&gamma=0.3&u_e=13"), "the canonical URL")
+            wait_for(lambda: "angle/displacement/-" in fig(d, "freq-map")["title"], "case 6's map")
+            wait_for(lambda: "γ = 0.3, u<sub>e</sub> = 13" in fig(d, "argand")["title"], "the Argand diagram")
+            wait_for(lambda: "branch k" in text(d, "inspector-text"), "the inspector")
+            assert d.execute_script("return window.__syncCalls;") == (0 if referrer else 1), referrer
+            entries = d.execute_script("return window.history.length - window.__history0;")
+            assert entries == (0 if referrer else 1), referrer  # replaced / pushed by the selection callback
+            assert severe(d) == []
+        finally:
+            d.execute_cdp_cmd("Page.removeScriptToEvaluateOnNewDocument", {"identifier": script["identifier"]})
 
 
 def test_page_loads_without_console_errors_and_viser_is_not_blank(server, shared_page, artifacts):
