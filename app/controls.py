@@ -71,9 +71,15 @@ def click_sample(click) -> tuple[str, float] | None:
 
 def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
               map_click=None, argand_click=None, current=None, surface_key=None, point_key=None,
-              tab=None, flow_click=None, design_pick=None) -> tuple:
+              tab=None, flow_click=None, design_pick=None, message=None) -> tuple:
     """Outputs of the selection callback; trigger is the id of the input that fired.  The tab
-    of the Argand diagram is kept, a pick on the loci in u_e only until the selection changes."""
+    of the Argand diagram is kept, a pick on the loci in u_e only until the selection changes.
+
+    An output the page shows already (the controls' values as they came in, the sliders' ranges
+    and the branch options of the current selection, an empty message: `message` is the one
+    shown) is no_update: the page then redraws only what changed."""
+    shown = dict(case=case, actuation=actuation, sensing=sensing, sign=sign, gamma=gamma, u_e=u_e,
+                 beta=beta, mode=mode, tab=tab)
     msgs: list[str] = []
     cur = selection_of(current)
     if trigger in (None, "url") or cur is None:
@@ -123,17 +129,33 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
             sel = cur  # nothing moved: keep the inspected eigenvalue
     if cur is not None and trigger not in (None, "url", "argand-tabs", "flow"):
         sel = replace(sel, tab=cur.tab, pick=None)
+
+    def changed(value, before):
+        return value if value != before or isinstance(value, bool) != isinstance(before, bool) else no_update
+
     query = to_query(sel)
     g0, g1 = solver.gamma_domain(sel.sensing)
     u0, u1 = solver.u_e_domain(sel.actuation)
+    gamma_range = (g0, g1, slider_marks(g0, g1))
+    u_e_range = (u0, u1, slider_marks(u0, u1))
+    if cur is not None and cur.sensing == sel.sensing:  # the gamma slider's range is the shown one
+        gamma_range = (no_update,) * 3
+    if cur is not None and cur.actuation == sel.actuation:
+        u_e_range = (no_update,) * 3
+    options = mode_options(sel.mechanism, sel.mode)
+    if cur is not None and options == mode_options(cur.mechanism, cur.mode):
+        options = no_update
     skey = {"key": sel.key, "beta": sel.beta}
     pkey = point_token(sel)
-    return (query if query != search else no_update,
-            sel.case if sel.case is not None else "custom", sel.actuation, sel.sensing, sel.sign,
-            sel.gamma, g0, g1, slider_marks(g0, g1), sel.u_e, u0, u1, slider_marks(u0, u1),
-            sel.beta, sel.mode or "crossing", mode_options(sel.mechanism, sel.mode),
-            messages(msgs), sel.to_dict(), skey if skey != surface_key else no_update,
-            pkey if pkey != point_key else no_update, sel.tab)
+    data = sel.to_dict()
+    return (changed(query, search),
+            changed(sel.case if sel.case is not None else "custom", shown["case"]),
+            changed(sel.actuation, shown["actuation"]), changed(sel.sensing, shown["sensing"]),
+            changed(sel.sign, shown["sign"]), changed(sel.gamma, shown["gamma"]), *gamma_range,
+            changed(sel.u_e, shown["u_e"]), *u_e_range, changed(sel.beta, shown["beta"]),
+            changed(sel.mode or "crossing", shown["mode"]), options,
+            messages(msgs) if msgs or message else no_update, changed(data, current),
+            changed(skey, surface_key), changed(pkey, point_key), changed(sel.tab, shown["tab"]))
 
 
 def layout() -> html.Aside:
@@ -186,10 +208,12 @@ def register(app, ctx) -> None:
         Input("beta", "value"), Input("mode", "value"), Input("freq-map", "clickData"),
         Input("stability", "clickData"), Input("propulsion", "clickData"), Input("argand", "clickData"),
         Input("argand-tabs", "value"), Input("flow", "clickData"), Input("design-pick", "data"),
-        State("selection", "data"), State("surface-key", "data"), State("point-key", "data"))
+        State("selection", "data"), State("surface-key", "data"), State("point-key", "data"),
+        State("message", "children"))
     def sync(search, case, actuation, sensing, sign, gamma, u_e, beta, mode, map_click, surf_click,
-             prop_click, argand_click, tab, flow_click, design_pick, current, surface_key, point_key):
+             prop_click, argand_click, tab, flow_click, design_pick, current, surface_key, point_key, message):
         trigger = triggered_id()
         click = {"freq-map": map_click, "stability": surf_click, "propulsion": prop_click}.get(trigger)
         return sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
-                         click, argand_click, current, surface_key, point_key, tab, flow_click, design_pick)
+                         click, argand_click, current, surface_key, point_key, tab, flow_click, design_pick,
+                         message)

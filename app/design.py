@@ -275,7 +275,8 @@ def register(app, ctx) -> None:
     def pick(active_cell, click, result):
         return pick_view(triggered_id(), active_cell, click, result)
 
+    # the point's SI values change with the point (point-key), not with the eigenvalue inspected there
     @app.callback(Output("units-groups", "children"), Output("units-point", "children"), *beam_states,
-                  Input("selection", "data"))
+                  Input("point-key", "data"), State("selection", "data"))
     def units(*args):
-        return units_view(args[:-1], args[-1])
+        return units_view(args[:-2], args[-1])

@@ -20,7 +20,7 @@ from dash.exceptions import PreventUpdate
 
 import solver
 from app import beam3d, controls, figures, flow, layout, point, surfaces
-from app.common import Context
+from app.common import Context, point_token
 from app.data import Data, Surface, band_edges, decode_sweep, encode_sweep, surface_grid
 from app.query import DEFAULT, Selection, from_controls, parse_query, to_query
 from support import wait_until
@@ -525,14 +525,46 @@ def _sync(trigger, search=None, current=None, **kw):
     args.update(kw)
     out = controls.sync_view(trigger, search, args["case"], args["actuation"], args["sensing"],
                               args["sign"], args["gamma"], args["u_e"], args["beta"], args["mode"],
-                              kw.get("map_click"), kw.get("argand_click"), current, None)
-    return out
+                              kw.get("map_click"), kw.get("argand_click"), current, None,
+                              message=kw.get("message"))
+    # what the page shows after it: an output left as it is (no_update) is the control's value
+    inputs = {1: "case", 2: "actuation", 3: "sensing", 4: "sign", 5: "gamma", 9: "u_e", 13: "beta", 14: "mode"}
+    out = list(out)
+    for i, name in inputs.items():
+        out[i] = args[name] if out[i] is no_update else out[i]
+    out[17] = current if out[17] is no_update else out[17]
+    return tuple(out)
+
+
+def test_sync_sends_only_what_changed(ctx):
+    """A locus click changes the selection and the URL only: the controls, the sliders' ranges
+    and marks, the branch options and an empty message are not sent again (each would be
+    rendered again by the page), nor the keys of the surface and the point."""
+    cur = _sel()
+    out = controls.sync_view("argand", "?case=3&gamma=0.85&u_e=5", 3, "moment", "slope", "+", 0.85, 5.0,
+                             solver.BETA_REF, "crossing", None, {"points": [{"customdata": [1.5, "2"]}]},
+                             cur, {"key": CASE3.key, "beta": solver.BETA_REF}, point_token(Selection(**cur)),
+                             "c")
+    sent = [i for i, v in enumerate(out) if v is not no_update]
+    assert sent == [0, 14, 17]  # the URL, the branch picker and the selection
+    assert out[14] == "2" and out[17]["c"] == 1.5
+    again = controls.sync_view("argand", out[0], 3, "moment", "slope", "+", 0.85, 5.0, solver.BETA_REF, "2",
+                               None, {"points": [{"customdata": [1.5, "2"]}]}, out[17], None, None, "c")
+    assert again[17] is no_update and again[0] is no_update  # the same click: nothing moves
+    # a message shown is cleared by the next good input, and only then
+    bad = _sync("argand", current=cur, argand_click=None)
+    assert bad[16]
+    assert _sync("case", current=cur, case=6, message=bad[16])[16] == []
+    assert _sync("case", current=cur, case=6)[16] is no_update
+    # a new mechanism with another sensing sends the gamma slider's range, the same sensing does not
+    assert _sync("case", current=cur, case=5)[6] == 0.3  # displacement: [0.3, 1]
+    assert _sync("case", current=cur, case=4)[6] is no_update  # case 4 senses the slope too
 
 
 def test_sync_initial_and_url(ctx):
     out = _sync(None, "")
     assert out[0] == "?case=3&gamma=0.85&u_e=5" and out[17] == DEFAULT.to_dict()
-    assert out[16] == [] and out[18] == {"key": CASE3.key, "beta": solver.BETA_REF}
+    assert out[16] is no_update and out[18] == {"key": CASE3.key, "beta": solver.BETA_REF}
     out = _sync("url", "?case=6&gamma=0.72&u_e=13")
     assert out[1] == 6 and (out[5], out[9]) == (0.72, 13.0) and (out[6], out[7]) == (0.3, 1.0)
     assert out[0] is no_update  # already canonical

@@ -1155,8 +1155,8 @@ def _sync_response(site, search):
     clean(resp, site)
     assert resp.status_code == 200
     out = resp.get_json()["response"]
-    assert "message" in out, f"the URL callback failed: {resp.get_json()}"
-    texts = _texts(out["message"]["children"])
+    assert "selection" in out, f"the URL callback failed: {resp.get_json()}"
+    texts = _texts(out["message"]["children"]) if "message" in out else []  # no message: none sent
     sel = out["selection"]["data"]
     canonical = out.get("url", {}).get("search", search)
     again, msgs = parse_query(canonical)  # the URL the page moves to is clean and is the selection
