@@ -266,7 +266,9 @@ def register(app, ctx) -> None:
     def search(set_progress, req):
         return design_job_view(ctx, set_progress, req)
 
-    @app.callback(Output("design-table", "data"), Output("design-pareto", "figure"), Input("design-result", "data"))
+    # no initial call: the layout starts with the empty table and its placeholder (no redraw at load)
+    @app.callback(Output("design-table", "data"), Output("design-pareto", "figure"), Input("design-result", "data"),
+                  prevent_initial_call=True)
     def table(result):
         return table_view(result)
 
