@@ -21,7 +21,7 @@ from .point import mode_options
 from .query import DEFAULT, MODE_RE, TABS, Selection, from_controls, parse_query, pick_text, to_query
 
 __all__ = ["click_point", "click_sample", "sync_view", "case_options", "case_name", "slider_marks",
-           "layout", "register", "SENSING_WORDS", "OUTPUTS", "initial_props"]
+           "layout", "register", "SENSING_WORDS"]
 
 SIGN_LABELS = {"+": "+ (positive gain)", "-": "− (negative gain)"}
 SENSING_WORDS = {"curvature": "curvature", "slope": "slope", "displacement": "displacement"}
@@ -158,27 +158,6 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
             changed(skey, surface_key), changed(pkey, point_key), changed(sel.tab, shown["tab"]))
 
 
-#: the selection callback's outputs, in the order of sync_view's tuple
-OUTPUTS = (("url", "search"), ("case", "value"), ("actuation", "value"), ("sensing", "value"),
-           ("sign", "value"), ("gamma", "value"), ("gamma", "min"), ("gamma", "max"), ("gamma", "marks"),
-           ("u_e", "value"), ("u_e", "min"), ("u_e", "max"), ("u_e", "marks"), ("beta", "value"),
-           ("mode", "value"), ("mode", "options"), ("message", "children"), ("selection", "data"),
-           ("surface-key", "data"), ("point-key", "data"), ("argand-tabs", "value"))
-
-
-def initial_props(search: str) -> dict[tuple[str, str], object]:
-    """{(id, prop): value} of the page for the URL query `search` ('?case=6...' or ''): what the
-    selection callback would send at the page's first call, so that the page starts with it (no
-    round trip before the features' own callbacks).  url.search is the page's own query (as
-    dcc.Location would read it); page-query.data the canonical one, which the browser puts in
-    the address bar in place of the page's (history.replaceState)."""
-    out = sync_view(None, search, *([None] * 8))
-    props = {k: v for k, v in zip(OUTPUTS, out) if v is not no_update}  # no_update: as the layout has it
-    props["page-query", "data"] = props.get(("url", "search"), search)
-    props["url", "search"] = search
-    return props
-
-
 def layout() -> html.Aside:
     """The controls: mechanism, point and beta."""
     sel = DEFAULT
@@ -212,30 +191,25 @@ def layout() -> html.Aside:
 
 
 def register(app, ctx) -> None:
-    # the canonical query of a page started with it (initial_props) replaces the page's own in
-    # the address bar, without a history entry or a request (its selection is the page's already)
-    app.clientside_callback(
-        """function (query) {
-            if (typeof query === 'string' && query !== window.location.search) {
-                window.history.replaceState(window.history.state, '', query + window.location.hash);
-            }
-            return window.dash_clientside.no_update;
-        }""", Output("page-query", "modified_timestamp"), Input("page-query", "data"))
-
     @app.callback(Output("point-text", "children"), Input("selection", "data"))
     def point_words(selection):
         return point_text(selection_of(selection))
 
     @app.callback(
-        *(Output(cid, prop) for cid, prop in OUTPUTS),
+        Output("url", "search"), Output("case", "value"), Output("actuation", "value"),
+        Output("sensing", "value"), Output("sign", "value"),
+        Output("gamma", "value"), Output("gamma", "min"), Output("gamma", "max"), Output("gamma", "marks"),
+        Output("u_e", "value"), Output("u_e", "min"), Output("u_e", "max"), Output("u_e", "marks"),
+        Output("beta", "value"), Output("mode", "value"), Output("mode", "options"),
+        Output("message", "children"), Output("selection", "data"), Output("surface-key", "data"),
+        Output("point-key", "data"), Output("argand-tabs", "value"),
         Input("url", "search"), Input("case", "value"), Input("actuation", "value"),
         Input("sensing", "value"), Input("sign", "value"), Input("gamma", "value"), Input("u_e", "value"),
         Input("beta", "value"), Input("mode", "value"), Input("freq-map", "clickData"),
         Input("stability", "clickData"), Input("propulsion", "clickData"), Input("argand", "clickData"),
         Input("argand-tabs", "value"), Input("flow", "clickData"), Input("design-pick", "data"),
         State("selection", "data"), State("surface-key", "data"), State("point-key", "data"),
-        State("message", "children"),
-        prevent_initial_call=True)  # the page starts with its outputs for the URL (initial_props)
+        State("message", "children"))
     def sync(search, case, actuation, sensing, sign, gamma, u_e, beta, mode, map_click, surf_click,
              prop_click, argand_click, tab, flow_click, design_pick, current, surface_key, point_key, message):
         trigger = triggered_id()

@@ -6,9 +6,7 @@ laptop, and on a wide screen the map, the Argand diagram and the 3D beam side by
 from __future__ import annotations
 
 import uuid
-from urllib.parse import urlsplit
 
-import flask
 from dash import dcc, html
 
 from . import beam, controls, design, point, surfaces
@@ -23,35 +21,16 @@ INTRO = ("Where a flexible beam in axial flow, pinned at an actively driven join
          "inspect that eigenpair and watch its waveform in 3D.")
 
 STORES = ("selection", "surface-key", "surface-data", "surface-cached", "point-key", "surface-request", "point-request", "point-token", "argand-key",
-          "flow-request", "flow-shown", "current-wave", "compare", "marker-sink", "design-pick", "page-query")
-
-
-def page_search() -> str | None:
-    """The query of the page asking for its layout ('?case=6...' or ''): the browser names the page
-    in the Referer of its layout request; None where it does not (outside a request, or a
-    referrer withheld)."""
-    try:
-        ref = flask.request.referrer
-    except RuntimeError:  # no request: a test building the layout
-        return None
-    if not ref:
-        return None
-    query = urlsplit(ref).query
-    return f"?{query}" if query else ""
+          "flow-request", "flow-shown", "current-wave", "compare", "marker-sink", "design-pick")
 
 
 def serve_layout(viser_port: int | None = None):
-    """The layout for one page load (a fresh session id, so every browser tab has its own beam).
-
-    Where the page's URL is known (page_search), the controls and stores start with the
-    selection callback's outputs for it (controls.initial_props), so the features' callbacks
-    fire at once; else the URL is read by dcc.Location in the browser and the selection callback
-    fires first."""
+    """The layout for one page load (a fresh session id, so every browser tab has its own beam)."""
     cards = {**surfaces.layout(), **point.layout(mode_options(DEFAULT.mechanism)), **beam.layout(), **design.layout()}
     stores = [dcc.Location(id="url", refresh=False), dcc.Store(id="session", data=uuid.uuid4().hex),
               dcc.Store(id="viser-port", data=viser_port), *(dcc.Store(id=s) for s in STORES)]
     order = ("map", "argand", "beam", "inspector", "metrics", "propulsion", "stability", "design", "units")
-    page = html.Div([
+    return html.Div([
         *stores,
         html.Header([html.H1("Feedback-induced flutter of a beam in axial flow"),
                      html.P(INTRO[0], className="intro"), html.P(INTRO[1], className="intro"),
@@ -59,11 +38,3 @@ def serve_layout(viser_port: int | None = None):
         html.Div([controls.layout(), html.Div([cards[k] for k in order], className="views")],
                  className="main"),
     ], className="page")
-    search = page_search()
-    if search is not None:
-        props = controls.initial_props(search)
-        for c in page._traverse():
-            for (cid, prop), value in props.items():
-                if getattr(c, "id", None) == cid:
-                    setattr(c, prop, value)
-    return page

@@ -54,9 +54,8 @@ class Client:
         self.latency: list[tuple[str, float, bool]] = []  # (callback, ms, background)
         self.end_id = None
 
-    def _get(self, path, headers=None):
-        req = urllib.request.Request(self.base + path, headers=headers or {})
-        with urllib.request.urlopen(req, timeout=60) as r:
+    def _get(self, path):
+        with urllib.request.urlopen(self.base + path, timeout=60) as r:
             return r.read()
 
     def _post(self, path, body):
@@ -76,8 +75,7 @@ class Client:
             self._get(src)
         m = re.search(r'"end_id":\s*"([^"]+)"', page)
         self.end_id = m.group(1) if m else None
-        # the browser names the page in the Referer: the layout starts with the page's selection
-        layout = json.loads(self._get("/_dash-layout", {"Referer": f"{self.base}/{search}"}))
+        layout = json.loads(self._get("/_dash-layout"))
         self.deps = [d for d in json.loads(self._get("/_dash-dependencies"))
                      if not d.get("clientside_function")]
         self.props = {}

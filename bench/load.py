@@ -310,7 +310,7 @@ class User:
         self.wave_hint = ""  # what the 3D view must show: the label of the last inspected eigenpair
 
     # --- HTTP ---------------------------------------------------------------
-    def _http(self, method, path, kind, fast=False, body=None, base=None, headers=None):
+    def _http(self, method, path, kind, fast=False, body=None, base=None):
         """(status, bytes) of one request, recorded; connection errors and timeouts raise."""
         if self.abort.is_set():
             raise Abort()
@@ -321,7 +321,7 @@ class User:
         for attempt in (0, 1):
             try:
                 if method == "GET":
-                    r = self.http.get(url, timeout=(10, self.o.timeout), headers=headers)
+                    r = self.http.get(url, timeout=(10, self.o.timeout))
                 else:
                     r = self.http.post(url, data=json.dumps(body), timeout=(10, self.o.timeout),
                                        headers={"Content-Type": "application/json"})
@@ -387,9 +387,7 @@ class User:
         scripts = re.findall(r'<script src="(/[^"]+)"', text)
         for src in [s for s in scripts if "dash_renderer" in s or "dash_core_components." in s][:2]:
             self._http("GET", src, "get_js")
-        # the browser names the page in the Referer: the layout starts with the page's selection
-        layout = self._json(self._http("GET", "/_dash-layout", "get_layout",
-                                       headers={"Referer": f"{self.base}/{search}"})[1], "get_layout")
+        layout = self._json(self._http("GET", "/_dash-layout", "get_layout")[1], "get_layout")
         deps = self._json(self._http("GET", "/_dash-dependencies", "get_dependencies")[1],
                           "get_dependencies")
         if not isinstance(deps, list) or not deps:
@@ -400,16 +398,14 @@ class User:
         self.session = self.props.get(("session", "data"))
         if not isinstance(self.session, str):
             self._bad("get_layout: no session store")
-        # what dcc.Location reports on mount: the props the layout leaves unset (a layout that
-        # starts with the page's selection sets url.search, and the URL-sync callback waits for
-        # a change; else it sees url.search as the prop that triggered it, as in a browser)
-        mounted = {("url", "pathname"), ("url", "hash"), ("url", "href")}
-        if ("url", "search") not in self.props:
-            mounted.add(("url", "search"))
+        # what dcc.Location reports on mount
         self.props.update({("url", "pathname"): "/", ("url", "search"): search, ("url", "hash"): "",
                            ("url", "href"): self.base + "/" + search})
         self.expect = {"search": search}
-        self._run([d for d in self.deps if d.initial and not d.clientside], changed=mounted)
+        # the initial callbacks; dcc.Location sets its props on mount, so the URL-sync callback
+        # sees url.search as the prop that triggered it, as in a browser
+        self._run([d for d in self.deps if d.initial and not d.clientside],
+                  changed={("url", "pathname"), ("url", "search"), ("url", "hash"), ("url", "href")})
         self.stats.page_loads.append(1000 * (time.perf_counter() - t0))
 
     def _walk(self, node):

@@ -830,57 +830,6 @@ def test_layout_and_options():
     assert opts[0] == "crossing" and opts[1] == "1" and opts[-1] == "1-2"
 
 
-def _props(tree, wanted) -> dict:
-    """{(id, prop): value} of the layout JSON's components whose id is in wanted."""
-    out = {}
-    def walk(n):
-        if isinstance(n, dict):
-            p = n.get("props", {})
-            if p.get("id") in wanted:
-                out.update({(p["id"], k): v for k, v in p.items() if k != "id"})
-            for v in p.values():
-                walk(v)
-        elif isinstance(n, list):
-            for v in n:
-                walk(v)
-    walk(tree)
-    return out
-
-
-def test_layout_starts_with_the_selection_of_its_page(data):
-    """The layout of a page whose URL the browser names (the Referer of its layout request) holds
-    the selection callback's outputs for that URL, exactly as sync_view gives them at the first
-    call, so that the selection callback need not run before the features' callbacks (it has
-    prevent_initial_call); without a Referer the layout is as before and the browser's
-    dcc.Location fires the selection callback."""
-    from app.server import create_app
-    client = create_app(data, None, warm=False).server.test_client()
-    search = "?case=6&gamma=0.72&u_e=13&mode=99"
-    tree = client.get("/_dash-layout", headers={"Referer": f"http://host:1/{search}"}).get_json()
-    got = _props(tree, {cid for cid, _ in controls.OUTPUTS} | {"page-query"})
-    expected = controls.sync_view(None, search, *([None] * 8))
-    for (cid, prop), want in zip(controls.OUTPUTS, expected):
-        if want is no_update:  # the layout's own value is the page's
-            continue
-        if (cid, prop) == ("url", "search"):  # the page's own; the canonical one replaces it
-            assert got[cid, prop] == search and want == got["page-query", "data"] == "?case=6&gamma=0.72&u_e=13"
-        elif (cid, prop) == ("message", "children"):
-            assert "mode 99 is not a branch" in json.dumps(got[cid, prop])
-        else:
-            assert json.loads(json.dumps(got[cid, prop])) == json.loads(json.dumps(want, cls=PlotlyJSONEncoder)), (cid, prop)
-    assert got["selection", "data"]["sensing"] == "displacement" and got["gamma", "min"] == 0.3
-    canonical = client.get("/_dash-layout", headers={"Referer": "http://host:1/?case=3&gamma=0.85&u_e=5"}).get_json()
-    assert _props(canonical, {"url", "page-query"}) == {("url", "search"): "?case=3&gamma=0.85&u_e=5",
-                                                        ("url", "refresh"): False,
-                                                        ("page-query", "data"): "?case=3&gamma=0.85&u_e=5"}
-    bare = _props(client.get("/_dash-layout").get_json(), {"url", "selection", "point-key", "page-query"})
-    assert bare.get(("page-query", "data")) is None
-    assert ("url", "search") not in bare and bare.get(("selection", "data")) is None
-    deps = client.get("/_dash-dependencies").get_json()
-    sync = next(d for d in deps if d["output"].startswith("..url.search"))
-    assert sync["prevent_initial_call"] is True
-
-
 def test_http_bad_requests_never_500(data):
     from app.server import create_app
     app = create_app(data, None, warm=False)

@@ -56,10 +56,8 @@ def browser_installed():
 
 
 class Server(str):
-    """The base URL of a running app; .pid is its (launcher) process id, .log() what it printed,
-    .mode its key in MODES."""
+    """The base URL of a running app; .pid is its (launcher) process id, .log() what it printed."""
     pid: int
-    mode: str
 
 
 MODES = {"dev": [], "production": ["--production", "--workers", "3"]}
@@ -93,7 +91,7 @@ class Launch:
         wait_http(f"http://127.0.0.1:{self.port}/healthz", self.proc)
         wait_http(f"http://127.0.0.1:{self.vport}/", self.proc)
         url = Server(f"http://127.0.0.1:{self.port}")
-        url.pid, url.log, url.mode = self.proc.pid, self.output, self.mode
+        url.pid, url.log = self.proc.pid, self.output
         return url
 
     def output(self) -> str:

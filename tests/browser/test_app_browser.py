@@ -13,7 +13,6 @@ import threading
 import time
 
 import numpy as np
-import pytest
 try:
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
@@ -33,47 +32,6 @@ def test_bad_url_shows_message_not_error(server, make_driver):
     assert "case must be an integer in 1..6" in msg and "beta must be a number" in msg
     wait_for(lambda: d.current_url.endswith("/?case=3&gamma=0.85&u_e=5"), "the default URL")
     assert severe(d) == []
-
-
-#: put in a page before its scripts: counts its calls of the selection callback and, with
-#: window.__noReferrer, sends every fetch without a Referer (as a browser withholding it would)
-COUNT_SYNC = """
-window.__syncCalls = 0;
-window.__history0 = window.history.length;
-var fetch0 = window.fetch;
-window.fetch = function (url, opts) {
-  if (opts && typeof opts.body === 'string' && opts.body.indexOf('"output":"..url.search') >= 0) {
-    window.__syncCalls += 1;
-  }
-  if (window.__noReferrer) { opts = Object.assign({}, opts, {referrerPolicy: 'no-referrer'}); }
-  return fetch0.call(this, url, opts);
-};
-"""
-
-
-def test_page_starts_with_its_selection(server, make_driver):
-    """A page whose layout request names it (the Referer) starts with its selection: the bad
-    URL's message, the canonical URL (replacing the page's, no history entry) and the figures,
-    without calling the selection callback; with the Referer withheld (development server: the
-    same layout code serves both) it calls it once and ends the same."""
-    d = make_driver()
-    for referrer in (True, False) if server.mode == "dev" else (True,):
-        script = d.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {
-            "source": f"window.__noReferrer = {'false' if referrer else 'true'};" + COUNT_SYNC})
-        try:
-            d.get(server + "/?case=6&gamma=0.05&u_e=13&mode=99")
-            msg = wait_for(lambda: text(d, "message"), "the message")
-            assert "mode 99 is not a branch" in msg and "gamma" in msg
-            wait_for(lambda: d.current_url.endswith("/?case=6&gamma=0.3&u_e=13"), "the canonical URL")
-            wait_for(lambda: "angle/displacement/-" in fig(d, "freq-map")["title"], "case 6's map")
-            wait_for(lambda: "γ = 0.3, u<sub>e</sub> = 13" in fig(d, "argand")["title"], "the Argand diagram")
-            wait_for(lambda: "branch k" in text(d, "inspector-text"), "the inspector")
-            assert d.execute_script("return window.__syncCalls;") == (0 if referrer else 1), referrer
-            entries = d.execute_script("return window.history.length - window.__history0;")
-            assert entries == (0 if referrer else 1), referrer  # replaced / pushed by the selection callback
-            assert severe(d) == []
-        finally:
-            d.execute_cdp_cmd("Page.removeScriptToEvaluateOnNewDocument", {"identifier": script["identifier"]})
 
 
 def test_page_loads_without_console_errors_and_viser_is_not_blank(server, shared_page, artifacts):
