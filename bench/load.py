@@ -527,17 +527,19 @@ class User:
         """Content checks: the selection asked for, atlas surfaces with data, figures with data."""
         n = dep.name
         if n == "sync":
-            sel = out.get(("selection", "data"))
+            # it sends only what changes: an output left out is the page's as it was
+            shown = lambda key: out.get(key, self.props.get(key))  # noqa: E731
+            sel = shown(("selection", "data"))
             if not isinstance(sel, dict) or not {"gamma", "u_e", "actuation"} <= set(sel):
-                self._bad(f"sync: no selection in the answer ({self.expect})")
+                self._bad(f"sync: no selection in the answer or the page ({self.expect})")
             msg = _text(out.get(("message", "children")))
             if msg:
                 self._bad(f"sync: unexpected message {msg[:200]!r} for {self.expect}")
             for k in ("gamma", "u_e"):
                 if k in self.expect and abs(float(sel[k]) - self.expect[k]) > 1e-9:
                     self._bad(f"sync: selection {k} = {sel[k]}, expected {self.expect[k]} ({self.expect})")
-            if "case" in self.expect and out.get(("case", "value")) != self.expect["case"]:
-                self._bad(f"sync: case {out.get(('case', 'value'))}, expected {self.expect['case']}")
+            if "case" in self.expect and shown(("case", "value")) != self.expect["case"]:
+                self._bad(f"sync: case {shown(('case', 'value'))}, expected {self.expect['case']}")
             if "mode" in self.expect and sel.get("mode") != self.expect["mode"]:
                 self._bad(f"sync: mode {sel.get('mode')!r}, expected {self.expect['mode']!r}")
         elif n == "surfaces":
