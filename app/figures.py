@@ -10,7 +10,6 @@ import base64
 import math
 
 import numpy as np
-import plotly.graph_objects as go
 
 __all__ = ["placeholder", "fmt", "SYM", "KIND_COLOURS", "KIND_LABELS", "kind_label", "branch_colour",
            "branch_rank", "subscript", "MARGIN", "TITLE", "GRAPH_CONFIG", "typed", "untyped"]
@@ -89,12 +88,15 @@ def untyped(spec) -> np.ndarray:
     return a.reshape([int(n) for n in spec["shape"].split(",")]) if "shape" in spec else a
 
 
-def placeholder(text: str, markers: int = 1, height: int | None = None) -> go.Figure:
-    """An empty figure with a centred message, keeping `markers` empty marker traces."""
-    fig = go.Figure([go.Scatter(x=[], y=[], mode="markers", showlegend=False)
-                     for _ in range(markers)])
-    fig.update_layout(xaxis=dict(visible=False), yaxis=dict(visible=False), margin=MARGIN,
-                      annotations=[dict(text=text, x=0.5, y=0.5, xref="paper", yref="paper",
-                                        showarrow=False, font=dict(size=14, color="#555"))],
-                      plot_bgcolor="white", height=height)
-    return fig
+def placeholder(text: str, markers: int = 1, height: int | None = None) -> dict:
+    """An empty figure (a plain dict: no go.Figure validation, no template, so that a layout
+    with six of them builds in about a millisecond) with a centred message, keeping `markers`
+    empty marker traces."""
+    layout = dict(xaxis=dict(visible=False), yaxis=dict(visible=False), margin=dict(MARGIN),
+                  annotations=[dict(text=text, x=0.5, y=0.5, xref="paper", yref="paper", showarrow=False,
+                                    font=dict(size=14, color="#555"))],
+                  plot_bgcolor="white")
+    if height is not None:
+        layout["height"] = height
+    return {"data": [dict(type="scatter", x=[], y=[], mode="markers", showlegend=False) for _ in range(markers)],
+            "layout": layout}

@@ -62,7 +62,7 @@ def flow_argand(flow: dict | None) -> dict:
     """Loci versus u_e at c = 0 for the pinned-free beam and the cantilever (two panels); branch k
     has the colour it has in the Argand diagram in c, and the legend names the branches in order."""
     if not flow:
-        return placeholder("no loci").to_plotly_json()
+        return placeholder("no loci")
     fig = make_subplots(rows=1, cols=2, subplot_titles=("pinned-free beam (moment laws)",
                                                         "cantilever (angle laws)"))
     layout = fig.to_plotly_json()["layout"]

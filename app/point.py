@@ -147,7 +147,7 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
     and the legend lists the branches in order.  A figure dict of plain traces.
     """
     if not point or "loci" not in point:
-        return placeholder("no loci").to_plotly_json()
+        return placeholder("no loci")
     traces = []
     seen = set()
     starts_x, starts_y, starts_txt = [], [], []

@@ -513,8 +513,9 @@ def test_inspector_figure():
 
 
 def test_placeholder_keeps_marker_traces():
-    fig = figures.placeholder("computing", markers=2)
-    assert len(fig.data) == 2 and fig.layout.annotations[0].text == "computing"
+    fig = go.Figure(figures.placeholder("computing", markers=2, height=300))  # a valid figure (plotly checks it)
+    assert len(fig.data) == 2 and fig.layout.annotations[0].text == "computing" and fig.layout.height == 300
+    assert not fig.layout.xaxis.visible and not fig.layout.yaxis.visible
 
 
 # --- callbacks (called directly) ---------------------------------------------------------------
@@ -661,7 +662,7 @@ def test_surfaces_the_page_holds_are_not_sent_again(ctx):
 def test_surfaces_request_and_job_for_other_beta(ctx, data):
     sel = _sel(beta=0.5)
     out = surfaces.surfaces_view(ctx, {"key": CASE3.key, "beta": 0.5}, sel)
-    assert out[0].layout.annotations[0].text.startswith("computing") and out[4]["beta"] == 0.5
+    assert out[0]["layout"]["annotations"][0]["text"].startswith("computing") and out[4]["beta"] == 0.5
     log, progress = _progress_log()
     fm, st, pr, status = surfaces.surfaces_job_view(ctx, progress, out[4], sel)
     g, u = ctx.data.surface_grid(CASE3)
@@ -1015,7 +1016,7 @@ def test_flow_click_on_axis_crossing_and_forged_picks(ctx, data, flow_loci, poin
     n = len(ctx.beams.calls)
     out, text, current = point.inspector_view(ctx, sel, None, "a" * 32, None, pick)
     assert "imaginary axis" in text and "Re ω > 0" in text and current is None
-    assert out.layout.annotations[0].text == text and len(ctx.beams.calls) == n
+    assert out["layout"]["annotations"][0]["text"] == text and len(ctx.beams.calls) == n
     star = next(t for t in fig.data if t.marker.symbol == "star")  # a flow limit: Im omega = 0
     ue, mode, bc = star.customdata[0]
     w, ue2, _ = flow.flow_sample(flow_loci, bc, mode, ue)
