@@ -5,6 +5,8 @@ inspector (app.point) shows instead of the selection's eigenvalue until the sele
 """
 from __future__ import annotations
 
+import copy
+import functools
 import logging
 import math
 import time
@@ -58,14 +60,19 @@ def flow_sample(flow: dict | None, bc: str, mode: str, u_e: float):
     return best[1], best[2], mode
 
 
+@functools.lru_cache(maxsize=1)
+def _flow_layout() -> dict:
+    """The two panels' subplot layout (built once: make_subplots is slow, ~25 ms a call)."""
+    return make_subplots(rows=1, cols=2, subplot_titles=("pinned-free beam (moment laws)",
+                                                         "cantilever (angle laws)")).to_plotly_json()["layout"]
+
+
 def flow_argand(flow: dict | None) -> dict:
     """Loci versus u_e at c = 0 for the pinned-free beam and the cantilever (two panels); branch k
     has the colour it has in the Argand diagram in c, and the legend names the branches in order."""
     if not flow:
         return placeholder("no loci")
-    fig = make_subplots(rows=1, cols=2, subplot_titles=("pinned-free beam (moment laws)",
-                                                        "cantilever (angle laws)"))
-    layout = fig.to_plotly_json()["layout"]
+    layout = copy.deepcopy(_flow_layout())
     traces, seen = [], set()
     for col, bc in ((1, "pinned"), (2, "cantilever")):
         axes = dict(xaxis="x" if col == 1 else "x2", yaxis="y" if col == 1 else "y2")
