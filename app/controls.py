@@ -155,7 +155,8 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
             changed(sel.u_e, shown["u_e"]), *u_e_range, changed(sel.beta, shown["beta"]),
             changed(sel.mode or "crossing", shown["mode"]), options,
             messages(msgs) if msgs or message else no_update, changed(data, current),
-            changed(skey, surface_key), changed(pkey, point_key), changed(sel.tab, shown["tab"]))
+            changed(skey, surface_key), changed(pkey, point_key), changed(sel.tab, shown["tab"]),
+            changed(point_text(sel), point_text(cur) if cur is not None else None))
 
 
 def layout() -> html.Aside:
@@ -191,10 +192,6 @@ def layout() -> html.Aside:
 
 
 def register(app, ctx) -> None:
-    @app.callback(Output("point-text", "children"), Input("selection", "data"))
-    def point_words(selection):
-        return point_text(selection_of(selection))
-
     @app.callback(
         Output("url", "search"), Output("case", "value"), Output("actuation", "value"),
         Output("sensing", "value"), Output("sign", "value"),
@@ -202,7 +199,7 @@ def register(app, ctx) -> None:
         Output("u_e", "value"), Output("u_e", "min"), Output("u_e", "max"), Output("u_e", "marks"),
         Output("beta", "value"), Output("mode", "value"), Output("mode", "options"),
         Output("message", "children"), Output("selection", "data"), Output("surface-key", "data"),
-        Output("point-key", "data"), Output("argand-tabs", "value"),
+        Output("point-key", "data"), Output("argand-tabs", "value"), Output("point-text", "children"),
         Input("url", "search"), Input("case", "value"), Input("actuation", "value"),
         Input("sensing", "value"), Input("sign", "value"), Input("gamma", "value"), Input("u_e", "value"),
         Input("beta", "value"), Input("mode", "value"), Input("freq-map", "clickData"),

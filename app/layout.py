@@ -21,7 +21,7 @@ INTRO = ("Where a flexible beam in axial flow, pinned at an actively driven join
          "inspect that eigenpair and watch its waveform in 3D.")
 
 STORES = ("selection", "surface-key", "surface-data", "surface-cached", "point-key", "surface-request", "point-request", "point-token", "argand-key",
-          "flow-request", "flow-shown", "current-wave", "compare", "marker-sink", "design-pick")
+          "flow-request", "flow-shown", "current-wave", "compare", "marker-sink", "design-pick", "slider-drag")
 
 
 def serve_layout(viser_port: int | None = None):

@@ -530,10 +530,21 @@ def register(app, ctx) -> None:
         out = point_job_view(ctx, set_progress, request, selection)
         return (*out, out[-1] or no_update)
 
-    @app.callback(Output("metrics", "children", allow_duplicate=True), Input("gamma", "drag_value"),
-                  Input("u_e", "drag_value"), State("selection", "data"), prevent_initial_call=True)
-    def metrics_preview(gamma, u_e, selection):
-        return metrics_preview_view(ctx, gamma, u_e, selection)
+    # a slider's drag_value also follows every value the page sets (a map click, a case): only a
+    # drag (drag_value away from the value) asks the server for the metrics under the thumb
+    app.clientside_callback(
+        """function (g, u, gv, uv) {
+            var moved = (typeof g === 'number' && g !== gv) || (typeof u === 'number' && u !== uv);
+            return moved ? {gamma: g, u_e: u} : window.dash_clientside.no_update;
+        }""", Output("slider-drag", "data"), Input("gamma", "drag_value"), Input("u_e", "drag_value"),
+        State("gamma", "value"), State("u_e", "value"), prevent_initial_call=True)
+
+    @app.callback(Output("metrics", "children", allow_duplicate=True), Input("slider-drag", "data"),
+                  State("selection", "data"), prevent_initial_call=True)
+    def metrics_preview(drag, selection):
+        if not isinstance(drag, dict):
+            raise PreventUpdate
+        return metrics_preview_view(ctx, drag.get("gamma"), drag.get("u_e"), selection)
 
     @app.callback(Output("argand", "figure", allow_duplicate=True), Input("selection", "data"),
                   State("argand-key", "data"), prevent_initial_call=True)

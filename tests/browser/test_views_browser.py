@@ -184,3 +184,58 @@ def test_stability_map_by_default_and_3d_surface_on_request(page_server, make_dr
     wait_for(lambda: (lambda s: s and not s["gl3d"] and s["marker"]
                       and s["marker"] == pytest.approx([u, g2], abs=0.02))(st()), "the map again")
     assert severe(d) == []
+
+
+#: records the outputs of every callback request the page sends from now on
+REQUESTS = """
+window.__outputs = [];
+if (!window.__fetch0) { window.__fetch0 = window.fetch; }
+window.fetch = function (url, opts) {
+  try { window.__outputs.push(JSON.parse(opts.body).output || ''); } catch (e) { /* not a callback */ }
+  return window.__fetch0.apply(this, arguments);
+};
+"""
+
+
+def test_slider_drag_previews_the_atlas_metrics_and_a_value_set_by_the_page_asks_nothing(page_server, make_driver):
+    """While the gamma slider is dragged (before release) the metrics show the atlas node under
+    the thumb and the URL keeps the selection; on release the thumb's point is selected.  A value
+    the page sets itself (a map click moves the sliders) sends no preview request: only a drag
+    asks (the slider's drag_value follows its value)."""
+    from selenium.webdriver.common.action_chains import ActionChains
+    d = make_driver()
+    open_page(d, page_server + "/?case=3&gamma=0.5&u_e=5")
+    wait_for(lambda: metric(d, "c_cr") not in (None, "", "—"), "the metrics")
+    atlas = solver.load_shipped_atlas()[solver.CASES[3].key]
+    j = int(np.argmin(abs(atlas.u_e - 5.0)))
+    thumb = d.find_element(By.CSS_SELECTOR, "#gamma [role=slider]")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", thumb)
+    d.execute_script(REQUESTS)
+    chain = ActionChains(d).click_and_hold(thumb)
+    chain.move_by_offset(-40, 0).perform()  # held: not released
+    try:
+        def under_thumb():
+            g = float(thumb.get_attribute("aria-valuenow"))
+            i = int(np.argmin(abs(atlas.gamma - g)))
+            shown = metric(d, "c_cr")
+            return g != 0.5 and shown and abs(float(shown) - float(atlas.c_cr[i, j])) <= 1e-3 * abs(float(atlas.c_cr[i, j])) and g
+        g = wait_for(under_thumb, "the metrics of the atlas node under the dragged thumb")
+        assert "gamma=0.5&" in d.current_url  # not selected before release
+        assert any(o.startswith("metrics.children") for o in d.execute_script("return window.__outputs;"))
+    finally:
+        ActionChains(d).release().perform()
+    wait_for(lambda: f"gamma={float(thumb.get_attribute('aria-valuenow')):g}&" in d.current_url
+             and f"gamma={g:g}&" in d.current_url, "the released point in the URL")
+    gd = d.find_element(By.CSS_SELECTOR, "#freq-map .js-plotly-plot")  # a map click moves both sliders
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", gd)
+    dx, dy = d.execute_script("""
+        var g = arguments[0], fl = g._fullLayout, r = g.getBoundingClientRect();
+        return [fl._size.l + fl.xaxis.l2p(3.0) - r.width / 2, fl._size.t + fl.yaxis.l2p(0.7) - r.height / 2];""", gd)
+    ActionChains(d).move_to_element_with_offset(gd, round(dx), round(dy)).perform()
+    d.execute_script(REQUESTS)
+    ActionChains(d).click().perform()
+    wait_for(lambda: "gamma=0.7&u_e=3" in d.current_url and "branch k" in text(d, "inspector-text"), "the clicked point")
+    wait_for(lambda: d.execute_script("return window.__outputs.length;") >= 3, "the click's requests")
+    outputs = d.execute_script("return window.__outputs;")
+    assert not any(o.startswith("metrics.children") for o in outputs), outputs
+    assert severe(d) == []
