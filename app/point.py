@@ -530,14 +530,16 @@ def register(app, ctx) -> None:
         out = point_job_view(ctx, set_progress, request, selection)
         return (*out, out[-1] or no_update)
 
-    # a slider's drag_value also follows every value the page sets (a map click, a case): only a
-    # drag (drag_value away from the value) asks the server for the metrics under the thumb
+    # a slider's drag_value also follows every value the page sets (a map click, a case switch:
+    # the selection has it already): only a thumb away from the selection (dragged, or moved by
+    # a key before the selection's answer) asks the server for the metrics under it
     app.clientside_callback(
-        """function (g, u, gv, uv) {
-            var moved = (typeof g === 'number' && g !== gv) || (typeof u === 'number' && u !== uv);
+        """function (g, u, sel) {
+            if (!sel) { return window.dash_clientside.no_update; }
+            var moved = (typeof g === 'number' && g !== sel.gamma) || (typeof u === 'number' && u !== sel.u_e);
             return moved ? {gamma: g, u_e: u} : window.dash_clientside.no_update;
         }""", Output("slider-drag", "data"), Input("gamma", "drag_value"), Input("u_e", "drag_value"),
-        State("gamma", "value"), State("u_e", "value"), prevent_initial_call=True)
+        State("selection", "data"), prevent_initial_call=True)
 
     @app.callback(Output("metrics", "children", allow_duplicate=True), Input("slider-drag", "data"),
                   State("selection", "data"), prevent_initial_call=True)
