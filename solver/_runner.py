@@ -215,23 +215,26 @@ def _shared(todo, processes, finish):
 
 def _ignore_sigint():
     """A pool worker's initializer: SIGINT ignored (only the parent decides; it started
-    ignored, see local_pool) and not blocked."""
+    blocked, see local_pool: one that came meanwhile is discarded here) and then unblocked."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 class _SpawnIgnoringSigint(mp.context.SpawnProcess):
-    """A spawned process started with SIGINT ignored (from the main thread; see local_pool)."""
+    """A spawned process started with SIGINT blocked until its initializer ignores it (from the
+    main thread; see local_pool).  Blocked, not ignored, here: a SIGINT to the parent while it
+    spawns stays pending and reaches the parent's handler after (ignoring it for those
+    milliseconds lost a Ctrl-C that came then); the child inherits the mask through exec."""
 
     @staticmethod
     def _Popen(process_obj):
         if threading.current_thread() is not threading.main_thread():
             return mp.context.SpawnProcess._Popen(process_obj)
-        held = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         try:
             return mp.context.SpawnProcess._Popen(process_obj)
         finally:
-            signal.signal(signal.SIGINT, held)
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
 
 
 class _SpawnContext(mp.context.SpawnContext):
@@ -245,10 +248,9 @@ _SPAWN = _SpawnContext()
 def local_pool(processes: int):
     """A pool of spawned worker processes that ignore SIGINT: a terminal's Ctrl-C reaches the
     whole process group, and only the parent decides.  Each worker is started while SIGINT is
-    ignored here (an ignored signal stays ignored through exec, and Python then installs no
-    KeyboardInterrupt handler; a few milliseconds per worker), so a Ctrl-C while they start up
-    (about a second of imports) cannot end one with a traceback; their initializer ignores it
-    again.  A SIGINT or SIGTERM to the parent while the pool starts is raised once it has
+    blocked here (the mask is inherited through exec; a few milliseconds per worker), so a
+    Ctrl-C while they start up (about a second of imports) stays pending in them and cannot end
+    one with a traceback; their initializer ignores it (discarding one pending) and unblocks it.  A SIGINT or SIGTERM to the parent while the pool starts is raised once it has
     started (a half-started pool cannot be stopped), never lost.  On any exit but success, e.g.
     an interrupt, the workers are terminated at once, not waited for.  Outside the main thread
     signals are left alone."""

@@ -174,6 +174,29 @@ def test_ctrl_c_while_the_pool_starts_is_raised_not_lost(monkeypatch):
     assert signal.getsignal(signal.SIGINT) is before  # restored
 
 
+def test_a_ctrl_c_while_a_worker_is_spawned_is_not_lost(monkeypatch):
+    """A SIGINT that reaches the parent while it spawns a worker (the worker must start with
+    SIGINT kept from it) is raised once the pool has started, not dropped: the parent blocks it
+    for those milliseconds instead of ignoring it (ignored, `reproduce` once ran to its end
+    after a Ctrl-C and exited 0)."""
+    import multiprocessing.context as mpc
+
+    from solver import Interrupted, interrupts
+    from solver._runner import local_pool
+
+    popen = mpc.SpawnProcess._Popen
+
+    def spawn_hit_by_ctrl_c(process_obj):
+        os.kill(os.getpid(), signal.SIGINT)  # inside the spawn
+        return popen(process_obj)
+
+    monkeypatch.setattr(mpc.SpawnProcess, "_Popen", staticmethod(spawn_hit_by_ctrl_c))
+    with pytest.raises(Interrupted) as stopped, interrupts():
+        with local_pool(1) as pool:
+            pool.apply(int, ("1",))
+    assert stopped.value.signum == signal.SIGINT
+
+
 def test_a_signal_in_a_deferred_block_waits_for_the_checkpoint():
     """Inside `deferred()` (a sweep's chunk computed in this process) a SIGTERM is raised at the
     next checkpoint (the sweep's next column), not inside whatever runs, e.g. compiled code
