@@ -220,7 +220,7 @@ def _ignore_sigint():
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
-class _SpawnIgnoringSigint(mp.context.SpawnProcess):
+class _SpawnSigintBlocked(mp.context.SpawnProcess):
     """A spawned process started with SIGINT blocked until its initializer ignores it (from the
     main thread; see local_pool).  Blocked, not ignored, here: a SIGINT to the parent while it
     spawns stays pending and reaches the parent's handler after (ignoring it for those
@@ -238,7 +238,7 @@ class _SpawnIgnoringSigint(mp.context.SpawnProcess):
 
 
 class _SpawnContext(mp.context.SpawnContext):
-    Process = _SpawnIgnoringSigint
+    Process = _SpawnSigintBlocked
 
 
 _SPAWN = _SpawnContext()
@@ -250,8 +250,9 @@ def local_pool(processes: int):
     whole process group, and only the parent decides.  Each worker is started while SIGINT is
     blocked here (the mask is inherited through exec; a few milliseconds per worker), so a
     Ctrl-C while they start up (about a second of imports) stays pending in them and cannot end
-    one with a traceback; their initializer ignores it (discarding one pending) and unblocks it.  A SIGINT or SIGTERM to the parent while the pool starts is raised once it has
-    started (a half-started pool cannot be stopped), never lost.  On any exit but success, e.g.
+    one with a traceback; their initializer ignores it (discarding one pending) and unblocks
+    it.  A SIGINT or SIGTERM to the parent while the pool starts is raised once it has started
+    (a half-started pool cannot be stopped), never lost.  On any exit but success, e.g.
     an interrupt, the workers are terminated at once, not waited for.  Outside the main thread
     signals are left alone."""
     main = threading.current_thread() is threading.main_thread()
