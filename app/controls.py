@@ -78,8 +78,7 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
     An output the page shows already (the controls' values as they came in, the sliders' ranges
     and the branch options of the current selection, an empty message: `message` is the one
     shown) is no_update: the page then redraws only what changed."""
-    shown = dict(case=case, actuation=actuation, sensing=sensing, sign=sign, gamma=gamma, u_e=u_e,
-                 beta=beta, mode=mode, tab=tab)
+    case_shown = case  # the control's value as it came in (the branch below rewrites `case`)
     msgs: list[str] = []
     cur = selection_of(current)
     if trigger in (None, "url") or cur is None:
@@ -149,13 +148,12 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
     pkey = point_token(sel)
     data = sel.to_dict()
     return (changed(query, search),
-            changed(sel.case if sel.case is not None else "custom", shown["case"]),
-            changed(sel.actuation, shown["actuation"]), changed(sel.sensing, shown["sensing"]),
-            changed(sel.sign, shown["sign"]), changed(sel.gamma, shown["gamma"]), *gamma_range,
-            changed(sel.u_e, shown["u_e"]), *u_e_range, changed(sel.beta, shown["beta"]),
-            changed(sel.mode or "crossing", shown["mode"]), options,
+            changed(sel.case if sel.case is not None else "custom", case_shown),
+            changed(sel.actuation, actuation), changed(sel.sensing, sensing), changed(sel.sign, sign),
+            changed(sel.gamma, gamma), *gamma_range, changed(sel.u_e, u_e), *u_e_range,
+            changed(sel.beta, beta), changed(sel.mode or "crossing", mode), options,
             messages(msgs) if msgs or message else no_update, changed(data, current),
-            changed(skey, surface_key), changed(pkey, point_key), changed(sel.tab, shown["tab"]),
+            changed(skey, surface_key), changed(pkey, point_key), changed(sel.tab, tab),
             changed(point_text(sel), point_text(cur) if cur is not None else None))
 
 

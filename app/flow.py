@@ -5,7 +5,6 @@ inspector (app.point) shows instead of the selection's eigenvalue until the sele
 """
 from __future__ import annotations
 
-import copy
 import functools
 import logging
 import math
@@ -62,9 +61,18 @@ def flow_sample(flow: dict | None, bc: str, mode: str, u_e: float):
 
 @functools.lru_cache(maxsize=1)
 def _flow_layout() -> dict:
-    """The two panels' subplot layout (built once: make_subplots is slow, ~25 ms a call)."""
-    return make_subplots(rows=1, cols=2, subplot_titles=("pinned-free beam (moment laws)",
-                                                         "cantilever (angle laws)")).to_plotly_json()["layout"]
+    """The two panels' layout, the same for every flow (built once: make_subplots is slow, ~25 ms
+    a call); shared, never changed: a figure takes a shallow copy."""
+    layout = make_subplots(rows=1, cols=2, subplot_titles=("pinned-free beam (moment laws)",
+                                                           "cantilever (angle laws)")).to_plotly_json()["layout"]
+    for n in ("", "2"):
+        layout[f"xaxis{n}"].update(title=dict(text="Re ω"), range=[-5, 130])
+        layout[f"yaxis{n}"].update(title=dict(text="Im ω"))
+    layout.update(margin=dict(MARGIN, t=50), plot_bgcolor="white", clickmode="event", uirevision="flow",
+                  legend=dict(font=dict(size=10), tracegroupgap=0, title=dict(text="branch")),
+                  shapes=[dict(type="line", xref=f"x{n} domain", x0=0, x1=1, yref=f"y{n}", y0=0, y1=0,
+                               line=dict(color="#d62728", width=1, dash="dash")) for n in ("", "2")])
+    return layout
 
 
 def flow_argand(flow: dict | None) -> dict:
@@ -72,7 +80,6 @@ def flow_argand(flow: dict | None) -> dict:
     has the colour it has in the Argand diagram in c, and the legend names the branches in order."""
     if not flow:
         return placeholder("no loci")
-    layout = copy.deepcopy(_flow_layout())
     traces, seen = [], set()
     for col, bc in ((1, "pinned"), (2, "cantilever")):
         axes = dict(xaxis="x" if col == 1 else "x2", yaxis="y" if col == 1 else "y2")
@@ -96,14 +103,7 @@ def flow_argand(flow: dict | None) -> dict:
                 customdata=[[x["u_e"], x["mode"], bc] for x in bad], name="flow limit",
                 marker=dict(symbol="star", size=14, color="#d62728"), showlegend=False,
                 hovertemplate="flow limit: %{text}<extra></extra>", **axes))
-        n = "" if col == 1 else "2"
-        layout[f"xaxis{n}"].update(title=dict(text="Re ω"), range=[-5, 130])
-        layout[f"yaxis{n}"].update(title=dict(text="Im ω"))
-    layout.update(margin=dict(MARGIN, t=50), plot_bgcolor="white", clickmode="event", uirevision="flow",
-                  legend=dict(font=dict(size=10), tracegroupgap=0, title=dict(text="branch")),
-                  shapes=[dict(type="line", xref=f"x{n} domain", x0=0, x1=1, yref=f"y{n}", y0=0, y1=0,
-                               line=dict(color="#d62728", width=1, dash="dash")) for n in ("", "2")])
-    return {"data": traces, "layout": layout}
+    return {"data": traces, "layout": dict(_flow_layout())}
 
 
 def click_flow(click) -> tuple[str, str, float] | None:
