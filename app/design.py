@@ -242,11 +242,12 @@ def layout() -> dict:
             dcc.Graph(id="design-pareto", className="graph", style={"height": "380px"},
                       figure=placeholder("run a search"), config=GRAPH_CONFIG),
             dcc.Store(id="design-request"), dcc.Store(id="design-result")], className="card area-design"),
-        "units": html.Section(html.Details([
-            html.Summary("Physical units (SI)"),
+        "units": html.Section([html.Details([
+            html.Summary("Physical units (SI)", id="units-summary", n_clicks=0),
             html.Div(beam_inputs, className="units-inputs"),
             html.Table(id="units-groups", className="metrics"),
-            html.Table(id="units-point", className="metrics")], id="units-details"), className="card area-units"),
+            html.Table(id="units-point", className="metrics")], id="units-details"),
+            dcc.Store(id="units-key")], className="card area-units"),
     }
 
 
@@ -277,8 +278,21 @@ def register(app, ctx) -> None:
     def pick(active_cell, click, result):
         return pick_view(triggered_id(), active_cell, click, result)
 
-    # the point's SI values change with the point (point-key), not with the eigenvalue inspected there
-    @app.callback(Output("units-groups", "children"), Output("units-point", "children"), *beam_states,
-                  Input("point-key", "data"), State("selection", "data"))
+    # The panel is computed only while it is open (a click on its summary, or Enter on it, opens
+    # and closes it): closed, a new point asks nothing (the panel's request and its ~40 table
+    # cells came with every point).  Its SI values change with the point (point-key), not with
+    # the eigenvalue inspected there; a closed panel is emptied, so that it never opens on
+    # another point's values.
+    app.clientside_callback(
+        """function (key, n, rows) {
+            var C = window.dash_clientside;
+            if ((n || 0) % 2 === 1) { return [{key: key, n: n}, C.no_update]; }
+            return [C.no_update, rows && rows.length ? [] : C.no_update];
+        }""", Output("units-key", "data"), Output("units-point", "children"),
+        Input("point-key", "data"), Input("units-summary", "n_clicks"), State("units-point", "children"),
+        prevent_initial_call=True)
+
+    @app.callback(Output("units-groups", "children"), Output("units-point", "children", allow_duplicate=True),
+                  *beam_states, Input("units-key", "data"), State("selection", "data"), prevent_initial_call=True)
     def units(*args):
         return units_view(args[:-2], args[-1])

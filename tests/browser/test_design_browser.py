@@ -56,3 +56,60 @@ def test_design_candidate_selects_mechanism_and_point_everywhere(home, artifacts
     (artifacts / "design-3d.png").write_bytes(png)
     d.save_screenshot(str(artifacts / "design.png"))
     assert severe(d) == []
+
+
+def _units_rows(d) -> dict:
+    """{row heading: its cells' text} of the units panel's point table."""
+    rows = {}
+    for r in d.find_elements(By.CSS_SELECTOR, "#units-point tr"):
+        th, tds = r.find_elements(By.CSS_SELECTOR, "th"), r.find_elements(By.CSS_SELECTOR, "td")
+        if th and tds:
+            rows[th[0].text] = [c.text for c in tds]
+    return rows
+
+
+def test_units_panel_follows_the_point_while_open_and_asks_nothing_while_closed(home):
+    """Open, the units panel shows the selected point (its c_cr is the metrics' c_cr) and follows
+    a new point; closed, it is emptied and a new point sends it no request; opened again, it
+    shows the point selected meanwhile."""
+    from selenium.webdriver.common.keys import Keys
+    from test_views_browser import REQUESTS
+    d = home  # the page at case 3, (0.85, 5); the panel closed
+    summary = d.find_element(By.ID, "units-summary")
+    thumb = d.find_element(By.CSS_SELECTOR, "#gamma [role=slider]")
+    assert _units_rows(d) == {}
+
+    def shows_point(gamma):
+        rows, c_cr = _units_rows(d), metric(d, "c_cr")
+        return (f"gamma={gamma}&" in d.current_url and "c_cr" in rows and c_cr
+                and abs(float(rows["c_cr"][0]) - float(c_cr)) <= 1e-3 * abs(float(c_cr)) and rows)
+
+    def new_point(key):
+        before = d.current_url
+        d.execute_script("arguments[0].scrollIntoView({block: 'center'});", thumb)
+        thumb.send_keys(key)
+        wait_for(lambda: d.current_url != before and "branch k" in text(d, "inspector-text"), "the slider's point")
+        return float(thumb.get_attribute("aria-valuenow"))
+
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", summary)
+    summary.click()
+    try:
+        rows = wait_for(lambda: shows_point("0.85"), "the units of the selected point")
+        assert rows["uₑ"][0] == "5" and rows["uₑ"][1].endswith("m/s (flow speed U_e of this beam)")
+        g = new_point(Keys.ARROW_LEFT)
+        wait_for(lambda: shows_point(f"{g:g}"), "the units of the new point")
+        d.execute_script("arguments[0].scrollIntoView({block: 'center'});", summary)
+        summary.click()  # closed
+        wait_for(lambda: _units_rows(d) == {}, "the closed panel emptied")
+        d.execute_script(REQUESTS)
+        g = new_point(Keys.ARROW_RIGHT)
+        wait_for(lambda: d.execute_script("return window.__outputs.length;") >= 3, "the new point's requests")
+        outputs = d.execute_script("return window.__outputs;")
+        assert not any("units-" in o for o in outputs), outputs
+        d.execute_script("arguments[0].scrollIntoView({block: 'center'});", summary)
+        summary.click()  # open again: the point selected while it was closed
+        wait_for(lambda: shows_point(f"{g:g}"), "the units of the point selected while closed")
+    finally:
+        if d.find_element(By.ID, "units-details").get_attribute("open") is not None:
+            summary.click()
+    assert severe(d) == []
