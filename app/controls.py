@@ -133,16 +133,17 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
         return value if value != before or isinstance(value, bool) != isinstance(before, bool) else no_update
 
     query = to_query(sel)
+    shown = cur if cur is not None else DEFAULT  # before the first selection: the layout's
     g0, g1 = solver.gamma_domain(sel.sensing)
     u0, u1 = solver.u_e_domain(sel.actuation)
     gamma_range = (g0, g1, slider_marks(g0, g1))
     u_e_range = (u0, u1, slider_marks(u0, u1))
-    if cur is not None and cur.sensing == sel.sensing:  # the gamma slider's range is the shown one
+    if shown.sensing == sel.sensing:  # the gamma slider's range is the shown one
         gamma_range = (no_update,) * 3
-    if cur is not None and cur.actuation == sel.actuation:
+    if shown.actuation == sel.actuation:
         u_e_range = (no_update,) * 3
     options = mode_options(sel.mechanism, sel.mode)
-    if cur is not None and options == mode_options(cur.mechanism, cur.mode):
+    if options == mode_options(shown.mechanism, shown.mode):
         options = no_update
     skey = {"key": sel.key, "beta": sel.beta}
     pkey = point_token(sel)
@@ -154,7 +155,7 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
             changed(sel.beta, beta), changed(sel.mode or "crossing", mode), options,
             messages(msgs) if msgs or message else no_update, changed(data, current),
             changed(skey, surface_key), changed(pkey, point_key), changed(sel.tab, tab),
-            changed(point_text(sel), point_text(cur) if cur is not None else None))
+            changed(point_text(sel), point_text(shown)))
 
 
 def layout() -> html.Aside:

@@ -566,9 +566,13 @@ def test_sync_initial_and_url(ctx):
     out = _sync(None, "")
     assert out[0] == "?case=3&gamma=0.85&u_e=5" and out[17] == DEFAULT.to_dict()
     assert out[16] is no_update and out[18] == {"key": CASE3.key, "beta": solver.BETA_REF}
+    # the first call at the default point leaves the layout's sliders' ranges and marks, branch
+    # options and point text as they are (the layout is built for DEFAULT)
+    assert all(out[i] is no_update for i in (6, 7, 8, 10, 11, 12, 15, 21))
     out = _sync("url", "?case=6&gamma=0.72&u_e=13")
     assert out[1] == 6 and (out[5], out[9]) == (0.72, 13.0) and (out[6], out[7]) == (0.3, 1.0)
     assert out[0] is no_update  # already canonical
+    assert out[15] == point.mode_options(solver.CASES[6], None) and "0.72" in str(out[21])
 
 
 @pytest.mark.parametrize("search", ["?case=99", "?gamma=abc&u_e=[1]", "?%00=%ff", "?beta=-1&mode=x"])
