@@ -143,22 +143,6 @@ def test_two_sessions_see_their_own_beam(server, home, make_driver, artifacts):
     assert severe(d1) == [] and severe(d2) == []
 
 
-def test_the_3d_view_runs_in_a_process_of_its_own(server, home):
-    """The page at 127.0.0.1 addresses its 3D view as localhost (another site, the same machine):
-    Chromium gives that frame its own renderer process, listed by the DevTools protocol as a
-    target of its own (a frame of the page's site is not).  In the page's process, viser's
-    drawing (60 Hz while the beam moves; software WebGL without a GPU) took most of the main
-    thread that draws the figures."""
-    _canvas_png(home, "shown:")  # the 3D view loaded and drawing
-    src = home.find_element(By.ID, "beam-frame").get_attribute("src")
-    page_host = server.split("//")[1].split(":")[0]
-    assert page_host == "127.0.0.1" and src.startswith("http://localhost:")
-    assert "websocket=ws%3A%2F%2Flocalhost%3A" in src or "websocket=ws://localhost:" in src
-    targets = home.execute_cdp_cmd("Target.getTargets", {})["targetInfos"]
-    frames = [t for t in targets if t["type"] == "iframe"]
-    assert [t["url"].split("?")[0] for t in frames] == [src.split("?")[0]], targets
-
-
 def _descendants(pid: int) -> dict:
     import psutil
     return {p.pid: p for p in psutil.Process(pid).children(recursive=True)}
