@@ -129,12 +129,6 @@
     });
   }
   var FRAME_WAIT_MS = 10000;  //: the 3D view is loaded at the latest this long after the page
-  /* the 3D view's host for the page's: the same machine named as another site, so that the
-     browser runs the frame in a process of its own.  A frame of the page's own site shares its
-     main thread, and viser draws at 60 Hz while the beam moves: in software WebGL (no GPU) that
-     took about 85 % of the page's main thread, and every figure waited on it.  Another host
-     name (a remote server) keeps the page's (one host, one site). */
-  var OTHER_SITE = {'127.0.0.1': 'localhost', '[::1]': 'localhost', 'localhost': '127.0.0.1'};
 
   window.dash_clientside = Object.assign({}, window.dash_clientside);
   window.dash_clientside.flutter = {
@@ -171,8 +165,7 @@
        the page's own main thread) starts after them, not in the middle of the first load */
     frame: function (session, port) {
       if (!session || !port) { return ''; }
-      var h = OTHER_SITE[window.location.hostname] || window.location.hostname;
-      var base = window.location.protocol + '//' + h + ':' + port;
+      var h = window.location.hostname, base = window.location.protocol + '//' + h + ':' + port;
       var src = base + '/?websocket=' + encodeURIComponent('ws://' + h + ':' + port + '/session/' + session);
       var t0 = Date.now();
       return new Promise(function (resolve) {
