@@ -171,10 +171,12 @@ def _beta_ok(beta) -> bool:
     return not isinstance(beta, bool) and isinstance(beta, (int, float)) and solver.BETA_MIN <= beta < 1
 
 
-def flow_view(ctx, surface_key, shown=None) -> tuple:
+def flow_view(ctx, surface_key, shown=None, tab="u_e") -> tuple:
     """(flow figure, flow-request, flow-shown); shown: the beta whose figure the page has (then
-    nothing is sent again: the loci in u_e depend on beta alone)."""
-    if not isinstance(surface_key, dict):
+    nothing is sent again: the loci in u_e depend on beta alone).  Nothing either while another
+    tab than theirs (tab, the Argand card's) is shown: the figure is ~430 kB of JSON, and it
+    came with every page load for a tab not shown; it is sent when its tab is opened."""
+    if not isinstance(surface_key, dict) or tab != "u_e":
         raise PreventUpdate
     beta = surface_key.get("beta")
     if not _beta_ok(beta) or beta == shown:
@@ -219,9 +221,9 @@ def ready(ctx, sel) -> bool:
 
 def register(app, ctx) -> None:
     @app.callback(Output("flow", "figure"), Output("flow-request", "data"), Output("flow-shown", "data"),
-                  Input("surface-key", "data"), State("flow-shown", "data"))
-    def flow(surface_key, shown):
-        return flow_view(ctx, surface_key, shown)
+                  Input("surface-key", "data"), Input("argand-tabs", "value"), State("flow-shown", "data"))
+    def flow(surface_key, tab, shown):
+        return flow_view(ctx, surface_key, shown, tab)
 
     @app.callback(Output("flow", "figure", allow_duplicate=True), Input("flow-request", "data"),
                   prevent_initial_call=True, **jobs.background("flow", interval=300))

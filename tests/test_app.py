@@ -813,6 +813,9 @@ def test_flow_view_and_job(ctx, data):
     assert len(go.Figure(fig).data) > 10
     with pytest.raises(PreventUpdate):  # the page has the loci of this beta: nothing sent again
         flow.flow_view(ctx, {"key": CASE6.key, "beta": solver.BETA_REF}, solver.BETA_REF)
+    with pytest.raises(PreventUpdate):  # their tab is not shown: nothing sent until it is opened
+        flow.flow_view(ctx, {"key": CASE3.key, "beta": solver.BETA_REF}, None, "c")
+    assert flow.flow_view(ctx, {"key": CASE3.key, "beta": solver.BETA_REF}, None, "u_e")[2] == solver.BETA_REF
 
 
 def test_layout_and_options():

@@ -15,7 +15,7 @@ import pytest
 
 import solver
 
-from pages import metric, open_page, severe, text, wait_for
+from pages import fig, metric, open_page, severe, text, wait_for
 
 try:
     from selenium.webdriver.common.by import By
@@ -238,4 +238,38 @@ def test_slider_drag_previews_the_atlas_metrics_and_a_value_set_by_the_page_asks
     wait_for(lambda: d.execute_script("return window.__outputs.length;") >= 3, "the click's requests")
     outputs = d.execute_script("return window.__outputs;")
     assert not any(o.startswith("metrics.children") for o in outputs), outputs
+    assert severe(d) == []
+
+
+FLOW_TRACES = """
+var found = null;
+(function walk(x) {
+  if (found !== null || !x || typeof x !== 'object') { return; }
+  if (Array.isArray(x)) { x.forEach(walk); return; }
+  if (x.props) {
+    if (x.props.id === 'flow') { found = x.props.figure || {}; return; }
+    Object.keys(x.props).forEach(function (k) { if (k !== 'figure' && k !== 'data') { walk(x.props[k]); } });
+  } else {
+    Object.keys(x).forEach(function (k) { walk(x[k]); });
+  }
+})(window.store.getState().layout);
+return found === null ? null : (found.data || []).length;
+"""
+
+
+def test_the_loci_in_u_e_are_sent_when_their_tab_opens(page_server, make_driver):
+    """The loci in u_e (~430 kB of figure) are not sent with a page whose Argand card shows the
+    loci in c: the page holds their placeholder until their tab is opened, which asks for them."""
+    d = make_driver()
+    open_page(d, page_server + "/?case=3&gamma=0.85&u_e=5")
+    wait_for(lambda: "branch k" in text(d, "inspector-text"), "the page loaded")
+    assert d.execute_script(FLOW_TRACES) == 1  # the layout's placeholder: one empty trace
+    d.execute_script(REQUESTS)
+    tab = d.find_element(By.ID, "tab-u_e")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", tab)
+    tab.click()
+    wait_for(lambda: fig(d, "flow") and any(n.startswith("k = ") for n in fig(d, "flow")["names"]),
+             "the loci in u_e drawn")
+    assert d.execute_script(FLOW_TRACES) > 10
+    assert any(o.startswith("..flow.figure") for o in d.execute_script("return window.__outputs;"))
     assert severe(d) == []
