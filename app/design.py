@@ -115,22 +115,17 @@ def design_job_view(ctx, set_progress, request) -> tuple:
                  "or a point to select it)" + (f"; {got['message']}" if got["message"] else ""))
 
 
-RESULT_HINT = "run a search: its candidates are listed and their Pareto set drawn here"
+PARETO_HINT = "run a search: its candidates and their Pareto set are drawn here"
 
 
-def result_box(rows, fig):
-    """The children of the design card's result: the candidates' table (rows) and the Pareto
-    graph of fig, or (fig None: no result yet) the hint.  Neither is in the layout before a
-    result: the empty plot cost a Plotly draw at every page load, often the load's last, and
-    the empty table loaded and ran the table's scripts (~0.5 MB) in every page."""
+def pareto_box(fig):
+    """The children of the Pareto card: the graph of fig, or (None) the hint.  The graph is not
+    in the layout until there is a result: an empty plot cost a Plotly draw at every page load,
+    often the load's last."""
     if fig is None:
-        return html.Div(RESULT_HINT, className="hint")
-    return [dash_table.DataTable(id="design-table", columns=[{"id": k, "name": n} for k, n in COLUMNS], data=rows,
-                                 style_table={"overflowX": "auto"}, style_cell={"fontSize": "13px"},
-                                 style_data_conditional=[{"if": {"state": "active"},
-                                                          "backgroundColor": "#fde8e4"}]),
-            dcc.Graph(id="design-pareto", className="graph", style={"height": "380px"}, figure=fig,
-                      config=GRAPH_CONFIG)]
+        return html.Div(PARETO_HINT, className="hint")
+    return dcc.Graph(id="design-pareto", className="graph", style={"height": "380px"}, figure=fig,
+                     config=GRAPH_CONFIG)
 
 
 def table_view(result) -> tuple:
@@ -253,7 +248,11 @@ def layout() -> dict:
                 html.Button("Search", id="design-run", n_clicks=0)], className="row design-controls"),
             jobs.widget("design", "the design search"),
             html.Div(id="design-status", className="hint"),
-            html.Div(result_box([], None), id="design-result-box"),
+            dash_table.DataTable(id="design-table", columns=[{"id": k, "name": n} for k, n in COLUMNS], data=[],
+                                 style_table={"overflowX": "auto"}, style_cell={"fontSize": "13px"},
+                                 style_data_conditional=[{"if": {"state": "active"},
+                                                          "backgroundColor": "#fde8e4"}]),
+            html.Div(pareto_box(None), id="design-pareto-box"),
             dcc.Store(id="design-request"), dcc.Store(id="design-result")], className="card area-design"),
         "units": html.Section([html.Details([
             html.Summary("Physical units (SI)", id="units-summary", n_clicks=0),
@@ -280,10 +279,12 @@ def register(app, ctx) -> None:
     def search(set_progress, req):
         return design_job_view(ctx, set_progress, req)
 
-    # no initial call: the layout starts with the hint (nothing drawn at load)
-    @app.callback(Output("design-result-box", "children"), Input("design-result", "data"), prevent_initial_call=True)
+    # no initial call: the layout starts with the empty table and the hint (nothing drawn at load)
+    @app.callback(Output("design-table", "data"), Output("design-pareto-box", "children"),
+                  Input("design-result", "data"), prevent_initial_call=True)
     def table(result):
-        return result_box(*table_view(result))
+        rows, fig = table_view(result)
+        return rows, pareto_box(fig)
 
     @app.callback(Output("design-pick", "data"), Input("design-table", "active_cell"),
                   Input("design-pareto", "clickData"), State("design-result", "data"), prevent_initial_call=True)

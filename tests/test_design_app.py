@@ -67,10 +67,9 @@ def test_table_and_pareto_figure(result):
     front = fig.data[1]
     assert front.name == "Pareto set" and list(front.customdata) == result["pareto"]
     assert design.table_view(None) == ([], None) and design.table_view({"candidates": "x"}) == ([], None)
-    # the result: the hint until there is one (no empty table or plot in the layout), then both
-    assert design.result_box([], None).children == design.RESULT_HINT
-    table, graph = design.result_box(rows, fig)
-    assert (table.id, table.data, graph.id, graph.figure) == ("design-table", rows, "design-pareto", fig)
+    # the Pareto card: the hint until there is a result (no empty plot in the layout), then the graph
+    assert design.pareto_box(None).children == design.PARETO_HINT
+    assert design.pareto_box(fig).id == "design-pareto" and design.pareto_box(fig).figure is fig
 
 
 def test_pick_selects_the_candidate_exactly(result):
