@@ -21,7 +21,7 @@ import solver
 
 from . import jobs
 from .common import selection_of, triggered_id
-from .figures import GRAPH_CONFIG, MARGIN, fmt
+from .figures import GRAPH_CONFIG, MARGIN, fmt, placeholder
 
 __all__ = ["OBJECTIVE_LABELS", "BEAM_FIELDS", "design_request_view", "design_job_view", "table_view",
            "pick_view", "picked_selection", "units_view", "beam_of", "layout", "register"]
@@ -115,23 +115,10 @@ def design_job_view(ctx, set_progress, request) -> tuple:
                  "or a point to select it)" + (f"; {got['message']}" if got["message"] else ""))
 
 
-PARETO_HINT = "run a search: its candidates and their Pareto set are drawn here"
-
-
-def pareto_box(fig):
-    """The children of the Pareto card: the graph of fig, or (None) the hint.  The graph is not
-    in the layout until there is a result: an empty plot cost a Plotly draw at every page load,
-    often the load's last."""
-    if fig is None:
-        return html.Div(PARETO_HINT, className="hint")
-    return dcc.Graph(id="design-pareto", className="graph", style={"height": "380px"}, figure=fig,
-                     config=GRAPH_CONFIG)
-
-
 def table_view(result) -> tuple:
-    """(table rows, Pareto figure or None) of a design result."""
+    """(table rows, Pareto figure) of a design result."""
     if not isinstance(result, dict) or not isinstance(result.get("candidates"), list):
-        return [], None
+        return [], placeholder("run a search")
     cands = result["candidates"]
     cell = lambda k, v: v if isinstance(v, str) else fmt(v, 5 if k == "gamma" else 4)
     rows = [{k: cell(k, c.get(k)) for k, _ in COLUMNS} for c in cands]
@@ -252,7 +239,8 @@ def layout() -> dict:
                                  style_table={"overflowX": "auto"}, style_cell={"fontSize": "13px"},
                                  style_data_conditional=[{"if": {"state": "active"},
                                                           "backgroundColor": "#fde8e4"}]),
-            html.Div(pareto_box(None), id="design-pareto-box"),
+            dcc.Graph(id="design-pareto", className="graph", style={"height": "380px"},
+                      figure=placeholder("run a search"), config=GRAPH_CONFIG),
             dcc.Store(id="design-request"), dcc.Store(id="design-result")], className="card area-design"),
         "units": html.Section([html.Details([
             html.Summary("Physical units (SI)", id="units-summary", n_clicks=0),
@@ -279,12 +267,11 @@ def register(app, ctx) -> None:
     def search(set_progress, req):
         return design_job_view(ctx, set_progress, req)
 
-    # no initial call: the layout starts with the empty table and the hint (nothing drawn at load)
-    @app.callback(Output("design-table", "data"), Output("design-pareto-box", "children"),
-                  Input("design-result", "data"), prevent_initial_call=True)
+    # no initial call: the layout starts with the empty table and its placeholder (no redraw at load)
+    @app.callback(Output("design-table", "data"), Output("design-pareto", "figure"), Input("design-result", "data"),
+                  prevent_initial_call=True)
     def table(result):
-        rows, fig = table_view(result)
-        return rows, pareto_box(fig)
+        return table_view(result)
 
     @app.callback(Output("design-pick", "data"), Input("design-table", "active_cell"),
                   Input("design-pareto", "clickData"), State("design-result", "data"), prevent_initial_call=True)

@@ -66,10 +66,7 @@ def test_table_and_pareto_figure(result):
     assert rows[0]["gamma"] == f"{result['candidates'][0]['gamma']:.5g}"
     front = fig.data[1]
     assert front.name == "Pareto set" and list(front.customdata) == result["pareto"]
-    assert design.table_view(None) == ([], None) and design.table_view({"candidates": "x"}) == ([], None)
-    # the Pareto card: the hint until there is a result (no empty plot in the layout), then the graph
-    assert design.pareto_box(None).children == design.PARETO_HINT
-    assert design.pareto_box(fig).id == "design-pareto" and design.pareto_box(fig).figure is fig
+    assert design.table_view(None)[0] == [] and design.table_view({"candidates": "x"})[0] == []
 
 
 def test_pick_selects_the_candidate_exactly(result):
