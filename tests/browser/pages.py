@@ -75,6 +75,17 @@ def open_page(d, url):
     wait_for(lambda: "branch k" in text(d, "inspector-text"), "the inspector")
 
 
+#: records the outputs of every callback request the page sends from now on
+REQUESTS = """
+window.__outputs = [];
+if (!window.__fetch0) { window.__fetch0 = window.fetch; }
+window.fetch = function (url, opts) {
+  try { window.__outputs.push(JSON.parse(opts.body).output || ''); } catch (e) { /* not a callback */ }
+  return window.__fetch0.apply(this, arguments);
+};
+"""
+
+
 HOME = "/?case=3&gamma=0.85&u_e=5"  #: the URL the page gives "/" (case 3 at (0.85, 5))
 
 

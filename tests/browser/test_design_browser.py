@@ -12,7 +12,7 @@ except ImportError:  # the browser_installed fixture fails with a clear message
 
 import solver
 
-from pages import fig, metric, severe, text, wait_for  # noqa: E402
+from pages import REQUESTS, fig, metric, severe, text, wait_for  # noqa: E402
 from test_app_browser import _canvas_png  # noqa: E402
 
 
@@ -73,7 +73,6 @@ def test_units_panel_follows_the_point_while_open_and_asks_nothing_while_closed(
     a new point; closed, it is emptied and a new point sends it no request; opened again, it
     shows the point selected meanwhile."""
     from selenium.webdriver.common.keys import Keys
-    from test_views_browser import REQUESTS
     d = home  # the page at case 3, (0.85, 5); the panel closed
     summary = d.find_element(By.ID, "units-summary")
     thumb = d.find_element(By.CSS_SELECTOR, "#gamma [role=slider]")

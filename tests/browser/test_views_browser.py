@@ -15,7 +15,7 @@ import pytest
 
 import solver
 
-from pages import fig, metric, open_page, severe, text, wait_for
+from pages import REQUESTS, fig, metric, open_page, severe, text, wait_for
 
 try:
     from selenium.webdriver.common.by import By
@@ -184,17 +184,6 @@ def test_stability_map_by_default_and_3d_surface_on_request(page_server, make_dr
     wait_for(lambda: (lambda s: s and not s["gl3d"] and s["marker"]
                       and s["marker"] == pytest.approx([u, g2], abs=0.02))(st()), "the map again")
     assert severe(d) == []
-
-
-#: records the outputs of every callback request the page sends from now on
-REQUESTS = """
-window.__outputs = [];
-if (!window.__fetch0) { window.__fetch0 = window.fetch; }
-window.fetch = function (url, opts) {
-  try { window.__outputs.push(JSON.parse(opts.body).output || ''); } catch (e) { /* not a callback */ }
-  return window.__fetch0.apply(this, arguments);
-};
-"""
 
 
 def test_slider_drag_previews_the_atlas_metrics_and_a_value_set_by_the_page_asks_nothing(page_server, make_driver):
