@@ -143,23 +143,26 @@
         return [figs[0] ? viewed(figs[0], eta, on) : nu, figs[1] ? stability(figs[1], view, selection) : nu,
                 figs[2] ? viewed(figs[2], eta, on) : nu];
       };
+      var names = nu;
       if (trig.indexOf('surface-data.data') >= 0 && data) {
-        if (!data.final && surfaces[data.name]) { return [nu, nu, nu, nu, nu]; }  // a part after the whole
-        var names = nu;
+        var late = !data.final && surfaces[data.name];  // a part after the whole
         if (data.final && !surfaces[data.name]) {
           surfaces[data.name] = data;
           names = (cached || []).concat([data.name]);
         }
-        if (data.name !== name) { return [nu, nu, nu, names, nu]; }  // an older surface's answer
-        return show(data.figures).concat([names, nu]);
+        if (data.name === name && !late) { return show(data.figures).concat([names, nu]); }
+        // another surface's answer (an older key's), or a part after the whole: nothing to
+        // draw, unless another input came in the same call (Dash merges the inputs that
+        // changed while a call was pending: the new key, whose copy is shown below)
+        if (trig.length === 1) { return [nu, nu, nu, names, nu]; }
       }
       var hit = name && surfaces[name];
-      if (!hit) { return [nu, nu, nu, nu, nu]; }
+      if (!hit) { return [nu, nu, nu, names, nu]; }
       var figs = show(hit.figures);
       if (trig.indexOf('propulsion-eta.value') >= 0 && trig.length === 1) { figs[0] = figs[1] = nu; }
       if (trig.indexOf('truncation-shade.value') >= 0 && trig.length === 1) { figs[1] = figs[2] = nu; }
       if (trig.indexOf('stability-view.value') >= 0 && trig.length === 1) { figs[0] = figs[2] = nu; }
-      return figs.concat([nu, hit.status]);
+      return figs.concat([names, hit.status]);
     },
     /* the 3D view's address, once the page's figures are drawn: its client (a WebGL scene in
        the page's own main thread) starts after them, not in the middle of the first load */

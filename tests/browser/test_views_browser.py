@@ -262,3 +262,40 @@ def test_the_loci_in_u_e_are_sent_when_their_tab_opens(page_server, make_driver)
     assert d.execute_script(FLOW_TRACES) > 10
     assert any(o.startswith("..flow.figure") for o in d.execute_script("return window.__outputs;"))
     assert severe(d) == []
+
+
+SURFACES_JS = """
+var F = window.dash_clientside.flutter, C = window.dash_clientside, saved = C.callback_context;
+var calls = arguments[0], out = [];
+try {
+  calls.forEach(function (c) {
+    C.callback_context = {triggered: c.trig.map(function (p) { return {prop_id: p, value: null}; })};
+    var r = F.surfaces(c.key, c.data, 'eta', [], 'map', [], null);
+    out.push(r.slice(0, 3).map(function (f) {  // a figure shown: its title; left as it is: null
+      return f === C.no_update ? null : ((f.layout && f.layout.title && (f.layout.title.text || f.layout.title)) || '');
+    }));
+  });
+} finally { C.callback_context = saved; }
+return out;
+"""
+
+
+def test_a_new_key_merged_with_another_surfaces_answer_still_shows_its_surface(home):
+    """Dash merges the inputs that change while a call is pending: a streamed part of another
+    mechanism's surfaces (an older key's) can come in the same call as the key of a surface the
+    page has a copy of (back at the start page).  The page shows its copy; a stale answer alone
+    draws nothing.  (Before, the call returned at the stale answer and the page kept the other
+    mechanism's maps: a design pick outside the atlas, then back home, once hung a test.)"""
+    d = home
+    key = {"key": solver.CASES[3].key, "beta": solver.BETA_REF}
+    stale = {"name": f"{solver.CASES[6].key}|0.5", "final": False, "status": "",
+             "figures": [{"data": [], "layout": {"title": {"text": "a stale part"}}}, None, None]}
+    shown, merged, alone = d.execute_script(SURFACES_JS, [
+        {"trig": ["surface-key.data"], "key": key, "data": None},
+        {"trig": ["surface-key.data", "surface-data.data"], "key": key, "data": stale},
+        {"trig": ["surface-data.data"], "key": key, "data": stale}])
+    title = fig(d, "freq-map")["title"]
+    assert solver.CASES[3].key in title and shown[0] == title  # the page's copy of case 3's maps
+    assert merged == shown, merged  # the key wins over the stale part in the same call
+    assert alone == [None, None, None]  # a stale part alone: nothing redrawn
+    assert severe(d) == []
