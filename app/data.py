@@ -15,6 +15,7 @@ import math
 import os
 import threading
 import time
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,6 +37,8 @@ LIMIT_ENV = "FLUTTER_APP_CACHE_LIMIT_MB"  #: environment variable: the memo's si
 MEMO_LIMIT_MB = 1024  #: default size limit of the memo; beyond it the oldest entries are evicted
 MEMO_VERSION = 3  #: bump when the meaning of a memoised value changes (3: surfaces at full resolution)
 ATLAS_RETRY_S = 10.0  #: a missing atlas is looked for again after this many seconds
+DECODED = 16  #: memo values kept decoded in the process (a point's loci take ms to decode, asked by 3 callbacks)
+DECODED_MAX_CHARS = 2_000_000  #: ... if their stored text is shorter than this (a point's: ~0.1-0.3 MB)
 STREAM_S = 1.0  #: a surface computed on demand is handed on, part done, at most this often
 BLOCK_COLUMNS = 4  #: u_e columns swept at a time by a surface computed on demand
 
@@ -146,6 +149,8 @@ class Data:
         self._atlas_error = ""
         self._atlas_checked = -1e9
         self._lock = threading.Lock()
+        self._decoded: OrderedDict = OrderedDict()  # memo key -> (stored text, its value)
+        self._decoded_lock = threading.Lock()
 
     # --- memo (JSON values in a diskcache) ---------------------------------
     def memo(self):
@@ -158,13 +163,27 @@ class Data:
 
     def memo_get(self, *parts):
         """The memoised value, or None if there is none; a damaged entry is discarded (and
-        `discarded(*parts)` says so once)."""
+        `discarded(*parts)` says so once).  The last DECODED values under DECODED_MAX_CHARS are
+        kept decoded while their stored text is unchanged: the same object is returned again
+        (read-only)."""
         key = self._memo_key(*parts)
         try:
             raw = self.memo().get(key)
             if raw is None:
                 return None
-            return json.loads(raw)
+            with self._decoded_lock:
+                hit = self._decoded.get(key)
+                if hit is not None and hit[0] == raw:
+                    self._decoded.move_to_end(key)
+                    return hit[1]
+            value = json.loads(raw)
+            if len(raw) > DECODED_MAX_CHARS:
+                return value
+            with self._decoded_lock:
+                self._decoded[key] = (raw, value)
+                while len(self._decoded) > DECODED:
+                    self._decoded.popitem(last=False)
+            return value
         except Exception as exc:  # noqa: BLE001 - a damaged entry is recomputed
             log.warning("damaged memo entry %s discarded (%s)", key, type(exc).__name__)
             self._discarded.add(key)

@@ -20,6 +20,7 @@ from dash.exceptions import PreventUpdate
 
 import solver
 from app import beam3d, controls, figures, flow, layout, point, surfaces
+from app import data as app_data
 from app.common import Context, point_token
 from app.data import Data, Surface, band_edges, decode_sweep, encode_sweep, surface_grid
 from app.query import DEFAULT, Selection, from_controls, parse_query, to_query
@@ -209,6 +210,20 @@ def test_memo_is_json_and_survives_damage(data):
     assert data.memo_get("test", 1) == {"a": [1, 2]}
     data.memo().set(data._memo_key("test", 2), "{not json")
     assert data.memo_get("test", 2) is None
+
+
+def test_memo_values_are_kept_decoded_while_their_text_is_unchanged(data):
+    first = data.memo_set({"a": [1, 2]}, "test", 3)
+    got = data.memo_get("test", 3)
+    assert got == first and data.memo_get("test", 3) is got  # decoded once, the same object again
+    data.memo().set(data._memo_key("test", 3), json.dumps({"a": [3]}))  # e.g. another worker's
+    assert data.memo_get("test", 3) == {"a": [3]}
+    data.memo().set(data._memo_key("test", 3), "{damaged")  # the stored text decides, not the copy
+    assert data.memo_get("test", 3) is None and data.discarded("test", 3)
+    for n in range(app_data.DECODED + 2):  # bounded: the oldest copies go
+        data.memo_set({"n": n}, "test-many", n)
+        data.memo_get("test-many", n)
+    assert len(data._decoded) == app_data.DECODED
 
 
 def test_point_is_memoised(data, point3):
