@@ -21,7 +21,7 @@ import solver
 
 from . import jobs
 from .common import selection_of, triggered_id
-from .figures import GRAPH_CONFIG, MARGIN, fmt, placeholder
+from .figures import GRAPH_CONFIG, MARGIN, fmt
 
 __all__ = ["OBJECTIVE_LABELS", "BEAM_FIELDS", "design_request_view", "design_job_view", "table_view",
            "pick_view", "picked_selection", "units_view", "beam_of", "layout", "register"]
@@ -115,10 +115,28 @@ def design_job_view(ctx, set_progress, request) -> tuple:
                  "or a point to select it)" + (f"; {got['message']}" if got["message"] else ""))
 
 
+RESULT_HINT = "run a search: its candidates are listed and their Pareto set drawn here"
+
+
+def result_box(rows, fig):
+    """The children of the design card's result: the candidates' table (rows) and the Pareto
+    graph of fig, or (fig None: no result yet) the hint.  Neither is in the layout before a
+    result: the empty plot cost a Plotly draw at every page load, often the load's last, and
+    the empty table loaded and ran the table's scripts (~0.5 MB) in every page."""
+    if fig is None:
+        return html.Div(RESULT_HINT, className="hint")
+    return [dash_table.DataTable(id="design-table", columns=[{"id": k, "name": n} for k, n in COLUMNS], data=rows,
+                                 style_table={"overflowX": "auto"}, style_cell={"fontSize": "13px"},
+                                 style_data_conditional=[{"if": {"state": "active"},
+                                                          "backgroundColor": "#fde8e4"}]),
+            dcc.Graph(id="design-pareto", className="graph", style={"height": "380px"}, figure=fig,
+                      config=GRAPH_CONFIG)]
+
+
 def table_view(result) -> tuple:
-    """(table rows, Pareto figure) of a design result."""
+    """(table rows, Pareto figure or None) of a design result."""
     if not isinstance(result, dict) or not isinstance(result.get("candidates"), list):
-        return [], placeholder("run a search")
+        return [], None
     cands = result["candidates"]
     cell = lambda k, v: v if isinstance(v, str) else fmt(v, 5 if k == "gamma" else 4)
     rows = [{k: cell(k, c.get(k)) for k, _ in COLUMNS} for c in cands]
@@ -235,12 +253,7 @@ def layout() -> dict:
                 html.Button("Search", id="design-run", n_clicks=0)], className="row design-controls"),
             jobs.widget("design", "the design search"),
             html.Div(id="design-status", className="hint"),
-            dash_table.DataTable(id="design-table", columns=[{"id": k, "name": n} for k, n in COLUMNS], data=[],
-                                 style_table={"overflowX": "auto"}, style_cell={"fontSize": "13px"},
-                                 style_data_conditional=[{"if": {"state": "active"},
-                                                          "backgroundColor": "#fde8e4"}]),
-            dcc.Graph(id="design-pareto", className="graph", style={"height": "380px"},
-                      figure=placeholder("run a search"), config=GRAPH_CONFIG),
+            html.Div(result_box([], None), id="design-result-box"),
             dcc.Store(id="design-request"), dcc.Store(id="design-result")], className="card area-design"),
         "units": html.Section([html.Details([
             html.Summary("Physical units (SI)", id="units-summary", n_clicks=0),
@@ -267,11 +280,10 @@ def register(app, ctx) -> None:
     def search(set_progress, req):
         return design_job_view(ctx, set_progress, req)
 
-    # no initial call: the layout starts with the empty table and its placeholder (no redraw at load)
-    @app.callback(Output("design-table", "data"), Output("design-pareto", "figure"), Input("design-result", "data"),
-                  prevent_initial_call=True)
+    # no initial call: the layout starts with the hint (nothing drawn at load)
+    @app.callback(Output("design-result-box", "children"), Input("design-result", "data"), prevent_initial_call=True)
     def table(result):
-        return table_view(result)
+        return result_box(*table_view(result))
 
     @app.callback(Output("design-pick", "data"), Input("design-table", "active_cell"),
                   Input("design-pareto", "clickData"), State("design-result", "data"), prevent_initial_call=True)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import diskcache
 import psutil
-from dash import Dash, DiskcacheManager
+from dash import Dash, DiskcacheManager, html
 
 import solver
 from solver.store import close_tracked, track
@@ -294,6 +294,9 @@ def create_app(data: Data, beams=None, warm: bool = True, prewarmed: bool = Fals
     app.server.register_error_handler(Exception, _bad_request)
     app.server.add_url_rule("/healthz", "healthz", lambda: health(data))
     app.layout = functools.partial(serve_layout, beams.port if beams is not None else None)
+    # what callbacks add to the page (the design table and graph, once a search has a result),
+    # for Dash's checks of the callbacks' ids in debug mode
+    app.validation_layout = html.Div([app.layout(), *design.result_box([], {})])
     if prewarmed:
         prewarm(ctx)
     if job_host:

@@ -66,7 +66,11 @@ def test_table_and_pareto_figure(result):
     assert rows[0]["gamma"] == f"{result['candidates'][0]['gamma']:.5g}"
     front = fig.data[1]
     assert front.name == "Pareto set" and list(front.customdata) == result["pareto"]
-    assert design.table_view(None)[0] == [] and design.table_view({"candidates": "x"})[0] == []
+    assert design.table_view(None) == ([], None) and design.table_view({"candidates": "x"}) == ([], None)
+    # the result: the hint until there is one (no empty table or plot in the layout), then both
+    assert design.result_box([], None).children == design.RESULT_HINT
+    table, graph = design.result_box(rows, fig)
+    assert (table.id, table.data, graph.id, graph.figure) == ("design-table", rows, "design-pareto", fig)
 
 
 def test_pick_selects_the_candidate_exactly(result):
