@@ -16,7 +16,7 @@ import solver
 
 from .query import GAMMA_STEP, U_E_STEP, Selection, from_controls
 
-__all__ = ["Context", "selection_of", "keep_exact", "off_step", "point_text", "messages", "triggered_id",
+__all__ = ["Context", "selection_of", "keep_exact", "off_step", "point_text", "messages", "triggered_id", "triggered_ids",
            "beta_text", "point_token", "travelling_eigenpair"]
 
 
@@ -112,6 +112,15 @@ def messages(lines) -> list:
 def beta_text(beta) -> str:
     """', β = 0.5' for a beta other than the reference, else ''."""
     return "" if beta == solver.BETA_REF else f", β = {beta:g}"
+
+
+def triggered_ids() -> list[str]:
+    """The ids of every input that fired (Dash merges the inputs that changed while a call was
+    pending), [] if the request's changedPropIds are not Dash's."""
+    try:
+        return [str(t["prop_id"]).rsplit(".", 1)[0] for t in dash_ctx.triggered]
+    except Exception:  # noqa: BLE001
+        return []
 
 
 def triggered_id():

@@ -14,7 +14,7 @@ from dash import Input, Output, State, dcc, html, no_update
 
 import solver
 
-from .common import keep_exact, messages, point_text, point_token, selection_of, triggered_id
+from .common import keep_exact, messages, point_text, point_token, selection_of, triggered_id, triggered_ids
 from .design import picked_selection
 from .flow import click_flow
 from .point import mode_options
@@ -158,16 +158,16 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
             changed(point_text(sel), point_text(shown)))
 
 
-def layout() -> html.Aside:
-    """The controls: mechanism, point and beta."""
-    sel = DEFAULT
+def layout(sel: Selection = DEFAULT) -> html.Aside:
+    """The controls (mechanism, point and beta) showing sel."""
     g0, g1 = solver.gamma_domain(sel.sensing)
     u0, u1 = solver.u_e_domain(sel.actuation)
     slider = dict(updatemode="mouseup", tooltip={"placement": "top", "always_visible": False})
     return html.Aside([
         html.H2("Mechanism"),
         html.Label("reference case", htmlFor="case"),
-        dcc.RadioItems(id="case", options=case_options(), value=3, className="cases"),
+        dcc.RadioItems(id="case", options=case_options(), value=sel.case if sel.case is not None else "custom",
+                       className="cases"),
         html.Div([
             dcc.Dropdown(id="actuation", options=list(solver.ACTUATIONS), value=sel.actuation,
                          clearable=False, searchable=False),
@@ -204,12 +204,34 @@ def register(app, ctx) -> None:
         Input("beta", "value"), Input("mode", "value"), Input("freq-map", "clickData"),
         Input("stability", "clickData"), Input("propulsion", "clickData"), Input("argand", "clickData"),
         Input("argand-tabs", "value"), Input("flow", "clickData"), Input("design-pick", "data"),
+        Input("url-check", "data"),
         State("selection", "data"), State("surface-key", "data"), State("point-key", "data"),
-        State("message", "children"))
+        State("message", "children"),
+        prevent_initial_call=True)  # the layout shows the page's selection (layout.serve_layout, boot)
     def sync(search, case, actuation, sensing, sign, gamma, u_e, beta, mode, map_click, surf_click,
-             prop_click, argand_click, tab, flow_click, design_pick, current, surface_key, point_key, message):
+             prop_click, argand_click, tab, flow_click, design_pick, url_check, current, surface_key,
+             point_key, message):
+        fired = triggered_ids()
         trigger = triggered_id()
+        if "url-check" in fired:  # the page's address is not what its layout was built for
+            trigger, search = "url", url_check.get("search") if isinstance(url_check, dict) else search
+        elif "url" in fired:  # the address wins over inputs that changed with it (a control mounting)
+            trigger = "url"
         click = {"freq-map": map_click, "stability": surf_click, "propulsion": prop_click}.get(trigger)
         return sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
                          click, argand_click, current, surface_key, point_key, tab, flow_click, design_pick,
                          message)
+
+    # once, at the page's load: the selection of the layout (layout.serve_layout's boot) into the
+    # features' stores, and where the page's address is not the layout's canonical query (or the
+    # layout did not know it), the selection callback reads the address
+    app.clientside_callback(
+        """function (boot) {
+            var nu = window.dash_clientside.no_update;
+            var search = window.location.search === '?' ? '' : window.location.search;
+            var check = boot && boot.query === search ? nu : {search: search};
+            if (!boot) { return [nu, nu, nu, check]; }
+            return [boot.selection, boot['surface-key'], boot['point-key'], check];
+        }""", Output("selection", "data", allow_duplicate=True), Output("surface-key", "data", allow_duplicate=True),
+        Output("point-key", "data", allow_duplicate=True), Output("url-check", "data"), Input("boot", "data"),
+        prevent_initial_call="initial_duplicate")

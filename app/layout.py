@@ -6,12 +6,15 @@ laptop, and on a wide screen the map, the Argand diagram and the 3D beam side by
 from __future__ import annotations
 
 import uuid
+from urllib.parse import urlsplit
 
+import flask
 from dash import dcc, html
 
 from . import beam, controls, design, point, surfaces
+from .common import messages, point_token
 from .point import mode_options
-from .query import DEFAULT
+from .query import DEFAULT, parse_query, to_query
 
 __all__ = ["serve_layout", "INTRO"]
 
@@ -20,21 +23,55 @@ INTRO = ("Where a flexible beam in axial flow, pinned at an actively driven join
          "The Argand diagram shows how its eigenvalues move as the gain c grows; click a locus point to "
          "inspect that eigenpair and watch its waveform in 3D.")
 
-STORES = ("selection", "surface-key", "surface-data", "surface-cached", "point-key", "surface-request", "point-request", "point-token", "argand-key",
-          "flow-request", "flow-shown", "current-wave", "compare", "marker-sink", "design-pick", "slider-drag")
+STORES = ("selection", "surface-key", "point-key", "surface-data", "surface-cached", "surface-request", "point-request",
+          "point-token", "argand-key", "flow-request", "flow-shown", "current-wave", "compare", "marker-sink",
+          "design-pick", "slider-drag", "url-check")
 
 
-def serve_layout(viser_port: int | None = None):
-    """The layout for one page load (a fresh session id, so every browser tab has its own beam)."""
-    cards = {**surfaces.layout(), **point.layout(mode_options(DEFAULT.mechanism)), **beam.layout(), **design.layout()}
-    stores = [dcc.Location(id="url", refresh=False), dcc.Store(id="session", data=uuid.uuid4().hex),
-              dcc.Store(id="viser-port", data=viser_port), *(dcc.Store(id=s) for s in STORES)]
+def page_address() -> tuple[str, str] | None:
+    """(path, query) of the page asking for its layout: from the layout request's Referer (the
+    page's own address, sent by the browser with its same-origin requests), or None (no request,
+    no Referer, another site's)."""
+    if not flask.has_request_context():
+        return None
+    ref = flask.request.referrer
+    try:
+        parts = urlsplit(ref) if ref else None
+    except ValueError:
+        return None
+    if parts is None or parts.netloc != flask.request.host:
+        return None
+    return parts.path or "/", "?" + parts.query if parts.query else ""
+
+
+def serve_layout(viser_port: int | None = None, address: tuple[str, str] | None = None):
+    """The layout for one page load (a fresh session id, so every browser tab has its own beam),
+    showing the selection of the page's address ((path, query); by default page_address()).
+
+    The controls show the address' selection and the `boot` store holds it with its canonical
+    query: the page's clientside boot puts it in the features' stores at once, so that they ask
+    for the page's figures without the selection callback's round trip.  Where the address is
+    not canonical (a query put right, the message says why) or not known (no Referer: `boot` is
+    None), the boot has the selection callback read the address (url-check)."""
+    address = page_address() if address is None else address
+    sel, msgs = parse_query(address[1]) if address is not None else (DEFAULT, [])
+    boot = None if address is None else {
+        "query": to_query(sel), "selection": sel.to_dict(), "surface-key": {"key": sel.key, "beta": sel.beta},
+        "point-key": point_token(sel)}
+    # the address as the page has it: dcc.Location then sets no prop as it mounts (which would
+    # call the selection callback)
+    url = dcc.Location(id="url", refresh=False, **({} if address is None else
+                                                    {"pathname": address[0], "search": address[1]}))
+    cards = {**surfaces.layout(), **point.layout(mode_options(sel.mechanism, sel.mode), sel.mode or "crossing", sel.tab),
+             **beam.layout(), **design.layout()}
+    stores = [url, dcc.Store(id="session", data=uuid.uuid4().hex), dcc.Store(id="viser-port", data=viser_port),
+              dcc.Store(id="boot", data=boot), *(dcc.Store(id=s) for s in STORES)]
     order = ("map", "argand", "beam", "inspector", "metrics", "propulsion", "stability", "design", "units")
     return html.Div([
         *stores,
         html.Header([html.H1("Feedback-induced flutter of a beam in axial flow"),
                      html.P(INTRO[0], className="intro"), html.P(INTRO[1], className="intro"),
-                     html.Div(id="message", className="message", role="alert")]),
-        html.Div([controls.layout(), html.Div([cards[k] for k in order], className="views")],
+                     html.Div(messages(msgs), id="message", className="message", role="alert")]),
+        html.Div([controls.layout(sel), html.Div([cards[k] for k in order], className="views")],
                  className="main"),
     ], className="page")

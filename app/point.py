@@ -479,13 +479,14 @@ def pin_view(n_clicks, current, selection):
     return {**sel.to_dict(), "mode": current.get("mode"), "c": current.get("c")}
 
 
-def layout(mode_choices) -> dict:
-    """The cards of this feature by name; mode_choices: the branch dropdown's first options."""
+def layout(mode_choices, mode: str = "crossing", tab: str = "c") -> dict:
+    """The cards of this feature by name; mode_choices, mode: the branch dropdown's first options
+    and value; tab: the Argand card's tab shown ('c' or 'u_e')."""
     return {
         "argand": html.Section([
             html.H2("Argand diagram"), jobs.widget("point", "the loci"),
             html.Div(id="point-status", className="warn"),
-            dcc.Tabs(id="argand-tabs", value="c", children=[
+            dcc.Tabs(id="argand-tabs", value=tab, children=[
                 dcc.Tab(label="loci in c at the point", value="c", id="tab-c",
                         children=[dcc.Graph(id="argand", className="graph", style={"height": "440px"},
                                             figure=placeholder("loading…"), config=GRAPH_CONFIG)]),
@@ -494,7 +495,7 @@ def layout(mode_choices) -> dict:
         "inspector": html.Section([
             html.H2("Inspector"),
             html.Div([html.Label("branch / mode", htmlFor="mode"),
-                      dcc.Dropdown(id="mode", options=mode_choices, value="crossing", clearable=False,
+                      dcc.Dropdown(id="mode", options=mode_choices, value=mode, clearable=False,
                                    className="mode-pick"),
                       html.Button("Pin as comparison for the 3D view", id="pin", n_clicks=0)],
                      className="row inspector-controls"),

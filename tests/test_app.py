@@ -853,6 +853,60 @@ def test_layout_and_options():
     assert opts[0] == "crossing" and opts[1] == "1" and opts[-1] == "1-2"
 
 
+def _by_id(page) -> dict:
+    found = {}
+
+    def walk(c):
+        if getattr(c, "id", None):
+            found[c.id] = c
+        kids = getattr(c, "children", None)
+        for k in kids if isinstance(kids, list) else [kids] if kids is not None else []:
+            walk(k)
+    walk(page)
+    return found
+
+
+def test_layout_shows_the_page_address():
+    """The layout built for a page's address holds its selection (the controls, and the boot
+    store the page puts in the features' stores at once): the features ask for its figures at
+    load without the selection callback's round trip."""
+    search = "?case=6&gamma=0.72&u_e=13&mode=2&tab=u_e"
+    sel, _ = parse_query(search)
+    c = _by_id(layout.serve_layout(1, ("/", search)))
+    assert c["boot"].data == {"query": search, "selection": sel.to_dict(), "point-key": point_token(sel),
+                              "surface-key": {"key": CASE6.key, "beta": solver.BETA_REF}}
+    assert to_query(sel) == search and (c["url"].pathname, c["url"].search) == ("/", search)
+    assert (c["case"].value, c["gamma"].value, c["gamma"].min, c["gamma"].max, c["u_e"].value) == (6, 0.72, 0.3, 1.0, 13.0)
+    assert (c["mode"].value, c["argand-tabs"].value) == ("2", "u_e") and "0.72" in str(c["point-text"].children)
+    assert c["mode"].options == point.mode_options(CASE6, "2")
+    assert getattr(c["selection"], "data", None) is None  # filled by the page's boot (a clientside callback)
+    # the selection callback, if called, finds everything shown: nothing is sent again
+    out = controls.sync_view("url", search, 6, "angle", "displacement", "-", 0.72, 13.0, solver.BETA_REF, "2",
+                             current=c["boot"].data["selection"], surface_key=c["boot"].data["surface-key"],
+                             point_key=c["boot"].data["point-key"], tab="u_e")
+    assert all(v is no_update for v in out)
+    # a query put right: the layout says why (the nearest bound); its boot query is the canonical one
+    c = _by_id(layout.serve_layout(1, ("/", "?gamma=0.05")))
+    assert c["boot"].data["selection"]["gamma"] == 0.1 and "0.1" in str(c["message"].children)
+    assert c["boot"].data["query"] == "?case=3&gamma=0.1&u_e=5"
+    # no address known (no request, no Referer): the defaults' controls, no boot (the page's
+    # boot has the selection callback read the address)
+    c = _by_id(layout.serve_layout(1))
+    assert c["boot"].data is None and getattr(c["url"], "search", None) is None and c["case"].value == 3
+
+
+def test_page_address_is_the_referer_of_the_same_site():
+    from flask import Flask
+    app = Flask(__name__)
+    for ref, want in (("http://localhost/?case=6&gamma=0.5", ("/", "?case=6&gamma=0.5")),
+                      ("http://localhost/", ("/", "")), ("http://localhost", ("/", "")),
+                      ("http://elsewhere.example/?case=6", None), (None, None), ("http://[bad", None)):
+        headers = {"Referer": ref} if ref else {}
+        with app.test_request_context("/_dash-layout", headers=headers):
+            assert layout.page_address() == want, ref
+    assert layout.page_address() is None  # outside a request
+
+
 def test_http_bad_requests_never_500(data):
     from app.server import create_app
     app = create_app(data, None, warm=False)

@@ -1326,7 +1326,7 @@ def test_every_server_callback_is_fuzzed(site):
     names_ = {cb.name for cb in _fast_and_background(site)}
     assert "url.search case.value actuation.value sensing.value sign.value gamma.value u_e.value beta.value " \
            "mode.value freq-map.clickData stability.clickData propulsion.clickData argand.clickData " \
-           "argand-tabs.value flow.clickData design-pick.data" in names_
+           "argand-tabs.value flow.clickData design-pick.data url-check.data" in names_
 
 
 @settings(max_examples=n(300), deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -299,3 +299,33 @@ def test_a_new_key_merged_with_another_surfaces_answer_still_shows_its_surface(h
     assert merged == shown, merged  # the key wins over the stale part in the same call
     assert alone == [None, None, None]  # a stale part alone: nothing redrawn
     assert severe(d) == []
+
+
+def test_the_first_load_asks_for_its_figures_without_the_selection_round_trip(page_server, make_driver):
+    """The layout is built for the page's query (its Referer): the features ask for the figures
+    of the point at once; the selection callback is called only for a query put right (then
+    once: the address is rewritten and the message says why)."""
+    d = make_driver()
+    script = d.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": REQUESTS})["identifier"]
+    try:
+        url = "/?case=6&gamma=0.5&u_e=4"
+        open_page(d, page_server + url)
+        wait_for(lambda: "angle/displacement/-" in fig(d, "freq-map")["title"]
+                 and "angle/displacement/- at γ = 0.5, u<sub>e</sub> = 4" in fig(d, "argand")["title"],
+                 "case 6's maps and Argand diagram at (0.5, 4)")
+        outputs = d.execute_script("return window.__outputs;")
+        assert not [o for o in outputs if "selection.data" in o], outputs  # no selection round trip
+        assert [o for o in outputs if "argand.figure" in o] and [o for o in outputs if "surface-data.data" in o]
+        assert d.current_url.endswith(url) and metric(d, "c_cr")
+        assert d.find_element(By.CSS_SELECTOR, "#gamma [role=slider]").get_attribute("aria-valuenow") == "0.5"
+        # a query put right (gamma below case 6's domain [0.3, 1]): the nearest bound, said
+        open_page(d, page_server + "/?case=6&gamma=0.05&u_e=4")
+        wait_for(lambda: d.current_url.endswith("/?case=6&gamma=0.3&u_e=4"), "the address put right")
+        assert "0.3" in text(d, "message") and "gamma" in text(d, "message")
+        wait_for(lambda: "angle/displacement/- at γ = 0.3, u<sub>e</sub> = 4" in fig(d, "argand")["title"],
+                 "the Argand diagram at the bound")
+        outputs = d.execute_script("return window.__outputs;")
+        assert len([o for o in outputs if "selection.data" in o]) == 1, outputs
+        assert severe(d) == []
+    finally:
+        d.execute_cdp_cmd("Page.removeScriptToEvaluateOnNewDocument", {"identifier": script})
