@@ -54,8 +54,9 @@ class Client:
         self.latency: list[tuple[str, float, bool]] = []  # (callback, ms, background)
         self.end_id = None
 
-    def _get(self, path):
-        with urllib.request.urlopen(self.base + path, timeout=60) as r:
+    def _get(self, path, headers=None):
+        req = urllib.request.Request(self.base + path, headers=headers or {})
+        with urllib.request.urlopen(req, timeout=60) as r:
             return r.read()
 
     def _post(self, path, body):
@@ -75,7 +76,8 @@ class Client:
             self._get(src)
         m = re.search(r'"end_id":\s*"([^"]+)"', page)
         self.end_id = m.group(1) if m else None
-        layout = json.loads(self._get("/_dash-layout"))
+        # the browser's layout request names the page (Referer): the layout shows its selection
+        layout = json.loads(self._get("/_dash-layout", {"Referer": self.base + "/" + search}))
         self.deps = [d for d in json.loads(self._get("/_dash-dependencies"))
                      if not d.get("clientside_function")]
         self.props = {}
@@ -83,8 +85,23 @@ class Client:
         self.props[("url", "search")] = search
         self.props[("url", "pathname")] = "/"
         initial = [d for d in self.deps if not d.get("prevent_initial_call")]
-        self._run(initial, changed=set())
+        self._run(initial, changed=self._boot(search))
         return 1000 * (time.perf_counter() - t0)
+
+    def _boot(self, search: str) -> set:
+        """What the page's clientside boot (app/controls.py) sets as the layout arrives: the
+        layout's selection into the features' stores, and url-check where the address is not the
+        layout's canonical query (the selection callback then reads it)."""
+        boot = self.props.get(("boot", "data"))
+        changed = set()
+        if isinstance(boot, dict):
+            for k in ("selection", "surface-key", "point-key"):
+                self.props[(k, "data")] = boot[k]
+                changed.add((k, "data"))
+        if not isinstance(boot, dict) or boot.get("query") != search:
+            self.props[("url-check", "data")] = {"search": search}
+            changed.add(("url-check", "data"))
+        return changed
 
     def _walk(self, node):
         if isinstance(node, list):

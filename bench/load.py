@@ -310,7 +310,7 @@ class User:
         self.wave_hint = ""  # what the 3D view must show: the label of the last inspected eigenpair
 
     # --- HTTP ---------------------------------------------------------------
-    def _http(self, method, path, kind, fast=False, body=None, base=None):
+    def _http(self, method, path, kind, fast=False, body=None, base=None, headers=None):
         """(status, bytes) of one request, recorded; connection errors and timeouts raise."""
         if self.abort.is_set():
             raise Abort()
@@ -321,7 +321,7 @@ class User:
         for attempt in (0, 1):
             try:
                 if method == "GET":
-                    r = self.http.get(url, timeout=(10, self.o.timeout))
+                    r = self.http.get(url, timeout=(10, self.o.timeout), headers=headers)
                 else:
                     r = self.http.post(url, data=json.dumps(body), timeout=(10, self.o.timeout),
                                        headers={"Content-Type": "application/json"})
@@ -387,7 +387,9 @@ class User:
         scripts = re.findall(r'<script src="(/[^"]+)"', text)
         for src in [s for s in scripts if "dash_renderer" in s or "dash_core_components." in s][:2]:
             self._http("GET", src, "get_js")
-        layout = self._json(self._http("GET", "/_dash-layout", "get_layout")[1], "get_layout")
+        # the browser's layout request names the page (Referer): the layout shows its selection
+        layout = self._json(self._http("GET", "/_dash-layout", "get_layout",
+                                       headers={"Referer": self.base + "/" + search})[1], "get_layout")
         deps = self._json(self._http("GET", "/_dash-dependencies", "get_dependencies")[1],
                           "get_dependencies")
         if not isinstance(deps, list) or not deps:
@@ -398,14 +400,25 @@ class User:
         self.session = self.props.get(("session", "data"))
         if not isinstance(self.session, str):
             self._bad("get_layout: no session store")
-        # what dcc.Location reports on mount
-        self.props.update({("url", "pathname"): "/", ("url", "search"): search, ("url", "hash"): "",
-                           ("url", "href"): self.base + "/" + search})
+        # what dcc.Location reports on mount: the props the layout left unset (a layout built for
+        # the page's address sets its pathname and search, and the URL-sync callback then waits)
+        loc = {("url", "pathname"): "/", ("url", "search"): search, ("url", "hash"): "",
+               ("url", "href"): self.base + "/" + search}
+        mounted = {k for k in loc if self.props.get(k) is None}
+        self.props.update(loc)
         self.expect = {"search": search}
-        # the initial callbacks; dcc.Location sets its props on mount, so the URL-sync callback
-        # sees url.search as the prop that triggered it, as in a browser
-        self._run([d for d in self.deps if d.initial and not d.clientside],
-                  changed={("url", "pathname"), ("url", "search"), ("url", "hash"), ("url", "href")})
+        # the initial callbacks, with what the page's clientside boot sets as the layout arrives:
+        # the layout's selection into the features' stores, and url-check where the address is
+        # not the layout's canonical query (the URL-sync callback then reads it)
+        boot = self.props.get(("boot", "data"))
+        if isinstance(boot, dict):
+            for k in ("selection", "surface-key", "point-key"):
+                self.props[(k, "data")] = boot[k]
+                mounted.add((k, "data"))
+        if not isinstance(boot, dict) or boot.get("query") != search:
+            self.props[("url-check", "data")] = {"search": search}
+            mounted.add(("url-check", "data"))
+        self._run([d for d in self.deps if d.initial and not d.clientside], changed=mounted)
         self.stats.page_loads.append(1000 * (time.perf_counter() - t0))
 
     def _walk(self, node):
