@@ -16,8 +16,8 @@ import solver
 
 from .query import GAMMA_STEP, U_E_STEP, Selection, from_controls
 
-__all__ = ["Context", "selection_of", "keep_exact", "off_step", "point_text", "messages", "triggered_id", "triggered_ids",
-           "beta_text", "point_token", "travelling_eigenpair"]
+__all__ = ["Context", "selection_of", "keep_exact", "off_step", "point_text", "messages", "triggered_id",
+           "triggered_ids", "beta_text", "point_token", "travelling_eigenpair"]
 
 
 @dataclass

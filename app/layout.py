@@ -62,8 +62,8 @@ def serve_layout(viser_port: int | None = None, address: tuple[str, str] | None 
     # call the selection callback)
     url = dcc.Location(id="url", refresh=False, **({} if address is None else
                                                     {"pathname": address[0], "search": address[1]}))
-    cards = {**surfaces.layout(), **point.layout(mode_options(sel.mechanism, sel.mode), sel.mode or "crossing", sel.tab),
-             **beam.layout(), **design.layout()}
+    cards = {**surfaces.layout(), **beam.layout(), **design.layout(),
+             **point.layout(mode_options(sel.mechanism, sel.mode), sel.mode or "crossing", sel.tab)}
     stores = [url, dcc.Store(id="session", data=uuid.uuid4().hex), dcc.Store(id="viser-port", data=viser_port),
               dcc.Store(id="boot", data=boot), *(dcc.Store(id=s) for s in STORES)]
     order = ("map", "argand", "beam", "inspector", "metrics", "propulsion", "stability", "design", "units")

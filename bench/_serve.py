@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 from support import free_port, wait_http  # noqa: E402
 
-__all__ = ["App", "ROOT", "free_port"]
+__all__ = ["App", "ROOT", "free_port", "boot"]
 
 
 class App:
@@ -95,3 +95,20 @@ class App:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def boot(props: dict, search: str) -> set:
+    """What the page's clientside boot (app/controls.py) sets as its layout arrives, applied to a
+    simulated page's props {(id, prop): value}: the layout's selection into the features' stores,
+    and url-check where the address (search) is not the layout's canonical query (the selection
+    callback then reads the address).  Returns the (id, prop) set."""
+    got = props.get(("boot", "data"))
+    changed = set()
+    if isinstance(got, dict):
+        for k in ("selection", "surface-key", "point-key"):
+            props[(k, "data")] = got[k]
+            changed.add((k, "data"))
+    if not isinstance(got, dict) or got.get("query") != search:
+        props[("url-check", "data")] = {"search": search}
+        changed.add(("url-check", "data"))
+    return changed

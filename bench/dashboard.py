@@ -29,7 +29,7 @@ import time
 import urllib.error
 import urllib.request
 
-from _serve import App
+from _serve import App, boot
 POLL_S = 0.02
 MAX_POLLS = 3000  # 60 s per background job at most
 MAX_FIRES = 200  # callbacks fired per user action at most
@@ -85,23 +85,8 @@ class Client:
         self.props[("url", "search")] = search
         self.props[("url", "pathname")] = "/"
         initial = [d for d in self.deps if not d.get("prevent_initial_call")]
-        self._run(initial, changed=self._boot(search))
+        self._run(initial, changed=boot(self.props, search))  # the page's clientside boot
         return 1000 * (time.perf_counter() - t0)
-
-    def _boot(self, search: str) -> set:
-        """What the page's clientside boot (app/controls.py) sets as the layout arrives: the
-        layout's selection into the features' stores, and url-check where the address is not the
-        layout's canonical query (the selection callback then reads it)."""
-        boot = self.props.get(("boot", "data"))
-        changed = set()
-        if isinstance(boot, dict):
-            for k in ("selection", "surface-key", "point-key"):
-                self.props[(k, "data")] = boot[k]
-                changed.add((k, "data"))
-        if not isinstance(boot, dict) or boot.get("query") != search:
-            self.props[("url-check", "data")] = {"search": search}
-            changed.add(("url-check", "data"))
-        return changed
 
     def _walk(self, node):
         if isinstance(node, list):

@@ -94,7 +94,7 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 
 import requests
 
-from _serve import ROOT, App
+from _serve import ROOT, App, boot
 TARGET_P95_MS = 1000.0
 MAX_FIRES = 100  # callbacks fired per user action at most (a runaway chain is an error)
 GAMMA_STEP, U_E_STEP = 0.01, 0.1  # slider steps = the atlas grid
@@ -410,15 +410,8 @@ class User:
         # the initial callbacks, with what the page's clientside boot sets as the layout arrives:
         # the layout's selection into the features' stores, and url-check where the address is
         # not the layout's canonical query (the URL-sync callback then reads it)
-        boot = self.props.get(("boot", "data"))
-        if isinstance(boot, dict):
-            for k in ("selection", "surface-key", "point-key"):
-                self.props[(k, "data")] = boot[k]
-                mounted.add((k, "data"))
-        if not isinstance(boot, dict) or boot.get("query") != search:
-            self.props[("url-check", "data")] = {"search": search}
-            mounted.add(("url-check", "data"))
-        self._run([d for d in self.deps if d.initial and not d.clientside], changed=mounted)
+        initial = [d for d in self.deps if d.initial and not d.clientside]
+        self._run(initial, changed=mounted | boot(self.props, search))
         self.stats.page_loads.append(1000 * (time.perf_counter() - t0))
 
     def _walk(self, node):

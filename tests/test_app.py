@@ -876,7 +876,8 @@ def test_layout_shows_the_page_address():
     assert c["boot"].data == {"query": search, "selection": sel.to_dict(), "point-key": point_token(sel),
                               "surface-key": {"key": CASE6.key, "beta": solver.BETA_REF}}
     assert to_query(sel) == search and (c["url"].pathname, c["url"].search) == ("/", search)
-    assert (c["case"].value, c["gamma"].value, c["gamma"].min, c["gamma"].max, c["u_e"].value) == (6, 0.72, 0.3, 1.0, 13.0)
+    assert (c["case"].value, c["gamma"].value, c["gamma"].min, c["gamma"].max, c["u_e"].value) == \
+        (6, 0.72, 0.3, 1.0, 13.0)
     assert (c["mode"].value, c["argand-tabs"].value) == ("2", "u_e") and "0.72" in str(c["point-text"].children)
     assert c["mode"].options == point.mode_options(CASE6, "2")
     assert getattr(c["selection"], "data", None) is None  # filled by the page's boot (a clientside callback)
