@@ -153,8 +153,11 @@
         if (data.name === name && !late) { return show(data.figures).concat([names, nu]); }
         // another surface's answer (an older key's), or a part after the whole: nothing to
         // draw, unless another input came in the same call (Dash merges the inputs that
-        // changed while a call was pending: the new key, whose copy is shown below)
-        if (trig.length === 1) { return [nu, nu, nu, names, nu]; }
+        // changed while a call was pending: the new key, whose copy is shown below).  An older
+        // key's background run wrote its status line as it ended: the shown surface's again
+        var shown = name && surfaces[name];
+        var status = data.final && data.name !== name ? (shown ? shown.status : '') : nu;
+        if (trig.length === 1) { return [nu, nu, nu, names, status]; }
       }
       var hit = name && surfaces[name];
       if (!hit) { return [nu, nu, nu, names, nu]; }

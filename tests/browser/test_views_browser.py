@@ -273,7 +273,7 @@ try {
     var r = F.surfaces(c.key, c.data, 'eta', [], 'map', [], null);
     out.push(r.slice(0, 3).map(function (f) {  // a figure shown: its title; left as it is: null
       return f === C.no_update ? null : ((f.layout && f.layout.title && (f.layout.title.text || f.layout.title)) || '');
-    }));
+    }).concat([r[4] === C.no_update ? null : r[4]]));  // and the status line
   });
 } finally { C.callback_context = saved; }
 return out;
@@ -284,20 +284,27 @@ def test_a_new_key_merged_with_another_surfaces_answer_still_shows_its_surface(h
     """Dash merges the inputs that change while a call is pending: a streamed part of another
     mechanism's surfaces (an older key's) can come in the same call as the key of a surface the
     page has a copy of (back at the start page).  The page shows its copy; a stale answer alone
-    draws nothing.  (Before, the call returned at the stale answer and the page kept the other
+    draws nothing, and an older key's run that ends (its callback wrote its status line) gets
+    the shown surface's status line back.  (Before, the call returned at the stale answer and the page kept the other
     mechanism's maps: a design pick outside the atlas, then back home, once hung a test.)"""
     d = home
     key = {"key": solver.CASES[3].key, "beta": solver.BETA_REF}
-    stale = {"name": f"{solver.CASES[6].key}|0.5", "final": False, "status": "",
+    # names no real surface has: the page's copy of them (a final answer is kept) is never shown
+    stale = {"name": "test/stale/-|0.5", "final": False, "status": "",
              "figures": [{"data": [], "layout": {"title": {"text": "a stale part"}}}, None, None]}
-    shown, merged, alone = d.execute_script(SURFACES_JS, [
+    ended = {**stale, "final": True, "status": "surfaces computed at the atlas' resolution (β = 0.5)"}
+    shown, merged, alone, late = d.execute_script(SURFACES_JS, [
         {"trig": ["surface-key.data"], "key": key, "data": None},
         {"trig": ["surface-key.data", "surface-data.data"], "key": key, "data": stale},
-        {"trig": ["surface-data.data"], "key": key, "data": stale}])
+        {"trig": ["surface-data.data"], "key": key, "data": stale},
+        {"trig": ["surface-data.data"], "key": key, "data": {**ended, "name": "test/ended/-|0.25"}}])
     title = fig(d, "freq-map")["title"]
     assert solver.CASES[3].key in title and shown[0] == title  # the page's copy of case 3's maps
+    assert "atlas" in shown[3] and "β" not in shown[3]  # with its own status line
     assert merged == shown, merged  # the key wins over the stale part in the same call
-    assert alone == [None, None, None]  # a stale part alone: nothing redrawn
+    assert alone == [None, None, None, None]  # a stale part alone: nothing redrawn
+    # an older key's background run ends (it wrote its status line): the shown surface's again
+    assert late == [None, None, None, shown[3]], late
     assert severe(d) == []
 
 
