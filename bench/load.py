@@ -15,10 +15,12 @@ Each user is a thread with its own HTTP keep-alive session (and up to --parallel
 flight, like a browser's connections to one host).  A user:
 
 1. loads the page `/?case=..&gamma=..&u_e=..` (a random case and atlas grid node): GET the page,
-   two of its JS bundles, `/_dash-layout` and `/_dash-dependencies`; reads the signed `end_id`
-   from the page's `_dash-config` and the session id from the layout's `session` store;
-2. fires the initial callbacks as the renderer does, from `/_dash-dependencies`: the URL-sync
-   callback first, then every callback whose inputs it changed (surfaces, marker, point/Argand,
+   two of its JS bundles, `/_dash-layout` (with the page as Referer, as a browser sends it) and
+   `/_dash-dependencies`; reads the signed `end_id` from the page's `_dash-config` and the
+   session id from the layout's `session` store;
+2. fires the initial callbacks as the renderer does, from `/_dash-dependencies`, with what the
+   page's clientside boot sets (the layout's selection; the URL-sync callback only where the
+   address is not canonical): every callback whose inputs changed (surfaces, marker, point/Argand,
    loci in u_e, flow pick, inspector, ...), each as soon as no callback still pending or in flight
    produces one of its inputs; bodies carry `output`, `outputs`, `inputs`, `state`,
    `changedPropIds`; every POST carries `?endId=<end_id>` as the renderer does;
