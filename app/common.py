@@ -17,7 +17,7 @@ import solver
 from .query import GAMMA_STEP, U_E_STEP, Selection, from_controls
 
 __all__ = ["Context", "selection_of", "keep_exact", "off_step", "point_text", "messages", "triggered_id",
-           "triggered_ids", "beta_text", "point_token", "travelling_eigenpair"]
+           "triggered_ids", "beta_text", "point_token", "surface_token", "travelling_eigenpair"]
 
 
 @dataclass
@@ -88,6 +88,11 @@ def point_text(sel: Selection | None) -> str:
 def point_token(sel: Selection) -> dict:
     """What names the loci of a point: (key, gamma, u_e, beta)."""
     return {"key": sel.key, "gamma": sel.gamma, "u_e": sel.u_e, "beta": sel.beta}
+
+
+def surface_token(sel: Selection) -> dict:
+    """What names the surfaces of a selection: (key, beta) (the surface-key store)."""
+    return {"key": sel.key, "beta": sel.beta}
 
 
 def travelling_eigenpair(sample, where: str, waveform):

@@ -14,7 +14,8 @@ from dash import Input, Output, State, dcc, html, no_update
 
 import solver
 
-from .common import keep_exact, messages, point_text, point_token, selection_of, triggered_id, triggered_ids
+from .common import (keep_exact, messages, point_text, point_token, selection_of, surface_token, triggered_id,
+                     triggered_ids)
 from .design import picked_selection
 from .flow import click_flow
 from .point import mode_options
@@ -145,7 +146,7 @@ def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta,
     options = mode_options(sel.mechanism, sel.mode)
     if options == mode_options(shown.mechanism, shown.mode):
         options = no_update
-    skey = {"key": sel.key, "beta": sel.beta}
+    skey = surface_token(sel)
     pkey = point_token(sel)
     data = sel.to_dict()
     return (changed(query, search),

@@ -12,7 +12,7 @@ import flask
 from dash import dcc, html
 
 from . import beam, controls, design, point, surfaces
-from .common import messages, point_token
+from .common import messages, point_token, surface_token
 from .point import mode_options
 from .query import DEFAULT, parse_query, to_query
 
@@ -56,7 +56,7 @@ def serve_layout(viser_port: int | None = None, address: tuple[str, str] | None 
     address = page_address() if address is None else address
     sel, msgs = parse_query(address[1]) if address is not None else (DEFAULT, [])
     boot = None if address is None else {
-        "query": to_query(sel), "selection": sel.to_dict(), "surface-key": {"key": sel.key, "beta": sel.beta},
+        "query": to_query(sel), "selection": sel.to_dict(), "surface-key": surface_token(sel),
         "point-key": point_token(sel)}
     # the address as the page has it: dcc.Location then sets no prop as it mounts (which would
     # call the selection callback)

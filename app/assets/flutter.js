@@ -143,7 +143,7 @@
         return [figs[0] ? viewed(figs[0], eta, on) : nu, figs[1] ? stability(figs[1], view, selection) : nu,
                 figs[2] ? viewed(figs[2], eta, on) : nu];
       };
-      var names = nu;
+      var names = nu, hit = name && surfaces[name];  // the page's copy of the key's surface
       if (trig.indexOf('surface-data.data') >= 0 && data) {
         var late = !data.final && surfaces[data.name];  // a part after the whole
         if (data.final && !surfaces[data.name]) {
@@ -155,11 +155,9 @@
         // draw, unless another input came in the same call (Dash merges the inputs that
         // changed while a call was pending: the new key, whose copy is shown below).  An older
         // key's background run wrote its status line as it ended: the shown surface's again
-        var shown = name && surfaces[name];
-        var status = data.final && data.name !== name ? (shown ? shown.status : '') : nu;
+        var status = data.final && data.name !== name ? (hit ? hit.status : '') : nu;
         if (trig.length === 1) { return [nu, nu, nu, names, status]; }
       }
-      var hit = name && surfaces[name];
       if (!hit) { return [nu, nu, nu, names, nu]; }
       var figs = show(hit.figures);
       if (trig.indexOf('propulsion-eta.value') >= 0 && trig.length === 1) { figs[0] = figs[1] = nu; }
