@@ -274,9 +274,12 @@ class BeamScenes:
     def _connect(self, client) -> None:
         session = self._session_of(client)
         gui = client.gui
-        gui.configure_theme(control_width="small", show_logo=False)
-        with gui.add_folder("Waveform"):
-            info = gui.add_markdown("*waiting for a selection in the dashboard*")
+        gui.configure_theme(control_width="small", show_logo=False, show_share_button=False)
+        # the panel as a caption along the bottom of the view, its controls folded: the beam is
+        # drawn above it, uncovered, at the page's widths (the frame is a column of the page)
+        gui.main_panel.float(x=-6, y=-6)
+        info = gui.add_markdown("*waiting for a selection in the dashboard*")
+        with gui.add_folder("animation and overlay", expand_by_default=False):
             play = gui.add_button("Pause")
             speed = gui.add_slider("cycles / s", min=0.05, max=2.0, step=0.05, initial_value=0.5)
             phase = gui.add_slider("phase Re(ω)τ (deg)", min=0, max=360, step=1, initial_value=0)
@@ -303,7 +306,7 @@ class BeamScenes:
         scene.add_label("/hinge/label", "hinge (actuated joint)", position=(0.0, 0.0, -0.3))
         scene.add_grid("/grid", width=3.0, height=1.5, position=(0.0, 0.0, -0.32))
         client.camera.position = (0.5, -1.3, 0.55)
-        client.camera.look_at = (0.45, 0.0, 0.0)
+        client.camera.look_at = (0.45, 0.0, -0.15)  # the beam in the upper part, above the panel
         view = _View(client, session, g, beam, compare)
 
         @play.on_click

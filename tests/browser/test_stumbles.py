@@ -127,6 +127,58 @@ def test_layout_fits_a_phone_and_shows_map_argand_and_beam_together(page_server,
     wait_for(lambda: _in_view(d, "#freq-map .main-svg") and _in_view(d, "#argand .main-svg")
              and _in_view(d, "#beam-frame"), "the map, the Argand diagram and the beam on one screen")
     d.save_screenshot(str(artifacts / "wide-1600.png"))
+    # ... and the beam itself, not viser's panel over it: its colour in the canvas outside the panel
+    frame = d.find_element(By.ID, "beam-frame")
+    d.switch_to.frame(frame)
+    try:
+        panel = wait_for(lambda: d.execute_script(PANEL_JS), "viser's panel with the beam's label")
+        canvas = d.find_element(By.TAG_NAME, "canvas")
+        free, drawn = wait_for(lambda: (lambda n: n if n[1] > 1500 else None)(
+            _beam_pixels(_without_panel(d, canvas), canvas.size, panel)), "the beam drawn in the 3D view")
+    finally:
+        d.switch_to.default_content()
+    d.save_screenshot(str(artifacts / "wide-1600-beam.png"))
+    assert free > 0.8 * drawn, (free, drawn)  # the beam is seen, not under the panel
+    assert panel["y0"] > 0.45 * panel["h"], panel  # the panel is a caption at the bottom, not over the beam
+
+
+#: viser's floating panel: the fixed box holding the beam's label
+PANEL_EL = """
+var w = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT), n;
+while ((n = w.nextNode()) && !/shown:/.test(n.textContent)) {}
+var e = n && n.parentElement;
+while (e && getComputedStyle(e).position !== 'fixed') { e = e.parentElement; }
+"""
+#: its rectangle, and the frame's height
+PANEL_JS = PANEL_EL + """if (!e) { return null; }
+var r = e.getBoundingClientRect();
+return {x0: r.left, y0: r.top, x1: r.right, y1: r.bottom, h: innerHeight};"""
+
+
+def _without_panel(d, canvas) -> bytes:
+    """A PNG of the 3D canvas with viser's panel hidden for the moment (what is under it)."""
+    d.execute_script(PANEL_EL + "e.style.visibility = 'hidden';")
+    try:
+        return canvas.screenshot_as_png
+    finally:
+        d.execute_script(PANEL_EL + "e.style.visibility = '';")
+
+
+def _beam_pixels(png: bytes, size: dict, panel: dict) -> tuple[int, int]:
+    """(pixels outside the panel, pixels in all) of the canvas in the beam's blue (app.beam3d's
+    BEAM_COLOUR, darker where the light falls obliquely; more than the thin flow arrows, also
+    blue, would make alone)."""
+    import io
+
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+    sy, sx = img.shape[0] / size["height"], img.shape[1] / size["width"]
+    y, x = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    under = (x >= panel["x0"] * sx) & (x < panel["x1"] * sx) & (y >= panel["y0"] * sy) & (y < panel["y1"] * sy)
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    near = (b - r > 80) & (b - g > 40)
+    return int((near & ~under).sum()), int(near.sum())
 
 
 def test_nothing_overlaps(page_server, make_driver, artifacts):
