@@ -39,6 +39,7 @@ ETA_COLOURS = {"eta_above_1": "#7b3294", "negative_thrust": "#5e5e5e"}
 ETA_LABELS = {"eta_above_1": "η > 1 (joint term, see the README)", "negative_thrust": "thrust < 0 (drag)"}
 LABEL_MIN_CELLS = 12  #: a band smaller than this many grid cells gets no Π_j label
 LABEL_MIN_GAP = 0.12  #: labels closer than this (fraction of the axes) are not both drawn
+LABEL_EDGE = 0.06  #: a label this close to an edge of the map (fraction of the axis) is drawn inward of its point
 
 
 def _point_hover() -> str:
@@ -125,6 +126,15 @@ def band_labels(s: Surface) -> list[tuple[int, float, float]]:
     return sorted(out)
 
 
+def _inward(v: float, axis, name: str, low: str, high: str) -> dict:
+    """The anchor of a label at v on `axis` that keeps it inside the map: its edge at v where v is
+    within LABEL_EDGE of the axis' low or high end (a centred label there would cross the edge
+    onto the tick labels), else centred."""
+    f = (v - float(axis[0])) / (float(axis[-1] - axis[0]) or 1.0)
+    side = low if f < LABEL_EDGE else high if f > 1 - LABEL_EDGE else None
+    return {f"{name}anchor": side} if side else {}
+
+
 TRUNCATION_COLOUR = "rgba(255, 255, 255, 0.6)"  #: the shade over truncation-sensitive cells
 TRUNCATION_WORDS = ("truncation-sensitive: with two more branches c<sub>cr</sub> changes by > 1 % "
                     "or the kind or mode changes")
@@ -185,7 +195,9 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
     annotations = []
     for j, x, y in band_labels(s):  # no hover text: a label never takes the click from the map
         annotations.append(dict(x=x, y=y, text=f"Π<sub>{j}</sub>", showarrow=False,
-                                font=dict(color="white", size=13), bgcolor="rgba(0,0,0,0.35)"))
+                                font=dict(color="white", size=13), bgcolor="rgba(0,0,0,0.35)",
+                                **_inward(x, s.u_e, "x", "left", "right"),
+                                **_inward(y, s.gamma, "y", "bottom", "top")))
     layout = dict(
         title=dict(TITLE, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
         xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),

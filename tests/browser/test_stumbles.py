@@ -204,6 +204,14 @@ def test_nothing_overlaps(page_server, make_driver, artifacts):
     labels = rects(d, "#freq-map .annotation")
     assert len(labels) >= 3
     assert not any(overlap(a, b) for i, a in enumerate(labels) for b in labels[i + 1:]), labels
+    area = d.execute_script("""
+        var g = document.querySelector('#freq-map .js-plotly-plot'), fl = g._fullLayout;
+        var r = g.getBoundingClientRect(), xa = fl.xaxis, ya = fl.yaxis;
+        return {x0: r.left + xa._offset, x1: r.left + xa._offset + xa._length,
+                y0: r.top + ya._offset, y1: r.top + ya._offset + ya._length};""")
+    outside = [a for a in labels if a["x0"] < area["x0"] - 1 or a["x1"] > area["x1"] + 1
+               or a["y0"] < area["y0"] - 1 or a["y1"] > area["y1"] + 1]
+    assert outside == [], (outside, area)  # a label at an edge is drawn inside the map, off the ticks
     assert severe(d) == []
 
 
