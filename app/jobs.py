@@ -142,7 +142,8 @@ def watch_view(ctx, kind, ready, running, request, selection, cancels, watch) ->
     """(request, status, watch) when a background run of `kind` stops (running turns False).
 
     ready(ctx, sel) says whether the selection's result is there.  A run that the user cancelled is
-    reported as cancelled unless its result arrived all the same.  A run whose process ended
+    reported as cancelled unless its result arrived all the same or the page has moved on to
+    another selection (the run's request is not the page's).  A run whose process ended
     without a result, or without handing on the result it stored (see delivered), is filed
     again, at most JOB_RETRIES times, and the status says so; a
     finished run, or one still at work (a newer run replaced an older one), changes nothing.
@@ -154,8 +155,8 @@ def watch_view(ctx, kind, ready, running, request, selection, cancels, watch) ->
     sel = selection_of(selection)
     matches = sel is not None and _token(kind, request) == [getattr(sel, k) for k in JOB_TOKENS[kind]]
     if cancels > seen:
-        if matches and ready(ctx, sel):  # cancelled too late: the result is shown, nothing to report
-            return no_update, no_update, {"cancels": cancels}
+        if not matches or ready(ctx, sel):  # cancelled too late (the result is shown), or the
+            return no_update, no_update, {"cancels": cancels}  # page has moved on: nothing to report
         return no_update, f"{what} was cancelled; change the selection and back to start it again", \
             {"cancels": cancels}
     def shown():  # the result is there, and its run did not end without handing it on

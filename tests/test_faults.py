@@ -293,6 +293,10 @@ def test_watch_leaves_finished_cancelled_and_still_working_runs_alone(data, quic
         jobs.watch_view(Context(data), "point", point.ready, True, request, sel, 0, None)
     req, text, seen = jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 1, {"cancels": 0})
     assert req is no_update and "cancelled" in text and seen == {"cancels": 1}
+    # a cancel whose run stopped after the page moved on to another point: no "cancelled" under it
+    req, text, seen = jobs.watch_view(Context(data), "point", point.ready, False, {**request, "gamma": 0.7},
+                                      sel, 1, {"cancels": 0})
+    assert req is no_update and text is no_update and seen == {"cancels": 1}
     with pytest.raises(PreventUpdate):  # a stale request (the selection moved on)
         jobs.watch_view(Context(data), "point", point.ready, False, {**request, "gamma": 0.7}, sel, 0, None)
     data.compute_point(KEY, G, U, B)
