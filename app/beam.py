@@ -23,7 +23,8 @@ def layout() -> dict:
         html.H2("3D waveform (viser)"),
         html.Iframe(id="beam-frame", className="beam-frame", title="3D waveform (viser)"),
         html.Div("play/pause, speed, phase, amplitude, aspect ratio and the comparison overlay: "
-                 "\u201canimation and overlay\u201d in the 3D view's panel", className="hint")], className="card area-beam")}
+                 "\u201canimation and overlay\u201d in the 3D view's panel", className="hint"),
+    ], className="card area-beam")}
 
 
 def register(app, ctx) -> None:
