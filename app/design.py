@@ -28,7 +28,7 @@ __all__ = ["OBJECTIVE_LABELS", "BEAM_FIELDS", "design_request_view", "design_job
 
 log = logging.getLogger("app")
 
-OBJECTIVE_LABELS = {"eta_te": "η_te: trailing-edge efficiency (≤ 1)", "eta": "η: the study's Froude efficiency",
+OBJECTIVE_LABELS = {"eta_te": "ηₜₑ: trailing-edge efficiency (≤ 1)", "eta": "η: the study's Froude efficiency",
                     "eta_star": "η*: single-wave estimate", "psf": "PSF: phase smoothness"}
 #: (solver.dimensional keyword, label, default): a silicone strip in water
 BEAM_FIELDS = (("length", "L: length (m)", 0.2), ("width", "w: width (m)", 0.02),
@@ -37,7 +37,7 @@ BEAM_FIELDS = (("length", "L: length (m)", 0.2), ("width", "w: width (m)", 0.02)
                ("fluid_density", "ρ_f: fluid density (kg/m³)", 1000.0),
                ("flow_speed", "U_e: flow speed (m/s)", 0.1))
 COLUMNS = (("mechanism", "mechanism"), ("gamma", "γ"), ("c_cr", "c_cr"), ("omega_cr", "Ω_cr"), ("mode", "mode"),
-           ("eta_te", "η_te"), ("eta", "η"), ("eta_star", "η*"), ("psf", "PSF"), ("objective_value", "objective"))
+           ("eta_te", "ηₜₑ"), ("eta", "η"), ("eta_star", "η*"), ("psf", "PSF"), ("objective_value", "objective"))
 DESIGN_UE = 5.0
 
 

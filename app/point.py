@@ -68,7 +68,7 @@ def metrics_notes(point: dict | None) -> list[str]:
         notes.append("Thrust < 0: the wave pushes the fluid forward (drag), so η = F U / P is negative.")
     elif isinstance(eta, (int, float)) and math.isfinite(eta) and eta > 1:
         notes.append(f"η = {eta:.3g} > 1: the thrust term U²|f′(0)|² at the joint is not matched by a "
-                     "power term there (docs/model.md §6); it is reported as the formula gives it; η_te, "
+                     "power term there (docs/model.md §6); it is reported as the formula gives it; ηₜₑ, "
                      "with thrust and power both at the free end, is bounded by 1 where its thrust is > 0 "
                      "(see the README, Notes on the numbers).")
     if point.get("eta_star") is None:
@@ -214,12 +214,12 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
 def _inspector_layout() -> dict:
     """The inspector's 2 x 2 subplot layout (built once: make_subplots is slow)."""
     fig = make_subplots(rows=2, cols=2, vertical_spacing=0.18, horizontal_spacing=0.12,
-                        subplot_titles=("mode shape |f(u)|", "phase φ(u)", "dφ/du",
-                                        "Re v(u, τ) at τ = kπ/(4Ω), k = 0..7"))
+                        subplot_titles=("mode shape |f(u)|", "phase φ(u)", "dφ/du", "Re v(u, τ)"))
     for row, col in ((1, 1), (1, 2), (2, 1), (2, 2)):
         fig.update_xaxes(title_text="u", row=row, col=col, range=[0, 1])
-    fig.update_layout(margin=dict(MARGIN, t=70), height=520, plot_bgcolor="white",
-                      legend=dict(font=dict(size=9), x=1.0, y=0.0))
+    # the title takes two lines (see inspector); Re v's curves are named by Ωτ
+    fig.update_layout(margin=dict(MARGIN, t=100), height=540, plot_bgcolor="white",
+                      legend=dict(font=dict(size=9), x=1.0, y=0.0, title=dict(text="Ωτ =", font=dict(size=9))))
     return fig.to_plotly_json()["layout"]
 
 
@@ -256,7 +256,10 @@ def inspector(wf, label: str = "") -> dict:
     data += [line(snap, "4", f"{k}π/4", f"hsl({int(360 * k / 8)}, 65%, 45%)", showlegend=True,
                   legendgroup="snap", line={"width": 1.5})
              for k, snap in enumerate(wf.snapshots(8))]
-    layout = {**_inspector_layout(), "title": {**TITLE, "text": label, "font": {"size": 12}}}
+    # two lines (the point; the eigenpair): Plotly lifts a title's first line by the lines below
+    # it, so its pad puts the first line below the mode bar's strip still
+    layout = {**_inspector_layout(), "title": {**TITLE, "text": label.replace(": ", ":<br>", 1),
+                                               "font": {"size": 12}, "pad": {"t": 30 + 16}}}
     d = np.asarray(wf.dphase, float)
     d = d[np.isfinite(d)]
     if d.size:
@@ -286,7 +289,7 @@ def mode_options(mech: solver.Mechanism, current: str | None = None) -> list[dic
 # --- callbacks ------------------------------------------------------------------------------
 
 #: the metrics' labels as the page typesets them
-LABELS = {"c_cr": ["c", html.Sub("cr")], "Ω_cr": ["Ω", html.Sub("cr")]}
+LABELS = {"c_cr": ["c", html.Sub("cr")], "Ω_cr": ["Ω", html.Sub("cr")], "η_te": ["η", html.Sub("te")]}
 
 
 def _metrics(point):
@@ -500,7 +503,7 @@ def layout(mode_choices, mode: str = "crossing", tab: str = "c") -> dict:
                       html.Button("Pin as comparison for the 3D view", id="pin", n_clicks=0)],
                      className="row inspector-controls"),
             html.Div(id="inspector-text", className="inspector-text"),
-            dcc.Graph(id="inspector", className="graph", style={"height": "520px"},
+            dcc.Graph(id="inspector", className="graph", style={"height": "540px"},
                       figure=placeholder("loading…"), config=GRAPH_CONFIG)], className="card area-inspector"),
         "metrics": html.Section([html.H2("Critical point"), html.Table(id="metrics", className="metrics")],
                                 className="card area-metrics"),

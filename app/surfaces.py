@@ -300,9 +300,9 @@ EFFICIENCIES = {"eta": ("eta", None, "Froude efficiency η (the study's)", "η")
 EFFICIENCY_WORDS = {
     "eta": "η = F U / P, the study's Froude efficiency: its thrust F counts a joint term U²|f′(0)|²/4 "
            "that no power term matches, so η exceeds 1 in large regions (6.1 at case 3, γ = 0.85, uₑ = 5).",
-    "eta_te": "η_te = F_te U / P_te, the trailing-edge efficiency of elongated-body theory (thrust and power "
-              "both at the free end): P_te − F_te U = (U/4)|iΩf(1) + U f′(1)|² ≥ 0, so η_te ≤ 1 wherever "
-              "the trailing-edge thrust F_te > 0."}
+    "eta_te": "ηₜₑ = Fₜₑ U / Pₜₑ, the trailing-edge efficiency of elongated-body theory (thrust and power "
+              "both at the free end): Pₜₑ − Fₜₑ U = (U/4)|iΩf(1) + U f′(1)|² ≥ 0, so ηₜₑ ≤ 1 wherever "
+              "the trailing-edge thrust Fₜₑ > 0."}
 
 
 def _efficiency_traces(s: Surface, which: str, hover: str) -> list:
@@ -322,7 +322,7 @@ def _efficiency_traces(s: Surface, which: str, hover: str) -> list:
                    colorbar=dict(bar, title=dict(text=sym, side="top"), x=0.0, xanchor="left"),
                    hovertemplate=hover + sym + " = %{z:.4g}<extra></extra>", **group)]
     labels = dict(ETA_LABELS) if thrust_field is None else \
-        dict(ETA_LABELS, negative_thrust="thrust_te ≤ 0 (no thrust at the free end)")
+        dict(ETA_LABELS, negative_thrust="thrust F<sub>te</sub> ≤ 0 (none at the free end)")
     for what, mask in (("eta_above_1", above), ("negative_thrust", drag)):
         if mask.any():
             name = what if which == "eta" else f"{which}_{what}"
@@ -521,7 +521,7 @@ def layout() -> dict:
             html.H2("Propulsion at the onset of flutter"),
             dcc.RadioItems(id="propulsion-eta", value="eta", inline=True, className="view-option",
                            options=[{"label": " η (the study's)", "value": "eta"},
-                                    {"label": " η_te (trailing edge)", "value": "eta_te"}]),
+                                    {"label": " ηₜₑ (trailing edge)", "value": "eta_te"}]),
             html.Div([html.Div(EFFICIENCY_WORDS[k]) for k in EFFICIENCIES], id="propulsion-eta-words",
                      className="hint"),
             _graph("propulsion", 380)], className="card area-propulsion"),

@@ -107,7 +107,7 @@ def at_home(d):
             and a.get("title", "").endswith("moment/slope/+ at γ = 0.85, u<sub>e</sub> = 5")
             and "critical c<sub>cr</sub>" in a.get("names", []) and "branch k" in text(d, "inspector-text")
             and (fig(d, "inspector") or {}).get("title", "").startswith(
-                "moment/slope/+, γ = 0.85, uₑ = 5: branch k"))
+                "moment/slope/+, γ = 0.85, uₑ = 5:<br>branch k"))
 
 
 def atlas_value(atlas, key, gamma, u_e, field):

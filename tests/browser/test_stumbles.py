@@ -212,10 +212,22 @@ def test_nothing_overlaps(page_server, make_driver, artifacts):
     outside = [a for a in labels if a["x0"] < area["x0"] - 1 or a["x1"] > area["x1"] + 1
                or a["y0"] < area["y0"] - 1 or a["y1"] > area["y1"] + 1]
     assert outside == [], (outside, area)  # a label at an edge is drawn inside the map, off the ticks
+    # at 1600 px the inspector is a narrow column: its subplot titles apart, its title within it
+    width = rects(d, "#inspector .js-plotly-plot")[0]["x1"] - rects(d, "#inspector .js-plotly-plot")[0]["x0"]
+    d.set_window_size(1600, 1000)
+    card = wait_for(lambda: (lambda r: r[0] if r and abs(r[0]["x1"] - r[0]["x0"] - width) > 5 else None)(
+        rects(d, "#inspector .js-plotly-plot")), "the inspector laid out at 1600 px")
+    wait_for(lambda: d.execute_script(
+        "var g = document.querySelector('#inspector .js-plotly-plot');"
+        "return g._fullLayout && Math.abs(g._fullLayout.width - g.getBoundingClientRect().width) < 2;"),
+        "the inspector redrawn at its new width")
+    titles, anns = rects(d, "#inspector .gtitle"), rects(d, "#inspector .annotation")
+    assert all(t["x1"] <= card["x1"] + 1 for t in titles), (titles, card)  # not cut off at the edge
+    assert len(anns) >= 4 and not any(overlap(a, b) for i, a in enumerate(anns) for b in anns[i + 1:]), anns
     assert severe(d) == []
 
 
-RAW = re.compile(r"u_e|c_cr|Ω_cr|omega_cr|Pi_j|Π_j|_without_|\bunstable_")
+RAW = re.compile(r"u_e|c_cr|Ω_cr|omega_cr|Pi_j|Π_j|_te\b|_without_|\bunstable_")
 
 
 def test_url_fallbacks_say_so_and_tab_and_pick_are_in_the_url(page_server, make_driver):
@@ -280,7 +292,8 @@ def test_symbols_are_typeset_and_cases_named_by_their_law(home):
                              "'.js-plotly-plot text'), function (e) { return e.textContent; });")
     raw = sorted({t for t in shown if RAW.search(t)})
     assert not raw, raw
-    assert not RAW.search(text(d, "metrics")) and not RAW.search(text(d, "inspector-text"))
+    for words in ("metrics", "inspector-text", "propulsion-eta", "propulsion-eta-words", "design-objective"):
+        assert not RAW.search(text(d, words)), (words, text(d, words))
     cases = text(d, "case")
     assert "Case 1: moment from curvature, c < 0" in cases and "Case 6: angle from displacement, c < 0" in cases
     intro = [e.text for e in d.find_elements(By.CSS_SELECTOR, "header .intro")]

@@ -56,7 +56,7 @@ def test_propulsion_eta_te_choice_and_truncation_shade(page_server, make_driver,
     wait_for(lambda: _shown(d, "propulsion", "eta") is True and _shown(d, "propulsion", "eta_te") is False,
              "the study's eta shown first")
     words = text(d, "propulsion-eta-words")
-    assert "joint term" in words and "η_te ≤ 1 wherever" in words
+    assert "joint term" in words and "ηₜₑ ≤ 1 wherever" in words
     assert "Froude efficiency η" in groups(d, "propulsion")["title"]
     wait_for(lambda: metric(d, "η_te") == f"{r.eta_te[i, j]:.4g}", "eta_te among the point's values")
     d.find_element(By.CSS_SELECTOR, "#propulsion-eta input[value='eta_te']").click()
