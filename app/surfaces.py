@@ -39,6 +39,10 @@ ETA_COLOURS = {"eta_above_1": "#7b3294", "negative_thrust": "#5e5e5e"}
 ETA_LABELS = {"eta_above_1": "η > 1 (joint term, see the README)", "negative_thrust": "thrust < 0 (drag)"}
 LABEL_MIN_CELLS = 12  #: a band smaller than this many grid cells gets no Π_j label
 LABEL_MIN_GAP = 0.12  #: labels closer than this (fraction of the axes) are not both drawn
+#: a map's legend along the bottom edge of the figure (in its margin, below the axis title and any
+#: colour bar there, whatever the figure's height: a fraction of the plot's height had put it
+#: over the axis title or the colour bars at some widths)
+BOTTOM_LEGEND = dict(orientation="h", x=0, yref="container", y=0, yanchor="bottom", font=dict(size=11))
 LABEL_EDGE = 0.06  #: a label this close to an edge of the map (fraction of the axis) is drawn inward of its point
 
 
@@ -202,7 +206,7 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
         title=dict(TITLE, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
         xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),
         yaxis=dict(title=dict(text="γ (sensor position)"), range=[float(s.gamma[0]), float(s.gamma[-1])]),
-        legend=dict(orientation="h", y=-0.16, x=0, yanchor="top", font=dict(size=11)),
+        legend=BOTTOM_LEGEND,
         margin=dict(MARGIN, b=100), annotations=annotations, uirevision="frequency", clickmode="event",
         plot_bgcolor="white", meta={"marker": "map"})
     return {"data": traces, "layout": layout}
@@ -259,7 +263,7 @@ def stability_map(s: Surface, title: str = "") -> dict:
         title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
         xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),
         yaxis=dict(title=dict(text="γ (sensor position)"), range=[float(s.gamma[0]), float(s.gamma[-1])]),
-        legend=dict(orientation="h", y=-0.16, x=0, yanchor="top", font=dict(size=11)),
+        legend=BOTTOM_LEGEND,
         margin=dict(MARGIN, b=100), uirevision="stability-map", clickmode="event", plot_bgcolor="white",
         coloraxis=dict(colorscale="Cividis", cmin=lo, cmax=hi, colorbar=dict(
             title=dict(text=f"|{SYM['c_cr']}|"), tickvals=[math.log10(t) for t in ticks],
@@ -316,7 +320,7 @@ def _efficiency_traces(s: Surface, which: str, hover: str) -> list:
     inside = np.isfinite(eta) & ~drag & ~above
     x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
     group = dict(meta={"group": which}, visible=which == "eta")
-    bar = dict(orientation="h", len=0.4, thickness=10, y=-0.3, yanchor="top")
+    bar = dict(orientation="h", len=0.4, thickness=10, y=-0.27, yanchor="top", ypad=2)
     traces = [dict(type="heatmap", x=x, y=y, z=typed(np.where(inside, eta, np.nan)), colorscale="RdYlGn",
                    zmin=0, zmax=1, hoverongaps=False, name=sym, xaxis="x", yaxis="y",
                    colorbar=dict(bar, title=dict(text=sym, side="top"), x=0.0, xanchor="left"),
@@ -352,7 +356,7 @@ def propulsion_maps(s: Surface) -> dict:
     else:
         titles["eta_te"] = "η<sub>te</sub>: not in this surface (an atlas of format version 1)"
     x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
-    bar = dict(orientation="h", len=0.4, thickness=10, y=-0.3, yanchor="top")
+    bar = dict(orientation="h", len=0.4, thickness=10, y=-0.27, yanchor="top", ypad=2)
     traces.append(dict(type="heatmap", x=x, y=y, z=typed(s.psf), colorscale="Blues", zmin=0, zmax=1,
                        hoverongaps=False, name="PSF", xaxis="x2", yaxis="y2",
                        colorbar=dict(bar, title=dict(text="PSF", side="top"), x=1.0, xanchor="right"),
@@ -361,9 +365,8 @@ def propulsion_maps(s: Surface) -> dict:
         layout[ax].update(title=dict(text=SYM["u_e"]), range=[float(s.u_e[0]), float(s.u_e[-1])])
     for ax in ("yaxis", "yaxis2"):
         layout[ax].update(title=dict(text="γ"), range=[float(s.gamma[0]), float(s.gamma[-1])])
-    layout.update(margin=dict(MARGIN, b=120), uirevision="propulsion", plot_bgcolor="#f4f4f4",
-                  legend=dict(orientation="h", x=0.5, xanchor="center", y=-0.42, yanchor="top",
-                              font=dict(size=11)),
+    layout.update(margin=dict(MARGIN, b=140), uirevision="propulsion", plot_bgcolor="#f4f4f4",
+                  legend=dict(BOTTOM_LEGEND, x=0.5, xanchor="center"),
                   meta={"marker": "propulsion", "titles": titles}, clickmode="event")
     return {"data": traces, "layout": layout}
 
@@ -524,7 +527,7 @@ def layout() -> dict:
                                     {"label": " ηₜₑ (trailing edge)", "value": "eta_te"}]),
             html.Div([html.Div(EFFICIENCY_WORDS[k]) for k in EFFICIENCIES], id="propulsion-eta-words",
                      className="hint"),
-            _graph("propulsion", 380)], className="card area-propulsion"),
+            _graph("propulsion", 410)], className="card area-propulsion"),
     }
 
 

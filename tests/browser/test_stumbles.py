@@ -212,6 +212,7 @@ def test_nothing_overlaps(page_server, make_driver, artifacts):
     outside = [a for a in labels if a["x0"] < area["x0"] - 1 or a["x1"] > area["x1"] + 1
                or a["y0"] < area["y0"] - 1 or a["y1"] > area["y1"] + 1]
     assert outside == [], (outside, area)  # a label at an edge is drawn inside the map, off the ticks
+    _legends_clear(d)
     # at 1600 px the inspector is a narrow column: its subplot titles apart, its title within it
     width = rects(d, "#inspector .js-plotly-plot")[0]["x1"] - rects(d, "#inspector .js-plotly-plot")[0]["x0"]
     d.set_window_size(1600, 1000)
@@ -224,7 +225,17 @@ def test_nothing_overlaps(page_server, make_driver, artifacts):
     titles, anns = rects(d, "#inspector .gtitle"), rects(d, "#inspector .annotation")
     assert all(t["x1"] <= card["x1"] + 1 for t in titles), (titles, card)  # not cut off at the edge
     assert len(anns) >= 4 and not any(overlap(a, b) for i, a in enumerate(anns) for b in anns[i + 1:]), anns
+    _legends_clear(d)
     assert severe(d) == []
+
+
+def _legends_clear(d):
+    """The maps' legends clear of their axis titles and colour bars (at the window's width)."""
+    for gid in ("freq-map", "stability", "propulsion"):
+        legend = rects(d, f"#{gid} .legend")
+        others = rects(d, f"#{gid} .xtitle, #{gid} .x2title, #{gid} .colorbar")
+        assert legend and others and not any(overlap(g, o) for g in legend for o in others), \
+            (gid, [(r["text"][:20], r["x0"], r["y0"], r["x1"], r["y1"]) for r in legend + others])
 
 
 RAW = re.compile(r"u_e|c_cr|Ω_cr|omega_cr|Pi_j|Π_j|_te\b|_without_|\bunstable_")
