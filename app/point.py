@@ -259,7 +259,7 @@ def inspector(wf, label: str = "") -> dict:
     # two lines (the point; the eigenpair): Plotly lifts a title's first line by the lines below
     # it, so its pad puts the first line below the mode bar's strip still
     layout = {**_inspector_layout(), "title": {**TITLE, "text": label.replace(": ", ":<br>", 1),
-                                               "font": {"size": 12}, "pad": {"t": 30 + 16}}}
+                                               "font": {"size": 12}, "pad": {"t": TITLE["pad"]["t"] + 16}}}
     d = np.asarray(wf.dphase, float)
     d = d[np.isfinite(d)]
     if d.size:

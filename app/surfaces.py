@@ -43,6 +43,8 @@ LABEL_MIN_GAP = 0.12  #: labels closer than this (fraction of the axes) are not 
 #: colour bar there, whatever the figure's height: a fraction of the plot's height had put it
 #: over the axis title or the colour bars at some widths)
 BOTTOM_LEGEND = dict(orientation="h", x=0, yref="container", y=0, yanchor="bottom", font=dict(size=11))
+#: the propulsion card's horizontal colour bars, below their plot and above the legend
+H_COLORBAR = dict(orientation="h", len=0.4, thickness=10, y=-0.27, yanchor="top", ypad=2)
 LABEL_EDGE = 0.06  #: a label this close to an edge of the map (fraction of the axis) is drawn inward of its point
 
 
@@ -206,7 +208,7 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
         title=dict(TITLE, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
         xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),
         yaxis=dict(title=dict(text="γ (sensor position)"), range=[float(s.gamma[0]), float(s.gamma[-1])]),
-        legend=BOTTOM_LEGEND,
+        legend=dict(BOTTOM_LEGEND),
         margin=dict(MARGIN, b=100), annotations=annotations, uirevision="frequency", clickmode="event",
         plot_bgcolor="white", meta={"marker": "map"})
     return {"data": traces, "layout": layout}
@@ -263,7 +265,7 @@ def stability_map(s: Surface, title: str = "") -> dict:
         title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
         xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),
         yaxis=dict(title=dict(text="γ (sensor position)"), range=[float(s.gamma[0]), float(s.gamma[-1])]),
-        legend=BOTTOM_LEGEND,
+        legend=dict(BOTTOM_LEGEND),
         margin=dict(MARGIN, b=100), uirevision="stability-map", clickmode="event", plot_bgcolor="white",
         coloraxis=dict(colorscale="Cividis", cmin=lo, cmax=hi, colorbar=dict(
             title=dict(text=f"|{SYM['c_cr']}|"), tickvals=[math.log10(t) for t in ticks],
@@ -320,10 +322,9 @@ def _efficiency_traces(s: Surface, which: str, hover: str) -> list:
     inside = np.isfinite(eta) & ~drag & ~above
     x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
     group = dict(meta={"group": which}, visible=which == "eta")
-    bar = dict(orientation="h", len=0.4, thickness=10, y=-0.27, yanchor="top", ypad=2)
     traces = [dict(type="heatmap", x=x, y=y, z=typed(np.where(inside, eta, np.nan)), colorscale="RdYlGn",
                    zmin=0, zmax=1, hoverongaps=False, name=sym, xaxis="x", yaxis="y",
-                   colorbar=dict(bar, title=dict(text=sym, side="top"), x=0.0, xanchor="left"),
+                   colorbar=dict(H_COLORBAR, title=dict(text=sym, side="top"), x=0.0, xanchor="left"),
                    hovertemplate=hover + sym + " = %{z:.4g}<extra></extra>", **group)]
     labels = dict(ETA_LABELS) if thrust_field is None else \
         dict(ETA_LABELS, negative_thrust="thrust F<sub>te</sub> ≤ 0 (none at the free end)")
@@ -356,10 +357,9 @@ def propulsion_maps(s: Surface) -> dict:
     else:
         titles["eta_te"] = "η<sub>te</sub>: not in this surface (an atlas of format version 1)"
     x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
-    bar = dict(orientation="h", len=0.4, thickness=10, y=-0.27, yanchor="top", ypad=2)
     traces.append(dict(type="heatmap", x=x, y=y, z=typed(s.psf), colorscale="Blues", zmin=0, zmax=1,
                        hoverongaps=False, name="PSF", xaxis="x2", yaxis="y2",
-                       colorbar=dict(bar, title=dict(text="PSF", side="top"), x=1.0, xanchor="right"),
+                       colorbar=dict(H_COLORBAR, title=dict(text="PSF", side="top"), x=1.0, xanchor="right"),
                        hovertemplate=hover + "PSF = %{z:.4g}<extra></extra>"))
     for ax in ("xaxis", "xaxis2"):
         layout[ax].update(title=dict(text=SYM["u_e"]), range=[float(s.u_e[0]), float(s.u_e[-1])])

@@ -214,7 +214,8 @@ def test_nothing_overlaps(page_server, make_driver, artifacts):
     assert outside == [], (outside, area)  # a label at an edge is drawn inside the map, off the ticks
     _legends_clear(d)
     # at 1600 px the inspector is a narrow column: its subplot titles apart, its title within it
-    width = rects(d, "#inspector .js-plotly-plot")[0]["x1"] - rects(d, "#inspector .js-plotly-plot")[0]["x0"]
+    before = rects(d, "#inspector .js-plotly-plot")[0]
+    width = before["x1"] - before["x0"]
     d.set_window_size(1600, 1000)
     card = wait_for(lambda: (lambda r: r[0] if r and abs(r[0]["x1"] - r[0]["x0"] - width) > 5 else None)(
         rects(d, "#inspector .js-plotly-plot")), "the inspector laid out at 1600 px")
