@@ -24,7 +24,49 @@ _SENSE_ORDER = {"curvature": 2, "slope": 1, "displacement": 0}
 
 @dataclass(frozen=True)
 class Law:
-    """A feedback law: actuation at the hinge driven by a sensing at u = gamma."""
+    """A feedback law: actuation at the joint driven by a sensing at u = gamma.
+
+    The law sets the fourth boundary condition at the joint, v^(p)(0) = c v^(q)(gamma)
+    (docs/model.md section 2): p = 2 for a moment, 1 for an angle; q = 2, 1, 0 for curvature,
+    slope, displacement.
+
+    Parameters
+    ----------
+    actuation : {'moment', 'angle'}
+        What the joint sets: a hinge moment (the beam is pinned-free at c = 0) or a hinge angle
+        (a cantilever at c = 0).
+    sensing : {'curvature', 'slope', 'displacement'}
+        What is fed back from the sensor at u = gamma.
+
+    Attributes
+    ----------
+    actuation : str
+        As given.
+    sensing : str
+        As given.
+    p : int
+        Derivative order of the actuated quantity, f^(p)(0).
+    q : int
+        Derivative order of the sensed quantity, f^(q)(gamma).
+    bc : str
+        The beam at c = 0: ``'pinned'`` (moment laws) or ``'cantilever'`` (angle laws).
+
+    Raises
+    ------
+    ValueError
+        If `actuation` or `sensing` is not one of the names above.
+
+    See Also
+    --------
+    Mechanism : a law with the sign of its gain.
+
+    Examples
+    --------
+    >>> import solver
+    >>> law = solver.Law("moment", "slope")
+    >>> law.p, law.q, law.bc
+    (2, 1, 'pinned')
+    """
 
     actuation: str
     sensing: str
@@ -53,7 +95,51 @@ class Law:
 
 @dataclass(frozen=True)
 class Mechanism:
-    """A law and the sign of its gain c."""
+    """A feedback law and the sign of its gain c: one of the 12 mechanisms.
+
+    Parameters
+    ----------
+    actuation : {'moment', 'angle'}
+        What the joint sets (see `Law`).
+    sensing : {'curvature', 'slope', 'displacement'}
+        What is fed back from u = gamma.
+    sign : {'+', '-'}
+        Sign of the feedback gain c.
+
+    Attributes
+    ----------
+    actuation : str
+        As given.
+    sensing : str
+        As given.
+    sign : str
+        As given.
+    law : Law
+        The law without the sign.
+    s : int
+        The sign as +1 or -1.
+    key : str
+        ``'actuation/sensing/sign'``, the mechanism's name in files, JSON and URLs.
+    case : int or None
+        Reference case number 1-6 of the study, or None.
+
+    Raises
+    ------
+    ValueError
+        If a name is not one of those above.
+
+    See Also
+    --------
+    mechanism : the same from a case number.
+    CASES : the six reference cases.
+
+    Examples
+    --------
+    >>> import solver
+    >>> m = solver.Mechanism("moment", "slope", "+")
+    >>> m.key, m.case, m.s
+    ('moment/slope/+', 3, 1)
+    """
 
     actuation: str
     sensing: str
@@ -99,7 +185,37 @@ CASES = {
 
 def mechanism(case: int | None = None, actuation: str | None = None,
               sensing: str | None = None, sign: str | None = None) -> Mechanism:
-    """A mechanism from a case number 1-6 or from (actuation, sensing, sign)."""
+    """Return a mechanism from a case number 1-6 or from (actuation, sensing, sign).
+
+    Parameters
+    ----------
+    case : int, optional
+        Reference case of the study, 1..6 (docs/model.md section 2). Give it alone.
+    actuation : {'moment', 'angle'}, optional
+        What the joint sets; with `sensing` and `sign` instead of `case`.
+    sensing : {'curvature', 'slope', 'displacement'}, optional
+        What is fed back from u = gamma.
+    sign : {'+', '-'}, optional
+        Sign of the gain c.
+
+    Returns
+    -------
+    Mechanism
+        The mechanism.
+
+    Raises
+    ------
+    ValueError
+        If both a case and names are given, neither, a case outside 1..6, or an unknown name.
+
+    Examples
+    --------
+    >>> import solver
+    >>> solver.mechanism(case=3)
+    Mechanism(actuation='moment', sensing='slope', sign='+')
+    >>> solver.mechanism(actuation="angle", sensing="slope", sign="-").case
+    4
+    """
     if case is not None:
         if actuation is not None or sensing is not None or sign is not None:
             raise ValueError("give either case or (actuation, sensing, sign), not both")
@@ -112,24 +228,109 @@ def mechanism(case: int | None = None, actuation: str | None = None,
 
 
 def all_mechanisms() -> list[Mechanism]:
-    """The 12 mechanisms, moment before angle, curvature, slope, displacement, + before -."""
+    """Return the 12 mechanisms: moment before angle, curvature, slope, displacement, + before -.
+
+    Returns
+    -------
+    list of Mechanism
+        Two actuations x three sensings x two signs, in that order.
+
+    Examples
+    --------
+    >>> import solver
+    >>> [m.key for m in solver.all_mechanisms()][:3]
+    ['moment/curvature/+', 'moment/curvature/-', 'moment/slope/+']
+    """
     return [Mechanism(a, s, g) for a in ACTUATIONS for s in SENSINGS for g in SIGNS]
 
 
 def default_branches(law: Law) -> int:
-    """Branches of the reference procedure: 11 (pinned, omega_0..omega_10) or 10 (cantilever)."""
+    """Return the number of branches K of the reference procedure for a law.
+
+    Parameters
+    ----------
+    law : Law
+        The feedback law.
+
+    Returns
+    -------
+    int
+        11 for the pinned-free beam of the moment laws (omega_0..omega_10), 10 for the cantilever
+        of the angle laws.
+
+    Raises
+    ------
+    TypeError
+        If `law` is not a `Law`.
+
+    Examples
+    --------
+    >>> import solver
+    >>> solver.default_branches(solver.Law("moment", "curvature")), solver.default_branches(solver.Law("angle", "slope"))
+    (11, 10)
+    """
     return 11 if check_law(law).bc == "pinned" else 10
 
 
 def gamma_domain(sensing: str) -> tuple[float, float]:
-    """Reference gamma range of a sensing (docs/model.md section 2)."""
+    """Return the reference range of the sensor position gamma for a sensing.
+
+    The study's maps cover these ranges (docs/model.md section 2); the solver accepts any gamma
+    in (0, 1].
+
+    Parameters
+    ----------
+    sensing : {'curvature', 'slope', 'displacement'}
+        What is fed back.
+
+    Returns
+    -------
+    tuple of float
+        (gamma_min, gamma_max), dimensionless positions x/L.
+
+    Raises
+    ------
+    ValueError
+        If `sensing` is not one of the names above.
+
+    Examples
+    --------
+    >>> import solver
+    >>> solver.gamma_domain("displacement")
+    (0.3, 1.0)
+    """
     if not isinstance(sensing, str) or sensing not in SENSINGS:
         raise ValueError(f"sensing must be one of {SENSINGS}, got {sensing!r}")
     return {"curvature": (0.1, 0.9), "slope": (0.1, 1.0), "displacement": (0.3, 1.0)}[sensing]
 
 
 def u_e_domain(actuation: str) -> tuple[float, float]:
-    """Reference u_e range of an actuation (docs/model.md section 2)."""
+    """Return the reference range of the flow speed u_e for an actuation.
+
+    The study's maps cover these ranges (docs/model.md section 2); the solver accepts
+    0 < u_e <= 40.
+
+    Parameters
+    ----------
+    actuation : {'moment', 'angle'}
+        What the joint sets.
+
+    Returns
+    -------
+    tuple of float
+        (u_e_min, u_e_max), non-dimensional flow speeds U_e L sqrt(m_e/EI).
+
+    Raises
+    ------
+    ValueError
+        If `actuation` is not one of the names above.
+
+    Examples
+    --------
+    >>> import solver
+    >>> solver.u_e_domain("angle")
+    (0.1, 19.0)
+    """
     if not isinstance(actuation, str) or actuation not in ACTUATIONS:
         raise ValueError(f"actuation must be one of {ACTUATIONS}, got {actuation!r}")
     return {"moment": (0.1, 9.0), "angle": (0.1, 19.0)}[actuation]

@@ -1,0 +1,119 @@
+"""The documentation: every public name of solver has a numpydoc docstring whose examples run,
+and the Sphinx site (user guide, API reference, executed gallery) builds with warnings as errors
+(issue 26, items 2 and 3)."""
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import solver
+
+ROOT = Path(__file__).resolve().parents[1]
+pytest.importorskip("numpydoc", reason="numpydoc is in the test extra")
+from numpydoc.docscrape import ClassDoc, FunctionDoc  # noqa: E402
+from numpydoc.validate import validate  # noqa: E402
+
+#: numpydoc's checks every public name must pass: a docstring (GL08) with a one-line summary
+#: (SS01-SS03, SS06), every parameter documented as the signature has it and described
+#: (PR01-PR03, PR07), a Returns section where the function returns something (RT01, RT03),
+#: an Examples section (EX01), and sections in the standard order (GL07)
+CHECKS = {"GL07", "GL08", "SS01", "SS02", "SS03", "SS06", "PR01", "PR02", "PR03", "PR07", "RT01", "RT03", "EX01"}
+#: a record (frozen dataclass) documents its fields under Attributes, not as constructor
+#: parameters; the check below makes sure every field is there
+RECORD_SKIPS = {"PR01", "PR02", "PR03"}
+
+
+def public_objects():
+    """(qualified name, object) of every public callable of solver, and of solver.codec's."""
+    out = []
+    for name in solver.__all__:
+        obj = getattr(solver, name)
+        if inspect.ismodule(obj):
+            out += [(f"solver.{name}.{n}", getattr(obj, n)) for n in obj.__all__
+                    if callable(getattr(obj, n))]
+        elif callable(obj):
+            out.append((f"solver.{name}", obj))
+    return out
+
+
+def is_record(obj) -> bool:
+    return inspect.isclass(obj) and dataclasses.is_dataclass(obj)
+
+
+def problems(qualname: str, obj) -> list[str]:
+    """The numpydoc problems of one public name, as 'CODE message' strings."""
+    skip = RECORD_SKIPS if is_record(obj) else set()
+    report = validate(qualname)
+    found = [f"{code} {msg}" for code, msg in report["errors"] if code in CHECKS - skip]
+    if is_record(obj):
+        documented = {p.name for p in ClassDoc(obj)["Attributes"]}
+        missing = [f.name for f in dataclasses.fields(obj) if f.name not in documented]
+        if missing:
+            found.append(f"ATTR fields not under Attributes: {missing}")
+    elif inspect.isfunction(obj):
+        doc = FunctionDoc(obj)
+        raises = "raise " in inspect.getsource(obj) or "check_" in inspect.getsource(obj)
+        if raises and not doc["Raises"]:
+            found.append("RAISES the function validates its input but has no Raises section")
+    return found
+
+
+def test_every_public_name_has_a_numpydoc_docstring():
+    names = public_objects()
+    assert len(names) >= 50, [n for n, _ in names]  # everything in solver.__all__ and codec.__all__
+    bad = {name: p for name, obj in names if (p := problems(name, obj))}
+    assert not bad, "public names without a complete numpydoc docstring:\n" + "\n".join(
+        f"{name}: {'; '.join(p)}" for name, p in sorted(bad.items()))
+
+
+def test_the_check_fails_on_a_bare_docstring():
+    """The validation is not vacuous: a one-line docstring fails it, naming what is missing."""
+    def bare(gamma: float, u_e: float) -> float:
+        """Something."""
+        return gamma * u_e
+    bare.__module__ = __name__
+    globals()["bare"] = bare
+    found = problems(f"{__name__}.bare", bare)
+    codes = {p.split()[0] for p in found}
+    assert {"PR01", "RT01", "EX01"} <= codes, found
+
+
+def test_doctests_of_the_docstrings_run(tmp_path):
+    """Every Examples section runs and prints what it says (pytest --doctest-modules solver)."""
+    env = dict(os.environ, FLUTTER_CACHE_DIR=os.environ.get("FLUTTER_CACHE_DIR", str(tmp_path / "cache")))
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:randomly", "-p", "no:cacheprovider",
+                        "--doctest-modules", "--rootdir", str(tmp_path), str(ROOT / "solver")],
+                       cwd=tmp_path, capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stdout[-6000:] + r.stderr[-2000:]
+    assert " passed" in r.stdout and " failed" not in r.stdout, r.stdout[-2000:]
+
+
+def test_the_docs_build_with_warnings_as_errors(tmp_path):
+    """sphinx-build -W --keep-going (warnings are errors, every gallery example executed) into a
+    temporary folder: the user guide, the API reference of every public name and the gallery."""
+    out = tmp_path / "html"
+    r = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+                        "-d", str(tmp_path / "doctrees"), str(ROOT / "docs"), str(out)],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-6000:]
+    for page in ("index", "model", "cli", "dashboard", "report", "api", "gallery/index"):
+        assert (out / f"{page}.html").is_file(), page
+    generated = {p.stem for p in (out / "generated").glob("solver.*.html")}
+    expected = {n for n, _ in public_objects()}
+    assert expected <= generated, sorted(expected - generated)
+    examples = sorted(p.name for p in (ROOT / "docs" / "examples").glob("*/plot_*.py"))
+    assert len(examples) >= 6, examples
+    for ex in examples:  # executed: each example's page shows its figure
+        (page,) = (out / "gallery").glob(f"*/{ex[:-3]}.html")
+        assert "sphx_glr_" + ex[:-3] in page.read_text(), ex
+    cli = (out / "cli.html").read_text()
+    for sub in ("critical", "waveform", "eigs", "natural", "flow-limit", "loci", "dimensional", "design",
+                "sweep", "atlas"):  # the option lists come from the parser itself
+        assert f"python -m solver {sub}" in cli, sub
+    assert "--ue-max" in cli and "--no-truncation" in cli
