@@ -12,10 +12,46 @@ __all__ = ["flow_loci", "waveform"]
 
 
 def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: int | None = None):
-    """Loci of every considered branch as u_e goes from 0 to u_e_max at c = 0.
+    """Compute the eigenvalue loci of every considered branch as u_e grows at c = 0.
 
-    Returns (loci, crossings): Locus and Crossing records (parameter 'u_e'); the start at
-    u_e = 0, where every eigenvalue is real, is not a crossing.
+    The Argand diagram in u_e of the beam without feedback; the start at u_e = 0, where every
+    eigenvalue of the undamped beam is real, is not a crossing.
+
+    Parameters
+    ----------
+    bc : {'pinned', 'cantilever'}
+        The beam at c = 0 (pinned-free: the moment laws; cantilever: the angle laws).
+    u_e_max : float, optional
+        Largest flow speed, in (0, 40]; default 20.
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    branches : int, optional
+        Number of branches K, 1..14; default 11 pinned, 10 cantilever.
+
+    Returns
+    -------
+    loci : list of Locus
+        The pieces of every branch's locus (parameter ``'u_e'``).
+    crossings : list of Crossing
+        Every crossing of Im omega = 0 for u_e > 0.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside its range (the message names it).
+
+    See Also
+    --------
+    flow_limit : the first destabilising crossing.
+    gain_loci : the loci over the gain c.
+
+    Examples
+    --------
+    >>> import solver
+    >>> loci, crossings = solver.flow_loci("pinned", u_e_max=10.0)
+    >>> first = min((x for x in crossings if x.destabilising), key=lambda x: x.value)
+    >>> print(f"u_e = {first.value:.4f}, mode {first.mode}")
+    u_e = 8.9867, mode 0-1
     """
     _check_bc(bc)
     beta = check_beta(beta)
@@ -54,7 +90,44 @@ def _joined(segs, crossings) -> list[Locus]:
 
 def waveform(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
              branches: int | None = None, method: str = "neutral") -> tuple[CriticalPoint, Waveform | None]:
-    """The critical point and, for flutter, the onset waveform with its metrics."""
+    """Compute the critical point and, for flutter, the travelling waveform at its onset.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism, e.g. ``solver.CASES[6]``.
+    gamma : float
+        Sensor position x_hat/L, in (0, 1].
+    u_e : float
+        Non-dimensional flow speed, in [1e-6, 40].
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    branches : int, optional
+        Number of branches K, 1..14; default `default_branches`.
+    method : {'neutral', 'tracking'}, optional
+        How the critical point is found (see `critical`); default ``'neutral'``.
+
+    Returns
+    -------
+    critical_point : CriticalPoint
+        As `critical` returns it.
+    waveform : Waveform or None
+        The mode shape at (Omega_cr, c_cr) with its metrics; None unless the kind is flutter.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside its range (the message names it).
+    TypeError
+        If `mech` is not a `Mechanism`.
+
+    Examples
+    --------
+    >>> import solver
+    >>> cp, wf = solver.waveform(solver.CASES[6], 0.9, 3.4)
+    >>> print(f"{cp.kind}, Omega_cr = {cp.omega_cr:.4f}, wave speed {wf.wave_speed:.4f}")
+    flutter, Omega_cr = 24.7721, wave speed 7.1516
+    """
     cp = critical(mech, gamma, u_e, beta, branches, method)
     if cp.kind != "flutter":
         return cp, None

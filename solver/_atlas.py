@@ -18,7 +18,37 @@ GAMMA_STEP, U_E_STEP = 0.01, 0.1
 
 
 def atlas_grid(actuation: str, sensing: str):
-    """(gamma, u_e) of the atlas: the reference domains at steps 0.01 and 0.1."""
+    """Return the (gamma, u_e) grid of the atlas for a law.
+
+    The reference domains of the sensing and the actuation (`gamma_domain`, `u_e_domain`) at
+    steps 0.01 in gamma and 0.1 in u_e.
+
+    Parameters
+    ----------
+    actuation : {'moment', 'angle'}
+        What the joint sets.
+    sensing : {'curvature', 'slope', 'displacement'}
+        What is fed back.
+
+    Returns
+    -------
+    gamma : numpy.ndarray
+        Sensor positions, float.
+    u_e : numpy.ndarray
+        Flow speeds, float.
+
+    Raises
+    ------
+    ValueError
+        If a name is unknown.
+
+    Examples
+    --------
+    >>> import solver
+    >>> gamma, u_e = solver.atlas_grid("moment", "slope")
+    >>> gamma.size, u_e.size, float(gamma[0]), float(u_e[-1])
+    (91, 90, 0.1, 9.0)
+    """
     g0, g1 = gamma_domain(sensing)
     u0, u1 = u_e_domain(actuation)
     gamma = np.round(np.linspace(g0, g1, int(round((g1 - g0) / GAMMA_STEP)) + 1), 10)
@@ -27,7 +57,42 @@ def atlas_grid(actuation: str, sensing: str):
 
 
 def build_atlas(out=None, beta: float = BETA_REF, workers=None, scheduler=None, progress=True):
-    """Compute all 12 mechanisms on their domains (with the truncation check) and write the atlas."""
+    """Compute all 12 mechanisms on their reference domains and write the atlas.
+
+    With the truncation check, in one pool with one progress bar; tens of minutes on two cores.
+    ``python -m solver atlas`` runs it.
+
+    Parameters
+    ----------
+    out : str or path-like, optional
+        The folder; default the shipped atlas (``precomputed/atlas``).
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    workers : int, optional
+        Local processes that compute (see `run_sweep`); default all cores.
+    scheduler : str, optional
+        Address of a Dask distributed scheduler to run the chunks on.
+    progress : bool, optional
+        Show a progress bar; default True.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder written.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside its range.
+    Interrupted
+        On Ctrl-C; the finished chunks stay cached and a rerun resumes.
+
+    Examples
+    --------
+    >>> import solver
+    >>> solver.build_atlas("my-atlas", workers=2)  # doctest: +SKIP
+    PosixPath('my-atlas')
+    """
     from . import __version__
     grids = [([m for m in all_mechanisms() if (m.actuation, m.sensing) == (act, sen)], *atlas_grid(act, sen))
              for act in ("moment", "angle") for sen in ("curvature", "slope", "displacement")]
@@ -37,5 +102,31 @@ def build_atlas(out=None, beta: float = BETA_REF, workers=None, scheduler=None, 
 
 
 def load_shipped_atlas(keys=None):
-    """The shipped atlas (solver/precomputed/atlas), verified against its checksums."""
+    """Load the atlas installed with the package, verified against its checksums.
+
+    All 12 mechanisms on their reference domains at steps 0.01 in gamma and 0.1 in u_e,
+    beta = 0.9822, with the truncation check (``precomputed/atlas``; see docs/surfaces.md).
+
+    Parameters
+    ----------
+    keys : list of str, optional
+        Mechanisms to load (``'actuation/sensing/sign'``); default all 12.
+
+    Returns
+    -------
+    dict of str to SweepResult
+        One result per mechanism.
+
+    Raises
+    ------
+    AtlasError
+        If the shipped atlas is missing or damaged.
+
+    Examples
+    --------
+    >>> import solver
+    >>> case1 = solver.load_shipped_atlas(["moment/curvature/-"])["moment/curvature/-"]
+    >>> print(f"{case1.truncation_sensitive.mean():.1%} of case 1 is truncation-sensitive")
+    44.5% of case 1 is truncation-sensitive
+    """
     return load_atlas(ATLAS_DIR, keys)

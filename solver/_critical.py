@@ -18,20 +18,87 @@ METHODS = ("neutral", "tracking")
 
 
 def gain_bound(law: Law) -> float:
-    """Largest |c| searched: 100 times the law's order of magnitude of |c_cr|."""
+    """Return the largest ``|c|`` the critical-point search considers for a law.
+
+    It is 100 times the law's order of magnitude of ``|c_cr|`` (moment: curvature 100, slope
+    1000, displacement 10000; angle: 10, 100, 1000). Beyond it a critical point has
+    ``kind == 'none'``.
+
+    Parameters
+    ----------
+    law : Law
+        The feedback law.
+
+    Returns
+    -------
+    float
+        The bound on the non-dimensional gain ``|c|``.
+
+    Raises
+    ------
+    TypeError
+        If `law` is not a `Law`.
+
+    Examples
+    --------
+    >>> import solver
+    >>> solver.gain_bound(solver.Law("moment", "slope"))
+    1000.0
+    """
     check_law(law)
     return _engine.gain_bound(law)
 
 
 @dataclass(frozen=True)
 class CriticalPoint:
-    """Onset of instability for a mechanism at (gamma, u_e).
+    """Onset of instability of a mechanism at (gamma, u_e): critical gain, frequency, kind, mode.
 
-    c_cr: critical gain (carries the sign); omega_cr: Re(omega) of the crossing
-    eigenvalue (0 for divergence); kind: 'flutter', 'divergence',
-    'unstable_without_feedback' or 'none'; band: j with omega_cr in
-    (Omega_{j-1}, Omega_j] (None unless flutter); mode: 'k' or 'k1-k2';
-    branches: number of branches considered.
+    Returned by `critical`; fields as in ``python -m solver critical --json``. Values that do not
+    exist are None (e.g. `band` unless flutter).
+
+    Attributes
+    ----------
+    actuation, sensing, sign : str
+        The mechanism (see `Mechanism`).
+    gamma : float
+        Sensor position x/L, in (0, 1].
+    u_e : float
+        Non-dimensional flow speed U_e L sqrt(m_e/EI), in (0, 40].
+    beta : float
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1).
+    c_cr : float or None
+        Critical gain, signed as the mechanism; 0 where the beam is unstable without feedback or
+        diverges at once; None for ``kind == 'none'``.
+    omega_cr : float or None
+        Critical frequency Omega_cr = Re(omega) of the crossing eigenvalue (0 for divergence).
+    kind : str
+        ``'flutter'``, ``'divergence'``, ``'unstable_without_feedback'`` or ``'none'`` (no crossing by
+        a considered branch within `gain_bound`).
+    band : int or None
+        Frequency band j, omega_cr in (Omega_{j-1}, Omega_j] of the c = 0 natural frequencies;
+        None unless flutter.
+    mode : str or None
+        The branch label ``'k'``, or ``'k1-k2'`` for two branches coupled on the imaginary axis.
+    branches : int
+        Number of branches K considered.
+    method : str
+        ``'neutral'`` or ``'tracking'``.
+    success : bool
+        False where the computation did not converge; `message` says why.
+    message : str
+        Empty on success.
+
+    See Also
+    --------
+    critical : computes it.
+    truncation_check : the same point with two more branches.
+
+    Examples
+    --------
+    >>> import solver
+    >>> cp = solver.critical(solver.CASES[3], 0.85, 5.0)
+    >>> cp.kind, cp.band, cp.mode, cp.success
+    ('flutter', 1, '0', True)
     """
 
     actuation: str
@@ -67,7 +134,61 @@ def _bands(bc: str, omega: np.ndarray) -> np.ndarray:
 
 def critical(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
              branches: int | None = None, method: str = "neutral") -> CriticalPoint:
-    """Critical point of `mech` at (gamma, u_e) by `method` ('neutral' or 'tracking')."""
+    """Compute the critical point of a mechanism at (gamma, u_e).
+
+    The smallest ``|c|`` of the mechanism's sign at which an eigenvalue of one of the K
+    considered branches crosses into Im omega < 0 (docs/model.md section 4), with its frequency,
+    kind, band and mode.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism (law and sign of c), e.g. ``solver.CASES[3]``.
+    gamma : float
+        Sensor position gamma = x_hat/L, in (0, 1].
+    u_e : float
+        Non-dimensional flow speed u_e = U_e L sqrt(m_e/EI), in [1e-6, 40]. Without flow
+        (u_e = 0) the beam is undamped and there is no stable state to start from.
+    beta : float, optional
+        Mass fraction beta = m_e/(m_e + m_b), in [1e-6, 1); default the study's 0.9822.
+    branches : int, optional
+        Number of branches K considered, 1..14; default `default_branches` (11 moment, 10 angle).
+    method : {'neutral', 'tracking'}, optional
+        ``'neutral'`` (default, the engine of every sweep): real omega with real
+        c(omega) = D_a/D_b, each candidate followed back to c = 0. ``'tracking'`` (the study's
+        procedure): follow the eigenvalues from c = 0 as ``|c|`` grows.
+
+    Returns
+    -------
+    CriticalPoint
+        The critical point; ``success`` is False (with a ``message``) where it did not converge.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside its range (the message names it and the range), u_e is 0, or
+        `method` is unknown.
+    TypeError
+        If `mech` is not a `Mechanism`.
+
+    See Also
+    --------
+    waveform : the critical point and its onset waveform.
+    truncation_check : the same point with K + 2 branches.
+    sweep : critical points on a grid.
+
+    Notes
+    -----
+    The case-3 check point of docs/model.md (gamma = 0.85, u_e = 5) gives c_cr = 2.2825 and
+    Omega_cr = 3.9293 (the model statement quotes 2.28 and 3.94).
+
+    Examples
+    --------
+    >>> import solver
+    >>> cp = solver.critical(solver.CASES[3], gamma=0.85, u_e=5.0)
+    >>> print(f"{cp.kind} at c_cr = {cp.c_cr:.4f}, Omega_cr = {cp.omega_cr:.4f}, mode {cp.mode}")
+    flutter at c_cr = 2.2825, Omega_cr = 3.9293, mode 0
+    """
     check_law(mech, Mechanism, "mech")
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
     if u_e == 0.0:
@@ -146,7 +267,38 @@ def _tracking(mech, gamma, u_e, beta, branches, spec, base):
 
 @dataclass(frozen=True)
 class Locus:
-    """One smooth piece of an Argand diagram: parameter values and eigenvalues."""
+    """One smooth piece of an Argand diagram: parameter values and the eigenvalues along them.
+
+    Attributes
+    ----------
+    mode : str
+        Label of the branch the piece belongs to (``'3'``, ``'0-1'``, ``'3-?'``).
+    parameter : str
+        ``'c'`` (the gain grows at fixed gamma, u_e) or ``'u_e'`` (the flow grows at c = 0).
+    values : numpy.ndarray
+        The parameter's values along the piece, float, shape (n,).
+    omega : numpy.ndarray
+        The eigenfrequency at each value, complex, shape (n,), Re >= 0; Im < 0 grows.
+    on_axis : bool
+        True where the piece lies on the imaginary axis (a non-oscillating eigenvalue).
+    end : str
+        How the piece ended: e.g. at the end of the range, at a meeting on the imaginary axis, or
+        ``'lost'`` (the track could not continue; see `message`).
+    message : str
+        Why a track was lost; empty otherwise.
+
+    See Also
+    --------
+    gain_loci, flow_loci : compute them.
+
+    Examples
+    --------
+    >>> import solver
+    >>> loci, crossings = solver.gain_loci(solver.CASES[3], 0.85, 5.0)
+    >>> lo = loci[0]
+    >>> lo.parameter, lo.values.shape == lo.omega.shape
+    ('c', True)
+    """
 
     mode: str
     parameter: str  #: 'c' or 'u_e'
@@ -159,7 +311,54 @@ class Locus:
 
 def gain_loci(mech: Mechanism, gamma: float, u_e: float, c_end: float | None = None,
               beta: float = BETA_REF, branches: int | None = None):
-    """Loci of every considered branch as c goes from 0 to c_end (default 1.2 |c_cr|, signed)."""
+    """Compute the eigenvalue loci of every considered branch as the gain c goes from 0 to `c_end`.
+
+    The Argand diagram in c at fixed (gamma, u_e): secant-predicted, Newton-corrected
+    continuation of each branch of the c = 0 spectrum (docs/model.md, Methods).
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism; its sign is the sign of c along the loci.
+    gamma : float
+        Sensor position x_hat/L, in (0, 1].
+    u_e : float
+        Non-dimensional flow speed, in [1e-6, 40].
+    c_end : float, optional
+        Final gain, signed, ``|c_end| <= 1e6``. Default 1.2 c_cr, or a tenth of the
+        `gain_bound` (with the mechanism's sign) where there is no critical point.
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    branches : int, optional
+        Number of branches K, 1..14; default `default_branches`.
+
+    Returns
+    -------
+    loci : list of Locus
+        The pieces of every branch's locus (parameter ``'c'``).
+    crossings : list of Crossing
+        Every crossing of the real axis Im omega = 0 along the loci.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside its range (the message names it).
+    TypeError
+        If `mech` is not a `Mechanism`.
+
+    See Also
+    --------
+    flow_loci : the loci over u_e at c = 0.
+    critical : the first destabilising crossing.
+
+    Examples
+    --------
+    >>> import solver
+    >>> loci, crossings = solver.gain_loci(solver.CASES[2], 0.2, 8.87)
+    >>> first = min(crossings, key=lambda x: abs(x.value))
+    >>> print(f"c = {first.value:.3f}, mode {first.mode}, destabilising: {first.destabilising}")
+    c = -0.210, mode 3, destabilising: True
+    """
     check_law(mech, Mechanism, "mech")
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
     law = mech.law

@@ -36,10 +36,46 @@ POINTS = 1001  #: samples of the mode shape for the metrics (as `waveform`)
 class Candidate:
     """The best point of one mechanism at the design speed.
 
-    gamma sensor position, c_cr, omega_cr, band, mode the critical point there; eta,
-    eta_te, eta_star, psf, k_bar, wave_speed the onset-waveform metrics (None where
-    undefined); objective_value the maximised quantity; grid 'atlas' or 'computed'
-    (where the gamma grid came from); refined: the continuous optimum beat the best node.
+    Attributes
+    ----------
+    actuation, sensing, sign : str
+        The mechanism (also as the property ``mechanism``).
+    gamma : float
+        Sensor position x_hat/L of the optimum, in the mechanism's reference domain.
+    c_cr : float
+        Critical gain there, signed.
+    omega_cr : float
+        Critical frequency Omega_cr there.
+    band : int
+        Frequency band j.
+    mode : str
+        Branch label ``'k'`` or ``'k1-k2'``.
+    eta, eta_te, eta_star : float or None
+        The study's efficiency, the trailing-edge efficiency and the single-wave estimate at
+        onset (None where undefined).
+    psf : float
+        Phase smoothness factor, in [0, 1].
+    k_bar : float
+        Average wavenumber (rad).
+    wave_speed : float or None
+        Omega/k_bar.
+    objective_value : float
+        The maximised quantity.
+    grid : str
+        Where the gamma grid came from: ``'atlas'`` or ``'computed'``.
+    refined : bool
+        True if the continuous optimum beat the best grid node.
+
+    See Also
+    --------
+    design : computes them.
+
+    Examples
+    --------
+    >>> import solver
+    >>> best = solver.design(5.0, mechanisms=[solver.CASES[3]]).candidates[0]
+    >>> best.mechanism == solver.CASES[3], best.grid
+    (True, 'atlas')
     """
 
     actuation: str
@@ -70,11 +106,35 @@ class Candidate:
 
 @dataclass(frozen=True)
 class Design:
-    """Candidates best first (one per mechanism with a feasible point) and the Pareto set.
+    """The result of a design search: candidates best first, and the Pareto set.
 
-    pareto: the candidates not dominated in (objective_value up, omega_cr down), by
-    increasing omega_cr.  message: what was left out (mechanisms without a feasible
-    point, grid points whose computation failed).
+    Attributes
+    ----------
+    u_e : float
+        The design flow speed.
+    beta : float
+        Mass fraction m_e/(m_e + m_b).
+    objective : str
+        The maximised quantity, one of `OBJECTIVES`.
+    candidates : tuple of Candidate
+        Best first, one per mechanism with a feasible point (at most `top`).
+    pareto : tuple of Candidate
+        The candidates not dominated in (objective_value up, omega_cr down: a low frequency is
+        easier to actuate), by increasing omega_cr.
+    message : str
+        What was left out: mechanisms without a feasible point, grid points whose computation
+        failed, rejected refinements.
+
+    See Also
+    --------
+    design : computes it.
+
+    Examples
+    --------
+    >>> import solver
+    >>> d = solver.design(5.0, mechanisms=[solver.CASES[3], solver.CASES[5]])
+    >>> d.objective, len(d.candidates), set(d.pareto) <= set(d.candidates)
+    ('eta_te', 2, True)
     """
 
     u_e: float
@@ -260,9 +320,54 @@ def _pareto(cands):
 
 def design(u_e: float, beta: float = BETA_REF, objective: str = "eta_te", mechanisms=None,
            top: int = 10) -> Design:
-    """Best mechanism, sensor position, gain and frequency at flow speed u_e (see module docstring).
+    """Find the best mechanism, sensor position, gain and frequency at a flow speed.
 
-    mechanisms: a list of solver.Mechanism (default all 12); top: candidates kept (1..12).
+    For each mechanism the critical point is taken on the atlas' gamma grid over the mechanism's
+    reference domain (step 0.01) at this u_e: read from the shipped atlas when beta is the
+    reference and u_e one of its columns, else computed by `sweep`. Flutter points with positive
+    thrust are kept (the trailing-edge thrust for ``eta_te``, the study's otherwise); the best node
+    of each mechanism is refined to a continuous optimum (scipy's bounded ``minimize_scalar`` over
+    the two grid cells beside it) and checked by the full `critical`.
+
+    Parameters
+    ----------
+    u_e : float
+        Design flow speed (non-dimensional), in [1e-6, 40].
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822 (the atlas').
+    objective : {'eta_te', 'eta', 'eta_star', 'psf'}, optional
+        What to maximise; default the bounded trailing-edge efficiency ``'eta_te'``.
+    mechanisms : list of Mechanism, optional
+        The mechanisms to search; default all 12.
+    top : int, optional
+        Candidates kept, 1..12; default 10.
+
+    Returns
+    -------
+    Design
+        The candidates, best first, and their Pareto set.
+
+    Raises
+    ------
+    ValueError
+        If u_e is 0 or a parameter is outside its range, the objective is unknown, or no
+        mechanism is given.
+    TypeError
+        If `mechanisms` is not a list of `Mechanism`.
+
+    Notes
+    -----
+    A mode island narrower than a grid cell that neither of its nodes shows can be missed
+    (docs/design.md, Design search).
+
+    Examples
+    --------
+    >>> import solver
+    >>> d = solver.design(5.0, mechanisms=[solver.CASES[3], solver.CASES[5]])
+    >>> for c in d.candidates:
+    ...     print(f"{c.actuation}/{c.sensing}/{c.sign} at gamma = {c.gamma:.3f}: eta_te = {c.eta_te:.3f}")
+    moment/displacement/+ at gamma = 0.965: eta_te = 0.663
+    moment/slope/+ at gamma = 0.486: eta_te = 0.661
     """
     u_e, beta = check_u_e(u_e), check_beta(beta)
     if u_e == 0.0:

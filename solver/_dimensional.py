@@ -34,9 +34,44 @@ def _in_range(name, value, result: float) -> float:
 class Dimensional:
     """A beam in flow in SI units and its non-dimensional groups.
 
-    EI bending stiffness (N m^2), m_b beam and m_e added mass per length (kg/m),
-    beta = m_e / (m_e + m_b), u_e = U_e L sqrt(m_e / EI), time_scale T with
-    tau = t / T (s).
+    Its methods turn non-dimensional results back into SI units: ``frequency_hz(omega)`` (Hz, of
+    a non-dimensional frequency), ``speed_m_s(speed)`` (m/s, of a non-dimensional speed du/dtau
+    such as a wave speed) and ``gain(law, c)`` (the law's dimensional gain C and its SI unit:
+    c EI in N m^2 for moment/curvature, c EI/L in N m for moment/slope, c EI/L^2 in N for
+    moment/displacement, c L in m for angle/curvature, c for angle/slope, c/L in 1/m for
+    angle/displacement).
+
+    Attributes
+    ----------
+    length : float
+        Beam length L (m).
+    EI : float
+        Bending stiffness E I (N m^2), I = h w^3/12.
+    m_b : float
+        Beam mass per unit length rho_b w h (kg/m).
+    m_e : float
+        Fluid added mass per unit length rho_f pi (w^2 + h^2)/4 (kg/m).
+    beta : float
+        Mass fraction m_e/(m_e + m_b), in (0, 1).
+    u_e : float
+        Non-dimensional flow speed U_e L sqrt(m_e/EI).
+    time_scale : float
+        T = sqrt((m_e + m_b) L^4/EI) (s); non-dimensional time tau = t/T.
+
+    See Also
+    --------
+    dimensional : computes it.
+
+    Examples
+    --------
+    >>> import solver
+    >>> beam = solver.dimensional(length=0.2, width=0.02, thickness=1e-3, youngs_modulus=2e6,
+    ...                           beam_density=1100, fluid_density=1000, flow_speed=0.1)
+    >>> print(f"{beam.frequency_hz(3.9293):.4f} Hz")
+    0.9835 Hz
+    >>> gain, unit = beam.gain(solver.Law("moment", "slope"), 2.2825)
+    >>> print(f"C = {gain:.4g} {unit}")
+    C = 0.01522 N m
     """
 
     length: float
@@ -64,9 +99,47 @@ class Dimensional:
 
 def dimensional(length: float, width: float, thickness: float, youngs_modulus: float,
                 beam_density: float, fluid_density: float, flow_speed: float) -> Dimensional:
-    """Non-dimensional groups of a rectangular beam (width w, thickness h) in axial flow U_e.
+    """Compute the non-dimensional groups of a rectangular beam in axial flow.
 
-    I = h w^3 / 12, m_b = rho_b w h, m_e = rho_f pi (w^2 + h^2) / 4 (docs/model.md section 1).
+    Follows the study's section 2 (docs/model.md sections 1-2): I = h w^3/12, m_b = rho_b w h,
+    m_e the fluid in the circumscribing cylinder rho_f pi (w^2 + h^2)/4, beta = m_e/(m_e + m_b),
+    u_e = U_e L sqrt(m_e/EI) and the time scale T = sqrt((m_e + m_b) L^4/EI).
+
+    Parameters
+    ----------
+    length : float
+        Beam length L (m), > 0.
+    width : float
+        Width w (m), > 0: the dimension in the plane of bending.
+    thickness : float
+        Thickness h (m), > 0.
+    youngs_modulus : float
+        Young's modulus E (Pa), > 0.
+    beam_density : float
+        Beam density rho_b (kg/m^3), > 0.
+    fluid_density : float
+        Fluid density rho_f (kg/m^3), > 0.
+    flow_speed : float
+        Flow speed U_e (m/s), >= 0.
+
+    Returns
+    -------
+    Dimensional
+        EI, m_b, m_e, beta, u_e and T, with conversions back to SI units.
+
+    Raises
+    ------
+    ValueError
+        If a value is not a finite positive number (flow_speed: >= 0), naming it, or the values
+        together leave floating-point range.
+
+    Examples
+    --------
+    >>> import solver
+    >>> beam = solver.dimensional(length=0.2, width=0.02, thickness=1e-3, youngs_modulus=2e6,
+    ...                           beam_density=1100, fluid_density=1000, flow_speed=0.1)
+    >>> print(f"beta = {beam.beta:.4f}, u_e = {beam.u_e:.4f}, T = {beam.time_scale:.4f} s")
+    beta = 0.9347, u_e = 0.3074, T = 0.6359 s
     """
     L = _positive("length", length)
     w = _positive("width", width)

@@ -15,8 +15,38 @@ __all__ = ["Interrupted", "interrupts", "held_back", "deferred", "checkpoint", "
 
 
 class Interrupted(KeyboardInterrupt):
-    """A computation stopped by a signal.  signum: SIGINT or SIGTERM; saved, total: chunks of the
-    sweep stored in the cache and chunks in all (None outside a sweep); cached: the cache is on."""
+    """A computation stopped by a signal (SIGINT or SIGTERM): a KeyboardInterrupt that says more.
+
+    Parameters
+    ----------
+    signum : int, optional
+        The signal, ``signal.SIGINT`` (default) or ``signal.SIGTERM``.
+    saved : int, optional
+        Chunks of the sweep stored in the cache when it stopped (None outside a sweep).
+    total : int, optional
+        Chunks of the sweep in all (None outside a sweep).
+    cached : bool, optional
+        Whether the cache is on (a rerun resumes from the saved chunks); default True.
+
+    Attributes
+    ----------
+    signum, saved, total, cached
+        As given.
+    exit_code : int
+        128 + signum: 130 for SIGINT, 143 for SIGTERM, as the command line exits.
+
+    See Also
+    --------
+    interrupts : make SIGTERM raise it too.
+    run_sweep : raises it after stopping its workers.
+
+    Examples
+    --------
+    >>> import signal, solver
+    >>> stop = solver.Interrupted(signal.SIGTERM, saved=7, total=24)
+    >>> stop.exit_code, stop.line()
+    (143, 'interrupted: 7 of 24 chunks saved; run the same command to resume')
+    """
 
     def __init__(self, signum: int = signal.SIGINT, saved: int | None = None, total: int | None = None,
                  cached: bool = True):
@@ -124,7 +154,29 @@ def held_back():
 
 @contextlib.contextmanager
 def interrupts():
-    """SIGINT and SIGTERM raise Interrupted while inside (main thread only); restored after."""
+    """Make SIGINT and SIGTERM raise `Interrupted` inside the block (main thread only).
+
+    The previous handlers are restored on leaving the block. Long computations then stop cleanly
+    at their next step (never inside compiled code); `run_sweep` stops its workers first.
+
+    Yields
+    ------
+    None
+        The block runs with the handlers installed.
+
+    Raises
+    ------
+    Interrupted
+        Inside the block, when SIGINT or SIGTERM arrives.
+
+    Examples
+    --------
+    >>> import solver
+    >>> with solver.interrupts():
+    ...     cp = solver.critical(solver.CASES[3], 0.85, 5.0)
+    >>> cp.kind
+    'flutter'
+    """
     old = {s: signal.signal(s, _raise) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield

@@ -33,7 +33,21 @@ ATLAS_FORMAT = "beam-flutter-atlas"
 
 
 class AtlasError(RuntimeError):
-    """The atlas is missing, of another version, or fails its checksum."""
+    """The atlas is missing, of another format version, malformed, or fails its checksum.
+
+    See Also
+    --------
+    load_atlas, load_shipped_atlas : raise it.
+
+    Examples
+    --------
+    >>> import solver, tempfile
+    >>> try:
+    ...     solver.load_atlas(tempfile.mkdtemp())
+    ... except solver.AtlasError as exc:
+    ...     print(str(exc).startswith("cannot read the atlas manifest"))
+    True
+    """
 
 
 def to_npz_bytes(r: SweepResult) -> bytes:
@@ -51,8 +65,36 @@ def _csv_text(v) -> str:
 
 
 def write_sweep(results: dict, path, fmt: str = "npz") -> None:
-    """Write {key: SweepResult} as npz, csv or json (MODEL names, null / empty where undefined;
-    json: the codec's SweepResult payloads, one object per mechanism unless there is one)."""
+    """Write sweep results to a file as npz, csv or json.
+
+    Values that do not exist are null (json) or empty cells (csv), NaN in npz floats; a field not
+    computed is one null in json, empty in every csv row and absent from npz (docs/surfaces.md,
+    Output formats). npz is read without pickle (``allow_pickle=False``).
+
+    Parameters
+    ----------
+    results : dict of str to SweepResult
+        As `sweep` or `run_sweep` return them.
+    path : str or path-like
+        The file to write, in an existing folder.
+    fmt : {'npz', 'csv', 'json'}, optional
+        npz (default): per mechanism ``STEM__field`` arrays; csv: one row per point; json: the
+        codec's SweepResult payloads, one object per mechanism unless there is one.
+
+    Raises
+    ------
+    ValueError
+        If `fmt` is not one of the three.
+
+    Examples
+    --------
+    >>> import json, os, tempfile, solver
+    >>> out = solver.sweep([solver.CASES[3]], [0.85], [5.0])
+    >>> path = os.path.join(tempfile.mkdtemp(), "case3.json")
+    >>> solver.write_sweep(out, path, fmt="json")
+    >>> round(json.load(open(path))["c_cr"][0][0], 4)
+    2.2825
+    """
     path = Path(path)
     rs = list(results.values())
     if fmt == "json":
@@ -99,7 +141,35 @@ def _fname(key: str) -> str:
 
 
 def save_atlas(results: dict, folder, solver_version: str) -> Path:
-    """Write the atlas folder: one npz per mechanism and manifest.json with checksums."""
+    """Write an atlas folder: one compressed npz per mechanism and ``manifest.json`` with checksums.
+
+    Parameters
+    ----------
+    results : dict of str to SweepResult
+        As `run_sweep` returns them, keyed ``'actuation/sensing/sign'``.
+    folder : str or path-like
+        The folder (created if missing).
+    solver_version : str
+        The version recorded in the manifest (``solver.__version__``).
+
+    Returns
+    -------
+    pathlib.Path
+        The folder.
+
+    See Also
+    --------
+    load_atlas : reads it back, verifying the checksums.
+    build_atlas : computes and writes the full atlas.
+
+    Examples
+    --------
+    >>> import tempfile, solver
+    >>> out = solver.sweep([solver.CASES[3]], [0.5, 0.85], [5.0])
+    >>> folder = solver.save_atlas(out, tempfile.mkdtemp(), solver.__version__)
+    >>> list(solver.load_atlas(folder))
+    ['moment/slope/+']
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     files = {}
@@ -119,7 +189,41 @@ def save_atlas(results: dict, folder, solver_version: str) -> Path:
 
 
 def load_atlas(folder, keys=None) -> dict:
-    """Load and verify the atlas: {key: SweepResult}. Raises AtlasError on any mismatch."""
+    """Load and verify an atlas folder without pickle.
+
+    Parameters
+    ----------
+    folder : str or path-like
+        The atlas folder (``manifest.json`` and its npz files), of format version 1 or 2.
+    keys : list of str, optional
+        Mechanisms to load (``'actuation/sensing/sign'``); default all in the manifest.
+
+    Returns
+    -------
+    dict of str to SweepResult
+        One result per mechanism; from a version-1 atlas the trailing-edge fields and
+        ``truncation_sensitive`` are None (not computed).
+
+    Raises
+    ------
+    AtlasError
+        If the manifest or a file is missing, of another format or version, malformed, or fails
+        its SHA-256 checksum.
+    TypeError
+        If `folder` is not a path.
+
+    See Also
+    --------
+    load_shipped_atlas : the atlas installed with the package.
+
+    Examples
+    --------
+    >>> import tempfile, solver
+    >>> out = solver.sweep([solver.CASES[3]], [0.85], [5.0])
+    >>> atlas = solver.load_atlas(solver.save_atlas(out, tempfile.mkdtemp(), solver.__version__))
+    >>> round(float(atlas["moment/slope/+"].c_cr[0, 0]), 4)
+    2.2825
+    """
     if not isinstance(folder, (str, os.PathLike)):
         raise TypeError(f"folder must be a path, got {folder!r}")
     folder = Path(folder)

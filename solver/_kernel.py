@@ -857,8 +857,17 @@ def origins(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
 
 
 def warm() -> None:
-    """Compile (first run after an install) or load from the disk cache every kernel, once per
-    process: a parent calls it before starting worker processes so that they only load."""
+    """Compile or load every compiled kernel of the solver, once per process.
+
+    The first call after an install compiles them (tens of seconds of CPU) and stores them in
+    numba's disk cache; later processes load them (about a second). A parent calls it before
+    starting worker processes so that they only load. Public as ``solver.load_kernels``.
+
+    Examples
+    --------
+    >>> import solver
+    >>> solver.load_kernels()  # returns None; later calls do nothing
+    """
     w = np.array([1.0 + 0.5j, 2.0])
     z = roots_many(w, 4.0, 2j)
     one, g = np.array([1.0]), np.array([0.5])

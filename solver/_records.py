@@ -8,11 +8,37 @@ __all__ = ["Label", "SpectrumEntry", "Crossing"]
 
 @dataclass(frozen=True)
 class Label:
-    """The branches an eigenvalue descends from: branches, the numbers k of the c = 0 branches
-    (one: a single mode; two: a coupled mode, two imaginary eigenvalues merged); untracked: a
-    partner or the c = 0 eigenvalue reached is not among those followed (written '?').
+    """The branches an eigenvalue descends from: its mode label.
 
-    str(label) is the mode as printed everywhere: 'k', 'k1-k2', '3-?' ('' for no branch)."""
+    ``str(label)`` is the mode as printed everywhere: ``'k'`` (one branch), ``'k1-k2'`` (a
+    coupled mode: two imaginary eigenvalues merged), ``'3-?'`` (a partner not followed), ``''``
+    (no branch). `Label.parse` reads that text back.
+
+    Parameters
+    ----------
+    branches : frozenset of int, optional
+        The numbers k >= 0 of the c = 0 branches.
+    untracked : bool, optional
+        True if a partner, or the c = 0 eigenvalue reached, is not among those followed.
+
+    Attributes
+    ----------
+    branches : frozenset of int
+        As given.
+    untracked : bool
+        As given.
+
+    Raises
+    ------
+    TypeError
+        If a branch number is not a non-negative int.
+
+    Examples
+    --------
+    >>> import solver
+    >>> str(solver.Label.of(1, 0)), solver.Label.parse("3-?").untracked
+    ('0-1', True)
+    """
 
     branches: frozenset = frozenset()
     untracked: bool = False
@@ -59,8 +85,24 @@ class Label:
 
 @dataclass(frozen=True)
 class SpectrumEntry:
-    """One eigenvalue of the c = 0 spectrum: omega (Re >= 0), the branches it descends from
-    (label, a Label; two branches for a coupled mode), converged: its Newton polish converged."""
+    """One eigenvalue of the c = 0 spectrum and the branches it descends from.
+
+    Attributes
+    ----------
+    omega : complex
+        The eigenfrequency, Re >= 0; Im omega < 0 grows (`unstable`).
+    label : Label
+        Its branches (two for a coupled mode).
+    converged : bool
+        Whether its Newton polish converged.
+
+    Examples
+    --------
+    >>> import solver
+    >>> e = solver.SpectrumEntry(3.5 + 0.1j, solver.Label.of(1), True)
+    >>> str(e.label), e.unstable
+    ('1', False)
+    """
 
     omega: complex
     label: Label
@@ -74,9 +116,42 @@ class SpectrumEntry:
 
 @dataclass(frozen=True)
 class Crossing:
-    """An eigenvalue crossing the real omega axis on a locus: at `parameter` ('c', the gain, or
-    'u_e', the flow speed) = value, at omega, of the branches label (a Label; a str such as '3'
-    or '0-1' is read as one); sense -1 destabilising (Im omega from > 0 to < 0), +1 stabilising."""
+    """An eigenvalue crossing the real omega axis on a locus.
+
+    Parameters
+    ----------
+    value : float
+        The parameter's value at the crossing (the gain c, or the flow speed u_e).
+    omega : complex
+        The eigenfrequency there (Im omega = 0).
+    label : Label or str
+        The branches it belongs to; a str such as ``'3'`` or ``'0-1'`` is parsed.
+    sense : {-1, 1}
+        -1 destabilising (Im omega from > 0 to < 0 as ``|c|`` or u_e grows), +1 stabilising.
+    parameter : {'c', 'u_e'}, optional
+        Which parameter `value` is; default ``'c'``.
+
+    Attributes
+    ----------
+    value, omega, label, sense, parameter
+        As given (`label` as a `Label`).
+    mode : str
+        The label as printed, ``'k'`` or ``'k1-k2'``.
+    destabilising : bool
+        ``sense < 0``.
+
+    Raises
+    ------
+    ValueError
+        If `sense` is not -1 or +1, or `label` is malformed text.
+
+    Examples
+    --------
+    >>> import solver
+    >>> x = solver.Crossing(2.28, 3.93 + 0j, "0", -1)
+    >>> x.mode, x.destabilising
+    ('0', True)
+    """
 
     value: float
     omega: complex

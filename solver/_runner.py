@@ -47,14 +47,63 @@ def _key(args):
 def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None = None,
               workers: int | None = None, scheduler: str | None = None, progress: bool = False,
               use_cache: bool = True, truncation: bool = False) -> dict:
-    """Critical surfaces {key: SweepResult} computed in parallel, chunk by chunk.
+    """Compute critical surfaces in parallel, chunk by chunk, cached.
 
-    workers: local processes that compute, this one and workers - 1 spawned (default: all
-    cores); scheduler: address of a running
-    Dask distributed scheduler ('tcp://host:port') to run the chunks there instead;
-    truncation: fill truncation_sensitive as solver.sweep does.  Interrupted (Ctrl-C, or
-    SIGTERM under solver.interrupts()): the workers are stopped and `Interrupted` is raised
-    with the number of chunks saved in the cache (a rerun resumes from them).
+    The grid is cut into chunks of 24 gamma rows per law; each finished chunk is stored in the disk
+    cache, so an interrupted sweep resumes where it stopped and a repeated one is instant. The
+    result equals `sweep`'s.
+
+    Parameters
+    ----------
+    mechanisms : list of Mechanism
+        The mechanisms to sweep.
+    gamma : array_like of float
+        Sensor positions, each in (0, 1].
+    u_e : array_like of float
+        Flow speeds, each in [1e-6, 40].
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    branches : int, optional
+        Number of branches K, 1..14; default `default_branches` of each law.
+    workers : int, optional
+        Local processes that compute, 1..1024: this one and ``workers - 1`` spawned; default all
+        cores.
+    scheduler : str, optional
+        Address of a running Dask distributed scheduler (``'tcp://host:port'``) to run the chunks
+        there instead; every worker needs this package at the same version.
+    progress : bool, optional
+        Show a progress bar with ETA (tqdm); default False.
+    use_cache : bool, optional
+        Read and store finished chunks in the disk cache (``$FLUTTER_CACHE_DIR``); default True.
+    truncation : bool, optional
+        Fill ``truncation_sensitive`` as `sweep` does; default False.
+
+    Returns
+    -------
+    dict of str to SweepResult
+        One result per mechanism, keyed ``'actuation/sensing/sign'``.
+
+    Raises
+    ------
+    ValueError
+        If a value is outside its range (the message names it).
+    TypeError
+        If a mechanism is not a `Mechanism`, or `truncation` is not a bool.
+    Interrupted
+        On Ctrl-C (or SIGTERM inside `interrupts`): the workers are stopped first, and the
+        exception says how many chunks were saved (a rerun resumes from them).
+
+    See Also
+    --------
+    sweep : the same in this process.
+    run_sweeps : several grids in one pool.
+
+    Examples
+    --------
+    >>> import solver
+    >>> out = solver.run_sweep([solver.CASES[3]], [0.5, 0.85], [5.0], workers=1, use_cache=False)
+    >>> round(float(out["moment/slope/+"].c_cr[1, 0]), 4)
+    2.2825
     """
     return run_sweeps([(mechanisms, gamma, u_e)], beta, branches, workers, scheduler, progress,
                       use_cache, truncation)
@@ -63,8 +112,55 @@ def run_sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | No
 def run_sweeps(grids, beta: float = BETA_REF, branches: int | None = None, workers: int | None = None,
                scheduler: str | None = None, progress: bool = False, use_cache: bool = True,
                truncation: bool = False, desc: str = "sweep") -> dict:
-    """run_sweep for several grids [(mechanisms, gamma, u_e), ...] in one pool with one progress
-    bar (desc): {key: SweepResult} of every mechanism (a mechanism appears in one grid only)."""
+    """Run `run_sweep` for several grids in one pool, with one progress bar.
+
+    Parameters
+    ----------
+    grids : list of tuple
+        ``[(mechanisms, gamma, u_e), ...]``, each as `run_sweep` takes them; a mechanism appears in
+        one grid only.
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    branches : int, optional
+        Number of branches K, 1..14; default `default_branches` of each law.
+    workers : int, optional
+        Local processes that compute, 1..1024: this one and ``workers - 1`` spawned; default all
+        cores.
+    scheduler : str, optional
+        Address of a running Dask distributed scheduler (``'tcp://host:port'``) to run the chunks
+        there instead; every worker needs this package at the same version.
+    progress : bool, optional
+        Show a progress bar with ETA (tqdm); default False.
+    use_cache : bool, optional
+        Read and store finished chunks in the disk cache (``$FLUTTER_CACHE_DIR``); default True.
+    truncation : bool, optional
+        Fill ``truncation_sensitive`` as `sweep` does; default False.
+    desc : str, optional
+        Label of the progress bar; default ``'sweep'``.
+
+    Returns
+    -------
+    dict of str to SweepResult
+        One result per mechanism of every grid, keyed ``'actuation/sensing/sign'``.
+
+    Raises
+    ------
+    ValueError
+        If a value is outside its range (the message names it).
+    TypeError
+        If a mechanism is not a `Mechanism`, or `truncation` is not a bool.
+    Interrupted
+        On Ctrl-C (or SIGTERM inside `interrupts`): the workers are stopped first, and the
+        exception says how many chunks were saved (a rerun resumes from them).
+
+    Examples
+    --------
+    >>> import solver
+    >>> out = solver.run_sweeps([([solver.CASES[3]], [0.85], [5.0]), ([solver.CASES[6]], [0.9], [3.4])],
+    ...                         workers=1, use_cache=False)
+    >>> sorted(out)
+    ['angle/displacement/-', 'moment/slope/+']
+    """
     checked = [check_sweep(mechanisms, gamma, u_e, beta, branches) for mechanisms, gamma, u_e in grids]
     if not isinstance(truncation, (bool, np.bool_)):
         raise TypeError(f"truncation must be True or False, got {truncation!r}")
@@ -285,12 +381,58 @@ def local_pool(processes: int):
 
 
 def concat_rows(parts) -> SweepResult:
-    """SweepResults of consecutive gamma rows (one mechanism, one u_e grid) as one."""
+    """Join SweepResults of consecutive gamma rows (one mechanism, one u_e grid) into one.
+
+    Parameters
+    ----------
+    parts : list of SweepResult
+        In order of gamma; a field not computed in one part (None) is not computed in the whole.
+
+    Returns
+    -------
+    SweepResult
+        The whole grid; ``fallbacks`` is the sum of the parts'.
+
+    See Also
+    --------
+    concat_columns : the same along u_e.
+
+    Examples
+    --------
+    >>> import solver
+    >>> a = solver.sweep([solver.CASES[3]], [0.5], [5.0])["moment/slope/+"]
+    >>> b = solver.sweep([solver.CASES[3]], [0.85], [5.0])["moment/slope/+"]
+    >>> solver.concat_rows([a, b]).c_cr.shape
+    (2, 1)
+    """
     return _concat(parts, "gamma", 0)
 
 
 def concat_columns(parts) -> SweepResult:
-    """SweepResults of consecutive u_e columns (one mechanism, one gamma grid) as one."""
+    """Join SweepResults of consecutive u_e columns (one mechanism, one gamma grid) into one.
+
+    Parameters
+    ----------
+    parts : list of SweepResult
+        In order of u_e; a field not computed in one part (None) is not computed in the whole.
+
+    Returns
+    -------
+    SweepResult
+        The whole grid; ``fallbacks`` is the sum of the parts'.
+
+    See Also
+    --------
+    concat_rows : the same along gamma.
+
+    Examples
+    --------
+    >>> import solver
+    >>> a = solver.sweep([solver.CASES[3]], [0.85], [4.0])["moment/slope/+"]
+    >>> b = solver.sweep([solver.CASES[3]], [0.85], [5.0])["moment/slope/+"]
+    >>> solver.concat_columns([a, b]).u_e.tolist()
+    [4.0, 5.0]
+    """
     return _concat(parts, "u_e", 1)
 
 

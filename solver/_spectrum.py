@@ -65,7 +65,33 @@ def _natural_roots(bc: str, count: int) -> tuple:
 
 
 def natural_frequencies(bc: str, count: int = 11) -> np.ndarray:
-    """Natural frequencies omega_k at u_e = 0, c = 0: pinned-free from omega_0 = 0, or cantilever."""
+    """Return the natural frequencies omega_k of the beam without flow and feedback (u_e = 0, c = 0).
+
+    Parameters
+    ----------
+    bc : {'pinned', 'cantilever'}
+        The beam at c = 0: pinned-free (the moment laws; starts with the rigid rotation
+        omega_0 = 0) or cantilever (the angle laws).
+    count : int, optional
+        How many, 1..40; default 11.
+
+    Returns
+    -------
+    numpy.ndarray
+        The `count` lowest frequencies, non-dimensional (time scale sqrt((m_e + m_b) L^4/EI)),
+        increasing, float, shape (count,).
+
+    Raises
+    ------
+    ValueError
+        If `bc` is unknown or `count` is outside 1..40.
+
+    Examples
+    --------
+    >>> import solver
+    >>> solver.natural_frequencies("cantilever", 3).round(4)
+    array([ 3.516 , 22.0345, 61.6972])
+    """
     _check_bc(bc)
     count = check_count(count, "count", 1, 40)
     return np.array(_natural(bc, count))
@@ -147,7 +173,31 @@ def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | Non
 
 @dataclass(frozen=True)
 class FlowLimit:
-    """Flow speed u_e_cr at which flow alone (c = 0) destabilises the beam, and omega_cr there."""
+    """Flow speed u_e_cr at which flow alone (c = 0) destabilises the beam, and the frequency there.
+
+    Attributes
+    ----------
+    bc : str
+        ``'pinned'`` or ``'cantilever'``.
+    beta : float
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1).
+    u_e_cr : float
+        Critical non-dimensional flow speed.
+    omega_cr : float
+        Re(omega) of the crossing eigenvalue.
+    mode : str
+        Label of its branch (``'0-1'`` for the pinned beam: branches 0 and 1 coupled).
+
+    See Also
+    --------
+    flow_limit : computes it.
+
+    Examples
+    --------
+    >>> import solver
+    >>> solver.flow_limit("pinned").mode
+    '0-1'
+    """
 
     bc: str
     beta: float
@@ -157,7 +207,39 @@ class FlowLimit:
 
 
 def flow_limit(bc: str, beta: float = BETA_REF) -> FlowLimit:
-    """First destabilising crossing of the c = 0 loci as u_e grows (docs/model.md section 4)."""
+    """Compute the flow speed at which the beam without feedback loses stability.
+
+    The first destabilising crossing of the c = 0 loci as u_e grows from 0 to 20
+    (docs/model.md section 4).
+
+    Parameters
+    ----------
+    bc : {'pinned', 'cantilever'}
+        The beam at c = 0 (pinned-free: the moment laws; cantilever: the angle laws).
+    beta : float, optional
+        Mass fraction beta = m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+
+    Returns
+    -------
+    FlowLimit
+        u_e_cr, omega_cr and the mode of the crossing.
+
+    Raises
+    ------
+    ValueError
+        If `bc` is unknown or `beta` is outside its range.
+    RuntimeError
+        If no destabilising crossing is found below u_e = 20.
+
+    Examples
+    --------
+    >>> import solver
+    >>> fl = solver.flow_limit("pinned")
+    >>> print(f"u_e_cr = {fl.u_e_cr:.4f}, mode {fl.mode}")
+    u_e_cr = 8.9867, mode 0-1
+    >>> print(f"{solver.flow_limit('cantilever').u_e_cr:.4f}")
+    18.1183
+    """
     return _flow_limit(_check_bc(bc), check_beta(beta))  # validated before the (hashing) cache
 
 
@@ -175,7 +257,32 @@ def _flow_limit(bc: str, beta: float) -> FlowLimit:
 
 @dataclass(frozen=True)
 class Eigenvalues:
-    """Eigenfrequencies omega (Re >= 0, sorted by Re) from collocation polished on det Z."""
+    """Eigenfrequencies omega (Re >= 0, sorted by Re) from collocation, polished on det Z.
+
+    Attributes
+    ----------
+    omega : numpy.ndarray
+        The polished eigenfrequencies, complex, Re >= 0, sorted by Re; Im omega < 0 grows.
+    collocation : numpy.ndarray
+        The unpolished collocation values, same order.
+    max_rel_change : float
+        Largest ``|polished - collocation| / (1 + |omega|)``.
+    success : bool
+        False if collocation and polish disagree by more than 1e-3 relative, or a polish failed.
+    message : str
+        Why `success` is False; empty otherwise.
+
+    See Also
+    --------
+    eigenvalues : computes them.
+
+    Examples
+    --------
+    >>> import solver
+    >>> ev = solver.eigenvalues(solver.Law("moment", "slope"), 0.85, 5.0, c=2.0, count=3)
+    >>> ev.omega.shape, ev.success
+    ((3,), True)
+    """
 
     omega: np.ndarray
     collocation: np.ndarray  #: the unpolished collocation values, same order
@@ -186,10 +293,47 @@ class Eigenvalues:
 
 def eigenvalues(law: Law, gamma: float, u_e: float, c: float, beta: float = BETA_REF,
                 count: int = 10, n: int = 48) -> Eigenvalues:
-    """The `count` eigenfrequencies with Re >= 0 nearest omega = 0, sorted by Re.
+    """Compute the eigenfrequencies with Re >= 0 nearest omega = 0 at a given gain.
 
-    Chebyshev collocation (all at once) polished by Newton on det Z; success is
-    False if the two disagree by more than 1e-3 relative or polishing fails.
+    Chebyshev collocation of the quadratic eigenproblem (all at once), each eigenvalue then
+    polished by Newton on the exact determinant det Z (docs/model.md section 3).
+
+    Parameters
+    ----------
+    law : Law
+        The feedback law.
+    gamma : float
+        Sensor position x_hat/L, in (0, 1].
+    u_e : float
+        Non-dimensional flow speed, 0 or in [1e-6, 40].
+    c : float
+        Non-dimensional feedback gain, ``|c| <= 1e6`` (``--gain`` on the command line).
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    count : int, optional
+        How many eigenfrequencies, 1..30; default 10.
+    n : int, optional
+        Collocation points, 8..400; default 48 (about 1e-10 relative up to omega ~ 1000).
+
+    Returns
+    -------
+    Eigenvalues
+        The `count` eigenfrequencies nearest 0, sorted by Re; ``success`` False where collocation
+        and polish disagree by more than 1e-3 relative.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside its range (the message names it).
+    TypeError
+        If `law` is not a `Law`.
+
+    Examples
+    --------
+    >>> import solver
+    >>> ev = solver.eigenvalues(solver.Law("moment", "slope"), 0.85, 5.0, c=2.0, count=3)
+    >>> print(f"{ev.omega[0].real:.4f} {ev.omega[0].imag:+.4f}i, success {ev.success}")
+    3.6452 +0.1283i, success True
     """
     from ._collocation import collocation_eigenvalues
     check_law(law)

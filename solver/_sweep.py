@@ -25,17 +25,56 @@ FIELDS = ("c_cr", "omega_cr", "band", "eta", "k_bar", "psf", "wave_speed", "eta_
 
 @dataclass(frozen=True)
 class SweepResult:
-    """Critical surfaces of one mechanism: arrays indexed [i, j] for gamma[i], u_e[j].
+    """Critical surfaces of one mechanism on a grid: arrays indexed [i, j] for gamma[i], u_e[j].
 
-    c_cr (signed), omega_cr, kind ('flutter', 'divergence',
-    'unstable_without_feedback', 'none', 'failed'), band (0 where undefined),
-    mode, and the onset-waveform metrics eta, k_bar, psf, wave_speed, eta_star
-    (NaN where undefined) and positive_thrust.  fallbacks counts the points
-    whose follow-back the full tracer decided.  thrust_te, power_te, eta_te: the
-    trailing-edge metrics (see Waveform; NaN where undefined);
-    truncation_sensitive: the critical point changes with two more branches
-    (see solver.truncation_check).  Each of these four is None when it was not
-    computed (an atlas of format version 1; a sweep without truncation=True).
+    Each point is what `critical` gives there (``method='neutral'``), with the onset-waveform
+    metrics of `waveform`. Values that do not exist are NaN (floats), 0 (`band`) or empty (`mode`).
+
+    Attributes
+    ----------
+    mechanism : Mechanism
+        The mechanism.
+    gamma : numpy.ndarray
+        Sensor positions, float, shape (n,), in (0, 1].
+    u_e : numpy.ndarray
+        Flow speeds, float, shape (m,), in (0, 40].
+    beta : float
+        Mass fraction m_e/(m_e + m_b).
+    branches : int
+        Number of branches K considered.
+    c_cr, omega_cr : numpy.ndarray
+        Critical gain (signed) and frequency, float64, shape (n, m).
+    kind : numpy.ndarray
+        ``'flutter'``, ``'divergence'``, ``'unstable_without_feedback'``, ``'none'`` or
+        ``'failed'`` (did not converge), str, shape (n, m).
+    band : numpy.ndarray
+        Frequency band j (0 where undefined), int, shape (n, m).
+    mode : numpy.ndarray
+        Branch label ``'k'`` or ``'k1-k2'`` ('' where undefined), str, shape (n, m).
+    eta, k_bar, psf, wave_speed, eta_star : numpy.ndarray
+        Onset-waveform metrics as in `Waveform`, float, shape (n, m).
+    positive_thrust : numpy.ndarray
+        Thrust > 0, bool, shape (n, m).
+    fallbacks : int
+        Points whose follow-back the full tracer decided.
+    thrust_te, power_te, eta_te : numpy.ndarray or None
+        Trailing-edge metrics as in `Waveform`; None when not computed (an atlas of format 1).
+    truncation_sensitive : numpy.ndarray or None
+        The critical point changes with two more branches (see `truncation_check`), bool; None
+        when not computed (a sweep without ``truncation=True``, an atlas of format 1).
+
+    See Also
+    --------
+    sweep, run_sweep : compute them.
+    load_shipped_atlas : the shipped ones.
+    write_sweep : write them as npz, csv or json.
+
+    Examples
+    --------
+    >>> import solver
+    >>> r = solver.sweep([solver.CASES[3]], gamma=[0.5, 0.85], u_e=[5.0])["moment/slope/+"]
+    >>> r.c_cr.shape, str(r.kind[1, 0]), round(float(r.c_cr[1, 0]), 4)
+    ((2, 1), 'flutter', 2.2825)
     """
 
     mechanism: Mechanism
@@ -132,12 +171,53 @@ def check_sweep(mechanisms, gamma, u_e, beta, branches):
 
 def sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None = None,
           progress=None, truncation: bool = False) -> dict:
-    """Critical surfaces of each mechanism on the grid gamma x u_e: {key: SweepResult}.
+    """Compute the critical surfaces of each mechanism on the grid gamma x u_e, in this process.
 
-    Mechanisms of one law share all work. `progress(done, total)` is called after
-    each u_e column.  truncation: also sweep with two more branches (capped, see
-    solver.truncation_check) and fill truncation_sensitive (about twice the
-    time).  Runs in this process; see solver.atlas for parallel runs.
+    Each u_e column of a law is one call of the engine behind `critical` (all gamma at once,
+    both signs), so a sweep gives the per-point answer by construction; mechanisms of one law share
+    all work.
+
+    Parameters
+    ----------
+    mechanisms : list of Mechanism
+        The mechanisms to sweep.
+    gamma : array_like of float
+        Sensor positions, each in (0, 1].
+    u_e : array_like of float
+        Flow speeds, each in [1e-6, 40].
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    branches : int, optional
+        Number of branches K, 1..14; default `default_branches` of each law.
+    progress : callable, optional
+        ``progress(done, total)``, called after each u_e column.
+    truncation : bool, optional
+        Also sweep with two more branches and fill ``truncation_sensitive`` (about twice the
+        time); default False.
+
+    Returns
+    -------
+    dict of str to SweepResult
+        One result per mechanism, keyed ``'actuation/sensing/sign'``.
+
+    Raises
+    ------
+    ValueError
+        If a value is outside its range (the message names it), a u_e is 0, or a grid is empty.
+    TypeError
+        If `mechanisms` is not a list of `Mechanism`, or `truncation` is not a bool.
+
+    See Also
+    --------
+    run_sweep : the same in parallel or on a cluster, cached chunk by chunk.
+
+    Examples
+    --------
+    >>> import solver
+    >>> out = solver.sweep([solver.CASES[3]], gamma=[0.5, 0.85], u_e=[5.0])
+    >>> r = out["moment/slope/+"]
+    >>> print(r.kind[:, 0], r.c_cr[:, 0].round(4))
+    ['flutter' 'flutter'] [9.9923 2.2825]
     """
     mechanisms, gamma, u_e, beta = check_sweep(mechanisms, gamma, u_e, beta, branches)
     if not isinstance(truncation, (bool, np.bool_)):

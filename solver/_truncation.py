@@ -53,10 +53,35 @@ def sensitive(kind, mode, c_cr, kind_k2, mode_k2, c_cr_k2) -> np.ndarray:
 
 @dataclass(frozen=True)
 class TruncationCheck:
-    """A critical point and the same point with branches_k2 (= branches + 2, capped) branches.
+    """A critical point and the same point computed with two more branches.
 
-    truncation_sensitive: see the module docstring; None when no check was possible
-    (branches = MAX_BRANCHES already).  c_cr_k2: c_cr of the check (None if undefined).
+    A point is truncation-sensitive when, with K + 2 branches, its kind or its mode class (single
+    ``'k'`` or coupled ``'k1-k2'``) differs, or ``|c_cr_k2 - c_cr| > 1 %`` of ``|c_cr|``, or
+    either computation failed (the answer is then not confirmed).
+
+    Attributes
+    ----------
+    critical : CriticalPoint
+        The point with K branches.
+    critical_k2 : CriticalPoint or None
+        The point with `branches_k2` branches; None if no check was possible.
+    branches_k2 : int or None
+        K + 2, capped at 14 (K = 13 is checked with 14); None for K = 14.
+    truncation_sensitive : bool or None
+        As above; None when no check was possible.
+    c_cr_k2 : float or None
+        c_cr of the check (None if undefined).
+
+    See Also
+    --------
+    truncation_check : computes it.
+
+    Examples
+    --------
+    >>> import solver
+    >>> t = solver.truncation_check(solver.CASES[3], 0.85, 5.0)
+    >>> t.branches_k2, t.truncation_sensitive
+    (13, False)
     """
 
     critical: CriticalPoint
@@ -76,7 +101,51 @@ def _arrays(cp: CriticalPoint):
 
 def truncation_check(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
                      branches: int | None = None, method: str = "neutral") -> TruncationCheck:
-    """critical(mech, gamma, u_e, beta, branches, method) and its check with two more branches."""
+    """Compute a critical point and its check with two more branches.
+
+    The model keeps the K lowest branches (docs/model.md section 4); an instability from the
+    highest of them often walks up to whatever branch is highest. This computes
+    ``critical(mech, gamma, u_e, beta, branches, method)`` and again with K + 2 branches (capped
+    at 14).
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    gamma : float
+        Sensor position x_hat/L, in (0, 1].
+    u_e : float
+        Non-dimensional flow speed, in [1e-6, 40].
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    branches : int, optional
+        Number of branches K, 1..14; default `default_branches`.
+    method : {'neutral', 'tracking'}, optional
+        How the critical points are found (see `critical`).
+
+    Returns
+    -------
+    TruncationCheck
+        Both points and whether the first is truncation-sensitive.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside its range (the message names it).
+    TypeError
+        If `mech` is not a `Mechanism`.
+
+    Examples
+    --------
+    Case 1 at gamma = 0.1, u_e = 0.5 comes from the highest branch and moves with it:
+
+    >>> import solver
+    >>> t = solver.truncation_check(solver.CASES[1], 0.1, 0.5)
+    >>> print(f"{t.critical.c_cr:.3f} (mode {t.critical.mode}) -> {t.c_cr_k2:.3f} (mode {t.critical_k2.mode})")
+    -1.954 (mode 10) -> -1.151 (mode 12)
+    >>> t.truncation_sensitive
+    True
+    """
     check_law(mech, Mechanism, "mech")
     cp = critical(mech, gamma, u_e, beta, branches, method)
     k2 = branches_k2(check_branches(branches, mech.law))

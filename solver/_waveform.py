@@ -14,19 +14,68 @@ __all__ = ["Waveform", "waveform_at", "onset_metrics"]
 
 @dataclass(frozen=True)
 class Waveform:
-    """Mode shape f(u) at (omega, c), normalised to max|f| = 1 with f(1) real > 0.
+    """Mode shape f(u) of an eigenpair (omega, c) and its propulsion metrics.
 
-    phase: phi(u) = arg f(u), continuous, phi(0) = arg f'(0); dphase: dphi/du =
-    Im(f'/f).  k_bar = phi(0) - phi(1); wave_speed = Omega / k_bar; psf =
-    min|dphi/du| / max|dphi/du|; thrust, power per unit amplitude^2 (max|f| = 1),
-    eta = thrust U / power with U = u_e / sqrt(beta) (the study's efficiency, which
-    counts the joint's thrust term U^2 |f'(0)|^2 / 4 without a power term and can
-    exceed 1); eta_star the single-wave estimate (None unless wave_speed > U).
-    thrust_te, power_te, eta_te: the trailing-edge (elongated-body) thrust
-    (1/4)(Omega^2 |f(1)|^2 - U^2 |f'(1)|^2), power (U/2) Re(conj(w) (w + U f'(1)))
-    with w = i Omega f(1), and eta_te = thrust_te U / power_te; since power_te -
-    thrust_te U = (U/4) |w + U f'(1)|^2, eta_te <= 1 wherever thrust_te > 0 (an
-    efficiency only there).
+    f is normalised to max ``|f|`` = 1 with f(1) real > 0; the displacement is
+    v(u, tau) = Re(f(u) e^{i omega tau}) (docs/model.md sections 5 and 6). With U = u_e/sqrt(beta)
+    the relative fluid speed, the study's efficiency eta = thrust U / power counts the joint's
+    thrust term U^2 ``|f'(0)|^2`` / 4 without a power term and can exceed 1; the trailing-edge
+    quantities use the free end only, and eta_te <= 1 wherever thrust_te > 0, since
+    power_te - thrust_te U = (U/4) ``|w + U f'(1)|^2`` >= 0 with w = i Omega f(1).
+
+    Attributes
+    ----------
+    omega : complex
+        The eigenfrequency (real at a critical point: Omega_cr).
+    c : float
+        The gain.
+    u_e : float
+        Non-dimensional flow speed.
+    beta : float
+        Mass fraction m_e/(m_e + m_b).
+    u : numpy.ndarray
+        Positions x/L along the beam, 0 (joint) to 1 (free end), float, shape (points,).
+    f, df, d2f : numpy.ndarray
+        The mode shape and its first two derivatives in u, complex, shape (points,).
+    phase : numpy.ndarray
+        phi(u) = arg f(u), continuous, phi(0) = arg f'(0) (rad).
+    dphase : numpy.ndarray
+        dphi/du = Im(f'/f), exact (rad per unit length).
+    k_bar : float
+        Average wavenumber phi(0) - phi(1) (rad).
+    psf : float
+        Phase smoothness factor min ``|dphi/du|`` / max ``|dphi/du|``, in [0, 1].
+    wave_speed : float or None
+        Omega / k_bar (non-dimensional); None where k_bar = 0.
+    thrust, power : float
+        Mean thrust F and power P per unit amplitude^2 (slender-body theory).
+    eta : float or None
+        The study's Froude efficiency F U / P; None where P = 0.
+    eta_star : float or None
+        Single-wave estimate 1 - (1 - U/(Omega/k_bar))/2; None unless wave_speed > U.
+    positive_thrust : bool
+        thrust > 0.
+    thrust_te, power_te : float
+        Trailing-edge thrust (1/4)(Omega^2 ``|f(1)|^2`` - U^2 ``|f'(1)|^2``) and power
+        (U/2) Re(conj(w) (w + U f'(1))).
+    eta_te : float or None
+        Trailing-edge efficiency thrust_te U / power_te (an efficiency only where thrust_te > 0).
+    residual : float
+        Smallest over largest singular value of the scaled Z (0 at an exact eigenpair).
+
+    See Also
+    --------
+    waveform : the critical point and its waveform.
+    waveform_at : the waveform of any eigenpair.
+
+    Examples
+    --------
+    >>> import solver
+    >>> cp, wf = solver.waveform(solver.CASES[3], 0.85, 5.0)
+    >>> print(f"k_bar = {wf.k_bar:.4f}, PSF = {wf.psf:.3f}, eta = {wf.eta:.2f}, eta_te = {wf.eta_te:.2f}")
+    k_bar = 0.8696, PSF = 0.664, eta = 6.14, eta_te = -2.77
+    >>> wf.snapshots(8).shape  # Re v at 8 phases of a period, on the points u
+    (8, 1001)
     """
 
     omega: complex
@@ -131,7 +180,49 @@ def _opt(v) -> float | None:
 
 def waveform_at(law: Law, gamma: float, u_e: float, omega: complex, c: float,
                 beta: float = BETA_REF, points: int = 1001) -> Waveform:
-    """Waveform and propulsion metrics of the eigenpair (omega, c) of `law` at (gamma, u_e)."""
+    """Compute the waveform and propulsion metrics of an eigenpair (omega, c) of a law.
+
+    The null vector of Z at (omega, c) gives the mode shape; the metrics follow by the formulas of
+    docs/model.md sections 5-6 (see `Waveform`).
+
+    Parameters
+    ----------
+    law : Law
+        The feedback law.
+    gamma : float
+        Sensor position x_hat/L, in (0, 1].
+    u_e : float
+        Non-dimensional flow speed, 0 or in [1e-6, 40].
+    omega : complex
+        Eigenfrequency, Re(omega) >= 0 (a travelling wave), bounded in size (the message gives
+        the bound).
+    c : float
+        Gain of the eigenpair, ``|c| <= 1e6``.
+    beta : float, optional
+        Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    points : int, optional
+        Points along the beam, 2..100001; default 1001.
+
+    Returns
+    -------
+    Waveform
+        The mode shape and its metrics; ``residual`` says how close (omega, c) is to an eigenpair.
+
+    Raises
+    ------
+    ValueError
+        If a parameter is outside its range (the message names it).
+    TypeError
+        If `law` is not a `Law`.
+
+    Examples
+    --------
+    >>> import solver
+    >>> cp = solver.critical(solver.CASES[3], 0.85, 5.0)
+    >>> wf = solver.waveform_at(solver.CASES[3].law, 0.85, 5.0, complex(cp.omega_cr), cp.c_cr, points=201)
+    >>> print(f"k_bar = {wf.k_bar:.4f}, {len(wf.u)} points, residual < 1e-8: {wf.residual < 1e-8}")
+    k_bar = 0.8696, 201 points, residual < 1e-8: True
+    """
     check_law(law)
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
     c = check_gain(c)

@@ -11,12 +11,12 @@ A payload holds one key per field, named as the field (as the command line's --j
 prints it): numbers as numbers, NaN and undefined values as null, complex numbers as
 [re, im], arrays as (nested) lists, a mechanism as 'actuation/sensing/sign', a branch
 Label as its mode text ('3', '0-1', '3-?').  Three records are written in the shape the
-command line documents (README, Command line):
+command line documents (docs/cli.md):
 
 - Locus: {"mode", <parameter>: values, "omega", "on_axis", "end", "message"}, the values
   under the name of the parameter ('c' or 'u_e');
 - Crossing: {<parameter>: value, "omega", "mode", "destabilising"};
-- SweepResult: the sweep file's fields (README, Critical surfaces): `band` and
+- SweepResult: the sweep file's fields (docs/surfaces.md, Output formats): `band` and
   `positive_thrust` null where a point is not flutter, `mode` null where there is none,
   a field that was not computed one null; with mechanism, gamma, u_e, beta, branches and
   fallbacks.
@@ -58,7 +58,23 @@ _FLOAT32 = METRICS[:-1]  #: sweep metrics stored as float32
 
 
 class CodecError(ValueError):
-    """A payload, envelope or npz of another format, version or record, or malformed."""
+    """A payload, envelope or npz of another format, version or record, or malformed.
+
+    A subclass of ValueError: what a user or a file hands the codec is input.
+
+    See Also
+    --------
+    loads, from_npz, decode : raise it.
+
+    Examples
+    --------
+    >>> from solver import codec
+    >>> try:
+    ...     codec.loads('{"format": "beam-flutter", "version": 99, "record": "Label", "data": "3"}')
+    ... except codec.CodecError as exc:
+    ...     print(type(exc).__name__, isinstance(exc, ValueError))
+    CodecError True
+    """
 
 
 # --- field kinds ------------------------------------------------------------------
@@ -67,7 +83,24 @@ class CodecError(ValueError):
 # (Name): a tuple of that record.  A trailing '?' allows None.
 
 def number(x) -> float | None:
-    """x as a JSON number: float, or None for None, NaN and infinities."""
+    """Return a value as a JSON number: a float, or None for None, NaN and infinities.
+
+    Parameters
+    ----------
+    x : float or None
+        Any real number, or None.
+
+    Returns
+    -------
+    float or None
+        ``float(x)``, or None where JSON has no number for it.
+
+    Examples
+    --------
+    >>> from solver import codec
+    >>> codec.number(2), codec.number(float("nan")), codec.number(None)
+    (2.0, None, None)
+    """
     if x is None:
         return None
     x = float(x)
@@ -236,7 +269,37 @@ def _name(obj) -> str:
 # --- payloads -------------------------------------------------------------------------
 
 def encode(obj) -> dict:
-    """The record's payload: a JSON-able dict with one key per field (see the module doc)."""
+    """Return a record's payload: a JSON-able dict with one key per field.
+
+    Numbers as numbers, NaN and undefined values as None (null), complex numbers as ``[re, im]``,
+    arrays as (nested) lists, a mechanism field as ``'actuation/sensing/sign'``, a `Label` field
+    as its mode text; `Locus`, `Crossing` and `SweepResult` in the shapes the command line documents
+    (docs/cli.md). It is what ``--json`` prints.
+
+    Parameters
+    ----------
+    obj : record
+        Any result record of solver (``codec.RECORDS`` names them): CriticalPoint, Waveform,
+        SweepResult, Locus, Crossing, Design, ...
+
+    Returns
+    -------
+    dict
+        The payload.
+
+    See Also
+    --------
+    decode : the inverse.
+    dumps : the payload in a versioned envelope, as JSON text.
+
+    Examples
+    --------
+    >>> import solver
+    >>> from solver import codec
+    >>> d = codec.encode(solver.critical(solver.CASES[3], 0.85, 5.0))
+    >>> d["kind"], d["mode"], round(d["c_cr"], 4)
+    ('flutter', '0', 2.2825)
+    """
     name = _name(obj)
     if name in _CUSTOM:
         return _CUSTOM[name][0](obj)
@@ -245,7 +308,34 @@ def encode(obj) -> dict:
 
 
 def decode(record, payload: dict):
-    """The record (a class or its name) from its payload; CodecError if it does not fit."""
+    """Return the record of a payload written by `encode`.
+
+    Parameters
+    ----------
+    record : str or type
+        The record's class or its name, e.g. ``'CriticalPoint'``.
+    payload : dict
+        The payload.
+
+    Returns
+    -------
+    record
+        The record, equal to the one encoded.
+
+    Raises
+    ------
+    CodecError
+        If the payload does not fit the record (not a dict, a field missing or malformed) or the
+        record is unknown.
+
+    Examples
+    --------
+    >>> import solver
+    >>> from solver import codec
+    >>> cp = solver.critical(solver.CASES[3], 0.85, 5.0)
+    >>> codec.decode("CriticalPoint", codec.encode(cp)) == cp
+    True
+    """
     name = record if isinstance(record, str) else getattr(record, "__name__", record)
     cls, fields = _schema(name)
     if not isinstance(payload, dict):
@@ -352,8 +442,42 @@ _CUSTOM = {"Locus": (_encode_locus, _decode_locus), "Crossing": (_encode_crossin
 
 
 def encode_loci(loci, crossings, parameter: str | None = None) -> dict:
-    """The loci schema: {"parameter": 'c' or 'u_e', "loci": [Locus payloads], "crossings":
-    [Crossing payloads]} (parameter from the loci when not given)."""
+    """Return the loci schema of an Argand diagram, as ``loci --json`` prints it.
+
+    ``{"parameter": 'c' or 'u_e', "loci": [Locus payloads], "crossings": [Crossing payloads]}``;
+    the schema of the command line, the dashboard and its caches.
+
+    Parameters
+    ----------
+    loci : list of Locus
+        As `gain_loci` or `flow_loci` return them.
+    crossings : list of Crossing
+        Likewise.
+    parameter : {'c', 'u_e'}, optional
+        Default: the loci's (or the crossings') parameter.
+
+    Returns
+    -------
+    dict
+        The schema.
+
+    Raises
+    ------
+    ValueError
+        If the parameter is neither, or the loci and crossings are of different parameters.
+
+    See Also
+    --------
+    decode_loci : the inverse.
+
+    Examples
+    --------
+    >>> import solver
+    >>> from solver import codec
+    >>> d = codec.encode_loci(*solver.gain_loci(solver.CASES[3], 0.85, 5.0))
+    >>> d["parameter"], sorted(d["crossings"][0])
+    ('c', ['c', 'destabilising', 'mode', 'omega'])
+    """
     parameter = parameter or (loci[0].parameter if loci else crossings[0].parameter if crossings else None)
     if parameter not in ("c", "u_e"):
         raise ValueError(f"parameter must be 'c' or 'u_e', got {parameter!r}")
@@ -364,7 +488,36 @@ def encode_loci(loci, crossings, parameter: str | None = None) -> dict:
 
 
 def decode_loci(d: dict):
-    """(parameter, loci, crossings) of a loci schema dict; CodecError if it does not fit."""
+    """Return (parameter, loci, crossings) of a loci schema dict.
+
+    Parameters
+    ----------
+    d : dict
+        As `encode_loci` writes it.
+
+    Returns
+    -------
+    parameter : str
+        ``'c'`` or ``'u_e'``.
+    loci : list of Locus
+        The loci.
+    crossings : list of Crossing
+        The crossings.
+
+    Raises
+    ------
+    CodecError
+        If the dict does not fit the schema.
+
+    Examples
+    --------
+    >>> import solver
+    >>> from solver import codec
+    >>> loci, crossings = solver.gain_loci(solver.CASES[3], 0.85, 5.0)
+    >>> parameter, back, _ = codec.decode_loci(codec.encode_loci(loci, crossings))
+    >>> parameter, len(back) == len(loci)
+    ('c', True)
+    """
     if not isinstance(d, dict) or d.get("parameter") not in ("c", "u_e") or \
             not isinstance(d.get("loci"), list) or not isinstance(d.get("crossings"), list):
         raise CodecError("a loci object has parameter ('c' or 'u_e'), loci and crossings")
@@ -399,12 +552,61 @@ def _opened(env, record) -> str:
 
 
 def dumps(obj) -> str:
-    """JSON text of the record in its envelope {"format", "version", "record", "data"}."""
+    """Return a record as JSON text in its versioned envelope.
+
+    Parameters
+    ----------
+    obj : record
+        Any result record (see `encode`).
+
+    Returns
+    -------
+    str
+        ``{"format": "beam-flutter", "version": VERSION, "record": name, "data": payload}``.
+
+    See Also
+    --------
+    loads : the inverse.
+
+    Examples
+    --------
+    >>> import solver
+    >>> from solver import codec
+    >>> codec.dumps(solver.Label.of(0, 1))
+    '{"format": "beam-flutter", "version": 1, "record": "Label", "data": {"branches": [0, 1], "untracked": false}}'
+    """
     return json.dumps(_envelope(obj, encode(obj)), allow_nan=False)
 
 
 def loads(text, record=None):
-    """The record of dumps() text; CodecError for another format, version or record (if given)."""
+    """Return the record of `dumps` text.
+
+    Parameters
+    ----------
+    text : str
+        The JSON text of an envelope.
+    record : str or type, optional
+        The record expected; default whatever the envelope names.
+
+    Returns
+    -------
+    record
+        The record.
+
+    Raises
+    ------
+    CodecError
+        If the text is not JSON, or is of another format, version or record (if given), or its
+        payload is malformed.
+
+    Examples
+    --------
+    >>> import solver
+    >>> from solver import codec
+    >>> cp = solver.critical(solver.CASES[3], 0.85, 5.0)
+    >>> codec.loads(codec.dumps(cp), "CriticalPoint") == cp
+    True
+    """
     try:
         env = json.loads(text)
     except (TypeError, ValueError) as exc:
@@ -417,8 +619,34 @@ _ARRAYS = {"F": float, "Z": complex, "B": bool, "I": int, "S": str}
 
 
 def to_npz(obj) -> bytes:
-    """npz bytes of the record: its arrays as arrays, the rest as JSON in `meta` (a record of
-    custom payload, e.g. a Locus, all as JSON; a SweepResult in the atlas' layout)."""
+    """Return a record as npz bytes: its arrays as arrays, the rest as JSON in the entry ``meta``.
+
+    A record of custom payload (e.g. a `Locus`) is stored all as JSON; a `SweepResult` in the
+    atlas' layout.
+
+    Parameters
+    ----------
+    obj : record
+        Any result record (see `encode`).
+
+    Returns
+    -------
+    bytes
+        The npz file's content, readable with ``numpy.load(..., allow_pickle=False)``.
+
+    See Also
+    --------
+    from_npz : the inverse.
+
+    Examples
+    --------
+    >>> import solver
+    >>> from solver import codec
+    >>> cp, wf = solver.waveform(solver.CASES[3], 0.85, 5.0)
+    >>> back = codec.from_npz(codec.to_npz(wf))
+    >>> bool((back.f == wf.f).all()), back.k_bar == wf.k_bar
+    (True, True)
+    """
     name = _name(obj)
     if name == "SweepResult":
         arrays, meta = _sweep_arrays(obj), {"mechanism": obj.mechanism.key, "beta": obj.beta,
@@ -439,7 +667,33 @@ def to_npz(obj) -> bytes:
 
 
 def from_npz(data: bytes, record=None):
-    """The record of to_npz() bytes; CodecError for another format, version or record."""
+    """Return the record of `to_npz` bytes, read without pickle.
+
+    Parameters
+    ----------
+    data : bytes
+        The npz file's content.
+    record : str or type, optional
+        The record expected; default whatever the npz names.
+
+    Returns
+    -------
+    record
+        The record.
+
+    Raises
+    ------
+    CodecError
+        If the bytes are not an npz of this codec, or of another version or record.
+
+    Examples
+    --------
+    >>> import solver
+    >>> from solver import codec
+    >>> cp = solver.critical(solver.CASES[3], 0.85, 5.0)
+    >>> codec.from_npz(codec.to_npz(cp), "CriticalPoint") == cp
+    True
+    """
     try:
         z = np.load(io.BytesIO(data), allow_pickle=False)
     except Exception as exc:  # noqa: BLE001 - not an npz at all

@@ -52,7 +52,7 @@ def problems(qualname: str, obj) -> list[str]:
     report = validate(qualname)
     found = [f"{code} {msg}" for code, msg in report["errors"] if code in CHECKS - skip]
     if is_record(obj):
-        documented = {p.name for p in ClassDoc(obj)["Attributes"]}
+        documented = {n.strip() for p in ClassDoc(obj)["Attributes"] for n in p.name.split(",")}
         missing = [f.name for f in dataclasses.fields(obj) if f.name not in documented]
         if missing:
             found.append(f"ATTR fields not under Attributes: {missing}")
