@@ -10,6 +10,8 @@ import sys
 from pathlib import Path
 
 import matplotlib
+from docutils import nodes
+from docutils.transforms import Transform
 
 matplotlib.use("agg")  # the gallery draws off screen
 
@@ -89,3 +91,22 @@ html_theme_options = {
     "navigation_with_keys": False,
 }
 html_show_sourcelink = False
+
+
+class _PlainHelpText(Transform):
+    """The command line's help strings are plain text for a terminal and write |c| for the
+    absolute value of the gain; reST reads that as a substitution reference. Where the page
+    defines no such substitution, the reference stands for itself (before docutils' own
+    Substitutions transform, priority 220, would call it undefined)."""
+
+    default_priority = 219
+    NAMES = ("c",)
+
+    def apply(self):
+        for ref in list(self.document.findall(nodes.substitution_reference)):
+            if ref["refname"] in self.NAMES and ref["refname"] not in self.document.substitution_defs:
+                ref.replace_self(nodes.Text(f"|{ref['refname']}|"))
+
+
+def setup(app):
+    app.add_transform(_PlainHelpText)

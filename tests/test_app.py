@@ -446,7 +446,7 @@ def test_propulsion_offers_the_trailing_edge_efficiency(data):
 
 def test_frequency_map_shades_truncation_sensitive_regions():
     """The shade covers exactly the truncation-sensitive nodes (hidden until the toggle); its legend
-    says what it means and the share of the map (case 1: 44.5 % in the README's table)."""
+    says what it means and the share of the map (case 1: 44.5 % in the table of docs/design.md)."""
     r = Surface.of(solver.load_shipped_atlas()[solver.CASES[1].key])
     fig = surfaces.frequency_map(r, band_edges("pinned"))
     shade = _trace(fig, "truncation-sensitive")

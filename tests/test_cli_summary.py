@@ -1,6 +1,6 @@
 """The command line for a person (issue 13, item 6): a readable summary per subcommand whose
 numbers are the --json values to 5 significant digits, --version, help on every flag with the
-limits, no trivial crossings at u_e = 0, and --json keys exactly as the README documents.
+limits, no trivial crossings at u_e = 0, and --json keys exactly as docs/cli.md documents.
 
 Runs `solver.__main__.main` in this process (the same code as `python -m solver`)."""
 from __future__ import annotations
@@ -36,8 +36,8 @@ def both(capsys, *args):
 
 
 def readme_keys() -> dict:
-    """subcommand -> the keys named in the README's JSON table (first cell's backticked words)."""
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    """subcommand -> the keys named in the JSON table of docs/cli.md (first cell's backticked words)."""
+    readme = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
     table = re.search(r"\| subcommand \| JSON keys \|\n\|---\|---\|\n(.*?)\n\n", readme, re.S)
     out = {}
     for row in table.group(1).splitlines():
@@ -121,8 +121,9 @@ def test_sweep_summary(capsys, tmp_path):
     ["natural", "--bc", "pinned"],
     ["flow-limit", "--bc", "cantilever"],
     ["loci", "--over", "c", "--case", "2", "--gamma", "0.2", "--ue", "8.87"],
+    ["design", "--ue", "5", "--mechanisms", "3", "--top", "1"],
 ], ids=lambda a: a[0])
-def test_json_keys_are_the_readmes(capsys, args):
+def test_json_keys_are_the_documented_ones(capsys, args):
     d = json.loads(run(capsys, *args, "--json"))
     documented = readme_keys()[args[0]]
     if args[0] == "waveform":  # "the keys of critical (without the truncation check) plus ..."
@@ -133,7 +134,7 @@ def test_json_keys_are_the_readmes(capsys, args):
     elif args[0] == "loci":
         assert set(d) == {"parameter", "loci", "crossings"}
         assert set(d["loci"][0]) == {"mode", "c", "omega", "on_axis", "end", "message"}
-        assert set(d["crossings"][0]) == {"c", "omega", "mode", "destabilising"}  # README: "crossings" fields
+        assert set(d["crossings"][0]) == {"c", "omega", "mode", "destabilising"}  # docs/cli.md: "crossings" fields
     elif args[0] == "eigs":
         assert set(d) == {"omega", "success", "message"}
     else:

@@ -1,6 +1,6 @@
 """The Dockerfile, checked without a Docker engine: linted by hadolint, its structure checked
 against the issue (slim base, non-root user, atlas inside, healthcheck, both ports, 0.0.0.0
-inside), its install command equal to the README's, its base image named as in the README, and
+inside), its install command equal to the README's, its base image named as in docs/deployment.md, and
 the whole file replayed outside a container as uid 10001 (class Replay)."""
 from __future__ import annotations
 
@@ -79,7 +79,7 @@ def test_structure():
     words = [w for w, _ in ins]
     base = dict(ins)["FROM"]
     assert re.fullmatch(r"python:3\.1[1-9]-slim(-\w+)?", base), base
-    assert f"`{base}`" in (ROOT / "README.md").read_text()  # the README names it as it is
+    assert f"`{base}`" in (ROOT / "docs" / "deployment.md").read_text()  # the docs name it as it is
     user = [a for w, a in ins if w == "USER"]
     assert user and user[-1].split(":")[0] not in ("0", "root")
     assert words.index("USER") < words.index("CMD")

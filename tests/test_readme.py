@@ -1,6 +1,6 @@
 """The documents a clone has: README and docs link only what the repository holds, the licence and
-the citation file are what they claim, and the README's cluster recipe runs as written, bound to
-127.0.0.1 (issue 13, items 5 and 7)."""
+the citation file are what they claim, the README is a front door (issue 26, item 2), and the
+cluster recipe of docs/surfaces.md runs as written, bound to 127.0.0.1 (issue 13, items 5 and 7)."""
 from __future__ import annotations
 
 import re
@@ -19,7 +19,8 @@ from support import HANG
 import solver
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCS = ["README.md", "CONTRIBUTING.md", "CHANGELOG.md", "docs/model.md", "solver/precomputed/README.md"]
+DOCS = ["README.md", "CONTRIBUTING.md", "CHANGELOG.md", "bench/RESULTS.md", "solver/precomputed/README.md",
+        *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md"))]
 LINK = re.compile(r"(?<!!)\[[^\]]*\]\(([^)\s]+)\)|!\[[^\]]*\]\(([^)\s]+)\)")
 STUDY = "Feedback-Induced Flutter Instability of a Flexible Beam in Fluid Flow"
 
@@ -88,6 +89,57 @@ def test_citation_cff_parses_and_describes_this_tool():
     assert [a["family-names"] for a in study["authors"]] == ["Aspelund", "Mukherjee", "Hellum"]
 
 
+README_LIMIT = 150  #: lines of the README (issue 26: a front door, not a manual)
+MONTHS = ("January", "February", "March", "April", "May", "June", "July", "August", "September",
+          "October", "November", "December")
+
+
+def test_readme_is_a_front_door():
+    """At most 150 lines; what it answers and the screenshot; the two set-up commands; three first
+    uses with one command each; links into every page of the user guide; how to build and open
+    the docs; how to cite; the licence. No dates, no change history, no benchmark diary."""
+    text = (ROOT / "README.md").read_text()
+    lines = text.splitlines()
+    assert len(lines) <= README_LIMIT, len(lines)
+    assert "![" in text and "(docs/screenshot.png)" in text
+    headings = re.findall(r"^## (.*)$", text, re.M)
+    assert headings[:2] == ["Quick start", "First uses"], headings
+    assert not {"Benchmarks", "Changes", "History"} & set(headings), headings
+    assert not [m for m in MONTHS if re.search(rf"\b\d{{1,2}} {m}\b|\b{m} \d{{4}}\b", text)], "a date"
+    assert not re.search(r"\b(19|20)\d\d\b", text), "a year"
+    assert not re.search(r"\bload (average )?\d", text), "a benchmark diary"
+    first_uses = text.split("## First uses", 1)[1].split("\n## ", 1)[0]
+    for command in ("python -m solver critical --case 3", "python -m app", "python -m solver reproduce --out"):
+        assert command in first_uses, command
+    # the docs: every user-guide page of the site's index is linked, and the build command is the
+    # one tests/test_docs.py runs (warnings as errors, into docs/_build/html, opened from there)
+    index = (ROOT / "docs" / "index.md").read_text()
+    pages = re.findall(r"^(\w+)$", index.split(":caption: User guide", 1)[1].split("```", 1)[0], re.M)
+    assert len(pages) >= 8, pages
+    for page in pages:
+        assert f"(docs/{page}.md" in text, page
+    assert ".venv/bin/python -m sphinx -W --keep-going -b html docs docs/_build/html" in text
+    assert "docs/_build/html/index.html" in text and '-e ".[docs]"' in text
+    assert "[CITATION.cff](CITATION.cff)" in text and "[LICENSE](LICENSE)" in text
+    assert "BSD 3-Clause" in text
+    assert "/docs/_build/" in (ROOT / ".gitignore").read_text().split()
+
+
+def test_the_readme_says_why_each_dependency_is_there():
+    """Every runtime dependency and extra of pyproject.toml is named in the README's
+    Dependencies list (a short reason each), and the docs page repeats them at length."""
+    import tomllib
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    section = (ROOT / "README.md").read_text().split("## Dependencies", 1)[1].split("\n## ", 1)[0]
+    about = (ROOT / "docs" / "about.md").read_text().split("## Dependencies", 1)[1]
+    names = [re.split(r"[\[<>=;! ]", req, maxsplit=1)[0] for req in project["dependencies"]]
+    names += [re.split(r"[\[<>=;! ]", req, maxsplit=1)[0] for reqs in project["optional-dependencies"].values()
+              for req in reqs]
+    missing = [n for n in dict.fromkeys(names) if n.lower() not in section.lower()]
+    assert not missing, missing
+    assert not [n for n in dict.fromkeys(names) if n.lower() not in about.lower()]
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -95,13 +147,13 @@ def free_port() -> int:
 
 
 def cluster_commands() -> list[list[str]]:
-    section = (ROOT / "README.md").read_text().split("### On a cluster", 1)[1]
+    section = (ROOT / "docs" / "surfaces.md").read_text().split("## On a cluster", 1)[1]
     block = re.search(r"```sh\n(.*?)```", section, re.S).group(1)
     return [shlex.split(ln.rstrip(" &")) for ln in block.splitlines() if ln.strip()]
 
 
 def test_cluster_recipe_runs_as_written_on_loopback(tmp_path):
-    """The README's commands use the venv's executables, name the [cluster] extra, and, run as
+    """The cluster recipe's commands use the venv's executables, name the [cluster] extra, and, run as
     written (ports moved to free ones, a small grid), serve a sweep with every socket of the
     scheduler and the workers on 127.0.0.1."""
     install, scheduler, worker, sweep = cluster_commands()

@@ -22,19 +22,23 @@ for x in crossings:
           f"{'destabilising' if x.destabilising else 'stabilising'}")
 
 # %%
-# Each locus is one smooth piece of a branch; the rings are the eigenvalues at c = 0.
-fig, ax = plt.subplots(figsize=(6, 4.5), layout="constrained")
+# Each locus is one smooth piece of a branch (a colour per branch); the rings are the
+# eigenvalues at c = 0. Left: every branch; right: zoomed on the critical crossing, as the
+# study draws it.
+fig, (ax_all, ax_zoom) = plt.subplots(1, 2, figsize=(9, 4), layout="constrained")
 colours = {}
-for lo in loci:
-    colour = colours.setdefault(lo.mode, f"C{len(colours) % 10}")
-    ax.plot(lo.omega.real, lo.omega.imag, color=colour, lw=1.2)
-    ax.plot(lo.omega.real[0], lo.omega.imag[0], "o", mfc="none", color=colour)
-ax.plot([x.omega.real for x in crossings], [0.0] * len(crossings), "kx", label="crossings")
-ax.plot(cp.omega_cr, 0.0, "r*", ms=14, label=f"critical: c_cr = {cp.c_cr:.3f}")
-ax.axhline(0.0, color="0.6", lw=0.8)
-ax.axhspan(ax.get_ylim()[0], 0.0, color="red", alpha=0.05)
-ax.set(xlabel="Re omega", ylabel="Im omega (below 0: growing)",
-       title="Argand diagram in c, angle/curvature/- at gamma = 0.2, u_e = 8.87",
-       xlim=(-0.5, 1.3 * max(np.nanmax(lo.omega.real) for lo in loci if lo.omega.size)))
-ax.legend(loc="upper left")
+for ax in (ax_all, ax_zoom):
+    for lo in loci:
+        colour = colours.setdefault(lo.mode, f"C{len(colours) % 10}")
+        ax.plot(lo.omega.real, lo.omega.imag, color=colour, lw=1.2)
+        ax.plot(lo.omega.real[0], lo.omega.imag[0], "o", mfc="none", color=colour)
+    ax.plot([x.omega.real for x in crossings], [0.0] * len(crossings), "kx", label="crossings")
+    ax.plot(cp.omega_cr, 0.0, "r*", ms=14, label=f"critical: c_cr = {cp.c_cr:.3f}")
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set(xlabel="Re omega", ylabel="Im omega (below 0: growing)")
+ax_zoom.set(xlim=(cp.omega_cr - 10, cp.omega_cr + 10), ylim=(-3, 6), title=f"near Omega_cr = {cp.omega_cr:.3f}")
+ax_zoom.axhspan(-3, 0.0, color="red", alpha=0.05)
+ax_all.set_title("every considered branch")
+ax_zoom.legend(loc="upper left")
+fig.suptitle("Argand diagram in c: angle/curvature/- at gamma = 0.2, u_e = 8.87")
 plt.show()

@@ -2,7 +2,7 @@
 Where does case 3 flutter over the whole domain?
 ================================================
 
-The critical frequency Omega_cr(gamma, u_e) and the critical gain :math:`|c_{cr}|` of case 3 from the
+The critical frequency Omega_cr(gamma, u_e) and the critical gain ``|c_cr|`` of case 3 from the
 shipped atlas (all 12 mechanisms at steps 0.01 in gamma and 0.1 in u_e, beta = 0.9822), read
 and verified against its checksums by :func:`solver.load_shipped_atlas`: no computation, so it is
 instant.
