@@ -4,8 +4,10 @@ and the Sphinx site (user guide, API reference, executed gallery) builds with wa
 from __future__ import annotations
 
 import dataclasses
+import html
 import inspect
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -36,7 +38,7 @@ def public_objects():
         obj = getattr(solver, name)
         if inspect.ismodule(obj):
             out += [(f"solver.{name}.{n}", getattr(obj, n)) for n in obj.__all__
-                    if callable(getattr(obj, n))]
+                    if callable(getattr(obj, n)) and getattr(obj, n) is not getattr(solver, n, None)]
         elif callable(obj):
             out.append((f"solver.{name}", obj))
     return out
@@ -99,6 +101,7 @@ def test_the_docs_build_with_warnings_as_errors(tmp_path):
     temporary folder: the user guide, the API reference of every public name and the gallery."""
     out = tmp_path / "html"
     r = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+                        "-D", "sphinx_gallery_conf.run_stale_examples=True",  # run them, even if unchanged
                         "-d", str(tmp_path / "doctrees"), str(ROOT / "docs"), str(out)],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-6000:]
@@ -112,8 +115,8 @@ def test_the_docs_build_with_warnings_as_errors(tmp_path):
     for ex in examples:  # executed: each example's page shows its figure
         (page,) = (out / "gallery").glob(f"*/{ex[:-3]}.html")
         assert "sphx_glr_" + ex[:-3] in page.read_text(), ex
-    cli = (out / "cli.html").read_text()
+    cli = html.unescape(re.sub(r"<[^>]+>", "", (out / "cli.html").read_text()))  # the page's text
     for sub in ("critical", "waveform", "eigs", "natural", "flow-limit", "loci", "dimensional", "design",
-                "sweep", "atlas"):  # the option lists come from the parser itself
-        assert f"python -m solver {sub}" in cli, sub
-    assert "--ue-max" in cli and "--no-truncation" in cli
+                "sweep", "atlas"):  # the usage and option lists come from the parser itself
+        assert f"usage: python -m solver {sub} [-h]" in cli, sub
+    assert "--ue-max" in cli and "--no-truncation" in cli and "|c| <= 1e6" in cli
