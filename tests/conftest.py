@@ -31,7 +31,7 @@ def tiny_atlas(tmp_path_factory):
 
 
 #: the modules whose long set-ups start early (see pytest_collection_finish)
-LAST = ("test_dockerfile.py", "test_load_smoke.py", "test_package.py", "test_reproduce.py")
+LAST = ("test_dockerfile.py", "test_docs.py", "test_load_smoke.py", "test_package.py", "test_reproduce.py")
 
 
 def _browser(item) -> bool:
@@ -83,7 +83,8 @@ def pytest_collection_finish(session):
     if any(_browser(i) or hasattr(i.module, "Early") for i in session.items):
         _compile_kernels()
     # likewise the other set-ups that take long and need nothing of the session: the wheel and
-    # the sdist (test_package.py) and `reproduce --quick` (test_reproduce.py), each in a process
+    # the sdist (test_package.py), `reproduce --quick` (test_reproduce.py) and the docs build
+    # (test_docs.py), each in a process
     # and the load test (test_load_smoke.py) with the first browser test, if one is selected
     early = {id(i.module): i.module.Early for i in session.items
              if hasattr(i.module, "Early") and i.module.Early.fixture in i.fixturenames}

@@ -8,18 +8,21 @@ import html
 import inspect
 import os
 import re
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
+from numpydoc.docscrape import ClassDoc, FunctionDoc  # numpydoc is in the test extra
+from numpydoc.validate import validate
+
+from support import HANG, end_group
 
 import solver
 
 ROOT = Path(__file__).resolve().parents[1]
-pytest.importorskip("numpydoc", reason="numpydoc is in the test extra")
-from numpydoc.docscrape import ClassDoc, FunctionDoc  # noqa: E402
-from numpydoc.validate import validate  # noqa: E402
 
 #: numpydoc's checks every public name must pass: a docstring (GL08) with a one-line summary
 #: (SS01-SS03, SS06), every parameter documented as the signature has it and described
@@ -96,15 +99,54 @@ def test_doctests_of_the_docstrings_run(tmp_path):
     assert " passed" in r.stdout and " failed" not in r.stdout, r.stdout[-2000:]
 
 
-def test_the_docs_build_with_warnings_as_errors(tmp_path):
-    """sphinx-build -W --keep-going (warnings are errors, every gallery example executed) into a
-    temporary folder: the user guide, the API reference of every public name and the gallery."""
-    out = tmp_path / "html"
-    r = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
-                        "-D", "sphinx_gallery_conf.run_stale_examples=True",  # run them, even if unchanged
-                        "-d", str(tmp_path / "doctrees"), str(ROOT / "docs"), str(out)],
-                       cwd=ROOT, capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-6000:]
+class Early:
+    """The docs build (a minute of one core) in a process of its own, started at the end of
+    collection (tests/conftest.py) so that it overlaps the tests before this module:
+    sphinx-build -W --keep-going (warnings are errors) with every gallery example executed, even
+    one whose output a previous build left, into a temporary folder."""
+    fixture = "docs_build"  #: started when a selected test uses this fixture
+    proc = out = log = None
+
+    @classmethod
+    def start(cls):
+        if cls.proc is None:
+            cls.out = Path(tempfile.mkdtemp(prefix="docs-build-"))
+            cls.log = tempfile.TemporaryFile("w+")
+            cls.proc = subprocess.Popen(
+                [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+                 "-D", "sphinx_gallery_conf.run_stale_examples=True",
+                 "-d", str(cls.out / "doctrees"), str(ROOT / "docs"), str(cls.out / "html")],
+                cwd=ROOT, stdout=cls.log, stderr=subprocess.STDOUT, start_new_session=True)
+
+    @classmethod
+    def result(cls):
+        """(html folder, exit code, output) once the build has ended."""
+        code = cls.proc.wait(HANG)
+        cls.log.seek(0)
+        return cls.out / "html", code, cls.log.read()
+
+    @classmethod
+    def abandon(cls):
+        """At the session's end: stop the build if it is still going, remove its folder."""
+        if cls.proc is not None:
+            end_group(cls.proc)
+            cls.log.close()
+            shutil.rmtree(cls.out, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def docs_build():
+    """(html folder, exit code, output) of the docs build: the early one's, or one started now
+    (the module imported after collection)."""
+    Early.start()
+    return Early.result()
+
+
+def test_the_docs_build_with_warnings_as_errors(docs_build):
+    """The user guide, the API reference of every public name and the executed gallery, built
+    with warnings as errors."""
+    out, code, log = docs_build
+    assert code == 0, log[-8000:]
     for page in ("index", "model", "cli", "dashboard", "report", "api", "gallery/index"):
         assert (out / f"{page}.html").is_file(), page
     generated = {p.stem for p in (out / "generated").glob("solver.*.html")}
