@@ -5,7 +5,6 @@ Build from the repository root (warnings as errors, the gallery executed):
 """
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -29,7 +28,6 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
-    "sphinx.ext.intersphinx",
     "numpydoc",
     "myst_parser",
     "sphinxarg.ext",
@@ -55,15 +53,6 @@ numpydoc_show_class_members = False  # records list their fields in Attributes
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 
-intersphinx_mapping = {
-    "python": ("https://docs.python.org/3", None),
-    "numpy": ("https://numpy.org/doc/stable", None),
-}
-intersphinx_disabled_reftypes = ["*"]
-intersphinx_timeout = 5
-if os.environ.get("FLUTTER_DOCS_OFFLINE", "1") == "1":  # no network in CI: no inventories
-    intersphinx_mapping = {}
-
 # Gallery: docs/examples/<topic>/plot_*.py, executed at build time (a broken example fails it)
 sphinx_gallery_conf = {
     "examples_dirs": ["examples"],
@@ -86,11 +75,13 @@ html_title = f"beam-flutter {release}"
 html_static_path = []
 html_theme_options = {
     "navbar_end": ["navbar-icon-links"],
+    "header_links_before_dropdown": 4,
     "secondary_sidebar_items": ["page-toc"],
     "show_toc_level": 2,
     "navigation_with_keys": False,
 }
 html_show_sourcelink = False
+html_sidebars = {"*": []}  # the top-level pages use the full width; API and gallery pages keep theirs
 
 
 class _PlainHelpText(Transform):
