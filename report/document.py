@@ -157,7 +157,7 @@ class Report:
 def save(fig, path: Path) -> None:
     """One figure to path (.png or .svg, by its suffix), in the report's style."""
     with style.context():
-        fig.savefig(path, metadata={"Software": None} if path.suffix == ".png" else {"Date": None})
+        fig.savefig(path, metadata={"Date": None} if path.suffix == ".svg" else None)   # an SVG without a date
 
 
 def export(figures, out: Path, progress: bool = False) -> tuple[int, list[str]]:

@@ -59,7 +59,7 @@ def argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, x
     (Re, Im, text) of the critical points, with the text placed on the side of the window with room."""
     fig = style.figure(*size)
     ax = fig.add_subplot()
-    seen = set()
+    seen, labelled = set(), []
     for lo in loci:
         w = np.asarray(lo.omega, dtype=complex)
         if w.size == 0:
@@ -72,9 +72,7 @@ def argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, x
         if _starts(lo):
             ax.plot(w.real[0], w.imag[0], "o", mfc="white", mec=col, mew=1.6, ms=7, zorder=4)
             if start_labels and lo.mode in start_labels:
-                ax.annotate(start_labels[lo.mode], (w.real[0], w.imag[0]), xytext=(0, -7),
-                            textcoords="offset points", ha="center", va="top", color=col, fontsize=10,
-                            annotation_clip=True)
+                labelled.append((w[0], start_labels[lo.mode], col))
         if ticks is not None and len(vals) > 1:
             o = np.argsort(vals)
             tv = [t for t in ticks if vals.min() <= t <= vals.max()]
@@ -92,18 +90,30 @@ def argand_figure(loci, title, param, marks=(), ticks=None, start_labels=None, x
         ax.set_ylim(*yrange)
     x0, x1 = ax.get_xlim()
     y0, y1 = ax.get_ylim()
+    if labelled and min(w.imag for w, _, _ in labelled) < y0 + 0.06 * (y1 - y0):
+        y0 -= 0.06 * (y1 - y0)                   # room under the labels of the branches starting on the axis
+        ax.set_ylim(y0, y1)
+    for w, text, col in labelled:                # beside the start, on the side of the window with room
+        right = w.real < x0 + 0.85 * (x1 - x0)
+        ax.annotate(text, (w.real, w.imag), xytext=(6 if right else -6, -6), textcoords="offset points",
+                    ha="left" if right else "right", va="top", color=col, fontsize=10, annotation_clip=True,
+                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8), zorder=5)
     for x, y, text in marks:
         ax.plot([x], [y], ls="none", **style.CRITICAL)
         left = x > 0.5 * (x0 + x1)                 # the text on the side of the window with room
         ax.annotate(text, (x, y), xytext=(-30 if left else 30, 40 if y < 0.6 * y1 + 0.4 * y0 else -40),
                     textcoords="offset points", ha="right" if left else "left", va="center", fontsize=9,
+                    multialignment="left",
                     arrowprops=dict(arrowstyle="->", color="black", lw=0.8),
                     bbox=dict(boxstyle="round,pad=0.3", fc="white", ec="#999999", alpha=0.9), zorder=6)
     ax.set_title(title, loc="left")
     ax.set_xlabel(style.label("Re_Omega"))
     ax.set_ylabel(style.label("Im_Omega", words=", < 0 grows"))
     if seen:
-        fig.legend(loc="outside right upper", title=f"branch (along {style.SYM[PARAM[param]]})")
+        handles, names = ax.get_legend_handles_labels()
+        order = sorted(range(len(names)), key=lambda i: style.branch_rank(names[i][4:]))
+        fig.legend([handles[i] for i in order], [names[i] for i in order], loc="outside right upper",
+                   title=f"branch (along {style.SYM[PARAM[param]]})")
     return fig
 
 

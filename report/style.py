@@ -21,7 +21,7 @@ import contextlib
 import matplotlib as mpl
 from matplotlib.figure import Figure
 
-__all__ = ["RC", "SYM", "ND", "label", "band_symbol", "BRANCH_COLOURS", "branch_colour", "KIND_COLOURS",
+__all__ = ["RC", "SYM", "ND", "label", "band_symbol", "BRANCH_COLOURS", "branch_rank", "branch_colour", "KIND_COLOURS",
            "KIND_LABELS", "FREQUENCY_CMAP", "GAIN_CMAP", "BAND_COLOURS", "band_colour", "THRUST_COLOURS",
            "CRITICAL", "AXIS_LINE", "context", "figure"]
 
@@ -76,13 +76,15 @@ BRANCH_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564
                   "#7f7f7f", "#bcbd22", "#17becf", "#393b79", "#637939")
 
 
+def branch_rank(mode) -> tuple:
+    """Sort key of a branch label ('3', or '0-1' for a coupled pair): k, then its pairs k-k2 after it."""
+    parts = str(mode).split("-")
+    return tuple(int(p) if p.isdigit() else 99 for p in parts) + ((-1,) if len(parts) == 1 else ())
+
+
 def branch_colour(mode) -> str:
     """The colour of branch k; a coupled pair k1-k2 takes the colour of k1 (drawn dashed), as on the page."""
-    try:
-        k = int(str(mode).split("-")[0])
-    except ValueError:
-        k = 0
-    return BRANCH_COLOURS[k % len(BRANCH_COLOURS)]
+    return BRANCH_COLOURS[branch_rank(mode)[0] % len(BRANCH_COLOURS)]
 
 
 #: the kinds without flutter, the dashboard's KIND_COLOURS and KIND_LABELS

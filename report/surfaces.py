@@ -155,13 +155,13 @@ def stability_surface(r, n):
     lo_, hi_ = (float(np.nanmin(lz)), float(np.nanmax(lz))) if ok.any() else (-1.0, 1.0)
     zt = log_ticks(lo_, hi_)
     ticktext = [f"{10.0 ** t:.2g}" for t in zt]
-    fig = style.figure(7.6, 6.0)
+    fig = style.figure(7.6, 5.4)
     ax = fig.add_subplot(projection="3d")
     U, G = np.meshgrid(r.u_e, r.gamma)
     surf = ax.plot_surface(U, G, np.ma.masked_invalid(lz), cmap=style.GAIN_CMAP, vmin=lo_, vmax=hi_, rstride=1,
-                           cstride=1, linewidth=0, antialiased=False, rasterized=True)
+                           cstride=1, linewidth=0, antialiased=False, shade=False, rasterized=True)
     ax.view_init(elev=26, azim=131)
-    ax.set_box_aspect((1.3, 1.0, 0.7), zoom=0.92)
+    ax.set_box_aspect((1.3, 1.0, 0.7), zoom=1.05)
     ax.set_zticks(zt, ticktext)
     ax.set_xlabel(style.label("u_e", unit=""))
     ax.set_ylabel(style.label("gamma", unit=""))

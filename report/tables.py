@@ -234,7 +234,7 @@ def propulsion_figure(rows):
         ax.bar(x + (2 * k - 2.5) * width, ours, width, color=c, label=f"{sym}, ours")
         ax.bar(x + (2 * k - 1.5) * width, theirs, width, color="white", edgecolor=c, hatch="///", lw=1.2,
                label=f"{sym}, study")
-    ax.set_xticks(x, [f"case {r[0]}\n{style.SYM['u_e']} = {fmt(r[1])}, {style.SYM['gamma']} = {fmt(r[2])}"
+    ax.set_xticks(x, [f"case {r[0]}\n{style.SYM['u_e']} = {fmt(r[1])}\n{style.SYM['gamma']} = {fmt(r[2])}"
                       for r in rows])
     ax.set_ylabel(f"{style.SYM['eta']}, PSF, {style.SYM['eta_star']}" + style.ND)
     ax.set_title("Propulsion at the operating points of Tables 4 and 5: ours (filled) beside the study (hatched)",

@@ -109,7 +109,7 @@ def _video1_frame(case6, phase, k, frames):
         ax.set_ylabel(style.label("Re_v", unit=""))
         ax.set_title(f"Point {i + 1}: {style.SYM['u_e']} = {fmt(u)}, {style.SYM['gamma']} = {fmt(g)}, "
                      f"{style.SYM['Omega_cr']} = {fmt(cp.omega_cr)}, PSF = {fmt(wf.psf, 2)}", fontsize=10)
-    axes[-1].set_xlabel(style.label("u", words=" (position along the beam)"))
+    axes[-1].set_xlabel(style.label("u", words=", position along the beam"))
     fig.suptitle(f"Video 1, case 6 (Table 4), shown at one frequency: {style.SYM['Omega_tau']} = "
                  f"{360 * k / frames:.0f}\u00b0", x=0.01, ha="left", fontsize=style.RC["axes.titlesize"])
     return fig

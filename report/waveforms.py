@@ -13,7 +13,7 @@ from .document import Report, fmt
 UE69 = next(iter(study.TABLE5))[1]                                 # Table 5's common u_e (6.9)
 PHASE_POINT = study.FIG12_POINT                                    # case, u_e, gamma
 CASE_DASH = {1: ":", 2: "--", 4: "-"}   #: Fig. 14's line styles: case 1 dotted, case 2 dashed, case 4 solid
-RE_V = f"{style.SYM['Re_v']}(u, τ)" + style.ND + ", max |f| = 1"   #: the axis title of a displacement
+RE_V = r"$\mathrm{Re}\,v(u, \tau)$" + style.ND + ", max |f| = 1"   #: the axis title of a displacement
 
 
 def waveforms(beta):
@@ -32,7 +32,7 @@ def phase_figure(wf, cp, n, u_e, gamma):
     bottom.plot(wf.u, wf.dphase, color=style.BRANCH_COLOURS[0], label=r"$d\varphi/du = \mathrm{Im}(f'/f)$")
     top.set_ylabel(r"$\varphi(u)$ (rad)")
     bottom.set_ylabel(r"$d\varphi/du$ (rad)")
-    bottom.set_xlabel(style.label("u", words=" (position along the beam)"))
+    bottom.set_xlabel(style.label("u", words=", position along the beam"))
     top.legend(loc="best")
     bottom.legend(loc="best")
     top.set_title(f"Case {n}, {style.SYM['u_e']} = {fmt(u_e)}, {style.SYM['gamma']} = {fmt(gamma)}: "
@@ -66,9 +66,10 @@ def section_phase(rep: Report, beta):
 def snap_axes(ax, curves, title, width=2.2):
     """Displacements Re v(u) on ax: curves are (u, v, legend label or None, colour, line style)."""
     for x, y, name, color, dash in curves:
-        ax.plot(x, y, color=color, ls=dash, lw=width, label=name if name is not None else "_")
+        ax.plot(x, y, color=color, ls=dash, lw=width, label=name if name is not None else "_",
+                zorder={":": 4, "--": 3}.get(dash, 2))   # dotted over dashed over solid: each one seen
     ax.set_title(title, loc="left")
-    ax.set_xlabel(style.label("u", words=" (position along the beam)"))
+    ax.set_xlabel(style.label("u", words=", position along the beam"))
     ax.set_ylabel(RE_V)
     ax.set_ylim(-1.05, 1.05)
     ax.set_xlim(0, 1)
@@ -87,7 +88,7 @@ def staggered_figure(wf, snaps, title, scale=0.35):
     ax.set_yticks([0, np.pi / 2, np.pi, 1.5 * np.pi, 2 * np.pi], ["0", r"$\pi/2$", r"$\pi$", r"$3\pi/2$", r"$2\pi$"])
     ax.set_ylim(-0.6, 2 * np.pi + 0.6)
     ax.set_xlim(0, 1)
-    ax.set_xlabel(style.label("u", words=" (position along the beam)"))
+    ax.set_xlabel(style.label("u", words=", position along the beam"))
     ax.set_ylabel(f"{style.SYM['Omega_tau']} (rad): snapshots every " + r"$\pi/4$," + f"\n{style.SYM['Re_v']} "
                   f"scaled by {scale:g} about each")
     ax.set_title(title, loc="left")

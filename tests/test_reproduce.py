@@ -8,6 +8,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import pytest
@@ -16,7 +17,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import solver  # noqa: E402
-from report import reproduce  # noqa: E402
+from report import document, reproduce, videos, waveforms  # noqa: E402
 from support import HANG, end_group  # noqa: E402
 
 CSVS = [
@@ -31,7 +32,7 @@ CSVS = [
     "finding_eta_share.csv", "finding_island_case4_loci.csv",
 ]
 FIGURES = [
-    "natural_frequencies", "argand_flow_pinned", "argand_flow_cantilever",
+    "natural_frequencies", "argand_flow_pinned_axis", "argand_flow_pinned", "argand_flow_cantilever",
     *[f"{k}_surface_case{n}" for n in range(1, 7) for k in ("frequency", "stability")], "orders_of_magnitude",
     "argand_gain_case2_gamma0p2_ue8p87", "argand_gain_case2_gamma0p2_ue8p93", "argand_gain_case2_gamma0p69_ue10p6",
     "argand_gain_case2_gamma0p7_ue10p6", "argand_gain_case3_gamma0p85_ue5", "argand_gain_case5_gamma0p85_ue5",
@@ -116,17 +117,17 @@ def test_every_data_file_present_and_filled(quick):
         assert not any(NAN.search(c) for r in rows for c in r), f"NaN in {name}"
 
 
-def test_figures_exported_or_failure_reported(quick):
+def test_figures_drawn(quick):
+    """Every figure drawn by matplotlib in the run's process (no browser): a PNG of matplotlib's, none failed."""
     out, _, err = quick
     md = (out / "REPORT.md").read_text()
-    if reproduce.EXPORT_FAILED in err:            # kaleido / Chromium could not start: data only
-        assert reproduce.EXPORT_FAILED in md
-        return
-    assert reproduce.EXPORT_FAILED not in md
+    assert reproduce.EXPORT_FAILED not in md and reproduce.EXPORT_FAILED not in err
     for stem in FIGURES:
         png = out / f"{stem}.png"
         assert png.is_file() and png.stat().st_size > 0, stem
-        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", stem
+        head = png.read_bytes()[:4096]
+        assert head[:8] == b"\x89PNG\r\n\x1a\n" and b"matplotlib" in head.lower(), stem
+    assert not list(out.glob("*.svg")), "--quick writes PNG only"
     assert not list(out.glob("*.gif")) and not list(out.glob("*.mp4")), "--quick makes no videos"
 
 
@@ -138,12 +139,10 @@ def test_report_links_every_file(quick):
         assert name in links, f"{name} not linked"
     for stem in FIGURES:
         assert f"{stem}.png" in links, f"{stem}.png not linked"
-    exported = reproduce.EXPORT_FAILED not in err
     for link in links:
         assert "/" not in link and ":" not in link, f"non-relative link {link}"
         path = out / link
-        if link.endswith(".csv") or exported:
-            assert path.is_file() and path.stat().st_size > 0, link
+        assert path.is_file() and path.stat().st_size > 0, link
 
 
 def test_every_table_filled_without_nan(quick):
@@ -280,16 +279,84 @@ def test_eta_above_one_criterion(case, gamma, u_e):
 
 
 def test_video_is_h264_at_30_fps(tmp_path):
-    """The video writer: PNG frames of one period -> MP4, H.264, 30 frames a second, looped (read back by ffmpeg)."""
-    from report import video
-    n, _, frames = reproduce.videos(reproduce._waveforms(solver.BETA_REF)[3:], frames=3)[0]
-    assert n == "video2_ue6p9" and len(frames) == 3
-    paths = [tmp_path / video.frame_name(k) for k in range(3)]
-    err = reproduce.export_images(frames, paths)
-    if err:
-        pytest.skip(f"static export unavailable here: {err}")
-    made, why = video.encode(tmp_path, tmp_path / "v", loops=2)
+    """The video writer: PNG frames of one period (matplotlib) -> MP4, H.264, 30 frames a second, looped (read
+    back by ffmpeg)."""
+    n, _, draws = videos.videos(waveforms.waveforms(solver.BETA_REF)[3:], frames=3)[0]
+    assert n == "video2_ue6p9" and len(draws) == 3
+    videos.write_frames(draws, tmp_path)
+    made, why = videos.encode(tmp_path, tmp_path / "v", loops=2)
     assert why is None and made == tmp_path / "v.mp4"
-    meta = video.probe(made)
-    assert meta["codec"] == "h264" and meta["fps"] == video.FPS == 30
+    meta = videos.probe(made)
+    assert meta["codec"] == "h264" and meta["fps"] == videos.FPS == 30
     assert meta["frames"] == 6 and meta["size"] == (720, 500)
+
+
+def _running(pid: int) -> bool:
+    """Whether process pid exists and is not a zombie (Linux /proc)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_stuck_ffmpeg_is_reported_not_waited_for(tmp_path, monkeypatch, capsys):
+    """An ffmpeg that never ends (a fake one that sleeps, with a child of its own) is stopped after the time
+    limit, with its child; section 9 says so on REPORT.md and stderr and goes on, no video file left."""
+    fake = tmp_path / "ffmpeg"
+    pids = tmp_path / "pids"
+    fake.write_text(f"#!/bin/sh\necho $$ >> {pids}\nsleep {10 * HANG} &\necho $! >> {pids}\nwait\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("IMAGEIO_FFMPEG_EXE", str(fake))
+    rep = document.Report(tmp_path)
+    start = time.monotonic()
+    made = videos.section_videos(rep, waveforms.waveforms(solver.BETA_REF)[3:], frames=2, timeout=2)
+    assert time.monotonic() - start < HANG, "waited for the fake ffmpeg"
+    assert made == 0
+    md, err = "\n".join(rep.md), capsys.readouterr().err
+    for text in (md, err):
+        assert "video2_ue6p9" in text and "ffmpeg did not finish within 2 s and was stopped" in text
+    assert "**video2_ue6p9.mp4 not written**" in md and "no video written" in md
+    assert not list(tmp_path.glob("video2_ue6p9.*"))
+    started = [int(p) for p in pids.read_text().split()]
+    assert len(started) == 2                                       # the fake and its sleeping child
+    assert not any(_running(p) for p in started), "a process of the stopped ffmpeg is still running"
+
+
+def test_ffmpeg_error_falls_back_to_gif_with_the_reason(tmp_path, monkeypatch):
+    """An ffmpeg that fails on H.264 (exit 1 with a message) gives its message as the reason; a fake that
+    then writes the GIF is reported as the fallback written."""
+    fake = tmp_path / "ffmpeg"
+    fake.write_text("#!/bin/sh\nfor a; do last=$a; done\ncase $last in *.gif) printf GIF89a > $last; exit 0;; esac\n"
+                    "echo 'Unknown encoder libx264' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("IMAGEIO_FFMPEG_EXE", str(fake))
+    made, why = videos.encode(tmp_path, tmp_path / "v")
+    assert made == tmp_path / "v.gif" and why == "H.264 not written (Unknown encoder libx264)"
+
+
+def test_figure_stage_ten_times_never_hangs(tmp_path):
+    """The figure stage ten times in a row, in a process of its own under a time limit (support.HANG).
+
+    The hang this guards against was in the static export (kaleido waiting for ever on its server); the
+    figures are now drawn by matplotlib in the process. Ten full `reproduce --quick` runs would take ten
+    times its compute as well (minutes on a shared CI machine), so: the data of one quick run (`build`,
+    whose own full run is the `quick` fixture of this module) and its every figure drawn and written ten
+    times into ten folders; each time every figure must be there, none failed, the bytes the same."""
+    script = ("import sys, pathlib\n"
+              "from report import reproduce, document\n"
+              "out = pathlib.Path(sys.argv[1])\n"
+              "rep, _ = reproduce.build(reproduce.parse(['--out', str(out / 'data'), '--quick']), out / 'data')\n"
+              "for k in range(10):\n"
+              "    (out / str(k)).mkdir()\n"
+              "    n, failed = document.export(rep.figures, out / str(k))\n"
+              "    print(k, n, len(failed), *failed, flush=True)\n")
+    (tmp_path / "data").mkdir()
+    run = subprocess.run([sys.executable, "-c", script, str(tmp_path)], cwd=ROOT, capture_output=True, text=True,
+                         timeout=HANG)
+    assert run.returncode == 0, run.stderr[-3000:]
+    lines = [line.split() for line in run.stdout.splitlines()]
+    assert [(int(k), int(n), int(f)) for k, n, f in lines] == [(k, len(FIGURES), 0) for k in range(10)]
+    first = {p.name: p.read_bytes() for p in (tmp_path / "0").iterdir()}
+    assert sorted(first) == sorted(f"{stem}.png" for stem in FIGURES)
+    for k in range(1, 10):
+        assert {p.name: p.read_bytes() for p in (tmp_path / str(k)).iterdir()} == first, k
