@@ -106,7 +106,7 @@ def _video1_frame(case6, phase, k, frames):
         ax.plot(wf.u, v, color=style.BRANCH_COLOURS[i], lw=3)
         ax.set_ylim(-1.05, 1.05)
         ax.set_xlim(0, 1)
-        ax.set_ylabel(style.label("Re_v", unit=""))
+        ax.set_ylabel(style.label("Re_v"))
         ax.set_title(f"Point {i + 1}: {style.SYM['u_e']} = {fmt(u)}, {style.SYM['gamma']} = {fmt(g)}, "
                      f"{style.SYM['Omega_cr']} = {fmt(cp.omega_cr)}, PSF = {fmt(wf.psf, 2)}", fontsize=10)
     axes[-1].set_xlabel(style.label("u", words=", position along the beam"))

@@ -360,3 +360,24 @@ def test_figure_stage_ten_times_never_hangs(tmp_path):
     assert sorted(first) == sorted(f"{stem}.png" for stem in FIGURES)
     for k in range(1, 10):
         assert {p.name: p.read_bytes() for p in (tmp_path / str(k)).iterdir()} == first, k
+
+
+def test_a_figure_that_cannot_be_drawn_is_reported(tmp_path, capsys):
+    """export goes on past a figure whose drawing raises, and the report says which and why (REPORT.md,
+    stderr); the other figures are written, PNG and SVG."""
+    from report import tables
+
+    def bad():
+        raise ValueError("no data to draw")
+    pinned, cant = solver.natural_frequencies("pinned", 11), solver.natural_frequencies("cantilever", 10)
+    n, failed = document.export([(bad, "bad", False), (lambda: tables.natural_figure(pinned, cant), "good", True)],
+                                tmp_path)
+    assert (n, failed) == (2, ["bad: ValueError: no data to draw"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["good.png", "good.svg"]
+    assert (tmp_path / "good.svg").read_text().count("<svg") == 1
+    rep = document.Report(tmp_path)
+    rep.text("# Reproduction report\n")
+    reproduce.finish(rep, "test", reproduce.parse(["--out", str(tmp_path)]), failed, time.perf_counter())
+    md, err = (tmp_path / "REPORT.md").read_text(), capsys.readouterr().err
+    for text in (md, err):
+        assert f"{reproduce.EXPORT_FAILED}" in text and "bad: ValueError: no data to draw" in text
