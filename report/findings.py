@@ -178,11 +178,12 @@ FIGURE_NOTES = """Each of the study's figures and where it is here; all were loo
 - Figs. 3, 4, 6, 7, 8, 10 (a): `frequency_surface_caseN`, discrete bands Pi_j with white lines demarcating them as
   in the study, the band limits on the colour bar, the other kinds (divergence, unstable without feedback, ...) in
   the dashboard's colours; the continuous Omega_cr is in `surface_caseN.csv` (and in the dashboard's map). The
-  study's figures are not at hand, so its colours are not copied: the bands take the dashboard's frequency colours.
+  study's figures are not at hand, so its colours are not copied: the bands take the dashboard's
+  frequency colour map (viridis) in equal steps.
 - Figs. 3, 4, 6, 7, 8, 10 (b): `stability_surface_caseN`, 3-D perspective views (matplotlib's mplot3d), in the
-  dashboard's colour map of abs(c_cr). **Not like the study in one respect:** the height is logarithmic, because abs(c_cr) spans three to
-  five decades over a map and a linear height flattens all but the largest peaks; the study does not state its
-  scale.
+  dashboard's colour map of abs(c_cr). **Not like the study in one respect:** the height is logarithmic, because
+  abs(c_cr) spans three to five decades over a map and a linear height flattens all but the largest peaks; the
+  study does not state its scale.
 - Fig. 5(a, b) and Fig. 9(a, b): `argand_gain_case...`, zoomed on the crossing (Fig. 5(a): branches 1 and 3, the
   veering visible; Fig. 5(b): branches 8 and 9 in one window for both gamma, the jump of Omega_cr visible; Fig. 9:
   branches 0 and 1, not squashed at the origin). The study draws each pair in one panel, we draw one file per
