@@ -335,13 +335,14 @@ def test_ffmpeg_error_falls_back_to_gif_with_the_reason(tmp_path, monkeypatch):
 
 
 def test_figure_stage_ten_times_never_hangs(tmp_path):
-    """The figure stage ten times in a row, in a process of its own under a time limit (support.HANG).
+    """The figure stage of `reproduce --quick` ten times in a row, in a process of its own under a time limit
+    (support.HANG): each time every figure written, none failed, the same bytes as the first time.
 
-    The hang this guards against was in the static export (kaleido waiting for ever on its server); the
-    figures are now drawn by matplotlib in the process. Ten full `reproduce --quick` runs would take ten
-    times its compute as well (minutes on a shared CI machine), so: the data of one quick run (`build`,
-    whose own full run is the `quick` fixture of this module) and its every figure drawn and written ten
-    times into ten folders; each time every figure must be there, none failed, the bytes the same."""
+    The hang this guards against was in the static export (kaleido waiting for ever on its server, one run in
+    three); the figures are drawn by matplotlib in the process now. Ten whole `reproduce --quick` processes
+    took 565 s on a loaded 2-core machine where this test took 228 s (each process pays its imports and
+    numba's cache loading again), so: the data of one quick run (`build`; the whole run is this module's
+    `quick` fixture) and its every figure drawn and written ten times into ten folders."""
     script = ("import sys, pathlib\n"
               "from report import reproduce, document\n"
               "out = pathlib.Path(sys.argv[1])\n"
