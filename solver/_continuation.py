@@ -60,8 +60,8 @@ class Tracer:
     def __init__(self, func, scale: float = 1.0, h0: float = 1e-3, h_max: float = 0.5,
                  max_steps: int = 4000, gain=None, parameter: str = "c", compiled=None):
         self.func = func
-        #: the same F as compiled arguments (kind, lp, lq, gamma, P, cq, da0, db0, root, deflate)
-        #: of `_kernel.tracer_newton`: the Newton solves run there, as `_newton` does them
+        #: the same F as the kernels' record (a `_kernel.Family`) of `_kernel.tracer_newton`:
+        #: the Newton solves run there, as `_newton` does them
         self.compiled = compiled
         self.parameter = parameter
         #: for an affine family F = D_a - p D_b: gain(omega) = D_a / D_b, real on the axis
@@ -90,13 +90,13 @@ class Tracer:
         return x, False, maxit
 
     def _fast(self, w) -> bool:
-        k = self.compiled
-        return k is not None and (k[0] == _kernel.FAMILY_C or k[-1] or w != 0)  # (omega = 0: static dets)
+        fam = self.compiled
+        return fam is not None and (fam.kind == _kernel.FAMILY_C or fam.deflate or w != 0)  # (omega = 0: static dets)
 
     def newton(self, w, p, maxit=12):
         """Complex Newton on F(., p) from w; returns (w, converged, iterations)."""
         if self._fast(w):
-            return _kernel.tracer_newton(complex(w), float(p), maxit, float(self.scale), *self.compiled)
+            return _kernel.tracer_newton(complex(w), float(p), maxit, float(self.scale), self.compiled)
         return self._newton(lambda ws: self.F(ws, p), complex(w), maxit)
 
     def axis_f(self, y, p):
@@ -106,7 +106,7 @@ class Tracer:
     def newton_axis(self, y, p, maxit=12):
         """Real Newton on f(., p) = F(i ., p) from y."""
         if self._fast(y):
-            return _kernel.tracer_newton_axis(float(y), float(p), maxit, float(self.scale), *self.compiled)
+            return _kernel.tracer_newton_axis(float(y), float(p), maxit, float(self.scale), self.compiled)
         return self._newton(lambda ys: self.axis_f(ys, p), float(y), maxit)
 
     def fold(self, y, p, maxit=30):

@@ -17,8 +17,6 @@ basis 1, u, exp(+-i u_e u).
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from . import _kernel
@@ -31,10 +29,10 @@ def char_roots(omega, u_e: float, beta: float) -> np.ndarray:
     """Roots z (shape omega.shape + (4,)) of the characteristic quartic.
 
     Closed form (Ferrari) polished by Newton; the rare points whose residual
-    stays above round-off go to the companion-matrix eigenvalues (`_kernel.roots1`).
+    stays above round-off go to Aberth-Ehrlich iterations (`_kernel.roots1`).
     """
     omega = np.asarray(omega, dtype=complex)
-    z = _kernel.roots_many(omega.reshape(-1), float(u_e) ** 2, 2j * math.sqrt(beta) * u_e)
+    z = _kernel.roots_many(omega.reshape(-1), _kernel.rows_for(0, 0, u_e, beta))
     return z.reshape(omega.shape + (4,))
 
 
@@ -51,35 +49,52 @@ def _cofactors(top: np.ndarray) -> np.ndarray:
     return out
 
 
-def weights(omega, u_e: float, beta: float):
+def weights(omega, u_e: float, beta: float, end=None):
     """Row-4 weights at each omega.
 
     Returns (z, W, logscale): z the roots (or None-like zeros at omega = 0,
     where the confluent functionals are used, see `static_dets`), W the weights
     with det Z / V = sum_n row4_n W_n * exp(logscale), logscale = sum_n
-    max(Re z_n, 0) the removed column scaling (real, >= 0).
+    max(Re z_n, 0) the removed column scaling (real, >= 0); rows 2 and 3 those of the
+    end body `end` (docs/model.md section 8; None: the free end).
     """
     omega = np.asarray(omega, dtype=complex)
-    z = char_roots(omega, u_e, beta)
-    W, logscale = _kernel.weights_many(z.reshape(-1, 4))
+    rows = _kernel.rows_for(0, 0, u_e, beta, end)
+    z = _kernel.roots_many(omega.reshape(-1), rows).reshape(omega.shape + (4,))
+    W, logscale = _kernel.weights_many(z.reshape(-1, 4), omega.reshape(-1), rows)
     W, logscale = W.reshape(z.shape), logscale.reshape(omega.shape)
     zero = omega == 0
     if np.any(zero):
-        W[zero] = _static_weights(u_e)
+        W[zero] = _static_weights(u_e, _phi(end))
         logscale = np.where(zero, 0.0, logscale)
     return z, W, logscale
 
 
-def _static_weights(u_e: float) -> np.ndarray:
-    """Weights of the confluent limit omega -> 0 for the functionals of `_static_rows`."""
-    if u_e == 0.0:  # z = 0 quadruple: Taylor coefficients of z^0..z^3
+def _phi(end) -> float:
+    """The end-force coefficient phi of an end body (0 for None)."""
+    return 0.0 if end is None else float(end.phi)
+
+
+def _static_weights(u_e: float, phi: float = 0.0) -> np.ndarray:
+    """Weights of the confluent limit omega -> 0 for the functionals of `_static_rows`.
+
+    The basis 1, u, exp(+-i u_e u) of the static problem; rows f(0), f''(1) and
+    f'''(1) + phi u_e^2 f'(1) (the end rows of docs/model.md section 8 at omega = 0: the
+    end body's inertia drops out, its end force phi u_e^2 f'(1) stays).
+    """
+    if u_e == 0.0:  # z = 0 quadruple: Taylor coefficients of z^0..z^3 (phi u_e^2 = 0)
         top = np.array([[1, 0, 0, 0], [0, 0, 1, 1], [0, 0, 0, 1]], dtype=complex)
         norm = 1.0
     else:  # value and derivative at 0, values at +i u_e and -i u_e
         k = 1j * u_e
+        if phi == 0.0:
+            row3 = [0, 0, k ** 3 * np.exp(k), -(k ** 3) * np.exp(-k)]
+        else:  # f'''(1) + phi u_e^2 f'(1) of 1, u, exp(k u), exp(-k u)
+            load = phi * u_e ** 2
+            row3 = [0, load, (k ** 3 + load * k) * np.exp(k), -(k ** 3 + load * k) * np.exp(-k)]
         top = np.array([[1, 0, 1, 1],
                         [0, 0, k ** 2 * np.exp(k), k ** 2 * np.exp(-k)],
-                        [0, 0, k ** 3 * np.exp(k), -(k ** 3) * np.exp(-k)]], dtype=complex)
+                        row3], dtype=complex)
         norm = -2j * u_e ** 5
     return _cofactors(top) / norm
 
@@ -101,10 +116,11 @@ def _static_rows(law: Law, gamma: float, u_e: float):
     return a.astype(complex), b.astype(complex)
 
 
-def static_dets(law: Law, gamma, u_e: float):
-    """(D_a, D_b) at omega = 0 (the confluent limit of `weights` and the rows a_n, b_n), per gamma."""
+def static_dets(law: Law, gamma, u_e: float, end=None):
+    """(D_a, D_b) at omega = 0 (the confluent limit of `weights` and the rows a_n, b_n), per gamma,
+    with the end body `end` (None: the free end)."""
     g = np.atleast_1d(np.asarray(gamma, dtype=float))
-    W = _static_weights(u_e)
+    W = _static_weights(u_e, _phi(end))
     if u_e == 0.0:
         out = np.array([[(r * W).sum() for r in _static_rows(law, float(x), u_e)] for x in np.unique(g)])
         idx = np.searchsorted(np.unique(g), g)
@@ -121,32 +137,34 @@ def static_dets(law: Law, gamma, u_e: float):
     return np.full(g.shape, da), b[:, 0] * W[0] + b[:, 1] * W[1] + b[:, 2] * W[2] + b[:, 3] * W[3]
 
 
-def dets(omega, law: Law, gamma, u_e: float, beta: float):
+def dets(omega, law: Law, gamma, u_e: float, beta: float, end=None):
     """(D_a, D_b, logscale) at each omega: det Z / V = (D_a - c D_b) exp(logscale).
 
-    gamma is one sensor position or one per omega (same shape).  Point by point in
-    compiled code (`_kernel.det_from_roots`), any size.
+    gamma is one sensor position or one per omega (same shape); end the end body (None: the
+    free end).  Point by point in compiled code (`_kernel.det_from_roots`), any size.
     """
     omega = np.asarray(omega, dtype=complex)
+    w = omega.reshape(-1)
     g = np.asarray(gamma, dtype=float).reshape(-1)
-    z = char_roots(omega, u_e, beta).reshape(-1, 4)
-    da, db, ls = _kernel.dets_from_roots(z, g, law.p, law.q)
-    zero = omega.reshape(-1) == 0
+    rows = _kernel.rows_for(law.p, law.q, u_e, beta, end)
+    z = _kernel.roots_many(w, rows)
+    da, db, ls = _kernel.dets_from_roots(z, w, g, rows)
+    zero = w == 0
     if zero.any():
-        da[zero], db[zero] = static_dets(law, g if g.size == 1 else g[zero], u_e)
+        da[zero], db[zero] = static_dets(law, g if g.size == 1 else g[zero], u_e, end)
         ls[zero] = 0.0
     shape = omega.shape
     return da.reshape(shape), db.reshape(shape), ls.reshape(shape)
 
 
-def gain_of(omega, law: Law, gamma: float, u_e: float, beta: float):
+def gain_of(omega, law: Law, gamma: float, u_e: float, beta: float, end=None):
     """c(omega) = D_a / D_b: the gain that makes omega an eigenfrequency."""
-    da, db, _ = dets(omega, law, gamma, u_e, beta)
+    da, db, _ = dets(omega, law, gamma, u_e, beta, end)
     with np.errstate(divide="ignore", invalid="ignore"):
         return da / db
 
 
-def char_function(omega, law: Law, gamma: float, u_e: float, beta: float, c: float):
+def char_function(omega, law: Law, gamma: float, u_e: float, beta: float, c: float, end=None):
     """det Z / V, an entire function of omega whose zeros are the eigenfrequencies."""
-    da, db, logscale = dets(omega, law, gamma, u_e, beta)
+    da, db, logscale = dets(omega, law, gamma, u_e, beta, end)
     return (da - c * db) * np.exp(logscale)

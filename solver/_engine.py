@@ -24,8 +24,6 @@ crossing back before any instability).
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from . import _kernel
@@ -59,25 +57,22 @@ def _deflated(law: Law) -> bool:
     return law.actuation == "moment" and law.sensing == "curvature"
 
 
-def family(law: Law, gamma: float, u_e: float, beta: float):
-    """F(omega, c) = det Z / V (deflated by the rigid rotation when it never moves), compiled."""
-    deflate = _deflated(law)
-    P, cq = float(u_e) ** 2, 2j * math.sqrt(beta) * u_e
+def gain_family(law: Law, gamma: float, u_e: float, beta: float) -> _kernel.Family:
+    """The kernels' record of F(omega, c) = det Z / V at (gamma, u_e) (deflated by the rigid
+    rotation when it never moves)."""
     da0, db0 = (complex(v[0]) for v in static_dets(law, float(gamma), u_e))
-    lp, lq, g = law.p, law.q, float(gamma)
-    return lambda w, c: _kernel.family_many(np.asarray(w, dtype=complex).reshape(-1), float(c), lp, lq, g,
-                                            P, cq, da0, db0, deflate)
+    return _kernel.Family(_kernel.FAMILY_C, _kernel.rows_for(law.p, law.q, u_e, beta), float(gamma),
+                          da0, db0, _deflated(law))
 
 
 def tracer(law: Law, gamma: float, u_e: float, beta: float, cmax: float) -> Tracer:
     """The continuation of the loci in c (the reference procedure and the follow-back's fallback)."""
-    P, cq = float(u_e) ** 2, 2j * math.sqrt(beta) * u_e
-    da0, db0 = (complex(v[0]) for v in static_dets(law, float(gamma), u_e))
-    lp, lq, g = law.p, law.q, float(gamma)
-    return Tracer(family(law, gamma, u_e, beta), scale=_scale(law.bc), h0=1e-4 * cmax, h_max=cmax / 40,
-                  gain=lambda w: _kernel.gain_many(np.asarray(w, dtype=complex).reshape(-1), lp, lq, g,
-                                                   P, cq, da0, db0),
-                  compiled=(_kernel.FAMILY_C, lp, lq, g, P, cq, da0, db0, 0.0, _deflated(law)))
+    fam = gain_family(law, gamma, u_e, beta)
+    return Tracer(lambda w, c: _kernel.family_many(np.asarray(w, dtype=complex).reshape(-1), float(c), fam),
+                  scale=_scale(law.bc), h0=1e-4 * cmax, h_max=cmax / 40,
+                  gain=lambda w: _kernel.gain_many(np.asarray(w, dtype=complex).reshape(-1), fam.rows,
+                                                   fam.gamma, fam.da0, fam.db0),
+                  compiled=fam)
 
 
 def in_scope(bc: str, branches: int):
@@ -153,7 +148,7 @@ def _scan(law: Law, gamma: np.ndarray, u_e: float, beta: float, branches: int, b
     the grid interval of each."""
     grid = scan_grid(law, branches)
     # D_a and the part of D_b that does not depend on gamma, once for all of them
-    z, Da, Bq = _kernel.scan_parts(grid, float(u_e) ** 2, 2j * math.sqrt(beta) * u_e, law.p, law.q)
+    z, Da, Bq = _kernel.scan_parts(grid, _kernel.rows_for(law.p, law.q, u_e, beta))
     cap = 64
     while True:
         out_c = np.full((len(gamma), cap), np.nan)
@@ -170,9 +165,9 @@ def neutral_near(law: Law, gamma: float, u_e: float, beta: float, start: float, 
     H(omega) = Im(D_a conj(D_b)) = 0 and c = D_a / D_b there (the engine's polish on the
     nearest sign change of H within reach (1 + start), found in `steps` steps each side),
     or None if H keeps its sign there."""
-    P, cq = float(u_e) ** 2, 2j * math.sqrt(beta) * u_e
+    rows = _kernel.rows_for(law.p, law.q, u_e, beta)
     h = reach * (1 + start) / steps
-    H = lambda x: _kernel._h1(x, law.p, law.q, gamma, P, cq)
+    H = lambda x: _kernel._h1(x, rows, gamma)
     f0 = H(start)
     if f0 == 0:
         lo = hi = start
@@ -193,7 +188,7 @@ def neutral_near(law: Law, gamma: float, u_e: float, beta: float, start: float, 
                 break
         if lo is None:
             return None
-    x, c = _kernel.polish(np.array([lo]), np.array([hi]), np.array([float(gamma)]), law.p, law.q, P, cq)
+    x, c = _kernel.polish(np.array([lo]), np.array([hi]), np.array([float(gamma)]), rows)
     return float(x[0]), float(c[0])
 
 
@@ -209,8 +204,7 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
     bound = gain_bound(law)
     scale = _scale(law.bc)
     scope = in_scope(law.bc, branches)
-    P, cq = float(u_e) ** 2, 2j * math.sqrt(beta) * u_e
-    lp, lq = law.p, law.q
+    rows = _kernel.rows_for(law.p, law.q, u_e, beta)
     spec_w = np.array([s.omega for s in spec], dtype=complex)
     grid, c_est, c_int = _scan(law, gamma, u_e, beta, branches, 1.5 * bound)
     c_div, kappa, da0, db0 = _omega0(law, gamma, u_e, beta)
@@ -240,13 +234,13 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
             # polish the next NPOLISH interval candidates where none is waiting
             need = np.nonzero(open_ & (pending == 0) & (polished < n_cand))[0]
             if len(need):
-                rows = np.repeat(need, NPOLISH)
+                pts = np.repeat(need, NPOLISH)
                 cols = (polished[need][:, None] + np.arange(NPOLISH)).reshape(-1)
-                keep = cols < n_cand[rows]
-                rows, cols = rows[keep], cols[keep]
-                iv = c_int[rows, order[rows, cols]]
-                x, c = _kernel.polish(grid[iv], grid[iv + 1], gamma[rows], lp, lq, P, cq)
-                for k, xk, ck in zip(rows.tolist(), x.tolist(), c.tolist()):
+                keep = cols < n_cand[pts]
+                pts, cols = pts[keep], cols[keep]
+                iv = c_int[pts, order[pts, cols]]
+                x, c = _kernel.polish(grid[iv], grid[iv + 1], gamma[pts], rows)
+                for k, xk, ck in zip(pts.tolist(), x.tolist(), c.tolist()):
                     if s * ck > 0 and abs(ck) <= bound:
                         queue[k].append((abs(ck), xk, False))
                         pending[k] += 1
@@ -267,9 +261,8 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
                 continue
             idx, cc, wc, dv = np.array(idx), np.array(cc), np.array(wc), np.array(dv)
             sense = np.where(dv, np.where(s * kappa[idx] > 0, -1, 1),
-                             _kernel.sense(wc, s, gamma[idx], lp, lq, P, cq))
-            mask, status = _kernel.origins(wc + 0j, s * cc, gamma[idx], lp, lq, P, cq, da0[idx], db0[idx],
-                                           scale, spec_w)
+                             _kernel.sense(wc, s, gamma[idx], rows))
+            mask, status = _kernel.origins(wc + 0j, s * cc, gamma[idx], rows, da0[idx], db0[idx], scale, spec_w)
             for n, k in enumerate(idx.tolist()):
                 if status[n] == _kernel.OK:
                     m = int(mask[n])

@@ -6,16 +6,20 @@ only the first import after an install compiles), and the loops of the neutral
 method built on it: the scan of H = Im(D_a conj(D_b)) over the omega grid, the
 polish of its zeros, and the follow-back of a neutral point to c = 0.
 
-Conventions of every kernel: a law enters as the exponents (lp, lq) of
-a_n = z^lp and b_n = z^lq exp(gamma z); the quartic z^4 + P z^2 + cq omega z -
-omega^2 by P = u_e^2 and cq = 2 i sqrt(beta) u_e; at omega = 0 (the confluent
-limit, computed in `_det`) the values da0, db0 are passed in.  Division by zero
+Every kernel takes its parameters as one record, `Rows` (a named tuple: numba passes it as
+a struct), built once per (law, u_e, beta, end body) by `rows`: the law as the exponents
+(lp, lq) of a_n = z^lp and b_n = z^lq exp(gamma z), the quartic z^4 + P z^2 + cq omega z -
+omega^2 by P = u_e^2 and cq = 2 i sqrt(beta) u_e, and the end body (mu, j, phi) of
+docs/model.md section 8, whose end rows replace z^2 e^z and z^3 e^z where `fin` is set.
+The tracer's families F(omega, p) are one more record, `Family`.  At omega = 0 (the
+confluent limit, computed in `_det`) the values da0, db0 are passed in.  Division by zero
 gives inf/nan as in numpy (error_model="numpy"); callers flag non-finite values.
 """
 from __future__ import annotations
 
 import math
 import os
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -29,11 +33,75 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy")
 # (the forking thread holds it across the fork and both sides release it).
 os.register_at_fork(before=global_compiler_lock.acquire, after_in_parent=global_compiler_lock.release,
                     after_in_child=global_compiler_lock.release)
-_RES_TOL = 1e-12  #: relative residual above which the roots come from the companion matrix
+
+# --- tolerances, in one place ---------------------------------------------------------------
+_RES_TOL = 1e-12  #: relative residual above which the roots come from Aberth-Ehrlich iterations
+#: Brent's method of `polish` on H: scipy.optimize.brentq's xtol, rtol and maxiter conventions
+#: (|step| <= (xtol + rtol |x|) / 2).  Written out here because the polish runs in nopython
+#: code over a batch of brackets, where scipy's brentq (a Python function calling back into
+#: Python for every evaluation) cannot be called.
+POLISH_XTOL, POLISH_RTOL, POLISH_MAXITER = 1e-13, 4e-16, 100
+#: the Newton solves of the tracer and of the c = 0 spectrum: a central difference of step
+#: DIFF_STEP (1 + |x|), converged at |step| <= NEWTON_TOL (scale + |x|)
+DIFF_STEP, NEWTON_TOL = 1e-7, 1e-11
+#: where the rigid rotation is deflated (F / (-i omega)), omega = 0 is evaluated at this point
+DEFLATED_ZERO = 1e-9j
 _IK = 0.5j * math.sqrt(3.0)  #: exp(+-2 i pi / 3) = -1/2 +- _IK
 
 # follow-back status
 OK, LOST, AXIS = 0, 1, 2
+
+
+class Rows(NamedTuple):
+    """The parameters of every kernel for one (law, u_e, beta, end body): build it with `rows`."""
+
+    lp: int  #: a_n = z_n^lp (row 4, actuation)
+    lq: int  #: b_n = z_n^lq exp(gamma z_n) (row 4, sensing)
+    u_e: float
+    root: float  #: sqrt(beta)
+    P: float  #: u_e^2, the quartic's z^2 coefficient
+    cq: complex  #: 2 i sqrt(beta) u_e: the quartic's z coefficient is cq omega
+    mu: float  #: end mass (docs/model.md section 8)
+    j: float  #: end rotary inertia
+    phi: float  #: end-force coefficient
+    fin: bool  #: (mu, j, phi) != (0, 0, 0): rows 2 and 3 are the end rows
+
+
+@njit(**_JIT)
+def rows(lp, lq, u_e, root, mu, j, phi):
+    """The one constructor of `Rows` (from Python and inside the kernels, where u_e varies)."""
+    return Rows(lp, lq, u_e, root, u_e * u_e, complex(0.0, 2.0 * root * u_e), mu, j, phi,
+                mu != 0.0 or j != 0.0 or phi != 0.0)
+
+
+@njit(**_JIT)
+def _at_u(a, u_e):
+    """The record `a` at another flow speed u_e."""
+    return rows(a.lp, a.lq, u_e, a.root, a.mu, a.j, a.phi)
+
+
+def rows_for(lp: int, lq: int, u_e: float, beta: float, end=None) -> Rows:
+    """The kernels' record of a law's exponents (lp, lq) at (u_e, beta) with the end body `end`
+    (a solver.EndBody; None is the study's free end, (mu, j, phi) = (0, 0, 0))."""
+    mu, j, phi = (0.0, 0.0, 0.0) if end is None else (end.mu, end.j, end.phi)
+    return rows(int(lp), int(lq), float(u_e), math.sqrt(beta), float(mu), float(j), float(phi))
+
+
+class Family(NamedTuple):
+    """The tracer's F(omega, p): the gain p = c of one law at (gamma, u_e) (kind FAMILY_C) or
+    the flow speed p = u_e at c = 0 (FAMILY_U); deflate: divided by -i omega (the rigid
+    rotation, which never moves, taken out); da0, db0 the values at omega = 0 (FAMILY_C)."""
+
+    kind: int
+    rows: Rows
+    gamma: float
+    da0: complex
+    db0: complex
+    deflate: bool
+
+
+#: the tracer's two families of F(omega, p): the gain c (one law, gamma, u_e) and u_e at c = 0
+FAMILY_C, FAMILY_U = 0, 1
 
 
 @njit(**_JIT)
@@ -147,76 +215,77 @@ def roots1(w, P, cq):
     in the tests' sample).
     """
     w2 = w * w
-    r = -w2
-    q = cq * w
+    r = -w2  # the quartic's constant term
+    q = cq * w  # its z coefficient
     # resolvent cubic m^3 + P m^2 + (P^2/4 + w^2) m - q^2/8: Cardano Q and R, with
     # q^2 = cq^2 w^2:  Q = w^2/3 - P^2/36,  R = P^3/216 + (P/6 + cq^2/16) w^2
     Q = w2 / 3.0 - P * P / 36.0
     R = w2 * (P / 6.0 + cq * cq / 16.0) + P * P * P / 216.0
-    D = np.sqrt(Q * Q * Q + R * R)
-    S = R - D
-    T = R + D
-    if not _a2(S) > _a2(T):
-        S = T
-    if S != 0:
-        S = np.exp(np.log(S) / 3.0)  # the principal cube root
+    disc = np.sqrt(Q * Q * Q + R * R)
+    cube = R - disc  # S^3: the larger in modulus of R -+ disc
+    cube_alt = R + disc
+    if not _a2(cube) > _a2(cube_alt):
+        cube = cube_alt
+    if cube != 0:
+        S = np.exp(np.log(cube) / 3.0)  # the principal cube root
         T = -Q / S
     else:
+        S = cube
         T = 0j
-    A = S + T
-    B = (S - T) * _IK
+    s_sum = S + T
+    s_rot = (S - T) * _IK
     t = P / 3.0
-    m = A - t  # the first largest in modulus of S rot^k + T / rot^k - P/3
-    am = _a2(m)
-    A = -0.5 * A - t
-    m2 = A + B
-    a2 = _a2(m2)
-    if a2 > am:
-        m = m2
-        am = a2
-    m2 = A - B
-    if _a2(m2) > am:
-        m = m2
-    m = m + m  # s^2 = 2 m
-    sq = np.sqrt(m)
-    B = (q + q) / sq if sq != 0 else 0j  # 4 h
-    A = -m - 2.0 * P
-    d1 = 0.5 * np.sqrt(A - B)
-    d2 = 0.5 * np.sqrt(A + B)
-    sq = 0.5 * sq
-    z0 = sq + d1
-    z1 = sq - d1
-    z2 = d2 - sq
-    z3 = -sq - d2
+    m = s_sum - t  # the first largest in modulus of S rot^k + T / rot^k - P/3
+    m_abs2 = _a2(m)
+    m_mid = -0.5 * s_sum - t  # the other two are m_mid +- s_rot
+    cand = m_mid + s_rot
+    cand_abs2 = _a2(cand)
+    if cand_abs2 > m_abs2:
+        m = cand
+        m_abs2 = cand_abs2
+    cand = m_mid - s_rot
+    if _a2(cand) > m_abs2:
+        m = cand
+    s2 = m + m  # s^2 = 2 m
+    s = np.sqrt(s2)
+    h4 = (q + q) / s if s != 0 else 0j  # 4 h
+    base = -s2 - 2.0 * P
+    d1 = 0.5 * np.sqrt(base - h4)
+    d2 = 0.5 * np.sqrt(base + h4)
+    hs = 0.5 * s
+    z0 = hs + d1
+    z1 = hs - d1
+    z2 = d2 - hs
+    z3 = -hs - d2
     # the two largest in modulus: z3 (largest) and z2
     a0 = _a2(z0)
     a1 = _a2(z1)
     if a1 > a0:
         z0, z1, a0, a1 = z1, z0, a1, a0
     a2 = _a2(z2)
-    am = _a2(z3)
-    if a2 > am:
-        z2, z3, a2, am = z3, z2, am, a2
-    if a0 > am:  # z0 the largest, then the larger of z1, z3
-        z2 = z3 if am >= a1 else z1
+    a3 = _a2(z3)
+    if a2 > a3:
+        z2, z3, a2, a3 = z3, z2, a3, a2
+    if a0 > a3:  # z0 the largest, then the larger of z1, z3
+        z2 = z3 if a3 >= a1 else z1
         z3 = z0
     elif a0 > a2:
         z2 = z0
-    # the two small roots from Vieta: x^2 + C x + Dq = 0
-    B = z2 * z3
-    if B != 0:
-        Dq = r / B
-        C = (q + (z2 + z3) * Dq) / B
+    # the two small roots from Vieta: x^2 + small_b x + small_c = 0
+    big_prod = z2 * z3
+    if big_prod != 0:
+        small_c = r / big_prod
+        small_b = (q + (z2 + z3) * small_c) / big_prod
     else:
-        Dq = 0j
-        C = q
-    d1 = np.sqrt(C * C - 4.0 * Dq)
-    z0 = C + d1
-    d2 = C - d1
-    if _a2(d2) > _a2(z0):
-        z0 = d2
+        small_c = 0j
+        small_b = q
+    small_disc = np.sqrt(small_b * small_b - 4.0 * small_c)
+    z0 = small_b + small_disc
+    alt = small_b - small_disc
+    if _a2(alt) > _a2(z0):
+        z0 = alt
     z0 = -0.5 * z0
-    z1 = Dq / z0 if z0 != 0 else 0j
+    z1 = small_c / z0 if z0 != 0 else 0j
     z0 = _newton2(z0, P, q, r)
     z1 = _newton2(z1, P, q, r)
     z2 = _newton2(z2, P, q, r)
@@ -335,25 +404,37 @@ def roots_real(w, P, cq):
 
 
 @njit(**_JIT)
-def _column(x):
-    """Column scaling of root x: (max(Re x, 0), s = exp(-max(Re x, 0)), row-2 entry x^2 e^x s)."""
+def _column(x, w, rw):
+    """Column of root x of the column-scaled Z at omega w: (max(Re x, 0), s = exp(-max(Re x, 0)),
+    row-2 entry, row-3 entry), rows 2 and 3 the free end's z^2 e^z s and z^3 e^z s, or with an
+    end body (rw.fin) its rows (z^2 - j w^2 z) e^z s and (z^3 + phi P z + mu w^2 +
+    phi cq w / 2) e^z s (docs/model.md section 8; cq w / 2 = i sqrt(beta) u_e omega)."""
     h = x.real
     if h > 0.0:
-        return h, math.exp(-h), x * x * np.exp(x - h)
-    return 0.0, 1.0, x * x * np.exp(x)
+        s = math.exp(-h)
+        e = np.exp(x - h)
+    else:
+        h = 0.0
+        s = 1.0
+        e = np.exp(x)
+    if rw.fin:
+        w2 = w * w
+        r2 = (x * x - rw.j * w2 * x) * e
+        return h, s, r2, ((x * x + rw.phi * rw.P) * x + (rw.mu * w2 + 0.5 * rw.phi * rw.cq * w)) * e
+    r2 = x * x * e
+    return h, s, r2, x * r2
 
 
 @njit(**_JIT)
-def weights1(zs):
-    """Row-4 weights W_n (row-4 cofactors of the column-scaled Z over the Vandermonde
+def weights1(zs, w, rw):
+    """Row-4 weights W_n (row-4 cofactors of the column-scaled Z at omega w over the Vandermonde
     product) and logscale = sum_n max(Re z_n, 0): det Z / V = sum_n row4_n W_n e^logscale."""
     z0, z1, z2, z3 = zs[0], zs[1], zs[2], zs[3]
-    h0, s0, b0 = _column(z0)
-    h1, s1, b1 = _column(z1)
-    h2, s2, b2 = _column(z2)
-    h3, s3, b3 = _column(z3)
+    h0, s0, b0, c0 = _column(z0, w, rw)
+    h1, s1, b1, c1 = _column(z1, w, rw)
+    h2, s2, b2, c2 = _column(z2, w, rw)
+    h3, s3, b3, c3 = _column(z3, w, rw)
     ls = 0.0 + h0 + h1 + h2 + h3
-    c0, c1, c2, c3 = z0 * b0, z1 * b1, z2 * b2, z3 * b3
     M01 = b0 * c1 - c0 * b1  # 2x2 minors of rows 2, 3
     M02 = b0 * c2 - c0 * b2
     M03 = b0 * c3 - c0 * b3
@@ -366,10 +447,11 @@ def weights1(zs):
 
 
 @njit(**_JIT)
-def det_from_roots(zs, lp, lq, gamma):
-    """(D_a, D_b, logscale) from the 4 roots, a_n = z^lp and b_n = z^lq exp(gamma z)."""
-    W0, W1, W2, W3, ls = weights1(zs)
+def det_from_roots(zs, w, rw, gamma):
+    """(D_a, D_b, logscale) from the 4 roots at omega w, a_n = z^lp and b_n = z^lq exp(gamma z)."""
+    W0, W1, W2, W3, ls = weights1(zs, w, rw)
     z0, z1, z2, z3 = zs[0], zs[1], zs[2], zs[3]
+    lp, lq = rw.lp, rw.lq
     da = _ipow(z0, lp) * W0 + _ipow(z1, lp) * W1 + _ipow(z2, lp) * W2 + _ipow(z3, lp) * W3
     db = (_ipow(z0, lq) * np.exp(gamma * z0) * W0 + _ipow(z1, lq) * np.exp(gamma * z1) * W1
           + _ipow(z2, lq) * np.exp(gamma * z2) * W2 + _ipow(z3, lq) * np.exp(gamma * z3) * W3)
@@ -377,27 +459,34 @@ def det_from_roots(zs, lp, lq, gamma):
 
 
 @njit(**_JIT)
-def weights_many(z):
-    """W (n, 4) and logscale (n,) at each row of roots z."""
+def _det_at(w, rw, gamma):
+    """(D_a, D_b, logscale) at omega w != 0."""
+    return det_from_roots(roots1(w, rw.P, rw.cq), w, rw, gamma)
+
+
+@njit(**_JIT)
+def weights_many(z, w, rw):
+    """W (n, 4) and logscale (n,) at each row of roots z, at omega w (n,)."""
     n = z.shape[0]
     W = np.empty((n, 4), np.complex128)
     ls = np.empty(n)
     for k in range(n):
-        W[k, 0], W[k, 1], W[k, 2], W[k, 3], ls[k] = weights1(z[k])
+        W[k, 0], W[k, 1], W[k, 2], W[k, 3], ls[k] = weights1(z[k], w[k], rw)
     return W, ls
 
 
 @njit(**_JIT)
-def scan_parts(w, P, cq, lp, lq):
+def scan_parts(w, rw):
     """The gamma-independent parts of the scan at real omega w (n,) > 0: roots z (n, 4),
     D_a = sum_n z_n^lp W_n (n,) and z_n^lq W_n (n, 4), in one pass."""
     n = w.size
     z = np.empty((n, 4), np.complex128)
     Da = np.empty(n, np.complex128)
     Bq = np.empty((n, 4), np.complex128)
+    lp, lq = rw.lp, rw.lq
     for k in range(n):
-        z[k, 0], z[k, 1], z[k, 2], z[k, 3] = roots_real(w[k], P, cq)
-        W0, W1, W2, W3, _ = weights1(z[k])
+        z[k, 0], z[k, 1], z[k, 2], z[k, 3] = roots_real(w[k], rw.P, rw.cq)
+        W0, W1, W2, W3, _ = weights1(z[k], complex(w[k], 0.0), rw)
         Da[k] = (_ipow(z[k, 0], lp) * W0 + _ipow(z[k, 1], lp) * W1 + _ipow(z[k, 2], lp) * W2
                  + _ipow(z[k, 3], lp) * W3)
         Bq[k, 0] = _ipow(z[k, 0], lq) * W0
@@ -408,43 +497,43 @@ def scan_parts(w, P, cq, lp, lq):
 
 
 @njit(**_JIT)
-def det1(w, lp, lq, gamma, P, cq, da0, db0):
+def det1(w, rw, gamma, da0, db0):
     """(D_a, D_b, logscale) at one omega (da0, db0 at omega = 0)."""
     if w == 0:
         return da0, db0, 0.0
-    return det_from_roots(roots1(w, P, cq), lp, lq, gamma)
+    return _det_at(w, rw, gamma)
 
 
 @njit(**_JIT)
-def roots_many(w, P, cq):
+def roots_many(w, rw):
     out = np.empty((w.size, 4), np.complex128)
     for k in range(w.size):
-        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = roots1(w[k], P, cq)
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = roots1(w[k], rw.P, rw.cq)
     return out
 
 
 @njit(**_JIT)
-def dets_from_roots(z, gamma, lp, lq):
-    """D_a, D_b, logscale at each row of roots z (n, 4); gamma per row or one for all."""
+def dets_from_roots(z, w, gamma, rw):
+    """D_a, D_b, logscale at each row of roots z (n, 4) at omega w (n,); gamma per row or one for all."""
     n = z.shape[0]
     da = np.empty(n, np.complex128)
     db = np.empty(n, np.complex128)
     ls = np.empty(n)
     for k in range(n):
-        da[k], db[k], ls[k] = det_from_roots(z[k], lp, lq, gamma[k if gamma.size > 1 else 0])
+        da[k], db[k], ls[k] = det_from_roots(z[k], w[k], rw, gamma[k if gamma.size > 1 else 0])
     return da, db, ls
 
 
 @njit(**_JIT)
-def gain1(w, lp, lq, gamma, P, cq, da0, db0):
-    da, db, _ = det1(w, lp, lq, gamma, P, cq, da0, db0)
+def gain1(w, rw, gamma, da0, db0):
+    da, db, _ = det1(w, rw, gamma, da0, db0)
     return _div(da, db)
 
 
 @njit(**_JIT)
-def _h1(x, lp, lq, gamma, P, cq):
+def _h1(x, rw, gamma):
     """H = Im(D_a conj(D_b)) at real omega = x (never 0 here)."""
-    da, db, _ = det_from_roots(roots1(complex(x, 0.0), P, cq), lp, lq, gamma)
+    da, db, _ = _det_at(complex(x, 0.0), rw, gamma)
     return (da * db.conjugate()).imag
 
 
@@ -452,7 +541,7 @@ def _h1(x, lp, lq, gamma, P, cq):
 
 @njit(**_JIT)
 def _uniform(gamma):
-    """True if gamma is equally spaced to round-off (a sweep's chunk of rows)."""
+    """True if gamma is equally spaced to round-off (rw sweep's chunk of rows)."""
     n = gamma.size
     if n < 3:
         return False
@@ -521,21 +610,21 @@ def scan(zg, Wa, Bq, grid, gamma, bound, out_c, out_i):
 # --- polish -------------------------------------------------------------------
 
 @njit(**_JIT)
-def polish(lo, hi, gamma, lp, lq, P, cq):
-    """Zero of H in [lo[k], hi[k]] at gamma[k] (Brent's method, xtol 1e-13, rtol 4e-16) and
-    the gain there: (omega, c) arrays."""
+def polish(lo, hi, gamma, rw):
+    """Zero of H in [lo[k], hi[k]] at gamma[k] (Brent's method with scipy.optimize.brentq's
+    conventions, POLISH_XTOL, POLISH_RTOL, POLISH_MAXITER) and the gain there: (omega, c) arrays."""
     n = lo.size
     xs = np.empty(n)
     cs = np.empty(n)
     for k in range(n):
         g = gamma[k]
         a, b = lo[k], hi[k]
-        fa, fb = _h1(a, lp, lq, g, P, cq), _h1(b, lp, lq, g, P, cq)
+        fa, fb = _h1(a, rw, g), _h1(b, rw, g)
         if fa == 0:
             b, fb = a, fa
         c, fc = a, fa
         d = e = b - a
-        for _ in range(100):
+        for _ in range(POLISH_MAXITER):
             if fb == 0:
                 break
             if (fb > 0) == (fc > 0):
@@ -544,7 +633,7 @@ def polish(lo, hi, gamma, lp, lq, P, cq):
             if abs(fc) < abs(fb):
                 a, b, c = b, c, b
                 fa, fb, fc = fb, fc, fb
-            tol = 2e-16 * abs(b) + 0.5e-13
+            tol = 0.5 * (POLISH_RTOL * abs(b) + POLISH_XTOL)
             m = 0.5 * (c - b)
             if abs(m) <= tol:
                 break
@@ -569,22 +658,22 @@ def polish(lo, hi, gamma, lp, lq, P, cq):
                 d = e = m
             a, fa = b, fb
             b += d if abs(d) > tol else (tol if m > 0 else -tol)
-            fb = _h1(b, lp, lq, g, P, cq)
+            fb = _h1(b, rw, g)
         xs[k] = b
-        da, db, _ = det_from_roots(roots1(complex(b, 0.0), P, cq), lp, lq, g)
+        da, db, _ = _det_at(complex(b, 0.0), rw, g)
         cs[k] = _div(da, db).real
     return xs, cs
 
 
 @njit(**_JIT)
-def sense(x, s, gamma, lp, lq, P, cq):
+def sense(x, s, gamma, rw):
     """Crossing direction at the real neutral points x[k]: -1 destabilising as sign(c) = s
     grows (Im d omega / d c = Im(1 / c'(omega)) of sign -s), +1 stabilising."""
     out = np.empty(x.size, np.int64)
     for k in range(x.size):
         hx = 1e-6 * (1 + x[k])
-        gm = gain1(complex(x[k] - hx, 0.0), lp, lq, gamma[k], P, cq, 0j, 0j)
-        gp = gain1(complex(x[k] + hx, 0.0), lp, lq, gamma[k], P, cq, 0j, 0j)
+        gm = gain1(complex(x[k] - hx, 0.0), rw, gamma[k], 0j, 0j)
+        gp = gain1(complex(x[k] + hx, 0.0), rw, gamma[k], 0j, 0j)
         dg = (gp - gm) / (2 * hx)
         out[k] = -1 if s * _div(1.0 + 0j, dg).imag < 0 else 1
     return out
@@ -595,24 +684,24 @@ def sense(x, s, gamma, lp, lq, P, cq):
 # imaginary axis: complex continuation (`_follow_c`).  On it c(i y) = g(y) is real
 # and the eigenvalue walks along y (`_walk`).  The two meet where a complex
 # eigenvalue reaches the axis (it merges with its mirror: going back in c, it came
-# from two imaginary eigenvalues, a coupled mode, and both are followed) and where an
+# from two imaginary eigenvalues, rw coupled mode, and both are followed) and where an
 # imaginary eigenvalue reaches a turning point of g (going back in c, it came from a
 # complex one, followed from there).  Every piece ends at c = 0 on an eigenvalue of
 # the c = 0 spectrum, whose index is recorded, or the whole follow-back is flagged
 # for the full tracer.
 
 @njit(**_JIT)
-def _gd(w, lp, lq, gamma, P, cq, da0, db0):
+def _gd(w, rw, gamma, da0, db0):
     """Gain at w and its derivative (central difference)."""
     h = 1e-7 * (1 + abs(w))
-    g = gain1(w, lp, lq, gamma, P, cq, da0, db0)
-    gp = gain1(w + h, lp, lq, gamma, P, cq, da0, db0)
-    gm = gain1(w - h, lp, lq, gamma, P, cq, da0, db0)
+    g = gain1(w, rw, gamma, da0, db0)
+    gp = gain1(w + h, rw, gamma, da0, db0)
+    gm = gain1(w - h, rw, gamma, da0, db0)
     return g, (gp - gm) / (2 * h)
 
 
 @njit(**_JIT)
-def _follow_c(w0, c0, h0, gamma, lp, lq, P, cq, da0, db0, scale):
+def _follow_c(w0, c0, h0, gamma, rw, da0, db0, scale):
     """Complex continuation of (w0, c0) along c(omega) = c to c = 0, first step h0 in |c|.
 
     Each step: tangent prediction, then chord iterations (Newton with the derivative at the
@@ -625,7 +714,7 @@ def _follow_c(w0, c0, h0, gamma, lp, lq, P, cq, da0, db0, scale):
     """
     w = w0
     c = c0
-    g, dg = _gd(w, lp, lq, gamma, P, cq, da0, db0)
+    g, dg = _gd(w, rw, gamma, da0, db0)
     if not (np.isfinite(dg.real) and np.isfinite(dg.imag)) or dg == 0:
         return w, c0, LOST
     sgn = 1.0 if c0 > 0 else -1.0
@@ -642,7 +731,7 @@ def _follow_c(w0, c0, h0, gamma, lp, lq, P, cq, da0, db0, scale):
         its = 0
         tol = 1e-10 if c_new == 0.0 else 1e-7  # loose on the way, tight at c = 0
         for its in range(1, 13):  # chord iterations: the derivative at the last point
-            gx = gain1(x, lp, lq, gamma, P, cq, da0, db0)
+            gx = gain1(x, rw, gamma, da0, db0)
             step = _div(gx - c_new, dg)
             if not (np.isfinite(step.real) and np.isfinite(step.imag)):
                 break
@@ -662,7 +751,7 @@ def _follow_c(w0, c0, h0, gamma, lp, lq, P, cq, da0, db0, scale):
             continue
         w = x
         c = c_new
-        g, dg = _gd(w, lp, lq, gamma, P, cq, da0, db0)
+        g, dg = _gd(w, rw, gamma, da0, db0)
         if its <= 4:
             h = min(2 * h, hmax)
         elif its > 8:
@@ -671,17 +760,17 @@ def _follow_c(w0, c0, h0, gamma, lp, lq, P, cq, da0, db0, scale):
 
 
 @njit(**_JIT)
-def _g(y, lp, lq, gamma, P, cq):
+def _g(y, rw, gamma):
     """g(y) = c(i y), real for real y (y != 0)."""
-    return gain1(complex(0.0, y), lp, lq, gamma, P, cq, 0j, 0j).real
+    return gain1(complex(0.0, y), rw, gamma, 0j, 0j).real
 
 
 @njit(**_JIT)
-def _turning(y, lp, lq, gamma, P, cq, scale):
+def _turning(y, rw, gamma, scale):
     """Turning point of g near y (g'(y) = 0, Newton with differences): (y, g, g'', ok)."""
     for _ in range(30):
         h = 1e-5 * (1 + abs(y))
-        gm, g0, gp = _g(y - h, lp, lq, gamma, P, cq), _g(y, lp, lq, gamma, P, cq), _g(y + h, lp, lq, gamma, P, cq)
+        gm, g0, gp = _g(y - h, rw, gamma), _g(y, rw, gamma), _g(y + h, rw, gamma)
         d1 = (gp - gm) / (2 * h)
         d2 = (gp - 2 * g0 + gm) / (h * h)
         if not (np.isfinite(d1) and np.isfinite(d2)) or d2 == 0:
@@ -693,13 +782,13 @@ def _turning(y, lp, lq, gamma, P, cq, scale):
         y += dy
         if abs(dy) < 1e-9 * (scale + abs(y)):
             h = 1e-4 * (1 + abs(y))
-            gm, g0, gp = _g(y - h, lp, lq, gamma, P, cq), _g(y, lp, lq, gamma, P, cq), _g(y + h, lp, lq, gamma, P, cq)
+            gm, g0, gp = _g(y - h, rw, gamma), _g(y, rw, gamma), _g(y + h, rw, gamma)
             return y, g0, (gp - 2 * g0 + gm) / (h * h), True
     return y, 0.0, 0.0, False
 
 
 @njit(**_JIT)
-def _walk(y0, c0, sy, lp, lq, gamma, P, cq, da0, db0, scale):
+def _walk(y0, c0, sy, rw, gamma, da0, db0, scale):
     """Walk an imaginary eigenvalue i y from (y0, c0) along g(y) = c towards c = 0, y moving
     in direction sy; steps adapt so that g changes by at most a fifth of |c0|.
 
@@ -719,7 +808,7 @@ def _walk(y0, c0, sy, lp, lq, gamma, P, cq, da0, db0, scale):
             if not gn * g <= 0:
                 return y, LOST  # through omega = 0 (a divergence on the way): the tracer decides
         else:
-            gn = _g(yn, lp, lq, gamma, P, cq)
+            gn = _g(yn, rw, gamma)
         big = not np.isfinite(gn) or abs(gn - g) > 0.2 * span
         back = (gn - g) * c0 > 0
         if big or back:
@@ -727,28 +816,28 @@ def _walk(y0, c0, sy, lp, lq, gamma, P, cq, da0, db0, scale):
                 dy /= 4
                 continue
             if back and np.isfinite(gn):
-                yt, _, _, ok = _turning(y, lp, lq, gamma, P, cq, scale)
+                yt, _, _, ok = _turning(y, rw, gamma, scale)
                 return yt, AXIS if ok else LOST
             return y, LOST
         if gn * g <= 0:  # c = 0 between y and yn: bisection on g
-            a, b, ga = y, yn, g
+            lo, hi, ga = y, yn, g
             for _ in range(200):
-                m = 0.5 * (a + b)
-                gm = _g(m, lp, lq, gamma, P, cq)
+                m = 0.5 * (lo + hi)
+                gm = _g(m, rw, gamma)
                 if gm * ga > 0:
-                    a, ga = m, gm
+                    lo, ga = m, gm
                 else:
-                    b = m
-                if abs(b - a) <= 1e-14 * (1 + abs(m)):
+                    hi = m
+                if abs(hi - lo) <= 1e-14 * (1 + abs(m)):
                     break
-            return 0.5 * (a + b), OK
+            return 0.5 * (lo + hi), OK
         y, g = yn, gn
         dy = min(dy * 1.6, 0.01 * (1 + abs(yn)))
     return y, LOST
 
 
 @njit(**_JIT)
-def _leave_axis(y, cm, d2, lp, lq, gamma, P, cq, scale):
+def _leave_axis(y, cm, d2, rw, gamma, scale):
     """The complex eigenvalue (Re > 0) just past the turning point (y, cm) of g towards
     c = 0: omega - i y = sqrt(2 (cm - c) / g''); returns (omega, c, ok)."""
     delta = 1e-6 * (1 + abs(cm))
@@ -762,7 +851,7 @@ def _leave_axis(y, cm, d2, lp, lq, gamma, P, cq, scale):
         x = complex(d, y)
         conv = False
         for _ in range(12):
-            g, dg = _gd(x, lp, lq, gamma, P, cq, 0j, 0j)
+            g, dg = _gd(x, rw, gamma, 0j, 0j)
             step = _div(g - c, dg)
             if not (np.isfinite(step.real) and np.isfinite(step.imag)):
                 break
@@ -777,7 +866,7 @@ def _leave_axis(y, cm, d2, lp, lq, gamma, P, cq, scale):
 
 
 @njit(**_JIT)
-def origin1(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
+def origin1(w0, c0, gamma, rw, da0, db0, scale, spec_w):
     """The c = 0 eigenvalues the locus through (w0, c0) comes from.
 
     Returns (mask, status): bit m of mask set for spec_w[m] reached (bit 62: an end
@@ -792,7 +881,7 @@ def origin1(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
     n = 1
     if w0 == 0:  # on the axis at omega = 0: walk towards c = 0
         d = 1e-6 * scale
-        slope = (_g(d, lp, lq, gamma, P, cq) - _g(-d, lp, lq, gamma, P, cq)) / (2 * d)
+        slope = (_g(d, rw, gamma) - _g(-d, rw, gamma)) / (2 * d)
         if not np.isfinite(slope) or slope == 0:
             return 0, LOST
         kinds[0], ws[0], cs[0], sys_[0] = 1, 0j, c0, 1.0 if -c0 * slope > 0 else -1.0
@@ -805,11 +894,11 @@ def origin1(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
         n -= 1
         kind, w, c, sy = kinds[n], ws[n], cs[n], sys_[n]
         if kind == 0:
-            w, c, st = _follow_c(w, c, hs[n], gamma, lp, lq, P, cq, da0, db0, scale)
+            w, c, st = _follow_c(w, c, hs[n], gamma, rw, da0, db0, scale)
             if st == LOST:
                 return mask, LOST
             if st == AXIS:  # merging with its mirror: two imaginary eigenvalues before
-                y, cm, d2, ok = _turning(w.imag, lp, lq, gamma, P, cq, scale)
+                y, cm, d2, ok = _turning(w.imag, rw, gamma, scale)
                 if not ok or abs(y - w.imag) > 0.1 * (scale + abs(w)) or not abs(cm) <= abs(c) \
                         or cm * c <= 0 or n + 2 > 16:
                     return mask, AXIS
@@ -819,14 +908,14 @@ def origin1(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
                 continue
             end = w
         else:
-            y, st = _walk(w.imag, c, sy, lp, lq, gamma, P, cq, da0, db0, scale)
+            y, st = _walk(w.imag, c, sy, rw, gamma, da0, db0, scale)
             if st == LOST:
                 return mask, LOST
             if st == AXIS:  # a turning point: one complex eigenvalue before
-                yt, cm, d2, ok = _turning(y, lp, lq, gamma, P, cq, scale)
+                yt, cm, d2, ok = _turning(y, rw, gamma, scale)
                 if not ok or cm * c <= 0 or abs(cm) > abs(c):
                     return mask, AXIS
-                x, cx, ok = _leave_axis(yt, cm, d2, lp, lq, gamma, P, cq, scale)
+                x, cx, ok = _leave_axis(yt, cm, d2, rw, gamma, scale)
                 if not ok:
                     return mask, AXIS
                 kinds[n], ws[n], cs[n], hs[n] = 0, x, cx, 2 * abs(cx - cm)
@@ -846,13 +935,13 @@ def origin1(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
 
 
 @njit(**_JIT)
-def origins(w0, c0, gamma, lp, lq, P, cq, da0, db0, scale, spec_w):
+def origins(w0, c0, gamma, rw, da0, db0, scale, spec_w):
     """`origin1` for every point k (arrays); returns (mask, status)."""
     n = w0.size
     mask = np.empty(n, np.int64)
     st = np.empty(n, np.int64)
     for k in range(n):
-        mask[k], st[k] = origin1(w0[k], c0[k], gamma[k], lp, lq, P, cq, da0[k], db0[k], scale, spec_w)
+        mask[k], st[k] = origin1(w0[k], c0[k], gamma[k], rw, da0[k], db0[k], scale, spec_w)
     return mask, st
 
 
@@ -860,62 +949,63 @@ def warm() -> None:
     """Compile (first run after an install) or load from the disk cache every kernel, once per
     process: a parent calls it before starting worker processes so that they only load."""
     w = np.array([1.0 + 0.5j, 2.0])
-    z = roots_many(w, 4.0, 2j)
     one, g = np.array([1.0]), np.array([0.5])
-    weights_many(z)
-    scan_parts(w.real.copy(), 4.0, 2j, 2, 1)
-    dets_from_roots(z, g, 2, 1)
+    zero = np.zeros(1, np.complex128)[0]
+    for rw in (rows(2, 1, 2.0, 0.5, 0.0, 0.0, 0.0), rows(2, 1, 2.0, 0.5, 0.1, 0.01, 0.5)):
+        z = roots_many(w, rw)
+        weights_many(z, w, rw)
+        scan_parts(w.real.copy(), rw)
+        dets_from_roots(z, w, g, rw)
+        polish(one, 2 * one, g, rw)
+        sense(one, 1, g, rw)
+        origins(w[:1], one, g, rw, np.zeros(1, np.complex128), np.zeros(1, np.complex128), 10.0, w)
+        c0_newton(w[0], False, rw, True)
+        gain_many(w, rw, 0.5, zero, zero)
+        for kind in (FAMILY_C, FAMILY_U):
+            fam = Family(kind, rw, 0.5, zero, zero, True)
+            family_many(w, 1.0, fam)
+            tracer_newton(w[0], 1.0, 2, 10.0, fam)
+            tracer_newton_axis(1.0, 1.0, 2, 10.0, fam)
     scan(z, np.ones(2, np.complex128), np.ones((2, 4), np.complex128), w.real.copy(), g, 1.0,
          np.zeros((1, 4)), np.zeros((1, 4), np.int64))
-    polish(one, 2 * one, g, 2, 1, 4.0, 2j)
-    sense(one, 1, g, 2, 1, 4.0, 2j)
-    origins(w[:1], one, g, 2, 1, 4.0, 2j, np.zeros(1, np.complex128), np.zeros(1, np.complex128), 10.0, w)
-    c0_newton(w[0], False, 2, 4.0, 2j, True)
-    zero = np.zeros(1, np.complex128)[0]
-    family_many(w, 1.0, 2, 1, 0.5, 4.0, 2j, zero, zero, True)
-    gain_many(w, 2, 1, 0.5, 4.0, 2j, zero, zero)
-    c0_many(w, 2, 4.0, 2j, True)
-    for kind in (FAMILY_C, FAMILY_U):
-        tracer_newton(w[0], 1.0, 2, 10.0, kind, 2, 1, 0.5, 4.0, 2j, zero, zero, 0.7, True)
-        tracer_newton_axis(1.0, 1.0, 2, 10.0, kind, 2, 1, 0.5, 4.0, 2j, zero, zero, 0.7, True)
     shapes(z, z, z.real.copy(), w.real.copy())
 
 
 # --- the c = 0 spectrum ---------------------------------------------------------
 
 @njit(**_JIT)
-def _c0f(w, lp, P, cq, deflate):
+def _c0f(w, rw, deflate):
     """F(omega) = D_a e^logscale at c = 0 (divided by -i omega where the rigid rotation is deflated)."""
     if deflate and w == 0:
-        w = 1e-9j
+        w = DEFLATED_ZERO
     if w == 0:
         return complex(np.nan, np.nan)
-    da, _, ls = det_from_roots(roots1(w, P, cq), lp, 0, 0.0)
+    da, _, ls = _det_at(w, rw, 0.0)
     val = da * math.exp(ls)
     return _div(val, -1j * w) if deflate else val
 
 
 @njit(**_JIT)
-def c0_newton(w, on_axis, lp, P, cq, deflate):
+def c0_newton(w, on_axis, rw, deflate):
     """Newton on F(., u_e) at c = 0 from w (on the imaginary axis: on the real f(y) = F(i y)),
-    central-difference derivative, |step| <= 1e-11 (1 + |omega|), at most 12 iterations (as
+    central-difference derivative, |step| <= NEWTON_TOL (1 + |omega|), at most 12 iterations (as
     `Tracer.newton`); returns (omega, converged)."""
     x = w.imag if on_axis else w
     for _ in range(12):
-        h = 1e-7 * (1.0 + abs(x))
+        h = DIFF_STEP * (1.0 + abs(x))
         if on_axis:
-            f0 = _c0f(complex(0.0, x.real), lp, P, cq, deflate).real + 0j
-            d = (_c0f(complex(0.0, x.real + h), lp, P, cq, deflate).real
-                 - _c0f(complex(0.0, x.real - h), lp, P, cq, deflate).real) / (2 * h) + 0j
+            f0 = _c0f(complex(0.0, x.real), rw, deflate).real + 0j
+            d = (_c0f(complex(0.0, x.real + h), rw, deflate).real
+                 - _c0f(complex(0.0, x.real - h), rw, deflate).real) / (2 * h) + 0j
         else:
-            f0 = _c0f(x, lp, P, cq, deflate)
-            d = (_c0f(x + h, lp, P, cq, deflate) - _c0f(x - h, lp, P, cq, deflate)) / (2 * h)
+            f0 = _c0f(x, rw, deflate)
+            d = (_c0f(x + h, rw, deflate) - _c0f(x - h, rw, deflate)) / (2 * h)
         if not (np.isfinite(f0.real) and np.isfinite(f0.imag)) or d == 0 \
                 or not (np.isfinite(d.real) and np.isfinite(d.imag)):
             break
         step = f0 / d
         x = x - (step.real if on_axis else step)
-        if abs(step) <= 1e-11 * (1.0 + abs(x)):
+        if abs(step) <= NEWTON_TOL * (1.0 + abs(x)):
             return (complex(0.0, x.real) if on_axis else complex(x)), True
     return (complex(0.0, x.real) if on_axis else complex(x)), False
 
@@ -947,94 +1037,74 @@ def shapes(z, x, shift, u):
 # --- the tracer's functions (solver._continuation.Tracer: loci, fallback, tracking) ---------
 
 @njit(**_JIT)
-def family_many(w, c, lp, lq, gamma, P, cq, da0, db0, deflate):
-    """F(omega, c) = (D_a - c D_b) e^logscale at each omega (divided by -i omega where the rigid
-    rotation is deflated, omega = 0 taken as 1e-9 i there; da0, db0 at omega = 0 otherwise)."""
+def _fam(w, p, fam):
+    """F(omega, p) of the family `fam`: (D_a - p D_b) e^logscale (FAMILY_C, p = c; da0, db0 at
+    omega = 0) or D_a e^logscale at c = 0 and u_e = p (FAMILY_U), divided by -i omega where
+    the rigid rotation is deflated (omega = 0 taken as DEFLATED_ZERO there)."""
+    if fam.kind == FAMILY_U:
+        return _c0f(w, _at_u(fam.rows, p), fam.deflate)
+    x = w
+    if fam.deflate and x == 0:
+        x = DEFLATED_ZERO
+    if x == 0:
+        da, db, ls = fam.da0, fam.db0, 0.0
+    else:
+        da, db, ls = _det_at(x, fam.rows, fam.gamma)
+    val = (da - p * db) * math.exp(ls)
+    return _div(val, -1j * x) if fam.deflate else val
+
+
+@njit(**_JIT)
+def family_many(w, p, fam):
+    """F(omega, p) of `_fam` at each omega."""
     out = np.empty(w.size, np.complex128)
     for k in range(w.size):
-        x = w[k]
-        if deflate and x == 0:
-            x = 1e-9j
-        if x == 0:
-            da, db, ls = da0, db0, 0.0
-        else:
-            da, db, ls = det_from_roots(roots1(x, P, cq), lp, lq, gamma)
-        val = (da - c * db) * math.exp(ls)
-        out[k] = _div(val, -1j * x) if deflate else val
+        out[k] = _fam(w[k], p, fam)
     return out
 
 
 @njit(**_JIT)
-def gain_many(w, lp, lq, gamma, P, cq, da0, db0):
+def gain_many(w, rw, gamma, da0, db0):
     """c(omega) = D_a / D_b at each omega (nan where D_b = 0)."""
     out = np.empty(w.size, np.complex128)
     for k in range(w.size):
-        out[k] = gain1(w[k], lp, lq, gamma, P, cq, da0, db0)
+        out[k] = gain1(w[k], rw, gamma, da0, db0)
     return out
 
 
 @njit(**_JIT)
-def c0_many(w, lp, P, cq, deflate):
-    """`_c0f` at each omega (c = 0, one u_e)."""
-    out = np.empty(w.size, np.complex128)
-    for k in range(w.size):
-        out[k] = _c0f(w[k], lp, P, cq, deflate)
-    return out
-
-
-#: the tracer's two families of F(omega, p): the gain c (one law, gamma, u_e) and u_e at c = 0
-FAMILY_C, FAMILY_U = 0, 1
-
-
-@njit(**_JIT)
-def _fam(w, p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate):
-    """F(omega, p) of `family_many` (kind FAMILY_C, p = c) or `c0_many` (FAMILY_U, p = u_e)."""
-    if kind == FAMILY_U:
-        return _c0f(w, lp, p * p, 2j * root * p, deflate)
-    x = w
-    if deflate and x == 0:
-        x = 1e-9j
-    if x == 0:
-        da, db, ls = da0, db0, 0.0
-    else:
-        da, db, ls = det_from_roots(roots1(x, P, cq), lp, lq, gamma)
-    val = (da - p * db) * math.exp(ls)
-    return _div(val, -1j * x) if deflate else val
-
-
-@njit(**_JIT)
-def tracer_newton(x, p, maxit, scale, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate):
+def tracer_newton(x, p, maxit, scale, fam):
     """`Tracer.newton`: complex Newton on F(., p) from x, central-difference derivative,
-    |step| <= 1e-11 (scale + |x|); returns (x, converged, iterations)."""
+    |step| <= NEWTON_TOL (scale + |x|); returns (x, converged, iterations)."""
     for it in range(1, maxit + 1):
-        h = 1e-7 * (1.0 + abs(x))
-        f0 = _fam(x, p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate)
-        fp = _fam(x + h, p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate)
-        fm = _fam(x - h, p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate)
+        h = DIFF_STEP * (1.0 + abs(x))
+        f0 = _fam(x, p, fam)
+        fp = _fam(x + h, p, fam)
+        fm = _fam(x - h, p, fam)
         d = (fp - fm) / (2 * h)
         if not (np.isfinite(f0.real) and np.isfinite(f0.imag)) or d == 0 \
                 or not (np.isfinite(d.real) and np.isfinite(d.imag)):
             return x, False, it
         step = f0 / d
         x = x - step
-        if abs(step) <= 1e-11 * (scale + abs(x)):
+        if abs(step) <= NEWTON_TOL * (scale + abs(x)):
             return x, True, it
     return x, False, maxit
 
 
 @njit(**_JIT)
-def tracer_newton_axis(y, p, maxit, scale, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate):
+def tracer_newton_axis(y, p, maxit, scale, fam):
     """`Tracer.newton_axis`: real Newton on f(y) = F(i y, p) from y, as `tracer_newton`."""
     for it in range(1, maxit + 1):
-        h = 1e-7 * (1.0 + abs(y))
-        f0 = _fam(complex(0.0, y), p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate).real
-        fp = _fam(complex(0.0, y + h), p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate).real
-        fm = _fam(complex(0.0, y - h), p, kind, lp, lq, gamma, P, cq, da0, db0, root, deflate).real
+        h = DIFF_STEP * (1.0 + abs(y))
+        f0 = _fam(complex(0.0, y), p, fam).real
+        fp = _fam(complex(0.0, y + h), p, fam).real
+        fm = _fam(complex(0.0, y - h), p, fam).real
         d = (fp - fm) / (2 * h)
         if not np.isfinite(f0) or d == 0 or not np.isfinite(d):
             return y, False, it
         step = f0 / d
         y = y - step
-        if abs(step) <= 1e-11 * (scale + abs(y)):
+        if abs(step) <= NEWTON_TOL * (scale + abs(y)):
             return y, True, it
     return y, False, maxit

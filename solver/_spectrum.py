@@ -1,7 +1,6 @@
 """Spectra: natural frequencies, the labelled spectrum at c = 0, flow limits, eigenvalues."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -73,18 +72,25 @@ def natural_frequencies(bc: str, count: int = 11) -> np.ndarray:
 
 # --- the spectrum at c = 0 as u_e grows -------------------------------------
 
-def _c0_function(bc: str, beta: float):
-    """F(omega, u_e) = D_a e^logscale at c = 0 (divided by -i omega for the pinned beam), compiled."""
+def _c0_family(bc: str, beta: float) -> _kernel.Family:
+    """The kernels' record of F(omega, u_e) = D_a e^logscale at c = 0 (divided by -i omega for the
+    pinned beam, whose rigid rotation omega = 0 never moves at c = 0)."""
     law = _REF_LAW[bc]
-    deflate = bc == "pinned"  # the rigid rotation omega = 0 never moves at c = 0
-    root = math.sqrt(beta)
+    return _kernel.Family(_kernel.FAMILY_U, _kernel.rows_for(law.p, law.q, 0.0, beta), 0.0, 0j, 0j,
+                          bc == "pinned")
+
+
+def _c0_function(bc: str, beta: float):
+    """F(omega, u_e) of `_c0_family` as a function of (omega array, u_e), compiled."""
+    law = _REF_LAW[bc]
+    fam = _c0_family(bc, beta)
 
     def func(w, u):
         w = np.asarray(w, dtype=complex).reshape(-1)
-        if not deflate and not w.all():  # omega = 0: the confluent limit
+        if not fam.deflate and not w.all():  # omega = 0: the confluent limit
             da, _, ls = dets(w, law, 0.5, u, beta)
             return da * np.exp(ls)
-        return _kernel.c0_many(w, law.p, float(u) ** 2, 2j * root * u, deflate)
+        return _kernel.family_many(w, float(u), fam)
 
     return func
 
@@ -115,8 +121,7 @@ def c0_loci(bc: str, beta: float = BETA_REF, branches: int | None = None, u_e_ma
     count = branches if branches is not None else (11 if bc == "pinned" else 10)
     nat = natural_frequencies(bc, count)
     tr = Tracer(_c0_function(bc, beta), scale=max(10.0, nat[-1] / 20), h0=1e-3, h_max=0.1, parameter="u_e",
-                compiled=(_kernel.FAMILY_U, _REF_LAW[bc].p, 0, 0.0, 0.0, 0j, 0j, 0j, math.sqrt(beta),
-                          bc == "pinned"))
+                compiled=_c0_family(bc, beta))
     starts = [(w, Label.of(k0 + i)) for i, w in enumerate(nat)]
     return cached_json(("c0_loci", bc, beta, count, u_e_max),
                        lambda: tr.follow(starts, 0.0, u_e_max, max_segments=400),
@@ -127,8 +132,8 @@ def c0_loci(bc: str, beta: float = BETA_REF, branches: int | None = None, u_e_ma
 def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | None = None):
     """The c = 0 spectrum at u_e in the closed right half-plane: SpectrumEntry records."""
     segments, _ = c0_loci(bc, beta, branches, 20.0 if u_e <= 20.0 else float(np.ceil(u_e)))
-    law = _REF_LAW[bc]
-    P, cq = float(u_e) ** 2, 2j * float(np.sqrt(beta)) * u_e
+    fam = _c0_family(bc, beta)
+    rows = _kernel._at_u(fam.rows, float(u_e))
     out = []
     for s in segments:
         lo, hi = s.p[0], s.p[-1]
@@ -137,7 +142,7 @@ def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | Non
         if u_e == lo and lo > 0 and any(t.p[-1] == u_e for t in segments if t is not s):
             continue
         w = np.interp(u_e, s.p, s.omega.real) + 1j * np.interp(u_e, s.p, s.omega.imag)
-        w, ok = _kernel.c0_newton(complex(w), bool(s.on_axis), law.p, P, cq, bc == "pinned")
+        w, ok = _kernel.c0_newton(complex(w), bool(s.on_axis), rows, fam.deflate)
         out.append(SpectrumEntry(complex(w), s.label, bool(ok)))
     if bc == "pinned":
         out.append(SpectrumEntry(0j, Label.of(0), True))

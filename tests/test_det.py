@@ -82,8 +82,9 @@ def test_scan_roots_in_real_arithmetic(u_e, beta):
     rng = np.random.default_rng(int(1000 * u_e) + int(1e4 * beta))
     w = np.concatenate([10 ** rng.uniform(-8, np.log10(3000), 400),
                         solver._engine.scan_grid(LAWS[3], 14)])  # cantilever's grid
-    pp, cq = u_e ** 2, 2j * np.sqrt(beta) * u_e
-    z, Da, Bq = _kernel.scan_parts(w, pp, cq, 2, 1)
+    rows = _kernel.rows_for(2, 1, u_e, beta)
+    pp, cq = rows.P, rows.cq
+    z, Da, Bq = _kernel.scan_parts(w, rows)
     q, r = cq * w, -w * w
     az = np.abs(z)
     scale = az ** 4 + pp * az ** 2 + np.abs(q)[:, None] * az + np.abs(r)[:, None]
@@ -93,7 +94,7 @@ def test_scan_roots_in_real_arithmetic(u_e, beta):
     worst = max(cost[i][linear_sum_assignment(cost[i])].max() / np.abs(ref[i]).max()
                 for i in range(w.size))
     assert worst <= 1e-9
-    W, _ = _kernel.weights_many(ref)
+    W, _ = _kernel.weights_many(ref, w + 0j, rows)
     np.testing.assert_allclose(Da, (ref ** 2 * W).sum(-1), rtol=1e-7, atol=1e-12 * np.abs(Da).max())
 
 
