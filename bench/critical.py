@@ -2,7 +2,9 @@
 
 python bench/critical.py [--points N] [--seed S] [--json]
 Prints median ms per point of each method, their ratio, and the largest
-relative difference in c_cr where both find the same kind and mode.
+relative difference in c_cr where both find the same kind and mode; then the end body's
+cost: the same points by the neutral method with a fin (FIN, its c = 0 spectra warmed once as
+the study's are) against without, alternated point by point (target: within 1.2x).
 """
 from __future__ import annotations
 
@@ -28,6 +30,23 @@ def sample(n, seed):
         u0, u1 = solver.u_e_domain(m.actuation)
         out.append((m, float(rng.uniform(g0, g1)), float(rng.uniform(u0, u1))))
     return out
+
+
+FIN = solver.EndBody(mu=0.05, j=1e-4, phi=-1.0)  #: the end body of the cost measurement
+
+
+def end_body_cost(pts) -> dict:
+    """Median ms per point without and with FIN (neutral method), alternated point by point."""
+    for bc in ("pinned", "cantilever"):
+        solver.flow_limit(bc, end=FIN)  # warm the fin's c = 0 loci, as the study's are
+    times = {"free": [], "fin": []}
+    for m, g, u in pts:
+        for key, end in (("free", None), ("fin", FIN)):
+            t = time.perf_counter()
+            solver.critical(m, g, u, end=end)
+            times[key].append(time.perf_counter() - t)
+    free, fin = (1e3 * float(np.median(times[k])) for k in ("free", "fin"))
+    return {"free_ms": free, "fin_ms": fin, "fin_ratio": fin / free}
 
 
 def main(argv=None):
@@ -59,7 +78,7 @@ def main(argv=None):
            "tracking_ms": 1e3 * float(np.median(times["tracking"])),
            "ratio": float(np.median(times["tracking"]) / np.median(times["neutral"])),
            "max_rel_diff": float(max(diffs)) if diffs else None,
-           "disagreements": disagree}
+           "disagreements": disagree, **end_body_cost(pts)}
     if a.json:
         print(json.dumps(out))
     else:
@@ -69,6 +88,8 @@ def main(argv=None):
         print(f"  ratio tracking/neutral: {out['ratio']:.1f}x   (target >= 50x, neutral < 10 ms)")
         print(f"  largest relative c_cr difference (same kind and mode): {out['max_rel_diff']}")
         print(f"  points where kind or mode differ: {disagree}")
+        print(f"  end body {FIN}: {out['fin_ms']:.2f} ms/point against {out['free_ms']:.2f} without, "
+              f"ratio {out['fin_ratio']:.2f}x   (target <= 1.2x)")
 
 
 if __name__ == "__main__":

@@ -7,6 +7,9 @@ surface, swept app.data.BLOCK_COLUMNS u_e columns at a time in one process (what
 dashboard's background run does), and the same blocks shared by two forked processes (taken
 in order, so the columns still arrive from the first), side by side in one run.  Each
 measurement uses a beta of its own (no stored c = 0 spectra: a new beta), the kernels loaded.
+Then the end body's cost: case 3's whole surface in one process with a fin (each run a fin of
+its own, so its c = 0 loci are computed as a new beta's are) against the same without a fin at
+a new beta, alternated (target: the fin surface <= 5 s).
 """
 from __future__ import annotations
 
@@ -28,14 +31,14 @@ _JOB = {}
 
 
 def _block(j):
-    mech, gamma, u_e, beta = _JOB["args"]
-    return j, solver.sweep([mech], gamma, u_e[j:j + BLOCK_COLUMNS], beta)[mech.key]
+    mech, gamma, u_e, beta, end = _JOB["args"]
+    return j, solver.sweep([mech], gamma, u_e[j:j + BLOCK_COLUMNS], beta, end=end)[mech.key]
 
 
-def surface(mech, beta, processes: int) -> dict:
-    """{'first_part_s', 'whole_s'} of one surface at beta in `processes` processes."""
+def surface(mech, beta, processes: int, end=None) -> dict:
+    """{'first_part_s', 'whole_s'} of one surface at beta in `processes` processes (end: the end body)."""
     gamma, u_e = solver.atlas_grid(mech.actuation, mech.sensing)
-    _JOB["args"] = (mech, gamma, u_e, beta)
+    _JOB["args"] = (mech, gamma, u_e, beta, end)
     starts = range(0, len(u_e), BLOCK_COLUMNS)
     t0 = time.perf_counter()
     first = None
@@ -68,6 +71,12 @@ def main(argv=None):
             out.setdefault(f"{mech.key} {processes}", []).append(surface(mech, beta, processes))
     res = {k: {"whole_s": [round(r["whole_s"], 2) for r in v], "first_part_s": [round(r["first_part_s"], 2) for r in v],
                "points": v[0]["points"]} for k, v in out.items()}
+    case3, fins = solver.Mechanism("moment", "slope", "+"), {"no fin, new beta": [], "fin": []}
+    for k in range(2):  # alternated; every run new: a beta or a fin of its own
+        beta = round(beta + 0.01, 4)
+        fins["no fin, new beta"].append(surface(case3, beta, 1)["whole_s"])
+        fins["fin"].append(surface(case3, solver.BETA_REF, 1, solver.EndBody(0.05, 1e-4, -1.0 - 0.1 * k))["whole_s"])
+    res["end_body"] = {k: [round(v, 2) for v in vs] for k, vs in fins.items()}
     res["load_average"] = os.getloadavg()[0]
     print(json.dumps(res) if a.json else json.dumps(res, indent=1))
 

@@ -15,7 +15,8 @@ from ._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 from ._summary import summary
 from . import codec
 from .codec import number as _num
-from . import (BETA_REF, METHODS, Interrupted, __version__, Law, all_mechanisms, dimensional, eigenvalues,
+from ._laws import J_MAX, MU_MAX, PHI_MIN
+from . import (BETA_REF, METHODS, EndBody, Interrupted, __version__, Law, all_mechanisms, dimensional, eigenvalues,
                flow_limit, flow_loci, design, OBJECTIVES, Mechanism, gain_loci, interrupts, mechanism,
                natural_frequencies, truncation_check, waveform)
 
@@ -57,6 +58,22 @@ def _common(p):
     p.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
 
 
+def _end_flags(p):
+    """--mu, --j, --phi: the end body (docs/model.md section 8; all 0: the study's free end)."""
+    p.add_argument("--mu", type=float, default=0.0,
+                   help=f"end body's mass M/((m_e + m_b) L), added mass included, in [0, {_g(MU_MAX)}] (default 0)")
+    p.add_argument("--j", type=float, default=0.0,
+                   help=f"end body's rotary inertia about u = 1, J/((m_e + m_b) L^3), in [0, {_g(J_MAX)}] (default 0)")
+    p.add_argument("--phi", type=float, default=0.0,
+                   help=f"end-force coefficient 1 - m_TE/m_e in [{_g(PHI_MIN)}, 1] (default 0: the study; "
+                        "1: streamlined end; < 0: a fin wider than the beam)")
+
+
+def _end(a) -> EndBody:
+    """The end body of the flags (ValueError naming the flag's parameter and its range)."""
+    return EndBody(a.mu, a.j, a.phi)
+
+
 def _mech(a):
     if a.case is not None and (a.actuation or a.sensing or a.sign):
         raise ValueError("give either --case or --actuation/--sensing/--sign, not both")
@@ -83,19 +100,22 @@ def _pick(record, keys) -> dict:
 
 
 def cmd_critical(a):
-    tc = truncation_check(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method)
+    tc = truncation_check(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method, _end(a))
     return {**codec.encode(tc.critical), "c_cr_k2": _pick(tc.critical_k2, ["c_cr"])["c_cr"],
             "branches_k2": tc.branches_k2, "truncation_sensitive": tc.truncation_sensitive}
 
 
 #: the waveform metrics the waveform subcommand prints (after the critical point's keys)
 WAVE_KEYS = ("thrust", "power", "eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te",
-             "eta_te", "positive_thrust")
+             "eta_te", "positive_thrust", "actuator_power", "energy_residual")
 
 
 def cmd_waveform(a):
-    cp, wf = waveform(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method)
-    return {**codec.encode(cp), **_pick(wf, WAVE_KEYS)}
+    cp, wf = waveform(_mech(a), a.gamma, a.u_e, a.beta, a.branches, a.method, _end(a))
+    out = {**codec.encode(cp), **_pick(wf, WAVE_KEYS)}
+    if wf is not None and wf.message:
+        out["message"] = "; ".join(m for m in (cp.message, wf.message) if m)
+    return out
 
 
 _DIM_FLAGS = (("length", "L", "beam length (m)"), ("width", "W", "width w (m), I = h w^3 / 12"),
@@ -104,9 +124,28 @@ _DIM_FLAGS = (("length", "L", "beam length (m)"), ("width", "W", "width w (m), I
               ("flow-speed", "U", "flow speed U_e (m/s)"))
 
 
+_FIN_FLAGS = (("fin-span", "S", "fin span s_f (m), measured as the width: phi = 1 - s_f^2/(w^2 + h^2)"),
+              ("fin-chord", "C", "fin chord c_f (m), along the beam, smaller than L"),
+              ("fin-mass", "M", "fin mass m_f (kg), >= 0 (its added mass is added: docs/model.md section 8)"))
+
+
 def cmd_dimensional(a):
+    from ._dimensional import fin_end_body
     d = dimensional(**{f.replace("-", "_"): getattr(a, f.replace("-", "_")) for f, _, _ in _DIM_FLAGS})
     out = _pick(d, ("EI", "m_b", "m_e", "beta", "u_e", "time_scale"))
+    fins = [getattr(a, f.replace("-", "_")) for f, _, _ in _FIN_FLAGS]
+    end = None
+    if any(v is not None for v in fins):
+        if any(v is None for v in fins):
+            raise ValueError("give all of --fin-span, --fin-chord and --fin-mass for a fin")
+        try:
+            fin = fin_end_body(d, a.width, a.thickness, a.fluid_density, *fins)
+        except ValueError as exc:
+            raise ValueError(str(exc).replace("fin_span", "--fin-span").replace("fin_chord", "--fin-chord")
+                             .replace("fin_mass", "--fin-mass")) from None
+        end = fin.end
+        out.update(end.to_dict(), fin_added_mass=fin.added_mass, fin_added_inertia=fin.added_inertia,
+                   fin_inertia=fin.inertia)
     chosen = a.case is not None or a.actuation or a.sensing or a.sign
     if a.gamma is None and not chosen:
         return out
@@ -119,9 +158,10 @@ def cmd_dimensional(a):
     if not U_E_MIN <= d.u_e <= U_E_MAX:
         raise ValueError(f"--flow-speed {a.flow_speed:g} m/s gives this beam u_e = {d.u_e:.4g}; a critical "
                          f"point needs u_e in [{U_E_MIN:g}, {U_E_MAX:g}] (u_e = U_e L sqrt(m_e / EI))")
-    cp, wf = waveform(mech, a.gamma, d.u_e, d.beta)
+    cp, wf = waveform(mech, a.gamma, d.u_e, d.beta, end=end)
     gain, unit = d.gain(mech.law, cp.c_cr) if cp.c_cr is not None else (None, d.gain(mech.law, 0.0)[1])
-    out.update(_pick(cp, ("c_cr", "omega_cr", "kind")), gain=_num(gain), gain_unit=unit,
+    out.update(_pick(cp, ("c_cr", "omega_cr", "kind", "mode", "success", "message") + _END_KEYS),
+               gain=_num(gain), gain_unit=unit,
                frequency_hz=_num(d.frequency_hz(cp.omega_cr)) if cp.omega_cr is not None else None,
                wave_speed_m_s=_num(d.speed_m_s(wf.wave_speed))
                if wf is not None and wf.wave_speed is not None else None)
@@ -152,41 +192,75 @@ def _mechanism_list(text):
     return out
 
 
+_END_KEYS = ("mu", "j", "phi")
+
+
+def _numbers(text: str, flag: str) -> list:
+    """A comma list of numbers ('0,0.05,0.2'); ValueError naming the flag."""
+    try:
+        out = [float(t) for t in str(text).split(",")]
+    except ValueError:
+        raise ValueError(f"{flag} must be a comma list of numbers (e.g. 0,0.05,0.2), got {text!r}") from None
+    if not out or len(out) > 50:
+        raise ValueError(f"{flag} must name 1 to 50 numbers, got {text!r}")
+    return out
+
+
 def cmd_design(a):
-    d = design(a.u_e, a.beta, a.objective, _mechanism_list(a.mechanisms), a.top)
-    cand = lambda c: _pick(c, _CAND_KEYS)
-    return {"u_e": d.u_e, "beta": d.beta, "objective": d.objective,
+    if a.fin_search:
+        return _fin_search(a)
+    d = design(a.u_e, a.beta, a.objective, _mechanism_list(a.mechanisms), a.top, _end(a))
+    cand = lambda c: _pick(c, _CAND_KEYS + _END_KEYS)
+    return {"u_e": d.u_e, "beta": d.beta, "objective": d.objective, **_pick(d, _END_KEYS),
             "candidates": [cand(c) for c in d.candidates], "pareto": [cand(c) for c in d.pareto],
             "message": d.message}
 
 
+def _fin_search(a):
+    from ._design import fin_search
+    if not _end(a).free:
+        raise ValueError("give --fin-search or --mu/--j/--phi, not both (the search sets the end body)")
+    mu, phi = _numbers(a.fin_mu, "--fin-mu"), _numbers(a.fin_phi, "--fin-phi")
+    try:
+        d = fin_search(a.u_e, a.beta, a.objective, _mechanism_list(a.mechanisms), mu, phi, a.fin_chord, a.top)
+    except ValueError as exc:  # name the flags
+        raise ValueError(str(exc).replace("chord must", "--fin-chord must").replace("mu must", "--fin-mu values must")
+                         .replace("phi must", "--fin-phi values must")) from None
+    cand = lambda c: _pick(c, _CAND_KEYS + _END_KEYS)
+    return {"u_e": d.u_e, "beta": d.beta, "objective": d.objective, "fin_chord": a.fin_chord,
+            "fin_mu": mu, "fin_phi": phi, "candidates": [cand(c) for c in d.candidates],
+            "pareto": [cand(c) for c in d.pareto], "message": d.message}
+
+
 def cmd_eigs(a):
-    ev = eigenvalues(_law(a), a.gamma, a.u_e, a.gain, a.beta, a.count)
-    return _pick(ev, ("omega", "success", "message"))
+    ev = eigenvalues(_law(a), a.gamma, a.u_e, a.gain, a.beta, a.count, end=_end(a))
+    return _pick(ev, ("omega", "success", "message") + _END_KEYS)
 
 
 def cmd_natural(a):
     count = a.count if a.count is not None else (11 if a.bc == "pinned" else 10)
-    return {"bc": a.bc, "omega": [float(w) for w in natural_frequencies(a.bc, count)]}
+    end = _end(a)
+    return {"bc": a.bc, "omega": [float(w) for w in natural_frequencies(a.bc, count, end)], **end.to_dict()}
 
 
 def cmd_flow_limit(a):
-    fl = flow_limit(a.bc, a.beta)
-    return {"bc": a.bc, "beta": fl.beta, "u_e_cr": fl.u_e_cr, "omega_cr": fl.omega_cr, "mode": fl.mode}
+    fl = flow_limit(a.bc, a.beta, _end(a))
+    return {"bc": a.bc, "beta": fl.beta, "u_e_cr": fl.u_e_cr, "omega_cr": fl.omega_cr, "mode": fl.mode,
+            "kind": fl.kind, **_pick(fl, _END_KEYS)}
 
 
 def cmd_loci(a):
     if a.over == "u_e":
         if a.bc is None:
             raise ValueError("--bc pinned|cantilever is required with --over u_e")
-        loci, crossings = flow_loci(a.bc, a.ue_max, a.beta)
+        loci, crossings = flow_loci(a.bc, a.ue_max, a.beta, end=_end(a))
         param = "u_e"
     else:
         if a.gamma is None or a.u_e is None:
             raise ValueError("--gamma and --ue are required with --over c")
-        loci, crossings = gain_loci(_mech(a), a.gamma, a.u_e, a.to, a.beta)
+        loci, crossings = gain_loci(_mech(a), a.gamma, a.u_e, a.to, a.beta, end=_end(a))
         param = "c"
-    return codec.encode_loci(loci, crossings, param)
+    return {**codec.encode_loci(loci, crossings, param), **_end(a).to_dict()}
 
 
 def _grid(text, name, lo, hi):
@@ -215,10 +289,15 @@ def cmd_sweep(a):
     u_e = _grid(a.ue, "u_e", (0.0, True, "(0, 40]"), 40.0)
     if not a.out.parent.is_dir() or a.out.is_dir():  # fail before the sweep, not after it
         raise ValueError(f"--out must name a file in an existing folder, got {str(a.out)!r}")
-    res = run_sweep(mechs, gamma, u_e, a.beta, a.branches, a.workers, a.scheduler,
-                    progress=not a.json, truncation=not a.no_truncation)
+    end = _end(a)
+    if end.free:
+        res = run_sweep(mechs, gamma, u_e, a.beta, a.branches, a.workers, a.scheduler,
+                        progress=not a.json, truncation=not a.no_truncation)
+    else:  # an end body: in this process (the parallel runner computes the study's beam)
+        from ._sweep import sweep
+        res = sweep(mechs, gamma, u_e, a.beta, a.branches, truncation=not a.no_truncation, end=end)
     write_sweep(res, a.out, a.format)
-    return {"out": str(a.out), "format": a.format, "mechanisms": list(res),
+    return {"out": str(a.out), "format": a.format, "mechanisms": list(res), **end.to_dict(),
             "points": int(len(gamma) * len(u_e) * len(res)),
             "fallbacks": int(sum(r.fallbacks for r in res.values()))}
 
@@ -241,11 +320,14 @@ def build_parser():
         s.add_argument("--method", choices=METHODS, default="neutral",
                        help="neutral (default: real omega with c = D_a/D_b, followed back to c = 0) or "
                             "tracking (the study's: follow the eigenvalues as |c| grows)")
+        _end_flags(s)
         s.set_defaults(fn=fn)
     s = sub.add_parser("dimensional", help="non-dimensional groups of a beam in SI units; with a mechanism "
                                            "and --gamma its critical point in SI units")
     for flag, metavar, text in _DIM_FLAGS:
         s.add_argument(f"--{flag}", type=float, required=True, metavar=metavar, help=text)
+    for flag, metavar, text in _FIN_FLAGS:
+        s.add_argument(f"--{flag}", type=float, metavar=metavar, help=text + " (with the other two --fin- flags)")
     _selectors(s)
     s.add_argument("--gamma", type=float, help=_GAMMA)
     s.set_defaults(fn=cmd_dimensional)
@@ -254,21 +336,33 @@ def build_parser():
     s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
     s.add_argument("--objective", choices=OBJECTIVES, default="eta_te", help="what to maximise (default eta_te)")
     s.add_argument("--mechanisms", default="all", help="all, or case numbers and keys: 1,3,angle/slope/+")
-    s.add_argument("--top", type=int, default=10, help="candidates kept (1-12)")
+    s.add_argument("--top", type=int, default=10, help="candidates kept (1-12; with --fin-search 1-1000)")
+    _end_flags(s)
+    s.add_argument("--fin-search", action="store_true",
+                   help="which fin: search the (mu, phi) grid of --fin-mu x --fin-phi (j from --fin-chord)")
+    s.add_argument("--fin-mu", default="0,0.05,0.2", help="end masses mu of the search, comma list (default 0,0.05,0.2)")
+    s.add_argument("--fin-phi", default="-3,-1,0,0.5",
+                   help="end-force coefficients phi of the search, comma list, given as --fin-phi=-3,-1 "
+                        "(default -3,-1,0,0.5)")
+    s.add_argument("--fin-chord", type=float, default=0.05,
+                   help="the fin's chord over L, in (0, 1): j = mu chord^2 / 3 (default 0.05)")
     s.set_defaults(fn=cmd_design)
     s = sub.add_parser("eigs", help="eigenfrequencies at a gain")
     _selectors(s, sign=False)
     _common(s)
     s.add_argument("--gain", type=float, required=True, help=f"feedback gain c, |c| <= {_g(C_MAX_ABS)}")
     s.add_argument("--count", type=int, default=10, help="how many eigenfrequencies, 1..30 (default 10)")
+    _end_flags(s)
     s.set_defaults(fn=cmd_eigs)
     s = sub.add_parser("natural", help="natural frequencies at u_e = 0")
     s.add_argument("--bc", choices=["pinned", "cantilever"], required=True, help=_BC)
     s.add_argument("--count", type=int, help="how many, 1..40 (default 11 pinned, 10 cantilever)")
+    _end_flags(s)
     s.set_defaults(fn=cmd_natural)
     s = sub.add_parser("flow-limit", help="critical u_e without feedback")
     s.add_argument("--bc", choices=["pinned", "cantilever"], required=True, help=_BC)
     s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
+    _end_flags(s)
     s.set_defaults(fn=cmd_flow_limit)
     s = sub.add_parser("loci", help="Argand diagrams: over the gain c or over u_e at c = 0")
     s.add_argument("--over", choices=["c", "u_e"], default="c",
@@ -281,6 +375,7 @@ def build_parser():
     s.add_argument("--ue-max", type=float, default=20.0,
                    help=f"largest u_e, in (0, {U_E_MAX:g}] (default 20; with --over u_e)")
     s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
+    _end_flags(s)
     s.set_defaults(fn=cmd_loci)
     s = sub.add_parser("sweep", help="critical surfaces on a (gamma, u_e) grid")
     _selectors(s)
@@ -296,6 +391,7 @@ def build_parser():
     s.add_argument("--scheduler", help=_SCHEDULER)
     s.add_argument("--no-truncation", action="store_true",
                    help="skip the check with two more branches (truncation_sensitive left out; ~2x faster)")
+    _end_flags(s)
     s.set_defaults(fn=cmd_sweep)
     sub.add_parser("reproduce", help="regenerate the published study: python -m solver reproduce "
                                      "--out DIR [--quick] [--recompute] (REPORT.md, CSV, PNG)")

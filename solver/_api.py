@@ -4,26 +4,32 @@ from __future__ import annotations
 import numpy as np
 
 from ._critical import CriticalPoint, Locus, critical
-from ._laws import BETA_REF, Mechanism, check_beta, check_branches, Law
+from ._laws import BETA_REF, Mechanism, check_beta, check_branches, check_end, Law
 from ._spectrum import _check_bc, c0_loci
 from ._waveform import Waveform, waveform_at
 
 __all__ = ["flow_loci", "waveform"]
 
 
-def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: int | None = None):
+def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: int | None = None,
+              end=None):
     """Loci of every considered branch as u_e goes from 0 to u_e_max at c = 0.
 
     Returns (loci, crossings): Locus and Crossing records (parameter 'u_e'); the start at
     u_e = 0, where every eigenvalue is real, is not a crossing.
+
+    end : EndBody, optional
+        The body at the free end (docs/model.md section 8); the loci start from the natural
+        frequencies of the beam with it.  None (default) is the study's free end.
     """
     _check_bc(bc)
     beta = check_beta(beta)
+    end = check_end(end)
     if isinstance(u_e_max, bool) or not isinstance(u_e_max, (int, float)) or not 0 < u_e_max <= 40:
         raise ValueError(f"u_e_max must be in (0, 40], got {u_e_max!r}")
     law = Law("moment" if bc == "pinned" else "angle", "slope")
     branches = check_branches(branches, law)
-    segs, crossings = c0_loci(bc, beta, branches, float(u_e_max))
+    segs, crossings = c0_loci(bc, beta, branches, float(u_e_max), end)
     return _joined(segs, crossings), [x for x in crossings if x.value > START_U_E]
 
 
@@ -53,9 +59,15 @@ def _joined(segs, crossings) -> list[Locus]:
 
 
 def waveform(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
-             branches: int | None = None, method: str = "neutral") -> tuple[CriticalPoint, Waveform | None]:
-    """The critical point and, for flutter, the onset waveform with its metrics."""
-    cp = critical(mech, gamma, u_e, beta, branches, method)
+             branches: int | None = None, method: str = "neutral",
+             end=None) -> tuple[CriticalPoint, Waveform | None]:
+    """The critical point and, for flutter, the onset waveform with its metrics.
+
+    end : EndBody, optional
+        The body at the free end (docs/model.md section 8); None (default) is the study's beam.
+    """
+    cp = critical(mech, gamma, u_e, beta, branches, method, end)
     if cp.kind != "flutter":
         return cp, None
-    return cp, waveform_at(mech.law, cp.gamma, cp.u_e, complex(cp.omega_cr, 0.0), cp.c_cr, cp.beta)
+    return cp, waveform_at(mech.law, cp.gamma, cp.u_e, complex(cp.omega_cr, 0.0), cp.c_cr, cp.beta,
+                           end=end)

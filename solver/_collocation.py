@@ -7,6 +7,11 @@ gamma in (0, 1]: sensor position:
     f'''' + u_e^2 f'' + 2 i sqrt(beta) u_e omega f' - omega^2 f = 0,
     f(0) = 0,  f''(1) = 0,  f'''(1) = 0,  A(0) = c B(gamma),
 
+or, with an end body (mu, j, phi) at u = 1 (docs/model.md section 8), the end rows
+
+    f''(1) - j omega^2 f'(1) = 0,
+    f'''(1) + mu omega^2 f(1) + phi (u_e^2 f'(1) + i omega sqrt(beta) u_e f(1)) = 0,
+
 actuation A: "moment" -> f'', "angle" -> f';
 sensing   B: "curvature" -> f'', "slope" -> f', "displacement" -> f.
 
@@ -23,7 +28,9 @@ Two discretisations on the n+1 Chebyshev-Gauss-Lobatto points of [0, 1]:
 
 Both are cast with omega = i sigma, which makes the quadratic pencil
 K + sigma C + sigma^2 M real, so the spectrum is exactly symmetric under
-omega -> -conj(omega).
+omega -> -conj(omega).  The end rows are quadratic in sigma too: f''(1) + j sigma^2 f'(1)
+and f'''(1) + phi u_e^2 f'(1) - phi sqrt(beta) u_e sigma f(1) - mu sigma^2 f(1), so they
+enter K, C and M (and stay linear in the companion form [f, sigma f]).
 """
 
 from __future__ import annotations
@@ -87,7 +94,16 @@ def _chebyshev_values(deg: int, u: np.ndarray) -> np.ndarray:
     return np.cos(np.outer(np.arccos(x), np.arange(deg + 1)))
 
 
-def _integral_pencil(ka, kb, gamma, u_e, c, beta, n):
+def _end_rows(end, u_e, beta, value, slope, shear, curvature):
+    """The two end rows in K, C, M from the rows giving f, f', f''' and f'' at u = 1."""
+    mu, j, phi = end
+    K = np.vstack([curvature, shear + phi * u_e ** 2 * slope])
+    C = np.vstack([np.zeros_like(value), -phi * np.sqrt(beta) * u_e * value])
+    M = np.vstack([j * slope, -mu * value])
+    return K, C, M
+
+
+def _integral_pencil(ka, kb, gamma, u_e, c, beta, n, end=None):
     """K, C, M (sigma form) for unknowns [Chebyshev coeffs of v = f'''', a0..a3]."""
     N = n + 1
     J = [np.eye(N)]  # J[k]: coefficients of (d/du)^-k v, degree n + k
@@ -111,15 +127,19 @@ def _integral_pencil(ka, kb, gamma, u_e, c, beta, n):
         evaluate(3, 1.0),  # f'''(1) = 0
         evaluate(ka, 0.0) - c * evaluate(kb, gamma),  # A(0) = c B(gamma)
     ])
-    bc /= np.abs(bc).max(axis=1, keepdims=True)
     zero = np.zeros_like(bc)
+    bc_c, bc_m = zero.copy(), zero.copy()
+    if end is not None:  # rows 2 and 3: the end rows
+        bc[1:3], bc_c[1:3], bc_m[1:3] = _end_rows(end, u_e, beta, *(evaluate(d, 1.0) for d in (0, 1, 3, 2)))
+    norm = np.abs(bc).max(axis=1, keepdims=True)
+    bc /= norm
     K = np.vstack([V + u_e**2 * F2, bc])
-    C = np.vstack([-2.0 * np.sqrt(beta) * u_e * F1, zero])
-    M = np.vstack([F0, zero])
+    C = np.vstack([-2.0 * np.sqrt(beta) * u_e * F1, bc_c / norm])
+    M = np.vstack([F0, bc_m / norm])
     return K, C, M
 
 
-def _differentiation_pencil(ka, kb, gamma, u_e, c, beta, n):
+def _differentiation_pencil(ka, kb, gamma, u_e, c, beta, n, end=None):
     """K, C, M (sigma form) for nodal values with four rows replaced by the BCs."""
     D = differentiation_matrices(n)
     K = D[4] + u_e**2 * D[2]
@@ -137,6 +157,10 @@ def _differentiation_pencil(ka, kb, gamma, u_e, c, beta, n):
         K[row] = vec / np.abs(vec).max()
         C[row] = 0.0
         M[row] = 0.0
+    if end is not None:  # rows 0 and 1: the end rows
+        ends = _end_rows(end, u_e, beta, *(D[d][0] for d in (0, 1, 3, 2)))
+        norm = np.abs(ends[0]).max(axis=1, keepdims=True)
+        K[:2], C[:2], M[:2] = (e / norm for e in ends)
     return K, C, M
 
 
@@ -150,11 +174,14 @@ def collocation_eigenvalues(
     n: int = 48,
     bound: float | None = None,
     method: str = "integral",
+    end=None,
 ) -> np.ndarray:
     """Finite eigenvalues omega, sorted by (Re, Im); symbols as in the module docstring.
 
     n: Chebyshev degree (n+1 nodes); bound: keep only |omega| <= bound;
-    method: "integral" (accurate, default) or "differentiation".
+    method: "integral" (accurate, default) or "differentiation"; end: the end body
+    (a solver.EndBody or None, the free end).  The same boundary rows as the determinant,
+    discretised independently of it: the verifier of `solver.eigenvalues` and of the tests.
     Only the resolved part of the discrete spectrum, |omega| <= 2 n^2, is returned:
     beyond it the values are unconverged or spurious (e.g. large purely imaginary
     pairs coming from the singular M).
@@ -162,7 +189,8 @@ def collocation_eigenvalues(
     ka, kb = _ACTUATION_ORDER[actuation], _SENSING_ORDER[sensing]
     assert n >= 8 and 0.0 < gamma <= 1.0 and 0.0 < beta < 1.0 and u_e >= 0.0
     build = {"integral": _integral_pencil, "differentiation": _differentiation_pencil}[method]
-    K, C, M = build(ka, kb, float(gamma), float(u_e), float(c), float(beta), n)
+    rows = None if end is None or end.free else (end.mu, end.j, end.phi)
+    K, C, M = build(ka, kb, float(gamma), float(u_e), float(c), float(beta), n, rows)
     m = K.shape[0]
     Z, I = np.zeros((m, m)), np.eye(m)
     # x = [f, sigma f]:  [[0, I], [K, C]] x = sigma [[I, 0], [0, -M]] x

@@ -273,7 +273,8 @@ class Tracer:
 
     # -- the tree of segments from a set of starts ---------------------------
     def follow(self, starts, p0, p1, in_scope=None, max_segments=200):
-        """Follow every start (omega, Label) from p0 to p1, through axis meetings.
+        """Follow every start (omega, Label) from p0 (or (omega, Label, p) from p) to p1, through
+        axis meetings.
 
         Tracks are advanced in order of their start parameter, so when two
         imaginary eigenvalues meet (a fold), both arrivals are known and the
@@ -289,10 +290,11 @@ class Tracer:
         import heapq
         direction = 1.0 if p1 >= p0 else -1.0
         heap, seq = [], 0
-        for w, lab in starts:
-            w = complex(w)
+        for start in starts:  # (omega, label) from p0, or (omega, label, p) from p
+            w, lab = complex(start[0]), start[1]
+            ps = p0 if len(start) < 3 else float(start[2])
             ax = bool(abs(w.real) <= 1e-9 * (self.scale + abs(w)))
-            heap.append((0.0, seq, "run", (1j * w.imag if ax else w, p0, ax, lab, None)))
+            heap.append(((ps - p0) * direction, seq, "run", (1j * w.imag if ax else w, ps, ax, lab, None)))
             seq += 1
         heapq.heapify(heap)
         folds: dict = {}

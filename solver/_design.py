@@ -21,13 +21,15 @@ from scipy.optimize import minimize_scalar  # at import, not in a function (see 
 
 from ._critical import critical
 from ._engine import neutral_near
-from ._laws import (BETA_REF, Mechanism, all_mechanisms, check_beta, check_count, check_law, check_u_e)
+from ._laws import (BETA_REF, Mechanism, all_mechanisms, check_beta, check_count, check_end, check_law, check_u_e,
+                    end_fields)
 from ._sweep import sweep
 from ._waveform import onset_metrics
 
-__all__ = ["OBJECTIVES", "Candidate", "Design", "design"]
+__all__ = ["OBJECTIVES", "Candidate", "Design", "design", "fin_search"]
 
-OBJECTIVES = ("eta_te", "eta", "eta_star", "psf")  #: quantities a design search can maximise
+#: quantities a design search can maximise (thrust_te: per unit amplitude, max|f| = 1)
+OBJECTIVES = ("eta_te", "eta", "eta_star", "psf", "thrust_te")
 GAMMA_TOL = 1e-4  #: absolute tolerance of the refined sensor position
 POINTS = 1001  #: samples of the mode shape for the metrics (as `waveform`)
 
@@ -59,6 +61,9 @@ class Candidate:
     objective_value: float
     grid: str
     refined: bool
+    mu: float = 0.0  #: the end body (zeros: the study's free end)
+    j: float = 0.0
+    phi: float = 0.0
 
     @property
     def mechanism(self) -> Mechanism:
@@ -83,16 +88,19 @@ class Design:
     candidates: tuple
     pareto: tuple
     message: str = ""
+    mu: float = 0.0  #: the end body (zeros: the study's free end)
+    j: float = 0.0
+    phi: float = 0.0
 
 
-def _metrics(mech, gamma, u_e, beta, omega, c):
+def _metrics(mech, gamma, u_e, beta, omega, c, end=None):
     return onset_metrics(mech.law, np.asarray(gamma, float), u_e, beta, np.asarray(omega, float),
-                         np.asarray(c, float), POINTS)
+                         np.asarray(c, float), POINTS, end)
 
 
 def _objective(m: dict, objective: str) -> np.ndarray:
     """The objective per point, NaN where it is not a feasible design."""
-    thrust_ok = m["thrust_te"] > 0 if objective == "eta_te" else m["positive_thrust"]
+    thrust_ok = m["thrust_te"] > 0 if objective in ("eta_te", "thrust_te") else m["positive_thrust"]
     val = np.asarray(m[objective], dtype=float)
     return np.where(thrust_ok & np.isfinite(val), val, np.nan)
 
@@ -121,29 +129,30 @@ def _atlas_columns(mechs, u_e, beta):
     return out
 
 
-def _grid(mechs, u_e, beta):
-    """{key: column of critical points on the atlas gamma grid at u_e} (atlas or computed)."""
+def _grid(mechs, u_e, beta, end=None):
+    """{key: column of critical points on the atlas gamma grid at u_e} (atlas or computed; always
+    computed with an end body, the atlas being the study's beam's)."""
     from ._atlas import atlas_grid
-    got = _atlas_columns(mechs, u_e, beta)
+    got = _atlas_columns(mechs, u_e, beta) if end is None else {}
     laws = {}
     for m in mechs:
         if m.key not in got:
             laws.setdefault(m.law, []).append(m)
     for law, ms in laws.items():
         gamma, _ = atlas_grid(law.actuation, law.sensing)
-        res = sweep(ms, gamma, [u_e], beta)
+        res = sweep(ms, gamma, [u_e], beta, end=end)
         got.update({m.key: _column(res[m.key], 0, "computed") for m in ms})
     return got
 
 
-def _candidate(mech, gamma, c_cr, omega_cr, band, mode, m, value, source, refined):
+def _candidate(mech, gamma, c_cr, omega_cr, band, mode, m, value, source, refined, end=None):
     opt = lambda k: None if not np.isfinite(m[k][0]) else float(m[k][0])
     return Candidate(mech.actuation, mech.sensing, mech.sign, float(gamma), float(c_cr), float(omega_cr),
                      int(band), str(mode), opt("eta"), opt("eta_te"), opt("eta_star"), float(m["psf"][0]),
-                     float(m["k_bar"][0]), opt("wave_speed"), float(value), source, refined)
+                     float(m["k_bar"][0]), opt("wave_speed"), float(value), source, refined, **end_fields(end))
 
 
-def _refine(mech, col, i, u_e, beta, objective):
+def _refine(mech, col, i, u_e, beta, objective, end=None):
     """Continuous optimum of the objective on the two grid cells beside node i:
     (True, (value, gamma, c_cr, omega_cr, band, mode, metrics)), (False, None) if there is
     no cell, or (False, cp) with the full per-point result cp if the check rejected it.
@@ -174,7 +183,7 @@ def _refine(mech, col, i, u_e, beta, objective):
             if not flutter(node):
                 continue
             start = float(w[node] + slope(node) * (x - g[node]))
-            got = neutral_near(law, x, u_e, beta, start)  # within 0.1 (1 + start) of start
+            got = neutral_near(law, x, u_e, beta, start, end=end)  # within 0.1 (1 + start) of start
             if got is None or got[0] <= 0:
                 continue
             om, c = got
@@ -183,7 +192,7 @@ def _refine(mech, col, i, u_e, beta, objective):
         if not roots:
             return np.nan, None
         _, om, c, md = min(roots)
-        m = _metrics(mech, [x], u_e, beta, [om], [c])
+        m = _metrics(mech, [x], u_e, beta, [om], [c], end)
         return float(_objective(m, objective)[0]), (om, md, m)
 
     res = minimize_scalar(lambda x: -v if np.isfinite(v := at(x)[0]) else 1e6, bounds=(g[lo], g[hi]),
@@ -192,7 +201,7 @@ def _refine(mech, col, i, u_e, beta, objective):
     if not np.isfinite(v):
         return False, None
     om, md, m = state
-    cp = critical(mech, float(res.x), u_e, beta)  # the full check of the followed point
+    cp = critical(mech, float(res.x), u_e, beta, end=end)  # the full check of the followed point
     if cp.kind != "flutter" or not cp.success or cp.mode != md or abs(cp.omega_cr - om) > 1e-6 * (1 + om):
         return False, cp
     return True, (v, cp.gamma, cp.c_cr, cp.omega_cr, cp.band, cp.mode, m)
@@ -201,7 +210,7 @@ def _refine(mech, col, i, u_e, beta, objective):
 ROUNDS = 4  #: refinements tried; a rejected one adds its checked point to the grid as a node
 
 
-def _best_of_mechanism(mech, col, u_e, beta, objective):
+def _best_of_mechanism(mech, col, u_e, beta, objective, end=None):
     """(candidate or None, True if no refinement passed the full check).
 
     When the full check rejects a refined optimum (a mode appeared inside a cell that
@@ -214,7 +223,7 @@ def _best_of_mechanism(mech, col, u_e, beta, objective):
     vals = np.full(len(col["gamma"]), np.nan)
     met = {k: np.full(len(col["gamma"]), np.nan) for k in ("eta", "eta_te", "eta_star", "psf", "k_bar",
                                                            "wave_speed")}
-    m = _metrics(mech, col["gamma"][fl], u_e, beta, col["omega_cr"][fl], col["c_cr"][fl])
+    m = _metrics(mech, col["gamma"][fl], u_e, beta, col["omega_cr"][fl], col["c_cr"][fl], end)
     for k in met:
         met[k][fl] = m[k]
     vals[fl] = _objective(m, objective)
@@ -225,18 +234,18 @@ def _best_of_mechanism(mech, col, u_e, beta, objective):
         i = int(np.nanargmax(vals))
         node = _candidate(mech, col["gamma"][i], col["c_cr"][i], col["omega_cr"][i], col["band"][i],
                           col["mode"][i], {k: met[k][i:i + 1] for k in met}, vals[i], col["source"],
-                          float(col["gamma"][i]) in added)
-        ok, ref = _refine(mech, col, i, u_e, beta, objective)
+                          float(col["gamma"][i]) in added, end)
+        ok, ref = _refine(mech, col, i, u_e, beta, objective, end)
         if ok:
             better = ref[0] > vals[i]
-            return (_candidate(mech, *ref[1:], ref[0], col["source"], True) if better else node), False
+            return (_candidate(mech, *ref[1:], ref[0], col["source"], True, end) if better else node), False
         if ref is None:
             return node, False
         cp = ref
         if cp.kind != "flutter" or not cp.success or np.any(np.abs(col["gamma"] - cp.gamma) < 1e-12):
             return node, True
         j = int(np.searchsorted(col["gamma"], cp.gamma))
-        mm = _metrics(mech, [cp.gamma], u_e, beta, [cp.omega_cr], [cp.c_cr])
+        mm = _metrics(mech, [cp.gamma], u_e, beta, [cp.omega_cr], [cp.c_cr], end)
         for k, v in (("gamma", cp.gamma), ("kind", cp.kind), ("c_cr", cp.c_cr), ("omega_cr", cp.omega_cr),
                      ("mode", cp.mode), ("band", cp.band)):
             col[k] = np.insert(col[k], j, v)
@@ -247,7 +256,7 @@ def _best_of_mechanism(mech, col, u_e, beta, objective):
     i = int(np.nanargmax(vals))
     return _candidate(mech, col["gamma"][i], col["c_cr"][i], col["omega_cr"][i], col["band"][i],
                       col["mode"][i], {k: met[k][i:i + 1] for k in met}, vals[i], col["source"],
-                      float(col["gamma"][i]) in added), True
+                      float(col["gamma"][i]) in added, end), True
 
 
 def _pareto(cands):
@@ -259,12 +268,18 @@ def _pareto(cands):
 
 
 def design(u_e: float, beta: float = BETA_REF, objective: str = "eta_te", mechanisms=None,
-           top: int = 10) -> Design:
+           top: int = 10, end=None) -> Design:
     """Best mechanism, sensor position, gain and frequency at flow speed u_e (see module docstring).
 
     mechanisms: a list of solver.Mechanism (default all 12); top: candidates kept (1..12).
+
+    end : EndBody, optional
+        The body at the free end (docs/model.md section 8): the grid is computed with it
+        (never from the atlas) and eta_te, thrust_te use m_TE = (1 - phi) m_e.  None
+        (default) is the study's free end.
     """
     u_e, beta = check_u_e(u_e), check_beta(beta)
+    end = check_end(end)
     if u_e == 0.0:
         raise ValueError("u_e must be > 0 for a design search (no stable state without flow)")
     if objective not in OBJECTIVES:
@@ -277,17 +292,17 @@ def design(u_e: float, beta: float = BETA_REF, objective: str = "eta_te", mechan
     mechs = list(dict.fromkeys(check_law(m, Mechanism, "each of mechanisms") for m in mechanisms))
     if not mechs:
         raise ValueError("mechanisms must name at least one mechanism")
-    grids = _grid(mechs, u_e, beta)
+    grids = _grid(mechs, u_e, beta, end)
     cands, none, failed, rejected = [], [], 0, []
     for m in mechs:
         failed += int(np.sum(grids[m.key]["kind"] == "failed"))
-        c, bad = _best_of_mechanism(m, grids[m.key], u_e, beta, objective)
+        c, bad = _best_of_mechanism(m, grids[m.key], u_e, beta, objective, end)
         (cands.append(c) if c is not None else none.append(m.key))
         if bad:
             rejected.append(m.key)
     cands.sort(key=lambda c: -c.objective_value)
     cands = tuple(cands[:top])
-    thrust = "trailing-edge thrust" if objective == "eta_te" else "thrust"
+    thrust = "trailing-edge thrust" if objective in ("eta_te", "thrust_te") else "thrust"
     msg = []
     if none:
         msg.append(f"no flutter point with positive {thrust} and a defined {objective} for: {', '.join(none)}")
@@ -296,4 +311,57 @@ def design(u_e: float, beta: float = BETA_REF, objective: str = "eta_te", mechan
                    f"{', '.join(rejected)}")
     if failed:
         msg.append(f"{failed} grid points could not be computed (kind 'failed') and were left out")
-    return Design(u_e, beta, objective, cands, _pareto(cands), "; ".join(msg))
+    return Design(u_e, beta, objective, cands, _pareto(cands), "; ".join(msg), **end_fields(end))
+
+
+#: the (mu, phi) grid of `fin_search` by default: no body, light and heavy; streamlined to wide
+FIN_MU = (0.0, 0.05, 0.2)
+FIN_PHI = (-3.0, -1.0, 0.0, 0.5)
+
+
+def fin_search(u_e: float, beta: float = BETA_REF, objective: str = "eta_te", mechanisms=None,
+               mu=FIN_MU, phi=FIN_PHI, chord: float = 0.05, top: int = 10) -> Design:
+    """Which fin: the best (mechanism, gamma, fin) over a grid of end bodies at flow speed u_e.
+
+    For every (mu, phi) of the grid, the end body EndBody(mu, mu chord^2 / 3, phi) (j of a
+    uniform plate of chord `chord` L behind the end, docs/model.md section 8) and `design` with
+    it; the candidates of all fins, best first, each carrying its mu, j, phi.
+
+    Parameters
+    ----------
+    u_e : float
+        Flow speed, > 0.
+    objective : str
+        One of OBJECTIVES; eta_te or thrust_te (per unit amplitude) ask "which fin".
+    mu, phi : sequence of float
+        The grid of end masses (each in [0, 1e3]) and end-force coefficients (each in [-1e3, 1]).
+    chord : float
+        The fin's chord over L, in (0, 1).
+    top : int
+        Candidates kept, 1..1000.
+
+    Returns
+    -------
+    Design
+        candidates and pareto over all fins (Design.mu, j, phi are zeros: the candidates carry
+        their own); message: what each fin's search left out.
+    """
+    from ._laws import EndBody, _real
+    c = _real("chord", chord)
+    if not 0.0 < c < 1.0:
+        raise ValueError(f"chord must be in (0, 1) (a fraction of the beam's length), got {c!r}")
+    top = check_count(top, "top", 1, 1000)
+    mus = [_real("mu", m) for m in mu]
+    phis = [_real("phi", p) for p in phi]
+    if not mus or not phis:
+        raise ValueError("mu and phi must each name at least one value")
+    ends = [EndBody(m, m * c * c / 3, p) for m in mus for p in phis]  # validates every fin first
+    cands, msgs = [], []
+    for end in ends:
+        d = design(u_e, beta, objective, mechanisms, 12, end)
+        cands += d.candidates
+        if d.message:
+            msgs.append(f"mu = {end.mu:g}, phi = {end.phi:g}: {d.message}")
+    cands.sort(key=lambda c: -c.objective_value)
+    cands = tuple(cands[:top])
+    return Design(check_u_e(u_e), check_beta(beta), objective, cands, _pareto(cands), "; ".join(msgs))

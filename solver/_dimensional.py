@@ -4,9 +4,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ._laws import Law, _real, check_gain, check_law
+from ._laws import EndBody, Law, _real, check_gain, check_law
 
-__all__ = ["Dimensional", "dimensional"]
+__all__ = ["Dimensional", "dimensional", "Fin", "fin_end_body"]
 
 #: dimensional gain C = c * factor, factor per law (docs/model.md section 2) and its SI unit
 _GAIN = {("moment", "curvature"): (lambda EI, L: EI, "N m^2"),
@@ -92,3 +92,50 @@ def dimensional(length: float, width: float, thickness: float, youngs_modulus: f
                          f"flow_speed are beyond floating-point range together: they give {text} "
                          "(needed: finite, > 0, beta < 1)")
     return Dimensional(L, *groups)
+
+
+@dataclass(frozen=True)
+class Fin:
+    """A flat-plate fin at the free end in SI units and its end body (docs/model.md, "A fin at the
+    free end"): span s_f (m, across the flow, in the plane of the lateral motion's normal), chord
+    c_f (m, along the beam, small against L), mass m_f (kg).
+
+    added_mass = rho_f pi s_f^2 c_f / 4 (kg) and added_inertia = rho_f pi s_f^2 c_f^3 / 12
+    (kg m^2, about the beam's end): strip theory, the 2-D added mass rho_f pi s_f^2 / 4 of a
+    plate of span s_f per unit chord; inertia = m_f c_f^2 / 3 (a uniform plate behind the end);
+    end: EndBody(mu, j, phi) with mu = (m_f + added_mass) / ((m_e + m_b) L), j = (inertia +
+    added_inertia) / ((m_e + m_b) L^3), phi = 1 - s_f^2 / (w^2 + h^2).
+    """
+
+    span: float
+    chord: float
+    mass: float
+    added_mass: float
+    inertia: float
+    added_inertia: float
+    end: EndBody
+
+
+def fin_end_body(beam: Dimensional, width: float, thickness: float, fluid_density: float,
+                 fin_span: float, fin_chord: float, fin_mass: float) -> Fin:
+    """The end body of a flat-plate fin (span, chord in m, mass in kg) on the beam `beam` (of
+    width w and thickness h in m, in fluid of density rho_f in kg/m^3); see Fin.
+
+    Raises ValueError naming the fin's parameter (span, chord > 0, mass >= 0, finite) or, for a
+    fin whose end body is out of range (e.g. phi < -1000), EndBody's parameter and range.
+    """
+    s = _positive("fin_span", fin_span)
+    c = _positive("fin_chord", fin_chord)
+    if isinstance(fin_mass, bool) or not isinstance(fin_mass, (int, float)) or not math.isfinite(fin_mass) \
+            or fin_mass < 0:
+        raise ValueError(f"fin_mass must be a finite number >= 0, got {fin_mass!r}")
+    w, h, rf = _positive("width", width), _positive("thickness", thickness), _positive("fluid_density", fluid_density)
+    if not c < beam.length:
+        raise ValueError(f"fin_chord must be smaller than the beam's length {beam.length:g} m, got {c!r}")
+    m_a = rf * math.pi * s * s / 4 * c
+    j_a = rf * math.pi * s * s / 4 * c ** 3 / 3
+    inertia = float(fin_mass) * c * c / 3
+    m = beam.m_e + beam.m_b
+    end = EndBody((float(fin_mass) + m_a) / (m * beam.length), (inertia + j_a) / (m * beam.length ** 3),
+                  1.0 - s * s / (w * w + h * h))
+    return Fin(s, c, float(fin_mass), m_a, inertia, j_a, end)

@@ -47,29 +47,30 @@ def gain_bound(law: Law) -> float:
     return 100.0 * _ORDER[(law.actuation, law.sensing)]
 
 
-def _scale(bc: str) -> float:
+def _scale(bc: str, end=None) -> float:
     """Typical |omega| of the considered branches (sets the tolerances)."""
-    return max(10.0, natural_frequencies(bc, 11)[-1] / 20)
+    return max(10.0, natural_frequencies(bc, 11, end)[-1] / 20)
 
 
-def _deflated(law: Law) -> bool:
-    """Moment actuation with curvature sensing keeps the rigid rotation at omega = 0 for every c."""
-    return law.actuation == "moment" and law.sensing == "curvature"
+def _deflated(law: Law, end=None) -> bool:
+    """Moment actuation with curvature sensing keeps the rigid rotation at omega = 0 for every c
+    (unless an end force phi != 0 moves it: f = u then fails the end's shear condition)."""
+    return law.actuation == "moment" and law.sensing == "curvature" and (end is None or end.phi == 0.0)
 
 
-def gain_family(law: Law, gamma: float, u_e: float, beta: float) -> _kernel.Family:
-    """The kernels' record of F(omega, c) = det Z / V at (gamma, u_e) (deflated by the rigid
-    rotation when it never moves)."""
-    da0, db0 = (complex(v[0]) for v in static_dets(law, float(gamma), u_e))
-    return _kernel.Family(_kernel.FAMILY_C, _kernel.rows_for(law.p, law.q, u_e, beta), float(gamma),
-                          da0, db0, _deflated(law))
+def gain_family(law: Law, gamma: float, u_e: float, beta: float, end=None) -> _kernel.Family:
+    """The kernels' record of F(omega, c) = det Z / V at (gamma, u_e) with the end body `end`
+    (deflated by the rigid rotation when it never moves)."""
+    da0, db0 = (complex(v[0]) for v in static_dets(law, float(gamma), u_e, end))
+    return _kernel.Family(_kernel.FAMILY_C, _kernel.rows_for(law.p, law.q, u_e, beta, end), float(gamma),
+                          da0, db0, _deflated(law, end))
 
 
-def tracer(law: Law, gamma: float, u_e: float, beta: float, cmax: float) -> Tracer:
+def tracer(law: Law, gamma: float, u_e: float, beta: float, cmax: float, end=None) -> Tracer:
     """The continuation of the loci in c (the reference procedure and the follow-back's fallback)."""
-    fam = gain_family(law, gamma, u_e, beta)
+    fam = gain_family(law, gamma, u_e, beta, end)
     return Tracer(lambda w, c: _kernel.family_many(np.asarray(w, dtype=complex).reshape(-1), float(c), fam),
-                  scale=_scale(law.bc), h0=1e-4 * cmax, h_max=cmax / 40,
+                  scale=_scale(law.bc, end), h0=1e-4 * cmax, h_max=cmax / 40,
                   gain=lambda w: _kernel.gain_many(np.asarray(w, dtype=complex).reshape(-1), fam.rows,
                                                    fam.gamma, fam.da0, fam.db0),
                   compiled=fam)
@@ -82,17 +83,18 @@ def in_scope(bc: str, branches: int):
     return lambda lab: lab.within(allowed)
 
 
-def start_spectrum(law: Law, u_e: float, beta: float, branches: int):
+def start_spectrum(law: Law, u_e: float, beta: float, branches: int, end=None):
     """The labelled c = 0 spectrum the loci start from (without the rigid rotation when it never moves)."""
-    spec = c0_spectrum(law.bc, u_e, beta, branches)
-    if _deflated(law):
+    spec = c0_spectrum(law.bc, u_e, beta, branches, end)
+    if _deflated(law, end):
         spec = tuple(s for s in spec if s.omega != 0)
     return spec
 
 
-def scan_grid(law: Law, branches: int) -> np.ndarray:
-    """The omega grid of the scan: 1999 points uniform in sqrt(omega) up to 1.25 Omega_top + 20."""
-    nat = natural_frequencies(law.bc, first_branch(law.bc) + branches + 1)
+def scan_grid(law: Law, branches: int, end=None) -> np.ndarray:
+    """The omega grid of the scan: 1999 points uniform in sqrt(omega) up to 1.25 Omega_top + 20
+    (Omega_top a natural frequency of the beam with its end body `end`)."""
+    nat = natural_frequencies(law.bc, first_branch(law.bc) + branches + 1, end)
     wmax = 1.25 * nat[-1] + 20.0
     s = np.linspace(0.0, np.sqrt(wmax), 2000)[1:]
     return s * s
@@ -127,14 +129,14 @@ def origin(tr: Tracer, w, c, spec, c_scale):
     return lab, True, ""
 
 
-def _omega0(law: Law, gamma: np.ndarray, u_e: float, beta: float):
+def _omega0(law: Law, gamma: np.ndarray, u_e: float, beta: float, end=None):
     """The omega = 0 neutral point per gamma: (c_div, kappa = Im c'(0), D_a(0), D_b(0))."""
     ng = len(gamma)
     hs = np.array([1e-3, 2e-3])
-    cs = gain_of(np.repeat(hs, ng) + 0j, law, np.tile(gamma, 2), u_e, beta).reshape(2, ng)
+    cs = gain_of(np.repeat(hs, ng) + 0j, law, np.tile(gamma, 2), u_e, beta, end).reshape(2, ng)
     kappa = (4 * cs[0].imag / hs[0] - cs[1].imag / hs[1]) / 3
-    da0, db0 = static_dets(law, gamma, u_e)
-    if _deflated(law):  # D_a(0) = D_b(0) = 0: the limit from omega = 1e-3, 2e-3
+    da0, db0 = static_dets(law, gamma, u_e, end)
+    if _deflated(law, end):  # D_a(0) = D_b(0) = 0: the limit from omega = 1e-3, 2e-3
         c_div = (4 * cs[0].real - cs[1].real) / 3
     else:
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -143,12 +145,12 @@ def _omega0(law: Law, gamma: np.ndarray, u_e: float, beta: float):
     return c_div, kappa, da0, db0
 
 
-def _scan(law: Law, gamma: np.ndarray, u_e: float, beta: float, branches: int, bound: float):
+def _scan(rows: _kernel.Rows, law: Law, gamma: np.ndarray, branches: int, bound: float, end=None):
     """Signed c_est (ng, n) of every sign change of H with |c_est| <= bound, NaN-padded, and
     the grid interval of each."""
-    grid = scan_grid(law, branches)
+    grid = scan_grid(law, branches, end)
     # D_a and the part of D_b that does not depend on gamma, once for all of them
-    z, Da, Bq = _kernel.scan_parts(grid, _kernel.rows_for(law.p, law.q, u_e, beta))
+    z, Da, Bq = _kernel.scan_parts(grid, rows)
     cap = 64
     while True:
         out_c = np.full((len(gamma), cap), np.nan)
@@ -160,12 +162,12 @@ def _scan(law: Law, gamma: np.ndarray, u_e: float, beta: float, branches: int, b
 
 
 def neutral_near(law: Law, gamma: float, u_e: float, beta: float, start: float, reach: float = 0.1,
-                 steps: int = 100):
+                 steps: int = 100, end=None):
     """The neutral point nearest the real frequency `start` at one gamma: (omega, c) with
     H(omega) = Im(D_a conj(D_b)) = 0 and c = D_a / D_b there (the engine's polish on the
     nearest sign change of H within reach (1 + start), found in `steps` steps each side),
     or None if H keeps its sign there."""
-    rows = _kernel.rows_for(law.p, law.q, u_e, beta)
+    rows = _kernel.rows_for(law.p, law.q, u_e, beta, end)
     h = reach * (1 + start) / steps
     H = lambda x: _kernel._h1(x, rows, gamma)
     f0 = H(start)
@@ -192,22 +194,22 @@ def neutral_near(law: Law, gamma: float, u_e: float, beta: float, start: float, 
     return float(x[0]), float(c[0])
 
 
-def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec):
+def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec, end=None):
     """Critical points by the neutral method at every gamma for one u_e, per sign.
 
-    spec: `start_spectrum(...)`, stable and converged.  Returns {sign: dict of arrays}:
+    spec: `start_spectrum(...)`, stable and converged; end: the end body (None: the free end).  Returns {sign: dict of arrays}:
     c_cr (signed), omega_cr, kind ('flutter', 'divergence', 'none'), mode, success,
     message, traced (the full tracer labelled the point).
     """
     gamma = np.asarray(gamma, dtype=float)
     ng = len(gamma)
     bound = gain_bound(law)
-    scale = _scale(law.bc)
+    scale = _scale(law.bc, end)
     scope = in_scope(law.bc, branches)
-    rows = _kernel.rows_for(law.p, law.q, u_e, beta)
+    rows = _kernel.rows_for(law.p, law.q, u_e, beta, end)
     spec_w = np.array([s.omega for s in spec], dtype=complex)
-    grid, c_est, c_int = _scan(law, gamma, u_e, beta, branches, 1.5 * bound)
-    c_div, kappa, da0, db0 = _omega0(law, gamma, u_e, beta)
+    grid, c_est, c_int = _scan(rows, law, gamma, branches, 1.5 * bound, end)
+    c_div, kappa, da0, db0 = _omega0(law, gamma, u_e, beta, end)
     labels = {}  # follow-back mask -> Label
     res = {}
     for sg in signs:
@@ -272,7 +274,7 @@ def neutral(law: Law, gamma, u_e: float, beta: float, branches: int, signs, spec
                                                       Label(untracked=bool(m >> 62 & 1)))
                 else:  # the compiled follow-back could not decide: the full tracer does
                     d["traced"][k] = True
-                    tr = tracer(law, float(gamma[k]), u_e, beta, bound)
+                    tr = tracer(law, float(gamma[k]), u_e, beta, bound, end)
                     lab, ok, msg = origin(tr, complex(wc[n]), float(s * cc[n]), spec, bound / 100)
                     if not ok:
                         open_[k] = False

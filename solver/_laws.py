@@ -8,7 +8,7 @@ import numpy as np
 
 __all__ = [
     "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "CASES", "Law", "Mechanism",
-    "mechanism", "all_mechanisms", "default_branches", "gamma_domain", "u_e_domain",
+    "mechanism", "all_mechanisms", "default_branches", "gamma_domain", "u_e_domain", "EndBody",
 ]
 
 ACTUATIONS = ("moment", "angle")
@@ -204,3 +204,56 @@ def check_branches(branches, law: Law) -> int:
     if branches is None:
         return default_branches(law)
     return check_count(branches, "branches", 1, MAX_BRANCHES)
+
+
+# --- the end body (docs/model.md, "A fin at the free end") ---------------------------
+
+MU_MAX = 1e3  #: largest end mass mu accepted
+J_MAX = 1e3  #: largest end rotary inertia j accepted
+PHI_MIN = -1e3  #: smallest end-force coefficient phi accepted (a fin 30 times wider than the beam)
+
+
+@dataclass(frozen=True)
+class EndBody:
+    """A short rigid body at the free end u = 1 (a fin), in the units of docs/model.md section 8.
+
+    mu: its mass M / ((m_e + m_b) L), fluid added mass included, in [0, 1e3]; j: its rotary
+    inertia about u = 1, J / ((m_e + m_b) L^3), added inertia included, in [0, 1e3]; phi: the
+    end-force coefficient 1 - m_TE / m_e, in [-1e3, 1] (0: the study's free end, 1: a
+    streamlined end without a wake, < 0: a fin wider than the beam).  EndBody() is the study's
+    beam.  ValueError names the parameter and its range.
+    """
+
+    mu: float = 0.0
+    j: float = 0.0
+    phi: float = 0.0
+
+    def __post_init__(self):
+        for name, lo, hi in (("mu", 0.0, MU_MAX), ("j", 0.0, J_MAX), ("phi", PHI_MIN, 1.0)):
+            v = _real(name, getattr(self, name))
+            if not lo <= v <= hi:
+                raise ValueError(f"{name} must be in [{lo:g}, {hi:g}], got {v!r}")
+            object.__setattr__(self, name, v + 0.0)  # a float; -0.0 as 0.0
+
+    @property
+    def free(self) -> bool:
+        """True for (mu, j, phi) = (0, 0, 0): the study's free end."""
+        return self.mu == 0.0 and self.j == 0.0 and self.phi == 0.0
+
+    def to_dict(self) -> dict:
+        return {"mu": self.mu, "j": self.j, "phi": self.phi}
+
+
+def check_end(end):
+    """The end body to compute with: None for the study's free end (None or EndBody()), else the
+    EndBody; TypeError for anything else."""
+    if end is None:
+        return None
+    if not isinstance(end, EndBody):
+        raise TypeError(f"end must be a solver.EndBody or None, got {end!r}")
+    return None if end.free else end
+
+
+def end_fields(end) -> dict:
+    """{'mu', 'j', 'phi'} of an end body (zeros for None): the keys every result carries."""
+    return (end or EndBody()).to_dict()

@@ -13,7 +13,8 @@ import numpy as np
 
 from . import _engine
 from ._critical import _bands, _unstable
-from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_law, check_u_e
+from ._laws import (BETA_REF, Law, Mechanism, check_beta, check_branches, check_end, check_gamma, check_law,
+                    check_u_e, end_fields)
 from ._truncation import branches_k2, sensitive
 from ._waveform import onset_metrics
 
@@ -59,19 +60,23 @@ class SweepResult:
     power_te: np.ndarray | None = None
     eta_te: np.ndarray | None = None
     truncation_sensitive: np.ndarray | None = None
+    mu: float = 0.0  #: the end body (zeros: the study's free end); bands and branches are its beam's
+    j: float = 0.0
+    phi: float = 0.0
 
 
 # --- one u_e column for one law, all gamma, both signs ---------------------------
 
 def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF,
-                 branches: int | None = None, signs=("+", "-")):
+                 branches: int | None = None, signs=("+", "-"), end=None):
     """Critical points of `law` at every gamma for one u_e: {sign: dict of arrays}."""
     branches = check_branches(branches, law)
+    end = check_end(end)
     if not u_e > 0:
         raise ValueError(f"u_e must be > 0 in a sweep (no stable state without flow), got {u_e!r}")
     gamma = np.asarray(gamma, dtype=float)
     ng = len(gamma)
-    spec = _engine.start_spectrum(law, u_e, beta, branches)
+    spec = _engine.start_spectrum(law, u_e, beta, branches, end)
     res = {}
 
     def empty():
@@ -96,15 +101,15 @@ def sweep_column(law: Law, gamma: np.ndarray, u_e: float, beta: float = BETA_REF
                 d["kind"][:] = "failed"
             res[sg] = d
         return res
-    for sg, e in _engine.neutral(law, gamma, u_e, beta, branches, signs, spec).items():
+    for sg, e in _engine.neutral(law, gamma, u_e, beta, branches, signs, spec, end).items():
         d = empty()
         for k in ("c_cr", "omega_cr", "kind", "mode"):
             d[k] = e[k]
         d["kind"][~e["success"]] = "failed"
         d["fallback"] = e["traced"]
         fl = d["kind"] == "flutter"
-        d["band"][fl] = _bands(law.bc, d["omega_cr"][fl])
-        met = onset_metrics(law, gamma[fl], u_e, beta, d["omega_cr"][fl], d["c_cr"][fl])
+        d["band"][fl] = _bands(law.bc, d["omega_cr"][fl], end)
+        met = onset_metrics(law, gamma[fl], u_e, beta, d["omega_cr"][fl], d["c_cr"][fl], end=end)
         for key, val in met.items():
             d[key][fl] = val
         res[sg] = d
@@ -131,15 +136,20 @@ def check_sweep(mechanisms, gamma, u_e, beta, branches):
 
 
 def sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None = None,
-          progress=None, truncation: bool = False) -> dict:
+          progress=None, truncation: bool = False, end=None) -> dict:
     """Critical surfaces of each mechanism on the grid gamma x u_e: {key: SweepResult}.
 
     Mechanisms of one law share all work. `progress(done, total)` is called after
     each u_e column.  truncation: also sweep with two more branches (capped, see
     solver.truncation_check) and fill truncation_sensitive (about twice the
     time).  Runs in this process; see solver.atlas for parallel runs.
+
+    end : EndBody, optional
+        The body at the free end (docs/model.md section 8) of every mechanism's beam; None
+        (default) is the study's free end.
     """
     mechanisms, gamma, u_e, beta = check_sweep(mechanisms, gamma, u_e, beta, branches)
+    end = check_end(end)
     if not isinstance(truncation, (bool, np.bool_)):
         raise TypeError(f"truncation must be True or False, got {truncation!r}")
     laws = {}
@@ -151,10 +161,10 @@ def sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None =
     cols = {m.key: [] for m in mechanisms}
     for law, signs in laws.items():
         for u in u_e:
-            col = sweep_column(law, gamma, float(u), beta, branches, tuple(signs))
+            col = sweep_column(law, gamma, float(u), beta, branches, tuple(signs), end)
             done += 1
             if k2[law] is not None:
-                check = sweep_column(law, gamma, float(u), beta, k2[law], tuple(signs))
+                check = sweep_column(law, gamma, float(u), beta, k2[law], tuple(signs), end)
                 for sg in signs:
                     a, b = col[sg], check[sg]
                     a["truncation_sensitive"] = sensitive(a["kind"], a["mode"], a["c_cr"],
@@ -173,5 +183,6 @@ def sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None =
                                  stack("mode"), stack("eta"), stack("k_bar"), stack("psf"),
                                  stack("wave_speed"), stack("eta_star"), stack("positive_thrust"),
                                  int(sum(x["fallback"].sum() for x in c)), stack("thrust_te"),
-                                 stack("power_te"), stack("eta_te"), stack("truncation_sensitive"))
+                                 stack("power_te"), stack("eta_te"), stack("truncation_sensitive"),
+                                 **end_fields(end))
     return out

@@ -75,13 +75,17 @@ def _arrays(cp: CriticalPoint):
 
 
 def truncation_check(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
-                     branches: int | None = None, method: str = "neutral") -> TruncationCheck:
-    """critical(mech, gamma, u_e, beta, branches, method) and its check with two more branches."""
+                     branches: int | None = None, method: str = "neutral", end=None) -> TruncationCheck:
+    """critical(mech, gamma, u_e, beta, branches, method, end) and its check with two more branches.
+
+    end : EndBody, optional
+        The body at the free end (docs/model.md section 8); None (default) is the study's beam.
+    """
     check_law(mech, Mechanism, "mech")
-    cp = critical(mech, gamma, u_e, beta, branches, method)
+    cp = critical(mech, gamma, u_e, beta, branches, method, end)
     k2 = branches_k2(check_branches(branches, mech.law))
     if k2 is None:
         return TruncationCheck(cp, None, None, None)
-    cp2 = critical(mech, gamma, u_e, beta, k2, method)
+    cp2 = critical(mech, gamma, u_e, beta, k2, method, end)
     flag = bool(sensitive(*_arrays(cp), *_arrays(cp2))[0])
     return TruncationCheck(cp, cp2, k2, flag)

@@ -7,7 +7,8 @@ import numpy as np
 
 from . import _kernel
 from ._det import char_roots
-from ._laws import BETA_REF, Law, check_beta, check_count, check_gain, check_gamma, check_law, check_u_e
+from ._laws import (BETA_REF, Law, check_beta, check_count, check_end, check_gain, check_gamma, check_law,
+                    check_u_e, end_fields)
 
 __all__ = ["Waveform", "waveform_at", "onset_metrics"]
 
@@ -26,7 +27,14 @@ class Waveform:
     (1/4)(Omega^2 |f(1)|^2 - U^2 |f'(1)|^2), power (U/2) Re(conj(w) (w + U f'(1)))
     with w = i Omega f(1), and eta_te = thrust_te U / power_te; since power_te -
     thrust_te U = (U/4) |w + U f'(1)|^2, eta_te <= 1 wherever thrust_te > 0 (an
-    efficiency only there).
+    efficiency only there).  With an end body (mu, j, phi) thrust_te and power_te are those
+    with m_TE = (1 - phi) m_e, Lighthill's trailing-edge formulas times (1 - phi) (eta_te, a
+    ratio, is unchanged); thrust, power and eta stay the study's, as defined above.
+    actuator_power: the joint's mean power -(1 / (2 beta)) Re(f''(0) conj(i Omega f'(0)));
+    energy_residual: |actuator_power - power_te| over the larger of the two (docs/model.md
+    section 8: at a neutral point the period average of the power into the beam vanishes, so
+    they are equal); message says when it is above ENERGY_TOL (not a neutral eigenpair).
+    mu, j, phi: the end body (zeros: the study's free end).
     """
 
     omega: complex
@@ -51,6 +59,12 @@ class Waveform:
     power_te: float
     eta_te: float | None
     residual: float  #: smallest singular value / largest of the scaled Z (0 at an exact eigenpair)
+    actuator_power: float = 0.0
+    energy_residual: float = 0.0
+    message: str = ""
+    mu: float = 0.0
+    j: float = 0.0
+    phi: float = 0.0
 
     def displacement(self, tau) -> np.ndarray:
         """Re v(u, tau) = Re[f(u) exp(i omega tau)], shape (len(tau), len(u))."""
@@ -63,7 +77,10 @@ class Waveform:
         return self.displacement(np.arange(count) * period / count)
 
 
-def _shapes(law: Law, gamma, u_e: float, beta: float, omega, c, points: int):
+ENERGY_TOL = 1e-6  #: largest relative energy residual of a neutral eigenpair's waveform
+
+
+def _shapes(law: Law, gamma, u_e: float, beta: float, omega, c, points: int, end=None):
     """Mode shapes of n eigenpairs (omega[k], c[k]; gamma scalar or per pair), vectorised.
 
     Returns u and arrays (n, points): f, df, d2f normalised to max|f| = 1 with
@@ -77,7 +94,13 @@ def _shapes(law: Law, gamma, u_e: float, beta: float, omega, c, points: int):
     shift = np.maximum(z.real, 0.0)
     s, e = np.exp(-shift), np.exp(z - shift)
     row4 = (z ** law.p - c[:, None] * z ** law.q * np.exp(z * g[:, None])) * s
-    Z = np.stack([s, z ** 2 * e, z ** 3 * e, row4], axis=1)  # (n, rows, columns)
+    if end is None:
+        Z = np.stack([s, z ** 2 * e, z ** 3 * e, row4], axis=1)  # (n, rows, columns)
+    else:  # the end rows of docs/model.md section 8
+        w = omega[:, None]
+        row2 = (z ** 2 - end.j * w ** 2 * z) * e
+        row3 = (z ** 3 + end.phi * u_e ** 2 * z + end.mu * w ** 2 + 1j * end.phi * np.sqrt(beta) * u_e * w) * e
+        Z = np.stack([s, row2, row3, row4], axis=1)
     _, sv, vh = np.linalg.svd(Z)
     x = vh[:, -1, :].conj()
     u = np.linspace(0.0, 1.0, points)
@@ -99,8 +122,10 @@ def _shapes(law: Law, gamma, u_e: float, beta: float, omega, c, points: int):
     return u, f, df, d2f, np.unwrap(raw, axis=1), dphase, sv[:, -1] / sv[:, 0]
 
 
-def _metrics(omega_re, u_e: float, beta: float, f, df, phase, dphase) -> dict:
-    """Propulsion metrics of docs/model.md sections 5-6 per row (NaN where undefined)."""
+def _metrics(omega_re, u_e: float, beta: float, f, df, phase, dphase, end=None, d2f=None) -> dict:
+    """Propulsion metrics of docs/model.md sections 5-6 per row (NaN where undefined); with an
+    end body the trailing-edge ones with m_TE = (1 - phi) m_e (section 8); with d2f the
+    actuator's mean power and the energy residual."""
     k_bar = phase[:, 0] - phase[:, -1]
     a = np.abs(dphase)
     amax = a.max(axis=1)
@@ -112,14 +137,23 @@ def _metrics(omega_re, u_e: float, beta: float, f, df, phase, dphase) -> dict:
     w_dot = 1j * omega_re * f[:, -1]
     power_te = 0.5 * U * (np.conj(w_dot) * (w_dot + U * df[:, -1])).real
     power = power_te  # the joint's power term vanishes: the lateral velocity there is 0
+    if end is not None:  # Lighthill's formulas with m_TE = (1 - phi) m_e
+        thrust_te = (1.0 - end.phi) * thrust_te
+        power_te = (1.0 - end.phi) * power_te
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = np.where(power != 0, thrust * U / power, np.nan)
         eta_te = np.where(power_te != 0, thrust_te * U / power_te, np.nan)
         wave_speed = np.where(k_bar != 0, omega_re / k_bar, np.nan)
         eta_star = np.where(wave_speed > U, 1 - 0.5 * (1 - U / wave_speed), np.nan)
-    return {"k_bar": k_bar, "psf": psf, "thrust": thrust, "power": power, "eta": eta,
-            "wave_speed": wave_speed, "eta_star": eta_star, "positive_thrust": thrust > 0,
-            "thrust_te": thrust_te, "power_te": power_te, "eta_te": eta_te}
+    out = {"k_bar": k_bar, "psf": psf, "thrust": thrust, "power": power, "eta": eta,
+           "wave_speed": wave_speed, "eta_star": eta_star, "positive_thrust": thrust > 0,
+           "thrust_te": thrust_te, "power_te": power_te, "eta_te": eta_te}
+    if d2f is not None:  # the joint: moment -f''(0) / beta (in these units) times the rate i Omega f'(0)
+        act = -(0.5 / beta) * (d2f[:, 0] * np.conj(1j * omega_re * df[:, 0])).real
+        big = np.maximum(np.maximum(np.abs(act), np.abs(power)), 1e-300)
+        out["actuator_power"] = act
+        out["energy_residual"] = np.abs(act - power_te) / big
+    return out
 
 
 OMEGA_RANGE = (1e-9, 1e5)  #: smallest Re(omega), largest |omega| of a waveform (beyond: Z under/overflows)
@@ -130,9 +164,15 @@ def _opt(v) -> float | None:
 
 
 def waveform_at(law: Law, gamma: float, u_e: float, omega: complex, c: float,
-                beta: float = BETA_REF, points: int = 1001) -> Waveform:
-    """Waveform and propulsion metrics of the eigenpair (omega, c) of `law` at (gamma, u_e)."""
+                beta: float = BETA_REF, points: int = 1001, end=None) -> Waveform:
+    """Waveform and propulsion metrics of the eigenpair (omega, c) of `law` at (gamma, u_e).
+
+    end : EndBody, optional
+        The body at the free end (docs/model.md section 8): its rows in Z, m_TE = (1 - phi) m_e
+        in the trailing-edge metrics.  None (default) is the study's free end.
+    """
     check_law(law)
+    end = check_end(end)
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)
     c = check_gain(c)
     points = check_count(points, "points", 2, 100001)
@@ -143,23 +183,28 @@ def waveform_at(law: Law, gamma: float, u_e: float, omega: complex, c: float,
     if not np.isfinite(omega) or not omega.real >= lo or not abs(omega) <= hi:
         raise ValueError(f"omega must have Re(omega) >= {lo:g} (a travelling wave) and |omega| <= {hi:g}, "
                          f"got {omega!r}")
-    u, f, df, d2f, phase, dphase, residual = _shapes(law, gamma, u_e, beta, [omega], [c], points)
-    m = _metrics(np.array([omega.real]), u_e, beta, f, df, phase, dphase)
+    u, f, df, d2f, phase, dphase, residual = _shapes(law, gamma, u_e, beta, [omega], [c], points, end)
+    m = _metrics(np.array([omega.real]), u_e, beta, f, df, phase, dphase, end, d2f)
+    bad = not m["energy_residual"][0] <= ENERGY_TOL
+    msg = (f"the energy balance fails: actuator power {m['actuator_power'][0]:.6g} against trailing-edge "
+           f"power {m['power_te'][0]:.6g} (relative residual {m['energy_residual'][0]:.2e} > {ENERGY_TOL:g}): "
+           "not a neutral eigenpair" if bad else "")
     return Waveform(omega, c, u_e, beta, u, f[0], df[0], d2f[0], phase[0], dphase[0],
                     float(m["k_bar"][0]), float(m["psf"][0]), _opt(m["wave_speed"][0]),
                     float(m["thrust"][0]), float(m["power"][0]), _opt(m["eta"][0]),
                     _opt(m["eta_star"][0]), bool(m["positive_thrust"][0]),
                     float(m["thrust_te"][0]), float(m["power_te"][0]), _opt(m["eta_te"][0]),
-                    float(residual[0]))
+                    float(residual[0]), float(m["actuator_power"][0]), float(m["energy_residual"][0]), msg,
+                    **end_fields(end))
 
 
-def onset_metrics(law: Law, gamma, u_e: float, beta: float, omega, c, points: int = 401) -> dict:
+def onset_metrics(law: Law, gamma, u_e: float, beta: float, omega, c, points: int = 401, end=None) -> dict:
     """eta, k_bar, psf, wave_speed, eta_star, thrust_te, power_te, eta_te, positive_thrust
     for arrays of flutter points."""
     keys = ("eta", "k_bar", "psf", "wave_speed", "eta_star", "thrust_te", "power_te", "eta_te")
     n = len(omega)
     if n == 0:
         return {**{k: np.full(0, np.nan) for k in keys}, "positive_thrust": np.zeros(0, bool)}
-    _, f, df, _, phase, dphase, _ = _shapes(law, gamma, u_e, beta, omega, c, points)
-    m = _metrics(np.asarray(omega, dtype=float), u_e, beta, f, df, phase, dphase)
+    _, f, df, _, phase, dphase, _ = _shapes(law, gamma, u_e, beta, omega, c, points, end)
+    m = _metrics(np.asarray(omega, dtype=float), u_e, beta, f, df, phase, dphase, end)
     return {k: m[k] for k in keys + ("positive_thrust",)}

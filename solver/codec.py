@@ -168,7 +168,7 @@ def _schemas() -> dict:
     from ._critical import CriticalPoint, Locus
     from ._design import Candidate, Design
     from ._dimensional import Dimensional
-    from ._laws import Law, Mechanism
+    from ._laws import EndBody, Law, Mechanism
     from ._records import Crossing, Label, SpectrumEntry
     from ._spectrum import Eigenvalues, FlowLimit
     from ._sweep import SweepResult
@@ -179,9 +179,10 @@ def _schemas() -> dict:
         Label: {"branches": "I", "untracked": "b"},
         Law: {"actuation": "s", "sensing": "s"},
         Mechanism: {"actuation": "s", "sensing": "s", "sign": "s"},
+        EndBody: floats("mu", "j", "phi"),
         CriticalPoint: {"actuation": "s", "sensing": "s", "sign": "s", **floats("gamma", "u_e", "beta"),
                         "c_cr": "f?", "omega_cr": "f?", "kind": "s", "band": "i?", "mode": "s?",
-                        "branches": "i", "method": "s", "success": "b", "message": "s"},
+                        "branches": "i", "method": "s", "success": "b", "message": "s", **floats("mu", "j", "phi")},
         Crossing: {"value": "f", "omega": "z", "label": "L", "sense": "i", "parameter": "s"},
         SpectrumEntry: {"omega": "z", "label": "L", "converged": "b"},
         Segment: {"label": "L", "p": "F", "omega": "Z", "on_axis": "b", "end": "s", "message": "s"},
@@ -191,22 +192,25 @@ def _schemas() -> dict:
                    **{n: "F" for n in ("u", "phase", "dphase")}, **floats("k_bar", "psf"),
                    "wave_speed": "f?", **floats("thrust", "power"), "eta": "f?", "eta_star": "f?",
                    "positive_thrust": "b", **floats("thrust_te", "power_te"), "eta_te": "f?",
-                   "residual": "f"},
-        Eigenvalues: {"omega": "Z", "collocation": "Z", "max_rel_change": "f", "success": "b", "message": "s"},
-        FlowLimit: {"bc": "s", **floats("beta", "u_e_cr", "omega_cr"), "mode": "s"},
+                   "residual": "f", **floats("actuator_power", "energy_residual"), "message": "s",
+                   **floats("mu", "j", "phi")},
+        Eigenvalues: {"omega": "Z", "collocation": "Z", "max_rel_change": "f", "success": "b", "message": "s",
+                      **floats("mu", "j", "phi")},
+        FlowLimit: {"bc": "s", **floats("beta", "u_e_cr", "omega_cr"), "mode": "s", "kind": "s", **floats("mu", "j", "phi")},
         TruncationCheck: {"critical": "CriticalPoint", "critical_k2": "CriticalPoint?", "branches_k2": "i?",
                           "truncation_sensitive": "b?"},
         Candidate: {"actuation": "s", "sensing": "s", "sign": "s", **floats("gamma", "c_cr", "omega_cr"),
                     "band": "i", "mode": "s", "eta": "f?", "eta_te": "f?", "eta_star": "f?",
                     **floats("psf", "k_bar"), "wave_speed": "f?", "objective_value": "f", "grid": "s",
-                    "refined": "b"},
+                    "refined": "b", **floats("mu", "j", "phi")},
         Design: {**floats("u_e", "beta"), "objective": "s", "candidates": "(Candidate)",
-                 "pareto": "(Candidate)", "message": "s"},
+                 "pareto": "(Candidate)", "message": "s", **floats("mu", "j", "phi")},
         Dimensional: floats("length", "EI", "m_b", "m_e", "beta", "u_e", "time_scale"),
         SweepResult: {"mechanism": "m", "gamma": "F", "u_e": "F", "beta": "f", "branches": "i",
                       "c_cr": "F", "omega_cr": "F", "kind": "S", "band": "I", "mode": "S",
                       **{n: "F" for n in _FLOAT32}, "positive_thrust": "B", "fallbacks": "i",
-                      "thrust_te": "F?", "power_te": "F?", "eta_te": "F?", "truncation_sensitive": "B?"},
+                      "thrust_te": "F?", "power_te": "F?", "eta_te": "F?", "truncation_sensitive": "B?",
+                      **floats("mu", "j", "phi")},
     }
     for cls, fields in kinds.items():  # the table must name every field of every record
         assert set(fields) == {f.name for f in dataclasses.fields(cls)}, cls
@@ -312,7 +316,8 @@ def _cells(r, name: str):
 def _encode_sweep(r) -> dict:
     return {"mechanism": r.mechanism.key, "gamma": r.gamma.tolist(), "u_e": r.u_e.tolist(),
             "beta": float(r.beta), "branches": int(r.branches), "fallbacks": int(r.fallbacks),
-            **{f: _cells(r, f) for f in SWEEP_FIELDS}}
+            **{f: _cells(r, f) for f in SWEEP_FIELDS},
+            **{k: float(getattr(r, k)) for k in ("mu", "j", "phi") if getattr(r, k) != 0}}  # an end body
 
 
 def _decode_sweep(d: dict):
@@ -334,7 +339,8 @@ def _decode_sweep(d: dict):
     f = {n: cells(n, *types.get(n, (float, np.nan))) for n in SWEEP_FIELDS}
     return SweepResult(Mechanism(*str(d["mechanism"]).split("/")), np.array(d["gamma"], float),
                        np.array(d["u_e"], float), float(d["beta"]), _dec("i", d["branches"]),
-                       fallbacks=_dec("i", d["fallbacks"]), **f)
+                       fallbacks=_dec("i", d["fallbacks"]), **f,
+                       **{k: _dec("f", d[k]) for k in ("mu", "j", "phi") if k in d})
 
 
 def _encode_label(lab) -> dict:

@@ -121,7 +121,9 @@ def test_loci_one_schema(point):
     import contextlib
     with contextlib.redirect_stdout(buf):
         assert main(["loci", "--over", "c", "--case", "2", "--gamma", "0.2", "--ue", "8.87", "--json"]) == 0
-    assert json.loads(buf.getvalue()) == json.loads(json.dumps(d))  # the CLI prints the codec's schema
+    printed = json.loads(buf.getvalue())  # the CLI prints the codec's schema, and the end body beside it
+    assert (printed.pop("mu"), printed.pop("j"), printed.pop("phi")) == (0.0, 0.0, 0.0)
+    assert printed == json.loads(json.dumps(d))
     loci_u, crossings_u = solver.flow_loci("pinned", 15.0)
     du = codec.encode_loci(loci_u, crossings_u)
     assert du["parameter"] == "u_e" and set(du["crossings"][0]) == {"u_e", "omega", "mode", "destabilising"}

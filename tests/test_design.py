@@ -113,7 +113,7 @@ def test_design_cli_json():
     d = json.loads(out)
     assert {"u_e", "beta", "objective", "candidates", "pareto"} <= set(d)
     keys = {"actuation", "sensing", "sign", "gamma", "c_cr", "omega_cr", "band", "mode", "eta", "eta_te",
-            "eta_star", "psf", "k_bar", "wave_speed", "objective_value"}
+            "eta_star", "psf", "k_bar", "wave_speed", "objective_value", "mu", "j", "phi"}
     assert d["candidates"] and all(set(c) == keys for c in d["candidates"] + d["pareto"])
     ref = solver.design(5.0, mechanisms=[solver.CASES[3], solver.Mechanism("angle", "slope", "-")], top=2)
     assert [c["gamma"] for c in d["candidates"]] == [c.gamma for c in ref.candidates]

@@ -84,8 +84,8 @@ def test_no_missed_crossing_with_4x_finer_scan(monkeypatch, m):
     coarse = solver.sweep([m], g, u[:2])[m.key]
     base = _engine.scan_grid
 
-    def finer(law, branches):
-        w = base(law, branches)
+    def finer(law, branches, end=None):
+        w = base(law, branches, end)
         s = np.sqrt(np.concatenate([[0.0], w]))
         return np.linspace(s[1], s[-1], 4 * len(w)) ** 2
 
@@ -128,7 +128,7 @@ def test_write_formats(tmp_path, swept):
 
 #: the per-point fields of SweepResult (everything but the grid and its metadata)
 POINT_FIELDS = tuple(f.name for f in dataclasses.fields(solver.SweepResult)
-                     if f.name not in ("mechanism", "gamma", "u_e", "beta", "branches", "fallbacks"))
+                     if f.name not in ("mechanism", "gamma", "u_e", "beta", "branches", "fallbacks", "mu", "j", "phi"))
 
 
 def _expected(r, name, i, j):
