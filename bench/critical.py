@@ -32,21 +32,27 @@ def sample(n, seed):
     return out
 
 
-FIN = solver.EndBody(mu=0.05, j=1e-4, phi=-1.0)  #: the end body of the cost measurement
+#: the end body of the cost measurement: a light fin that leaves the sample's mix of kinds (flutter,
+#: divergence, unstable) as the study's beam has it, so both do the same work per point
+FIN = solver.EndBody(mu=0.01, j=1e-5, phi=0.0)
 
 
 def end_body_cost(pts) -> dict:
     """Median ms per point without and with FIN (neutral method), alternated point by point."""
+    from solver._spectrum import c0_spectrum
     for bc in ("pinned", "cantilever"):
         solver.flow_limit(bc, end=FIN)  # warm the fin's c = 0 loci, as the study's are
-    times = {"free": [], "fin": []}
+    c0_spectrum.cache_clear()  # each point's c = 0 spectrum computed afresh, with and without
+    times, kinds = {"free": [], "fin": []}, {"free": {}, "fin": {}}
     for m, g, u in pts:
         for key, end in (("free", None), ("fin", FIN)):
             t = time.perf_counter()
-            solver.critical(m, g, u, end=end)
+            kind = solver.critical(m, g, u, end=end).kind
             times[key].append(time.perf_counter() - t)
+            kinds[key][kind] = kinds[key].get(kind, 0) + 1
     free, fin = (1e3 * float(np.median(times[k])) for k in ("free", "fin"))
-    return {"free_ms": free, "fin_ms": fin, "fin_ratio": fin / free}
+    return {"free_ms": free, "fin_ms": fin, "fin_ratio": fin / free, "kinds_free": kinds["free"],
+            "kinds_fin": kinds["fin"]}
 
 
 def main(argv=None):

@@ -73,7 +73,7 @@ def natural_frequencies(bc: str, count: int = 11, end=None) -> np.ndarray:
     _check_bc(bc)
     count = check_count(count, "count", 1, 40)
     end = check_end(end)
-    if end is None:
+    if end is None or (end.mu == 0.0 and end.j == 0.0):  # phi acts only under flow
         return np.array(_natural(bc, count))
     return np.array(_natural_end(bc, count, end.mu, end.j))
 

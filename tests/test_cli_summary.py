@@ -131,11 +131,11 @@ def test_json_keys_are_the_readmes(capsys, args):
             set(documented.split("plus ", 1)[1].strip("`").split(", "))
         assert set(d) == named
     elif args[0] == "loci":
-        assert set(d) == {"parameter", "loci", "crossings"}
+        assert set(d) == {"parameter", "loci", "crossings", "mu", "j", "phi"}
         assert set(d["loci"][0]) == {"mode", "c", "omega", "on_axis", "end", "message"}
         assert set(d["crossings"][0]) == {"c", "omega", "mode", "destabilising"}  # README: "crossings" fields
     elif args[0] == "eigs":
-        assert set(d) == {"omega", "success", "message"}
+        assert set(d) == {"omega", "success", "message", "mu", "j", "phi"}
     else:
         assert set(d) == set(documented.strip("`").split(", ")), (set(d), documented)
 

@@ -49,7 +49,8 @@ def test_critical_point_in_si_units():
     assert rc == 0, err
     d = json.loads(out)
     assert set(d) == set(HAND) | {"c_cr", "omega_cr", "kind", "gain", "gain_unit", "frequency_hz",
-                                  "wave_speed_m_s"}
+                                  "wave_speed_m_s", "mode", "success", "message", "mu", "j", "phi"}
+    assert (d["mu"], d["j"], d["phi"]) == (0.0, 0.0, 0.0) and d["success"] is True
     cp, wf = solver.waveform(solver.CASES[3], 0.85, d["u_e"], d["beta"])
     assert d["kind"] == "flutter" and d["c_cr"] == cp.c_cr and d["omega_cr"] == cp.omega_cr
     # C_ms = c_ms EI / L = c * 1.33333e-3 / 0.2 = c * 6.66667e-3 N m
