@@ -14,6 +14,9 @@ docs/model.md section 8, whose end rows replace z^2 e^z and z^3 e^z where `fin` 
 The tracer's families F(omega, p) are one more record, `Family`.  At omega = 0 (the
 confluent limit, computed in `_det`) the values da0, db0 are passed in.  Division by zero
 gives inf/nan as in numpy (error_model="numpy"); callers flag non-finite values.
+The determinant's building blocks (`_column`, `weights1`, `det_from_roots`, `_det_at`) are
+inlined into their callers (numba's inline="always"): called as functions, passing the record
+down three levels cost the hot loops 5-7 % (bench: scan_parts, polish, family_many).
 """
 from __future__ import annotations
 
@@ -403,7 +406,7 @@ def roots_real(w, P, cq):
     return z0, z1, z2, z3
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def _column(x, w, rw):
     """Column of root x of the column-scaled Z at omega w: (max(Re x, 0), s = exp(-max(Re x, 0)),
     row-2 entry, row-3 entry), rows 2 and 3 the free end's z^2 e^z s and z^3 e^z s, or with an
@@ -425,7 +428,7 @@ def _column(x, w, rw):
     return h, s, r2, x * r2
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def weights1(zs, w, rw):
     """Row-4 weights W_n (row-4 cofactors of the column-scaled Z at omega w over the Vandermonde
     product) and logscale = sum_n max(Re z_n, 0): det Z / V = sum_n row4_n W_n e^logscale."""
@@ -446,7 +449,7 @@ def weights1(zs, w, rw):
             _div((s1 * M03 - s0 * M13 - s3 * M01) * s2, V), _div((s0 * M12 - s1 * M02 + s2 * M01) * s3, V), ls)
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def det_from_roots(zs, w, rw, gamma):
     """(D_a, D_b, logscale) from the 4 roots at omega w, a_n = z^lp and b_n = z^lq exp(gamma z)."""
     W0, W1, W2, W3, ls = weights1(zs, w, rw)
@@ -458,7 +461,7 @@ def det_from_roots(zs, w, rw, gamma):
     return da, db, ls
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def _det_at(w, rw, gamma):
     """(D_a, D_b, logscale) at omega w != 0."""
     return det_from_roots(roots1(w, rw.P, rw.cq), w, rw, gamma)

@@ -86,9 +86,17 @@ def _verdict(d) -> list[str]:
     return lines
 
 
+def _end_body(d) -> list[str]:
+    """The line naming a non-zero end body: branches and bands are its beam's (docs/model.md section 8)."""
+    if not any(d.get(k) for k in ("mu", "j", "phi")):
+        return []
+    return [f"end body mu = {num(d['mu'])}, j = {num(d['j'])}, phi = {num(d['phi'])}: branches, bands and "
+            "natural frequencies of the beam with it"]
+
+
 def _point(d) -> list[str]:
     return [f"{_mechanism(d)} at gamma = {num(d['gamma'])}, u_e = {num(d['u_e'])}, beta = {num(d['beta'])}",
-            f"{d['branches']} branches considered, method {d['method']}"]
+            f"{d['branches']} branches considered, method {d['method']}"] + _end_body(d)
 
 
 @summarises("critical")
@@ -137,13 +145,15 @@ def _natural(d):
     first = 0 if d["bc"] == "pinned" else 1
     lines = [f"natural frequencies of the {_BEAM[d['bc']]} at u_e = 0, c = 0:"]
     lines += [f"  omega_{n} = {num(w)}" for n, w in enumerate(d["omega"], first)]
-    return "\n".join(lines)
+    return "\n".join(lines + _end_body(d))
 
 
 @summarises("flow-limit")
 def _flow_limit(d):
-    return (f"{_BEAM[d['bc']]} at beta = {num(d['beta'])}, c = 0: the flow alone destabilises it at "
-            f"u_e = {num(d['u_e_cr'])} (Omega = {num(d['omega_cr'])}, mode {d['mode']})")
+    how = f"by {d['kind']}, " if "kind" in d else ""
+    return "\n".join([f"{_BEAM[d['bc']]} at beta = {num(d['beta'])}, c = 0: the flow alone destabilises it at "
+                      f"u_e = {num(d['u_e_cr'])} ({how}Omega = {num(d['omega_cr'])}, mode {d['mode']})"]
+                     + _end_body(d))
 
 
 @summarises("loci")

@@ -277,3 +277,23 @@ def test_public_functions_carry_the_end_body():
                                            one.omega_cr)) or one.kind != "flutter"
     d = solver.design(5.0, mechanisms=[m], end=end)
     assert d.phi == -1.0 and all(c.phi == -1.0 for c in d.candidates)
+
+
+@pytest.mark.parametrize("bc, act, end, u_e", [
+    ("pinned", "moment", EndBody(phi=-3.0), 0.5), ("pinned", "moment", EndBody(phi=-3.0), 3.3),
+    ("pinned", "moment", EndBody(0.1, 1e-4, 0.3), 2.0), ("pinned", "moment", EndBody(0.08, 1.6e-5, 0.16), 8.5),
+    ("cantilever", "angle", EndBody(phi=1.0), 2.0), ("cantilever", "angle", EndBody(0.2, 1e-3, -1.0), 4.0),
+    ("pinned", "moment", EndBody(phi=0.5), 5e-4),
+])
+def test_c0_spectrum_against_collocation(bc, act, end, u_e):
+    """The labelled c = 0 spectrum the loci start from is collocation's, both ways, below half the
+    top natural frequency: the pinned beam's pair from omega = 0 with an end force, and
+    eigenvalues whose locus the tracer lost where they met at omega = 0."""
+    from solver._spectrum import c0_spectrum
+    spec = np.array([s.omega for s in c0_spectrum(bc, u_e, BETA, None, end)])
+    top = solver.natural_frequencies(bc, 10, end)[-1]
+    col = collocation_eigenvalues(act, "slope", 0.5, u_e, 0.0, BETA, n=48, end=end)
+    col = col[col.real >= -1e-6 * (1 + np.abs(col))]
+    for a, b in ((col, spec), (spec, col)):
+        for w in a[np.abs(a) < 0.45 * top]:
+            assert np.min(np.abs(b - w)) <= 1e-6 * (1 + abs(w)), (w, b)
