@@ -8,8 +8,8 @@ dashboard's background run does), and the same blocks shared by two forked proce
 in order, so the columns still arrive from the first), side by side in one run.  Each
 measurement uses a beta of its own (no stored c = 0 spectra: a new beta), the kernels loaded.
 Then the end body's cost: case 3's whole surface in one process with a fin (each run a fin of
-its own, so its c = 0 loci are computed as a new beta's are) against the same without a fin at
-a new beta, alternated (target: the fin surface <= 5 s).
+its own, so its c = 0 loci are computed as a new beta's are: a light fin and a wide one) against
+the same without a fin at a new beta, alternated (target: the fin surface <= 5 s).
 """
 from __future__ import annotations
 
@@ -71,11 +71,15 @@ def main(argv=None):
             out.setdefault(f"{mech.key} {processes}", []).append(surface(mech, beta, processes))
     res = {k: {"whole_s": [round(r["whole_s"], 2) for r in v], "first_part_s": [round(r["first_part_s"], 2) for r in v],
                "points": v[0]["points"]} for k, v in out.items()}
-    case3, fins = solver.Mechanism("moment", "slope", "+"), {"no fin, new beta": [], "fin": []}
+    case3 = solver.Mechanism("moment", "slope", "+")
+    fins = {"no fin, new beta": [], "light fin": [], "wide fin": []}
     for k in range(2):  # alternated; every run new: a beta or a fin of its own
         beta = round(beta + 0.01, 4)
         fins["no fin, new beta"].append(surface(case3, beta, 1)["whole_s"])
-        fins["fin"].append(surface(case3, solver.BETA_REF, 1, solver.EndBody(0.05, 1e-4, -1.0 - 0.1 * k))["whole_s"])
+        # a light fin keeps the study's mix of kinds (the same work per point); a wide one (phi < 0)
+        # leaves much of the surface unstable without feedback (whole columns decided at once)
+        fins["light fin"].append(surface(case3, solver.BETA_REF, 1, solver.EndBody(0.01 + 1e-3 * k, 1e-5, 0.0))["whole_s"])
+        fins["wide fin"].append(surface(case3, solver.BETA_REF, 1, solver.EndBody(0.05, 1e-4, -1.0 - 0.1 * k))["whole_s"])
     res["end_body"] = {k: [round(v, 2) for v in vs] for k, vs in fins.items()}
     res["load_average"] = os.getloadavg()[0]
     print(json.dumps(res) if a.json else json.dumps(res, indent=1))
