@@ -38,18 +38,23 @@ FIN = solver.EndBody(mu=0.01, j=1e-5, phi=0.0)
 
 
 def end_body_cost(pts) -> dict:
-    """Median ms per point without and with FIN (neutral method), alternated point by point."""
+    """Median ms (CPU) per point without and with FIN (neutral method), alternated point by point."""
     from solver._spectrum import c0_spectrum
     for bc in ("pinned", "cantilever"):
         solver.flow_limit(bc, end=FIN)  # warm the fin's c = 0 loci, as the study's are
     c0_spectrum.cache_clear()  # each point's c = 0 spectrum computed afresh, with and without
     times, kinds = {"free": [], "fin": []}, {"free": {}, "fin": {}}
     for m, g, u in pts:
-        for key, end in (("free", None), ("fin", FIN)):
-            t = time.perf_counter()
-            kind = solver.critical(m, g, u, end=end).kind
-            times[key].append(time.perf_counter() - t)
-            kinds[key][kind] = kinds[key].get(kind, 0) + 1
+        best, kind = {"free": np.inf, "fin": np.inf}, {}
+        for _ in range(3):  # alternated, the least CPU time of three (a shared machine's noise is additive)
+            for key, end in (("free", None), ("fin", FIN)):
+                c0_spectrum.cache_clear()
+                t = time.process_time()
+                kind[key] = solver.critical(m, g, u, end=end).kind
+                best[key] = min(best[key], time.process_time() - t)
+        for key in best:
+            times[key].append(best[key])
+            kinds[key][kind[key]] = kinds[key].get(kind[key], 0) + 1
     free, fin = (1e3 * float(np.median(times[k])) for k in ("free", "fin"))
     return {"free_ms": free, "fin_ms": fin, "fin_ratio": fin / free, "kinds_free": kinds["free"],
             "kinds_fin": kinds["fin"]}
