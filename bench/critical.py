@@ -2,7 +2,9 @@
 
 python bench/critical.py [--points N] [--seed S] [--json]
 Prints median ms per point of each method, their ratio, and the largest
-relative difference in c_cr where both find the same kind and mode.
+relative difference in c_cr where both find the same kind and mode; then the end body's
+cost: the same points by the neutral method with a fin (FIN, its c = 0 spectra warmed once as
+the study's are) against without, alternated point by point (target: within 1.2x).
 """
 from __future__ import annotations
 
@@ -28,6 +30,34 @@ def sample(n, seed):
         u0, u1 = solver.u_e_domain(m.actuation)
         out.append((m, float(rng.uniform(g0, g1)), float(rng.uniform(u0, u1))))
     return out
+
+
+#: the end body of the cost measurement: a light fin that leaves the sample's mix of kinds (flutter,
+#: divergence, unstable) as the study's beam has it, so both do the same work per point
+FIN = solver.EndBody(mu=0.01, j=1e-5, phi=0.0)
+
+
+def end_body_cost(pts) -> dict:
+    """Median ms (CPU) per point without and with FIN (neutral method), alternated point by point."""
+    from solver._spectrum import c0_spectrum
+    for bc in ("pinned", "cantilever"):
+        solver.flow_limit(bc, end=FIN)  # warm the fin's c = 0 loci, as the study's are
+    c0_spectrum.cache_clear()  # each point's c = 0 spectrum computed afresh, with and without
+    times, kinds = {"free": [], "fin": []}, {"free": {}, "fin": {}}
+    for m, g, u in pts:
+        best, kind = {"free": np.inf, "fin": np.inf}, {}
+        for _ in range(3):  # alternated, the least CPU time of three (a shared machine's noise is additive)
+            for key, end in (("free", None), ("fin", FIN)):
+                c0_spectrum.cache_clear()
+                t = time.process_time()
+                kind[key] = solver.critical(m, g, u, end=end).kind
+                best[key] = min(best[key], time.process_time() - t)
+        for key in best:
+            times[key].append(best[key])
+            kinds[key][kind[key]] = kinds[key].get(kind[key], 0) + 1
+    free, fin = (1e3 * float(np.median(times[k])) for k in ("free", "fin"))
+    return {"free_ms": free, "fin_ms": fin, "fin_ratio": fin / free, "kinds_free": kinds["free"],
+            "kinds_fin": kinds["fin"]}
 
 
 def main(argv=None):
@@ -59,7 +89,7 @@ def main(argv=None):
            "tracking_ms": 1e3 * float(np.median(times["tracking"])),
            "ratio": float(np.median(times["tracking"]) / np.median(times["neutral"])),
            "max_rel_diff": float(max(diffs)) if diffs else None,
-           "disagreements": disagree}
+           "disagreements": disagree, **end_body_cost(pts)}
     if a.json:
         print(json.dumps(out))
     else:
@@ -69,6 +99,8 @@ def main(argv=None):
         print(f"  ratio tracking/neutral: {out['ratio']:.1f}x   (target >= 50x, neutral < 10 ms)")
         print(f"  largest relative c_cr difference (same kind and mode): {out['max_rel_diff']}")
         print(f"  points where kind or mode differ: {disagree}")
+        print(f"  end body {FIN}: {out['fin_ms']:.2f} ms/point against {out['free_ms']:.2f} without, "
+              f"ratio {out['fin_ratio']:.2f}x   (target <= 1.2x)")
 
 
 if __name__ == "__main__":

@@ -4,14 +4,15 @@ from __future__ import annotations
 import numpy as np
 
 from ._critical import CriticalPoint, Locus, critical
-from ._laws import BETA_REF, Mechanism, check_beta, check_branches, Law
+from ._laws import BETA_REF, Mechanism, check_beta, check_branches, check_end, Law
 from ._spectrum import _check_bc, c0_loci
 from ._waveform import Waveform, waveform_at
 
 __all__ = ["flow_loci", "waveform"]
 
 
-def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: int | None = None):
+def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: int | None = None,
+              end=None):
     """Compute the eigenvalue loci of every considered branch as u_e grows at c = 0.
 
     The Argand diagram in u_e of the beam without feedback; the start at u_e = 0, where every
@@ -27,6 +28,11 @@ def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: 
         Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
     branches : int, optional
         Number of branches K, 1..14; default 11 pinned, 10 cantilever.
+
+    end : EndBody, optional
+        The body at the free end (docs/model.md section 8); the loci start from the natural
+        frequencies of the beam with it.  None (default) is the study's free end.
+        
 
     Returns
     -------
@@ -55,11 +61,12 @@ def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: 
     """
     _check_bc(bc)
     beta = check_beta(beta)
+    end = check_end(end)
     if isinstance(u_e_max, bool) or not isinstance(u_e_max, (int, float)) or not 0 < u_e_max <= 40:
         raise ValueError(f"u_e_max must be in (0, 40], got {u_e_max!r}")
     law = Law("moment" if bc == "pinned" else "angle", "slope")
     branches = check_branches(branches, law)
-    segs, crossings = c0_loci(bc, beta, branches, float(u_e_max))
+    segs, crossings = c0_loci(bc, beta, branches, float(u_e_max), end)
     return _joined(segs, crossings), [x for x in crossings if x.value > START_U_E]
 
 
@@ -89,7 +96,8 @@ def _joined(segs, crossings) -> list[Locus]:
 
 
 def waveform(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
-             branches: int | None = None, method: str = "neutral") -> tuple[CriticalPoint, Waveform | None]:
+             branches: int | None = None, method: str = "neutral",
+             end=None) -> tuple[CriticalPoint, Waveform | None]:
     """Compute the critical point and, for flutter, the travelling waveform at its onset.
 
     Parameters
@@ -106,6 +114,10 @@ def waveform(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
         Number of branches K, 1..14; default `default_branches`.
     method : {'neutral', 'tracking'}, optional
         How the critical point is found (see `critical`); default ``'neutral'``.
+
+    end : EndBody, optional
+        The body at the free end (docs/model.md section 8); None (default) is the study's beam.
+        
 
     Returns
     -------
@@ -128,7 +140,8 @@ def waveform(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
     >>> print(f"{cp.kind}, Omega_cr = {cp.omega_cr:.4f}, wave speed {wf.wave_speed:.4f}")
     flutter, Omega_cr = 24.7721, wave speed 7.1516
     """
-    cp = critical(mech, gamma, u_e, beta, branches, method)
+    cp = critical(mech, gamma, u_e, beta, branches, method, end)
     if cp.kind != "flutter":
         return cp, None
-    return cp, waveform_at(mech.law, cp.gamma, cp.u_e, complex(cp.omega_cr, 0.0), cp.c_cr, cp.beta)
+    return cp, waveform_at(mech.law, cp.gamma, cp.u_e, complex(cp.omega_cr, 0.0), cp.c_cr, cp.beta,
+                           end=end)

@@ -100,7 +100,7 @@ def _arrays(cp: CriticalPoint):
 
 
 def truncation_check(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
-                     branches: int | None = None, method: str = "neutral") -> TruncationCheck:
+                     branches: int | None = None, method: str = "neutral", end=None) -> TruncationCheck:
     """Compute a critical point and its check with two more branches.
 
     The model keeps the K lowest branches (docs/model.md section 4); an instability from the
@@ -122,6 +122,10 @@ def truncation_check(mech: Mechanism, gamma: float, u_e: float, beta: float = BE
         Number of branches K, 1..14; default `default_branches`.
     method : {'neutral', 'tracking'}, optional
         How the critical points are found (see `critical`).
+
+    end : EndBody, optional
+        The body at the free end (docs/model.md section 8); None (default) is the study's beam.
+        
 
     Returns
     -------
@@ -147,10 +151,10 @@ def truncation_check(mech: Mechanism, gamma: float, u_e: float, beta: float = BE
     True
     """
     check_law(mech, Mechanism, "mech")
-    cp = critical(mech, gamma, u_e, beta, branches, method)
+    cp = critical(mech, gamma, u_e, beta, branches, method, end)
     k2 = branches_k2(check_branches(branches, mech.law))
     if k2 is None:
         return TruncationCheck(cp, None, None, None)
-    cp2 = critical(mech, gamma, u_e, beta, k2, method)
+    cp2 = critical(mech, gamma, u_e, beta, k2, method, end)
     flag = bool(sensitive(*_arrays(cp), *_arrays(cp2))[0])
     return TruncationCheck(cp, cp2, k2, flag)
