@@ -20,6 +20,8 @@ from ._io import AtlasError, load_atlas, save_atlas, write_sweep
 from ._atlas import atlas_grid, build_atlas, load_shipped_atlas
 from . import codec
 from .codec import CodecError
+from ._simulate import Simulation, SimulationInterrupted, simulate
+from ._limit_cycle import LimitCycle, describing_function, limit_cycle
 
 __version__ = "0.1.0"
 
@@ -33,4 +35,5 @@ __all__ = [
     "sweep", "SweepResult", "run_sweep", "run_sweeps", "concat_rows", "concat_columns", "Interrupted", "interrupts", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
     "atlas_grid", "build_atlas", "load_shipped_atlas", "codec", "CodecError",
     "load_kernels",
+    "simulate", "Simulation", "SimulationInterrupted", "limit_cycle", "LimitCycle", "describing_function",
 ]

@@ -17,7 +17,7 @@ from . import codec
 from .codec import number as _num
 from . import (BETA_REF, METHODS, Interrupted, __version__, Law, all_mechanisms, dimensional, eigenvalues,
                flow_limit, flow_loci, design, OBJECTIVES, Mechanism, gain_loci, interrupts, mechanism,
-               natural_frequencies, truncation_check, waveform)
+               natural_frequencies, truncation_check, waveform, critical, simulate, limit_cycle)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -107,6 +107,7 @@ _DIM_FLAGS = (("length", "L", "beam length (m)"), ("width", "W", "width w (m), I
 def cmd_dimensional(a):
     d = dimensional(**{f.replace("-", "_"): getattr(a, f.replace("-", "_")) for f, _, _ in _DIM_FLAGS})
     out = _pick(d, ("EI", "m_b", "m_e", "beta", "u_e", "time_scale"))
+    out.update(_limits(a, d))
     chosen = a.case is not None or a.actuation or a.sensing or a.sign
     if a.gamma is None and not chosen:
         return out
@@ -229,6 +230,142 @@ def cmd_atlas(a):
     return {"out": str(folder)}
 
 
+def _limits(a, beam=None) -> dict:
+    """The saturation level S of --limit, --torque-limit or --angle-limit (at most one; the last
+    two need the beam's flags): {} when none is given."""
+    given = [f for f in ("limit", "torque_limit", "angle_limit") if getattr(a, f, None) is not None]
+    if len(given) > 1:
+        raise ValueError("give one of --limit, --torque-limit and --angle-limit")
+    if not given:
+        return {}
+    if given[0] == "limit":
+        return {"limit": a.limit}
+    if beam is None:
+        raise ValueError(f"--{given[0].replace('_', '-')} needs the beam's flags (--length ... --flow-speed)")
+    conv = beam.torque_limit if given[0] == "torque_limit" else beam.angle_limit
+    return {"limit": conv(getattr(a, given[0]))}
+
+
+def _beam(a):
+    """The Dimensional of the beam flags (all or none of them), or None."""
+    vals = {f.replace("-", "_"): getattr(a, f.replace("-", "_"), None) for f, _, _ in _DIM_FLAGS}
+    if all(v is None for v in vals.values()):
+        return None
+    if any(v is None for v in vals.values()):
+        raise ValueError("give all of the beam's flags (--length, --width, --thickness, --youngs-modulus, "
+                         "--beam-density, --fluid-density, --flow-speed) or none")
+    return dimensional(**vals)
+
+
+def _gain(a, mech):
+    """c from --c (the mechanism's sign) or --c-ratio R (c = R c_cr)."""
+    if (a.c is None) == (a.c_ratio is None):
+        raise ValueError("give either --c or --c-ratio")
+    if a.c is not None:
+        if a.c != 0 and (a.c > 0) != (mech.s > 0):
+            raise ValueError(f"--c must have the mechanism's sign ({mech.sign}), got {_g(a.c)}")
+        return a.c
+    if not (math.isfinite(a.c_ratio) and a.c_ratio > 0):
+        raise ValueError(f"--c-ratio must be a finite number > 0 (c = R c_cr), got {_g(a.c_ratio)}")
+    cp = critical(mech, a.gamma, a.u_e, a.beta)
+    if cp.c_cr is None or cp.c_cr == 0:
+        raise ValueError(f"--c-ratio needs a critical gain; here the point is {cp.kind} ({cp.message or 'c_cr = 0'})")
+    return a.c_ratio * cp.c_cr
+
+
+#: the keys simulate --json prints
+SIM_KEYS = ("growth_rate", "frequency", "amplitude_sensed", "tip_amplitude", "settled", "power_actuator",
+            "power_te", "switches", "success", "message")
+
+
+def _run_simulation(mech, gamma, u_e, beta, c, limit, t_end, degree, show):
+    """simulate() with a tqdm bar on stderr when `show`."""
+    bars = []  # made at the first progress call, after the input is checked
+
+    def progress(t, t_end):
+        if not bars:
+            from tqdm import tqdm
+            bars.append(tqdm(total=round(t_end, 6), desc="simulate", file=sys.stderr, disable=not show,
+                             bar_format="{l_bar}{bar}| tau {n:.4g} of {total:.4g}"))
+        bars[0].n = round(t, 6)
+        bars[0].refresh()
+    try:
+        return simulate(mech.law, gamma, u_e, c, limit, t_end, beta, degree=degree, progress=progress)
+    finally:
+        for bar in bars:
+            bar.close()
+
+
+def cmd_simulate(a):
+    mech = _mech(a)
+    c = _gain(a, mech)
+    limit = a.limit if a.limit is not None else math.inf
+    if a.out is not None and (not a.out.parent.is_dir() or a.out.is_dir()):
+        raise ValueError(f"--out must name a file in an existing folder, got {str(a.out)!r}")
+    sim = _run_simulation(mech, a.gamma, a.u_e, a.beta, c, limit, a.t_end, a.degree, not a.json)
+    out = {"actuation": mech.actuation, "sensing": mech.sensing, "sign": mech.sign, "gamma": sim.gamma,
+           "u_e": sim.u_e, "beta": sim.beta, "c": sim.c, "limit": _num(sim.limit), "t_end": sim.t_end,
+           "omega_discrete": [sim.omega_discrete.real, sim.omega_discrete.imag],
+           **{k: getattr(sim, k) for k in SIM_KEYS}}
+    if a.out is not None:
+        np.savez(a.out, time=sim.time, u=sim.u, displacement=sim.displacement, command=sim.command,
+                 sensed=sim.sensed, meta=np.array(json.dumps(out)))
+        out["out"] = str(a.out)
+    return out
+
+
+LC_KEYS = ("c", "limit", "c_cr", "omega", "exists", "amplitude_sensed", "tip_amplitude", "thrust_te", "power_te",
+           "eta_te", "second_mode", "truncation_sensitive", "message")
+
+
+def cmd_limit_cycle(a):
+    mech = _mech(a)
+    beam = _beam(a)
+    if beam is not None:
+        if a.u_e is not None or a.beta is not None:
+            raise ValueError("give --ue/--beta or the beam's flags (they give u_e and beta), not both")
+        a.u_e, a.beta = beam.u_e, beam.beta
+    elif a.u_e is None:
+        raise ValueError("give --ue (or the beam's flags)")
+    elif a.beta is None:
+        a.beta = BETA_REF
+    lim = _limits(a, beam)
+    if not lim:
+        raise ValueError("give --limit S (or --torque-limit / --angle-limit with the beam's flags)")
+    if a.torque_limit is not None and mech.actuation != "moment":
+        raise ValueError("--torque-limit limits a moment; angle actuation takes --angle-limit")
+    if a.angle_limit is not None and mech.actuation != "angle":
+        raise ValueError("--angle-limit limits an angle; moment actuation takes --torque-limit")
+    if (a.c is None) == (a.c_ratio is None):
+        raise ValueError("give either --c or --c-ratio")
+    lc = limit_cycle(mech, a.gamma, a.u_e, lim["limit"], c=a.c, c_ratio=a.c_ratio, beta=a.beta)
+    if not lc.exists:
+        raise ValueError(lc.message)
+    out = {k: getattr(lc, k) for k in LC_KEYS}
+    out.update(actuation=mech.actuation, sensing=mech.sensing, sign=mech.sign, gamma=lc.gamma, u_e=lc.u_e,
+               beta=lc.beta)
+    if beam is not None:
+        out.update(lc.si(beam))
+    if a.verify:
+        sim = _run_simulation(mech, a.gamma, a.u_e, a.beta, lc.c, lc.limit, a.t_end, a.degree, not a.json)
+        out.update(simulated_amplitude_sensed=sim.amplitude_sensed, simulated_frequency=sim.frequency,
+                   simulated_settled=sim.settled, simulated_message=sim.message)
+    return out
+
+
+def _sim_parser(sub, name, text):
+    s = sub.add_parser(name, help=text)
+    _selectors(s)
+    s.add_argument("--gamma", type=float, required=True, help=_GAMMA)
+    s.add_argument("--beta", type=float, default=None if name == "limit-cycle" else BETA_REF, help=_BETA)
+    s.add_argument("--c", type=float, help="feedback gain c (the mechanism's sign)")
+    s.add_argument("--c-ratio", type=float, help="c / c_cr > 0, instead of --c")
+    s.add_argument("--t-end", type=float, help="simulated time tau (default: 20 periods plus the growth "
+                                               "to the limit)")
+    s.add_argument("--degree", type=int, default=16, help="Galerkin basis size, 8..64 (default 16)")
+    return s
+
+
 def build_parser():
     p = _Parser(prog="python -m solver", description=__doc__, epilog=LIMITS)
     p.add_argument("--version", action="version", version=f"beam-flutter {__version__}")
@@ -249,6 +386,22 @@ def build_parser():
     _selectors(s)
     s.add_argument("--gamma", type=float, help=_GAMMA)
     s.set_defaults(fn=cmd_dimensional)
+    s.add_argument("--torque-limit", type=float, metavar="T", help="motor torque limit T_max (N m): prints S = T_max L / EI")
+    s.add_argument("--angle-limit", type=float, metavar="TH", help="servo angle limit theta_max (rad): prints S")
+    s = _sim_parser(sub, "simulate", "time-domain simulation with the command saturated at --limit")
+    s.add_argument("--ue", dest="u_e", type=float, required=True, help=f"flow speed u_e, 0 <= u_e <= {U_E_MAX:g}")
+    s.add_argument("--limit", type=float, help="saturation level S > 0 of the command (default: none, linear)")
+    s.add_argument("--out", type=Path, help="FILE.npz: time, u, displacement, command, sensed (and meta, JSON)")
+    s.set_defaults(fn=cmd_simulate)
+    s = _sim_parser(sub, "limit-cycle", "limit cycle of the saturated law by the describing function")
+    s.add_argument("--ue", dest="u_e", type=float, help=f"flow speed u_e, 0 < u_e <= {U_E_MAX:g} (or the beam's flags)")
+    s.add_argument("--limit", type=float, help="saturation level S > 0 of the command")
+    s.add_argument("--torque-limit", type=float, metavar="T", help="motor torque limit (N m), with the beam's flags")
+    s.add_argument("--angle-limit", type=float, metavar="TH", help="servo angle limit (rad), with the beam's flags")
+    for flag, metavar, text in _DIM_FLAGS:
+        s.add_argument(f"--{flag}", type=float, metavar=metavar, help=text + " (the beam, for SI units)")
+    s.add_argument("--verify", action="store_true", help="also simulate and add the simulated amplitude and frequency")
+    s.set_defaults(fn=cmd_limit_cycle)
     s = sub.add_parser("design", help="best mechanisms and sensor positions at a flow speed")
     s.add_argument("--ue", dest="u_e", type=float, required=True, help=f"flow speed u_e, 0 < u_e <= {U_E_MAX:g}")
     s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)

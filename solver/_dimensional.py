@@ -61,6 +61,16 @@ class Dimensional:
         factor, unit = _GAIN[(law.actuation, law.sensing)]
         return _in_range("c", c, check_gain(c) * factor(self.EI, self.length)), unit
 
+    def torque_limit(self, torque: float) -> float:
+        """Saturation level S = T_max L / EI of a motor's torque limit T_max (N m, > 0): the
+        moment laws' command v''(0) (docs/model.md, Actuator limits and limit cycles)."""
+        return _in_range("torque", torque, _positive("torque", torque) * self.length / self.EI)
+
+    def angle_limit(self, angle: float) -> float:
+        """Saturation level S = theta_max of a servo's angle limit theta_max (rad, > 0): the
+        angle laws' command v'(0)."""
+        return _positive("angle", angle)
+
 
 def dimensional(length: float, width: float, thickness: float, youngs_modulus: float,
                 beam_density: float, fluid_density: float, flow_speed: float) -> Dimensional:

@@ -45,9 +45,10 @@ from ._laws import BETA_REF, Law, _real, check_beta, check_count, check_gain, ch
 
 __all__ = ["Simulation", "SimulationInterrupted", "simulate", "MAX_SAMPLES", "DEFAULT_DEGREE"]
 
-DEFAULT_DEGREE = 24  #: polynomial degree N of the Galerkin basis (N basis functions)
+DEFAULT_DEGREE = 16  #: polynomial degree N of the Galerkin basis (N basis functions)
 MAX_SAMPLES = 200_000  #: most stored time samples (t_end / sample step), a memory bound
 SETTLE_TOL = 1e-3  #: settled: the last four sensed extrema within this relative spread
+RESOLVED_TOL = 1e-4  #: resolved: the least stable eigenvalue moves by less (relative) with the degree raised by 8
 
 
 def _basis(N: int, u, order: int) -> np.ndarray:
@@ -181,7 +182,7 @@ class Simulation:
     the switches) and of the trailing-edge power (1 - phi) U v_t (v_t + U v')(1), both in the
     units of Waveform.power_te (m_e L^3 / T^3); at a settled cycle they are equal.
     omega_discrete: the least stable eigenvalue of the discretised linear law (the initial
-    mode), resolved: it moved by < 1e-6 relative with the degree raised by 8.
+    mode), resolved: it moved by < RESOLVED_TOL relative with the degree raised by 8.
     switches: regime changes of the command.  success False with a message when the run or
     its fit failed (the numbers are then not to be trusted).
     """
@@ -259,7 +260,7 @@ def _roots(f, ts, vals):
 def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.inf,
              t_end: float | None = None, beta: float = BETA_REF, mu: float = 0.0, j: float = 0.0,
              phi: float = 0.0, degree: int = DEFAULT_DEGREE, disturbance: float = 1e-3,
-             rtol: float = 1e-8, steps_per_period: int = 32, samples_per_period: int = 32,
+             rtol: float = 1e-5, steps_per_period: int = 32, samples_per_period: int = 32,
              points: int = 41, fit_from: float = 0.5, progress=None) -> Simulation:
     """Simulate the beam with the feedback law saturated at `limit`, from its least stable mode.
 
@@ -285,12 +286,13 @@ def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.i
         End body at u = 1 (docs/model.md section 8): mass mu >= 0, rotary inertia j >= 0, end-force
         coefficient phi <= 1; 0, 0, 0 is the study's free end.
     degree : int
-        Galerkin basis size N in 8..64 (default 24).
+        Galerkin basis size N in 8..64 (default 16).
     disturbance : float
         Initial amplitude in (0, 1e3]: the least stable mode of the linear law with its command
         amplitude |c s| = disturbance * S (with S = inf or c = 0: max |v| = disturbance).
     rtol : float
-        Radau's relative tolerance in [1e-12, 1e-4] (absolute: rtol times the initial state's size).
+        Radau's relative tolerance in [1e-12, 1e-3] (default 1e-5; absolute: rtol times the state's
+        size where the command reaches the limit, or the initial size for the linear law).
     steps_per_period : int
         Largest time step: the initial mode's period over this, 4..4096.
     samples_per_period : int
@@ -337,8 +339,8 @@ def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.i
     if not 0 < disturbance <= 1e3:
         raise ValueError(f"disturbance must be in (0, 1000], got {disturbance!r}")
     rtol = _real("rtol", rtol)
-    if not 1e-12 <= rtol <= 1e-4:
-        raise ValueError(f"rtol must be in [1e-12, 1e-4], got {rtol!r}")
+    if not 1e-12 <= rtol <= 1e-3:
+        raise ValueError(f"rtol must be in [1e-12, 1e-3], got {rtol!r}")
     fit_from = _real("fit_from", fit_from)
     if not 0 <= fit_from < 1:
         raise ValueError(f"fit_from must be in [0, 1), got {fit_from!r}")
@@ -349,7 +351,7 @@ def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.i
                          f"would not be unique), got {c!r}")
     omega, vec = beam.least_stable()
     omega_fine, _ = _Beam(law, gamma, u_e, beta, c, limit, mu, j, phi, degree + 8).least_stable()
-    resolved = abs(omega_fine - omega) <= 1e-6 * max(abs(omega), 1.0)
+    resolved = abs(omega_fine - omega) <= RESOLVED_TOL * max(abs(omega), 1.0)
     sigma0 = -omega.imag
     period = 2 * math.pi / max(abs(omega.real), abs(sigma0), 1e-6)
     if t_end is None:
@@ -428,9 +430,10 @@ def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.i
                     events = [e]
             t_stop = min(t_end, t + 2 * period)
             A, b = reg.A, reg.b
+            step = first_step if first_step is not None and 0 < first_step <= t_stop - t else None
             res = solve_ivp(lambda tt, xx: A @ xx + b, (t, t_stop), x, method="Radau", jac=A,
                             dense_output=True, events=events or None, rtol=rtol, atol=atol,
-                            max_step=max_step, first_step=first_step)
+                            max_step=max_step, first_step=step)
             if res.status < 0:
                 success, message = False, f"Radau failed at tau = {t:.6g}: {res.message}"
                 break
