@@ -1,0 +1,57 @@
+"""Benchmark: a 20-period saturated simulation and a describing-function limit cycle.
+
+python bench/simulate.py [--repeat N] [--json]
+Prints the wall time (s) of solver.simulate over 20 periods of the limit cycle (case 3 at
+gamma = 0.85, u_e = 5, c = 2 c_cr, S = 1, from the limit: disturbance 1, default degree and
+tolerance; target <= 5 s on one core) and of solver.limit_cycle at the same point (median of
+--repeat calls after a first, warm one; target <= 50 ms), with the settings used.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import solver  # noqa: E402
+
+POINT = (solver.CASES[3], 0.85, 5.0)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--repeat", type=int, default=5)
+    p.add_argument("--json", action="store_true")
+    a = p.parse_args(argv)
+    mech, gamma, u_e = POINT
+    solver.limit_cycle(mech, gamma, u_e, 1.0, c_ratio=2.0)  # compiled kernels and c = 0 spectra loaded
+    lc_times = []
+    for _ in range(a.repeat):
+        t = time.perf_counter()
+        lc = solver.limit_cycle(mech, gamma, u_e, 1.0, c_ratio=2.0)
+        lc_times.append(time.perf_counter() - t)
+    t_end = 20 * 2 * math.pi / lc.omega
+    sims = []
+    for _ in range(max(1, a.repeat // 2)):
+        t = time.perf_counter()
+        sim = solver.simulate(mech.law, gamma, u_e, lc.c, limit=1.0, t_end=t_end, disturbance=1.0)
+        sims.append(time.perf_counter() - t)
+    out = {"point": f"case 3, gamma {gamma}, u_e {u_e}, c = 2 c_cr, S = 1",
+           "simulate_periods": 20, "simulate_s": float(np.median(sims)), "simulate_target_s": 5.0,
+           "simulate_degree": sim.degree, "simulate_switches": sim.switches, "simulate_settled": sim.settled,
+           "limit_cycle_ms": 1e3 * float(np.median(lc_times)), "limit_cycle_target_ms": 50.0}
+    if a.json:
+        print(json.dumps(out))
+    else:
+        for k, v in out.items():
+            print(f"{k}: {v}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

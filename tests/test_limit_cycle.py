@@ -1,0 +1,158 @@
+"""Limit cycles by the describing function (solver.limit_cycle) and their check by simulation.
+
+Provenance: N(a) against the first Fourier coefficient of sat(a sin theta) by quadrature (an
+independent computation of its definition); the limit cycle against solver.simulate (an
+independent method: the nonlinear beam in the time domain), issue 30's tolerances (amplitude
+5 %, frequency 2 %).
+"""
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+import solver
+from solver import describing_function
+
+
+@pytest.mark.parametrize("a", [0.3, 1.0, 1.0001, 1.3, 2.0, 5.0, 40.0])
+def test_describing_function_is_the_first_harmonic_of_the_saturation(a):
+    coef = quad(lambda th: np.clip(a * math.sin(th), -1, 1) * math.sin(th), 0, 2 * math.pi, limit=200,
+                points=[math.asin(min(1, 1 / a)), math.pi - math.asin(min(1, 1 / a))])[0] / math.pi
+    assert describing_function(a) == pytest.approx(coef / a, rel=1e-10)
+
+
+def test_describing_function_limits():
+    a = np.array([1e3, 1e5])
+    np.testing.assert_allclose(describing_function(a), 4 / (math.pi * a), rtol=1e-6)
+    assert describing_function(0.5) == 1.0
+
+
+def test_the_cycle_balances_the_effective_gain_and_scales_with_the_limit():
+    mech = solver.CASES[3]
+    one = solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0)
+    two = solver.limit_cycle(mech, 0.85, 5.0, limit=2.0, c_ratio=2.0)
+    assert one.exists and one.success
+    assert one.c * describing_function(abs(one.c) * one.amplitude_sensed / one.limit) == pytest.approx(one.c_cr,
+                                                                                                      rel=1e-12)
+    assert one.omega == pytest.approx(solver.critical(mech, 0.85, 5.0).omega_cr, rel=1e-12)
+    assert two.amplitude_sensed == pytest.approx(2 * one.amplitude_sensed, rel=1e-12)
+    assert two.tip_amplitude == pytest.approx(2 * one.tip_amplitude, rel=1e-12)
+    assert two.thrust_te == pytest.approx(4 * one.thrust_te, rel=1e-12)
+    assert two.eta_te == pytest.approx(one.eta_te, rel=1e-12)
+    assert one.eta_te == pytest.approx(one.thrust_te * 5.0 / math.sqrt(solver.BETA_REF) / one.power_te, rel=1e-12)
+
+
+def test_tip_over_sensed_amplitude_is_the_onset_waveforms():
+    """|f(1)| / |f'(gamma)| of the onset waveform, read off its grid at gamma (case 3: slope)."""
+    mech = solver.CASES[6]
+    lc = solver.limit_cycle(mech, 1.0, 12.0, limit=0.5, c_ratio=1.5)
+    _, wf = solver.waveform(mech, 1.0, 12.0)
+    assert lc.tip_amplitude / lc.amplitude_sensed == pytest.approx(1.0, rel=1e-9)  # gamma = 1: s = v(1)
+    lc3 = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=1.5)
+    _, wf3 = solver.waveform(solver.CASES[3], 0.85, 5.0)
+    k = int(round(0.85 * (len(wf3.u) - 1)))
+    assert wf3.u[k] == pytest.approx(0.85)
+    assert lc3.tip_amplitude / lc3.amplitude_sensed == pytest.approx(abs(wf3.f[-1]) / abs(wf3.df[k]), rel=1e-6)
+
+
+def test_below_c_cr_no_limit_cycle():
+    lc = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=0.8)
+    assert not lc.exists and lc.amplitude_sensed is None
+    assert lc.message.startswith("no limit cycle") and "decays" in lc.message
+
+
+def test_second_mode_flag_and_the_simulation_that_takes_it():
+    """Case 3 at (0.5, 3): another neutral gain lies between c_cr and 1.5 c_cr; the simulated beam
+    oscillates on the other mode, not at the describing function's frequency."""
+    mech = solver.CASES[3]
+    lc = solver.limit_cycle(mech, 0.5, 3.0, limit=1.0, c_ratio=1.5)
+    assert lc.second_mode is not None and abs(lc.c_cr) < abs(lc.second_mode) < abs(lc.c)
+    assert "second mode" in lc.message
+    sim = solver.simulate(mech.law, 0.5, 3.0, lc.c, limit=1.0, rtol=1e-4)
+    assert abs(sim.frequency / lc.omega - 1) > 0.5
+
+
+#: issue 30's check: (case, gamma, u_e, c / c_cr); not truncation-sensitive, no second mode
+#: flagged.  xfail (strict): the describing function misses the tolerance there; the error
+#: measured with degree 16, rtol 1e-4 is in the reason
+DF_POINTS = [
+    (3, 1.0, 7.0, 1.5, "frequency -2.5 %"), (3, 1.0, 7.0, 2.0, "amplitude +6.6 %, frequency -4.2 %"),
+    (5, 0.7, 4.0, 1.5, None), (5, 0.7, 4.0, 2.0, "amplitude +6.7 %, frequency +2.4 %"),
+    (5, 1.0, 2.0, 1.5, None), (5, 1.0, 2.0, 2.0, None),
+    (6, 1.0, 12.0, 1.5, None), (6, 1.0, 12.0, 2.0, None),
+    (6, 0.7, 10.0, 1.5, None), (6, 0.7, 10.0, 2.0, "amplitude +8.2 %"),
+    (6, 0.8, 7.0, 1.5, None), (6, 0.8, 7.0, 2.0, "amplitude +7.0 %"),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case, gamma, u_e, ratio", [
+    pytest.param(*p[:4], marks=pytest.mark.xfail(strict=True, reason=f"describing function: {p[4]}"))
+    if p[4] else p[:4] for p in DF_POINTS])
+def test_simulation_settles_on_the_describing_functions_cycle(case, gamma, u_e, ratio):
+    mech = solver.CASES[case]
+    lc = solver.limit_cycle(mech, gamma, u_e, limit=1.0, c_ratio=ratio)
+    assert lc.exists and lc.second_mode is None and lc.truncation_sensitive is False
+    sim = solver.simulate(mech.law, gamma, u_e, lc.c, limit=1.0, rtol=1e-4)
+    assert sim.success and sim.settled, sim.message
+    assert sim.amplitude_sensed == pytest.approx(lc.amplitude_sensed, rel=0.05)
+    assert sim.frequency == pytest.approx(lc.omega, rel=0.02)
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "solver", *args], capture_output=True, text=True, timeout=300)
+
+
+BEAM = ("--length", "0.2", "--width", "0.02", "--thickness", "1e-3", "--youngs-modulus", "2e6",
+        "--beam-density", "1100", "--fluid-density", "1000", "--flow-speed", "0.1")
+
+
+def test_cli_limit_cycle_json_keys_and_verify():
+    p = _cli("limit-cycle", "--case", "6", "--gamma", "1.0", "--ue", "12", "--c-ratio", "1.5", "--limit", "1",
+             "--verify", "--json")
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    for k in ("c_cr", "omega", "amplitude_sensed", "tip_amplitude", "thrust_te", "power_te", "eta_te",
+              "second_mode", "simulated_amplitude_sensed", "simulated_frequency"):
+        assert k in d
+    assert d["simulated_frequency"] == pytest.approx(d["omega"], rel=0.02)
+
+
+def test_cli_limit_cycle_in_si_units():
+    """A 0.05 N m motor on the README's beam: S = T_max L / EI, the cycle in mm, N and W."""
+    p = _cli("limit-cycle", "--case", "3", "--gamma", "0.85", "--c-ratio", "2", "--torque-limit", "0.05", *BEAM,
+             "--json")
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    beam = solver.dimensional(0.2, 0.02, 1e-3, 2e6, 1100, 1000, 0.1)
+    assert d["limit"] == pytest.approx(0.05 * 0.2 / beam.EI, rel=1e-12)
+    assert d["u_e"] == pytest.approx(beam.u_e) and d["beta"] == pytest.approx(beam.beta)
+    assert d["tip_amplitude_mm"] == pytest.approx(d["tip_amplitude"] * 200.0, rel=1e-12)
+    scale = beam.m_e * 0.2 ** 2 / beam.time_scale ** 2
+    assert d["thrust_te_n"] == pytest.approx(d["thrust_te"] * scale, rel=1e-12)
+
+
+def test_cli_dimensional_converts_limits():
+    p = _cli("dimensional", *BEAM, "--torque-limit", "0.05", "--json")
+    assert p.returncode == 0, p.stderr
+    beam = solver.dimensional(0.2, 0.02, 1e-3, 2e6, 1100, 1000, 0.1)
+    assert json.loads(p.stdout)["limit"] == pytest.approx(0.05 * 0.2 / beam.EI, rel=1e-12)
+    p = _cli("dimensional", *BEAM, "--angle-limit", "0.3", "--json")
+    assert json.loads(p.stdout)["limit"] == 0.3
+
+
+@pytest.mark.parametrize("args, match", [
+    (("--c-ratio", "0.8", "--limit", "1"), "no limit cycle"),
+    (("--c-ratio", "2", "--limit", "0"), "limit must be a number > 0"),
+    (("--c-ratio", "2"), "give --limit"),
+    (("--c-ratio", "2", "--limit", "inf"), "limit must be finite"),
+    (("--c", "-3", "--limit", "1"), "mechanism's sign"),
+])
+def test_cli_limit_cycle_bad_input_one_line_exit_2(args, match):
+    p = _cli("limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", *args)
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.count("\n") == 1 and match in p.stderr
