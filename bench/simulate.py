@@ -3,7 +3,8 @@
 python bench/simulate.py [--repeat N] [--json]
 Prints the wall time (s) of solver.simulate over 20 periods of the limit cycle (case 3 at
 gamma = 0.85, u_e = 5, c = 2 c_cr, S = 1, from the limit: disturbance 1, default degree and
-tolerance; target <= 5 s on one core) and of solver.limit_cycle at the same point (median of
+tolerance 1e-4, and with 1e-5 for comparison; target <= 5 s on one core) and
+of solver.limit_cycle at the same point (median of
 --repeat calls after a first, warm one; target <= 50 ms), with the settings used.
 """
 from __future__ import annotations
@@ -36,15 +37,17 @@ def main(argv=None):
         lc = solver.limit_cycle(mech, gamma, u_e, 1.0, c_ratio=2.0)
         lc_times.append(time.perf_counter() - t)
     t_end = 20 * 2 * math.pi / lc.omega
-    sims = []
-    for _ in range(max(1, a.repeat // 2)):
-        t = time.perf_counter()
-        sim = solver.simulate(mech.law, gamma, u_e, lc.c, limit=1.0, t_end=t_end, disturbance=1.0)
-        sims.append(time.perf_counter() - t)
-    out = {"point": f"case 3, gamma {gamma}, u_e {u_e}, c = 2 c_cr, S = 1",
-           "simulate_periods": 20, "simulate_s": float(np.median(sims)), "simulate_target_s": 5.0,
-           "simulate_degree": sim.degree, "simulate_switches": sim.switches, "simulate_settled": sim.settled,
-           "limit_cycle_ms": 1e3 * float(np.median(lc_times)), "limit_cycle_target_ms": 50.0}
+    out = {"point": f"case 3, gamma {gamma}, u_e {u_e}, c = 2 c_cr, S = 1", "simulate_periods": 20,
+           "simulate_target_s": 5.0}
+    for key, rtol in (("", 1e-4), ("_rtol_1e-5", 1e-5)):  # the default tolerance, and 10x tighter
+        sims = []
+        for _ in range(max(1, a.repeat // 2)):
+            t = time.perf_counter()
+            sim = solver.simulate(mech.law, gamma, u_e, lc.c, limit=1.0, t_end=t_end, disturbance=1.0, rtol=rtol)
+            sims.append(time.perf_counter() - t)
+        out.update({f"simulate{key}_s": float(np.median(sims)), f"simulate{key}_amplitude_sensed": sim.amplitude_sensed})
+    out.update(simulate_degree=sim.degree, simulate_switches=sim.switches,
+               limit_cycle_ms=1e3 * float(np.median(lc_times)), limit_cycle_target_ms=50.0)
     if a.json:
         print(json.dumps(out))
     else:

@@ -26,7 +26,9 @@ from ._laws import BETA_REF, Mechanism, check_beta, check_branches, check_gain, 
 from ._simulate import _check_limit
 from ._truncation import truncation_check
 
-__all__ = ["LimitCycle", "limit_cycle", "describing_function"]
+__all__ = ["LimitCycle", "limit_cycle", "describing_function", "SMALL_DEFLECTION"]
+
+SMALL_DEFLECTION = 0.1  #: tip amplitude (in L) above which the message warns: the linear beam needs |v| << 1
 
 
 def describing_function(a):
@@ -72,7 +74,8 @@ class LimitCycle:
     and m_e L^3 / T^3); eta_te: their efficiency (amplitude-free).  second_mode: the nearest
     other neutral gain between c_cr and c (None if none): a second mode could take over.
     truncation_sensitive: c_cr changes with two more branches (solver.truncation_check): a
-    simulation resolves modes the describing function's branches leave out.
+    simulation resolves modes the describing function's branches leave out.  message also
+    warns when the tip amplitude exceeds SMALL_DEFLECTION (the linear beam needs |v| << 1).
     """
 
     actuation: str
@@ -220,10 +223,14 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
     if second is not None:
         msgs.append(f"another neutral gain c = {second:.6g} lies between c_cr and c: a second mode could "
                     "take over (the describing function follows one)")
+    tip = scale * abs(wf.f[-1])
+    if tip > SMALL_DEFLECTION:
+        msgs.append(f"tip amplitude {tip:.3g} L: beyond the small deflections of the linear beam model "
+                    f"(> {SMALL_DEFLECTION:g} L), the cycle's size and thrust are an extrapolation")
     if tc.truncation_sensitive:
         msgs.append("truncation-sensitive point: c_cr changes with two more branches, so the beam has modes "
                     "the describing function's branches leave out")
     return LimitCycle(**base, c=float(c), omega=cp.omega_cr, exists=True, amplitude_sensed=float(X),
-                      tip_amplitude=float(scale * abs(wf.f[-1])), thrust_te=float(scale ** 2 * wf.thrust_te),
+                      tip_amplitude=float(tip), thrust_te=float(scale ** 2 * wf.thrust_te),
                       power_te=float(scale ** 2 * wf.power_te), eta_te=wf.eta_te, second_mode=second,
                       success=True, message="; ".join(msgs))

@@ -260,7 +260,7 @@ def _roots(f, ts, vals):
 def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.inf,
              t_end: float | None = None, beta: float = BETA_REF, mu: float = 0.0, j: float = 0.0,
              phi: float = 0.0, degree: int = DEFAULT_DEGREE, disturbance: float = 1e-3,
-             rtol: float = 1e-5, steps_per_period: int = 32, samples_per_period: int = 32,
+             rtol: float = 1e-4, steps_per_period: int = 32, samples_per_period: int = 32,
              points: int = 41, fit_from: float = 0.5, progress=None) -> Simulation:
     """Simulate the beam with the feedback law saturated at `limit`, from its least stable mode.
 
@@ -291,7 +291,7 @@ def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.i
         Initial amplitude in (0, 1e3]: the least stable mode of the linear law with its command
         amplitude |c s| = disturbance * S (with S = inf or c = 0: max |v| = disturbance).
     rtol : float
-        Radau's relative tolerance in [1e-12, 1e-3] (default 1e-5; absolute: rtol times the state's
+        Radau's relative tolerance in [1e-12, 1e-3] (default 1e-4; absolute: rtol times the state's
         size where the command reaches the limit, or the initial size for the linear law).
     steps_per_period : int
         Largest time step: the initial mode's period over this, 4..4096.

@@ -20,9 +20,10 @@ from solver import describing_function
 
 @pytest.mark.parametrize("a", [0.3, 1.0, 1.0001, 1.3, 2.0, 5.0, 40.0])
 def test_describing_function_is_the_first_harmonic_of_the_saturation(a):
-    coef = quad(lambda th: np.clip(a * math.sin(th), -1, 1) * math.sin(th), 0, 2 * math.pi, limit=200,
-                points=[math.asin(min(1, 1 / a)), math.pi - math.asin(min(1, 1 / a))])[0] / math.pi
-    assert describing_function(a) == pytest.approx(coef / a, rel=1e-10)
+    kink = math.asin(min(1.0, 1.0 / a))  # where a sin(theta) reaches 1: smooth pieces between
+    f = lambda th: np.clip(a * math.sin(th), -1, 1) * math.sin(th)
+    quarter = sum(quad(f, lo, hi, epsabs=1e-15, epsrel=1e-13)[0] for lo, hi in ((0, kink), (kink, math.pi / 2)))
+    assert describing_function(a) == pytest.approx(4 * quarter / math.pi / a, rel=1e-10)
 
 
 def test_describing_function_limits():

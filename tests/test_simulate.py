@@ -53,10 +53,11 @@ def test_linear_growth_and_frequency_match_the_least_stable_eigenvalue(case, gam
 
 def test_saturated_cycle_converges_in_time_step_and_grid():
     """Halving the largest step (and a 10x tighter tolerance) with a finer grid changes the
-    limit-cycle amplitude by < 0.5 % (case 6 at gamma = 1, u_e = 12, c = 1.5 c_cr)."""
-    mech = solver.CASES[6]
-    c = 1.5 * solver.critical(mech, 1.0, 12.0).c_cr
-    runs = [solver.simulate(mech.law, 1.0, 12.0, c, limit=1.0, degree=n, rtol=rt, steps_per_period=k)
+    limit-cycle amplitude by < 0.5 % (case 3 at gamma = 1, u_e = 7, c = 2 c_cr; the settings of the
+    describing-function check against twice finer ones)."""
+    mech = solver.CASES[3]
+    c = 2.0 * solver.critical(mech, 1.0, 7.0).c_cr
+    runs = [solver.simulate(mech.law, 1.0, 7.0, c, limit=1.0, degree=n, rtol=rt, steps_per_period=k)
             for n, rt, k in ((16, 1e-4, 32), (24, 1e-5, 64))]
     for sim in runs:
         assert sim.success and sim.settled, sim.message
@@ -66,14 +67,14 @@ def test_saturated_cycle_converges_in_time_step_and_grid():
     assert abs(b.frequency / a.frequency - 1) < 5e-3
 
 
-@pytest.mark.parametrize("case, gamma, u_e", [(3, 0.85, 5.0), (5, 1.0, 2.0)])
+@pytest.mark.parametrize("case, gamma, u_e", [(3, 0.85, 5.0), (3, 1.0, 7.0)])
 def test_energy_joint_power_equals_trailing_edge_power_on_a_settled_cycle(case, gamma, u_e):
     """Moment actuation.  (Angle actuation misses 1e-3: at its switches the velocity jumps and the
     modes it excites are damped by the integrator; case 6 at (1, 12), 2 c_cr: -1.8e-3 with degree
     16, +4.2e-3 with 24.)"""
     mech = solver.CASES[case]
     c = 2.0 * solver.critical(mech, gamma, u_e).c_cr
-    sim = solver.simulate(mech.law, gamma, u_e, c, limit=1.0)
+    sim = solver.simulate(mech.law, gamma, u_e, c, limit=1.0, rtol=1e-4)
     assert sim.success and sim.settled, sim.message
     assert sim.power_te > 0  # the beam gives energy to the wake
     assert sim.power_actuator == pytest.approx(sim.power_te, rel=1e-3)
@@ -170,3 +171,25 @@ def test_cli_simulate_bad_input_one_line_exit_2(args, match):
     p = _cli("simulate", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c", "2", *args)
     assert p.returncode == 2
     assert p.stderr.count("\n") == 1 and match in p.stderr and "Traceback" not in p.stderr
+
+
+def test_cli_simulate_ctrl_c_stops_with_one_line_exit_130():
+    """SIGINT once the run shows its progress bar: one line, exit 130, as `sweep`."""
+    import os
+    import signal
+    import time
+    p = subprocess.Popen([sys.executable, "-m", "solver", "simulate", "--case", "3", "--gamma", "0.85", "--ue", "5",
+                          "--c-ratio", "2", "--limit", "1", "--t-end", "2000"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    seen, deadline = b"", time.monotonic() + 240
+    while b"simulate:" not in seen and time.monotonic() < deadline:
+        chunk = os.read(p.stderr.fileno(), 256)
+        if not chunk:
+            break
+        seen += chunk
+    assert b"simulate:" in seen, seen
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert err.decode().strip().splitlines()[-1].startswith("interrupted at tau = ")
+    assert out == b""
