@@ -79,14 +79,21 @@ def test_second_mode_flag_and_the_simulation_that_takes_it():
 
 #: issue 30's check: (case, gamma, u_e, c / c_cr); not truncation-sensitive, no second mode
 #: flagged.  xfail (strict): the describing function misses the tolerance there; the error
-#: measured with degree 16, rtol 1e-4 is in the reason
+#: measured with degree 16, rtol 1e-4 is in the reason.  Simulated against describing function
+#: (sensed amplitude, frequency, trailing-edge power), in this order:
+#:   case 3 (1.0, 7):  1.5: +3.82 %, -2.46 %, +8.8 %    2.0: +6.55 %, -4.24 %, +12.9 %
+#:   case 5 (0.7, 4):  1.5: +4.21 %, +1.24 %, +8.8 %    2.0: +6.65 %, +2.38 %, +21.3 %
+#:   case 5 (1.0, 2):  1.5: +2.87 %, -0.56 %, -0.7 %    2.0: +4.76 %, -0.97 %, +0.8 %
+#:   case 6 (1.0, 12): 1.5: +3.67 %, +0.94 %, +98 %     2.0: +4.68 %, -0.31 %, +182 %
+#:   case 6 (0.7, 10): 1.5: +3.01 %, +0.77 %, +11.7 %   2.0: +7.81 %, +1.80 %, +26.5 %
+#:   case 6 (0.8, 7):  1.5: +3.04 %, +0.44 %, +3.4 %    2.0: +6.43 %, +0.93 %, +12.9 %
 DF_POINTS = [
-    (3, 1.0, 7.0, 1.5, "frequency -2.5 %"), (3, 1.0, 7.0, 2.0, "amplitude +6.6 %, frequency -4.2 %"),
+    (3, 1.0, 7.0, 1.5, "frequency -2.5 %"), (3, 1.0, 7.0, 2.0, "amplitude +6.5 %, frequency -4.2 %"),
     (5, 0.7, 4.0, 1.5, None), (5, 0.7, 4.0, 2.0, "amplitude +6.7 %, frequency +2.4 %"),
     (5, 1.0, 2.0, 1.5, None), (5, 1.0, 2.0, 2.0, None),
     (6, 1.0, 12.0, 1.5, None), (6, 1.0, 12.0, 2.0, None),
-    (6, 0.7, 10.0, 1.5, None), (6, 0.7, 10.0, 2.0, "amplitude +8.2 %"),
-    (6, 0.8, 7.0, 1.5, None), (6, 0.8, 7.0, 2.0, "amplitude +7.0 %"),
+    (6, 0.7, 10.0, 1.5, None), (6, 0.7, 10.0, 2.0, "amplitude +7.8 %"),
+    (6, 0.8, 7.0, 1.5, None), (6, 0.8, 7.0, 2.0, "amplitude +6.4 %"),
 ]
 
 
@@ -157,3 +164,13 @@ def test_cli_limit_cycle_bad_input_one_line_exit_2(args, match):
     p = _cli("limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", *args)
     assert p.returncode == 2, p.stderr
     assert p.stderr.count("\n") == 1 and match in p.stderr
+
+
+def test_a_cycle_beyond_small_deflections_is_flagged():
+    """S large against the beam (S = 7.5, a 0.05 N m motor on the README's beam): the tip
+    amplitude exceeds SMALL_DEFLECTION L and the message says the size is an extrapolation."""
+    lc = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=7.5, c_ratio=2.0)
+    assert lc.tip_amplitude > solver._limit_cycle.SMALL_DEFLECTION
+    assert "beyond the small deflections" in lc.message
+    small = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=0.05, c_ratio=2.0)
+    assert small.tip_amplitude < 0.1 and "small deflections" not in small.message
