@@ -111,6 +111,14 @@ def test_simulation_settles_on_the_describing_functions_cycle(case, gamma, u_e, 
     assert sim.frequency == pytest.approx(lc.omega, rel=0.02)
 
 
+def _main(capsys, *args):
+    """The command line in this process: (exit code, stdout, stderr)."""
+    from solver.__main__ import main
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
 def _cli(*args):
     return subprocess.run([sys.executable, "-m", "solver", *args], capture_output=True, text=True, timeout=300)
 
@@ -130,12 +138,12 @@ def test_cli_limit_cycle_json_keys_and_verify():
     assert d["simulated_frequency"] == pytest.approx(d["omega"], rel=0.02)
 
 
-def test_cli_limit_cycle_in_si_units():
+def test_cli_limit_cycle_in_si_units(capsys):
     """A 0.05 N m motor on the README's beam: S = T_max L / EI, the cycle in mm, N and W."""
-    p = _cli("limit-cycle", "--case", "3", "--gamma", "0.85", "--c-ratio", "2", "--torque-limit", "0.05", *BEAM,
-             "--json")
-    assert p.returncode == 0, p.stderr
-    d = json.loads(p.stdout)
+    code, out, err = _main(capsys, "limit-cycle", "--case", "3", "--gamma", "0.85", "--c-ratio", "2",
+                           "--torque-limit", "0.05", *BEAM, "--json")
+    assert code == 0, err
+    d = json.loads(out)
     beam = solver.dimensional(0.2, 0.02, 1e-3, 2e6, 1100, 1000, 0.1)
     assert d["limit"] == pytest.approx(0.05 * 0.2 / beam.EI, rel=1e-12)
     assert d["u_e"] == pytest.approx(beam.u_e) and d["beta"] == pytest.approx(beam.beta)
@@ -144,13 +152,15 @@ def test_cli_limit_cycle_in_si_units():
     assert d["thrust_te_n"] == pytest.approx(d["thrust_te"] * scale, rel=1e-12)
 
 
-def test_cli_dimensional_converts_limits():
-    p = _cli("dimensional", *BEAM, "--torque-limit", "0.05", "--json")
-    assert p.returncode == 0, p.stderr
+def test_cli_dimensional_converts_limits(capsys):
+    code, out, err = _main(capsys, "dimensional", *BEAM, "--torque-limit", "0.05", "--json")
+    assert code == 0, err
     beam = solver.dimensional(0.2, 0.02, 1e-3, 2e6, 1100, 1000, 0.1)
-    assert json.loads(p.stdout)["limit"] == pytest.approx(0.05 * 0.2 / beam.EI, rel=1e-12)
-    p = _cli("dimensional", *BEAM, "--angle-limit", "0.3", "--json")
-    assert json.loads(p.stdout)["limit"] == 0.3
+    assert json.loads(out)["limit"] == pytest.approx(0.05 * 0.2 / beam.EI, rel=1e-12)
+    code, out, _ = _main(capsys, "dimensional", *BEAM, "--angle-limit", "0.3", "--json")
+    assert json.loads(out)["limit"] == 0.3
+    code, _, err = _main(capsys, "dimensional", *BEAM, "--angle-limit", "-1")
+    assert code == 2 and "angle must be a finite number > 0" in err
 
 
 @pytest.mark.parametrize("args, match", [
@@ -160,10 +170,10 @@ def test_cli_dimensional_converts_limits():
     (("--c-ratio", "2", "--limit", "inf"), "limit must be finite"),
     (("--c", "-3", "--limit", "1"), "mechanism's sign"),
 ])
-def test_cli_limit_cycle_bad_input_one_line_exit_2(args, match):
-    p = _cli("limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", *args)
-    assert p.returncode == 2, p.stderr
-    assert p.stderr.count("\n") == 1 and match in p.stderr
+def test_cli_limit_cycle_bad_input_one_line_exit_2(capsys, args, match):
+    code, _, err = _main(capsys, "limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", *args)
+    assert code == 2, err
+    assert err.count("\n") == 1 and match in err
 
 
 def test_a_cycle_beyond_small_deflections_is_flagged():

@@ -142,6 +142,14 @@ def test_angle_law_with_a_non_unique_command_is_refused():
         solver.simulate(solver.Law("angle", "slope"), 0.5, 3.0, 1.5, limit=0.1)
 
 
+def _main(capsys, *args):
+    """The command line in this process: (exit code, stdout, stderr)."""
+    from solver.__main__ import main
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
 def _cli(*args):
     return subprocess.run([sys.executable, "-m", "solver", *args], capture_output=True, text=True, timeout=300)
 
@@ -167,10 +175,10 @@ def test_cli_simulate_json_and_npz(tmp_path):
     (("--t-end", "1e12"), "t_end must be in"),
     (("--t-end", "inf"), "t_end must be finite"),
 ])
-def test_cli_simulate_bad_input_one_line_exit_2(args, match):
-    p = _cli("simulate", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c", "2", *args)
-    assert p.returncode == 2
-    assert p.stderr.count("\n") == 1 and match in p.stderr and "Traceback" not in p.stderr
+def test_cli_simulate_bad_input_one_line_exit_2(capsys, args, match):
+    code, _, err = _main(capsys, "simulate", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c", "2", *args)
+    assert code == 2
+    assert err.count("\n") == 1 and match in err and "Traceback" not in err
 
 
 def test_cli_simulate_ctrl_c_stops_with_one_line_exit_130():
