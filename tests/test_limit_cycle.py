@@ -128,7 +128,7 @@ BEAM = ("--length", "0.2", "--width", "0.02", "--thickness", "1e-3", "--youngs-m
 
 
 def test_cli_limit_cycle_json_keys_and_verify():
-    p = _cli("limit-cycle", "--case", "6", "--gamma", "1.0", "--ue", "12", "--c-ratio", "1.5", "--limit", "1",
+    p = _cli("limit-cycle", "--case", "5", "--gamma", "1.0", "--ue", "2", "--c-ratio", "1.5", "--limit", "1",
              "--verify", "--json")
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
