@@ -1,4 +1,4 @@
-"""Limit cycles of the saturated feedback law by the describing function (docs/model.md section 8).
+"""Limit cycles of the saturated feedback law by the describing function (docs/model.md, Actuator limits and limit cycles).
 
 With the command h = S sat(c s / S) and a sensed signal s = X cos(Omega tau), the command's
 first harmonic is c N(|c| X / S) X cos(Omega tau), N the describing function of the saturation
