@@ -283,8 +283,8 @@ def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.i
     beta : float
         Mass fraction in [1e-6, 1).
     mu, j, phi : float
-        End body at u = 1 (its model: the fin section of docs/model.md): mass mu >= 0, rotary inertia j >= 0, end-force
-        coefficient phi <= 1; 0, 0, 0 is the study's free end.
+        End body at u = 1 (its model: the fin section of docs/model.md): mass mu >= 0, rotary
+        inertia j >= 0, end-force coefficient phi <= 1; 0, 0, 0 is the study's free end.
     degree : int
         Galerkin basis size N in 8..64 (default 16).
     disturbance : float
