@@ -23,6 +23,7 @@ RUN groupadd --gid 10001 app \
 WORKDIR /home/app/beam-flutter
 COPY --chown=10001:10001 pyproject.toml constraints.txt README.md ./
 COPY --chown=10001:10001 solver ./solver
+COPY --chown=10001:10001 precomputed ./precomputed
 COPY --chown=10001:10001 app ./app
 COPY --chown=10001:10001 report ./report
 USER 10001:10001

@@ -299,8 +299,8 @@ def build_parser():
     s.set_defaults(fn=cmd_sweep)
     sub.add_parser("reproduce", help="regenerate the published study: python -m solver reproduce "
                                      "--out DIR [--quick] [--recompute] (REPORT.md, CSV, PNG)")
-    s = sub.add_parser("atlas", help="rebuild the shipped atlas in solver/precomputed/atlas")
-    s.add_argument("--out", type=Path, default=None, help="folder (default: the shipped atlas, solver/precomputed/atlas)")
+    s = sub.add_parser("atlas", help="rebuild the shipped atlas in precomputed/atlas")
+    s.add_argument("--out", type=Path, default=None, help="folder (default: the shipped atlas, precomputed/atlas)")
     s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
     s.add_argument("--workers", type=int, help=_PROCESSES)
     s.add_argument("--scheduler", help=_SCHEDULER)

@@ -12,8 +12,8 @@ from ._runner import run_sweeps
 
 __all__ = ["ATLAS_DIR", "atlas_grid", "build_atlas", "load_shipped_atlas"]
 
-#: the shipped atlas: package data of solver (solver/precomputed/atlas in the repository)
-ATLAS_DIR = Path(str(resources.files(__package__) / "precomputed" / "atlas"))
+#: the shipped atlas: package data of the `precomputed` package (precomputed/atlas in the repository)
+ATLAS_DIR = Path(str(resources.files("precomputed") / "atlas"))
 GAMMA_STEP, U_E_STEP = 0.01, 0.1
 
 
@@ -37,5 +37,5 @@ def build_atlas(out=None, beta: float = BETA_REF, workers=None, scheduler=None, 
 
 
 def load_shipped_atlas(keys=None):
-    """The shipped atlas (solver/precomputed/atlas), verified against its checksums."""
+    """The shipped atlas (precomputed/atlas), verified against its checksums."""
     return load_atlas(ATLAS_DIR, keys)

@@ -14,6 +14,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+import tomllib
 import threading
 import time
 import urllib.request
@@ -93,9 +94,12 @@ def test_structure():
     assert "HEALTHCHECK" in words
     assert exec_form(dict(ins)["CMD"])[-3:] == ["-m", "app", "--production"]
     copied = [a.split()[-2] for w, a in ins if w == "COPY"]
-    assert "solver" in copied and not any(c in (".", "./") for c in copied)  # the atlas is in solver/
+    # every package of the install is copied (the atlas: the package precomputed/), nothing else
+    packages = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    assert {p.rstrip("*") for p in packages["find"]["include"]} <= set(copied) \
+        and "precomputed" in copied and not any(c in (".", "./") for c in copied), copied
     ignored = (ROOT / ".dockerignore").read_text().split()
-    assert {".git", ".venv"} <= set(ignored)
+    assert {".git", ".venv"} <= set(ignored) and not set(copied) & set(ignored)
 
 
 def test_install_is_the_readmes():

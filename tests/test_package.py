@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 IGNORE = shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", "*.pyc",
                                 ".pytest_cache", "artifacts")
 #: package data that every install must have (paths inside the wheel)
-DATA = ["solver/precomputed/atlas/manifest.json", "app/assets/style.css"]
+DATA = ["precomputed/atlas/manifest.json", "precomputed/README.md", "app/assets/style.css"]
 
 
 def free_port() -> int:
@@ -103,7 +103,7 @@ def installed(dist, tmp_path_factory):
 def test_sdist_and_wheel_carry_the_atlas_and_the_assets(dist):
     sdist, wheel = dist
     manifest = json.loads((ROOT / DATA[0]).read_text())
-    atlas = {f"solver/precomputed/atlas/{e['path']}" for e in manifest["mechanisms"].values()}
+    atlas = {f"precomputed/atlas/{e['path']}" for e in manifest["mechanisms"].values()}
     assert len(atlas) == 12
     with zipfile.ZipFile(wheel) as z:
         in_wheel = set(z.namelist())
@@ -112,6 +112,12 @@ def test_sdist_and_wheel_carry_the_atlas_and_the_assets(dist):
         in_sdist = {n.split("/", 1)[1] for n in t.getnames() if "/" in n and n.startswith(top)}
     for names in (in_wheel, in_sdist):
         assert set(DATA) | atlas <= names, sorted(set(DATA) | atlas - names)
+    # the wheel's top level: the four packages (the atlas in precomputed/, nowhere else) and its metadata
+    top = {n.split("/")[0] for n in in_wheel}
+    assert {t for t in top if not t.endswith(".dist-info")} == {"solver", "app", "report", "precomputed"}, top
+    assert not any(n.startswith("solver/precomputed") for n in in_wheel | in_sdist)
+    shipped = {f"precomputed/atlas/{p.name}" for p in (ROOT / "precomputed" / "atlas").iterdir()}
+    assert {n for n in in_wheel if n.startswith("precomputed/atlas/")} == shipped
 
 
 def test_installed_atlas_is_found_and_verified(installed):

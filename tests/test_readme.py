@@ -19,7 +19,7 @@ from support import HANG
 import solver
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCS = ["README.md", "CONTRIBUTING.md", "CHANGELOG.md", "docs/model.md", "solver/precomputed/README.md"]
+DOCS = ["README.md", "CONTRIBUTING.md", "CHANGELOG.md", "docs/model.md", "precomputed/README.md"]
 LINK = re.compile(r"(?<!!)\[[^\]]*\]\(([^)\s]+)\)|!\[[^\]]*\]\(([^)\s]+)\)")
 STUDY = "Feedback-Induced Flutter Instability of a Flexible Beam in Fluid Flow"
 
