@@ -3,7 +3,8 @@
 Every number is a solver result: the atlas (`solver.load_atlas`), a sweep at the
 atlas' resolution (`solver.sweep`, for a non-default beta or a missing atlas), a
 critical point with its waveform and loci (`solver.waveform`,
-`solver.gain_loci`), the loci in u_e (`solver.flow_loci`) and the waveform of
+`solver.gain_loci`), the loci in u_e (shipped for the atlas' beta,
+`solver.load_shipped_flow`, else `solver.atlas_flow_loci`) and the waveform of
 an eigenpair (`solver.waveform_at`).  Results are memoised on disk by their
 inputs as JSON (never pickle) in a diskcache under the app's cache folder.
 """
@@ -148,6 +149,7 @@ class Data:
         self._records: dict = {}  # id(SweepResult) -> (SweepResult, Surface): one record per surface
         self._atlas_error = ""
         self._atlas_checked = -1e9
+        self._flow: tuple | None = None  # (beta, payload) of the shipped loci in u_e, once loaded
         self._lock = threading.Lock()
         self._decoded: OrderedDict = OrderedDict()  # memo key -> (stored text, its value)
         self._decoded_lock = threading.Lock()
@@ -329,18 +331,29 @@ class Data:
         return self.memo_set(out, "point", key, gamma, u_e, beta)
 
     # --- loci in u_e at c = 0 ------------------------------------------------
+    def shipped_flow(self) -> tuple | None:
+        """(beta, {bc: loci payload}) of the shipped loci in u_e (precomputed/flow), loaded and
+        verified once; None (logged once) if they are missing or damaged: then computed."""
+        with self._lock:
+            if self._flow is None:
+                try:
+                    beta, flow = solver.load_shipped_flow()
+                    self._flow = (beta, {bc: codec.encode_loci(*lx, "u_e") for bc, lx in flow.items()})
+                except solver.AtlasError as exc:
+                    log.warning("the shipped loci in u_e are not available (%s); they are computed", exc)
+                    self._flow = (None, None)
+            return self._flow if self._flow[0] is not None else None
+
     def flow(self, beta: float) -> dict | None:
+        """The loci in u_e at c = 0 of both beams at beta: shipped, memoised, or None."""
+        shipped = self.shipped_flow()
+        if shipped is not None and shipped[0] == beta:
+            return shipped[1]
         return self.memo_get("flow", beta)
 
     def compute_flow(self, beta: float, progress=None) -> dict:
-        out = {}
-        for n, (bc, act) in enumerate((("pinned", "moment"), ("cantilever", "angle"))):
-            if progress:
-                progress(n, 2)
-            u_e_max = solver.u_e_domain(act)[1] + 1.0
-            out[bc] = codec.encode_loci(*solver.flow_loci(bc, u_e_max, beta), "u_e")
-        if progress:
-            progress(2, 2)
+        """solver.atlas_flow_loci(beta) as loci payloads {bc: ...}, memoised."""
+        out = {bc: codec.encode_loci(*lx, "u_e") for bc, lx in solver.atlas_flow_loci(beta, progress).items()}
         return self.memo_set(out, "flow", beta)
 
     def flow_waveform(self, bc: str, sensing: str, gamma: float, u_e: float, beta: float,

@@ -16,8 +16,8 @@ from ._design import OBJECTIVES, Candidate, Design, design
 from ._runner import concat_columns, concat_rows, run_sweep, run_sweeps
 from ._interrupt import Interrupted, interrupts
 from ._kernel import warm as load_kernels
-from ._io import AtlasError, load_atlas, save_atlas, write_sweep
-from ._atlas import atlas_grid, build_atlas, load_shipped_atlas
+from ._io import AtlasError, load_atlas, load_flow, save_atlas, write_sweep
+from ._atlas import atlas_flow_loci, atlas_grid, build_atlas, load_shipped_atlas, load_shipped_flow
 from . import codec
 from .codec import CodecError
 
@@ -31,6 +31,7 @@ __all__ = [
     "waveform", "waveform_at", "Waveform", "dimensional", "Dimensional",
     "truncation_check", "TruncationCheck", "design", "Design", "Candidate", "OBJECTIVES",
     "sweep", "SweepResult", "run_sweep", "run_sweeps", "concat_rows", "concat_columns", "Interrupted", "interrupts", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
-    "atlas_grid", "build_atlas", "load_shipped_atlas", "codec", "CodecError",
+    "atlas_grid", "build_atlas", "load_shipped_atlas", "atlas_flow_loci", "load_flow", "load_shipped_flow",
+    "codec", "CodecError",
     "load_kernels",
 ]

@@ -224,9 +224,11 @@ def cmd_sweep(a):
 
 
 def cmd_atlas(a):
-    from ._atlas import build_atlas
+    from ._atlas import build_atlas, build_flow
+    if a.flow:
+        return {"out": str(build_flow(a.out, a.beta)), "part": "flow"}
     folder = build_atlas(a.out, a.beta, a.workers, a.scheduler, progress=not a.json)
-    return {"out": str(folder)}
+    return {"out": str(folder), "part": "surfaces"}
 
 
 def build_parser():
@@ -299,8 +301,13 @@ def build_parser():
     s.set_defaults(fn=cmd_sweep)
     sub.add_parser("reproduce", help="regenerate the published study: python -m solver reproduce "
                                      "--out DIR [--quick] [--recompute] (REPORT.md, CSV, PNG)")
-    s = sub.add_parser("atlas", help="rebuild the shipped atlas in precomputed/atlas")
-    s.add_argument("--out", type=Path, default=None, help="folder (default: the shipped atlas, precomputed/atlas)")
+    s = sub.add_parser("atlas", help="rebuild the shipped atlas in precomputed/atlas (with --flow: the "
+                                     "loci in u_e at c = 0 in precomputed/flow)")
+    s.add_argument("--out", type=Path, default=None,
+                   help="folder (default: the shipped one, precomputed/atlas, or precomputed/flow with --flow)")
+    s.add_argument("--flow", action="store_true",
+                   help="write the loci in u_e at c = 0 of both beams (pinned-free, cantilever) instead "
+                        "of the surfaces (~15 s, in this process: --workers and --scheduler do not apply)")
     s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
     s.add_argument("--workers", type=int, help=_PROCESSES)
     s.add_argument("--scheduler", help=_SCHEDULER)

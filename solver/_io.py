@@ -9,6 +9,11 @@ float32 `eta, k_bar, psf, wave_speed, eta_star` (NaN where undefined) and
 bool `positive_thrust`, all indexed [i, j] for gamma[i], u_e[j].  Version 2
 adds float32 `thrust_te, power_te, eta_te` and bool `truncation_sensitive`;
 version 1 is still read, these four fields then being None (not computed).
+
+Flow-loci format (version FLOW_VERSION): the loci in u_e at c = 0 of the pinned-free beam and
+the cantilever at one beta, a folder with `manifest.json` (format name and version, solver
+version, beta, the file's name and SHA-256) and one JSON file {"beta", "pinned", "cantilever"},
+each beam's entry the codec's loci schema (`codec.encode_loci`, parameter 'u_e').
 """
 from __future__ import annotations
 
@@ -24,12 +29,15 @@ from . import codec
 from .codec import KINDS, OPTIONAL, SWEEP_FIELDS, _cells, _sweep_arrays  # noqa: F401 - OPTIONAL: solver._io.OPTIONAL
 from ._sweep import SweepResult
 
-__all__ = ["KINDS", "SWEEP_FIELDS", "ATLAS_VERSION", "to_npz_bytes", "from_npz_bytes", "write_sweep",
-           "save_atlas", "load_atlas", "AtlasError"]
+__all__ = ["KINDS", "SWEEP_FIELDS", "ATLAS_VERSION", "FLOW_VERSION", "to_npz_bytes", "from_npz_bytes",
+           "write_sweep", "save_atlas", "load_atlas", "save_flow", "load_flow", "AtlasError"]
 
 ATLAS_VERSION = 2
 READS_VERSIONS = (1, 2)  #: atlas versions load_atlas accepts
 ATLAS_FORMAT = "beam-flutter-atlas"
+FLOW_VERSION = 1
+FLOW_FORMAT = "beam-flutter-flow-loci"
+FLOW_FILE = "loci_u_e.json"
 
 
 class AtlasError(RuntimeError):
@@ -123,17 +131,7 @@ def load_atlas(folder, keys=None) -> dict:
     if not isinstance(folder, (str, os.PathLike)):
         raise TypeError(f"folder must be a path, got {folder!r}")
     folder = Path(folder)
-    try:
-        manifest = json.loads((folder / "manifest.json").read_text())
-    except (OSError, ValueError) as exc:
-        why = exc.strerror if isinstance(exc, OSError) else f"not JSON ({exc})"
-        raise AtlasError(f"cannot read the atlas manifest in {folder.name}: {why}") from None
-    if not isinstance(manifest, dict) or manifest.get("format") != ATLAS_FORMAT \
-            or manifest.get("version") not in READS_VERSIONS:
-        got = manifest if not isinstance(manifest, dict) else \
-            f"{manifest.get('format')!r} version {manifest.get('version')!r}"
-        raise AtlasError(f"atlas format {got} is not {ATLAS_FORMAT!r} version "
-                         f"{' or '.join(map(str, READS_VERSIONS))}")
+    manifest = _manifest(folder, "atlas", ATLAS_FORMAT, READS_VERSIONS)
     out = {}
     try:
         entries = [(str(key), Path(str(e["path"])).name, str(e["sha256"]))
@@ -143,14 +141,75 @@ def load_atlas(folder, keys=None) -> dict:
     for key, name, sha in entries:
         if keys is not None and key not in keys:
             continue
-        try:
-            data = (folder / name).read_bytes()
-        except OSError as exc:
-            raise AtlasError(f"atlas file for {key} is missing: {exc.strerror}") from None
-        if hashlib.sha256(data).hexdigest() != sha:
-            raise AtlasError(f"atlas file for {key} fails its checksum (damaged or edited)")
+        data = _verified(folder / name, sha, f"atlas file for {key}")
         try:
             out[key] = codec.from_npz(data, "SweepResult")
         except Exception as exc:  # noqa: BLE001 - a manifest and file edited together
             raise AtlasError(f"atlas file for {key} cannot be read ({type(exc).__name__})") from None
     return out
+
+
+def _manifest(folder: Path, what: str, fmt: str, versions) -> dict:
+    """The manifest.json of an atlas or flow-loci folder, of format fmt and one of versions."""
+    try:
+        manifest = json.loads((folder / "manifest.json").read_text())
+    except (OSError, ValueError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) else f"not JSON ({exc})"
+        raise AtlasError(f"cannot read the {what} manifest in {folder.name}: {why}") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != fmt or manifest.get("version") not in versions:
+        got = manifest if not isinstance(manifest, dict) else \
+            f"{manifest.get('format')!r} version {manifest.get('version')!r}"
+        raise AtlasError(f"{what} format {got} is not {fmt!r} version {' or '.join(map(str, versions))}")
+    return manifest
+
+
+def _verified(path: Path, sha: str, what: str) -> bytes:
+    """The bytes of path, checked against its SHA-256 from the manifest."""
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise AtlasError(f"{what} is missing: {exc.strerror}") from None
+    if hashlib.sha256(data).hexdigest() != sha:
+        raise AtlasError(f"{what} fails its checksum (damaged or edited)")
+    return data
+
+
+def save_flow(flow: dict, beta: float, folder, solver_version: str) -> Path:
+    """Write the flow-loci folder (see the module doc) of flow = {bc: (loci, crossings)} at beta."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    p = folder / FLOW_FILE
+    p.write_text(json.dumps({"beta": float(beta), **{bc: codec.encode_loci(*lx, "u_e")
+                                                     for bc, lx in flow.items()}}, allow_nan=False))
+    manifest = {"format": FLOW_FORMAT, "version": FLOW_VERSION, "solver_version": solver_version,
+                "beta": float(beta), "created_by": "python -m solver atlas --flow", "beams": list(flow),
+                "path": p.name, "sha256": _sha256(p)}
+    (folder / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
+    return folder
+
+
+def load_flow(folder) -> tuple[float, dict]:
+    """Load and verify a flow-loci folder: (beta, {bc: (loci, crossings)}). Raises AtlasError on
+    any mismatch (another format or version, a checksum, a malformed file)."""
+    if not isinstance(folder, (str, os.PathLike)):
+        raise TypeError(f"folder must be a path, got {folder!r}")
+    folder = Path(folder)
+    manifest = _manifest(folder, "flow loci", FLOW_FORMAT, (FLOW_VERSION,))
+    try:
+        name, sha, beta = Path(str(manifest["path"])).name, str(manifest["sha256"]), float(manifest["beta"])
+    except (KeyError, TypeError, ValueError):
+        raise AtlasError("the flow-loci manifest is malformed (path, sha256 or beta missing)") from None
+    data = _verified(folder / name, sha, "the flow-loci file")
+    try:
+        d = json.loads(data)
+        if float(d["beta"]) != beta:
+            raise ValueError("its beta is not the manifest's")
+        out = {}
+        for bc in ("pinned", "cantilever"):
+            parameter, loci, crossings = codec.decode_loci(d[bc])
+            if parameter != "u_e":
+                raise ValueError(f"the {bc} loci are over {parameter}, not u_e")
+            out[bc] = (loci, crossings)
+    except Exception as exc:  # noqa: BLE001 - a manifest and file edited together
+        raise AtlasError(f"the flow-loci file cannot be read ({type(exc).__name__}: {exc})") from None
+    return beta, out

@@ -174,7 +174,8 @@ def _sweep(d):
 
 @summarises("atlas")
 def _atlas(d):
-    return f"wrote the atlas to {d['out']}"
+    what = "the loci in u_e at c = 0" if d.get("part") == "flow" else "the atlas"
+    return f"wrote {what} to {d['out']}"
 
 
 def _accepted(check, value) -> bool:

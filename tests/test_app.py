@@ -833,6 +833,26 @@ def test_flow_view_and_job(ctx, data):
     assert flow.flow_view(ctx, {"key": CASE3.key, "beta": solver.BETA_REF}, None, "u_e")[2] == solver.BETA_REF
 
 
+def test_shipped_flow_loci_are_served_without_a_job(tmp_path, monkeypatch):
+    """?tab=u_e at the atlas' beta: the loci in u_e come from precomputed/flow at once (issue 28,
+    item 1): no background run is requested and nothing is computed or memoised; another beta
+    is still computed in the background."""
+    def no_computation(*args, **kwargs):
+        raise AssertionError("the shipped loci in u_e were computed again")
+
+    monkeypatch.setattr(solver, "atlas_flow_loci", no_computation)
+    fresh = Data(None, tmp_path / "cache")
+    fig, request, shown = flow.flow_view(Context(fresh, FakeBeams()), {"key": CASE3.key, "beta": solver.BETA_REF})
+    assert request is no_update and shown == solver.BETA_REF
+    beta, shipped = solver.load_shipped_flow()
+    want = go.Figure(flow.flow_argand({bc: solver.codec.encode_loci(*lx, "u_e") for bc, lx in shipped.items()}))
+    assert go.Figure(fig).to_plotly_json() == want.to_plotly_json()
+    assert sum(len(lx[0]) for lx in shipped.values()) == len([t for t in want.data if t.mode == "lines"]) > 10
+    assert fresh.memo_get("flow", beta) is None
+    fig, request, shown = flow.flow_view(Context(fresh, FakeBeams()), {"key": CASE3.key, "beta": 0.5})
+    assert request["beta"] == 0.5 and shown is None  # not shipped: a background run
+
+
 def test_layout_and_options():
     page = layout.serve_layout(8080)
     ids = set()

@@ -33,7 +33,8 @@ ROOT = Path(__file__).resolve().parents[1]
 IGNORE = shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", "*.pyc",
                                 ".pytest_cache", "artifacts")
 #: package data that every install must have (paths inside the wheel)
-DATA = ["precomputed/atlas/manifest.json", "precomputed/README.md", "app/assets/style.css"]
+DATA = ["precomputed/atlas/manifest.json", "precomputed/flow/manifest.json", "precomputed/flow/loci_u_e.json",
+        "precomputed/README.md", "app/assets/style.css"]
 
 
 def free_port() -> int:
@@ -116,15 +117,17 @@ def test_sdist_and_wheel_carry_the_atlas_and_the_assets(dist):
     top = {n.split("/")[0] for n in in_wheel}
     assert {t for t in top if not t.endswith(".dist-info")} == {"solver", "app", "report", "precomputed"}, top
     assert not any(n.startswith("solver/precomputed") for n in in_wheel | in_sdist)
-    shipped = {f"precomputed/atlas/{p.name}" for p in (ROOT / "precomputed" / "atlas").iterdir()}
-    assert {n for n in in_wheel if n.startswith("precomputed/atlas/")} == shipped
+    shipped = {f"precomputed/{d}/{p.name}" for d in ("atlas", "flow") for p in (ROOT / "precomputed" / d).iterdir()}
+    assert {n for n in in_wheel if n.startswith(("precomputed/atlas/", "precomputed/flow/"))} == shipped
 
 
 def test_installed_atlas_is_found_and_verified(installed):
     py, env, cwd = installed
     code = ("import json, numpy as np, solver, app; a = solver.load_shipped_atlas(); "
-            "print(json.dumps({'files': [solver.__file__, app.__file__, str(solver._atlas.ATLAS_DIR)], "
-            "'c_cr': {k: float(np.nansum(np.abs(r.c_cr))) for k, r in a.items()}}))")
+            "beta, fl = solver.load_shipped_flow(); "
+            "print(json.dumps({'files': [solver.__file__, app.__file__, str(solver._atlas.ATLAS_DIR), "
+            "str(solver._atlas.FLOW_DIR)], 'c_cr': {k: float(np.nansum(np.abs(r.c_cr))) for k, r in a.items()}, "
+            "'flow': {bc: [x.value for x in lx[1]] for bc, lx in fl.items()}}))")
     r = subprocess.run([py, "-c", code], cwd=cwd, env=env, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]
     got = json.loads(r.stdout)
@@ -133,6 +136,8 @@ def test_installed_atlas_is_found_and_verified(installed):
     import solver
     want = {k: float(np.nansum(np.abs(r.c_cr))) for k, r in solver.load_shipped_atlas().items()}
     assert got["c_cr"] == want and len(want) == 12
+    _, flow = solver.load_shipped_flow()
+    assert got["flow"] == {bc: [x.value for x in lx[1]] for bc, lx in flow.items()} and len(got["flow"]) == 2
 
 
 def test_installed_app_serves_healthz_and_every_asset_of_the_page(installed):
