@@ -189,6 +189,9 @@ def main(argv=None):
         if a.production:
             threading.Thread(target=warm_up, args=(data,), name="warm-up", daemon=True).start()
             return serve_production(a, data, beams)
+        # SIGTERM ends the server as Ctrl-C does: through its clean-up, which ends the background
+        # jobs and their host (JobManager.shutdown, at exit); by default it would skip it
+        signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
         create_app(data, beams, job_host=True).run(host=a.host, port=a.port, debug=a.debug)
     finally:
         if beams is not None:

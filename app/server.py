@@ -1,6 +1,8 @@
 """The Dash app: layout, callbacks, background-callback manager, the viser scenes and a warm-up."""
 from __future__ import annotations
 
+import atexit
+import contextlib
 import functools
 import logging
 import os
@@ -13,7 +15,8 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 
 import diskcache
-import psutil
+import multiprocess.util  # noqa: F401 - its exit handler (which joins the jobs Dash forked) is
+import psutil             # registered before JobManager.shutdown's, so it runs after it
 from dash import Dash, DiskcacheManager, html
 
 import solver
@@ -94,10 +97,20 @@ class JobManager(DiskcacheManager):
     (SQLite forbids carrying a connection across fork()): a job forked while a request wrote to
     the memo could never write (tests/test_jobhost.py), and a job's committed surface was seen
     by the job alone, so the page filed it again and again.
+
+    The server's exit ends its jobs: `shutdown` (run at exit) kills the jobs it forked and
+    closes the job host's pipe, upon which the host kills the jobs it forked; both are waited
+    for, so that no job outlives the server (a Ctrl-C on `python -m app` left them running).
     """
 
     _seen = threading.local()
-    _host = None  #: (pid, requests, replies, lock) of the job host, once started
+
+    def __init__(self, cache=None, cache_by=None, expire=None):
+        super().__init__(cache, cache_by, expire)
+        self._host = None  #: (pid, requests, replies, lock) of the job host, once started
+        self._forked: set[int] = set()  #: pids of the jobs forked by this process (no job host)
+        self._owner = os.getpid()  #: the server process (a forked copy never runs shutdown)
+        atexit.register(self.shutdown)
 
     def start_host(self) -> None:
         """Fork the job host now; this thread's connections are closed first (they reopen when
@@ -120,12 +133,40 @@ class JobManager(DiskcacheManager):
         self._host = (pid, Connection(req_w, readable=False), Connection(rep_r, writable=False),
                       threading.Lock())
 
-    def stop_host(self) -> None:
-        """Close the job host's pipe: it ends (its running jobs go on)."""
+    def stop_host(self, timeout: float = 10.0) -> int | None:
+        """Close the job host's pipe: it kills its running jobs and ends; wait for it (at most
+        timeout s, then it and its jobs are killed) and return its exit code (None: no host)."""
         host, self._host = self._host, None
-        if host is not None:
-            host[1].close()
-            host[2].close()
+        if host is None:
+            return None
+        host[1].close()
+        host[2].close()
+        try:
+            proc = psutil.Process(host[0])
+            try:
+                return proc.wait(timeout)
+            except psutil.TimeoutExpired:
+                log.error("the job host did not end in %g s; it and its jobs are killed", timeout)
+                _kill(proc.children(recursive=True) + [proc])
+                return proc.wait(timeout)
+        except (psutil.Error, ChildProcessError):  # already gone
+            return None
+
+    def shutdown(self, timeout: float = 10.0) -> None:
+        """End every job of this server and its job host, and wait for them (see the class doc);
+        run at exit.  Nothing in any other process than the server (a forked copy)."""
+        if os.getpid() != self._owner:
+            return
+        import multiprocess  # Dash forks a job (no job host) as a multiprocess.Process
+        mine = [p for p in multiprocess.active_children() if p.pid in self._forked]
+        for p in mine:
+            with contextlib.suppress(psutil.Error):
+                _kill(psutil.Process(p.pid).children(recursive=True))
+            p.kill()
+        for p in mine:
+            p.join(timeout)
+        self._forked.clear()
+        self.stop_host(timeout)
 
     def _serve(self, requests: Connection, replies: Connection) -> None:
         """The job host: fork a job for every request until the server closes its end.  The
@@ -138,7 +179,10 @@ class JobManager(DiskcacheManager):
         while True:
             try:
                 bkey, *args = requests.recv()
-            except EOFError:
+            except EOFError:  # the server has closed its end (or gone): its jobs go too
+                running = psutil.Process().children(recursive=True)
+                _kill(running)
+                psutil.wait_procs(running, timeout=10.0)
                 return
             pid = os.fork()
             if pid == 0:
@@ -170,7 +214,7 @@ class JobManager(DiskcacheManager):
         """Start a job (Dash's call): by the job host if there is one, else forked here."""
         bkey = next((k for k, f in self.func_registry.items() if f is job_fn), None)
         if self._host is None or bkey is None:
-            return super().call_job_fn(key, job_fn, args, context)
+            return self._fork_here(key, job_fn, args, context)
         expire = self.expire
         if expire is None and self.cache_by is None:
             expire = self.UNCACHED_RESULT_EXPIRE
@@ -185,7 +229,15 @@ class JobManager(DiskcacheManager):
             why = f"has gone ({type(exc).__name__})"
         log.error("the job host %s; background jobs are forked by the server from now on", why)
         self.stop_host()
-        return super().call_job_fn(key, job_fn, args, context)
+        return self._fork_here(key, job_fn, args, context)
+
+    def _fork_here(self, key, job_fn, args, context):
+        """Dash's own start of a job: forked by this process (noted, for shutdown)."""
+        import multiprocess
+        pid = super().call_job_fn(key, job_fn, args, context)
+        self._forked.intersection_update({p.pid for p in multiprocess.active_children()})  # ended ones go
+        self._forked.add(pid)
+        return pid
 
     def get_result(self, key, job):
         """The result, also of a job that finished between Dash's read and its job_running
@@ -221,6 +273,13 @@ class JobManager(DiskcacheManager):
         if seen is not None and seen[0] == job:
             return seen[1]
         return job is not None and server_copy(job) is not None
+
+
+def _kill(procs) -> None:
+    """SIGKILL every process of procs that is still there."""
+    for p in procs:
+        with contextlib.suppress(psutil.Error):
+            p.kill()
 
 
 HOST_REPLY_MAX_S = 120.0  #: the longest wait for the job host to fork a job (it loads the kernels first)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._interrupt import end_leftovers, interrupt_in
+from ._interrupt import end_leftovers, end_tracker, interrupt_in
 from ._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 from ._summary import summary
 from . import codec
@@ -341,15 +341,18 @@ def _command(name: str):
 
 
 def main(argv=None) -> int:
-    """Run one command; SIGINT / SIGTERM stop it with one line and exit 130 / 143."""
+    """Run one command; SIGINT / SIGTERM stop it with one line and exit 130 / 143, once every
+    process it started has ended (its workers are ended, not left to finish)."""
     try:
         with interrupts():
             return _run(sys.argv[1:] if argv is None else list(argv))
     except Interrupted as exc:
         sys.stderr.write(exc.line() + "\n")
+        exc.__traceback__ = exc.__context__ = exc.__cause__ = None  # the frames that hold the pool go
         if end_leftovers():  # threads of a library (kaleido) would finish their work first
             sys.stdout.flush()
             sys.stderr.flush()
+            end_tracker()
             os._exit(exc.exit_code)
         return exc.exit_code
 
@@ -378,4 +381,6 @@ def _run(argv) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    code = main()
+    end_tracker()  # the process's last child: multiprocessing's tracker would outlive it
+    raise SystemExit(code)

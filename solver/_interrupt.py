@@ -11,7 +11,8 @@ import contextlib
 import signal
 import threading
 
-__all__ = ["Interrupted", "interrupts", "held_back", "deferred", "checkpoint", "interrupt_in", "end_leftovers"]
+__all__ = ["Interrupted", "interrupts", "held_back", "deferred", "checkpoint", "interrupt_in", "end_leftovers",
+           "end_tracker"]
 
 
 class Interrupted(KeyboardInterrupt):
@@ -55,6 +56,25 @@ def end_leftovers(timeout: float = 5.0) -> bool:
         with contextlib.suppress(psutil.Error):
             p.kill()
     return any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread())
+
+
+def end_tracker() -> None:
+    """Stop multiprocessing's resource tracker now, if a pool of spawned workers started it.
+
+    The tracker (a child process that unlinks the pool's named semaphores) otherwise ends only
+    once this process has exited, so the command's exit left a descendant running.  Called by
+    the command line as its last step, after every worker has ended (end_leftovers on an
+    interrupt): the locks no longer referenced are collected first, so that the tracker has
+    nothing left to clean up and exits at once; this waits for it.
+    """
+    import gc
+    from multiprocessing import resource_tracker
+    tracker = resource_tracker._resource_tracker  # the process's one tracker (multiprocessing's own)
+    if getattr(tracker, "_pid", None) is None:
+        return
+    gc.collect()  # the finalizers of collected locks unregister them first
+    with contextlib.suppress(OSError, AttributeError):
+        tracker._stop()  # closes its pipe; it exits and is reaped here
 
 
 _deferring = [0]  #: depth of deferred() blocks in the main thread

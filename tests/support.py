@@ -94,3 +94,53 @@ def cli(*args, process=False, cwd=None):
         except SystemExit as exc:  # argparse: --help, --version, bad flags
             code = exc.code
     return code, out.getvalue(), err.getvalue()
+
+
+class Descendants:
+    """Every descendant process of `pid` seen while it runs (polled every `poll` s in a thread,
+    so that a worker started late is seen too), for a check of what outlived it.
+
+    `outlived()`, called right after the process ended, lists those still running (a zombie is
+    not: it has ended, only its exit status is left).
+    """
+
+    def __init__(self, pid: int, poll: float = 0.02):
+        import threading
+
+        import psutil
+        self.root, self.seen, self.what, self.poll = psutil.Process(pid), {}, {}, poll
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._watch, daemon=True, name=f"descendants-{pid}")
+        self._thread.start()
+
+    def _watch(self):
+        import psutil
+        while not self._done.is_set():
+            try:
+                for p in self.root.children(recursive=True):
+                    p = self.seen.setdefault(p.pid, p)
+                    with contextlib.suppress(psutil.Error):  # again: a spawned child execs
+                        self.what[p.pid] = " ".join(p.cmdline())[-120:] or self.what.get(p.pid, "")
+            except psutil.Error:  # it has ended
+                return
+            self._done.wait(self.poll)
+
+    def outlived(self) -> list:
+        """The descendants seen that still run now (call it right after the process ended), as
+        (process, its command line)."""
+        import psutil
+        self._done.set()
+        alive = []
+        for p in list(self.seen.values()):
+            with contextlib.suppress(psutil.Error):
+                if p.is_running() and p.status() != psutil.STATUS_ZOMBIE:
+                    alive.append((p, self.what.get(p.pid, "?")))
+        return alive
+
+    def sweep_up(self, alive) -> None:
+        """Kill what outlived the process (a failed test leaves nothing running)."""
+        import psutil
+        for p, _ in alive:
+            with contextlib.suppress(psutil.Error):
+                p.kill()
+        self._thread.join()

@@ -89,8 +89,8 @@ def test_damaged_inline_entries_and_deleted_files(data):
     assert data.memo_get("small") is None and data.discarded("small")
     for f in _memo_files(data):
         f.unlink()
-    assert data.flow(B) is None
-    assert data.compute_flow(B) == flow
+    assert data.memo_get("flow", B) is None  # (data.flow(B) is the shipped one at the atlas' beta)
+    assert data.compute_flow(B) == flow == data.flow(B)
 
 
 def test_memo_folder_deleted_while_serving(data):

@@ -101,5 +101,5 @@ def test_a_job_from_the_host_writes_while_the_server_writes(tiny_atlas, tmp_path
     psutil.Process(killed).kill()
     wait_until(lambda: not manager.job_running(killed), "the killed job gone")
     assert not manager.returned(killed)  # ended without returning
-    manager.stop_host()
-    assert psutil.Process(host).wait(HANG) == 0  # the host ends with its server's pipe
+    assert manager.stop_host() == 0  # the host ends with its server's pipe, waited for
+    assert not psutil.pid_exists(host)
