@@ -29,8 +29,6 @@ JOB_START_MAX_S = 120.0  #: ... and, while a copy of the server forked since it 
 JOB_WHAT = {"surface": "the computation of the surfaces", "point": "the computation of the loci",
             "flow": "the computation of the loci in u_e"}
 JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta"), "surface": ("key", "beta"), "flow": ("beta",)}
-#: True in a job forked by the job host (app.server.JobManager), which marks its return
-HOSTED = False
 
 
 def _is_copy(status, cmdline) -> bool:
@@ -79,8 +77,10 @@ def _token(kind, request: dict) -> list:
 
 
 def started(ctx, kind, request: dict) -> None:
-    """Note in the memo that this process (a background job) works on `request`."""
-    ctx.data.memo_set({"pid": os.getpid(), "t": request.get("t"), "hosted": HOSTED},
+    """Note in the memo that this process (a background job) works on `request`, and whether the
+    job host forked it (ctx.manager.hosted: then its return is marked, see delivered)."""
+    hosted = bool(getattr(ctx.manager, "hosted", False))
+    ctx.data.memo_set({"pid": os.getpid(), "t": request.get("t"), "hosted": hosted},
                       "job", kind, *_token(kind, request))
 
 

@@ -103,10 +103,10 @@ class JobManager(DiskcacheManager):
     for, so that no job outlives the server (a Ctrl-C on `python -m app` left them running).
     """
 
-    _seen = threading.local()
-
     def __init__(self, cache=None, cache_by=None, expire=None):
         super().__init__(cache, cache_by, expire)
+        self._seen = threading.local()  #: per thread: what get_result saw, for the next job_running
+        self.hosted = False  #: True in a job forked by the job host, which marks its return
         self._host = None  #: (pid, requests, replies, lock) of the job host, once started
         self._forked: set[int] = set()  #: pids of the jobs forked by this process (no job host)
         self._owner = os.getpid()  #: the server process (a forked copy never runs shutdown)
@@ -191,7 +191,7 @@ class JobManager(DiskcacheManager):
                     signal.signal(signal.SIGCHLD, signal.SIG_DFL)
                     requests.close()
                     replies.close()
-                    jobs.HOSTED = True  # its note says so (jobs.started): returned() applies
+                    self.hosted = True  # its note says so (jobs.started): returned() applies
                     *args, expire = args
                     self.func_registry[bkey](*args, expire=expire)  # Dash's: keeps the answer
                     self.handle.set((RETURNED, os.getpid()), True, expire=RETURNED_S)

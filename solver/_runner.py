@@ -19,7 +19,7 @@ import threading
 import numpy as np
 
 from . import _kernel
-from ._cache import FORMAT, _open
+from ._cache import FORMAT, SolverCache
 from ._interrupt import Interrupted, checkpoint, deferred, held_back, interrupt_in
 from ._io import from_npz_bytes, to_npz_bytes
 from ._laws import BETA_REF, Mechanism, check_count
@@ -94,7 +94,12 @@ def _keys_of(t):
 
 def _execute(tasks, workers, scheduler, progress, use_cache, desc) -> dict:
     """{task: {key: npz bytes}}, from the cache or computed; Interrupted if stopped."""
-    cache = _open() if use_cache else None
+    with SolverCache() if use_cache else contextlib.nullcontext() as owner:
+        return _execute_in(tasks, workers, scheduler, progress, owner.store() if owner else None, desc)
+
+
+def _execute_in(tasks, workers, scheduler, progress, cache, desc) -> dict:
+    """_execute with cache (a diskcache.Cache, or None: no cache)."""
     done, saved, bar = {}, set(), None
 
     def finish(t, out):

@@ -112,7 +112,7 @@ def test_planted_pickle_is_refused_not_unpickled(data, tmp_path):
     assert not marker.exists()
     # the solver's cache too
     from solver import _cache
-    cache = _cache._open()
+    cache = _cache.SolverCache().store()
     assert cache is not None
     full = json.dumps(["v", _cache.FORMAT, "planted"])
     plain = diskcache.Cache(cache.directory)
@@ -122,6 +122,35 @@ def test_planted_pickle_is_refused_not_unpickled(data, tmp_path):
     assert not marker.exists()
     with pytest.raises(TypeError, match="cache values must be str"):
         open_cache(tmp_path / "c", 2 ** 20).set("k", {"a": 1})
+
+
+def test_solver_caches_share_no_state(tmp_path, monkeypatch):
+    """No module state in solver._cache (issue 27, item 3): each SolverCache owns its folder and
+    connection; cached_json reads $FLUTTER_CACHE_DIR when called (a changed folder is used, 'off'
+    stores nothing); a sweep's chunks go to the folder named when it runs."""
+    import numpy as np
+
+    import solver
+    from solver import _cache
+    key, calls = ("share-no-state",), []
+
+    def compute():
+        calls.append(1)
+        return 7
+
+    with _cache.SolverCache(tmp_path / "a") as a, _cache.SolverCache(tmp_path / "b") as b:
+        assert a.cached_json(key, compute, int, int) == 7 and b.cached_json(key, compute, int, int) == 7
+        assert len(calls) == 2  # b did not see a's entry
+        assert a.cached_json(key, compute, int, int) == 7 and len(calls) == 2  # a did
+        assert a.store().directory != b.store().directory
+    for folder in ("c", "off", "c"):
+        monkeypatch.setenv("FLUTTER_CACHE_DIR", str(tmp_path / folder) if folder != "off" else "off")
+        _cache.cached_json(key, compute, int, int)
+    assert len(calls) == 4  # c computed once, off once, c again from its entry
+    assert not (tmp_path / "off").exists() and not hasattr(_cache, "_cache")
+    monkeypatch.setenv("FLUTTER_CACHE_DIR", str(tmp_path / "sweeps"))
+    solver.run_sweep([solver.CASES[3]], np.array([0.85]), np.array([5.0]), workers=1)
+    assert any((tmp_path / "sweeps").iterdir())
 
 
 def test_cache_size_limit_evicts_old_entries_and_keeps_serving(tiny_atlas, tmp_path):

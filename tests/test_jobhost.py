@@ -103,3 +103,25 @@ def test_a_job_from_the_host_writes_while_the_server_writes(tiny_atlas, tmp_path
     assert not manager.returned(killed)  # ended without returning
     assert manager.stop_host() == 0  # the host ends with its server's pipe, waited for
     assert not psutil.pid_exists(host)
+
+
+def test_two_managers_share_no_state(tiny_atlas, tmp_path):
+    """No shared mutable state (issue 27, item 3): what one JobManager's get_result saw is told
+    to its own next job_running only, and `hosted` (set in a job its host forked) is the
+    manager's own: jobs.started notes the flag of the context's manager."""
+    from app import jobs
+    from app.common import Context
+    from app.data import Data
+    from app.server import JobManager
+    first, second = (JobManager(diskcache.Cache(str(tmp_path / n))) for n in ("a", "b"))
+    gone = psutil.Popen(["true"])  # a pid that no longer runs a copy of this server
+    gone.wait()
+    assert first.get_result("k", os.getpid()) is first.UNDEFINED  # running: a copy of this process
+    assert second.job_running(gone.pid) is False  # not told what the first one saw
+    assert first.job_running(os.getpid()) is True and getattr(first._seen, "answer", 1) is None
+    assert not hasattr(jobs, "HOSTED")
+    first.hosted = True  # as in a job its host forked
+    data = Data(tiny_atlas, tmp_path / "cache")
+    for manager, hosted in ((first, True), (second, False), (None, False)):
+        jobs.started(Context(data, None, manager), "flow", {"beta": 0.5, "t": 1.0})
+        assert data.memo_get("job", "flow", 0.5)["hosted"] is hosted

@@ -281,7 +281,6 @@ def test_atlas_version_2_fields_and_version_1_still_read(tmp_path):
 def test_cache_resume_and_corruption(tmp_path, monkeypatch):
     monkeypatch.setenv("FLUTTER_CACHE_DIR", str(tmp_path / "cache"))
     from solver import _cache, _runner
-    monkeypatch.setattr(_cache, "_cache", None)
     m = solver.CASES[4]
     g = np.round(np.linspace(0.2, 0.9, _runner.CHUNK_ROWS + 2), 10)
     u = np.array([3.0, 7.0])
@@ -295,7 +294,7 @@ def test_cache_resume_and_corruption(tmp_path, monkeypatch):
     assert len(calls) == n_chunks  # everything from the cache
     assert np.array_equal(first.c_cr, again.c_cr, equal_nan=True)
     # damage one stored chunk: it is recomputed, not trusted
-    cache = _cache._open()
+    cache = _cache.SolverCache().store()  # the folder named now
     key = next(k for k in cache.iterkeys() if "sweep-chunk" in k)
     cache.set(key, b"not an npz file")
     third = run_sweep([m], g, u, workers=1)[m.key]
