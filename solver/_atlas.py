@@ -11,6 +11,7 @@ from ._api import flow_loci
 from ._io import load_atlas, load_flow, save_atlas, save_flow
 from ._laws import BETA_REF, all_mechanisms, check_beta, gamma_domain, u_e_domain
 from ._runner import run_sweeps
+from ._version import __version__
 
 __all__ = ["ATLAS_DIR", "FLOW_DIR", "FLOW_BEAMS", "atlas_grid", "build_atlas", "load_shipped_atlas",
            "atlas_flow_loci", "build_flow", "load_shipped_flow"]
@@ -35,7 +36,6 @@ def atlas_grid(actuation: str, sensing: str):
 
 def build_atlas(out=None, beta: float = BETA_REF, workers=None, scheduler=None, progress=True):
     """Compute all 12 mechanisms on their domains (with the truncation check) and write the atlas."""
-    from . import __version__
     grids = [([m for m in all_mechanisms() if (m.actuation, m.sensing) == (act, sen)], *atlas_grid(act, sen))
              for act in ("moment", "angle") for sen in ("curvature", "slope", "displacement")]
     results = run_sweeps(grids, beta, None, workers, scheduler, progress, truncation=True,
@@ -89,7 +89,6 @@ def atlas_flow_loci(beta: float = BETA_REF, progress=None) -> dict:
 
 def build_flow(out=None, beta: float = BETA_REF) -> Path:
     """Compute atlas_flow_loci(beta) and write it as a flow-loci folder (default: the shipped one)."""
-    from . import __version__
     return save_flow(atlas_flow_loci(beta), beta, out or FLOW_DIR, __version__)
 
 

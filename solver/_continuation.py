@@ -24,12 +24,13 @@ import numpy as np
 # server, and a child forked while another thread imports a module waits for its import lock forever
 from scipy.optimize import brentq
 
-from . import _kernel
+from . import _kernel, codec
 from ._records import Crossing, Label
 
 __all__ = ["Segment", "Tracer"]
 
 
+@codec.record({"label": "L", "p": "F", "omega": "Z", "on_axis": "b", "end": "s", "message": "s"})
 @dataclass(frozen=True)
 class Segment:
     """One smooth piece of a locus: parameter values p and eigenvalues omega."""

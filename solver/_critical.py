@@ -5,7 +5,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from . import _engine
+from . import _engine, codec
 from ._engine import in_scope, start_spectrum, tracer
 from ._laws import (BETA_REF, Law, Mechanism, check_beta, check_branches, check_gain, check_gamma,
                     check_law, check_u_e)
@@ -23,6 +23,9 @@ def gain_bound(law: Law) -> float:
     return _engine.gain_bound(law)
 
 
+@codec.record({"actuation": "s", "sensing": "s", "sign": "s", **codec.each("f", "gamma", "u_e", "beta"),
+               "c_cr": "f?", "omega_cr": "f?", "kind": "s", "band": "i?", "mode": "s?", "branches": "i",
+               "method": "s", "success": "b", "message": "s"})
 @dataclass(frozen=True)
 class CriticalPoint:
     """Onset of instability for a mechanism at (gamma, u_e).
@@ -144,6 +147,8 @@ def _tracking(mech, gamma, u_e, beta, branches, spec, base):
 
 # --- loci ---------------------------------------------------------------------
 
+@codec.record({"mode": "s", "parameter": "s", "values": "F", "omega": "Z", "on_axis": "b", "end": "s",
+               "message": "s"})
 @dataclass(frozen=True)
 class Locus:
     """One smooth piece of an Argand diagram: parameter values and eigenvalues."""

@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar  # at import, not in a function (see solver._continuation)
 
+from . import codec
 from ._critical import critical
 from ._engine import neutral_near
 from ._laws import (BETA_REF, Mechanism, all_mechanisms, check_beta, check_count, check_law, check_u_e)
@@ -32,6 +33,10 @@ GAMMA_TOL = 1e-4  #: absolute tolerance of the refined sensor position
 POINTS = 1001  #: samples of the mode shape for the metrics (as `waveform`)
 
 
+@codec.record({"actuation": "s", "sensing": "s", "sign": "s", **codec.each("f", "gamma", "c_cr", "omega_cr"),
+               "band": "i", "mode": "s", "eta": "f?", "eta_te": "f?", "eta_star": "f?",
+               **codec.each("f", "psf", "k_bar"), "wave_speed": "f?", "objective_value": "f", "grid": "s",
+               "refined": "b"})
 @dataclass(frozen=True)
 class Candidate:
     """The best point of one mechanism at the design speed.
@@ -68,6 +73,8 @@ class Candidate:
         return asdict(self)
 
 
+@codec.record({**codec.each("f", "u_e", "beta"), "objective": "s", "candidates": "(Candidate)",
+               "pareto": "(Candidate)", "message": "s"})
 @dataclass(frozen=True)
 class Design:
     """Candidates best first (one per mechanism with a feasible point) and the Pareto set.

@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import codec
 from ._laws import Law, _real, check_gain, check_law
 
 __all__ = ["Dimensional", "dimensional"]
@@ -30,6 +31,7 @@ def _in_range(name, value, result: float) -> float:
     return result
 
 
+@codec.record(codec.each("f", "length", "EI", "m_b", "m_e", "beta", "u_e", "time_scale"))
 @dataclass(frozen=True)
 class Dimensional:
     """A beam in flow in SI units and its non-dimensional groups.

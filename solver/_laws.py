@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import codec
+
 __all__ = [
     "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "CASES", "Law", "Mechanism",
     "mechanism", "all_mechanisms", "default_branches", "gamma_domain", "u_e_domain",
@@ -22,6 +24,7 @@ _ACT_ORDER = {"moment": 2, "angle": 1}
 _SENSE_ORDER = {"curvature": 2, "slope": 1, "displacement": 0}
 
 
+@codec.record({"actuation": "s", "sensing": "s"})
 @dataclass(frozen=True)
 class Law:
     """A feedback law: actuation at the hinge driven by a sensing at u = gamma."""
@@ -51,6 +54,7 @@ class Law:
         return "pinned" if self.actuation == "moment" else "cantilever"
 
 
+@codec.record({"actuation": "s", "sensing": "s", "sign": "s"})
 @dataclass(frozen=True)
 class Mechanism:
     """A law and the sign of its gain c."""

@@ -3,9 +3,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from . import codec
+
 __all__ = ["Label", "SpectrumEntry", "Crossing"]
 
 
+@codec.record({"branches": "I", "untracked": "b"})
 @dataclass(frozen=True)
 class Label:
     """The branches an eigenvalue descends from: branches, the numbers k of the c = 0 branches
@@ -57,6 +60,7 @@ class Label:
         return "-".join([str(k) for k in sorted(self.branches)] + ["?"] * self.untracked)
 
 
+@codec.record({"omega": "z", "label": "L", "converged": "b"})
 @dataclass(frozen=True)
 class SpectrumEntry:
     """One eigenvalue of the c = 0 spectrum: omega (Re >= 0), the branches it descends from
@@ -72,6 +76,7 @@ class SpectrumEntry:
         return self.omega.imag < -1e-9 * (1 + abs(self.omega))
 
 
+@codec.record({"value": "f", "omega": "z", "label": "L", "sense": "i", "parameter": "s"})
 @dataclass(frozen=True)
 class Crossing:
     """An eigenvalue crossing the real omega axis on a locus: at `parameter` ('c', the gain, or

@@ -24,6 +24,7 @@ from ._interrupt import Interrupted, checkpoint, deferred, held_back, interrupt_
 from ._io import from_npz_bytes, to_npz_bytes
 from ._laws import BETA_REF, Mechanism, check_count
 from ._sweep import SweepResult, check_sweep, sweep
+from ._version import __version__
 
 __all__ = ["run_sweep", "run_sweeps", "concat_rows", "concat_columns"]
 
@@ -40,7 +41,6 @@ def _task(actuation, sensing, signs, gamma, u_e, beta, branches, truncation):
 
 
 def _key(args):
-    from . import __version__
     return json.dumps(["sweep-chunk", FORMAT, __version__, *args])
 
 

@@ -11,7 +11,7 @@ from scipy.optimize import brentq  # at import, not in a function (see solver._c
 from ._cache import cached_json
 from ._continuation import Tracer
 from ._records import Label, SpectrumEntry
-from . import _kernel
+from . import _kernel, codec
 from ._det import dets
 from ._laws import BETA_REF, Law, check_beta, check_count, check_gain, \
     check_gamma, check_law, check_u_e
@@ -90,13 +90,11 @@ def _c0_function(bc: str, beta: float):
 
 
 def _encode_follow(result):
-    from . import codec
     segments, crossings = result
     return {"segments": [codec.encode(s) for s in segments], "crossings": [codec.encode(x) for x in crossings]}
 
 
 def _decode_follow(d):
-    from . import codec
     return ([codec.decode("Segment", s) for s in d["segments"]],
             [codec.decode("Crossing", x) for x in d["crossings"]])
 
@@ -145,6 +143,7 @@ def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | Non
     return tuple(out)
 
 
+@codec.record({"bc": "s", **codec.each("f", "beta", "u_e_cr", "omega_cr"), "mode": "s"})
 @dataclass(frozen=True)
 class FlowLimit:
     """Flow speed u_e_cr at which flow alone (c = 0) destabilises the beam, and omega_cr there."""
@@ -173,6 +172,7 @@ def _flow_limit(bc: str, beta: float) -> FlowLimit:
 
 # --- eigenvalues at any (law, gamma, u_e, c) ---------------------------------
 
+@codec.record({"omega": "Z", "collocation": "Z", "max_rel_change": "f", "success": "b", "message": "s"})
 @dataclass(frozen=True)
 class Eigenvalues:
     """Eigenfrequencies omega (Re >= 0, sorted by Re) from collocation polished on det Z."""

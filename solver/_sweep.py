@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _engine
+from . import _engine, codec
 from ._critical import _bands, _unstable
 from ._laws import BETA_REF, Law, Mechanism, check_beta, check_branches, check_gamma, check_law, check_u_e
 from ._truncation import branches_k2, sensitive
@@ -23,6 +23,11 @@ FIELDS = ("c_cr", "omega_cr", "band", "eta", "k_bar", "psf", "wave_speed", "eta_
           "positive_thrust", "thrust_te", "power_te", "eta_te")
 
 
+@codec.record({"mechanism": "m", "gamma": "F", "u_e": "F", "beta": "f", "branches": "i",
+               "c_cr": "F", "omega_cr": "F", "kind": "S", "band": "I", "mode": "S",
+               **codec.each("F", "eta", "k_bar", "psf", "wave_speed", "eta_star"), "positive_thrust": "B",
+               "fallbacks": "i", "thrust_te": "F?", "power_te": "F?", "eta_te": "F?",
+               "truncation_sensitive": "B?"})
 @dataclass(frozen=True)
 class SweepResult:
     """Critical surfaces of one mechanism: arrays indexed [i, j] for gamma[i], u_e[j].

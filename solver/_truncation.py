@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import codec
 from ._critical import CriticalPoint, critical
 from ._laws import MAX_BRANCHES, BETA_REF, Mechanism, check_branches, check_law
 
@@ -51,6 +52,8 @@ def sensitive(kind, mode, c_cr, kind_k2, mode_k2, c_cr_k2) -> np.ndarray:
     return (kind != kind_k2) | (kind == "failed") | (_coupled(mode) != _coupled(mode_k2)) | moved
 
 
+@codec.record({"critical": "CriticalPoint", "critical_k2": "CriticalPoint?", "branches_k2": "i?",
+               "truncation_sensitive": "b?"})
 @dataclass(frozen=True)
 class TruncationCheck:
     """A critical point and the same point with branches_k2 (= branches + 2, capped) branches.

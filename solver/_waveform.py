@@ -5,13 +5,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _kernel
+from . import _kernel, codec
 from ._det import char_roots
 from ._laws import BETA_REF, Law, check_beta, check_count, check_gain, check_gamma, check_law, check_u_e
 
 __all__ = ["Waveform", "waveform_at", "onset_metrics"]
 
 
+@codec.record({"omega": "z", **codec.each("f", "c", "u_e", "beta"), **codec.each("Z", "f", "df", "d2f"),
+               **codec.each("F", "u", "phase", "dphase"), **codec.each("f", "k_bar", "psf"), "wave_speed": "f?",
+               **codec.each("f", "thrust", "power"), "eta": "f?", "eta_star": "f?", "positive_thrust": "b",
+               **codec.each("f", "thrust_te", "power_te"), "eta_te": "f?", "residual": "f"})
 @dataclass(frozen=True)
 class Waveform:
     """Mode shape f(u) at (omega, c), normalised to max|f| = 1 with f(1) real > 0.

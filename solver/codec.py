@@ -27,6 +27,22 @@ command line documents (README, Command line):
 npz: arrays stored as arrays (a SweepResult in the atlas' layout, see solver._io), the
 rest as the envelope's JSON in the entry `meta`.  VERSION is the codec's format version,
 written into every envelope and npz; reading another version raises CodecError naming it.
+
+Each record declares its own schema, in its own module, with the `record` decorator above
+its frozen dataclass (the codec is the one format layer and imports no other module of
+solver, so the import graph of solver has no cycle, tests/test_layers.py):
+
+    from . import codec
+
+    @codec.record({"mu": "f", "j": "f", "phi": "f", "label": "L", "omega": "Z?"})
+    @dataclass(frozen=True)
+    class EndBody:
+        ...
+
+one kind per field (the kinds below; `**codec.each("f", "a", "b")` for several fields of one
+kind); the decorator checks that the table names every field and no other.  The module is
+imported by solver/__init__.py (as every public record's is), so the record is known to
+`decode(name, ...)` whenever solver is.  Then its payload, JSON and npz forms follow.
 """
 from __future__ import annotations
 
@@ -34,11 +50,10 @@ import dataclasses
 import io
 import json
 import math
-from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["FORMAT", "VERSION", "CodecError", "RECORDS", "encode", "decode", "dumps", "loads",
+__all__ = ["FORMAT", "VERSION", "CodecError", "RECORDS", "record", "each", "encode", "decode", "dumps", "loads",
            "to_npz", "from_npz", "encode_loci", "decode_loci", "number", "SWEEP_FIELDS", "METRICS", "KINDS"]
 
 FORMAT = "beam-flutter"  #: the envelope's format name
@@ -65,6 +80,31 @@ class CodecError(ValueError):
 # f float (NaN and None as null), i int, b bool, s str, z complex ([re, im]), L Label,
 # m Mechanism; F/Z/B/I/S arrays of float/complex/bool/int/str; a record name: that record;
 # (Name): a tuple of that record.  A trailing '?' allows None.
+
+_SCHEMAS: dict = {}  #: {record name: (class, {field: kind})}, filled by `record` as solver imports
+
+
+def record(fields: dict):
+    """Class decorator: declare a record's schema {field: kind} to the codec (see the module
+    doc); put it above @dataclass.  TypeError if the table does not name exactly the fields."""
+    def declare(cls):
+        names = {f.name for f in dataclasses.fields(cls)}
+        if set(fields) != names:
+            raise TypeError(f"the codec schema of {cls.__name__} must name its fields {sorted(names)}, "
+                            f"got {sorted(fields)}")
+        _SCHEMAS[cls.__name__] = (cls, dict(fields))
+        return cls
+    return declare
+
+
+def each(kind: str, *names: str) -> dict:
+    """{name: kind} for several fields of one kind (a schema's shorthand)."""
+    return {n: kind for n in names}
+
+
+def _cls(name: str):
+    """The class of a declared record."""
+    return _schema(name)[0]
 
 def number(x) -> float | None:
     """x as a JSON number: float, or None for None, NaN and infinities."""
@@ -136,11 +176,9 @@ def _dec(kind: str, v):
     if k == "z":
         return _unz(v)
     if k == "L":
-        from ._records import Label
-        return Label.parse(v)
+        return _cls("Label").parse(v)
     if k == "m":
-        from ._laws import Mechanism
-        return Mechanism(*str(v).split("/"))
+        return _cls("Mechanism")(*str(v).split("/"))
     if k == "F":
         return np.array(v, dtype=object).astype(float) if np.size(v) else np.array(v, dtype=float)
     if k == "Z":
@@ -161,75 +199,23 @@ def _dec(kind: str, v):
     return decode(k, v)
 
 
-@lru_cache(maxsize=1)
-def _schemas() -> dict:
-    """{record name: (class, {field: kind})} (imported here: the records import the codec's users)."""
-    from ._continuation import Segment
-    from ._critical import CriticalPoint, Locus
-    from ._design import Candidate, Design
-    from ._dimensional import Dimensional
-    from ._laws import Law, Mechanism
-    from ._records import Crossing, Label, SpectrumEntry
-    from ._spectrum import Eigenvalues, FlowLimit
-    from ._sweep import SweepResult
-    from ._truncation import TruncationCheck
-    from ._waveform import Waveform
-    floats = lambda *names: {n: "f" for n in names}
-    kinds = {
-        Label: {"branches": "I", "untracked": "b"},
-        Law: {"actuation": "s", "sensing": "s"},
-        Mechanism: {"actuation": "s", "sensing": "s", "sign": "s"},
-        CriticalPoint: {"actuation": "s", "sensing": "s", "sign": "s", **floats("gamma", "u_e", "beta"),
-                        "c_cr": "f?", "omega_cr": "f?", "kind": "s", "band": "i?", "mode": "s?",
-                        "branches": "i", "method": "s", "success": "b", "message": "s"},
-        Crossing: {"value": "f", "omega": "z", "label": "L", "sense": "i", "parameter": "s"},
-        SpectrumEntry: {"omega": "z", "label": "L", "converged": "b"},
-        Segment: {"label": "L", "p": "F", "omega": "Z", "on_axis": "b", "end": "s", "message": "s"},
-        Locus: {"mode": "s", "parameter": "s", "values": "F", "omega": "Z", "on_axis": "b", "end": "s",
-                "message": "s"},
-        Waveform: {"omega": "z", **floats("c", "u_e", "beta"), **{n: "Z" for n in ("f", "df", "d2f")},
-                   **{n: "F" for n in ("u", "phase", "dphase")}, **floats("k_bar", "psf"),
-                   "wave_speed": "f?", **floats("thrust", "power"), "eta": "f?", "eta_star": "f?",
-                   "positive_thrust": "b", **floats("thrust_te", "power_te"), "eta_te": "f?",
-                   "residual": "f"},
-        Eigenvalues: {"omega": "Z", "collocation": "Z", "max_rel_change": "f", "success": "b", "message": "s"},
-        FlowLimit: {"bc": "s", **floats("beta", "u_e_cr", "omega_cr"), "mode": "s"},
-        TruncationCheck: {"critical": "CriticalPoint", "critical_k2": "CriticalPoint?", "branches_k2": "i?",
-                          "truncation_sensitive": "b?"},
-        Candidate: {"actuation": "s", "sensing": "s", "sign": "s", **floats("gamma", "c_cr", "omega_cr"),
-                    "band": "i", "mode": "s", "eta": "f?", "eta_te": "f?", "eta_star": "f?",
-                    **floats("psf", "k_bar"), "wave_speed": "f?", "objective_value": "f", "grid": "s",
-                    "refined": "b"},
-        Design: {**floats("u_e", "beta"), "objective": "s", "candidates": "(Candidate)",
-                 "pareto": "(Candidate)", "message": "s"},
-        Dimensional: floats("length", "EI", "m_b", "m_e", "beta", "u_e", "time_scale"),
-        SweepResult: {"mechanism": "m", "gamma": "F", "u_e": "F", "beta": "f", "branches": "i",
-                      "c_cr": "F", "omega_cr": "F", "kind": "S", "band": "I", "mode": "S",
-                      **{n: "F" for n in _FLOAT32}, "positive_thrust": "B", "fallbacks": "i",
-                      "thrust_te": "F?", "power_te": "F?", "eta_te": "F?", "truncation_sensitive": "B?"},
-    }
-    for cls, fields in kinds.items():  # the table must name every field of every record
-        assert set(fields) == {f.name for f in dataclasses.fields(cls)}, cls
-    return {cls.__name__: (cls, fields) for cls, fields in kinds.items()}
-
-
 def __getattr__(name):
     if name == "RECORDS":  # the names of the records the codec writes
-        return tuple(_schemas())
+        return tuple(_SCHEMAS)
     raise AttributeError(name)
 
 
 def _schema(name: str):
     try:
-        return _schemas()[name]
+        return _SCHEMAS[name]
     except (KeyError, TypeError):
-        raise CodecError(f"unknown record {name!r} (known: {', '.join(_schemas())})") from None
+        raise CodecError(f"unknown record {name!r} (known: {', '.join(_SCHEMAS)})") from None
 
 
 def _name(obj) -> str:
     name = type(obj).__name__
-    if name not in _schemas() or not isinstance(obj, _schemas()[name][0]):
-        raise TypeError(f"the codec writes {', '.join(_schemas())}, not {name}")
+    if name not in _SCHEMAS or not isinstance(obj, _SCHEMAS[name][0]):
+        raise TypeError(f"the codec writes {', '.join(_SCHEMAS)}, not {name}")
     return name
 
 
@@ -276,9 +262,8 @@ def _encode_locus(lo) -> dict:
 
 
 def _decode_locus(d: dict):
-    from ._critical import Locus
     p = _parameter_of(d)
-    return Locus(str(d["mode"]), p, _dec("F", d[p]), _dec("Z", d["omega"]), _dec("b", d["on_axis"]),
+    return _cls("Locus")(str(d["mode"]), p, _dec("F", d[p]), _dec("Z", d["omega"]), _dec("b", d["on_axis"]),
                  str(d["end"]), str(d["message"]))
 
 
@@ -288,9 +273,8 @@ def _encode_crossing(x) -> dict:
 
 
 def _decode_crossing(d: dict):
-    from ._records import Crossing
     p = _parameter_of(d)
-    return Crossing(float(d[p]), _unz(d["omega"]), str(d["mode"]), -1 if _dec("b", d["destabilising"]) else 1, p)
+    return _cls("Crossing")(float(d[p]), _unz(d["omega"]), str(d["mode"]), -1 if _dec("b", d["destabilising"]) else 1, p)
 
 
 def _cells(r, name: str):
@@ -316,9 +300,6 @@ def _encode_sweep(r) -> dict:
 
 
 def _decode_sweep(d: dict):
-    from ._laws import Mechanism
-    from ._sweep import SweepResult
-
     def cells(name, dtype, fill):
         v = d[name]
         if v is None:
@@ -332,7 +313,7 @@ def _decode_sweep(d: dict):
     types = {"kind": ("<U26", ""), "mode": ("<U16", ""), "band": (int, 0), "positive_thrust": (bool, False),
              "truncation_sensitive": (bool, False)}
     f = {n: cells(n, *types.get(n, (float, np.nan))) for n in SWEEP_FIELDS}
-    return SweepResult(Mechanism(*str(d["mechanism"]).split("/")), np.array(d["gamma"], float),
+    return _cls("SweepResult")(_dec("m", d["mechanism"]), np.array(d["gamma"], float),
                        np.array(d["u_e"], float), float(d["beta"]), _dec("i", d["branches"]),
                        fallbacks=_dec("i", d["fallbacks"]), **f)
 
@@ -342,8 +323,7 @@ def _encode_label(lab) -> dict:
 
 
 def _decode_label(d: dict):
-    from ._records import Label
-    return Label(frozenset(_dec("i", k) for k in d["branches"]), _dec("b", d["untracked"]))
+    return _cls("Label")(frozenset(_dec("i", k) for k in d["branches"]), _dec("b", d["untracked"]))
 
 
 #: records whose payload is not one value per field (the shapes the command line documents)
@@ -485,13 +465,11 @@ def _sweep_arrays(r) -> dict:
 
 
 def _sweep_from_arrays(z, meta: dict):
-    from ._laws import Mechanism
-    from ._sweep import SweepResult
     try:
         kind = np.array(KINDS, dtype="<U26")[z["kind"].astype(int)]
         opt = {k: (z[k].astype(bool if k == "truncation_sensitive" else float) if k in z.files else None)
                for k in OPTIONAL}
-        return SweepResult(Mechanism(*str(meta["mechanism"]).split("/")), z["gamma"], z["u_e"],
+        return _cls("SweepResult")(_dec("m", meta["mechanism"]), z["gamma"], z["u_e"],
                            float(meta["beta"]), int(meta["branches"]), z["c_cr"], z["omega_cr"], kind,
                            z["band"].astype(int), z["mode"], *(z[k].astype(float) for k in _FLOAT32),
                            z["positive_thrust"], int(meta["fallbacks"]), **opt)
