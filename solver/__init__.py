@@ -21,7 +21,7 @@ from ._atlas import atlas_flow_loci, atlas_grid, build_atlas, load_shipped_atlas
 from . import codec
 from .codec import CodecError
 
-from ._version import __version__  # noqa: E402 - one place, read by the modules too
+from ._version import __version__
 
 __all__ = [
     "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "BETA_MIN", "CASES", "METHODS", "Law", "Mechanism",

@@ -144,3 +144,35 @@ class Descendants:
             with contextlib.suppress(psutil.Error):
                 p.kill()
         self._thread.join()
+
+
+class EarlyRun:
+    """A long set-up in a process of its own, started at the end of collection (tests/conftest.py,
+    pytest_collection_finish) so that it overlaps the tests before its module, which names it
+    `Early`.  A subclass gives `fixture` (the fixture that wants it), `launch()` (start the
+    process: a Popen in its own session), `result()` (wait for it) and, if it leaves anything,
+    `clean_up()`; `with_browser`: started with the first browser test instead."""
+    fixture: str = ""
+    with_browser = False
+    stop_signal = 9  #: what `abandon` sends the process group (SIGKILL unless the run must stop cleanly)
+    proc = None
+
+    @classmethod
+    def launch(cls) -> subprocess.Popen:
+        raise NotImplementedError
+
+    @classmethod
+    def start(cls) -> None:
+        if cls.proc is None:
+            cls.proc = cls.launch()
+
+    @classmethod
+    def clean_up(cls) -> None:
+        """Remove what the run leaves (its folders and files)."""
+
+    @classmethod
+    def abandon(cls) -> None:
+        """At the session's end: stop the run if it is still going, and clean up."""
+        if cls.proc is not None:
+            end_group(cls.proc, cls.stop_signal)
+            cls.clean_up()

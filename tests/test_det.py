@@ -4,22 +4,15 @@ Provenance of every reference value is given next to it.  Values printed by the
 solver are never used as expected values.
 """
 import itertools
-import pathlib
-import sys
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq, linear_sum_assignment
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-
-import solver  # noqa: E402
-import solver._det as det  # noqa: E402
-from solver import Law  # noqa: E402
-
-BETA = solver.BETA_REF
-LAWS = [Law(a, s) for a in solver.ACTUATIONS for s in solver.SENSINGS]
-LAW_IDS = [f"{law.actuation}-{law.sensing}" for law in LAWS]
+import solver
+import solver._det as det
+from laws import BETA, LAW_IDS, LAWS
+from solver import Law
 P = {"moment": 2, "angle": 1}  # docs/model.md: a_n = z^2 (moment) or z (angle)
 Q = {"curvature": 2, "slope": 1, "displacement": 0}  # b_n = z^q e^{z gamma}
 

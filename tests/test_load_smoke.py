@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from support import HANG, end_group
+from support import HANG, EarlyRun
 
 ROOT = Path(__file__).resolve().parents[1]
 #: two users, 40 requests each; its timeouts are the suite's safety net (HANG), not the
@@ -21,20 +21,19 @@ LOAD = [sys.executable, str(ROOT / "bench" / "load.py"), "--users", "2", "--requ
         "--json"]
 
 
-class Early:
+class Early(EarlyRun):
     """The load test in a process of its own, started with the browser tests (tests/conftest.py):
     they wait on a browser most of the time and leave part of a core free, and this module runs
     after them."""
     fixture = "load_run"  #: started when a selected test uses this fixture
     with_browser = True  #: started at the first browser test (if any is selected)
-    proc = out = err = None
+    stop_signal = signal.SIGINT  #: it stops its server
+    out = err = None
 
     @classmethod
-    def start(cls):
-        if cls.proc is None:
-            cls.out, cls.err = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
-            cls.proc = subprocess.Popen(LOAD, cwd=ROOT, stdout=cls.out, stderr=cls.err, text=True,
-                                        start_new_session=True)
+    def launch(cls):
+        cls.out, cls.err = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
+        return subprocess.Popen(LOAD, cwd=ROOT, stdout=cls.out, stderr=cls.err, text=True, start_new_session=True)
 
     @classmethod
     def result(cls):
@@ -45,12 +44,9 @@ class Early:
         return code, cls.out.read(), cls.err.read()
 
     @classmethod
-    def abandon(cls):
-        """At the session's end: stop the run if it is still going (SIGINT: it stops its server)."""
-        if cls.proc is not None:
-            end_group(cls.proc, signal.SIGINT)
-            cls.out.close()
-            cls.err.close()
+    def clean_up(cls):
+        cls.out.close()
+        cls.err.close()
 
 
 @pytest.fixture(scope="module")

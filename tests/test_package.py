@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from support import HANG, answer, end_group, wait_until
+from support import HANG, EarlyRun, answer, wait_until
 
 ROOT = Path(__file__).resolve().parents[1]
 IGNORE = shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", "*.pyc",
@@ -43,21 +43,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-class Early:
+class Early(EarlyRun):
     """The build (pypa/build in a process) from a copy of the source tree, started at the end of
     collection (tests/conftest.py) so that it overlaps the tests before this module."""
     fixture = "dist"  #: started when a selected test uses this fixture
-    proc = tmp = out = None
+    tmp = out = None
 
     @classmethod
-    def start(cls):
-        if cls.proc is None:
-            cls.tmp = Path(tempfile.mkdtemp(prefix="beam-flutter-dist-"))
-            src, cls.out = cls.tmp / "src" / "beam-flutter", cls.tmp / "dist"
-            shutil.copytree(ROOT, src, ignore=IGNORE)
-            cls.proc = subprocess.Popen(
-                [sys.executable, "-m", "build", "--no-isolation", "--outdir", str(cls.out), str(src)],
-                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    def launch(cls):
+        cls.tmp = Path(tempfile.mkdtemp(prefix="beam-flutter-dist-"))
+        src, cls.out = cls.tmp / "src" / "beam-flutter", cls.tmp / "dist"
+        shutil.copytree(ROOT, src, ignore=IGNORE)
+        return subprocess.Popen([sys.executable, "-m", "build", "--no-isolation", "--outdir", str(cls.out), str(src)],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
 
     @classmethod
     def result(cls):
@@ -68,11 +66,8 @@ class Early:
         return sdist, wheel
 
     @classmethod
-    def abandon(cls):
-        """At the session's end: stop the build if it is still going, remove its folder."""
-        if cls.proc is not None:
-            end_group(cls.proc)
-            shutil.rmtree(cls.tmp, ignore_errors=True)
+    def clean_up(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")

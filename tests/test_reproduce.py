@@ -17,7 +17,7 @@ sys.path.insert(0, str(ROOT))
 
 import solver  # noqa: E402
 from report import reproduce  # noqa: E402
-from support import HANG, end_group  # noqa: E402
+from support import HANG, EarlyRun  # noqa: E402
 
 CSVS = [
     "natural_frequencies.csv", "flow_limits.csv", "argand_flow_pinned.csv", "argand_flow_cantilever.csv",
@@ -41,21 +41,20 @@ FIGURES = [
 NAN = re.compile(r"\bnan\b", re.IGNORECASE)
 
 
-class Early:
+class Early(EarlyRun):
     """`reproduce --quick` (reproduce.main) in a process of its own, started at the end of
     collection (tests/conftest.py) so that its run overlaps the tests before this module."""
     fixture = "quick"  #: started when a selected test uses this fixture
-    proc = out = err = None
+    out = err = None
 
     @classmethod
-    def start(cls):
-        if cls.proc is None:
-            cls.out = Path(tempfile.mkdtemp(prefix="reproduce-quick-"))
-            cls.err = tempfile.TemporaryFile("w+")
-            cls.proc = subprocess.Popen(
-                [sys.executable, "-c", "import sys; from report import reproduce; "
-                 "sys.exit(reproduce.main(sys.argv[1:]))", "--out", str(cls.out), "--quick"],
-                cwd=ROOT, stdout=subprocess.DEVNULL, stderr=cls.err, start_new_session=True)
+    def launch(cls):
+        cls.out = Path(tempfile.mkdtemp(prefix="reproduce-quick-"))
+        cls.err = tempfile.TemporaryFile("w+")
+        return subprocess.Popen(
+            [sys.executable, "-c", "import sys; from report import reproduce; "
+             "sys.exit(reproduce.main(sys.argv[1:]))", "--out", str(cls.out), "--quick"],
+            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=cls.err, start_new_session=True)
 
     @classmethod
     def result(cls):
@@ -65,12 +64,9 @@ class Early:
         return cls.out, code, cls.err.read()
 
     @classmethod
-    def abandon(cls):
-        """At the session's end: stop the run if it is still going, remove its folder."""
-        if cls.proc is not None:
-            end_group(cls.proc)
-            cls.err.close()
-            shutil.rmtree(cls.out, ignore_errors=True)
+    def clean_up(cls):
+        cls.err.close()
+        shutil.rmtree(cls.out, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")

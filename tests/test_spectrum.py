@@ -3,22 +3,14 @@
 Provenance of every reference value is given next to it.  Values printed by the
 solver are never used as expected values.
 """
-import pathlib
-import sys
-
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-
-import solver  # noqa: E402
-from solver import Law  # noqa: E402
-from solver._det import char_function, gain_of  # noqa: E402
-
-BETA = solver.BETA_REF
-LAWS = [Law(a, s) for a in solver.ACTUATIONS for s in solver.SENSINGS]
-LAW_IDS = [f"{law.actuation}-{law.sensing}" for law in LAWS]
+import solver
+from laws import BETA, LAW_IDS, LAWS
+from solver import Law
+from solver._det import char_function, gain_of
 
 # docs/model.md section 4, "Natural frequencies ... These are checks, to 3 significant
 # figures".  Kept as strings so that the tolerance is half a unit of the last

@@ -195,6 +195,17 @@ class Browsers:
         except Exception:  # noqa: BLE001 - a browser that went wrong is not reused
             self._quit(drv)
 
+    @contextlib.contextmanager
+    def held(self, **state):
+        """A Chromium of the pool for as long as the block lasts (a fixture shared by several
+        tests), as .d of a namespace that also carries state (what the shared page shows);
+        given back after."""
+        drv = self.take()
+        try:
+            yield SimpleNamespace(d=drv, **state)
+        finally:
+            self.give(drv)
+
     def _new(self):
         from selenium import webdriver
         from selenium.webdriver.chrome.service import Service
@@ -253,10 +264,8 @@ def shared_page(server, browsers):
     loaded once (.loaded), and brought back to HOME by navigating within the page (pages.goto)
     rather than by loading it again (a load costs Chromium 10-20 s of CPU). A test that loads
     another page in it sets .loaded False."""
-    drv = browsers.take()
-    holder = SimpleNamespace(d=drv, loaded=False)
-    yield holder
-    browsers.give(drv)
+    with browsers.held(loaded=False) as holder:
+        yield holder
 
 
 @pytest.fixture

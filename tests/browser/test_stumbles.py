@@ -7,7 +7,6 @@ symbols, the beta box and background-run messages, URL fallbacks and the inspect
 from __future__ import annotations
 
 import re
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -282,10 +281,8 @@ def shared(page_server, browsers):
     (a click that the beta test does not depend on), given another beta by the beta test; the
     streaming test then navigates it to a third beta. One page load instead of three, and no
     idle page left drawing its 3D views while the others run. .home: the page is still as opened."""
-    drv = browsers.take()
-    holder = SimpleNamespace(d=drv, home=False)
-    yield holder
-    browsers.give(drv)
+    with browsers.held(home=False) as holder:
+        yield holder
 
 
 @pytest.fixture
