@@ -2,7 +2,7 @@
 
 Serve the dashboard (http://127.0.0.1:8050 by default) and its 3D view (viser,
 port 8080 by default, same host).  Surfaces come from the shipped atlas
-(solver/precomputed/atlas, or --atlas / $FLUTTER_ATLAS_DIR); whatever is not
+(precomputed/atlas, or --atlas / $FLUTTER_ATLAS_DIR); whatever is not
 precomputed is computed in the background and memoised in the cache folder
 (--cache-dir, $FLUTTER_APP_CACHE_DIR, default ~/.cache/beam-flutter-app).
 
@@ -95,7 +95,7 @@ def parse_args(argv=None, environ=None):
     p.add_argument("--cache-limit-mb", type=_megabytes,
                    help="size limit of the memo; the oldest entries go beyond it (default 1024; "
                         "$FLUTTER_APP_CACHE_LIMIT_MB)")
-    p.add_argument("--atlas", help="atlas folder (default: the shipped atlas, solver/precomputed/atlas; $FLUTTER_ATLAS_DIR)")
+    p.add_argument("--atlas", help="atlas folder (default: the shipped atlas, precomputed/atlas; $FLUTTER_ATLAS_DIR)")
     p.add_argument("--workers", type=TYPES["workers"],
                    help=f"--production: worker processes, 1..{MAX_WORKERS} (default 2 x cores + 1, "
                         "at most 9; $FLUTTER_WORKERS)")
@@ -189,6 +189,9 @@ def main(argv=None):
         if a.production:
             threading.Thread(target=warm_up, args=(data,), name="warm-up", daemon=True).start()
             return serve_production(a, data, beams)
+        # SIGTERM ends the server as Ctrl-C does: through its clean-up, which ends the background
+        # jobs and their host (JobManager.shutdown, at exit); by default it would skip it
+        signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
         create_app(data, beams, job_host=True).run(host=a.host, port=a.port, debug=a.debug)
     finally:
         if beams is not None:

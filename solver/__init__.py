@@ -16,14 +16,14 @@ from ._design import OBJECTIVES, Candidate, Design, design, fin_search
 from ._runner import concat_columns, concat_rows, run_sweep, run_sweeps
 from ._interrupt import Interrupted, interrupts
 from ._kernel import warm as load_kernels
-from ._io import AtlasError, load_atlas, save_atlas, write_sweep
-from ._atlas import atlas_grid, build_atlas, load_shipped_atlas
+from ._io import AtlasError, load_atlas, load_flow, save_atlas, write_sweep
+from ._atlas import atlas_flow_loci, atlas_grid, build_atlas, load_shipped_atlas, load_shipped_flow
 from . import codec
 from .codec import CodecError
 from ._simulate import Simulation, SimulationInterrupted, simulate
 from ._limit_cycle import LimitCycle, describing_function, limit_cycle
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = [
     "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "BETA_MIN", "CASES", "METHODS", "Law", "Mechanism", "EndBody",
@@ -33,7 +33,8 @@ __all__ = [
     "waveform", "waveform_at", "Waveform", "dimensional", "Dimensional", "Fin", "fin_end_body", "fin_search",
     "truncation_check", "TruncationCheck", "design", "Design", "Candidate", "OBJECTIVES",
     "sweep", "SweepResult", "run_sweep", "run_sweeps", "concat_rows", "concat_columns", "Interrupted", "interrupts", "write_sweep", "load_atlas", "save_atlas", "AtlasError",
-    "atlas_grid", "build_atlas", "load_shipped_atlas", "codec", "CodecError",
+    "atlas_grid", "build_atlas", "load_shipped_atlas", "atlas_flow_loci", "load_flow", "load_shipped_flow",
+    "codec", "CodecError",
     "load_kernels",
     "simulate", "Simulation", "SimulationInterrupted", "limit_cycle", "LimitCycle", "describing_function",
 ]

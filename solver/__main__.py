@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._interrupt import end_leftovers, interrupt_in
+from ._interrupt import end_leftovers, end_tracker, interrupt_in
 from ._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 from ._summary import summary
 from . import codec
@@ -304,9 +304,11 @@ def cmd_sweep(a):
 
 
 def cmd_atlas(a):
-    from ._atlas import build_atlas
+    from ._atlas import build_atlas, build_flow
+    if a.flow:
+        return {"out": str(build_flow(a.out, a.beta)), "part": "flow"}
     folder = build_atlas(a.out, a.beta, a.workers, a.scheduler, progress=not a.json)
-    return {"out": str(folder)}
+    return {"out": str(folder), "part": "surfaces"}
 
 
 def _limits(a, beam=None) -> dict:
@@ -548,8 +550,13 @@ def build_parser():
     s.set_defaults(fn=cmd_sweep)
     sub.add_parser("reproduce", help="regenerate the published study: python -m solver reproduce "
                                      "--out DIR [--quick] [--recompute] (REPORT.md, CSV, PNG)")
-    s = sub.add_parser("atlas", help="rebuild the shipped atlas in solver/precomputed/atlas")
-    s.add_argument("--out", type=Path, default=None, help="folder (default: the shipped atlas, solver/precomputed/atlas)")
+    s = sub.add_parser("atlas", help="rebuild the shipped atlas in precomputed/atlas (with --flow: the "
+                                     "loci in u_e at c = 0 in precomputed/flow)")
+    s.add_argument("--out", type=Path, default=None,
+                   help="folder (default: the shipped one, precomputed/atlas, or precomputed/flow with --flow)")
+    s.add_argument("--flow", action="store_true",
+                   help="write the loci in u_e at c = 0 of both beams (pinned-free, cantilever) instead "
+                        "of the surfaces (~15 s, in this process: --workers and --scheduler do not apply)")
     s.add_argument("--beta", type=float, default=BETA_REF, help=_BETA)
     s.add_argument("--workers", type=int, help=_PROCESSES)
     s.add_argument("--scheduler", help=_SCHEDULER)
@@ -583,15 +590,18 @@ def _command(name: str):
 
 
 def main(argv=None) -> int:
-    """Run one command; SIGINT / SIGTERM stop it with one line and exit 130 / 143."""
+    """Run one command; SIGINT / SIGTERM stop it with one line and exit 130 / 143, once every
+    process it started has ended (its workers are ended, not left to finish)."""
     try:
         with interrupts():
             return _run(sys.argv[1:] if argv is None else list(argv))
     except Interrupted as exc:
         sys.stderr.write(exc.line() + "\n")
+        exc.__traceback__ = exc.__context__ = exc.__cause__ = None  # the frames that hold the pool go
         if end_leftovers():  # threads of a library (kaleido) would finish their work first
             sys.stdout.flush()
             sys.stderr.flush()
+            end_tracker()
             os._exit(exc.exit_code)
         return exc.exit_code
 
@@ -620,4 +630,6 @@ def _run(argv) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    code = main()
+    end_tracker()  # the process's last child: multiprocessing's tracker would outlive it
+    raise SystemExit(code)

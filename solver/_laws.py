@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import codec
+
 __all__ = [
     "ACTUATIONS", "SENSINGS", "SIGNS", "BETA_REF", "CASES", "Law", "Mechanism",
     "mechanism", "all_mechanisms", "default_branches", "gamma_domain", "u_e_domain", "EndBody",
@@ -22,6 +24,7 @@ _ACT_ORDER = {"moment": 2, "angle": 1}
 _SENSE_ORDER = {"curvature": 2, "slope": 1, "displacement": 0}
 
 
+@codec.record({"actuation": "s", "sensing": "s"})
 @dataclass(frozen=True)
 class Law:
     """A feedback law: actuation at the joint driven by a sensing at u = gamma.
@@ -93,6 +96,7 @@ class Law:
         return "pinned" if self.actuation == "moment" else "cantilever"
 
 
+@codec.record({"actuation": "s", "sensing": "s", "sign": "s"})
 @dataclass(frozen=True)
 class Mechanism:
     """A feedback law and the sign of its gain c: one of the 12 mechanisms.
@@ -414,6 +418,7 @@ J_MAX = 1e3  #: largest end rotary inertia j accepted
 PHI_MIN = -1e3  #: smallest end-force coefficient phi accepted (a fin 30 times wider than the beam)
 
 
+@codec.record(codec.each("f", "mu", "j", "phi"))
 @dataclass(frozen=True)
 class EndBody:
     """A short rigid body at the free end u = 1 (a fin), in the units of docs/model.md section 8.

@@ -10,7 +10,7 @@ from scipy.optimize import brentq  # at import, not in a function (see solver._c
 from ._cache import cached_json
 from ._continuation import Tracer
 from ._records import Label, SpectrumEntry
-from . import _kernel
+from . import _kernel, codec
 from ._det import dets, static_dets
 from ._laws import BETA_REF, Law, check_beta, check_count, check_end, check_gain, \
     check_gamma, check_law, check_u_e, end_fields
@@ -161,13 +161,11 @@ def _c0_function(bc: str, beta: float, end=None):
 
 
 def _encode_follow(result):
-    from . import codec
     segments, crossings = result
     return {"segments": [codec.encode(s) for s in segments], "crossings": [codec.encode(x) for x in crossings]}
 
 
 def _decode_follow(d):
-    from . import codec
     return ([codec.decode("Segment", s) for s in d["segments"]],
             [codec.decode("Crossing", x) for x in d["crossings"]])
 
@@ -292,6 +290,7 @@ def _missed(bc, u_e, beta, branches, end, segments, spec, rows, deflate):
     return out
 
 
+@codec.record({"bc": "s", **codec.each("f", "beta", "u_e_cr", "omega_cr"), "mode": "s", "kind": "s", **codec.each("f", "mu", "j", "phi")})
 @dataclass(frozen=True)
 class FlowLimit:
     """Flow speed u_e_cr at which flow alone (c = 0) destabilises the beam, and the frequency there.
@@ -430,6 +429,7 @@ def _flow_limit(bc: str, beta: float, end=None) -> FlowLimit:
 
 # --- eigenvalues at any (law, gamma, u_e, c) ---------------------------------
 
+@codec.record({"omega": "Z", "collocation": "Z", "max_rel_change": "f", "success": "b", "message": "s", **codec.each("f", "mu", "j", "phi")})
 @dataclass(frozen=True)
 class Eigenvalues:
     """Eigenfrequencies omega (Re >= 0, sorted by Re) from collocation, polished on det Z.

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _kernel
+from . import _kernel, codec
 from ._det import char_roots
 from ._laws import (BETA_REF, Law, check_beta, check_count, check_end, check_gain, check_gamma, check_law,
                     check_u_e, end_fields)
@@ -13,6 +13,11 @@ from ._laws import (BETA_REF, Law, check_beta, check_count, check_end, check_gai
 __all__ = ["Waveform", "waveform_at", "onset_metrics"]
 
 
+@codec.record({"omega": "z", **codec.each("f", "c", "u_e", "beta"), **codec.each("Z", "f", "df", "d2f"),
+               **codec.each("F", "u", "phase", "dphase"), **codec.each("f", "k_bar", "psf"), "wave_speed": "f?",
+               **codec.each("f", "thrust", "power"), "eta": "f?", "eta_star": "f?", "positive_thrust": "b",
+               **codec.each("f", "thrust_te", "power_te"), "eta_te": "f?", "residual": "f",
+               **codec.each("f", "actuator_power", "energy_residual"), "message": "s", **codec.each("f", "mu", "j", "phi")})
 @dataclass(frozen=True)
 class Waveform:
     """Mode shape f(u) of an eigenpair (omega, c) and its propulsion metrics.

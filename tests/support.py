@@ -94,3 +94,85 @@ def cli(*args, process=False, cwd=None):
         except SystemExit as exc:  # argparse: --help, --version, bad flags
             code = exc.code
     return code, out.getvalue(), err.getvalue()
+
+
+class Descendants:
+    """Every descendant process of `pid` seen while it runs (polled every `poll` s in a thread,
+    so that a worker started late is seen too), for a check of what outlived it.
+
+    `outlived()`, called right after the process ended, lists those still running (a zombie is
+    not: it has ended, only its exit status is left).
+    """
+
+    def __init__(self, pid: int, poll: float = 0.02):
+        import threading
+
+        import psutil
+        self.root, self.seen, self.what, self.poll = psutil.Process(pid), {}, {}, poll
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._watch, daemon=True, name=f"descendants-{pid}")
+        self._thread.start()
+
+    def _watch(self):
+        import psutil
+        while not self._done.is_set():
+            try:
+                for p in self.root.children(recursive=True):
+                    p = self.seen.setdefault(p.pid, p)
+                    with contextlib.suppress(psutil.Error):  # again: a spawned child execs
+                        self.what[p.pid] = " ".join(p.cmdline())[-120:] or self.what.get(p.pid, "")
+            except psutil.Error:  # it has ended
+                return
+            self._done.wait(self.poll)
+
+    def outlived(self) -> list:
+        """The descendants seen that still run now (call it right after the process ended), as
+        (process, its command line)."""
+        import psutil
+        self._done.set()
+        alive = []
+        for p in list(self.seen.values()):
+            with contextlib.suppress(psutil.Error):
+                if p.is_running() and p.status() != psutil.STATUS_ZOMBIE:
+                    alive.append((p, self.what.get(p.pid, "?")))
+        return alive
+
+    def sweep_up(self, alive) -> None:
+        """Kill what outlived the process (a failed test leaves nothing running)."""
+        import psutil
+        for p, _ in alive:
+            with contextlib.suppress(psutil.Error):
+                p.kill()
+        self._thread.join()
+
+
+class EarlyRun:
+    """A long set-up in a process of its own, started at the end of collection (tests/conftest.py,
+    pytest_collection_finish) so that it overlaps the tests before its module, which names it
+    `Early`.  A subclass gives `fixture` (the fixture that wants it), `launch()` (start the
+    process: a Popen in its own session), `result()` (wait for it) and, if it leaves anything,
+    `clean_up()`; `with_browser`: started with the first browser test instead."""
+    fixture: str = ""
+    with_browser = False
+    stop_signal = 9  #: what `abandon` sends the process group (SIGKILL unless the run must stop cleanly)
+    proc = None
+
+    @classmethod
+    def launch(cls) -> subprocess.Popen:
+        raise NotImplementedError
+
+    @classmethod
+    def start(cls) -> None:
+        if cls.proc is None:
+            cls.proc = cls.launch()
+
+    @classmethod
+    def clean_up(cls) -> None:
+        """Remove what the run leaves (its folders and files)."""
+
+    @classmethod
+    def abandon(cls) -> None:
+        """At the session's end: stop the run if it is still going, and clean up."""
+        if cls.proc is not None:
+            end_group(cls.proc, cls.stop_signal)
+            cls.clean_up()

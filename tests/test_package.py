@@ -27,13 +27,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from support import HANG, answer, end_group, wait_until
+from support import HANG, EarlyRun, answer, wait_until
 
 ROOT = Path(__file__).resolve().parents[1]
 IGNORE = shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", "*.pyc",
                                 ".pytest_cache", "artifacts")
 #: package data that every install must have (paths inside the wheel)
-DATA = ["solver/precomputed/atlas/manifest.json", "app/assets/style.css"]
+DATA = ["precomputed/atlas/manifest.json", "precomputed/flow/manifest.json", "precomputed/flow/loci_u_e.json",
+        "precomputed/README.md", "app/assets/style.css"]
 
 
 def free_port() -> int:
@@ -42,21 +43,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-class Early:
+class Early(EarlyRun):
     """The build (pypa/build in a process) from a copy of the source tree, started at the end of
     collection (tests/conftest.py) so that it overlaps the tests before this module."""
     fixture = "dist"  #: started when a selected test uses this fixture
-    proc = tmp = out = None
+    tmp = out = None
 
     @classmethod
-    def start(cls):
-        if cls.proc is None:
-            cls.tmp = Path(tempfile.mkdtemp(prefix="beam-flutter-dist-"))
-            src, cls.out = cls.tmp / "src" / "beam-flutter", cls.tmp / "dist"
-            shutil.copytree(ROOT, src, ignore=IGNORE)
-            cls.proc = subprocess.Popen(
-                [sys.executable, "-m", "build", "--no-isolation", "--outdir", str(cls.out), str(src)],
-                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    def launch(cls):
+        cls.tmp = Path(tempfile.mkdtemp(prefix="beam-flutter-dist-"))
+        src, cls.out = cls.tmp / "src" / "beam-flutter", cls.tmp / "dist"
+        shutil.copytree(ROOT, src, ignore=IGNORE)
+        return subprocess.Popen([sys.executable, "-m", "build", "--no-isolation", "--outdir", str(cls.out), str(src)],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
 
     @classmethod
     def result(cls):
@@ -67,11 +66,8 @@ class Early:
         return sdist, wheel
 
     @classmethod
-    def abandon(cls):
-        """At the session's end: stop the build if it is still going, remove its folder."""
-        if cls.proc is not None:
-            end_group(cls.proc)
-            shutil.rmtree(cls.tmp, ignore_errors=True)
+    def clean_up(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")
@@ -103,7 +99,7 @@ def installed(dist, tmp_path_factory):
 def test_sdist_and_wheel_carry_the_atlas_and_the_assets(dist):
     sdist, wheel = dist
     manifest = json.loads((ROOT / DATA[0]).read_text())
-    atlas = {f"solver/precomputed/atlas/{e['path']}" for e in manifest["mechanisms"].values()}
+    atlas = {f"precomputed/atlas/{e['path']}" for e in manifest["mechanisms"].values()}
     assert len(atlas) == 12
     with zipfile.ZipFile(wheel) as z:
         in_wheel = set(z.namelist())
@@ -112,13 +108,21 @@ def test_sdist_and_wheel_carry_the_atlas_and_the_assets(dist):
         in_sdist = {n.split("/", 1)[1] for n in t.getnames() if "/" in n and n.startswith(top)}
     for names in (in_wheel, in_sdist):
         assert set(DATA) | atlas <= names, sorted(set(DATA) | atlas - names)
+    # the wheel's top level: the four packages (the atlas in precomputed/, nowhere else) and its metadata
+    top = {n.split("/")[0] for n in in_wheel}
+    assert {t for t in top if not t.endswith(".dist-info")} == {"solver", "app", "report", "precomputed"}, top
+    assert not any(n.startswith("solver/precomputed") for n in in_wheel | in_sdist)
+    shipped = {f"precomputed/{d}/{p.name}" for d in ("atlas", "flow") for p in (ROOT / "precomputed" / d).iterdir()}
+    assert {n for n in in_wheel if n.startswith(("precomputed/atlas/", "precomputed/flow/"))} == shipped
 
 
 def test_installed_atlas_is_found_and_verified(installed):
     py, env, cwd = installed
     code = ("import json, numpy as np, solver, app; a = solver.load_shipped_atlas(); "
-            "print(json.dumps({'files': [solver.__file__, app.__file__, str(solver._atlas.ATLAS_DIR)], "
-            "'c_cr': {k: float(np.nansum(np.abs(r.c_cr))) for k, r in a.items()}}))")
+            "beta, fl = solver.load_shipped_flow(); "
+            "print(json.dumps({'files': [solver.__file__, app.__file__, str(solver._atlas.ATLAS_DIR), "
+            "str(solver._atlas.FLOW_DIR)], 'c_cr': {k: float(np.nansum(np.abs(r.c_cr))) for k, r in a.items()}, "
+            "'flow': {bc: [x.value for x in lx[1]] for bc, lx in fl.items()}}))")
     r = subprocess.run([py, "-c", code], cwd=cwd, env=env, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]
     got = json.loads(r.stdout)
@@ -127,6 +131,8 @@ def test_installed_atlas_is_found_and_verified(installed):
     import solver
     want = {k: float(np.nansum(np.abs(r.c_cr))) for k, r in solver.load_shipped_atlas().items()}
     assert got["c_cr"] == want and len(want) == 12
+    _, flow = solver.load_shipped_flow()
+    assert got["flow"] == {bc: [x.value for x in lx[1]] for bc, lx in flow.items()} and len(got["flow"]) == 2
 
 
 def test_installed_app_serves_healthz_and_every_asset_of_the_page(installed):
