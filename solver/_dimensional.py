@@ -179,6 +179,8 @@ def dimensional(length: float, width: float, thickness: float, youngs_modulus: f
     return Dimensional(L, *groups)
 
 
+@codec.record({**codec.each("f", "span", "chord", "mass", "added_mass", "inertia", "added_inertia"),
+               "end": "EndBody"})
 @dataclass(frozen=True)
 class Fin:
     """A flat-plate fin at the free end in SI units and its end body (docs/model.md, "A fin at the
