@@ -302,8 +302,9 @@ class BeamScenes:
         pts = np.array([[[-0.95, y, z], [-0.6, y, z]] for y in ys for z in (-0.08, 0.08)])
         scene.add_arrows("/flow/arrows", pts, (80, 160, 255), shaft_radius=0.008, head_radius=0.02,
                          head_length=0.05)
-        scene.add_label("/flow/label", "flow U_e", position=(-0.8, 0.0, 0.16))
-        scene.add_label("/hinge/label", "hinge (actuated joint)", position=(0.0, 0.0, -0.3))
+        # labels above the beam, clear of the panel below it and of the view's left edge
+        scene.add_label("/flow/label", "flow Uₑ", position=(-0.5, 0.0, 0.2))
+        scene.add_label("/hinge/label", "hinge (actuated joint)", position=(0.0, 0.0, 0.3))
         scene.add_grid("/grid", width=3.0, height=1.5, position=(0.0, 0.0, -0.32))
         client.camera.position = (0.5, -1.3, 0.55)
         client.camera.look_at = (0.45, 0.0, -0.15)  # the beam in the upper part, above the panel

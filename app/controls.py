@@ -40,8 +40,17 @@ def case_options() -> list[dict]:
 
 
 def slider_marks(lo: float, hi: float, count: int = 5) -> dict:
-    step = (hi - lo) / (count - 1)
-    return {round(lo + i * step, 2): f"{lo + i * step:.3g}" for i in range(count)}
+    """Marks at the ends of [lo, hi] and at round values between (multiples of 1, 2, 2.5 or 5 times
+    a power of ten, the finest step giving at most `count` marks); an inner mark closer to an
+    end than 40 % of the step is left out (its label would run into the end's)."""
+    span = hi - lo
+    for step in sorted(m * 10.0 ** e for e in range(-3, 4) for m in (1, 2, 2.5, 5)):
+        inner = [k * step for k in range(math.ceil(lo / step - 1e-9), math.floor(hi / step + 1e-9) + 1)]
+        inner = [v for v in inner if v - lo >= 0.4 * step and hi - v >= 0.4 * step]
+        if len(inner) + 2 <= count or step >= span:
+            break
+    values = [lo, *inner, hi]
+    return {round(v, 6): f"{v:.6g}" for v in values}
 
 
 def click_point(click) -> tuple[float, float] | None:

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import logging
 import math
+import re
 import time
+from dataclasses import replace
 
 import plotly.graph_objects as go
 from dash import Input, Output, State, dash_table, dcc, html, no_update
@@ -21,7 +23,9 @@ import solver
 
 from . import jobs
 from .common import selection_of, triggered_id
-from .figures import GRAPH_CONFIG, MARGIN, fmt
+from .query import to_query
+from .figures import GRAPH_CONFIG, MARGIN, SYM, TITLE, fmt
+from .style import AXIS_TITLES, BRANCH_COLOURS, CRITICAL_COLOUR
 
 __all__ = ["OBJECTIVE_LABELS", "BEAM_FIELDS", "design_request_view", "design_job_view", "table_view",
            "pick_view", "picked_selection", "units_view", "beam_of", "layout", "register"]
@@ -30,15 +34,36 @@ log = logging.getLogger("app")
 
 OBJECTIVE_LABELS = {"eta_te": "ηₜₑ: trailing-edge efficiency (≤ 1)", "eta": "η: the study's Froude efficiency",
                     "eta_star": "η*: single-wave estimate", "psf": "PSF: phase smoothness"}
-#: (solver.dimensional keyword, label, default): a silicone strip in water
+#: the default flow speed: u_e = 5 (the page's default point) for the default beam below, to 3 digits
+FLOW_SPEED = 0.829
+#: (solver.dimensional keyword, label, default): a thin silicone strip in water (beta = 0.9821,
+#: near the reference 0.9822)
 BEAM_FIELDS = (("length", "L: length (m)", 0.2), ("width", "w: width (m)", 0.02),
-               ("thickness", "h: thickness (m)", 0.001), ("youngs_modulus", "E: Young's modulus (Pa)", 2e6),
+               ("thickness", "h: thickness (m)", 0.00026), ("youngs_modulus", "E: Young's modulus (Pa)", 2e6),
                ("beam_density", "ρ_b: beam density (kg/m³)", 1100.0),
                ("fluid_density", "ρ_f: fluid density (kg/m³)", 1000.0),
-               ("flow_speed", "U_e: flow speed (m/s)", 0.1))
-COLUMNS = (("mechanism", "mechanism"), ("gamma", "γ"), ("c_cr", "c_cr"), ("omega_cr", "Ω_cr"), ("mode", "mode"),
+               ("flow_speed", "Uₑ: flow speed (m/s)", FLOW_SPEED))
+#: the table's headers (plain text: a DataTable header draws no subscripts, so c_cr and Omega_cr
+#: are named in words with their base symbol)
+COLUMNS = (("mechanism", "mechanism"), ("gamma", "γ"), ("c_cr", "critical gain c"),
+           ("omega_cr", "critical frequency Ω"), ("mode", "mode"),
            ("eta_te", "ηₜₑ"), ("eta", "η"), ("eta_star", "η*"), ("psf", "PSF"), ("objective_value", "objective"))
 DESIGN_UE = 5.0
+#: an objective's axis title (symbol and meaning) and its symbol in plain text (status lines)
+OBJECTIVE_AXES = {"eta_te": "η<sub>te</sub> (trailing-edge efficiency)", "eta": "η (the study's Froude efficiency)",
+                  "eta_star": "η* (single-wave estimate)", "psf": "PSF (phase smoothness)"}
+#: raw names the solver's messages use -> the page's symbols (whole words only)
+RAW_NAMES = {"eta_te": "ηₜₑ", "thrust_te": "thrust Fₜₑ", "eta_star": "η*", "eta": "η", "psf": "PSF",
+             "omega_cr": "Ω_cr", "Omega_cr": "Ω_cr", "u_e": "uₑ", "c_cr": "c_cr", "gamma": "γ", "beta": "β"}
+_RAW = re.compile(r"\b(" + "|".join(sorted(RAW_NAMES, key=len, reverse=True)) + r")\b")
+#: the candidates' markers: the symbol by actuation, the colour by sensing, hollow for c < 0
+MARKER_SYMBOLS = {"moment": "circle", "angle": "square"}
+MARKER_COLOURS = {"curvature": BRANCH_COLOURS[0], "slope": BRANCH_COLOURS[1], "displacement": BRANCH_COLOURS[2]}
+
+
+def symbols(text: str) -> str:
+    """text with the solver's raw names (eta_te, omega_cr, ...) written as the page's symbols."""
+    return _RAW.sub(lambda m: RAW_NAMES[m.group(1)], text)
 
 
 def _num(v):
@@ -65,7 +90,7 @@ def beam_of(values) -> tuple[solver.Dimensional | None, str]:
 def design_request_view(kind, u_e, speed, objective, beam_values) -> tuple:
     """(design-request, status) of a click on Search: validated (u_e, beta, objective)."""
     if objective not in solver.OBJECTIVES:
-        return no_update, f"objective must be one of {', '.join(solver.OBJECTIVES)}"
+        return no_update, f"objective must be one of {', '.join(symbols(o) for o in solver.OBJECTIVES)}"
     if kind == "physical":
         v = _num(speed)
         if v is None or v <= 0:
@@ -77,9 +102,9 @@ def design_request_view(kind, u_e, speed, objective, beam_values) -> tuple:
     else:
         u, beta = _num(u_e), solver.BETA_REF
         if u is None:
-            return no_update, "u_e must be a number"
+            return no_update, "uₑ must be a number"
     if u <= 0:
-        return no_update, f"u_e must be > 0, got {u:.4g}"
+        return no_update, f"uₑ must be > 0, got {u:.4g}"
     return {"u_e": u, "beta": beta, "objective": objective, "t": time.time()}, \
         f"searching at uₑ = {u:.4g}, β = {beta:.4g}…"
 
@@ -112,7 +137,7 @@ def design_job_view(ctx, set_progress, request) -> tuple:
     set_progress(("1", "1"))
     n = len(got["candidates"])
     return got, (f"{n} candidates at uₑ = {got['u_e']:.4g}, β = {got['beta']:.4g} (best first; click a row "
-                 "or a point to select it)" + (f"; {got['message']}" if got["message"] else ""))
+                 "or a point to select it)" + (f"; {symbols(got['message'])}" if got["message"] else ""))
 
 
 RESULT_HINT = "run a search: its candidates are listed and their Pareto set drawn here"
@@ -142,19 +167,32 @@ def table_view(result) -> tuple:
     rows = [{k: cell(k, c.get(k)) for k, _ in COLUMNS} for c in cands]
     front = [i for i in result.get("pareto", []) if isinstance(i, int) and 0 <= i < len(cands)]
     obj = result.get("objective", "")
-    fig = go.Figure([
-        go.Scatter(x=[c["omega_cr"] for c in cands], y=[c["objective_value"] for c in cands], mode="markers+text",
-                   text=[c["mechanism"] for c in cands], textposition="top center", name="candidates",
-                   customdata=list(range(len(cands))), marker={"size": 10, "color": "#888"},
-                   hovertemplate="%{text}<br>Ω_cr = %{x:.4g}<br>objective = %{y:.4g}<extra></extra>"),
-        go.Scatter(x=[cands[i]["omega_cr"] for i in front], y=[cands[i]["objective_value"] for i in front],
-                   mode="lines+markers", name="Pareto set", customdata=front,
-                   marker={"size": 12, "color": "#c0392b"}, line={"dash": "dot"},
-                   hovertemplate="Ω_cr = %{x:.4g}<br>objective = %{y:.4g}<extra>Pareto</extra>")])
-    fig.update_layout(margin=MARGIN, title=f"{obj} against the critical frequency (low Ω_cr: easier to actuate)",
-                      xaxis={"title": "Ω_cr", "type": "log"}, yaxis={"title": obj}, uirevision="design",
-                      legend={"orientation": "h", "y": -0.2})
+    axis = OBJECTIVE_AXES.get(obj, symbols(str(obj)))
+    # each candidate its own trace, named in the legend (labels on the points ran into each other)
+    traces = [go.Scatter(
+        x=[c["omega_cr"]], y=[c["objective_value"]], mode="markers", name=c["mechanism"], customdata=[i],
+        marker=_marker(c), legendrank=i, hovertemplate=f"{c['mechanism']}<br>{SYM['Omega_cr']} = %{{x:.4g}}<br>"
+                                                       f"{axis} = %{{y:.4g}}<extra></extra>")
+        for i, c in enumerate(cands)]
+    traces.append(go.Scatter(
+        x=[cands[i]["omega_cr"] for i in front], y=[cands[i]["objective_value"] for i in front],
+        mode="lines+markers", name="Pareto set", customdata=front, legendrank=-1, hoverinfo="skip",
+        marker={"size": 18, "symbol": "circle-open", "color": CRITICAL_COLOUR},
+        line={"dash": "dot", "color": CRITICAL_COLOUR, "width": 2}))
+    fig = go.Figure(traces)
+    fig.update_layout(template="flutter", margin=MARGIN, uirevision="design",
+                      title=dict(TITLE, text=f"{axis.split(' (')[0]} against the critical frequency "
+                                             f"{SYM['Omega_cr']}<br>(low {SYM['Omega_cr']}: easier to actuate)"),
+                      xaxis={"title": {"text": AXIS_TITLES["Omega_cr"]}, "type": "log"},
+                      yaxis={"title": {"text": axis}})
     return rows, fig
+
+
+def _marker(c: dict) -> dict:
+    """A candidate's marker (MARKER_SYMBOLS, MARKER_COLOURS; hollow for a negative gain)."""
+    hollow = c.get("sign") == "-"
+    return {"size": 11, "symbol": MARKER_SYMBOLS.get(c.get("actuation"), "diamond") + ("-open" if hollow else ""),
+            "color": MARKER_COLOURS.get(c.get("sensing"), "#888"), "line": {"width": 2 if hollow else 0}}
 
 
 def pick_view(trigger, active_cell, click, result) -> dict:
@@ -199,23 +237,55 @@ def picked_selection(pick):
     return Selection(mech.actuation, mech.sensing, mech.sign, g, u, b), []
 
 
+def at_beta(values, beta: float) -> tuple[solver.Dimensional | None, float | None]:
+    """(the beam of the units panel's values with its fluid density set so that its beta is
+    `beta`, that fluid density in kg/m^3), or (None, None) where the values are not a beam:
+    beta = m_e / (m_e + m_b) gives m_e = m_b beta / (1 - beta), and m_e = rho_f pi (w^2 + h^2) / 4."""
+    beam, _ = beam_of(values)
+    if beam is None:
+        return None, None
+    kw = {name: float(v) for (name, _, _), v in zip(BEAM_FIELDS, values)}
+    rho_f = beam.m_b * beta / (1.0 - beta) / (math.pi * (kw["width"] ** 2 + kw["thickness"] ** 2) / 4)
+    try:
+        return solver.dimensional(**{**kw, "fluid_density": rho_f}), rho_f
+    except (ValueError, TypeError):
+        return None, None
+
+
 def units_view(values, selection) -> tuple:
-    """(groups rows, point rows) of the units panel for the beam `values` and the selection."""
+    """(groups rows, point rows) of the units panel for the beam `values` and the selection.
+
+    The rule: the card's beam takes the page's beta (its fluid density is set from it, see
+    at_beta), so that its SI values are those of the point the page shows; the fluid density of
+    the field is said where it differs, with a link to the page at the beta it gives."""
     beam, why = beam_of(values)
     if beam is None:
         return [html.Tr(html.Td(why, className="warn"))], []
-    groups = [("EI", beam.EI, "N m²"), ("m_b", beam.m_b, "kg/m"), ("m_e", beam.m_e, "kg/m"),
-              ("β", beam.beta, ""), ("uₑ", beam.u_e, ""), ("T (τ = t/T)", beam.time_scale, "s")]
-    grows = [html.Tr([html.Th(k), html.Td(f"{v:.5g} {u}".strip())]) for k, v, u in groups]
     sel = selection_of(selection)
+    own = beam
+    if sel is not None:
+        beam, rho_f = at_beta(values, sel.beta)
+        if beam is None:
+            return [html.Tr(html.Td(f"no fluid density gives this beam the page's β = {sel.beta:.4g}",
+                                    className="warn"))], []
+    groups = [("EI", beam.EI, "N m²"), ("m_b", beam.m_b, "kg/m"), ("m_e", beam.m_e, "kg/m"),
+              ("β", beam.beta, ""), ("uₑ (at the Uₑ above)", beam.u_e, ""), ("T (τ = t/T)", beam.time_scale, "s")]
+    grows = [html.Tr([html.Th(k), html.Td(f"{v:.5g} {u}".strip())]) for k, v, u in groups]
     if sel is None:
         return grows, []
+    grows.insert(0, html.Tr([html.Th("ρ_f (from the page's β)"), html.Td(f"{rho_f:.5g} kg/m³")]))
+    if abs(own.beta - sel.beta) > 1e-9:
+        grows.append(html.Tr(html.Td([
+            f"the page's β = {sel.beta:.4g} sets the fluid density of this beam to {rho_f:.5g} kg/m³ (the field's "
+            f"{float(values[5]):.5g} kg/m³ gives β = {own.beta:.4g}: ",
+            dcc.Link("show the page at that β", href="/" + to_query(replace(sel, beta=float(f"{own.beta:.6g}"))),
+                     id="units-beta-link"), ")"], colSpan=2, className="hint")))
     try:
         cp, wf = solver.waveform(sel.mechanism, sel.gamma, sel.u_e, sel.beta)
     except (ValueError, TypeError) as exc:
         return grows, [html.Tr(html.Td(str(exc), className="warn"))]
     speed = sel.u_e * math.sqrt(beam.EI / beam.m_e) / beam.length  # U_e = u_e sqrt(EI / m_e) / L
-    rows = [("uₑ", sel.u_e, f"{speed:.4g} m/s (flow speed U_e of this beam)")]
+    rows = [("uₑ", sel.u_e, f"{speed:.4g} m/s (flow speed Uₑ of this beam)")]
     if cp.c_cr is not None:
         gain, unit = beam.gain(sel.mechanism.law, cp.c_cr)
         rows.append(("c_cr", cp.c_cr, f"{gain:.4g} {unit}"))
@@ -225,9 +295,6 @@ def units_view(values, selection) -> tuple:
         rows.append(("wave speed", wf.wave_speed, f"{beam.speed_m_s(wf.wave_speed):.4g} m/s"))
     prow = [html.Tr([html.Th("selected point"), html.Th("non-dimensional"), html.Th("SI")])]
     prow += [html.Tr([html.Th(k), html.Td(f"{v:.5g}"), html.Td(s)]) for k, v, s in rows]
-    if abs(sel.beta - beam.beta) > 1e-9:
-        prow.append(html.Tr(html.Td(f"this beam has β = {beam.beta:.4g}, the selection β = {sel.beta:.4g}: the SI "
-                                    "values use this beam's scales L, EI and T", colSpan=3, className="hint")))
     return grows, prow
 
 
@@ -240,17 +307,22 @@ def layout() -> dict:
         "design": html.Section([
             html.H2("Design search"),
             html.Div([
+                html.Span("search at", className="design-at"),
                 dcc.RadioItems(id="design-speed-kind", value="u_e", inline=True,
-                               options=[{"label": "uₑ", "value": "u_e"},
-                                        {"label": "flow speed (m/s) of the beam of the units panel",
+                               options=[{"label": " uₑ (non-dimensional)", "value": "u_e"},
+                                        {"label": " Uₑ in m/s (the beam of the physical-units card)",
                                          "value": "physical"}]),
-                html.Label("uₑ", htmlFor="design-ue"),
-                dcc.Input(id="design-ue", type="number", value=DESIGN_UE, min=0, step="any", debounce=True),
-                html.Label("or U_e (m/s)", htmlFor="design-speed"),
-                dcc.Input(id="design-speed", type="number", value=0.1, min=0, step="any", debounce=True),
+                html.Div([html.Label("uₑ =", htmlFor="design-ue"),
+                          dcc.Input(id="design-ue", type="number", value=DESIGN_UE, min=0, step="any",
+                                    debounce=True)], className="design-field design-field-ue"),
+                html.Div([html.Label("Uₑ (m/s) =", htmlFor="design-speed"),
+                          dcc.Input(id="design-speed", type="number", value=BEAM_FIELDS[-1][2], min=0, step="any",
+                                    debounce=True)], className="design-field design-field-speed"),
                 dcc.Dropdown(id="design-objective", value="eta_te", clearable=False, searchable=False,
                              options=[{"label": v, "value": k} for k, v in OBJECTIVE_LABELS.items()]),
                 html.Button("Search", id="design-run", n_clicks=0)], className="row design-controls"),
+            html.Div("the search uses the speed chosen above (the other field is dimmed and ignored)",
+                     className="hint"),
             jobs.widget("design", "the design search"),
             html.Div(id="design-status", className="hint"),
             html.Div(result_box([], None), id="design-result-box"),

@@ -1,5 +1,8 @@
 """What every figure of the page shares: placeholders, number formats, symbols, colours.
 
+The style itself (template, symbols, colours, margins) is app.style's; it is re-exported here
+under the names the figure builders have used.
+
 The figures themselves live with their feature (app.surfaces, app.point, app.flow); they take
 the plain records of app.data and return Plotly figure dicts.  Symbols are typeset with
 Plotly's HTML subset (u<sub>e</sub>), so axis titles, hovers and legends read as in the study.
@@ -11,27 +14,18 @@ import math
 
 import numpy as np
 
+from .style import BRANCH_COLOURS, KIND_COLOURS, MARGIN, SYMBOLS, TEMPLATE, TITLE
+
 __all__ = ["placeholder", "fmt", "SYM", "KIND_COLOURS", "KIND_LABELS", "kind_label", "branch_colour",
-           "branch_rank", "subscript", "MARGIN", "TITLE", "GRAPH_CONFIG", "typed", "untyped"]
+           "branch_rank", "subscript", "MARGIN", "TITLE", "TEMPLATE", "GRAPH_CONFIG", "typed", "untyped"]
 
-#: typeset symbols (Plotly's HTML subset; the page's text uses the same glyphs)
-SYM = {"u_e": "u<sub>e</sub>", "gamma": "γ", "beta": "β", "c_cr": "c<sub>cr</sub>",
-       "Omega_cr": "Ω<sub>cr</sub>", "omega": "ω", "Omega": "Ω", "eta": "η", "eta_star": "η*",
-       "k_bar": "k̄", "Pi": "Π"}
+#: typeset symbols (Plotly's HTML subset; the page's text uses the same glyphs): app.style's
+SYM = SYMBOLS
 
-KIND_COLOURS = {"divergence": "#3a3a3a", "unstable_without_feedback": "#d62728",
-                "none": "#e6e6e6", "failed": "#9467bd"}
 KIND_LABELS = {"flutter": "flutter", "divergence": "divergence",
                "unstable_without_feedback": "unstable without feedback",
                "none": "no instability (|c| within bound)", "failed": "failed (see solver)"}
 
-#: one colour per branch k of the c = 0 beam (k = 0..11), the same in every figure
-BRANCH_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-                  "#7f7f7f", "#bcbd22", "#17becf", "#393b79", "#637939")
-#: margins leave the top strip (28 px) to Plotly's mode bar and put the title below it
-MARGIN = dict(l=60, r=20, t=64, b=50)
-TITLE = dict(x=0.01, xanchor="left", yref="container", y=1, yanchor="top", pad=dict(t=30),
-             font=dict(size=13))
 GRAPH_CONFIG = {"displaylogo": False, "scrollZoom": False, "responsive": True}
 
 
@@ -60,13 +54,17 @@ def branch_colour(mode: str) -> str:
     return BRANCH_COLOURS[k % len(BRANCH_COLOURS)]
 
 
-def fmt(v, digits=4) -> str:
+def fmt(v, digits=4, zero: float = 0.0) -> str:
+    """A number in `digits` significant digits ("—" for None or not finite); |v| < zero (a
+    rounding zero of a quantity of order 1, e.g. PSF = 1.6e-17) is written 0."""
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "—"
     if isinstance(v, bool):
         return "yes" if v else "no"
     if isinstance(v, (int, np.integer)):
         return str(int(v))
+    if abs(float(v)) < zero:
+        return "0"
     return f"{float(v):.{digits}g}"
 
 
@@ -89,10 +87,9 @@ def untyped(spec) -> np.ndarray:
 
 
 def placeholder(text: str, markers: int = 1, height: int | None = None) -> dict:
-    """An empty figure (a plain dict: no go.Figure validation, no template, so that a layout
-    with six of them builds in about a millisecond) with a centred message, keeping `markers`
-    empty marker traces."""
-    layout = dict(xaxis=dict(visible=False), yaxis=dict(visible=False), margin=dict(MARGIN),
+    """An empty figure (a plain dict: no go.Figure validation, so that a layout with six of them
+    builds in about a millisecond) with a centred message, keeping `markers` empty marker traces."""
+    layout = dict(template=TEMPLATE, xaxis=dict(visible=False), yaxis=dict(visible=False), margin=dict(MARGIN),
                   annotations=[dict(text=text, x=0.5, y=0.5, xref="paper", yref="paper", showarrow=False,
                                     font=dict(size=14, color="#555"))],
                   plot_bgcolor="white")

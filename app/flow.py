@@ -19,8 +19,9 @@ import solver
 
 from . import jobs
 from .common import selection_of, travelling_eigenpair
-from .figures import GRAPH_CONFIG, MARGIN, SYM, branch_colour, branch_rank, placeholder
+from .figures import GRAPH_CONFIG, MARGIN, SYM, TEMPLATE, branch_colour, branch_rank, placeholder
 from .query import MODE_RE, Selection, parse_pick
+from .style import AXIS_TITLES, CRITICAL_COLOUR, subplot_titles
 
 __all__ = ["ready", "flow_argand", "flow_sample", "click_flow", "pick_of", "eigenpair", "label", "flow_view",
            "flow_job_view", "flow_pick_view", "pick_dict", "tab", "register", "FLOW_BCS", "BC_NAMES"]
@@ -63,16 +64,21 @@ def flow_sample(flow: dict | None, bc: str, mode: str, u_e: float):
 def _flow_layout() -> dict:
     """The two panels' layout, the same for every flow (built once: make_subplots is slow, ~25 ms
     a call); shared, never changed: a figure takes a shallow copy."""
-    layout = make_subplots(rows=1, cols=2, subplot_titles=("pinned-free beam (moment laws)",
-                                                           "cantilever (angle laws)")).to_plotly_json()["layout"]
+    # the subplot titles on two lines: a panel is about 150 px wide on a phone
+    layout = make_subplots(rows=1, cols=2, horizontal_spacing=0.16, subplot_titles=(
+        "pinned-free beam<br>(moment laws)", "cantilever<br>(angle laws)")).to_plotly_json()["layout"]
+    subplot_titles(layout)
     for n in ("", "2"):
-        layout[f"xaxis{n}"].update(title=dict(text="Re ω"), range=[-5, 130])
+        layout[f"xaxis{n}"].update(title=dict(text=AXIS_TITLES["re_omega"]), range=list(RE_RANGE))
         layout[f"yaxis{n}"].update(title=dict(text="Im ω"))
-    layout.update(margin=dict(MARGIN, t=50), plot_bgcolor="white", clickmode="event", uirevision="flow",
-                  legend=dict(font=dict(size=10), tracegroupgap=0, title=dict(text="branch")),
+    layout.update(template=TEMPLATE, margin=dict(MARGIN, t=78, b=150), clickmode="event", uirevision="flow",
+                  legend=dict(orientation="h", x=0, yref="container", y=0, yanchor="bottom"),
                   shapes=[dict(type="line", xref=f"x{n} domain", x0=0, x1=1, yref=f"y{n}", y0=0, y1=0,
                                line=dict(color="#d62728", width=1, dash="dash")) for n in ("", "2")])
     return layout
+
+
+RE_RANGE = (-5.0, 130.0)  #: the Re omega range of both panels
 
 
 def flow_argand(flow: dict | None) -> dict:
@@ -98,12 +104,24 @@ def flow_argand(flow: dict | None) -> dict:
         bad = [x for x in data["crossings"] if x["destabilising"]]
         if bad:
             traces.append(dict(
-                type="scatter", x=[x["omega"][0] for x in bad], y=[x["omega"][1] for x in bad], mode="markers+text",
-                text=[f"u<sub>e</sub> = {x['u_e']:.4g}" for x in bad], textposition="bottom right",
+                type="scatter", x=[x["omega"][0] for x in bad], y=[x["omega"][1] for x in bad], mode="markers",
+                text=[f"u<sub>e</sub> = {x['u_e']:.4g}" for x in bad],
                 customdata=[[x["u_e"], x["mode"], bc] for x in bad], name="flow limit",
-                marker=dict(symbol="star", size=14, color="#d62728"), showlegend=False,
+                legendgroup="flow limit", showlegend="flow limit" not in seen, legendrank=900,
+                marker=dict(symbol="star", size=14, color=CRITICAL_COLOUR),
                 hovertemplate="flow limit: %{text}<extra></extra>", **axes))
-    return {"data": traces, "layout": dict(_flow_layout())}
+            seen.add("flow limit")
+    layout = dict(_flow_layout())
+    # the flow limits' u_e under each panel's title (a label beside a star did not fit a narrow panel)
+    layout["annotations"] = [dict(a, text=a["text"] + "<br>" + _limits(flow.get(bc) or {}))
+                             for a, bc in zip(layout["annotations"], ("pinned", "cantilever"))]
+    return {"data": traces, "layout": layout}
+
+
+def _limits(data: dict) -> str:
+    """The words for a panel's flow limits: '★ u_e = 8.987, 18.12' (or that there is none)."""
+    u = sorted(x["u_e"] for x in data.get("crossings", []) if x["destabilising"])
+    return f"★ {SYM['u_e']} = {', '.join(f'{v:.4g}' for v in u)}" if u else "no flow limit"
 
 
 def click_flow(click) -> tuple[str, str, float] | None:

@@ -23,9 +23,10 @@ import solver
 from . import beam, flow, jobs
 from .beam3d import Wave
 from .common import beta_text, point_token, selection_of, travelling_eigenpair
-from .figures import (GRAPH_CONFIG, MARGIN, SYM, TITLE, branch_colour, branch_rank, fmt, kind_label,
+from .figures import (GRAPH_CONFIG, MARGIN, SYM, TEMPLATE, TITLE, branch_colour, branch_rank, fmt, kind_label,
                       placeholder, subscript)
 from .query import Selection, from_controls
+from .style import AXIS_TITLES, subplot_titles
 
 __all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "critical_crossing", "nearest_sample",
            "damping_text", "point_view", "metrics_preview_view", "point_job_view", "argand_marker_view", "inspector_view",
@@ -34,13 +35,17 @@ __all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "cri
 log = logging.getLogger("app")
 PLOT_POINTS = 200  #: samples per curve drawn by the inspector
 DPHASE_CLIP = 50.0  #: dphi/du beyond this many times its median magnitude is drawn clipped
+#: PSF = min|dphi/du| / max|dphi/du| lies in [0, 1]: below this it is a rounding zero (a node or a
+#: standing wave: min|dphi/du| = 0 up to round-off) and is written 0
+PSF_ZERO = 1e-12
 
 
 def metrics_rows(point: dict | None) -> list[tuple[str, str]]:
     """(label, value) rows of the critical point's values (from the solver or the atlas)."""
     if not point:
         return []
-    thrust = point.get("positive_thrust")
+    thrust, thrust_te = point.get("positive_thrust"), point.get("thrust_te")
+    te = None if not isinstance(thrust_te, (int, float)) or not math.isfinite(thrust_te) else thrust_te > 0
     return [
         ("kind", kind_label(point.get("kind"))),
         ("c_cr", fmt(point.get("c_cr"))),
@@ -49,9 +54,10 @@ def metrics_rows(point: dict | None) -> list[tuple[str, str]]:
         ("mode", point.get("mode") or "—"),
         ("thrust", "—" if thrust is None else ("positive" if thrust else "negative (drag)")),
         ("η", fmt(point.get("eta"))),
+        ("thrust_te", "—" if te is None else ("positive" if te else "negative (none at the free end)")),
         ("η_te", fmt(point.get("eta_te"))),
         ("k̄", fmt(point.get("k_bar"))),
-        ("PSF", fmt(point.get("psf"))),
+        ("PSF", fmt(point.get("psf"), zero=PSF_ZERO)),
         ("wave speed Ω/k̄", fmt(point.get("wave_speed"))),
         ("η*", fmt(point.get("eta_star"))),
         ("source", {"atlas": "precomputed atlas", "solver": "computed"}.get(point.get("source"), "—")),
@@ -127,6 +133,16 @@ def _zoom(points, crossing) -> list[float]:
     return [-0.05 * x, 1.1 * x]
 
 
+def _whole_loci(loci, xr) -> list[float]:
+    """The Re(omega) range xr widened to the right to the whole of every locus that enters it (a
+    locus ran out of the view at its edge: case 5's branch 2), to at most ZOOM_GROWTH times its width."""
+    inside = [lc for lc in loci if any(xr[0] <= w[0] <= xr[1] for w in lc["omega"])]
+    far = max([w[0] for lc in inside for w in lc["omega"]], default=xr[1])
+    width = xr[1] - xr[0]
+    return [xr[0], min(max(xr[1], far + 0.05 * width), xr[0] + ZOOM_GROWTH * width)]
+
+
+ZOOM_GROWTH = 3.0
 INSPECTED = 2  #: the index of the inspected ring among the Argand diagram's layout shapes
 
 
@@ -137,6 +153,14 @@ def _inspected(selected) -> dict:
     return dict(type="circle", name="inspected", xref="x", yref="y", xsizemode="pixel",
                 ysizemode="pixel", xanchor=w.real, yanchor=w.imag, x0=-10, x1=10, y0=-10, y1=10,
                 line=dict(color="#ff7f0e", width=3), visible=selected is not None)
+
+
+def _label_side(omega, xr, yr) -> str:
+    """The textposition of a label at omega = (x, y) that keeps it inside the view (x range xr,
+    y range yr): on the side of the point with more room, placed by the data's extent."""
+    fx = (omega[0] - xr[0]) / ((xr[1] - xr[0]) or 1.0)
+    fy = (omega[1] - yr[0]) / ((yr[1] - yr[0]) or 1.0)
+    return f"{'top' if fy < 0.25 else 'bottom'} {'left' if fx > 0.5 else 'right'}"
 
 
 def argand(point: dict | None, selected=None, title: str = "") -> dict:
@@ -170,7 +194,7 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
             starts_y.append(lc["omega"][0][1])
             starts_txt.append(mode)
     traces.append(dict(type="scatter", x=starts_x, y=starts_y, mode="markers+text", text=starts_txt,
-                       textposition="top center", name="c = 0", hoverinfo="skip", legendrank=900,
+                       textposition="top center", cliponaxis=True, name="c = 0", hoverinfo="skip", legendrank=900,
                        marker=dict(symbol="circle-open", size=11, color="black", line=dict(width=2))))
     crossing = critical_crossing(point)
     xs = point.get("crossings", [])
@@ -181,26 +205,27 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
             marker=dict(symbol="x", size=10, color="#444"),
             hovertemplate="crossing, branch k = %{customdata[1]}<br>c = %{customdata[0]:.5g}"
                           "<br>ω = %{x:.5g}<extra></extra>"))
+    res = [w[0] for lc in point["loci"] for w in lc["omega"]]
+    xr = _whole_loci(point["loci"], _zoom(starts_x, crossing))
+    ims = [i for lc in point["loci"] for r, i in lc["omega"] if xr[0] <= r <= xr[1]]
+    lo, hi = (min(ims + [0.0]), max(ims + [1.0])) if ims else (-1.0, 1.0)
+    pad = 0.08 * (hi - lo or 1.0)
+    yr = [lo - pad, hi + pad]
     if crossing is not None:
         traces.append(dict(
             type="scatter", x=[crossing["omega"][0]], y=[crossing["omega"][1]], mode="markers+text",
             name=f"critical {SYM['c_cr']}", legendrank=902, text=[f"c<sub>cr</sub> = {crossing['c']:.4g}"],
-            textposition="bottom right", customdata=[[crossing["c"], crossing["mode"]]],
+            textposition=_label_side(crossing["omega"], xr, yr), customdata=[[crossing["c"], crossing["mode"]]],
             marker=dict(symbol="star", size=16, color="#d62728", line=dict(width=1, color="black")),
             hovertemplate=f"critical crossing<br>{SYM['c_cr']} = %{{customdata[0]:.5g}}<br>"
                           f"{SYM['Omega_cr']} = %{{x:.5g}}<extra></extra>"))
-    res = [w[0] for lc in point["loci"] for w in lc["omega"]]
-    xr = _zoom(starts_x, crossing)
-    ims = [i for lc in point["loci"] for r, i in lc["omega"] if xr[0] <= r <= xr[1]]
-    lo, hi = (min(ims + [0.0]), max(ims + [1.0])) if ims else (-1.0, 1.0)
-    pad = 0.08 * (hi - lo or 1.0)
     crit = point.get("critical", {})
     layout = dict(
-        title=dict(TITLE, text=title or "Argand diagram: ω as c grows from 0"),
-        xaxis=dict(title=dict(text="Re ω"), range=xr if res else None, zeroline=True),
-        yaxis=dict(title=dict(text="Im ω  (below 0: growing)"), range=[lo - pad, hi + pad]),
-        margin=dict(MARGIN, r=10), clickmode="event", plot_bgcolor="white",
-        legend=dict(font=dict(size=10), tracegroupgap=0, itemclick="toggleothers"),
+        template=TEMPLATE, title=dict(TITLE, text=title or "Argand diagram: ω as c grows from 0"),
+        xaxis=dict(title=dict(text=AXIS_TITLES["re_omega"]), range=xr if res else None, zeroline=True),
+        yaxis=dict(title=dict(text=AXIS_TITLES["im_omega"]), range=yr),
+        margin=dict(MARGIN), clickmode="event",
+        legend=dict(itemclick="toggleothers"),
         shapes=[dict(type="rect", xref="paper", x0=0, x1=1, y0=lo - pad, y1=0, fillcolor="#d62728",
                      opacity=0.06, line=dict(width=0), layer="below"),
                 dict(type="line", xref="paper", x0=0, x1=1, y0=0, y1=0,
@@ -214,13 +239,14 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
 def _inspector_layout() -> dict:
     """The inspector's 2 x 2 subplot layout (built once: make_subplots is slow)."""
     fig = make_subplots(rows=2, cols=2, vertical_spacing=0.18, horizontal_spacing=0.12,
-                        subplot_titles=("mode shape |f(u)|", "phase φ(u)", "dφ/du", "Re v(u, τ)"))
-    for row, col in ((1, 1), (1, 2), (2, 1), (2, 2)):
+                        subplot_titles=("mode shape", "phase", "phase gradient", "Re v over a cycle"))
+    for (row, col), name in zip(((1, 1), (1, 2), (2, 1), (2, 2)), ("|f(u)|", "φ(u)", "dφ/du", "Re v(u, τ)")):
         fig.update_xaxes(title_text="u", row=row, col=col, range=[0, 1])
+        fig.update_yaxes(title_text=name, row=row, col=col)
     # the title takes two lines (see inspector); Re v's curves are named by Ωτ
-    fig.update_layout(margin=dict(MARGIN, t=100), height=540, plot_bgcolor="white",
-                      legend=dict(font=dict(size=9), x=1.0, y=0.0, title=dict(text="Ωτ =", font=dict(size=9))))
-    return fig.to_plotly_json()["layout"]
+    fig.update_layout(template=TEMPLATE, margin=dict(MARGIN, t=100), height=540,
+                      legend=dict(font=dict(size=9), title=dict(text="Ωτ =", font=dict(size=9))))
+    return subplot_titles(fig.to_plotly_json()["layout"])
 
 
 def damping_text(omega: complex) -> str:
@@ -238,6 +264,10 @@ def damping_text(omega: complex) -> str:
     return f"damped: the waveform decays by a factor of {factor} per cycle"
 
 
+#: Omega tau of the inspector's eight snapshots of Re v, as fractions of pi
+PHASES = ("0", "π/4", "π/2", "3π/4", "π", "5π/4", "3π/2", "7π/4")
+
+
 def inspector(wf, label: str = "") -> dict:
     """Mode shape |f(u)|, phase phi(u), dphi/du and Re v over one cycle at pi/4 steps (a figure
     dict of plain traces on the cached layout).  Where dphi/du has spikes (a node of f, e.g. a
@@ -253,7 +283,7 @@ def inspector(wf, label: str = "") -> dict:
     data = [line(np.abs(wf.f), "", "|f|", "#1f77b4", showlegend=False),
             line(wf.phase, "2", "φ", "#2ca02c", showlegend=False),
             line(wf.dphase, "3", "dφ/du", "#9467bd", showlegend=False)]
-    data += [line(snap, "4", f"{k}π/4", f"hsl({int(360 * k / 8)}, 65%, 45%)", showlegend=True,
+    data += [line(snap, "4", PHASES[k], f"hsl({int(360 * k / 8)}, 65%, 45%)", showlegend=True,
                   legendgroup="snap", line={"width": 1.5})
              for k, snap in enumerate(wf.snapshots(8))]
     # two lines (the point; the eigenpair): Plotly lifts a title's first line by the lines below
@@ -289,7 +319,8 @@ def mode_options(mech: solver.Mechanism, current: str | None = None) -> list[dic
 # --- callbacks ------------------------------------------------------------------------------
 
 #: the metrics' labels as the page typesets them
-LABELS = {"c_cr": ["c", html.Sub("cr")], "Ω_cr": ["Ω", html.Sub("cr")], "η_te": ["η", html.Sub("te")]}
+LABELS = {"c_cr": ["c", html.Sub("cr")], "Ω_cr": ["Ω", html.Sub("cr")], "η_te": ["η", html.Sub("te")],
+          "thrust": "thrust F (of η)", "thrust_te": ["thrust F", html.Sub("te"), " (of η", html.Sub("te"), ")"]}
 
 
 def _metrics(point):
@@ -299,7 +330,7 @@ def _metrics(point):
 
 
 def _title(sel: Selection) -> str:
-    return f"Argand diagram, {sel.key} at γ = {sel.gamma:g}, {SYM['u_e']} = {sel.u_e:g}{beta_text(sel.beta)}"
+    return f"Argand diagram,<br>{sel.key} at γ = {sel.gamma:g}, {SYM['u_e']} = {sel.u_e:g}{beta_text(sel.beta)}"
 
 
 def _point_outputs(sel: Selection, pt: dict, atlas_pt: dict | None):
@@ -425,9 +456,14 @@ def _label(sel: Selection, w, c, mode) -> str:
 
 
 def _wave_text(wf, w) -> list:
-    return [html.Br(), f"k̄ = {wf.k_bar:.4g}, PSF = {wf.psf:.3g}, wave speed = "
-            f"{fmt(wf.wave_speed)}, η = {fmt(wf.eta)}, thrust "
+    return [html.Br(), f"k̄ = {wf.k_bar:.4g}, PSF = {fmt(wf.psf, 3, zero=PSF_ZERO)}, wave speed = "
+            f"{fmt(wf.wave_speed)}, η = {fmt(wf.eta)}, thrust F (of η) "
             f"{'positive' if wf.positive_thrust else 'negative'}", html.Br(), damping_text(w)]
+
+
+#: said under an eigenvalue picked on the loci in u_e: the branch / mode choice is not what is shown
+PICK_NOTE = ("picked on the loci in uₑ at c = 0: the branch / mode choice above applies to the loci in c "
+             "and shows its eigenvalue again when changed")
 
 
 def inspector_view(ctx, selection, token, session, compare, flow_pick=None, compute: bool = True) -> tuple:
@@ -453,7 +489,8 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None, comp
         c = 0.0
         label = flow.label(pick[0], ue, mode, w)
         text = [html.B(f"branch k = {mode}"), f" of the {flow.BC_NAMES[pick[0]]} (loci in uₑ): "
-                f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, uₑ = {ue:.6g}", *_wave_text(wf, w)]
+                f"Ω = Re ω = {w.real:.6g}, Im ω = {w.imag:.4g}, c = 0, uₑ = {ue:.6g}", *_wave_text(wf, w),
+                html.Br(), html.I(PICK_NOTE)]
         current = None  # not a selection: cannot be pinned
     else:
         got, why = _eigenpair(ctx, sel, sel.mode, sel.c, compute)

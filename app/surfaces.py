@@ -24,7 +24,8 @@ import solver
 from . import jobs
 from .common import beta_text, selection_of
 from .data import Surface, band_edges
-from .figures import GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE, placeholder, typed
+from .figures import GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TEMPLATE, TITLE, placeholder, typed
+from .style import AXIS_TITLES, ETA_COLOURS, SYMBOLS_TEXT, TRUNCATION_COLOUR, scale, subplot_titles
 
 __all__ = ["EFFICIENCIES", "EFFICIENCY_WORDS", "TRUNCATION_WORDS", "ready", "frequency_map", "stability_surface",
            "propulsion_maps", "band_segments", "band_labels",
@@ -34,8 +35,6 @@ log = logging.getLogger("app")
 
 FREQ_TICKS = [1, 3, 10, 30, 100, 300, 1000]
 KIND_CODES = ("divergence", "unstable_without_feedback", "none", "failed")  #: z = 1..4 of the kind layer
-#: eta outside [0, 1] is not clipped into the colour scale: it is marked by its own colour
-ETA_COLOURS = {"eta_above_1": "#7b3294", "negative_thrust": "#5e5e5e"}
 ETA_LABELS = {"eta_above_1": "η > 1 (joint term, see the README)", "negative_thrust": "thrust < 0 (drag)"}
 LABEL_MIN_CELLS = 12  #: a band smaller than this many grid cells gets no Π_j label
 LABEL_MIN_GAP = 0.12  #: labels closer than this (fraction of the axes) are not both drawn
@@ -44,7 +43,8 @@ LABEL_MIN_GAP = 0.12  #: labels closer than this (fraction of the axes) are not 
 #: over the axis title or the colour bars at some widths)
 BOTTOM_LEGEND = dict(orientation="h", x=0, yref="container", y=0, yanchor="bottom", font=dict(size=11))
 #: the propulsion card's horizontal colour bars, below their plot and above the legend
-H_COLORBAR = dict(orientation="h", len=0.4, thickness=10, y=-0.27, yanchor="top", ypad=2)
+H_COLORBAR = dict(orientation="h", len=0.4, thickness=10, y=-0.27, yanchor="top", ypad=2,
+                  ticklabelposition="outside")
 LABEL_EDGE = 0.06  #: a label this close to an edge of the map (fraction of the axis) is drawn inward of its point
 
 
@@ -141,7 +141,6 @@ def _inward(v: float, axis, name: str, low: str, high: str) -> dict:
     return {f"{name}anchor": side} if side else {}
 
 
-TRUNCATION_COLOUR = "rgba(255, 255, 255, 0.6)"  #: the shade over truncation-sensitive cells
 TRUNCATION_WORDS = ("truncation-sensitive: with two more branches c<sub>cr</sub> changes by > 1 % "
                     "or the kind or mode changes")
 
@@ -159,7 +158,8 @@ def _truncation_traces(s: Surface, x, y) -> list:
     return [dict(type="heatmap", x=x, y=y, z=typed(np.where(mask, 1.0, np.nan)), hoverongaps=False,
                  colorscale=[[0, TRUNCATION_COLOUR], [1, TRUNCATION_COLOUR]], showscale=False,
                  name="truncation-sensitive", showlegend=False, hoverinfo="skip", **group),
-            dict(_legend_square(f"{TRUNCATION_WORDS} ({share:.1f} % of the map)", TRUNCATION_COLOUR, 2), **group)]
+            dict(_legend_square(f"truncation-sensitive ({share:.1f} % of the map; see below)", TRUNCATION_COLOUR, 2),
+                 **group)]
 
 
 def frequency_map(s: Surface, edges, title: str = "") -> dict:
@@ -174,7 +174,7 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
     x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
     traces = [dict(
         type="heatmap", x=x, y=y, z=typed(zlog), customdata=custom,
-        text=np.where(flutter, s.mode, "").tolist(), colorscale="Viridis", hoverongaps=False,
+        text=np.where(flutter, s.mode, "").tolist(), colorscale=scale("Omega_cr"), hoverongaps=False,
         name="flutter", zmin=0, zmax=math.log10(max(edges[-1], 10)), showlegend=False,
         colorbar=dict(title=dict(text=SYM["Omega_cr"]), tickvals=[math.log10(t) for t in FREQ_TICKS],
                       ticktext=[str(t) for t in FREQ_TICKS], len=0.8, thickness=14),
@@ -205,12 +205,10 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
                                 **_inward(x, s.u_e, "x", "left", "right"),
                                 **_inward(y, s.gamma, "y", "bottom", "top")))
     layout = dict(
-        title=dict(TITLE, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
-        xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),
-        yaxis=dict(title=dict(text="γ (sensor position)"), range=[float(s.gamma[0]), float(s.gamma[-1])]),
-        legend=dict(BOTTOM_LEGEND),
+        template=TEMPLATE, title=dict(TITLE, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
+        **_map_axes(s), legend=dict(BOTTOM_LEGEND),
         margin=dict(MARGIN, b=100), annotations=annotations, uirevision="frequency", clickmode="event",
-        plot_bgcolor="white", meta={"marker": "map"})
+        meta={"marker": "map"})
     return {"data": traces, "layout": layout}
 
 
@@ -227,19 +225,40 @@ def _gain_tick(v: float) -> str:
     return f"{v:g}" if 1e-3 <= v < 1e4 else f"{v:.0e}".replace("e-0", "e-").replace("e+0", "e")
 
 
+def _log_gain(s: Surface):
+    """(|c_cr|, where it is on the log scale (finite, > 0), log10 |c_cr| there else NaN)."""
+    c = np.abs(np.asarray(s.c_cr, float))
+    on_scale = np.isfinite(c) & (c > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zlog = np.where(on_scale, np.log10(np.where(on_scale, c, 1.0)), np.nan)
+    return c, on_scale, zlog
+
+
+def _gain_scale(s: Surface) -> dict:
+    """The log colour scale of |c_cr| shared by the map and the 3D surface: colorscale, cmin and
+    cmax (whole decades around log10 |c_cr|) and its colour bar (ticks at 1 and 3 per decade)."""
+    _, on_scale, zlog = _log_gain(s)
+    lo = float(np.floor(np.nanmin(zlog))) if on_scale.any() else -1.0
+    hi = float(np.ceil(np.nanmax(zlog))) if on_scale.any() else 1.0
+    hi = hi if hi > lo else lo + 1.0
+    ticks = [t for t in GAIN_TICKS if lo - 1e-9 <= math.log10(t) <= hi + 1e-9]
+    return dict(colorscale=scale("abs_c_cr"), cmin=lo, cmax=hi, colorbar=dict(
+        title=dict(text=SYM["abs_c_cr"]), tickvals=[math.log10(t) for t in ticks],
+        ticktext=[_gain_tick(t) for t in ticks]))
+
+
+def _map_axes(s: Surface) -> dict:
+    """The u_e and gamma axes of a map of the surface (titles of app.style, the grid's ranges)."""
+    return dict(xaxis=dict(title=dict(text=AXIS_TITLES["u_e"]), range=[float(s.u_e[0]), float(s.u_e[-1])]),
+                yaxis=dict(title=dict(text=AXIS_TITLES["gamma"]), range=[float(s.gamma[0]), float(s.gamma[-1])]))
+
+
 def stability_map(s: Surface, title: str = "") -> dict:
     """|c_cr|(gamma, u_e) as a map on every node, on the frequency map's axes: a positive |c_cr|
     coloured on a log scale (it spans orders of magnitude), c_cr = 0 and the kinds without a
     c_cr in the frequency map's kind colours.  Hover: gamma, u_e, |c_cr| and the kind.  The
     selected point is drawn over it by the browser (layout.meta.marker, as on the frequency map)."""
-    c = np.abs(np.asarray(s.c_cr, float))
-    on_scale = np.isfinite(c) & (c > 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        zlog = np.where(on_scale, np.log10(np.where(on_scale, c, 1.0)), np.nan)
-    lo = float(np.floor(np.nanmin(zlog))) if on_scale.any() else -1.0
-    hi = float(np.ceil(np.nanmax(zlog))) if on_scale.any() else 1.0
-    hi = hi if hi > lo else lo + 1.0
-    ticks = [t for t in GAIN_TICKS if lo - 1e-9 <= math.log10(t) <= hi + 1e-9]
+    c, on_scale, zlog = _log_gain(s)
     point = _point_hover()
     x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
     traces = []
@@ -262,50 +281,57 @@ def stability_map(s: Surface, title: str = "") -> dict:
             name=f"kind: {k}", showlegend=False, hovertemplate=point + f"<br>{words}<extra></extra>"))
         traces.append(_legend_square(words, KIND_COLOURS[k], 10 + n))
     layout = dict(
-        title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
-        xaxis=dict(title=dict(text=f"{SYM['u_e']} (flow speed)"), range=[float(s.u_e[0]), float(s.u_e[-1])]),
-        yaxis=dict(title=dict(text="γ (sensor position)"), range=[float(s.gamma[0]), float(s.gamma[-1])]),
-        legend=dict(BOTTOM_LEGEND),
-        margin=dict(MARGIN, b=100), uirevision="stability-map", clickmode="event", plot_bgcolor="white",
-        coloraxis=dict(colorscale="Cividis", cmin=lo, cmax=hi, colorbar=dict(
-            title=dict(text=f"|{SYM['c_cr']}|"), tickvals=[math.log10(t) for t in ticks],
-            ticktext=[_gain_tick(t) for t in ticks], len=0.8, thickness=14)),
+        template=TEMPLATE, title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
+        **_map_axes(s), legend=dict(BOTTOM_LEGEND),
+        margin=dict(MARGIN, b=100), uirevision="stability-map", clickmode="event",
+        coloraxis=dict(_gain_scale(s), colorbar=dict(_gain_scale(s)["colorbar"], len=0.8)),
         meta={"marker": "map"})
     return {"data": traces, "layout": layout}
 
 
 def stability_surface(s: Surface, title: str = "") -> dict:
     """|c_cr|(gamma, u_e) as a 3D surface on every k-th node of the grid (an overview: the map
-    has every node; at most SURFACE_NODES a side, so that a software renderer redraws it fast);
-    the selected point is a pin (trace 0) from the floor to the top of the surface's range
-    (layout.meta.zmax), which the browser moves."""
+    has every node; at most SURFACE_NODES a side, so that a software renderer redraws it fast),
+    coloured on the map's log scale (_gain_scale); the selected point is a pin (trace 0) from
+    the floor to the top of the surface's range (layout.meta.zmax), which the browser moves.
+    Its axes are titled in Unicode (a WebGL scene draws no HTML subscripts)."""
     zmax = _zmax(s)
     gi = np.unique(np.r_[np.arange(0, len(s.gamma), -(-len(s.gamma) // SURFACE_NODES)), len(s.gamma) - 1])
     uj = np.unique(np.r_[np.arange(0, len(s.u_e), -(-len(s.u_e) // SURFACE_NODES)), len(s.u_e) - 1])
+    _, _, zlog = _log_gain(s)
+    gain = _gain_scale(s)
     traces = [
         dict(type="scatter3d", x=[], y=[], z=[], mode="lines+markers", name="selected point",
              showlegend=False, line=dict(color="#ff7f0e", width=6), marker=dict(size=[0, 6], color="#ff7f0e"),
              hovertemplate=f"selected<br>γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<extra></extra>"),
         dict(type="surface", x=typed(s.u_e[uj], "f8"), y=typed(s.gamma[gi], "f8"),
-             z=typed(np.abs(s.c_cr[np.ix_(gi, uj)])),
-             colorscale="Cividis", colorbar=dict(title=dict(text=f"|{SYM['c_cr']}|"), len=0.7, thickness=14),
+             z=typed(np.abs(s.c_cr[np.ix_(gi, uj)])), surfacecolor=typed(zlog[np.ix_(gi, uj)]),
+             colorscale=gain["colorscale"], cmin=gain["cmin"], cmax=gain["cmax"],
+             colorbar=dict(gain["colorbar"], len=0.7),
              hovertemplate=f"γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<br>|{SYM['c_cr']}| = %{{z:.4g}}"
                            "<extra></extra>")]
+    axis = lambda name: dict(title=dict(text=SURFACE_TITLES[name]))  # noqa: E731
     layout = dict(
-        title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
-        scene=dict(xaxis_title="uₑ", yaxis_title="γ", zaxis_title="|c<sub>cr</sub>|",
-                   camera=dict(eye=dict(x=1.55, y=-1.55, z=0.95), center=dict(x=0, y=0, z=-0.1)),
-                   aspectmode="manual", aspectratio=dict(x=1.3, y=1.0, z=0.7)),
-        margin=dict(l=0, r=0, t=64, b=0), uirevision="stability", meta={"zmax": zmax})
+        template=TEMPLATE, title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
+        scene=dict(xaxis=axis("u_e"), yaxis=axis("gamma"), zaxis=axis("abs_c_cr"),
+                   camera=dict(eye=dict(x=1.6, y=-1.6, z=0.9), center=dict(x=0.05, y=0, z=-0.12)),
+                   aspectmode="manual", aspectratio=dict(x=1.2, y=1.0, z=0.65)),
+        margin=dict(l=10, r=10, t=64, b=10), uirevision="stability", meta={"zmax": zmax})
     return {"data": traces, "layout": layout}
 
 
+#: the 3D surface's axis titles (Unicode: see stability_surface)
+SURFACE_TITLES = {"u_e": f"{SYMBOLS_TEXT['u_e']} (flow speed)", "gamma": "γ (sensor position)",
+                  "abs_c_cr": f"{SYMBOLS_TEXT['abs_c_cr']} (critical gain)"}
+
+
 #: the efficiencies the propulsion panel offers: (field, thrust field, subplot title, symbol)
-EFFICIENCIES = {"eta": ("eta", None, "Froude efficiency η (the study's)", "η"),
-                "eta_te": ("eta_te", "thrust_te", "trailing-edge efficiency η<sub>te</sub>", "η<sub>te</sub>")}
+#: (the subplot titles on two lines: a panel is about 150 px wide on a phone)
+EFFICIENCIES = {"eta": ("eta", None, "Froude efficiency η<br>(the study's)", "η"),
+                "eta_te": ("eta_te", "thrust_te", "trailing-edge<br>efficiency η<sub>te</sub>", "η<sub>te</sub>")}
 EFFICIENCY_WORDS = {
     "eta": "η = F U / P, the study's Froude efficiency: its thrust F counts a joint term U²|f′(0)|²/4 "
-           "that no power term matches, so η exceeds 1 in large regions (6.1 at case 3, γ = 0.85, uₑ = 5).",
+           "that no power term matches, so η exceeds 1 in large regions (in purple on the map).",
     "eta_te": "ηₜₑ = Fₜₑ U / Pₜₑ, the trailing-edge efficiency of elongated-body theory (thrust and power "
               "both at the free end): Pₜₑ − Fₜₑ U = (U/4)|iΩf(1) + U f′(1)|² ≥ 0, so ηₜₑ ≤ 1 wherever "
               "the trailing-edge thrust Fₜₑ > 0."}
@@ -322,7 +348,7 @@ def _efficiency_traces(s: Surface, which: str, hover: str) -> list:
     inside = np.isfinite(eta) & ~drag & ~above
     x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
     group = dict(meta={"group": which}, visible=which == "eta")
-    traces = [dict(type="heatmap", x=x, y=y, z=typed(np.where(inside, eta, np.nan)), colorscale="RdYlGn",
+    traces = [dict(type="heatmap", x=x, y=y, z=typed(np.where(inside, eta, np.nan)), colorscale=scale("eta"),
                    zmin=0, zmax=1, hoverongaps=False, name=sym, xaxis="x", yaxis="y",
                    colorbar=dict(H_COLORBAR, title=dict(text=sym, side="top"), x=0.0, xanchor="left"),
                    hovertemplate=hover + sym + " = %{z:.4g}<extra></extra>", **group)]
@@ -345,9 +371,9 @@ def propulsion_maps(s: Surface) -> dict:
     trailing-edge eta_te (trace group 'eta_te', hidden: the page switches, layout.meta.titles
     gives each its subplot title).  An efficiency in [0, 1] is coloured on its scale; above 1
     and negative thrust are marked in their own colours, never clipped into the scale."""
-    fig = make_subplots(rows=1, cols=2, subplot_titles=(EFFICIENCIES["eta"][2], "phase smoothness PSF"),
-                        horizontal_spacing=0.14)
-    layout = fig.to_plotly_json()["layout"]
+    fig = make_subplots(rows=1, cols=2, subplot_titles=(EFFICIENCIES["eta"][2], "phase smoothness<br>PSF"),
+                        horizontal_spacing=0.16)
+    layout = subplot_titles(fig.to_plotly_json()["layout"])
     hover = f"γ = %{{y:.3g}}<br>{SYM['u_e']} = %{{x:.3g}}<br>"
     traces = _efficiency_traces(s, "eta", hover)
     titles = {"eta": EFFICIENCIES["eta"][2]}
@@ -355,17 +381,18 @@ def propulsion_maps(s: Surface) -> dict:
         traces += _efficiency_traces(s, "eta_te", hover)
         titles["eta_te"] = EFFICIENCIES["eta_te"][2]
     else:
-        titles["eta_te"] = "η<sub>te</sub>: not in this surface (an atlas of format version 1)"
+        titles["eta_te"] = "η<sub>te</sub>: not in this surface<br>(an atlas of format version 1)"
     x, y = typed(s.u_e, "f8"), typed(s.gamma, "f8")
-    traces.append(dict(type="heatmap", x=x, y=y, z=typed(s.psf), colorscale="Blues", zmin=0, zmax=1,
+    traces.append(dict(type="heatmap", x=x, y=y, z=typed(s.psf), colorscale=scale("psf"), zmin=0, zmax=1,
                        hoverongaps=False, name="PSF", xaxis="x2", yaxis="y2",
                        colorbar=dict(H_COLORBAR, title=dict(text="PSF", side="top"), x=1.0, xanchor="right"),
                        hovertemplate=hover + "PSF = %{z:.4g}<extra></extra>"))
     for ax in ("xaxis", "xaxis2"):
-        layout[ax].update(title=dict(text=SYM["u_e"]), range=[float(s.u_e[0]), float(s.u_e[-1])])
+        layout[ax].update(_map_axes(s)["xaxis"])
     for ax in ("yaxis", "yaxis2"):
-        layout[ax].update(title=dict(text="γ"), range=[float(s.gamma[0]), float(s.gamma[-1])])
-    layout.update(margin=dict(MARGIN, b=140), uirevision="propulsion", plot_bgcolor="#f4f4f4",
+        layout[ax].update(_map_axes(s)["yaxis"])
+    layout["yaxis2"]["title"] = dict(text="γ")  # its meaning is on the left panel's (room on a phone)
+    layout.update(template=TEMPLATE, margin=dict(MARGIN, b=140), uirevision="propulsion", plot_bgcolor="#f4f4f4",
                   legend=dict(BOTTOM_LEGEND, x=0.5, xanchor="center"),
                   meta={"marker": "propulsion", "titles": titles}, clickmode="event")
     return {"data": traces, "layout": layout}
@@ -373,14 +400,14 @@ def propulsion_maps(s: Surface) -> dict:
 
 def _map(s: Surface) -> dict:
     """The frequency map of a surface, titled with its mechanism and beta."""
-    return frequency_map(s, band_edges(s.bc), f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']}): "
+    return frequency_map(s, band_edges(s.bc), f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']}):<br>"
                                               f"{s.key}{beta_text(s.beta)}")
 
 
 def _stability(s: Surface) -> dict:
     """The stability figure of a surface: the |c_cr| map, carrying the 3D surface under
     'surface3d' (the page shows one of them, its toggle decides; assets/flutter.js)."""
-    title = f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']}): {s.key}{beta_text(s.beta)}"
+    title = f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']}):<br>{s.key}{beta_text(s.beta)}"
     return {**stability_map(s, title), "surface3d": stability_surface(s, title)}
 
 
