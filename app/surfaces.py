@@ -158,8 +158,9 @@ def _truncation_traces(s: Surface, x, y) -> list:
     return [dict(type="heatmap", x=x, y=y, z=typed(np.where(mask, 1.0, np.nan)), hoverongaps=False,
                  colorscale=[[0, TRUNCATION_COLOUR], [1, TRUNCATION_COLOUR]], showscale=False,
                  name="truncation-sensitive", showlegend=False, hoverinfo="skip", **group),
-            dict(_legend_square(f"truncation-sensitive ({share:.1f} % of the map; see below)", TRUNCATION_COLOUR, 2),
-                 **group)]
+            dict(_legend_square(f"truncation-sensitive ({share:.1f} % of the map):<br>with two more branches "
+                                "c<sub>cr</sub> changes<br>by > 1 % or the kind or mode changes", TRUNCATION_COLOUR, 2),
+                 **group)]  # on three lines: whole at a phone's width
 
 
 def frequency_map(s: Surface, edges, title: str = "") -> dict:

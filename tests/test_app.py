@@ -508,8 +508,10 @@ def test_nearest_sample_and_crossing(point3):
 def test_flow_argand(data):
     fl = data.compute_flow(solver.BETA_REF)
     fig = go.Figure(flow.flow_argand(fl))
-    stars = [t for t in fig.data if t.mode == "markers+text"]
-    assert len(stars) == 2  # the flow limits of the two beams
+    stars = [t for t in fig.data if t.name == "flow limit"]
+    assert len(stars) == 2 and [t.showlegend for t in stars] == [True, False]  # the two beams', one legend entry
+    titles = [a.text for a in fig.layout.annotations]  # the limits' u_e under each panel's title
+    assert titles[0].endswith(stars[0].text[0].split("=")[1]) and titles[1].endswith(stars[1].text[0].split("=")[1])
     assert float(stars[0].text[0].split("=")[1]) == pytest.approx(8.99, abs=0.01)
     assert float(stars[1].text[0].split("=")[1]) == pytest.approx(18.12, abs=0.01)
     assert flow.flow_argand(None)["layout"]["annotations"][0]["text"] == "no loci"
@@ -666,7 +668,7 @@ def test_surfaces_from_atlas(ctx):
     assert fm2 is fm and st2["data"] is st["data"] and st2["surface3d"]["data"][1] is s3["data"][1]  # built once
     r, _ = ctx.data.surface(CASE3.key, solver.BETA_REF)
     fresh = surfaces.frequency_map(r, band_edges("pinned"), f"Critical frequency Ω<sub>cr</sub>(γ, "
-                                   f"u<sub>e</sub>): {CASE3.key}")
+                                   f"u<sub>e</sub>):<br>{CASE3.key}")
     assert json.dumps(fresh, cls=PlotlyJSONEncoder) == json.dumps(fm2, cls=PlotlyJSONEncoder)
 
 

@@ -34,8 +34,8 @@ def test_request_validates_and_converts_a_physical_speed():
     req, _ = design.design_request_view("physical", None, 0.3, "psf", BEAM)
     beam = solver.dimensional(**{n: v for (n, _, _), v in zip(design.BEAM_FIELDS, BEAM[:-1] + [0.3])})
     assert req["u_e"] == beam.u_e and req["beta"] == beam.beta and req["objective"] == "psf"
-    for args, says in [(("u_e", "x", None, "eta_te", BEAM), "u_e must be a number"),
-                       (("u_e", -1.0, None, "eta_te", BEAM), "u_e must be > 0"),
+    for args, says in [(("u_e", "x", None, "eta_te", BEAM), "uₑ must be a number"),
+                       (("u_e", -1.0, None, "eta_te", BEAM), "uₑ must be > 0"),
                        (("u_e", 5.0, None, "speed", BEAM), "objective"),
                        (("physical", None, 0.0, "eta", BEAM), "flow speed"),
                        (("physical", None, 0.3, "eta", [-1.0] + BEAM[1:]), "length")]:
@@ -64,8 +64,12 @@ def test_table_and_pareto_figure(result):
     rows, fig = design.table_view(result)
     assert [r["mechanism"] for r in rows] == [c["mechanism"] for c in result["candidates"]]
     assert rows[0]["gamma"] == f"{result['candidates'][0]['gamma']:.5g}"
-    front = fig.data[1]
-    assert front.name == "Pareto set" and list(front.customdata) == result["pareto"]
+    front = next(t for t in fig.data if t.name == "Pareto set")
+    assert list(front.customdata) == result["pareto"]
+    # each candidate its own trace (named in the legend), its index the click's customdata
+    cands = [t for t in fig.data if t.name != "Pareto set"]
+    assert [(t.name, list(t.customdata)) for t in cands] == [(c["mechanism"], [i]) for i, c in
+                                                             enumerate(result["candidates"])]
     assert design.table_view(None) == ([], None) and design.table_view({"candidates": "x"}) == ([], None)
     # the result: the hint until there is one (no empty table or plot in the layout), then both
     assert design.result_box([], None).children == design.RESULT_HINT
@@ -103,12 +107,17 @@ def test_units_panel_shows_the_selection_in_si_units():
            "beta": solver.BETA_REF, "mode": None, "c": None}
     groups, point = design.units_view(BEAM, sel)
     text = " ".join(str(r) for r in groups + point)
-    beam = solver.dimensional(**{n: v for (n, _, _), v in zip(design.BEAM_FIELDS, BEAM)})
+    # the card's beam takes the page's beta: its fluid density from beta = m_e / (m_e + m_b)
+    kw = {n: v for (n, _, _), v in zip(design.BEAM_FIELDS, BEAM)}
+    m_b = kw["beam_density"] * kw["width"] * kw["thickness"]
+    rho_f = m_b * solver.BETA_REF / (1 - solver.BETA_REF) / (math.pi * (kw["width"] ** 2 + kw["thickness"] ** 2) / 4)
+    beam = solver.dimensional(**{**kw, "fluid_density": rho_f})
+    assert beam.beta == pytest.approx(solver.BETA_REF, rel=1e-12)
     cp, wf = solver.waveform(solver.CASES[3], 0.85, 5.0)
-    assert f"{beam.beta:.5g}" in text and f"{beam.time_scale:.5g} s" in text
+    assert f"{rho_f:.5g} kg/m³" in text and f"{beam.time_scale:.5g} s" in text
     assert f"{cp.c_cr * beam.EI / beam.length:.4g} N m" in text
     assert f"{cp.omega_cr / (2 * math.pi * beam.time_scale):.4g} Hz" in text
     assert f"{wf.wave_speed * beam.length / beam.time_scale:.4g} m/s" in text
-    assert "this beam has β" in text  # its beta differs from the selection's
+    assert "the page's β = 0.9822 sets the fluid density" in text  # the field's gives another beta
     groups, point = design.units_view([None] + BEAM[1:], sel)
     assert "must be a number" in str(groups) and point == []

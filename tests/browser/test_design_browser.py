@@ -94,7 +94,7 @@ def test_units_panel_follows_the_point_while_open_and_asks_nothing_while_closed(
     summary.click()
     try:
         rows = wait_for(lambda: shows_point("0.85"), "the units of the selected point")
-        assert rows["uₑ"][0] == "5" and rows["uₑ"][1].endswith("m/s (flow speed U_e of this beam)")
+        assert rows["uₑ"][0] == "5" and rows["uₑ"][1].endswith("m/s (flow speed Uₑ of this beam)")
         g = new_point(Keys.ARROW_LEFT)
         wait_for(lambda: shows_point(f"{g:g}"), "the units of the new point")
         d.execute_script("arguments[0].scrollIntoView({block: 'center'});", summary)

@@ -17,7 +17,6 @@ import time
 import pytest
 
 import solver
-from app.style import SYMBOLS, SYMBOLS_TEXT
 from legible import problems, texts
 from pages import fig, goto, open_page, severe, text, wait_for
 
@@ -28,10 +27,12 @@ except ImportError:  # the browser_installed fixture fails with a clear message
 
 WIDTHS = (390, 1280, 1600, 1920)
 GRAPHS = ("freq-map", "argand", "flow", "inspector", "stability", "propulsion", "design-pareto")
+#: the page's quantities by their symbols (as the study writes them; HTML or Unicode subscripts)
+SYMBOLS = ("u<sub>e</sub>", "uₑ", "γ", "β", "c<sub>cr</sub>", "c_cr", "Ω<sub>cr</sub>", "Ω_cr", "ω", "Ω", "η",
+           "η<sub>te</sub>", "ηₜₑ", "η*", "k̄", "PSF", "Π", "u", "τ", "f", "φ", "dφ/du", "v", "c")
 #: an axis title names its quantity by one of these symbols, as a token (not inside a word)
 SYMBOL_RE = re.compile("|".join(rf"(?<![A-Za-z]){re.escape(s)}(?![A-Za-z])"
-                                for s in sorted(set(SYMBOLS.values()) | set(SYMBOLS_TEXT.values()) | {"Re ω", "Im ω"},
-                                                key=len, reverse=True)))
+                                for s in sorted(SYMBOLS, key=len, reverse=True)))
 
 #: figures drawn and not changing: every shown graph drawn (no pending one, no "loading…" or
 #: "computing" placeholder), and the same sizes as a moment ago (Plotly's resize is debounced)

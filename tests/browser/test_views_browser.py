@@ -62,7 +62,7 @@ def test_propulsion_eta_te_choice_and_truncation_shade(page_server, make_driver,
     d.find_element(By.CSS_SELECTOR, "#propulsion-eta input[value='eta_te']").click()
     wait_for(lambda: _shown(d, "propulsion", "eta_te") is True and _shown(d, "propulsion", "eta") is False,
              "eta_te on the propulsion map")
-    assert "trailing-edge efficiency" in groups(d, "propulsion")["title"]
+    assert "trailing-edge<br>efficiency" in groups(d, "propulsion")["title"]
     # the shade of the truncation-sensitive regions: off, then on with its legend
     assert _shown(d, "freq-map", "truncation") is False
     d.find_element(By.CSS_SELECTOR, "#truncation-shade input[type=checkbox]").click()
