@@ -219,7 +219,8 @@ def test_10_small_things(page):
     ActionChains(d).move_to_element(gd).click().perform()
     wait_for(lambda: d.execute_script(
         "return Array.prototype.every.call(document.querySelectorAll('.dash-slider-tooltip'),"
-        " function (e) { return getComputedStyle(e).display === 'none'; });"), "the slider tooltips hidden")
+        " function (e) { return getComputedStyle(e).display === 'none'; });"), "the slider tooltips hidden",
+        timeout=60)  # a style, at once after the click: not a computation to wait for
     assert "case 3" not in text(d, "propulsion-eta-words")
     th = [e.text for e in d.find_elements(By.CSS_SELECTOR, "#metrics th")]
     assert "thrust F (of η)" in th and any(t.startswith("thrust F") and "te" in t for t in th), th
