@@ -24,8 +24,8 @@ import solver
 from . import jobs
 from .common import selection_of, triggered_id
 from .query import to_query
-from .figures import GRAPH_CONFIG, MARGIN, SYM, TITLE, fmt
-from .style import AXIS_TITLES, BRANCH_COLOURS, CRITICAL_COLOUR
+from .figures import GRAPH_CONFIG, SYM, fmt
+from .style import AXIS_TITLES, BRANCH_COLOURS, CRITICAL_COLOUR, MARGIN_2, TITLE_2
 
 __all__ = ["OBJECTIVE_LABELS", "BEAM_FIELDS", "design_request_view", "design_job_view", "table_view",
            "pick_view", "picked_selection", "units_view", "beam_of", "layout", "register"]
@@ -180,8 +180,8 @@ def table_view(result) -> tuple:
         marker={"size": 18, "symbol": "circle-open", "color": CRITICAL_COLOUR},
         line={"dash": "dot", "color": CRITICAL_COLOUR, "width": 2}))
     fig = go.Figure(traces)
-    fig.update_layout(template="flutter", margin=MARGIN, uirevision="design",
-                      title=dict(TITLE, text=f"{axis.split(' (')[0]} against the critical frequency "
+    fig.update_layout(template="flutter", margin=MARGIN_2, uirevision="design",
+                      title=dict(TITLE_2, text=f"{axis.split(' (')[0]} against the critical frequency "
                                              f"{SYM['Omega_cr']}<br>(low {SYM['Omega_cr']}: easier to actuate)"),
                       xaxis={"title": {"text": AXIS_TITLES["Omega_cr"]}, "type": "log"},
                       yaxis={"title": {"text": axis}})

@@ -26,7 +26,7 @@ from .common import beta_text, point_token, selection_of, travelling_eigenpair
 from .figures import (GRAPH_CONFIG, MARGIN, SYM, TEMPLATE, TITLE, branch_colour, branch_rank, fmt, kind_label,
                       placeholder, subscript)
 from .query import Selection, from_controls
-from .style import AXIS_TITLES, subplot_titles
+from .style import AXIS_TITLES, MARGIN_2, TITLE_2, subplot_titles
 
 __all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "critical_crossing", "nearest_sample",
            "damping_text", "point_view", "metrics_preview_view", "point_job_view", "argand_marker_view", "inspector_view",
@@ -221,10 +221,10 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
                           f"{SYM['Omega_cr']} = %{{x:.5g}}<extra></extra>"))
     crit = point.get("critical", {})
     layout = dict(
-        template=TEMPLATE, title=dict(TITLE, text=title or "Argand diagram: ω as c grows from 0"),
+        template=TEMPLATE, title=dict(TITLE_2, text=title or "Argand diagram: ω as c grows from 0"),
         xaxis=dict(title=dict(text=AXIS_TITLES["re_omega"]), range=xr if res else None, zeroline=True),
         yaxis=dict(title=dict(text=AXIS_TITLES["im_omega"]), range=yr),
-        margin=dict(MARGIN), clickmode="event",
+        margin=dict(MARGIN_2), clickmode="event",
         legend=dict(itemclick="toggleothers"),
         shapes=[dict(type="rect", xref="paper", x0=0, x1=1, y0=lo - pad, y1=0, fillcolor="#d62728",
                      opacity=0.06, line=dict(width=0), layer="below"),

@@ -26,7 +26,7 @@ import plotly.io as pio
 
 __all__ = ["SYMBOLS", "SYMBOLS_TEXT", "SYMBOLS_TEX", "AXIS_TITLES", "BRANCH_COLOURS", "KIND_COLOURS",
            "ETA_COLOURS", "TRUNCATION_COLOUR", "SELECTION_COLOUR", "CRITICAL_COLOUR", "SCALES", "scale",
-           "FONT", "FONT_SIZE", "TITLE_SIZE", "MARGIN", "TITLE", "TEMPLATE", "LEGEND_FONT", "subplot_titles"]
+           "FONT", "FONT_SIZE", "TITLE_SIZE", "MARGIN", "TITLE", "TITLE_2", "MARGIN_2", "TEMPLATE", "LEGEND_FONT", "subplot_titles"]
 
 #: the quantities' symbols in Plotly's HTML subset (axis titles, hovers, legends)
 SYMBOLS = {"u_e": "u<sub>e</sub>", "gamma": "γ", "beta": "β", "c": "c", "c_cr": "c<sub>cr</sub>",
@@ -93,6 +93,10 @@ _SCENE_AXIS = dict(title=dict(font=dict(size=FONT_SIZE)), gridcolor="#dcdcdc", b
 _COLORBAR = dict(thickness=14, outlinewidth=0, title=dict(font=dict(size=FONT_SIZE)), tickfont=dict(size=10),
                  ticklabelposition="outside bottom")
 
+#: a title on two lines (name; mechanism and point): Plotly lifts a title's first line by the lines
+#: below it, so its pad keeps the first line below the mode bar's strip; its figures take MARGIN_2
+TITLE_2 = dict(TITLE, pad=dict(t=TITLE["pad"]["t"] + 16))
+MARGIN_2 = dict(MARGIN, t=84)
 SUBPLOT_TITLE = dict(font=dict(size=FONT_SIZE), yshift=8)  #: clear of the top tick label below it
 
 

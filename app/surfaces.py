@@ -24,8 +24,8 @@ import solver
 from . import jobs
 from .common import beta_text, selection_of
 from .data import Surface, band_edges
-from .figures import GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TEMPLATE, TITLE, placeholder, typed
-from .style import AXIS_TITLES, ETA_COLOURS, SYMBOLS_TEXT, TRUNCATION_COLOUR, scale, subplot_titles
+from .figures import GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TEMPLATE, placeholder, typed
+from .style import MARGIN_2, TITLE_2, AXIS_TITLES, ETA_COLOURS, SYMBOLS_TEXT, TRUNCATION_COLOUR, scale, subplot_titles
 
 __all__ = ["EFFICIENCIES", "EFFICIENCY_WORDS", "TRUNCATION_WORDS", "ready", "frequency_map", "stability_surface",
            "propulsion_maps", "band_segments", "band_labels",
@@ -206,9 +206,9 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
                                 **_inward(x, s.u_e, "x", "left", "right"),
                                 **_inward(y, s.gamma, "y", "bottom", "top")))
     layout = dict(
-        template=TEMPLATE, title=dict(TITLE, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
+        template=TEMPLATE, title=dict(TITLE_2, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
         **_map_axes(s), legend=dict(BOTTOM_LEGEND),
-        margin=dict(MARGIN, b=100), annotations=annotations, uirevision="frequency", clickmode="event",
+        margin=dict(MARGIN_2, b=100), annotations=annotations, uirevision="frequency", clickmode="event",
         meta={"marker": "map"})
     return {"data": traces, "layout": layout}
 
@@ -282,9 +282,9 @@ def stability_map(s: Surface, title: str = "") -> dict:
             name=f"kind: {k}", showlegend=False, hovertemplate=point + f"<br>{words}<extra></extra>"))
         traces.append(_legend_square(words, KIND_COLOURS[k], 10 + n))
     layout = dict(
-        template=TEMPLATE, title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
+        template=TEMPLATE, title=dict(TITLE_2, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
         **_map_axes(s), legend=dict(BOTTOM_LEGEND),
-        margin=dict(MARGIN, b=100), uirevision="stability-map", clickmode="event",
+        margin=dict(MARGIN_2, b=100), uirevision="stability-map", clickmode="event",
         coloraxis=dict(_gain_scale(s), colorbar=dict(_gain_scale(s)["colorbar"], len=0.8)),
         meta={"marker": "map"})
     return {"data": traces, "layout": layout}
@@ -313,11 +313,11 @@ def stability_surface(s: Surface, title: str = "") -> dict:
                            "<extra></extra>")]
     axis = lambda name: dict(title=dict(text=SURFACE_TITLES[name]))  # noqa: E731
     layout = dict(
-        template=TEMPLATE, title=dict(TITLE, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
+        template=TEMPLATE, title=dict(TITLE_2, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
         scene=dict(xaxis=axis("u_e"), yaxis=axis("gamma"), zaxis=axis("abs_c_cr"),
                    camera=dict(eye=dict(x=1.6, y=-1.6, z=0.9), center=dict(x=0.05, y=0, z=-0.12)),
                    aspectmode="manual", aspectratio=dict(x=1.2, y=1.0, z=0.65)),
-        margin=dict(l=10, r=10, t=64, b=10), uirevision="stability", meta={"zmax": zmax})
+        margin=dict(MARGIN_2), uirevision="stability", meta={"zmax": zmax})
     return {"data": traces, "layout": layout}
 
 
