@@ -238,11 +238,11 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
 @functools.lru_cache(maxsize=1)
 def _inspector_layout() -> dict:
     """The inspector's 2 x 2 subplot layout (built once: make_subplots is slow)."""
-    fig = make_subplots(rows=2, cols=2, vertical_spacing=0.18, horizontal_spacing=0.2,
+    fig = make_subplots(rows=2, cols=2, vertical_spacing=0.18, horizontal_spacing=0.24,
                         subplot_titles=("mode shape", "phase", "phase gradient", "Re v over a cycle"))
     for (row, col), name in zip(((1, 1), (1, 2), (2, 1), (2, 2)), ("|f(u)|", "φ(u)", "dφ/du", "Re v(u, τ)")):
         fig.update_xaxes(title_text="u", row=row, col=col, range=[0, 1])
-        fig.update_yaxes(title_text=name, row=row, col=col)
+        fig.update_yaxes(title=dict(text=name, standoff=2), row=row, col=col)  # between the panels on a phone
     # the title takes two lines (see inspector); Re v's curves are named by Ωτ
     fig.update_layout(template=TEMPLATE, margin=dict(MARGIN, t=100), height=540,
                       legend=dict(font=dict(size=9), title=dict(text="Ωτ =", font=dict(size=9))))
