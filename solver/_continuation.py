@@ -60,8 +60,8 @@ class Tracer:
     def __init__(self, func, scale: float = 1.0, h0: float = 1e-3, h_max: float = 0.5,
                  max_steps: int = 4000, gain=None, parameter: str = "c", compiled=None):
         self.func = func
-        #: the same F as compiled arguments (kind, lp, lq, gamma, P, cq, da0, db0, root, deflate)
-        #: of `_kernel.tracer_newton`: the Newton solves run there, as `_newton` does them
+        #: the same F as the kernels' record (a `_kernel.Family`) of `_kernel.tracer_newton`:
+        #: the Newton solves run there, as `_newton` does them
         self.compiled = compiled
         self.parameter = parameter
         #: for an affine family F = D_a - p D_b: gain(omega) = D_a / D_b, real on the axis
@@ -90,13 +90,13 @@ class Tracer:
         return x, False, maxit
 
     def _fast(self, w) -> bool:
-        k = self.compiled
-        return k is not None and (k[0] == _kernel.FAMILY_C or k[-1] or w != 0)  # (omega = 0: static dets)
+        fam = self.compiled
+        return fam is not None and (fam.kind == _kernel.FAMILY_C or fam.deflate or w != 0)  # (omega = 0: static dets)
 
     def newton(self, w, p, maxit=12):
         """Complex Newton on F(., p) from w; returns (w, converged, iterations)."""
         if self._fast(w):
-            return _kernel.tracer_newton(complex(w), float(p), maxit, float(self.scale), *self.compiled)
+            return _kernel.tracer_newton(complex(w), float(p), maxit, float(self.scale), self.compiled)
         return self._newton(lambda ws: self.F(ws, p), complex(w), maxit)
 
     def axis_f(self, y, p):
@@ -106,7 +106,7 @@ class Tracer:
     def newton_axis(self, y, p, maxit=12):
         """Real Newton on f(., p) = F(i ., p) from y."""
         if self._fast(y):
-            return _kernel.tracer_newton_axis(float(y), float(p), maxit, float(self.scale), *self.compiled)
+            return _kernel.tracer_newton_axis(float(y), float(p), maxit, float(self.scale), self.compiled)
         return self._newton(lambda ys: self.axis_f(ys, p), float(y), maxit)
 
     def fold(self, y, p, maxit=30):
@@ -273,7 +273,8 @@ class Tracer:
 
     # -- the tree of segments from a set of starts ---------------------------
     def follow(self, starts, p0, p1, in_scope=None, max_segments=200):
-        """Follow every start (omega, Label) from p0 to p1, through axis meetings.
+        """Follow every start (omega, Label) from p0 (or (omega, Label, p) from p) to p1, through
+        axis meetings.
 
         Tracks are advanced in order of their start parameter, so when two
         imaginary eigenvalues meet (a fold), both arrivals are known and the
@@ -289,10 +290,11 @@ class Tracer:
         import heapq
         direction = 1.0 if p1 >= p0 else -1.0
         heap, seq = [], 0
-        for w, lab in starts:
-            w = complex(w)
+        for start in starts:  # (omega, label) from p0, or (omega, label, p) from p
+            w, lab = complex(start[0]), start[1]
+            ps = p0 if len(start) < 3 else float(start[2])
             ax = bool(abs(w.real) <= 1e-9 * (self.scale + abs(w)))
-            heap.append((0.0, seq, "run", (1j * w.imag if ax else w, p0, ax, lab, None)))
+            heap.append(((ps - p0) * direction, seq, "run", (1j * w.imag if ax else w, ps, ax, lab, None)))
             seq += 1
         heapq.heapify(heap)
         folds: dict = {}
