@@ -5,7 +5,7 @@
 to REPORT.md is computed during the run. This module is the driver: each section of the report is
 a module beside it (tables: Tables 2-5; loci: the Argand diagrams; surfaces: the critical maps;
 waveforms: phase and snapshots; videos: the MP4s; findings: where we differ, and the opening
-summary). The figures are drawn with matplotlib in this process (no browser); the only external
+summary; fin: beyond the study, a fin at the free end). The figures are drawn with matplotlib in this process (no browser); the only external
 process is ffmpeg for the videos, under a time limit.
 """
 from __future__ import annotations
@@ -21,6 +21,7 @@ import solver
 from . import study
 from .comparison import write_csv
 from .document import EXPORT_FAILED, Report, export, fmt, mode_name
+from .fin import section_fin
 from .findings import FIGURE_NOTES, agreement_summary, provenance, section_findings
 from .loci import section_feedback_argands, section_flow
 from .surfaces import section_beyond, section_surfaces, surfaces
@@ -77,6 +78,7 @@ def build(args, out: Path) -> tuple[Report, str]:
         rep.videos = section_videos(rep, wfs)
     corr = section_beyond(rep, surf)
     section_findings(rep, surf, source, args.beta, corr, wfs)
+    section_fin(rep, surf, args.beta, args.quick)
     return rep, source
 
 
@@ -91,7 +93,7 @@ def finish(rep: Report, source: str, args, failed: list[str], t0: float) -> None
     write_csv(rep.out / "comparison.csv", rep.rows)
     rep.files.append("comparison.csv")
     rep.md.insert(1, agreement_summary(rep.rows, rep.beta_note) + "\n" + provenance(source, args))
-    rep.heading("12. The figures beside the study's")
+    rep.heading("13. The figures beside the study's")
     rep.text(FIGURE_NOTES)
     rep.text(f"---\nGenerated in {time.perf_counter() - t0:.0f} s.\n")
     rep.write()

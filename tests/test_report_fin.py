@@ -1,0 +1,137 @@
+"""Section 12 of `reproduce --quick` (report/fin.py), a fin at the free end: its files are written and
+linked, its checks are within their tolerances, and its numbers are the solver's (recomputed here).
+
+References: the tip-mass frequencies of the classical equation found by a grid search for sign
+changes (tests/test_fin.py), the values printed in docs/model.md section 8, Euler's column (pi/2)."""
+import csv
+import math
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import solver  # noqa: E402
+from report import fin  # noqa: E402
+from test_fin import _tip_mass_roots  # noqa: E402
+from test_reproduce import NAN, Early, quick  # noqa: E402,F401  (the one `reproduce --quick` run)
+
+CSVS = ["fin_maps_summary.csv", "fin_checks.csv", "fin_collocation_points.csv", "fin_best.csv",
+        "fin_search_candidates.csv", "fin_grid.csv", "fin_best_waveforms.csv",
+        *[f"fin_surface_case{n}_phi{t}.csv" for n in (3, 6) for t in ("0p5", "m3")]]
+FIGURES = ["fin_maps_case3", "fin_maps_case6", "fin_best_waveforms"]
+
+
+def _rows(out, name):
+    with open(out / name, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_section_files_written_and_linked(quick):
+    out, code, _ = quick
+    assert code == 0
+    md = (out / "REPORT.md").read_text()
+    assert "## 12. Beyond the study: a fin at the free end" in md
+    section = md.split("## 12. Beyond the study")[1].split("\n## ")[0]
+    links = set(re.findall(r"\]\(([^)]+)\)", section))
+    for name in CSVS:
+        path = out / name
+        assert path.is_file() and name in links, name
+        with open(path, newline="") as fh:
+            rows = list(csv.reader(fh))
+        assert len(rows) >= 2 and not any(NAN.search(c) for r in rows for c in r), name
+    for stem in FIGURES:
+        png = out / f"{stem}.png"
+        assert png.is_file() and f"{stem}.png" in links, stem
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", stem
+    assert re.search(r"This section took \d+\.\d s \(\d+\.\d s of CPU", section)
+
+
+def test_checks_within_their_tolerances(quick):
+    """Every check of docs/model.md section 8 passes, its difference recomputed from its two values."""
+    rows = _rows(quick[0], "fin_checks.csv")
+    assert {r["check"][:2] for r in rows} == {"1.", "2.", "3.", "4.", "5."}
+    for r in rows:
+        ours, ref, tol = float(r["solver"]), float(r["reference"]), float(r["tolerance"])
+        diff = abs(ours - ref) / abs(ref) if r["measure"] == "relative" else abs(ours - ref)
+        assert float(r["difference"]) == pytest.approx(diff, rel=1e-12, abs=1e-300)
+        assert diff <= tol and r["within"] == "1", r
+    assert fin.TOL["tip"] == 1e-4 and fin.TOL["euler"] == 1e-5 and fin.TOL["energy"] == 1e-8
+
+
+def test_tip_mass_rows_are_the_solver_s_and_the_classical_equation_s(quick):
+    """The solver column is natural_frequencies with the tip mass; the reference column (report.fin's
+    brentq on ((k-1) pi, k pi)) equals a grid search for sign changes; both to 1e-4 of the printed values."""
+    rows = [r for r in _rows(quick[0], "fin_checks.csv") if r["check"].startswith("1.")]
+    assert len(rows) == 8
+    for mu in (0.2, 1.0):
+        got = [r for r in rows if f"mu = {mu:g} " in r["check"]]
+        np.testing.assert_allclose([float(r["solver"]) for r in got],
+                                   solver.natural_frequencies("cantilever", 4, solver.EndBody(mu=mu)), rtol=1e-12)
+        np.testing.assert_allclose([float(r["reference"]) for r in got], _tip_mass_roots(mu), rtol=1e-12)
+    euler = next(r for r in _rows(quick[0], "fin_checks.csv") if r["check"].startswith("2."))
+    assert float(euler["reference"]) == math.pi / 2 and "divergence" in euler["quantity"]
+
+
+def test_tip_mass_rows_in_the_comparison_with_the_printed_values(quick):
+    """comparison.csv has the eight tip-mass frequencies as docs/model.md prints them, beside ours."""
+    text = (ROOT / "docs" / "model.md").read_text()
+    with open(quick[0] / "comparison.csv", newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["item"].startswith("docs/model.md sec. 8, tip mass")]
+    assert len(rows) == 8
+    for mu in ("0.2", "1"):
+        printed = re.search(rf"mu = {re.escape(mu)}: ([\d., ]+?)[;\n]", text).group(1)
+        values = [v.strip() for v in printed.split(",")]
+        got = [r for r in rows if r["item"].endswith(f"mu = {mu}")]
+        assert [r["study"] for r in got] == values[:4]
+        for r in got:
+            assert abs(float(r["rel_diff"])) < 1e-4
+
+
+def test_best_fins_are_the_solver_s(quick):
+    """Every mechanism has a row; each best fin's waveform recomputed from the row: eta_te and F_te as
+    written, the energy balance holding, and the critical point solver.critical's."""
+    rows = _rows(quick[0], "fin_best.csv")
+    assert [r["mechanism"].split("(")[-1].rstrip(")") for r in rows] == [m.key for m in solver.all_mechanisms()]
+    found = [r for r in rows if r["mu"] != "no fin of the grid"]
+    assert found
+    for r in found:
+        end = solver.EndBody(float(r["mu"]), float(r["j"]), float(r["phi"]))
+        assert float(r["energy_residual"]) <= 1e-8 and 0 < float(r["eta_te"]) <= 1 and float(r["thrust_te"]) > 0
+    r = max(found, key=lambda r: float(r["eta_te"]))
+    m = next(m for m in solver.all_mechanisms() if r["mechanism"].endswith(f"({m.key})") or r["mechanism"] == m.key)
+    end = solver.EndBody(float(r["mu"]), float(r["j"]), float(r["phi"]))
+    cp = solver.critical(m, float(r["gamma"]), fin.DESIGN_U_E, end=end)
+    assert cp.kind == "flutter" and cp.omega_cr == pytest.approx(float(r["omega_cr"]), rel=1e-6)
+    wf = solver.waveform_at(m.law, float(r["gamma"]), fin.DESIGN_U_E, complex(float(r["omega_cr"]), 0.0),
+                            float(r["c_cr"]), end=end)
+    assert wf.eta_te == pytest.approx(float(r["eta_te"]), rel=1e-9)
+    assert wf.thrust_te == pytest.approx(float(r["thrust_te"]), rel=1e-9)
+
+
+@pytest.mark.parametrize("n, tag, phi", [(3, "0p5", 0.5), (6, "m3", -3.0)])
+def test_map_points_are_the_solver_s(quick, n, tag, phi):
+    """Points of the maps with an end force: solver.critical with EndBody(phi=phi) gives the same kind and
+    c_cr; the grid is section 3's (surface_caseN.csv)."""
+    out = quick[0]
+    rows = _rows(out, f"fin_surface_case{n}_phi{tag}.csv")
+    base = _rows(out, f"surface_case{n}.csv")
+    assert [(r["gamma"], r["u_e"]) for r in rows] == [(r["gamma"], r["u_e"]) for r in base]
+    flutter = [r for r in rows if r["kind"] == "flutter"]
+    assert flutter
+    for r in (flutter[0], flutter[len(flutter) // 2], rows[-1]):
+        cp = solver.critical(solver.CASES[n], float(r["gamma"]), float(r["u_e"]), end=solver.EndBody(phi=phi))
+        assert cp.kind == r["kind"]
+        if r["c_cr"]:
+            assert cp.c_cr == pytest.approx(float(r["c_cr"]), rel=1e-9)
+
+
+def test_tip_mass_roots_against_a_grid_search():
+    """report.fin's bracketing ((k-1) pi, k pi) finds the k-th root: the same as a search for sign changes."""
+    for mu in (0.0, 0.05, 0.2, 1.0, 10.0):
+        np.testing.assert_allclose(fin.tip_mass_roots(mu), _tip_mass_roots(mu), rtol=1e-12)
+    np.testing.assert_allclose(np.sqrt(fin.tip_mass_roots(0.0)), [1.8751, 4.6941, 7.8548, 10.9955], atol=1e-4)
