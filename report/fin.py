@@ -180,6 +180,27 @@ def maps_figure(n: int, maps: dict):
     return fig
 
 
+def _restabilised(n, phi, r, beta) -> str:
+    """A sentence where the map has flutter points at speeds above the flow limit (there flow restabilises
+    the beam at c = 0), with Chebyshev collocation's verdict at c = 0 at the middle of those speeds."""
+    end = solver.EndBody(phi=phi)
+    bc = r.mechanism.law.bc
+    lim = solver.flow_limit(bc, beta, end=end)
+    cols = r.u_e[np.any(r.kind == "flutter", axis=0) & (r.u_e > lim.u_e_cr)]
+    if phi == 0 or not cols.size:
+        return ""
+    u_mid = float(cols[len(cols) // 2])
+    nat = solver.natural_frequencies(bc, r.branches + 1, end)
+    ev = _collocation(solver.Law("moment" if bc == "pinned" else "angle", "slope"), 0.5, u_mid, 0.0, beta, end)
+    stable = _stable_in_scope(ev, 0.5 * (nat[-2] + nat[-1]), 1e-9)
+    return (f"Case {n}, phi = {fmt(phi)}: the flow limit is u_e = {fmt(lim.u_e_cr)} ({lim.kind}), yet the map has "
+            f"flutter points at u_e = {fmt(cols.min())}" + (f"-{fmt(cols.max())}" if cols.max() > cols.min() else "")
+            + ": there the flow restabilises the beam at "
+            f"c = 0 (Chebyshev collocation at u_e = {fmt(u_mid)}, c = 0: "
+            + ("no unstable eigenvalue of the considered branches)." if stable else
+               "**an unstable eigenvalue of the considered branches: these points contradict it**).") + " ")
+
+
 def _map_summary(n, phi, r, beta):
     fl = r.kind == "flutter"
     end = solver.EndBody(phi=phi)
@@ -374,6 +395,9 @@ def section_fin(rep: Report, surf: dict, beta: float, quick: bool) -> dict:
                           "unstable_without_feedback", "other",
                           "median_omega_cr", "median_abs_c_cr", "flow_limit_u_e_cr", "flow_limit_kind",
                           "flow_limit_mode"])
+    notes = "".join(_restabilised(n, phi, r, beta) for n, by_phi in maps.items() for phi, r in by_phi.items())
+    if notes:
+        rep.text(notes + "\n")
     for n, by_phi in maps.items():
         names = []
         for phi, r in by_phi.items():
@@ -425,7 +449,8 @@ def section_fin(rep: Report, surf: dict, beta: float, quick: bool) -> dict:
                                "F_te (max abs f = 1)", "eta_te, study's end", "energy residual"], table,
               csv_header=["mechanism", "mu", "j", "phi", "gamma", "c_cr", "omega_cr", "mode", "eta_te", "thrust_te",
                           "eta_te_free_end", "energy_residual"])
-    rep.text(headline(best, free) + "\n")
+    rep.text(headline(best, free) + " Every candidate of the search (each fin's best point of each mechanism): "
+             "[fin_search_candidates.csv](fin_search_candidates.csv).\n")
     rep.csv("fin_search_candidates.csv", ["mechanism", "mu", "j", "phi", "gamma", "c_cr", "omega_cr", "mode",
                                           "eta_te", "refined", "grid"],
             [(c.mechanism.key, c.mu, c.j, c.phi, c.gamma, c.c_cr, c.omega_cr, c.mode, c.eta_te, c.refined, c.grid)

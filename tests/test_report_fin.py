@@ -79,38 +79,44 @@ def test_tip_mass_rows_are_the_solver_s_and_the_classical_equation_s(quick):
 
 def test_tip_mass_rows_in_the_comparison_with_the_printed_values(quick):
     """comparison.csv has the eight tip-mass frequencies as docs/model.md prints them, beside ours."""
-    text = (ROOT / "docs" / "model.md").read_text()
+    text = " ".join((ROOT / "docs" / "model.md").read_text().split())
     with open(quick[0] / "comparison.csv", newline="") as fh:
         rows = [r for r in csv.DictReader(fh) if r["item"].startswith("docs/model.md sec. 8, tip mass")]
     assert len(rows) == 8
     for mu in ("0.2", "1"):
-        printed = re.search(rf"mu = {re.escape(mu)}: ([\d., ]+?)[;\n]", text).group(1)
-        values = [v.strip() for v in printed.split(",")]
+        values = re.search(rf"mu = {re.escape(mu)}: ((?:[\d.]+, ){{3}}[\d.]+)", text).group(1).split(", ")
         got = [r for r in rows if r["item"].endswith(f"mu = {mu}")]
-        assert [r["study"] for r in got] == values[:4]
+        assert [r["study"] for r in got] == values
         for r in got:
             assert abs(float(r["rel_diff"])) < 1e-4
 
 
+def _mechanism(name):
+    return next(m for m in solver.all_mechanisms() if name == m.key or name.endswith(f"({m.key})"))
+
+
 def test_best_fins_are_the_solver_s(quick):
-    """Every mechanism has a row; each best fin's waveform recomputed from the row: eta_te and F_te as
-    written, the energy balance holding, and the critical point solver.critical's."""
+    """Every mechanism has a row; each best fin's waveform recomputed from its row (eta_te, F_te as written,
+    the energy balance holding), at least as efficient as the study's end of the same search; the most
+    efficient one's critical point is solver.critical's."""
     rows = _rows(quick[0], "fin_best.csv")
     assert [r["mechanism"].split("(")[-1].rstrip(")") for r in rows] == [m.key for m in solver.all_mechanisms()]
     found = [r for r in rows if r["mu"] != "no fin of the grid"]
     assert found
     for r in found:
-        end = solver.EndBody(float(r["mu"]), float(r["j"]), float(r["phi"]))
-        assert float(r["energy_residual"]) <= 1e-8 and 0 < float(r["eta_te"]) <= 1 and float(r["thrust_te"]) > 0
+        m, end = _mechanism(r["mechanism"]), solver.EndBody(float(r["mu"]), float(r["j"]), float(r["phi"]))
+        wf = solver.waveform_at(m.law, float(r["gamma"]), fin.DESIGN_U_E, complex(float(r["omega_cr"]), 0.0),
+                                float(r["c_cr"]), end=end)
+        assert wf.eta_te == pytest.approx(float(r["eta_te"]), rel=1e-9) and 0 < wf.eta_te <= 1
+        assert wf.thrust_te == pytest.approx(float(r["thrust_te"]), rel=1e-9) and wf.thrust_te > 0
+        assert wf.energy_residual <= 1e-8 and float(r["energy_residual"]) <= 1e-8
+        if r["eta_te_free_end"] not in ("", "none"):
+            assert float(r["eta_te"]) >= float(r["eta_te_free_end"])
     r = max(found, key=lambda r: float(r["eta_te"]))
-    m = next(m for m in solver.all_mechanisms() if r["mechanism"].endswith(f"({m.key})") or r["mechanism"] == m.key)
     end = solver.EndBody(float(r["mu"]), float(r["j"]), float(r["phi"]))
-    cp = solver.critical(m, float(r["gamma"]), fin.DESIGN_U_E, end=end)
+    cp = solver.critical(_mechanism(r["mechanism"]), float(r["gamma"]), fin.DESIGN_U_E, end=end)
     assert cp.kind == "flutter" and cp.omega_cr == pytest.approx(float(r["omega_cr"]), rel=1e-6)
-    wf = solver.waveform_at(m.law, float(r["gamma"]), fin.DESIGN_U_E, complex(float(r["omega_cr"]), 0.0),
-                            float(r["c_cr"]), end=end)
-    assert wf.eta_te == pytest.approx(float(r["eta_te"]), rel=1e-9)
-    assert wf.thrust_te == pytest.approx(float(r["thrust_te"]), rel=1e-9)
+    assert cp.c_cr == pytest.approx(float(r["c_cr"]), rel=1e-6)
 
 
 @pytest.mark.parametrize("n, tag, phi", [(3, "0p5", 0.5), (6, "m3", -3.0)])
