@@ -18,12 +18,8 @@ sys.path.insert(0, str(ROOT))
 import solver  # noqa: E402
 from report import fin  # noqa: E402
 from test_fin import _tip_mass_roots  # noqa: E402
-from test_reproduce import NAN, Early, quick  # noqa: E402,F401  (the one `reproduce --quick` run)
-
-CSVS = ["fin_maps_summary.csv", "fin_checks.csv", "fin_collocation_points.csv", "fin_best.csv",
-        "fin_search_candidates.csv", "fin_grid.csv", "fin_best_waveforms.csv",
-        *[f"fin_surface_case{n}_phi{t}.csv" for n in (3, 6) for t in ("0p5", "m3")]]
-FIGURES = ["fin_maps_case3", "fin_maps_case6", "fin_best_waveforms"]
+from test_reproduce import FIN_CSVS as CSVS, FIN_FIGURES as FIGURES, NAN  # noqa: E402
+from test_reproduce import Early, quick  # noqa: E402,F401  (the one `reproduce --quick` run)
 
 
 def _rows(out, name):
