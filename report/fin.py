@@ -62,9 +62,10 @@ def tip_mass_roots(mu: float, count: int = 4) -> np.ndarray:
                      for k in range(1, count + 1)]) ** 2
 
 
-def _collocation(law, gamma, u_e, c, beta, end):
-    """Chebyshev collocation's eigenvalues (Re >= 0, the 30 nearest 0), not polished on the determinant."""
-    return solver.eigenvalues(law, gamma, u_e, c, beta, count=30, end=end).collocation
+def _collocation(law, gamma, u_e, c, beta, end, n=48):
+    """Chebyshev collocation's eigenvalues (degree n; Re >= 0, the 30 nearest 0), not polished on the
+    determinant."""
+    return solver.eigenvalues(law, gamma, u_e, c, beta, count=30, n=n, end=end).collocation
 
 
 def _stable_in_scope(ev, top, tol=1e-7) -> bool:
@@ -74,8 +75,9 @@ def _stable_in_scope(ev, top, tol=1e-7) -> bool:
 
 
 def _random_points(n: int, beta: float):
-    """n random (mechanism, gamma, u_e, end body) with flutter, drawn with seed SEED as the tests draw theirs
-    (mu in [0, 0.1], j in [0, 1e-4], phi in [-0.5, 0.5], gamma and u_e in the reference domains, u_e <= 9)."""
+    """n random (mechanism, gamma, u_e, end body) with flutter, drawn as tests/test_fin.py draws its points
+    (seed SEED; mu in [0, 0.1], j in [0, 1e-4], phi in [-0.5, 0.5], gamma and u_e in the reference domains,
+    u_e <= 9); returns (points, draws made)."""
     rng = np.random.default_rng(SEED)
     mechs = solver.all_mechanisms()
     out, tried = [], 0
@@ -93,15 +95,15 @@ def _random_points(n: int, beta: float):
 
 
 def _against_collocation(m, g, u, end, cp, beta):
-    """(Omega difference / (1 + Omega_cr), collocation's crossing gain, its resolution in c, no earlier
-    crossing): the collocation eigenvalue nearest Omega_cr at c_cr; its gain of Im = 0 by one secant step on Im
+    """(Omega difference / (1 + Omega_cr), collocation's crossing gain, its resolution in c, whether
+    collocation crosses earlier): the collocation eigenvalue nearest Omega_cr at c_cr; its gain of Im = 0 by one secant step on Im
     over c_cr (1 +- 1e-3); the resolution 5 |w_48 - w_64| / |d Im / dc| (collocation's own error, n = 48
     against n = 64, mapped to c, as tests/test_fin.py bounds it); collocation's eigenvalues below half the
-    top considered natural frequency stable at 0.999 c_cr."""
+    top considered natural frequency stable at 0.999 c_cr (else it crosses earlier)."""
     law = m.law
 
     def nearest(c, n=48):
-        ev = solver.eigenvalues(law, g, u, c, beta, count=30, n=n, end=end).collocation
+        ev = _collocation(law, g, u, c, beta, end, n)
         return ev[np.argmin(np.abs(ev - cp.omega_cr))]
     w = nearest(cp.c_cr)
     lo, hi = (nearest(s * cp.c_cr).imag for s in (1 - 1e-3, 1 + 1e-3))
@@ -221,8 +223,9 @@ def _row(check, quantity, ours, ref, source, measure, tol, extra_ok=True):
             bool(diff <= tol and extra_ok))
 
 
-def checks(rep: Report, beta: float, quick: bool, waveforms) -> list:
-    """The rows of the check table; the tip-mass frequencies printed in docs/model.md into comparison.csv."""
+def checks(rep: Report, beta: float, quick: bool, waveforms) -> tuple:
+    """(the rows of the check table, random points used, draws made); the tip-mass frequencies printed in
+    docs/model.md into comparison.csv, the random points into fin_collocation_points.csv."""
     rows = []
     for mu, printed in TIP_MASS.items():
         ours = solver.natural_frequencies("cantilever", len(printed), solver.EndBody(mu=mu))
