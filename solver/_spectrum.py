@@ -244,7 +244,8 @@ def c0_spectrum(bc: str, u_e: float, beta: float = BETA_REF, branches: int | Non
         lo, hi = s.p[0], s.p[-1]
         if not (lo <= u_e <= hi) or len(s.p) < 2 or (u_e == hi and s.end != "target"):
             continue
-        if u_e == lo and lo > 0 and any(t.p[-1] == u_e for t in segments if t is not s):
+        # a segment that continues its own branch's segment ending here is that eigenvalue again
+        if u_e == lo and lo > 0 and any(t.p[-1] == u_e and t.label == s.label for t in segments if t is not s):
             continue
         w = np.interp(u_e, s.p, s.omega.real) + 1j * np.interp(u_e, s.p, s.omega.imag)
         w, ok = _kernel.c0_newton(complex(w), bool(s.on_axis), rows, fam.deflate)

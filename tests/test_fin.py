@@ -297,3 +297,18 @@ def test_c0_spectrum_against_collocation(bc, act, end, u_e):
     for a, b in ((col, spec), (spec, col)):
         for w in a[np.abs(a) < 0.45 * top]:
             assert np.min(np.abs(b - w)) <= 1e-6 * (1 + abs(w)), (w, b)
+
+
+@pytest.mark.parametrize("end", [solver.EndBody(0.05, 0.0, 0.5), solver.EndBody(0.05, 4.17e-5, 0.5),
+                                 solver.EndBody(0.2, 0.0, 0.5)])
+def test_pinned_beam_with_end_mass_and_end_force_diverges_at_once(end):
+    """A pinned beam with an end force phi > 0 is unstable at any flow (its rigid rotation
+    diverges), with an end mass too: the flow limit is divergence at u_e = 0.  Independent check:
+    Chebyshev collocation at c = 0 and u_e = 0.05 has an eigenvalue with Im omega < 0 on the
+    imaginary axis.  (The c = 0 spectrum at u_e = 1e-3 had dropped branch 0's eigenvalues where
+    another branch's locus ended at that u_e, and a flutter far up was reported instead.)"""
+    col = collocation_eigenvalues("moment", "curvature", 0.5, 0.05, 0.0, solver.BETA_REF, n=48, end=end)
+    assert any(w.imag < -1e-3 and abs(w.real) < 1e-6 for w in col)
+    fl = solver.flow_limit("pinned", end=end)
+    assert (fl.kind, fl.u_e_cr, fl.omega_cr) == ("divergence", 0.0, 0.0)
+    assert solver.critical(solver.CASES[3], 0.85, 0.05, end=end).kind == "unstable_without_feedback"
