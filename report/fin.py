@@ -43,7 +43,7 @@ FIN_GRID = {False: tuple(inspect.signature(solver.fin_search).parameters[k].defa
 FIN_CHORD = 0.05                        #: the fin's chord over L (j = mu chord^2 / 3), fin_search's default
 RANDOM_POINTS = {False: 20, True: 3}    #: random points of the determinant-collocation check
 SEED = 29
-TOL = {"tip": 1e-4, "euler": 1e-5, "rigid": 1e-7, "energy": 1e-8, "c_cr": 1e-4, "omega": 1e-6}
+TOL = {"tip": 1e-4, "printed": 5e-5, "euler": 1e-5, "rigid": 1e-7, "energy": 1e-8, "c_cr": 1e-4, "omega": 1e-6}
 SNAPSHOTS = 8                           #: waveform snapshots over one cycle (pi/4 apart)
 ETA_TE = r"$\eta_\mathrm{te}$"
 
@@ -224,8 +224,9 @@ def _row(check, quantity, ours, ref, source, measure, tol, extra_ok=True):
 
 
 def checks(rep: Report, beta: float, quick: bool, waveforms) -> tuple:
-    """(the rows of the check table, random points used, draws made); the tip-mass frequencies printed in
-    docs/model.md into comparison.csv, the random points into fin_collocation_points.csv."""
+    """(the rows of the check table, random points used, draws made); the tip-mass frequencies both
+    against the classical equation and against the values docs/model.md prints (comparison.csv holds
+    the study's numbers only), the random points into fin_collocation_points.csv."""
     rows = []
     for mu, printed in TIP_MASS.items():
         ours = solver.natural_frequencies("cantilever", len(printed), solver.EndBody(mu=mu))
@@ -233,8 +234,9 @@ def checks(rep: Report, beta: float, quick: bool, waveforms) -> tuple:
         for k, (o, r, p) in enumerate(zip(ours, ref, printed), start=1):
             rows.append(_row(f"1. tip mass mu = {fmt(mu)} (cantilever, u_e = 0, c = 0, j = phi = 0)", f"Omega_{k}",
                              o, r, "the classical tip-mass equation, scipy brentq", "relative", TOL["tip"]))
-            rep.compare(f"docs/model.md sec. 8, tip mass mu = {fmt(mu)}", f"Omega_{k} (cantilever, u_e = 0, c = 0)",
-                        p, float(o), "a check of the end body printed in docs/model.md, not a value of the study")
+            rows.append(_row(f"1. tip mass mu = {fmt(mu)} (cantilever, u_e = 0, c = 0, j = phi = 0)", f"Omega_{k}",
+                             o, p, "the value printed in docs/model.md section 8 (4 decimals)", "absolute",
+                             TOL["printed"]))
     lim = solver.flow_limit("cantilever", beta, end=solver.EndBody(phi=1.0))
     rows.append(_row("2. phi = 1, c = 0, angle laws: Euler's cantilever column",
                      f"u_e_cr of flow_limit ({lim.kind}, Omega = {fmt(lim.omega_cr)})", lim.u_e_cr, math.pi / 2,

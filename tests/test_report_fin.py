@@ -62,7 +62,8 @@ def test_checks_within_their_tolerances(quick):
 def test_tip_mass_rows_are_the_solver_s_and_the_classical_equation_s(quick):
     """The solver column is natural_frequencies with the tip mass; the reference column (report.fin's
     brentq on ((k-1) pi, k pi)) equals a grid search for sign changes; both to 1e-4 of the printed values."""
-    rows = [r for r in _rows(quick[0], "fin_checks.csv") if r["check"].startswith("1.")]
+    rows = [r for r in _rows(quick[0], "fin_checks.csv")
+            if r["check"].startswith("1.") and r["reference_from"].startswith("the classical")]
     assert len(rows) == 8
     for mu in (0.2, 1.0):
         got = [r for r in rows if f"mu = {mu:g} " in r["check"]]
@@ -73,18 +74,20 @@ def test_tip_mass_rows_are_the_solver_s_and_the_classical_equation_s(quick):
     assert float(euler["reference"]) == math.pi / 2 and "divergence" in euler["quantity"]
 
 
-def test_tip_mass_rows_in_the_comparison_with_the_printed_values(quick):
-    """comparison.csv has the eight tip-mass frequencies as docs/model.md prints them, beside ours."""
+def test_tip_mass_rows_beside_the_printed_values(quick):
+    """The check table has the eight tip-mass frequencies as docs/model.md prints them, beside ours
+    (within half a unit of the 4th decimal); comparison.csv holds the study's numbers only."""
     text = " ".join((ROOT / "docs" / "model.md").read_text().split())
-    with open(quick[0] / "comparison.csv", newline="") as fh:
-        rows = [r for r in csv.DictReader(fh) if r["item"].startswith("docs/model.md sec. 8, tip mass")]
+    rows = [r for r in _rows(quick[0], "fin_checks.csv") if r["reference_from"].startswith("the value printed")]
     assert len(rows) == 8
     for mu in ("0.2", "1"):
         values = re.search(rf"mu = {re.escape(mu)}: ((?:[\d.]+, ){{3}}[\d.]+)", text).group(1).split(", ")
-        got = [r for r in rows if r["item"].endswith(f"mu = {mu}")]
-        assert [r["study"] for r in got] == values
+        got = [r for r in rows if f"mu = {mu} " in r["check"]]
+        assert [float(r["reference"]) for r in got] == [float(v) for v in values]
         for r in got:
-            assert abs(float(r["rel_diff"])) < 1e-4
+            assert abs(float(r["solver"]) - float(r["reference"])) <= 5e-5
+    with open(quick[0] / "comparison.csv", newline="") as fh:
+        assert not [r for r in csv.DictReader(fh) if "docs/model.md" in r["item"]]
 
 
 def _mechanism(name):
