@@ -22,7 +22,8 @@ from scipy.optimize import brentq
 
 from . import _engine, _kernel
 from ._waveform import waveform_at
-from ._laws import BETA_REF, Mechanism, check_beta, check_branches, check_gain, check_gamma, check_law, check_u_e
+from ._laws import (BETA_REF, Mechanism, check_beta, check_branches, check_end, check_gain, check_gamma, check_law,
+                    check_u_e, end_fields)
 from ._simulate import _check_limit
 from ._truncation import truncation_check
 
@@ -64,18 +65,59 @@ def _inverse(target: float) -> float:
 
 @dataclass(frozen=True)
 class LimitCycle:
-    """The describing function's limit cycle of a saturated feedback law.
+    """The describing function's limit cycle of a saturated feedback law (docs/model.md section 9).
 
-    exists: a limit cycle is predicted (flutter, |c| > |c_cr|, same sign); otherwise every
-    amplitude is None and message says why (e.g. below c_cr a disturbance decays).
-    omega: its frequency (Omega_cr); amplitude_sensed: the sensed amplitude X;
-    tip_amplitude: |v(1)|; thrust_te, power_te: the trailing-edge thrust and power at that
-    amplitude (Waveform.thrust_te, power_te times the amplitude squared, units m_e L^2 / T^2
-    and m_e L^3 / T^3); eta_te: their efficiency (amplitude-free).  second_mode: the nearest
-    other neutral gain between c_cr and c (None if none): a second mode could take over.
-    truncation_sensitive: c_cr changes with two more branches (solver.truncation_check): a
-    simulation resolves modes the describing function's branches leave out.  message also
-    warns when the tip amplitude exceeds SMALL_DEFLECTION (the linear beam needs |v| << 1).
+    Attributes
+    ----------
+    actuation, sensing, sign : str
+        The mechanism (moment or angle; curvature, slope or displacement; '+' or '-').
+    gamma : float
+        Sensor position gamma in (0, 1].
+    u_e : float
+        Flow speed u_e in [1e-6, 40].
+    beta : float
+        Mass fraction beta in [1e-6, 1).
+    c : float
+        Feedback gain c (signed, the mechanism's sign).
+    limit : float
+        Saturation level S > 0 of the command (v''(0) moment, v'(0) angle).
+    mu, j, phi : float
+        End body at u = 1 (docs/model.md section 8); 0, 0, 0 is the study's free end.
+    c_cr : float or None
+        Critical gain of the point (with the end body); None where the point has none.
+    omega : float or None
+        The cycle's frequency Omega = Omega_cr; None without a critical frequency.
+    exists : bool
+        A limit cycle is predicted (flutter, ``|c| > |c_cr|``, same sign); otherwise every
+        amplitude below is None and `message` says why (e.g. below c_cr a disturbance decays).
+    amplitude_sensed : float or None
+        The sensed amplitude X (curvature, slope or displacement at gamma), X = a S / |c| with
+        c N(a) = c_cr.
+    tip_amplitude : float or None
+        The tip's amplitude |v(1)| in units of L.
+    thrust_te, power_te : float or None
+        Trailing-edge thrust and power at that amplitude (`Waveform.thrust_te`, `power_te`
+        times the amplitude squared; units m_e L^2 / T^2 and m_e L^3 / T^3).
+    eta_te : float or None
+        Their efficiency (independent of the amplitude).
+    second_mode : float or None
+        The nearest other neutral gain between c_cr and c (None if none): a second mode could
+        take over.
+    truncation_sensitive : bool or None
+        c_cr changes with two more branches (`truncation_check`): a simulation resolves modes
+        the describing function's branches leave out.
+    success : bool
+        False when the critical point failed (`message` says why).
+    message : str
+        Why there is no cycle, or notes: a second mode, truncation sensitivity, a tip amplitude
+        above SMALL_DEFLECTION (0.1 L; the linear beam needs ``|v| << 1``).
+
+    Examples
+    --------
+    >>> import solver
+    >>> lc = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=0.5)
+    >>> lc.exists, lc.amplitude_sensed
+    (False, None)
     """
 
     actuation: str
@@ -86,6 +128,9 @@ class LimitCycle:
     beta: float
     c: float
     limit: float
+    mu: float
+    j: float
+    phi: float
     c_cr: float | None
     omega: float | None
     exists: bool
@@ -111,20 +156,20 @@ class LimitCycle:
 
 
 def _second_mode(mech: Mechanism, gamma: float, u_e: float, beta: float, branches: int, c_cr: float,
-                 c: float) -> float | None:
+                 c: float, end=None) -> float | None:
     """The neutral gain (signed) nearest c_cr strictly between |c_cr| and |c| of this sign:
     real omega with real c(omega) = D_a / D_b (the neutral method's scan), or omega = 0."""
     law, s = mech.law, mech.s
     g = np.array([gamma])
-    grid, c_est, c_int = _engine._scan(law, g, u_e, beta, branches, 1.5 * abs(c))
+    rows = _kernel.rows_for(law.p, law.q, u_e, beta, end)
+    grid, c_est, c_int = _engine._scan(rows, law, g, branches, 1.5 * abs(c), end)
     keep = np.isfinite(c_est[0]) & (s * c_est[0] > 0)
     iv = c_int[0][keep]
     found = []
     if len(iv):
-        P, cq = float(u_e) ** 2, 2j * math.sqrt(beta) * u_e
-        _, cs = _kernel.polish(grid[iv], grid[iv + 1], np.repeat(g, len(iv)), law.p, law.q, P, cq)
+        _, cs = _kernel.polish(grid[iv], grid[iv + 1], np.repeat(g, len(iv)), rows)
         found += [float(x) for x in cs]
-    c_div = float(_engine._omega0(law, g, u_e, beta)[0][0])
+    c_div = float(_engine._omega0(law, g, u_e, beta, end)[0][0])
     if math.isfinite(c_div):
         found.append(c_div)
     tol = 1e-6 * abs(c_cr)
@@ -133,38 +178,51 @@ def _second_mode(mech: Mechanism, gamma: float, u_e: float, beta: float, branche
 
 
 def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: float | None = None,
-                c_ratio: float | None = None, beta: float = BETA_REF, branches: int | None = None) -> LimitCycle:
-    """Limit cycle of `mech` at (gamma, u_e) with the command saturated at `limit`, by the
-    describing function.
+                c_ratio: float | None = None, beta: float = BETA_REF, branches: int | None = None,
+                end=None) -> LimitCycle:
+    """Compute the limit cycle of a saturated feedback law by the describing function.
+
+    The cycle of `mech` at (gamma, u_e) with the command h = S sat(c s / S), S = `limit`: the
+    sensed amplitude X where c N(|c| X / S) = c_cr, at the critical frequency with the onset
+    waveform (docs/model.md section 9).
 
     Parameters
     ----------
     mech : Mechanism
         The law and the sign of its gain.
     gamma : float
-        Sensor position in (0, 1].
+        Sensor position gamma = x_hat / L in (0, 1].
     u_e : float
-        Flow speed in [1e-6, 40].
+        Non-dimensional flow speed u_e in [1e-6, 40].
     limit : float
-        Saturation level S > 0 of the command (v''(0) moment, v'(0) angle); finite.
+        Saturation level S > 0 of the command (v''(0) moment, v'(0) angle), finite;
+        dimensional: `Dimensional.torque_limit`, `Dimensional.angle_limit`.
     c : float, optional
-        Feedback gain (signed, the mechanism's sign). Give c or c_ratio.
+        Feedback gain c (signed, the mechanism's sign), ``|c| <= 1e6``. Give c or c_ratio.
     c_ratio : float, optional
-        c / c_cr > 0.
-    beta : float
-        Mass fraction in [1e-6, 1).
+        c / c_cr > 0 (c_cr of the point with its end body).
+    beta : float, optional
+        Mass fraction beta = m_e / (m_e + m_b) in [1e-6, 1); default 0.9822.
     branches : int, optional
-        Branches considered for c_cr (default 11 moment, 10 angle).
+        Branches considered for c_cr, 1..14 (default `default_branches`: 11 moment, 10 angle).
+    end : EndBody, optional
+        The body at the free end (mass mu, rotary inertia j, end-force coefficient phi;
+        docs/model.md section 8): its c_cr, onset waveform (m_TE = (1 - phi) m_e in the
+        trailing-edge metrics) and neutral gains.  None (default) or EndBody() is the study's
+        free end.
 
     Returns
     -------
     LimitCycle
+        The predicted cycle (``exists``), or why there is none (``message``).
 
     Raises
     ------
     ValueError
         A parameter out of range, limit not finite, both or neither of c and c_ratio, or c of
         the other sign.
+    TypeError
+        If `mech` is not a `Mechanism` or `end` not an `EndBody`.
 
     Examples
     --------
@@ -182,6 +240,7 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
     if (c is None) == (c_ratio is None):
         raise ValueError("give either c or c_ratio (c / c_cr), not both or neither")
     branches = check_branches(branches, mech.law)
+    end = check_end(end)
     if c is not None:
         c = check_gain(c)
         if c != 0 and (c > 0) != (mech.s > 0):
@@ -190,10 +249,11 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
         c_ratio = check_gain(c_ratio, "c_ratio")
         if not c_ratio > 0:
             raise ValueError(f"c_ratio must be > 0 (c = c_ratio c_cr), got {c_ratio!r}")
-    tc = truncation_check(mech, gamma, u_e, beta, branches)
+    tc = truncation_check(mech, gamma, u_e, beta, branches, end=end)
     cp = tc.critical
     base = dict(actuation=mech.actuation, sensing=mech.sensing, sign=mech.sign, gamma=gamma, u_e=u_e,
-                beta=beta, limit=limit, c_cr=cp.c_cr, truncation_sensitive=tc.truncation_sensitive)
+                beta=beta, limit=limit, c_cr=cp.c_cr, truncation_sensitive=tc.truncation_sensitive,
+                **end_fields(end))
     none = dict(exists=False, amplitude_sensed=None, tip_amplitude=None, thrust_te=None, power_te=None,
                 eta_te=None, second_mode=None)
     if cp.kind != "flutter" or not cp.success:
@@ -212,13 +272,13 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
         return LimitCycle(**base, c=float(c), omega=cp.omega_cr, **none, success=True,
                           message=f"no limit cycle: |c| = {abs(c):.6g} is not above |c_cr| = {abs(cp.c_cr):.6g}; "
                                   "the beam is stable at this gain and a disturbance decays")
-    wf = waveform_at(mech.law, gamma, u_e, complex(cp.omega_cr, 0.0), cp.c_cr, beta)
+    wf = waveform_at(mech.law, gamma, u_e, complex(cp.omega_cr, 0.0), cp.c_cr, beta, end=end)
     a = _inverse(cp.c_cr / c)
     X = a * limit / abs(c)
     # the onset mode's sensed amplitude per unit waveform: the law f^(p)(0) = c_cr f^(q)(gamma)
     lead = wf.d2f[0] if mech.law.p == 2 else wf.df[0]
     scale = X * abs(cp.c_cr) / abs(lead)
-    second = _second_mode(mech, gamma, u_e, beta, branches, cp.c_cr, c)
+    second = _second_mode(mech, gamma, u_e, beta, branches, cp.c_cr, c, end)
     msgs = []
     if second is not None:
         msgs.append(f"another neutral gain c = {second:.6g} lies between c_cr and c: a second mode could "

@@ -60,6 +60,25 @@ def test_tip_over_sensed_amplitude_is_the_onset_waveforms():
     assert lc3.tip_amplitude / lc3.amplitude_sensed == pytest.approx(abs(wf3.f[-1]) / abs(wf3.df[k]), rel=1e-6)
 
 
+def test_the_study_end_body_is_the_free_end_and_a_fin_brings_its_own_c_cr():
+    """end=EndBody() is end=None field for field; with a fin the cycle balances the fin's c_cr
+    (solver.critical with that end body), at its critical frequency, with its mu, j, phi."""
+    mech, fin = solver.CASES[3], solver.EndBody(0.02, 1e-5, 0.3)
+    free = solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0)
+    assert solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0, end=solver.EndBody()) == free
+    lc = solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0, end=fin)
+    cp = solver.critical(mech, 0.85, 5.0, end=fin)
+    assert cp.kind == "flutter" and abs(cp.c_cr / free.c_cr - 1) > 0.5  # the fin moves c_cr a lot
+    assert lc.exists and (lc.mu, lc.j, lc.phi) == (0.02, 1e-5, 0.3)
+    assert lc.c_cr == cp.c_cr and lc.omega == cp.omega_cr and lc.c == pytest.approx(2 * cp.c_cr, rel=1e-15)
+    assert lc.c * describing_function(abs(lc.c) * lc.amplitude_sensed / lc.limit) == pytest.approx(cp.c_cr,
+                                                                                                    rel=1e-12)
+    _, wf = solver.waveform(mech, 0.85, 5.0, end=fin)  # m_TE = (1 - phi) m_e: the fin's efficiency
+    assert lc.eta_te == pytest.approx(wf.eta_te, rel=1e-9)
+    with pytest.raises(TypeError, match="end must be"):
+        solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0, end=(0.02, 1e-5, 0.3))
+
+
 def test_below_c_cr_no_limit_cycle():
     lc = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=0.8)
     assert not lc.exists and lc.amplitude_sensed is None
