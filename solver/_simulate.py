@@ -545,4 +545,4 @@ def _powers(beam: _Beam, recent, impulses, ext_s):
                 act += w @ (-moment * at[0])
     act += sum(wk for tk, wk in impulses if t0 < tk <= t1)
     T = t1 - t0
-    return act / T / beam.beta, (1 - beam.phi) * U * te / T
+    return float(act / T / beam.beta), float((1 - beam.phi) * U * te / T)

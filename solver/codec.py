@@ -202,7 +202,9 @@ def _schemas() -> dict:
     from ._design import Candidate, Design
     from ._dimensional import Dimensional
     from ._laws import EndBody, Law, Mechanism
+    from ._limit_cycle import LimitCycle
     from ._records import Crossing, Label, SpectrumEntry
+    from ._simulate import Simulation
     from ._spectrum import Eigenvalues, FlowLimit
     from ._sweep import SweepResult
     from ._truncation import TruncationCheck
@@ -244,6 +246,16 @@ def _schemas() -> dict:
                       **{n: "F" for n in _FLOAT32}, "positive_thrust": "B", "fallbacks": "i",
                       "thrust_te": "F?", "power_te": "F?", "eta_te": "F?", "truncation_sensitive": "B?",
                       **floats("mu", "j", "phi")},
+        Simulation: {"actuation": "s", "sensing": "s", **floats("gamma", "u_e", "beta", "c", "limit", "mu", "j", "phi"),
+                     "degree": "i", "t_end": "f", **{n: "F" for n in ("time", "u", "displacement", "command", "sensed")},
+                     **{n: "f?" for n in ("growth_rate", "frequency", "amplitude_sensed", "tip_amplitude")},
+                     "settled": "b", "power_actuator": "f?", "power_te": "f?", "omega_discrete": "z",
+                     "resolved": "b", "switches": "i", "success": "b", "message": "s"},
+        LimitCycle: {"actuation": "s", "sensing": "s", "sign": "s",
+                     **floats("gamma", "u_e", "beta", "c", "limit", "mu", "j", "phi"), "c_cr": "f?", "omega": "f?",
+                     "exists": "b", **{n: "f?" for n in ("amplitude_sensed", "tip_amplitude", "thrust_te", "power_te",
+                                                          "eta_te", "second_mode")},
+                     "truncation_sensitive": "b?", "success": "b", "message": "s"},
     }
     for cls, fields in kinds.items():  # the table must name every field of every record
         assert set(fields) == {f.name for f in dataclasses.fields(cls)}, cls

@@ -55,7 +55,8 @@ def point():
 def test_every_record_is_in_the_codec():
     assert set(codec.RECORDS) >= {"CriticalPoint", "Crossing", "SpectrumEntry", "Label", "Segment", "Locus",
                                   "SweepResult", "Waveform", "Eigenvalues", "FlowLimit", "TruncationCheck",
-                                  "Candidate", "Design", "Dimensional", "Mechanism", "Law"}
+                                  "Candidate", "Design", "Dimensional", "Mechanism", "Law", "Simulation",
+                                  "LimitCycle"}
 
 
 def test_critical_point_waveform_and_truncation(point):
@@ -175,6 +176,21 @@ def test_design_records():
     round_trips(d)
     for c in d.candidates:
         round_trips(c)
+
+
+def test_simulations_and_limit_cycles():
+    """A saturated simulation (arrays in 1-D and 2-D, a complex eigenvalue) and limit cycles with
+    and without one: every field back, the payload what `simulate --json` / `limit-cycle --json`
+    print from."""
+    sim = solver.simulate(solver.Law("moment", "slope"), 0.85, 5.0, c=4.565, limit=1.0, t_end=20, points=11)
+    assert sim.displacement.ndim == 2 and isinstance(sim.omega_discrete, complex)
+    d = round_trips(sim)
+    assert d["omega_discrete"] == [sim.omega_discrete.real, sim.omega_discrete.imag]
+    assert d["displacement"][3] == sim.displacement[3].tolist()
+    lc = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=2.0)
+    assert lc.exists and round_trips(lc)["amplitude_sensed"] == lc.amplitude_sensed
+    none = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=0.5)
+    assert not none.exists and round_trips(none)["tip_amplitude"] is None
 
 
 def test_versions_and_records_are_checked(point):
