@@ -15,7 +15,7 @@ from ._laws import BETA_MIN, C_MAX_ABS, MAX_BRANCHES, U_E_MAX, U_E_MIN
 from ._summary import summary
 from . import codec
 from .codec import number as _num
-from ._laws import J_MAX, MU_MAX, PHI_MIN
+from ._laws import J_MAX, MU_MAX, PHI_MIN, end_fields
 from . import (BETA_REF, METHODS, EndBody, Interrupted, __version__, Law, all_mechanisms, dimensional, eigenvalues,
                flow_limit, flow_loci, design, OBJECTIVES, Mechanism, gain_loci, interrupts, mechanism,
                natural_frequencies, truncation_check, waveform, critical, simulate, limit_cycle)
@@ -346,18 +346,19 @@ def _gain(a, mech):
         return a.c
     if not (math.isfinite(a.c_ratio) and a.c_ratio > 0):
         raise ValueError(f"--c-ratio must be a finite number > 0 (c = R c_cr), got {_g(a.c_ratio)}")
-    cp = critical(mech, a.gamma, a.u_e, a.beta)
+    cp = critical(mech, a.gamma, a.u_e, a.beta, end=_end(a))
     if cp.c_cr is None or cp.c_cr == 0:
         raise ValueError(f"--c-ratio needs a critical gain; here the point is {cp.kind} ({cp.message or 'c_cr = 0'})")
     return a.c_ratio * cp.c_cr
 
 
-#: the keys simulate --json prints
-SIM_KEYS = ("growth_rate", "frequency", "amplitude_sensed", "tip_amplitude", "settled", "power_actuator",
-            "power_te", "switches", "success", "message")
+#: the keys simulate --json prints: the Simulation's payload without its arrays (those go to --out)
+SIM_KEYS = ("actuation", "sensing", "gamma", "u_e", "beta", "c", "limit", "mu", "j", "phi", "degree", "t_end",
+            "growth_rate", "frequency", "amplitude_sensed", "tip_amplitude", "settled", "power_actuator",
+            "power_te", "omega_discrete", "resolved", "switches", "success", "message")
 
 
-def _run_simulation(mech, gamma, u_e, beta, c, limit, t_end, degree, show):
+def _run_simulation(mech, gamma, u_e, beta, c, limit, t_end, degree, show, end=None):
     """simulate() with a tqdm bar on stderr when `show`."""
     bars = []  # made at the first progress call, after the input is checked
 
@@ -369,7 +370,8 @@ def _run_simulation(mech, gamma, u_e, beta, c, limit, t_end, degree, show):
         bars[0].n = round(t, 6)
         bars[0].refresh()
     try:
-        return simulate(mech.law, gamma, u_e, c, limit, t_end, beta, degree=degree, progress=progress)
+        mu, j, phi = end_fields(end).values()
+        return simulate(mech.law, gamma, u_e, c, limit, t_end, beta, mu, j, phi, degree=degree, progress=progress)
     finally:
         for bar in bars:
             bar.close()
@@ -381,11 +383,8 @@ def cmd_simulate(a):
     limit = a.limit if a.limit is not None else math.inf
     if a.out is not None and (not a.out.parent.is_dir() or a.out.is_dir()):
         raise ValueError(f"--out must name a file in an existing folder, got {str(a.out)!r}")
-    sim = _run_simulation(mech, a.gamma, a.u_e, a.beta, c, limit, a.t_end, a.degree, not a.json)
-    out = {"actuation": mech.actuation, "sensing": mech.sensing, "sign": mech.sign, "gamma": sim.gamma,
-           "u_e": sim.u_e, "beta": sim.beta, "c": sim.c, "limit": _num(sim.limit), "t_end": sim.t_end,
-           "omega_discrete": [sim.omega_discrete.real, sim.omega_discrete.imag],
-           **{k: getattr(sim, k) for k in SIM_KEYS}}
+    sim = _run_simulation(mech, a.gamma, a.u_e, a.beta, c, limit, a.t_end, a.degree, not a.json, _end(a))
+    out = {**_pick(sim, SIM_KEYS), "sign": mech.sign}
     if a.out is not None:
         np.savez(a.out, time=sim.time, u=sim.u, displacement=sim.displacement, command=sim.command,
                  sensed=sim.sensed, meta=np.array(json.dumps(out)))
@@ -393,8 +392,6 @@ def cmd_simulate(a):
     return out
 
 
-LC_KEYS = ("c", "limit", "c_cr", "omega", "exists", "amplitude_sensed", "tip_amplitude", "thrust_te", "power_te",
-           "eta_te", "second_mode", "truncation_sensitive", "message")
 
 
 def cmd_limit_cycle(a):
@@ -417,16 +414,15 @@ def cmd_limit_cycle(a):
         raise ValueError("--angle-limit limits an angle; moment actuation takes --torque-limit")
     if (a.c is None) == (a.c_ratio is None):
         raise ValueError("give either --c or --c-ratio")
-    lc = limit_cycle(mech, a.gamma, a.u_e, lim["limit"], c=a.c, c_ratio=a.c_ratio, beta=a.beta)
+    end = _end(a)
+    lc = limit_cycle(mech, a.gamma, a.u_e, lim["limit"], c=a.c, c_ratio=a.c_ratio, beta=a.beta, end=end)
     if not lc.exists:
         raise ValueError(lc.message)
-    out = {k: getattr(lc, k) for k in LC_KEYS}
-    out.update(actuation=mech.actuation, sensing=mech.sensing, sign=mech.sign, gamma=lc.gamma, u_e=lc.u_e,
-               beta=lc.beta)
+    out = codec.encode(lc)
     if beam is not None:
         out.update(lc.si(beam))
     if a.verify:
-        sim = _run_simulation(mech, a.gamma, a.u_e, a.beta, lc.c, lc.limit, a.t_end, a.degree, not a.json)
+        sim = _run_simulation(mech, a.gamma, a.u_e, a.beta, lc.c, lc.limit, a.t_end, a.degree, not a.json, end)
         out.update(simulated_amplitude_sensed=sim.amplitude_sensed, simulated_frequency=sim.frequency,
                    simulated_settled=sim.settled, simulated_message=sim.message)
     return out
@@ -442,6 +438,7 @@ def _sim_parser(sub, name, text):
     s.add_argument("--t-end", type=float, help="simulated time tau (default: 20 periods plus the growth "
                                                "to the limit)")
     s.add_argument("--degree", type=int, default=16, help="Galerkin basis size, 8..64 (default 16)")
+    _end_flags(s)
     return s
 
 

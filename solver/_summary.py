@@ -206,11 +206,44 @@ def _dimensional(d):
     if out_of_range:
         lines.append(f"note: {' and '.join(out_of_range)}, the range the solver computes: "
                      "no critical point for this beam and flow")
+    if "fin_added_mass" in d:
+        lines += [f"fin: end body mu = {num(d['mu'])}, j = {num(d['j'])}, phi = {num(d['phi'])} "
+                  "(docs/model.md section 8)",
+                  f"  added mass {num(d['fin_added_mass'])} kg (flat plate, included in mu); rotary inertia "
+                  f"{num(d['fin_inertia'])} kg m^2 + added inertia {num(d['fin_added_inertia'])} kg m^2 "
+                  "about the beam's end (included in j)"]
+    if "limit" in d:
+        lines.append(f"actuator limit: S = {num(d['limit'])} (the command's saturation level)")
     if "kind" in d:
-        lines.append(f"{d['kind']}: c_cr = {num(d['c_cr'])} (C = {num(d['gain'])} {d['gain_unit']}), "
-                     f"Omega_cr = {num(d['omega_cr'])} ({num(d['frequency_hz'])} Hz), "
-                     f"wave speed {num(d['wave_speed_m_s'])} m/s")
+        lines += _dimensional_point(d)
     return "\n".join(lines)
+
+
+def _dimensional_point(d) -> list[str]:
+    """The critical point of `dimensional` in SI units, worded by its kind; a value that does not
+    exist is said so, not printed as n/a."""
+    fin = " with the fin" if "fin_added_mass" in d else ""
+    gain = f"c_cr = {num(d['c_cr'])} (C = {num(d['gain'])} {d['gain_unit']})"
+    kind = d["kind"]
+    if kind == "flutter":
+        speed = (f"wave speed {num(d['wave_speed_m_s'])} m/s" if d.get("wave_speed_m_s") is not None
+                 else "no wave speed (the onset waveform's average wavenumber k_bar is 0)")
+        line = (f"flutter{fin}: {gain}, Omega_cr = {num(d['omega_cr'])} ({num(d['frequency_hz'])} Hz), {speed}")
+    elif kind == "divergence":
+        line = f"divergence{fin} (a static instability, Omega_cr = 0): {gain}"
+    elif kind == "unstable_without_feedback":
+        hz = f"Omega = {num(d['omega_cr'])} ({num(d['frequency_hz'])} Hz)" if d.get("omega_cr") else \
+            "Omega = 0: it grows without oscillating"
+        line = (f"unstable without feedback{fin}: the flow alone destabilises the beam (c_cr = 0, mode "
+                f"{d['mode']}, {hz}); no gain is critical and no wave speed is defined")
+    else:
+        line = f"no instability{fin}: no considered branch crosses within the gain bound"
+    lines = [line]
+    if not d.get("success", True):
+        lines.append(f"warning: {d['message']}")
+    elif d.get("message"):
+        lines.append(f"note: {d['message']}")
+    return lines
 
 
 @summarises("design")
