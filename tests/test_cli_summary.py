@@ -46,6 +46,81 @@ def readme_keys() -> dict:
     return out
 
 
+def documented(name: str) -> tuple[set, dict]:
+    """(base keys, {condition: extra keys}) of a row of docs/cli.md's JSON table written as
+    "`keys`; with CONDITION also `keys`; ...": the condition's text without backticks."""
+    first, *rest = readme_keys()[name].split("; ")
+    extras = {}
+    for part in rest:
+        cond, keys = re.fullmatch(r"with (.*) also `([^`]*)`", part).groups()
+        extras[cond.replace("`", "")] = set(keys.split(", "))
+    return set(first.strip("`").split(", ")), extras
+
+
+BEAM = ["--length", "0.2", "--width", "0.02", "--thickness", "1e-3", "--youngs-modulus", "2e6",
+        "--beam-density", "1100", "--fluid-density", "1000", "--flow-speed", "1.627"]  #: u_e = 5.0011
+
+
+@pytest.mark.parametrize("args, conditions", [
+    (["simulate", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c-ratio", "2", "--limit", "0.05",
+      "--t-end", "12"], []),
+    (["simulate", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c", "1", "--t-end", "6", "--out", "{tmp}/s.npz"],
+     ["--out"]),
+    (["limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c-ratio", "2", "--limit", "0.05"], []),
+    (["limit-cycle", "--case", "3", "--gamma", "0.85", "--c-ratio", "2", "--torque-limit", "0.05", *BEAM,
+      "--mu", "0.02", "--j", "1e-5", "--phi", "0.3"], ["the beam's flags"]),
+    (["limit-cycle", "--case", "5", "--gamma", "1.0", "--ue", "2", "--c-ratio", "1.5", "--limit", "1", "--verify",
+      "--t-end", "30"], ["--verify"]),
+    (["dimensional", *BEAM], []),
+    (["dimensional", *BEAM, "--fin-span", "0.03", "--fin-chord", "0.01", "--fin-mass", "0.005", "--case", "3",
+      "--gamma", "0.85", "--torque-limit", "0.05"], ["a fin", "--torque-limit or --angle-limit",
+                                                    "a mechanism and --gamma"]),
+], ids=lambda a: a[0] if isinstance(a, list) and a and a[0][0] != "-" else "")
+def test_json_keys_of_the_rows_with_conditions(capsys, tmp_path, args, conditions):
+    """simulate, limit-cycle and dimensional print the base keys of their row and exactly the
+    extra keys of the conditions met."""
+    d = json.loads(run(capsys, *[a.replace("{tmp}", str(tmp_path)) for a in args], "--json"))
+    base, extras = documented(args[0])
+    assert set(conditions) <= set(extras), (conditions, extras)
+    assert set(d) == base.union(*(extras[c] for c in conditions)), (set(d), base)
+
+
+def test_simulate_and_limit_cycle_keys_are_the_issues_names():
+    """issue 30's names, in the table: simulate's growth_rate, frequency, amplitude_sensed,
+    tip_amplitude and settled; limit-cycle's c_cr, omega, amplitude_sensed, tip_amplitude,
+    thrust_te, power_te, eta_te, second_mode and, with --verify, the simulated ones."""
+    sim, _ = documented("simulate")
+    assert {"growth_rate", "frequency", "amplitude_sensed", "tip_amplitude", "settled"} <= sim
+    lc, extras = documented("limit-cycle")
+    assert {"c_cr", "omega", "amplitude_sensed", "tip_amplitude", "thrust_te", "power_te", "eta_te",
+            "second_mode"} <= lc
+    assert {"simulated_amplitude_sensed", "simulated_frequency"} <= extras["--verify"]
+
+
+def test_dimensional_summary_of_a_fin_names_its_end_body(capsys):
+    """The fin's mu, j, phi, added mass and inertia are in the summary as in the JSON (5 digits);
+    a fin that leaves the beam unstable without feedback is said so, with no 'n/a' for the
+    numbers that do not exist."""
+    text, d = both(capsys, "dimensional", *BEAM, "--fin-span", "0.03", "--fin-chord", "0.01", "--fin-mass",
+                   "0.005", "--case", "3", "--gamma", "0.85")
+    beam = solver.dimensional(0.2, 0.02, 1e-3, 2e6, 1100, 1000, 1.627)
+    m = beam.m_e + beam.m_b
+    added = 1000 * 3.141592653589793 * 0.03 ** 2 / 4 * 0.01  # flat plate: rho_f pi s^2 / 4 per unit chord
+    assert d["fin_added_mass"] == pytest.approx(added, rel=1e-12)
+    assert d["mu"] == pytest.approx((0.005 + added) / (m * 0.2), rel=1e-12)
+    assert d["phi"] == pytest.approx(1 - 0.03 ** 2 / (0.02 ** 2 + 1e-3 ** 2), rel=1e-12)
+    assert f"mu = {num(d['mu'])}, j = {num(d['j'])}, phi = {num(d['phi'])}" in text, text
+    assert f"added mass {num(d['fin_added_mass'])} kg" in text
+    assert f"{num(d['fin_inertia'])} kg m^2 + added inertia {num(d['fin_added_inertia'])} kg m^2" in text
+    assert "n/a" not in text, text
+    verdict = {"flutter": "flutter with the fin: c_cr", "divergence": "divergence with the fin",
+               "unstable_without_feedback": "unstable without feedback with the fin",
+               "none": "no instability with the fin"}[d["kind"]]
+    assert verdict in text, text
+    text, d = both(capsys, "dimensional", *BEAM, "--case", "3", "--gamma", "0.85")  # no fin: no fin lines
+    assert d["kind"] == "flutter" and "fin" not in text and f"wave speed {num(d['wave_speed_m_s'])} m/s" in text
+
+
 def test_version(capsys):
     with pytest.raises(SystemExit) as e:
         cli.main(["--version"])
@@ -137,6 +212,8 @@ def test_json_keys_are_the_documented_ones(capsys, args):
         assert set(d["crossings"][0]) == {"c", "omega", "mode", "destabilising"}  # docs/cli.md: "crossings" fields
     elif args[0] == "eigs":
         assert set(d) == {"omega", "success", "message", "mu", "j", "phi"}
+    elif args[0] == "design":  # "`keys` (with --fin-search: ...)"
+        assert set(d) == set(documented.split(" (with", 1)[0].strip("`").split(", ")), (set(d), documented)
     else:
         assert set(d) == set(documented.strip("`").split(", ")), (set(d), documented)
 
