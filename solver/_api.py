@@ -28,11 +28,9 @@ def flow_loci(bc: str, u_e_max: float = 20.0, beta: float = BETA_REF, branches: 
         Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
     branches : int, optional
         Number of branches K, 1..14; default 11 pinned, 10 cantilever.
-
     end : EndBody, optional
         The body at the free end (docs/model.md section 8); the loci start from the natural
         frequencies of the beam with it.  None (default) is the study's free end.
-        
 
     Returns
     -------
@@ -114,10 +112,8 @@ def waveform(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
         Number of branches K, 1..14; default `default_branches`.
     method : {'neutral', 'tracking'}, optional
         How the critical point is found (see `critical`); default ``'neutral'``.
-
     end : EndBody, optional
         The body at the free end (docs/model.md section 8); None (default) is the study's beam.
-        
 
     Returns
     -------

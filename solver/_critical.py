@@ -170,11 +170,9 @@ def critical(mech: Mechanism, gamma: float, u_e: float, beta: float = BETA_REF,
         ``'neutral'`` (default, the engine of every sweep): real omega with real
         c(omega) = D_a/D_b, each candidate followed back to c = 0. ``'tracking'`` (the study's
         procedure): follow the eigenvalues from c = 0 as ``|c|`` grows.
-
     end : EndBody, optional
         The body at the free end (mass mu, rotary inertia j, end-force coefficient phi;
         docs/model.md section 8).  None (default) or EndBody() is the study's free end.
-        
 
     Returns
     -------
@@ -350,11 +348,9 @@ def gain_loci(mech: Mechanism, gamma: float, u_e: float, c_end: float | None = N
         Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
     branches : int, optional
         Number of branches K, 1..14; default `default_branches`.
-
     end : EndBody, optional
         The body at the free end (docs/model.md section 8); None (default) is the study's beam.
         The loci start from the c = 0 spectrum of the beam with that end body.
-        
 
     Returns
     -------

@@ -67,6 +67,9 @@ class Candidate:
         Where the gamma grid came from: ``'atlas'`` or ``'computed'``.
     refined : bool
         True if the continuous optimum beat the best grid node.
+    mu, j, phi : float
+        The end body of the beam (docs/model.md section 8; `fin_search`'s fin); 0, 0, 0 is the
+        study's free end.
 
     See Also
     --------
@@ -129,6 +132,9 @@ class Design:
     message : str
         What was left out: mechanisms without a feasible point, grid points whose computation
         failed, rejected refinements.
+    mu, j, phi : float
+        The end body the search used (docs/model.md section 8); zeros for `fin_search`, whose
+        candidates carry their own.
 
     See Also
     --------
@@ -350,12 +356,10 @@ def design(u_e: float, beta: float = BETA_REF, objective: str = "eta_te", mechan
         The mechanisms to search; default all 12.
     top : int, optional
         Candidates kept, 1..12; default 10.
-
     end : EndBody, optional
         The body at the free end (docs/model.md section 8): the grid is computed with it
         (never from the atlas) and eta_te, thrust_te use m_TE = (1 - phi) m_e.  None
         (default) is the study's free end.
-        
 
     Returns
     -------
@@ -436,21 +440,42 @@ def fin_search(u_e: float, beta: float = BETA_REF, objective: str = "eta_te", me
     Parameters
     ----------
     u_e : float
-        Flow speed, > 0.
-    objective : str
-        One of OBJECTIVES; eta_te or thrust_te (per unit amplitude) ask "which fin".
-    mu, phi : sequence of float
+        Flow speed u_e, in [1e-6, 40].
+    beta : float, optional
+        Mass fraction beta = m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
+    objective : str, optional
+        One of OBJECTIVES; eta_te (default) or thrust_te (per unit amplitude) ask "which fin".
+    mechanisms : sequence of Mechanism, optional
+        The mechanisms searched; default all 12.
+    mu, phi : sequence of float, optional
         The grid of end masses (each in [0, 1e3]) and end-force coefficients (each in [-1e3, 1]).
-    chord : float
-        The fin's chord over L, in (0, 1).
-    top : int
-        Candidates kept, 1..1000.
+    chord : float, optional
+        The fin's chord c_f / L, in (0, 1): j = mu chord^2 / 3; default 0.05.
+    top : int, optional
+        Candidates kept, 1..1000; default 10.
 
     Returns
     -------
     Design
         candidates and pareto over all fins (Design.mu, j, phi are zeros: the candidates carry
         their own); message: what each fin's search left out.
+
+    Raises
+    ------
+    ValueError
+        A parameter out of its range, an empty grid, or a grid value outside EndBody's range
+        (the message names it).
+
+    See Also
+    --------
+    design : the search for one end body.
+
+    Examples
+    --------
+    >>> import solver
+    >>> d = solver.fin_search(5.0, mechanisms=[solver.CASES[3]], mu=[0.0, 0.02], phi=[0.0], top=2)
+    >>> len(d.candidates), all(c.phi == 0.0 for c in d.candidates)
+    (2, True)
     """
     from ._laws import EndBody, _real
     c = _real("chord", chord)

@@ -179,15 +179,39 @@ def dimensional(length: float, width: float, thickness: float, youngs_modulus: f
 
 @dataclass(frozen=True)
 class Fin:
-    """A flat-plate fin at the free end in SI units and its end body (docs/model.md, "A fin at the
-    free end"): span s_f (m, across the flow, in the plane of the lateral motion's normal), chord
-    c_f (m, along the beam, small against L), mass m_f (kg).
+    """A flat-plate fin at the free end in SI units and its end body (docs/model.md section 8).
 
-    added_mass = rho_f pi s_f^2 c_f / 4 (kg) and added_inertia = rho_f pi s_f^2 c_f^3 / 12
-    (kg m^2, about the beam's end): strip theory, the 2-D added mass rho_f pi s_f^2 / 4 of a
-    plate of span s_f per unit chord; inertia = m_f c_f^2 / 3 (a uniform plate behind the end);
-    end: EndBody(mu, j, phi) with mu = (m_f + added_mass) / ((m_e + m_b) L), j = (inertia +
-    added_inertia) / ((m_e + m_b) L^3), phi = 1 - s_f^2 / (w^2 + h^2).
+    Strip theory: the 2-D added mass rho_f pi s_f^2 / 4 of a plate of span s_f per unit chord.
+
+    Attributes
+    ----------
+    span : float
+        Span s_f (m, across the flow, in the plane of the lateral motion's normal), > 0.
+    chord : float
+        Chord c_f (m, along the beam, shorter than L), > 0.
+    mass : float
+        Mass m_f (kg), >= 0.
+    added_mass : float
+        rho_f pi s_f^2 c_f / 4 (kg).
+    inertia : float
+        m_f c_f^2 / 3 (kg m^2, a uniform plate behind the end, about the beam's end).
+    added_inertia : float
+        rho_f pi s_f^2 c_f^3 / 12 (kg m^2, about the beam's end).
+    end : EndBody
+        EndBody(mu, j, phi) with mu = (m_f + added_mass) / ((m_e + m_b) L), j = (inertia +
+        added_inertia) / ((m_e + m_b) L^3), phi = 1 - s_f^2 / (w^2 + h^2).
+
+    See Also
+    --------
+    fin_end_body : makes one.
+
+    Examples
+    --------
+    >>> import solver
+    >>> beam = solver.dimensional(0.2, 0.02, 1e-3, 2e6, 1100, 1000, 1.627)
+    >>> fin = solver.fin_end_body(beam, 0.02, 1e-3, 1000, fin_span=0.03, fin_chord=0.01, fin_mass=0.005)
+    >>> round(fin.added_mass * 1e3, 4), round(fin.end.phi, 4)  # g; a fin wider than the beam
+    (7.0686, -1.2444)
     """
 
     span: float
@@ -201,11 +225,46 @@ class Fin:
 
 def fin_end_body(beam: Dimensional, width: float, thickness: float, fluid_density: float,
                  fin_span: float, fin_chord: float, fin_mass: float) -> Fin:
-    """The end body of a flat-plate fin (span, chord in m, mass in kg) on the beam `beam` (of
-    width w and thickness h in m, in fluid of density rho_f in kg/m^3); see Fin.
+    """Compute the end body of a flat-plate fin in SI units on a beam in SI units.
 
-    Raises ValueError naming the fin's parameter (span, chord > 0, mass >= 0, finite) or, for a
-    fin whose end body is out of range (e.g. phi < -1000), EndBody's parameter and range.
+    The fin's added mass and inertia by strip theory, its end-force coefficient from its span
+    against the beam's cross-section (docs/model.md section 8; see `Fin`).
+
+    Parameters
+    ----------
+    beam : Dimensional
+        The beam and flow (`dimensional`): its L, m_e + m_b scale mu and j.
+    width : float
+        The beam's width w (m), > 0.
+    thickness : float
+        The beam's thickness h (m), > 0.
+    fluid_density : float
+        Fluid density rho_f (kg/m^3), > 0.
+    fin_span : float
+        The fin's span s_f (m), > 0.
+    fin_chord : float
+        The fin's chord c_f (m), > 0 and shorter than the beam's length.
+    fin_mass : float
+        The fin's mass m_f (kg), >= 0.
+
+    Returns
+    -------
+    Fin
+        The fin, its added mass and inertia, and its `EndBody` (``Fin.end``).
+
+    Raises
+    ------
+    ValueError
+        A fin's or beam's parameter not a finite number in its range (the message names it), or
+        an end body out of EndBody's range (e.g. phi < -1000).
+
+    Examples
+    --------
+    >>> import solver
+    >>> beam = solver.dimensional(0.2, 0.02, 1e-3, 2e6, 1100, 1000, 1.627)
+    >>> end = solver.fin_end_body(beam, 0.02, 1e-3, 1000, 0.03, 0.01, 0.005).end
+    >>> round(end.mu, 4), round(end.j, 7), round(end.phi, 4)
+    (0.1791, 0.0001492, -1.2444)
     """
     s = _positive("fin_span", fin_span)
     c = _positive("fin_chord", fin_chord)

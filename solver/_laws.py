@@ -418,11 +418,37 @@ PHI_MIN = -1e3  #: smallest end-force coefficient phi accepted (a fin 30 times w
 class EndBody:
     """A short rigid body at the free end u = 1 (a fin), in the units of docs/model.md section 8.
 
-    mu: its mass M / ((m_e + m_b) L), fluid added mass included, in [0, 1e3]; j: its rotary
-    inertia about u = 1, J / ((m_e + m_b) L^3), added inertia included, in [0, 1e3]; phi: the
-    end-force coefficient 1 - m_TE / m_e, in [-1e3, 1] (0: the study's free end, 1: a
-    streamlined end without a wake, < 0: a fin wider than the beam).  EndBody() is the study's
-    beam.  ValueError names the parameter and its range.
+    Every function that describes a beam takes one as ``end=`` (None or EndBody() is the study's
+    free end, bit for bit); `fin_end_body` makes one from a fin in SI units.
+
+    Attributes
+    ----------
+    mu : float
+        Its mass mu = M / ((m_e + m_b) L), fluid added mass included, in [0, 1e3].
+    j : float
+        Its rotary inertia about u = 1, j = J / ((m_e + m_b) L^3), added inertia included, in
+        [0, 1e3].
+    phi : float
+        The end-force coefficient phi = 1 - m_TE / m_e, in [-1e3, 1] (0: the study's free end,
+        1: a streamlined end without a wake, < 0: a fin wider than the beam).
+
+    Raises
+    ------
+    ValueError
+        A value out of its range or not a finite number (the message names it).
+
+    See Also
+    --------
+    fin_end_body : the end body of a fin in SI units.
+
+    Examples
+    --------
+    >>> import solver
+    >>> fin = solver.EndBody(mu=0.02, j=1e-5, phi=0.3)
+    >>> fin.free, solver.EndBody().free
+    (False, True)
+    >>> round(solver.critical(solver.CASES[3], 0.85, 5.0, end=fin).c_cr, 4)
+    0.3111
     """
 
     mu: float = 0.0

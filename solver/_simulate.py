@@ -168,23 +168,83 @@ class _Beam:
 
 @dataclass(frozen=True)
 class Simulation:
-    """A time-domain simulation of the beam with a saturated feedback law.
+    """A time-domain simulation of the beam with a saturated feedback law (docs/model.md section 9).
 
-    Arrays: time tau (nt), u (nu), displacement v(u, tau) (nt, nu), command h (nt; v''(0) for
-    moment, v'(0) for angle actuation), sensed s = v^(q)(gamma) (nt).
-    growth_rate sigma and frequency Omega: fitted to the extrema of s after the transient
-    (tau >= fit_from * t_end): log|s| linear in tau (slope sigma), extrema pi / Omega apart;
-    for a single mode Re[A e^{i omega tau}] they are -Im omega and Re omega exactly.
-    amplitude_sensed and tip_amplitude: the mean |s| and |v(1)| of the extrema in the last
-    period; settled: the last four extrema of |s| within SETTLE_TOL (relative) of each other,
-    else the amplitudes are those at t_end.  power_actuator, power_te: means over the last
-    period of the joint's power -v''(0) v'_t(0) / beta (for angle actuation with its impulses at
-    the switches) and of the trailing-edge power (1 - phi) U v_t (v_t + U v')(1), both in the
-    units of Waveform.power_te (m_e L^3 / T^3); at a settled cycle they are equal.
-    omega_discrete: the least stable eigenvalue of the discretised linear law (the initial
-    mode), resolved: it moved by < RESOLVED_TOL relative with the degree raised by 8.
-    switches: regime changes of the command.  success False with a message when the run or
-    its fit failed (the numbers are then not to be trusted).
+    The growth rate and frequency are fitted to the extrema of s after the transient
+    (tau >= fit_from * t_end): log|s| linear in tau (slope sigma), extrema pi / Omega apart; for a
+    single mode Re[A e^{i omega tau}] they are -Im omega and Re omega exactly.
+
+    Attributes
+    ----------
+    actuation, sensing : str
+        The law (moment or angle; curvature, slope or displacement).
+    gamma : float
+        Sensor position gamma in (0, 1].
+    u_e : float
+        Flow speed u_e, 0 or in [1e-6, 40].
+    beta : float
+        Mass fraction beta in [1e-6, 1).
+    c : float
+        Feedback gain c (signed).
+    limit : float
+        Saturation level S > 0 of the command (math.inf: the linear law).
+    mu, j, phi : float
+        End body at u = 1 (docs/model.md section 8); 0, 0, 0 is the study's free end.
+    degree : int
+        Galerkin basis size N.
+    t_end : float
+        Simulated time tau.
+    time : numpy.ndarray
+        Sample times tau, shape (nt,).
+    u : numpy.ndarray
+        Stored points along the beam, shape (nu,).
+    displacement : numpy.ndarray
+        v(u, tau) in units of L, shape (nt, nu).
+    command : numpy.ndarray
+        The command h, shape (nt,): v''(0) for moment, v'(0) for angle actuation.
+    sensed : numpy.ndarray
+        The sensed signal s = v^(q)(gamma), shape (nt,).
+    growth_rate : float or None
+        Fitted growth rate sigma (negative when the motion decays); None without a fit.
+    frequency : float or None
+        Fitted frequency Omega; None without a fit.
+    amplitude_sensed : float or None
+        Mean |s| of the extrema in the last period.
+    tip_amplitude : float or None
+        Mean |v(1)| of the extrema in the last period (units of L).
+    settled : bool
+        The last four extrema of |s| agree within SETTLE_TOL (1e-3, relative); else the
+        amplitudes are those at t_end (still growing or decaying).
+    power_actuator : float or None
+        Mean power of the joint over the last period, -v''(0) v'_t(0) / beta (for angle
+        actuation with its impulses at the switches), in the units of `Waveform.power_te`
+        (m_e L^3 / T^3).
+    power_te : float or None
+        Mean trailing-edge power (1 - phi) U v_t (v_t + U v')(1) over the last period, same
+        units; equal to `power_actuator` on a settled cycle.
+    omega_discrete : complex
+        The least stable eigenvalue of the discretised linear law (the initial mode).
+    resolved : bool
+        `omega_discrete` moved by < RESOLVED_TOL (1e-4, relative) with the degree raised by 8.
+    switches : int
+        Regime changes of the command (entering or leaving saturation).
+    success : bool
+        False when the run or its fit failed, or the mode is not resolved: the numbers are
+        then not to be trusted.
+    message : str
+        Why `success` is False; empty otherwise.
+
+    See Also
+    --------
+    simulate : computes it.
+    limit_cycle : the describing function's prediction of the settled cycle.
+
+    Examples
+    --------
+    >>> import solver
+    >>> sim = solver.simulate(solver.Law("moment", "slope"), 0.85, 5.0, c=1.0, t_end=10, points=5)
+    >>> sim.displacement.shape == (len(sim.time), 5), sim.growth_rate < 0  # c < c_cr: it decays
+    (True, True)
     """
 
     actuation: str
@@ -219,7 +279,28 @@ class Simulation:
 
 
 class SimulationInterrupted(Interrupted):
-    """A simulation stopped by a signal (Ctrl-C or SIGTERM) at time t of t_end; nothing is saved."""
+    """A simulation stopped by a signal (Ctrl-C or SIGTERM) at time t of t_end; nothing is saved.
+
+    Parameters
+    ----------
+    signum : int
+        The signal's number (2 SIGINT, 15 SIGTERM).
+    t : float
+        The simulated time tau reached, >= 0.
+    t_end : float
+        The simulated time asked for, > 0.
+
+    See Also
+    --------
+    simulate : raises it.
+
+    Examples
+    --------
+    >>> import signal, solver
+    >>> stop = solver.SimulationInterrupted(signal.SIGINT, 12.5, 60.0)
+    >>> stop.line()
+    'interrupted at tau = 12.5 of 60; nothing saved (the simulation restarts from tau = 0)'
+    """
 
     def __init__(self, signum, t: float, t_end: float):
         super().__init__(signum)
@@ -307,6 +388,8 @@ def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.i
     Returns
     -------
     Simulation
+        The time histories, the fitted growth rate, frequency and amplitudes, the powers of the
+        last period, and ``success`` / ``message`` (a failed run or fit, an unresolved mode).
 
     Raises
     ------

@@ -73,11 +73,9 @@ def natural_frequencies(bc: str, count: int = 11, end=None) -> np.ndarray:
         omega_0 = 0) or cantilever (the angle laws).
     count : int, optional
         How many, 1..40; default 11.
-
     end : EndBody, optional
         The body at the free end (docs/model.md section 8); at u_e = 0 only its mass mu and
         rotary inertia j act.  None (default) or EndBody() is the study's free end.
-        
 
     Returns
     -------
@@ -350,12 +348,10 @@ def flow_limit(bc: str, beta: float = BETA_REF, end=None) -> FlowLimit:
         The beam at c = 0 (pinned-free: the moment laws; cantilever: the angle laws).
     beta : float, optional
         Mass fraction beta = m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
-
     end : EndBody, optional
         The body at the free end (docs/model.md section 8); None (default) is the study's beam.
         With an end body the first zero of the static determinant D_a(omega = 0; u_e) is a
         divergence (an eigenvalue through omega = 0) and counts where it comes first.
-        
 
     Returns
     -------
@@ -446,6 +442,8 @@ class Eigenvalues:
         False if collocation and polish disagree by more than 1e-3 relative, or a polish failed.
     message : str
         Why `success` is False; empty otherwise.
+    mu, j, phi : float
+        The end body of the beam (docs/model.md section 8); 0, 0, 0 is the study's free end.
 
     See Also
     --------
@@ -492,11 +490,9 @@ def eigenvalues(law: Law, gamma: float, u_e: float, c: float, beta: float = BETA
         How many eigenfrequencies, 1..30; default 10.
     n : int, optional
         Collocation points, 8..400; default 48 (about 1e-10 relative up to omega ~ 1000).
-
     end : EndBody, optional
         The body at the free end (docs/model.md section 8), in both methods; None (default)
         is the study's free end.
-        
 
     Returns
     -------

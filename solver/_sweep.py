@@ -63,6 +63,8 @@ class SweepResult:
     truncation_sensitive : numpy.ndarray or None
         The critical point changes with two more branches (see `truncation_check`), bool; None
         when not computed (a sweep without ``truncation=True``, an atlas of format 1).
+    mu, j, phi : float
+        The end body of the beam (docs/model.md section 8); 0, 0, 0 is the study's free end.
 
     See Also
     --------
@@ -199,11 +201,9 @@ def sweep(mechanisms, gamma, u_e, beta: float = BETA_REF, branches: int | None =
     truncation : bool, optional
         Also sweep with two more branches and fill ``truncation_sensitive`` (about twice the
         time); default False.
-
     end : EndBody, optional
         The body at the free end (docs/model.md section 8) of every mechanism's beam; None
         (default) is the study's free end.
-        
 
     Returns
     -------

@@ -122,10 +122,8 @@ def truncation_check(mech: Mechanism, gamma: float, u_e: float, beta: float = BE
         Number of branches K, 1..14; default `default_branches`.
     method : {'neutral', 'tracking'}, optional
         How the critical points are found (see `critical`).
-
     end : EndBody, optional
         The body at the free end (docs/model.md section 8); None (default) is the study's beam.
-        
 
     Returns
     -------

@@ -241,11 +241,9 @@ def waveform_at(law: Law, gamma: float, u_e: float, omega: complex, c: float,
         Mass fraction m_e/(m_e + m_b), in [1e-6, 1); default 0.9822.
     points : int, optional
         Points along the beam, 2..100001; default 1001.
-
     end : EndBody, optional
         The body at the free end (docs/model.md section 8): its rows in Z, m_TE = (1 - phi) m_e
         in the trailing-edge metrics.  None (default) is the study's free end.
-        
 
     Returns
     -------
