@@ -159,6 +159,7 @@ def test_the_docs_build_with_warnings_as_errors(docs_build):
         assert "sphx_glr_" + ex[:-3] in page.read_text(), ex
     cli = html.unescape(re.sub(r"<[^>]+>", "", (out / "cli.html").read_text()))  # the page's text
     for sub in ("critical", "waveform", "eigs", "natural", "flow-limit", "loci", "dimensional", "design",
-                "sweep", "atlas"):  # the usage and option lists come from the parser itself
+                "sweep", "atlas", "simulate", "limit-cycle"):  # usage and options come from the parser
         assert f"usage: python -m solver {sub} [-h]" in cli, sub
     assert "--ue-max" in cli and "--no-truncation" in cli and "|c| <= 1e6" in cli
+    assert "--fin-span" in cli and "--torque-limit" in cli and "--angle-limit" in cli and "--verify" in cli
