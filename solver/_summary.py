@@ -259,3 +259,53 @@ def _design(d):
     if d.get("message"):
         lines.append(f"note: {d['message']}")
     return "\n".join(lines)
+
+
+def _run_point(d) -> str:
+    return (f"{_mechanism(d)} at gamma = {num(d['gamma'])}, u_e = {num(d['u_e'])}, beta = {num(d['beta'])}, "
+            f"c = {num(d['c'])}, " + (f"limit S = {num(d['limit'])}" if d.get("limit") is not None
+                                      else "no limit (the linear law)"))
+
+
+@summarises("simulate")
+def _simulate(d):
+    lines = [_run_point(d)] + _end_body(d)
+    lines.append(f"simulated to tau = {num(d['t_end'])} (degree {d['degree']}, {d['switches']} switches of the "
+                 f"command); initial mode omega = {cplx(d['omega_discrete'])}"
+                 + ("" if d.get("resolved") else " (not resolved in the degree)"))
+    if d.get("growth_rate") is None:
+        lines.append("no oscillation to fit")
+    else:
+        state = "settled" if d["settled"] else "not settled: amplitudes at t_end"
+        lines.append(f"growth rate sigma = {num(d['growth_rate'])}, frequency Omega = {num(d['frequency'])}; "
+                     f"sensed amplitude {num(d['amplitude_sensed'])}, tip amplitude {num(d['tip_amplitude'])} L "
+                     f"({state})")
+    if d.get("power_actuator") is not None:
+        lines.append(f"mean power over the last period: joint {num(d['power_actuator'])}, trailing edge "
+                     f"{num(d['power_te'])}")
+    if d.get("out"):
+        lines.append(f"wrote {d['out']}")
+    if not d.get("success", True):
+        lines.append(f"warning: {d['message']}")
+    return "\n".join(lines)
+
+
+@summarises("limit-cycle")
+def _limit_cycle(d):
+    lines = [_run_point(d)] + _end_body(d)
+    lines.append(f"limit cycle (describing function): c_cr = {num(d['c_cr'])}, Omega = {num(d['omega'])}, "
+                 f"sensed amplitude {num(d['amplitude_sensed'])}, tip amplitude {num(d['tip_amplitude'])} L")
+    lines.append(f"thrust_te = {num(d['thrust_te'])}, power_te = {num(d['power_te'])}, eta_te = {num(d['eta_te'])}")
+    if "tip_amplitude_mm" in d:
+        lines.append(f"in SI units: tip amplitude {num(d['tip_amplitude_mm'])} mm, thrust {num(d['thrust_te_n'])} N, "
+                     f"power {num(d['power_te_w'])} W, {num(d['frequency_hz'])} Hz")
+    lines.append("no other neutral gain between c_cr and c" if d.get("second_mode") is None else
+                 f"another neutral gain c = {num(d['second_mode'])} lies between c_cr and c: a second mode could "
+                 "take over")
+    if "simulated_amplitude_sensed" in d:
+        state = "settled" if d.get("simulated_settled") else "not settled"
+        lines.append(f"simulated: sensed amplitude {num(d['simulated_amplitude_sensed'])}, frequency "
+                     f"{num(d['simulated_frequency'])} ({state})")
+    if d.get("message"):
+        lines.append(f"note: {d['message']}")
+    return "\n".join(lines)

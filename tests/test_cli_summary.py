@@ -97,6 +97,20 @@ def test_simulate_and_limit_cycle_keys_are_the_issues_names():
     assert {"simulated_amplitude_sensed", "simulated_frequency"} <= extras["--verify"]
 
 
+def test_simulate_and_limit_cycle_summaries(capsys):
+    """The summaries give the --json numbers to 5 digits and say what a value's absence means."""
+    args = ["--case", "3", "--gamma", "0.85", "--c-ratio", "2", "--torque-limit", "0.001", *BEAM]
+    text, d = both(capsys, "limit-cycle", *args)
+    assert (f"c_cr = {num(d['c_cr'])}, Omega = {num(d['omega'])}, sensed amplitude {num(d['amplitude_sensed'])}, "
+            f"tip amplitude {num(d['tip_amplitude'])} L") in text, text
+    assert f"tip amplitude {num(d['tip_amplitude_mm'])} mm, thrust {num(d['thrust_te_n'])} N" in text
+    assert d["second_mode"] is None and "no other neutral gain between c_cr and c" in text and "n/a" not in text
+    text, d = both(capsys, "simulate", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c", "1", "--t-end", "10")
+    assert d["limit"] is None and "no limit (the linear law)" in text, text
+    assert f"growth rate sigma = {num(d['growth_rate'])}, frequency Omega = {num(d['frequency'])}" in text
+    assert d["growth_rate"] < 0 and ("not settled" in text) == (not d["settled"])
+
+
 def test_dimensional_summary_of_a_fin_names_its_end_body(capsys):
     """The fin's mu, j, phi, added mass and inertia are in the summary as in the JSON (5 digits);
     a fin that leaves the beam unstable without feedback is said so, with no 'n/a' for the
