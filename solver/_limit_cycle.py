@@ -38,7 +38,7 @@ def describing_function(a):
     Parameters
     ----------
     a : float or array
-        Input amplitude relative to the saturation level (|c| X / S), >= 0.
+        Input amplitude relative to the saturation level (``|c| X / S``), >= 0.
 
     Returns
     -------
@@ -91,10 +91,10 @@ class LimitCycle:
         A limit cycle is predicted (flutter, ``|c| > |c_cr|``, same sign); otherwise every
         amplitude below is None and `message` says why (e.g. below c_cr a disturbance decays).
     amplitude_sensed : float or None
-        The sensed amplitude X (curvature, slope or displacement at gamma), X = a S / |c| with
+        The sensed amplitude X (curvature, slope or displacement at gamma), ``X = a S / |c|`` with
         c N(a) = c_cr.
     tip_amplitude : float or None
-        The tip's amplitude |v(1)| in units of L.
+        The tip's amplitude ``|v(1)|`` in units of L.
     thrust_te, power_te : float or None
         Trailing-edge thrust and power at that amplitude (`Waveform.thrust_te`, `power_te`
         times the amplitude squared; units m_e L^2 / T^2 and m_e L^3 / T^3).
@@ -183,7 +183,7 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
     """Compute the limit cycle of a saturated feedback law by the describing function.
 
     The cycle of `mech` at (gamma, u_e) with the command h = S sat(c s / S), S = `limit`: the
-    sensed amplitude X where c N(|c| X / S) = c_cr, at the critical frequency with the onset
+    sensed amplitude X where ``c N(|c| X / S) = c_cr``, at the critical frequency with the onset
     waveform (docs/model.md section 9).
 
     Parameters

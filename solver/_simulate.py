@@ -171,7 +171,7 @@ class Simulation:
     """A time-domain simulation of the beam with a saturated feedback law (docs/model.md section 9).
 
     The growth rate and frequency are fitted to the extrema of s after the transient
-    (tau >= fit_from * t_end): log|s| linear in tau (slope sigma), extrema pi / Omega apart; for a
+    (tau >= fit_from * t_end): ``log|s|`` linear in tau (slope sigma), extrema pi / Omega apart; for a
     single mode Re[A e^{i omega tau}] they are -Im omega and Re omega exactly.
 
     Attributes
@@ -209,11 +209,11 @@ class Simulation:
     frequency : float or None
         Fitted frequency Omega; None without a fit.
     amplitude_sensed : float or None
-        Mean |s| of the extrema in the last period.
+        Mean ``|s|`` of the extrema in the last period.
     tip_amplitude : float or None
-        Mean |v(1)| of the extrema in the last period (units of L).
+        Mean ``|v(1)|`` of the extrema in the last period (units of L).
     settled : bool
-        The last four extrema of |s| agree within SETTLE_TOL (1e-3, relative); else the
+        The last four extrema of ``|s|`` agree within SETTLE_TOL (1e-3, relative); else the
         amplitudes are those at t_end (still growing or decaying).
     power_actuator : float or None
         Mean power of the joint over the last period, -v''(0) v'_t(0) / beta (for angle
@@ -354,7 +354,7 @@ def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.i
     u_e : float
         Flow speed u_e, 0 or in [1e-6, 40].
     c : float
-        Feedback gain (signed), |c| <= 1e6.
+        Feedback gain (signed), ``|c| <= 1e6``.
     limit : float
         Saturation level S > 0 of the command (math.inf: the linear law). Dimensional:
         `Dimensional.torque_limit` (moment), `Dimensional.angle_limit` (angle).
@@ -370,7 +370,7 @@ def simulate(law: Law, gamma: float, u_e: float, c: float, limit: float = math.i
         Galerkin basis size N in 8..64 (default 16).
     disturbance : float
         Initial amplitude in (0, 1e3]: the least stable mode of the linear law with its command
-        amplitude |c s| = disturbance * S (with S = inf or c = 0: max |v| = disturbance).
+        amplitude ``|c s| = disturbance * S`` (with S = inf or c = 0: ``max |v| = disturbance``).
     rtol : float
         Radau's relative tolerance in [1e-12, 1e-3] (default 1e-4; absolute: rtol times the state's
         size where the command reaches the limit, or the initial size for the linear law).

@@ -5,14 +5,14 @@ How large does the flutter grow?
 Above the critical gain c_cr the linear beam's oscillation grows for ever; a real actuator
 saturates, so the command is h = S sat(c s / S) and the motion settles on a limit cycle. The
 describing function predicts its size: the sensed amplitude X where the saturation's effective
-gain c N(|c| X / S) falls back to c_cr. Here case 5 (moment actuation fed back from the
+gain ``c N(|c| X / S)`` falls back to c_cr. Here case 5 (moment actuation fed back from the
 displacement, c > 0) at gamma = 1, u_e = 2, with the command v''(0) limited to S = 0.5 (a motor
 of torque limit T_max = S EI / L), first by the describing function over c / c_cr, then by a
 simulation in the time domain at c = 1.5 c_cr.
 """
 # %%
 # The describing function's cycle for a few gains above c_cr: its sensed amplitude
-# X = a S / |c| with N(a) = c_cr / c grows with c / c_cr towards 4 S / (pi c_cr) (N(a) ~ 4 / (pi a)
+# ``X = a S / |c|`` with N(a) = c_cr / c grows with c / c_cr towards 4 S / (pi c_cr) (N(a) ~ 4 / (pi a)
 # for large a), its thrust with the square of the amplitude (``LimitCycle.thrust_te``, in
 # m_e L^2 / T^2); the frequency stays Omega_cr.
 import matplotlib.pyplot as plt
