@@ -207,11 +207,44 @@ def _dimensional(d):
     if out_of_range:
         lines.append(f"note: {' and '.join(out_of_range)}, the range the solver computes: "
                      "no critical point for this beam and flow")
+    if "fin_added_mass" in d:
+        lines += [f"fin: end body mu = {num(d['mu'])}, j = {num(d['j'])}, phi = {num(d['phi'])} "
+                  "(docs/model.md section 8)",
+                  f"  added mass {num(d['fin_added_mass'])} kg (flat plate, included in mu); rotary inertia "
+                  f"{num(d['fin_inertia'])} kg m^2 + added inertia {num(d['fin_added_inertia'])} kg m^2 "
+                  "about the beam's end (included in j)"]
+    if "limit" in d:
+        lines.append(f"actuator limit: S = {num(d['limit'])} (the command's saturation level)")
     if "kind" in d:
-        lines.append(f"{d['kind']}: c_cr = {num(d['c_cr'])} (C = {num(d['gain'])} {d['gain_unit']}), "
-                     f"Omega_cr = {num(d['omega_cr'])} ({num(d['frequency_hz'])} Hz), "
-                     f"wave speed {num(d['wave_speed_m_s'])} m/s")
+        lines += _dimensional_point(d)
     return "\n".join(lines)
+
+
+def _dimensional_point(d) -> list[str]:
+    """The critical point of `dimensional` in SI units, worded by its kind; a value that does not
+    exist is said so, not printed as n/a."""
+    fin = " with the fin" if "fin_added_mass" in d else ""
+    gain = f"c_cr = {num(d['c_cr'])} (C = {num(d['gain'])} {d['gain_unit']})"
+    kind = d["kind"]
+    if kind == "flutter":
+        speed = (f"wave speed {num(d['wave_speed_m_s'])} m/s" if d.get("wave_speed_m_s") is not None
+                 else "no wave speed (the onset waveform's average wavenumber k_bar is 0)")
+        line = (f"flutter{fin}: {gain}, Omega_cr = {num(d['omega_cr'])} ({num(d['frequency_hz'])} Hz), {speed}")
+    elif kind == "divergence":
+        line = f"divergence{fin} (a static instability, Omega_cr = 0): {gain}"
+    elif kind == "unstable_without_feedback":
+        hz = f"Omega = {num(d['omega_cr'])} ({num(d['frequency_hz'])} Hz)" if d.get("omega_cr") else \
+            "Omega = 0: it grows without oscillating"
+        line = (f"unstable without feedback{fin}: the flow alone destabilises the beam (c_cr = 0, mode "
+                f"{d['mode']}, {hz}); no gain is critical and no wave speed is defined")
+    else:
+        line = f"no instability{fin}: no considered branch crosses within the gain bound"
+    lines = [line]
+    if not d.get("success", True):
+        lines.append(f"warning: {d['message']}")
+    elif d.get("message"):
+        lines.append(f"note: {d['message']}")
+    return lines
 
 
 @summarises("design")
@@ -224,6 +257,56 @@ def _design(d):
         lines.append("not dominated (objective up, Omega_cr down): "
                      + ", ".join(f"{c['actuation']}/{c['sensing']}/{c['sign']} at gamma {num(c['gamma'])}"
                                  for c in d["pareto"]))
+    if d.get("message"):
+        lines.append(f"note: {d['message']}")
+    return "\n".join(lines)
+
+
+def _run_point(d) -> str:
+    return (f"{_mechanism(d)} at gamma = {num(d['gamma'])}, u_e = {num(d['u_e'])}, beta = {num(d['beta'])}, "
+            f"c = {num(d['c'])}, " + (f"limit S = {num(d['limit'])}" if d.get("limit") is not None
+                                      else "no limit (the linear law)"))
+
+
+@summarises("simulate")
+def _simulate(d):
+    lines = [_run_point(d)] + _end_body(d)
+    lines.append(f"simulated to tau = {num(d['t_end'])} (degree {d['degree']}, {d['switches']} switches of the "
+                 f"command); initial mode omega = {cplx(d['omega_discrete'])}"
+                 + ("" if d.get("resolved") else " (not resolved in the degree)"))
+    if d.get("growth_rate") is None:
+        lines.append("no oscillation to fit")
+    else:
+        state = "settled" if d["settled"] else "not settled: amplitudes at t_end"
+        lines.append(f"growth rate sigma = {num(d['growth_rate'])}, frequency Omega = {num(d['frequency'])}; "
+                     f"sensed amplitude {num(d['amplitude_sensed'])}, tip amplitude {num(d['tip_amplitude'])} L "
+                     f"({state})")
+    if d.get("power_actuator") is not None:
+        lines.append(f"mean power over the last period: joint {num(d['power_actuator'])}, trailing edge "
+                     f"{num(d['power_te'])}")
+    if d.get("out"):
+        lines.append(f"wrote {d['out']}")
+    if not d.get("success", True):
+        lines.append(f"warning: {d['message']}")
+    return "\n".join(lines)
+
+
+@summarises("limit-cycle")
+def _limit_cycle(d):
+    lines = [_run_point(d)] + _end_body(d)
+    lines.append(f"limit cycle (describing function): c_cr = {num(d['c_cr'])}, Omega = {num(d['omega'])}, "
+                 f"sensed amplitude {num(d['amplitude_sensed'])}, tip amplitude {num(d['tip_amplitude'])} L")
+    lines.append(f"thrust_te = {num(d['thrust_te'])}, power_te = {num(d['power_te'])}, eta_te = {num(d['eta_te'])}")
+    if "tip_amplitude_mm" in d:
+        lines.append(f"in SI units: tip amplitude {num(d['tip_amplitude_mm'])} mm, thrust {num(d['thrust_te_n'])} N, "
+                     f"power {num(d['power_te_w'])} W, {num(d['frequency_hz'])} Hz")
+    lines.append("no other neutral gain between c_cr and c" if d.get("second_mode") is None else
+                 f"another neutral gain c = {num(d['second_mode'])} lies between c_cr and c: a second mode could "
+                 "take over")
+    if "simulated_amplitude_sensed" in d:
+        state = "settled" if d.get("simulated_settled") else "not settled"
+        lines.append(f"simulated: sensed amplitude {num(d['simulated_amplitude_sensed'])}, frequency "
+                     f"{num(d['simulated_frequency'])} ({state})")
     if d.get("message"):
         lines.append(f"note: {d['message']}")
     return "\n".join(lines)
