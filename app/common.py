@@ -10,14 +10,15 @@ import math
 import threading
 from dataclasses import dataclass, field, replace
 
-from dash import ctx as dash_ctx, html
+from dash import Output, ctx as dash_ctx, html, no_update
 
 import solver
 
-from .query import GAMMA_STEP, U_E_STEP, Selection, from_controls
+from .query import GAMMA_STEP, U_E_STEP, Selection, from_store, to_query
 
-__all__ = ["Context", "selection_of", "keep_exact", "off_step", "point_text", "messages", "triggered_id",
-           "triggered_ids", "beta_text", "point_token", "surface_token", "travelling_eigenpair"]
+__all__ = ["Context", "selection_of", "off_step", "point_text", "messages", "triggered_id",
+           "triggered_ids", "beta_text", "point_token", "surface_token", "travelling_eigenpair", "slider_marks",
+           "view_of", "selection_outputs", "selection_answer"]
 
 
 @dataclass
@@ -40,29 +41,10 @@ class Context:
             return self._locks.setdefault(key, threading.Lock())
 
 
-def keep_exact(sel: Selection, values: dict) -> Selection:
-    """sel with the exact gamma / u_e of `values` where from_controls only snapped them to the
-    sliders' steps (within half a step, inside the mechanism's domain): a point off the steps (a
-    design candidate's continuous optimum) is kept as it is, never moved to the nearest step."""
-    exact = {}
-    for name, step, (lo, hi) in (("gamma", GAMMA_STEP, solver.gamma_domain(sel.sensing)),
-                                 ("u_e", U_E_STEP, solver.u_e_domain(sel.actuation))):
-        v = values.get(name)
-        if isinstance(v, float) and math.isfinite(v) and lo <= v <= hi and abs(v - getattr(sel, name)) <= step / 2:
-            exact[name] = v
-    return replace(sel, **exact)
-
-
 def selection_of(d) -> Selection | None:
-    """A Selection from the selection store (a callback payload: validated again), or None."""
-    if not isinstance(d, dict):
-        return None
-    sel, msgs = from_controls(None, d.get("actuation"), d.get("sensing"), d.get("sign"), d.get("gamma"),
-                              d.get("u_e"), d.get("beta"), d.get("mode"), d.get("c"), d.get("tab"),
-                              d.get("pick"))
-    if msgs:
-        return None
-    return keep_exact(sel, d)
+    """A Selection from the selection store (a callback payload: validated again, nothing
+    snapped: app.query.from_store), or None."""
+    return from_store(d)
 
 
 def off_step(sel: Selection) -> list[str]:
@@ -135,3 +117,51 @@ def triggered_id():
         return dash_ctx.triggered_id
     except Exception:  # noqa: BLE001 - AttributeError, JSONDecodeError, ...
         return None
+
+
+def slider_marks(lo: float, hi: float, count: int = 5) -> dict:
+    step = (hi - lo) / (count - 1)
+    return {round(lo + i * step, 2): f"{lo + i * step:.3g}" for i in range(count)}
+
+
+def view_of(sel: Selection) -> dict:
+    """What the page's controls show for sel (the `view` store, put into the controls by the
+    features' clientside callbacks, assets/controls.js): the canonical query, the mechanism's
+    controls, the sliders' values, ranges and marks, beta, the point in words, the inspector's
+    branch picker and the Argand card's tab."""
+    from .point import mode_options  # the inspector's (app.point imports this module)
+    g0, g1 = solver.gamma_domain(sel.sensing)
+    u0, u1 = solver.u_e_domain(sel.actuation)
+    return {"query": to_query(sel), "case": sel.case if sel.case is not None else "custom",
+            "actuation": sel.actuation, "sensing": sel.sensing, "sign": sel.sign,
+            "gamma": {"value": sel.gamma, "min": g0, "max": g1, "marks": slider_marks(g0, g1)},
+            "u_e": {"value": sel.u_e, "min": u0, "max": u1, "marks": slider_marks(u0, u1)},
+            "beta": sel.beta, "point_text": point_text(sel), "mode": sel.mode or "crossing",
+            "mode_options": mode_options(sel.mechanism, sel.mode), "tab": sel.tab}
+
+
+def selection_outputs() -> list:
+    """The outputs of every callback that changes the selection (each feature's, on its own
+    inputs): the selection store, what the controls show (view), the features' keys and the
+    message line."""
+    return [Output("selection", "data", allow_duplicate=True), Output("view", "data", allow_duplicate=True),
+            Output("surface-key", "data", allow_duplicate=True), Output("point-key", "data", allow_duplicate=True),
+            Output("message", "children", allow_duplicate=True)]
+
+
+def selection_answer(sel: Selection | None, msgs, cur: Selection | None, message=None, show=False) -> tuple:
+    """The outputs of selection_outputs for a new selection sel (None: unchanged) with messages,
+    cur the page's: what did not change is no_update (the page then redraws only what changed),
+    the message line is cleared by the next good input (message: the one shown).  show: send
+    the view even if the selection did not change (a control shows something else: put back)."""
+    sel = sel if sel is not None else cur
+    text = messages(msgs) if msgs or message else no_update
+    if sel is None:
+        return no_update, no_update, no_update, no_update, text
+    same = cur is not None and sel == cur
+    view = view_of(sel) if show or not same else no_update
+    if same:
+        return no_update, view, no_update, no_update, text
+    keep = lambda new, old: new if old is None or new != old else no_update  # noqa: E731
+    return (sel.to_dict(), view, keep(surface_token(sel), cur and surface_token(cur)),
+            keep(point_token(sel), cur and point_token(cur)), text)

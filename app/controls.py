@@ -1,28 +1,27 @@
-"""The selection: URL query <-> controls <-> clicks on the figures, in one callback.
+"""The controls: mechanism, point (gamma, u_e) and beta, and the address (URL query).
 
-`sync_view` turns whichever input fired into a validated Selection and writes it back to the
-URL, the controls and the stores the features listen to: `selection` (everything), and the
-keys that change only when a surface (`surface-key`) or a point (`point-key`) changes, so that
-picking another eigenvalue sends no surface and no Argand diagram again.
+Every feature changes the selection by its own callback (the controls and the address here,
+a click on a map in app.surfaces, on a locus in app.point and app.flow, a design candidate in
+app.design), each with the outputs of app.common.selection_outputs: the `selection` store
+(everything), the `view` (what the controls show: put into them by small clientside callbacks,
+assets/controls.js, each owning its controls), and the keys that change only when a surface
+(`surface-key`) or a point (`point-key`) changes, so that picking another eigenvalue sends no
+surface and no Argand diagram again.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
-from dash import Input, Output, State, dcc, html, no_update
+from dash import ClientsideFunction, Input, Output, State, dcc, html
+from dash.exceptions import PreventUpdate
 
 import solver
 
-from .common import (keep_exact, messages, point_text, point_token, selection_of, surface_token, triggered_id,
-                     triggered_ids)
-from .design import picked_selection
-from .flow import click_flow
-from .point import mode_options
-from .query import DEFAULT, MODE_RE, TABS, Selection, from_controls, parse_query, pick_text, to_query
+from .common import point_text, selection_answer, selection_of, selection_outputs, slider_marks
+from .query import DEFAULT, TABS, Selection, from_controls, parse_query
 
-__all__ = ["click_point", "click_sample", "sync_view", "case_options", "case_name", "slider_marks",
-           "layout", "register", "SENSING_WORDS"]
+__all__ = ["controls_selection", "select_view", "case_options", "case_name", "slider_marks", "point_text",
+           "layout", "register", "SENSING_WORDS", "CONTROLS"]
 
 SIGN_LABELS = {"+": "+ (positive gain)", "-": "− (negative gain)"}
 SENSING_WORDS = {"curvature": "curvature", "slope": "slope", "displacement": "displacement"}
@@ -39,124 +38,51 @@ def case_options() -> list[dict]:
     return opts + [{"label": "other (choose below)", "value": "custom"}]
 
 
-def slider_marks(lo: float, hi: float, count: int = 5) -> dict:
-    step = (hi - lo) / (count - 1)
-    return {round(lo + i * step, 2): f"{lo + i * step:.3g}" for i in range(count)}
+#: the controls whose changes reach the selection through the `control-change` store (the
+#: page's clientside `controls.change`, assets/controls.js: a value the selection shows already,
+#: put there by the page itself, is no change and never leaves the browser)
+CONTROLS = ("url", "case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "tab")
 
 
-def click_point(click) -> tuple[float, float] | None:
-    """(gamma, u_e) of a click on a surface map, or None if the payload is not one."""
-    try:
-        p = click["points"][0]
-        x, y = p["x"], p["y"]
-    except (TypeError, KeyError, IndexError):
-        return None
-    if isinstance(x, bool) or isinstance(y, bool) or not isinstance(x, (int, float)) \
-            or not isinstance(y, (int, float)) or not (math.isfinite(x) and math.isfinite(y)):
-        return None
-    return float(y), float(x)
+def controls_selection(change, cur: Selection | None) -> tuple[Selection, list[str], bool]:
+    """(Selection, messages, show) after the controls' change {name: value} (names of CONTROLS;
+    a payload: never trusted) to the page's selection cur; show: the view is sent even if the
+    selection does not change (a control shows something else: it is put back).
+
+    The address (url) is read as it is; a control changes only what it names, the rest of cur
+    is kept exactly (one rule, app.query: only a slider's own value is snapped to its step).
+    A change of mechanism keeps the point where the new domain allows it; nothing moved keeps
+    the inspected eigenvalue; any change but the tab's returns the loci in u_e to the
+    selection's eigenvalue."""
+    change = change if isinstance(change, dict) else {}
+    if "url" in change or cur is None:
+        return (*parse_query(change.get("url")), True)
+    if set(change) & {"tab"} and not set(change) & set(CONTROLS[:-1]):
+        tab = change.get("tab")
+        return replace(cur, tab=tab if tab in TABS else cur.tab), [], tab not in TABS
+    if "mode" in change:
+        sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign, cur.gamma, cur.u_e,
+                                  cur.beta, change.get("mode"), snap=())
+        return replace(sel, tab=cur.tab, pick=None), msgs, bool(msgs)
+    mech = {n: change.get(n, getattr(cur, n)) for n in ("actuation", "sensing", "sign")}
+    case = None if set(change) & set(mech) else change.get("case", cur.case)
+    snap = tuple(n for n in ("gamma", "u_e") if n in change)
+    sel, msgs = from_controls(None if case == "custom" else case, *mech.values(),
+                              change.get("gamma", cur.gamma), change.get("u_e", cur.u_e),
+                              change.get("beta", cur.beta), snap=snap)
+    if sel.point == cur.point:
+        return cur, msgs, True  # nothing moved: the inspected eigenvalue is kept
+    return replace(sel, tab=cur.tab), msgs, bool(msgs)
 
 
-def click_sample(click) -> tuple[str, float] | None:
-    """(mode, c) of a click on a locus point (customdata [c, mode]), or None."""
-    try:
-        c, mode = click["points"][0]["customdata"][:2]
-    except (TypeError, KeyError, IndexError, ValueError):
-        return None
-    if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c):
-        return None
-    if not isinstance(mode, str) or not MODE_RE.match(mode):
-        return None
-    return mode, float(c)
-
-
-def sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
-              map_click=None, argand_click=None, current=None, surface_key=None, point_key=None,
-              tab=None, flow_click=None, design_pick=None, message=None) -> tuple:
-    """Outputs of the selection callback; trigger is the id of the input that fired.  The tab
-    of the Argand diagram is kept, a pick on the loci in u_e only until the selection changes.
-
-    An output the page shows already (the controls' values as they came in, the sliders' ranges
-    and the branch options of the current selection, an empty message: `message` is the one
-    shown) is no_update: the page then redraws only what changed."""
-    case_shown = case  # the control's value as it came in (the branch below rewrites `case`)
-    msgs: list[str] = []
+def select_view(change, current, message=None) -> tuple:
+    """The outputs of the controls' callback (app.common.selection_outputs) for a change of the
+    controls (see controls_selection) to the page's selection `current` (its store)."""
+    if not isinstance(change, dict):
+        raise PreventUpdate
     cur = selection_of(current)
-    if trigger in (None, "url") or cur is None:
-        sel, msgs = parse_query(search)
-    elif trigger == "argand-tabs":
-        sel = replace(cur, tab=tab if tab in TABS else cur.tab)
-    elif trigger == "flow":
-        pick = click_flow(flow_click)
-        if pick is None:
-            sel, msgs = cur, ["click a point on a locus to inspect it"]
-        else:
-            sel = replace(cur, pick=pick_text(*pick), tab="u_e")
-    elif trigger in ("freq-map", "stability", "propulsion"):
-        pt = click_point(map_click)
-        g0, g1 = solver.gamma_domain(cur.sensing)
-        u0, u1 = solver.u_e_domain(cur.actuation)
-        if pt is not None and not (g0 - 0.05 <= pt[0] <= g1 + 0.05 and u0 - 0.5 <= pt[1] <= u1 + 0.5):
-            pt = None  # not a point of the map
-        if pt is None:
-            sel, msgs = cur, ["could not read the clicked point; the selection is unchanged"]
-        else:
-            sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign,
-                                      pt[0], pt[1], cur.beta)
-    elif trigger == "argand":
-        pick = click_sample(argand_click)
-        if pick is None:
-            sel, msgs = cur, ["click a point on a locus to inspect it"]
-        else:
-            sel = Selection(cur.actuation, cur.sensing, cur.sign, cur.gamma, cur.u_e, cur.beta, *pick)
-    elif trigger == "design-pick":
-        sel, msgs = picked_selection(design_pick)
-        sel = sel or cur
-    elif trigger == "mode":
-        sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign,
-                                  cur.gamma, cur.u_e, cur.beta, mode)
-        sel = keep_exact(sel, cur.to_dict())
-    else:
-        if trigger == "case" and case == "custom":
-            case = None
-        elif trigger in ("actuation", "sensing", "sign"):
-            case = None
-        sel, msgs = from_controls(case, actuation, sensing, sign, gamma, u_e, beta)
-        # a coordinate whose slider did not move keeps its exact value (an off-step candidate's)
-        sel = keep_exact(sel, {n: getattr(cur, n) for n in ("gamma", "u_e") if n != trigger})
-        if cur is not None and (sel.key, sel.gamma, sel.u_e, sel.beta) == \
-                (cur.key, cur.gamma, cur.u_e, cur.beta):
-            sel = cur  # nothing moved: keep the inspected eigenvalue
-    if cur is not None and trigger not in (None, "url", "argand-tabs", "flow"):
-        sel = replace(sel, tab=cur.tab, pick=None)
-
-    def changed(value, before):
-        return value if value != before or isinstance(value, bool) != isinstance(before, bool) else no_update
-
-    query = to_query(sel)
-    shown = cur if cur is not None else DEFAULT  # before the first selection: the layout's
-    g0, g1 = solver.gamma_domain(sel.sensing)
-    u0, u1 = solver.u_e_domain(sel.actuation)
-    gamma_range = (g0, g1, slider_marks(g0, g1))
-    u_e_range = (u0, u1, slider_marks(u0, u1))
-    if shown.sensing == sel.sensing:  # the gamma slider's range is the shown one
-        gamma_range = (no_update,) * 3
-    if shown.actuation == sel.actuation:
-        u_e_range = (no_update,) * 3
-    options = mode_options(sel.mechanism, sel.mode)
-    if options == mode_options(shown.mechanism, shown.mode):
-        options = no_update
-    skey = surface_token(sel)
-    pkey = point_token(sel)
-    data = sel.to_dict()
-    return (changed(query, search),
-            changed(sel.case if sel.case is not None else "custom", case_shown),
-            changed(sel.actuation, actuation), changed(sel.sensing, sensing), changed(sel.sign, sign),
-            changed(sel.gamma, gamma), *gamma_range, changed(sel.u_e, u_e), *u_e_range,
-            changed(sel.beta, beta), changed(sel.mode or "crossing", mode), options,
-            messages(msgs) if msgs or message else no_update, changed(data, current),
-            changed(skey, surface_key), changed(pkey, point_key), changed(sel.tab, tab),
-            changed(point_text(sel), point_text(shown)))
+    sel, msgs, show = controls_selection(change, cur)
+    return selection_answer(sel, msgs, cur, message, show)
 
 
 def layout(sel: Selection = DEFAULT) -> html.Aside:
@@ -192,47 +118,35 @@ def layout(sel: Selection = DEFAULT) -> html.Aside:
 
 
 def register(app, ctx) -> None:
-    @app.callback(
-        Output("url", "search"), Output("case", "value"), Output("actuation", "value"),
-        Output("sensing", "value"), Output("sign", "value"),
-        Output("gamma", "value"), Output("gamma", "min"), Output("gamma", "max"), Output("gamma", "marks"),
-        Output("u_e", "value"), Output("u_e", "min"), Output("u_e", "max"), Output("u_e", "marks"),
-        Output("beta", "value"), Output("mode", "value"), Output("mode", "options"),
-        Output("message", "children"), Output("selection", "data"), Output("surface-key", "data"),
-        Output("point-key", "data"), Output("argand-tabs", "value"), Output("point-text", "children"),
-        Input("url", "search"), Input("case", "value"), Input("actuation", "value"),
-        Input("sensing", "value"), Input("sign", "value"), Input("gamma", "value"), Input("u_e", "value"),
-        Input("beta", "value"), Input("mode", "value"), Input("freq-map", "clickData"),
-        Input("stability", "clickData"), Input("propulsion", "clickData"), Input("argand", "clickData"),
-        Input("argand-tabs", "value"), Input("flow", "clickData"), Input("design-pick", "data"),
-        Input("url-check", "data"),
-        State("selection", "data"), State("surface-key", "data"), State("point-key", "data"),
-        State("message", "children"),
-        prevent_initial_call=True)  # the layout shows the page's selection (layout.serve_layout, boot)
-    def sync(search, case, actuation, sensing, sign, gamma, u_e, beta, mode, map_click, surf_click,
-             prop_click, argand_click, tab, flow_click, design_pick, url_check, current, surface_key,
-             point_key, message):
-        fired = triggered_ids()
-        trigger = triggered_id()
-        if "url-check" in fired:  # the page's address is not what its layout was built for
-            trigger, search = "url", url_check.get("search") if isinstance(url_check, dict) else search
-        elif "url" in fired:  # the address wins over inputs that changed with it (a control mounting)
-            trigger = "url"
-        click = {"freq-map": map_click, "stability": surf_click, "propulsion": prop_click}.get(trigger)
-        return sync_view(trigger, search, case, actuation, sensing, sign, gamma, u_e, beta, mode,
-                         click, argand_click, current, surface_key, point_key, tab, flow_click, design_pick,
-                         message)
+    # each control's change, unless the page put it there (the view's value), as control-change
+    app.clientside_callback(ClientsideFunction("controls", "change"), Output("control-change", "data"),
+                            Input("url", "search"), Input("url-check", "data"),
+                            *[Input(n, "value") for n in CONTROLS[1:-1]], Input("argand-tabs", "value"),
+                            State("view", "data"), prevent_initial_call=True)
+
+    @app.callback(*selection_outputs(), Input("control-change", "data"), State("selection", "data"),
+                  State("message", "children"), prevent_initial_call=True)
+    def select(change, current, message):
+        return select_view(change, current, message)
+
+    # the view into the controls (each value only where the control shows another)
+    app.clientside_callback(ClientsideFunction("controls", "mechanism"), Output("case", "value"),
+                            Output("actuation", "value"), Output("sensing", "value"), Output("sign", "value"),
+                            Input("view", "data"), State("case", "value"), State("actuation", "value"),
+                            State("sensing", "value"), State("sign", "value"), prevent_initial_call=True)
+    for name in ("gamma", "u_e"):
+        app.clientside_callback(ClientsideFunction("controls", "slider"), Output(name, "value"),
+                                Output(name, "min"), Output(name, "max"), Output(name, "marks"),
+                                Input("view", "data"), State(name, "id"), State(name, "value"),
+                                State(name, "min"), State(name, "max"), prevent_initial_call=True)
+    app.clientside_callback(ClientsideFunction("controls", "point"), Output("url", "search"), Output("beta", "value"),
+                            Output("point-text", "children"), Input("view", "data"), State("url", "search"),
+                            State("beta", "value"), State("point-text", "children"), prevent_initial_call=True)
 
     # once, at the page's load: the selection of the layout (layout.serve_layout's boot) into the
     # features' stores, and where the page's address is not the layout's canonical query (or the
-    # layout did not know it), the selection callback reads the address
-    app.clientside_callback(
-        """function (boot) {
-            var nu = window.dash_clientside.no_update;
-            var search = window.location.search === '?' ? '' : window.location.search;
-            var check = boot && boot.query === search ? nu : {search: search};
-            if (!boot) { return [nu, nu, nu, check]; }
-            return [boot.selection, boot['surface-key'], boot['point-key'], check];
-        }""", Output("selection", "data", allow_duplicate=True), Output("surface-key", "data", allow_duplicate=True),
-        Output("point-key", "data", allow_duplicate=True), Output("url-check", "data"), Input("boot", "data"),
-        prevent_initial_call="initial_duplicate")
+    # layout did not know it), the controls' callback reads the address (url-check)
+    app.clientside_callback(ClientsideFunction("controls", "boot"), Output("selection", "data", allow_duplicate=True),
+                            Output("view", "data", allow_duplicate=True), Output("surface-key", "data", allow_duplicate=True),
+                            Output("point-key", "data", allow_duplicate=True), Output("url-check", "data"),
+                            Input("boot", "data"), prevent_initial_call="initial_duplicate")

@@ -16,7 +16,7 @@ import os
 import threading
 import time
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,8 +26,11 @@ from solver import codec
 from solver.codec import number as _num
 from solver.store import open_cache
 
+from .query import Point
+
 __all__ = ["Data", "Surface", "ATLAS_ENV", "CACHE_ENV", "LIMIT_ENV", "MEMO_LIMIT_MB", "default_cache_dir",
-           "encode_sweep", "decode_sweep", "band_edges", "surface_grid", "STREAM_S", "BLOCK_COLUMNS"]
+           "encode_sweep", "decode_sweep", "band_edges", "surface_grid", "STREAM_S", "BLOCK_COLUMNS",
+           "critical", "gain_loci", "waveform_at"]
 
 log = logging.getLogger("app")
 
@@ -45,44 +48,40 @@ BLOCK_COLUMNS = 4  #: u_e columns swept at a time by a surface computed on deman
 
 @dataclass(frozen=True, eq=False)
 class Surface:
-    """What the surface figures draw: a critical surface on a (gamma, u_e) grid (arrays [i, j] for
-    gamma[i], u_e[j], NaN where undefined) of one mechanism at one beta, from the atlas or a sweep.
+    """What the surface figures draw: the critical surfaces of one mechanism at one beta on a
+    (gamma, u_e) grid, the atlas' or a sweep's solver.SweepResult itself.
 
-    key: the mechanism 'actuation/sensing/sign'; bc: its c = 0 beam ('pinned' for moment laws,
-    'cantilever' for angle laws); kind: 'flutter', 'divergence', 'unstable_without_feedback',
-    'none' or 'failed'; band: j of Omega_cr in (Omega_{j-1}, Omega_j] (0: none); mode: the branch
-    label k or k1-k2; eta: the study's Froude efficiency; psf: phase smoothness factor;
-    positive_thrust; thrust_te, eta_te: trailing-edge thrust and efficiency (eta_te <= 1 where
-    thrust_te > 0); truncation_sensitive: the critical point changes with two more branches.
-    These last three are None where the surface does not carry them (an atlas of format
-    version 1; a sweep without the truncation check).
+    The result's fields are read through (`s.c_cr` is `s.result.c_cr`: arrays [i, j] for
+    gamma[i], u_e[j], NaN where undefined; see solver.SweepResult), with the array types the
+    figures take (`of`); key names the mechanism ('actuation/sensing/sign') and bc its c = 0
+    beam ('pinned' for moment laws, 'cantilever' for angle laws).
     """
 
-    key: str
-    bc: str
-    beta: float
-    gamma: np.ndarray
-    u_e: np.ndarray
-    c_cr: np.ndarray
-    omega_cr: np.ndarray
-    kind: np.ndarray
-    band: np.ndarray
-    mode: np.ndarray
-    eta: np.ndarray
-    psf: np.ndarray
-    positive_thrust: np.ndarray
-    thrust_te: np.ndarray | None = None
-    eta_te: np.ndarray | None = None
-    truncation_sensitive: np.ndarray | None = None
+    result: solver.SweepResult
+
+    #: the result's arrays and the types they are read as (the optional ones may be None)
+    TYPES = {"gamma": float, "u_e": float, "c_cr": float, "omega_cr": float, "kind": str, "band": int,
+             "mode": str, "eta": float, "psf": float, "positive_thrust": bool, "thrust_te": float,
+             "eta_te": float, "truncation_sensitive": bool}
 
     @classmethod
     def of(cls, r: solver.SweepResult) -> "Surface":
-        opt = lambda v, t: None if v is None else np.asarray(v, t)
-        return cls(r.mechanism.key, r.mechanism.law.bc, float(r.beta), np.asarray(r.gamma, float),
-                   np.asarray(r.u_e, float), np.asarray(r.c_cr, float), np.asarray(r.omega_cr, float),
-                   np.asarray(r.kind).astype(str), np.asarray(r.band, int), np.asarray(r.mode).astype(str),
-                   np.asarray(r.eta, float), np.asarray(r.psf, float), np.asarray(r.positive_thrust, bool),
-                   opt(r.thrust_te, float), opt(r.eta_te, float), opt(r.truncation_sensitive, bool))
+        typed = {k: None if getattr(r, k) is None else np.asarray(getattr(r, k)).astype(t, copy=False)
+                 for k, t in cls.TYPES.items()}
+        return cls(replace(r, beta=float(r.beta), **typed))
+
+    @property
+    def key(self) -> str:
+        return self.result.mechanism.key
+
+    @property
+    def bc(self) -> str:
+        return self.result.mechanism.law.bc
+
+    def __getattr__(self, name):  # the result's fields (called only for names not found above)
+        if name == "result" or name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(self.result, name)
 
 
 def default_cache_dir() -> Path:
@@ -271,8 +270,7 @@ class Data:
         engine's unit: every gamma at once); progress(done, total) after each block and
         partial(Surface of the columns done so far) after the first block, then at most every
         STREAM_S seconds; memoised."""
-        a, s, g = key.split("/")
-        mech = solver.Mechanism(a, s, g)
+        mech = solver.Mechanism.parse(key)
         gamma, u_e = self.surface_grid(mech)
         parts, shown = [], -math.inf  # the first block is handed on at once
         for j in range(0, len(u_e), BLOCK_COLUMNS):
@@ -287,13 +285,13 @@ class Data:
         self.memo_set(encode_sweep(r), "surface", key, beta)
         return Surface.of(r)
 
-    def atlas_point(self, key: str, gamma: float, u_e: float, beta: float) -> dict | None:
-        """The atlas values at (gamma, u_e) if it is a node of the atlas grid, else None."""
-        r = self.atlas_surface(key, beta)
+    def atlas_point(self, p: Point) -> dict | None:
+        """The atlas values at the point if it is a node of the atlas grid, else None."""
+        r = self.atlas_surface(p.key, p.beta)
         if r is None:
             return None
-        i = np.nonzero(np.abs(r.gamma - gamma) < 1e-9)[0]
-        j = np.nonzero(np.abs(r.u_e - u_e) < 1e-9)[0]
+        i = np.nonzero(np.abs(r.gamma - p.gamma) < 1e-9)[0]
+        j = np.nonzero(np.abs(r.u_e - p.u_e) < 1e-9)[0]
         if not len(i) or not len(j):
             return None
         i, j = int(i[0]), int(j[0])
@@ -311,22 +309,23 @@ class Data:
         return d
 
     # --- a point: critical point, waveform metrics, gain loci --------------
-    def point(self, key: str, gamma: float, u_e: float, beta: float) -> dict | None:
-        return self.memo_get("point", key, gamma, u_e, beta)
+    def point(self, p: Point) -> dict | None:
+        """The memoised critical point and gain loci of p (compute_point's), or None."""
+        return self.memo_get("point", *p.memo)
 
-    def compute_point(self, key: str, gamma: float, u_e: float, beta: float, progress=None) -> dict:
-        a, s, g = key.split("/")
-        mech = solver.Mechanism(a, s, g)
+    def compute_point(self, p: Point, progress=None) -> dict:
+        """The critical point of p with its waveform metrics and the gain loci (memoised);
+        progress(done, 2) after each of the two solver calls."""
         if progress:
             progress(0, 2)
-        cp, wf = solver.waveform(mech, gamma, u_e, beta)
+        cp, wf = critical(p)
         if progress:
             progress(1, 2)
-        loci, crossings = solver.gain_loci(mech, gamma, u_e, beta=beta)
+        loci, crossings = gain_loci(p)
         if progress:
             progress(2, 2)
         out = {"critical": _point_from_critical(cp, wf), **codec.encode_loci(loci, crossings, "c")}
-        return self.memo_set(out, "point", key, gamma, u_e, beta)
+        return self.memo_set(out, "point", *p.memo)
 
     # --- loci in u_e at c = 0 ------------------------------------------------
     def flow(self, beta: float) -> dict | None:
@@ -343,15 +342,31 @@ class Data:
             progress(2, 2)
         return self.memo_set(out, "flow", beta)
 
-    def flow_waveform(self, bc: str, sensing: str, gamma: float, u_e: float, beta: float,
-                      omega: complex):
-        """solver.waveform_at for an eigenpair of the loci in u_e (c = 0): moment actuation for
-        the pinned-free beam, angle actuation for the cantilever (sensing plays no part at c = 0)."""
+    def flow_waveform(self, bc: str, p: Point, omega: complex):
+        """The waveform of an eigenpair of the loci in u_e (c = 0) at p's u_e: moment actuation
+        for the pinned-free beam, angle actuation for the cantilever (p's sensing and gamma play
+        no part at c = 0)."""
         act = {"pinned": "moment", "cantilever": "angle"}[bc]
-        return solver.waveform_at(solver.Law(act, sensing), gamma, u_e, omega, 0.0, beta)
+        return waveform_at(p, omega, 0.0, solver.Law(act, p.mechanism.sensing))
 
     # --- an eigenpair on a locus -----------------------------------------------
-    def waveform(self, key: str, gamma: float, u_e: float, beta: float, omega: complex, c: float):
-        """solver.waveform_at for the eigenpair (omega, c) of the mechanism's law."""
-        a, s, g = key.split("/")
-        return solver.waveform_at(solver.Law(a, s), gamma, u_e, omega, c, beta)
+    def waveform(self, p: Point, omega: complex, c: float):
+        """The waveform of the eigenpair (omega, c) of p's law."""
+        return waveform_at(p, omega, c)
+
+
+# --- solver calls: the one place where a point of the page becomes the solver's arguments ------
+
+def critical(p: Point):
+    """(CriticalPoint, Waveform or None) of p: solver.waveform."""
+    return solver.waveform(p.mechanism, p.gamma, p.u_e, p.beta)
+
+
+def gain_loci(p: Point):
+    """(loci, crossings) of p as c grows: solver.gain_loci."""
+    return solver.gain_loci(p.mechanism, p.gamma, p.u_e, beta=p.beta)
+
+
+def waveform_at(p: Point, omega: complex, c: float, law: solver.Law | None = None):
+    """The Waveform of the eigenpair (omega, c) at p of p's law (or of `law`): solver.waveform_at."""
+    return solver.waveform_at(law or p.mechanism.law, p.gamma, p.u_e, omega, c, p.beta)

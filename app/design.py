@@ -3,7 +3,7 @@
 The design search (solver.design) lists, at a flow speed (u_e, or a physical speed of the
 beam of the units panel), the best point of each mechanism for an objective, and draws them
 against their critical frequency with the Pareto set; clicking a row or a point selects that
-mechanism and point everywhere (the `design-pick` store, read by the selection callback).
+mechanism and point everywhere (the pick changes the selection: app.common.selection_outputs).
 The units panel (solver.dimensional) turns a beam in SI units into (beta, u_e, T) and shows
 the selected point in SI units beside its non-dimensional values.
 """
@@ -12,19 +12,21 @@ from __future__ import annotations
 import logging
 import math
 import time
+from dataclasses import replace
 
 import plotly.graph_objects as go
-from dash import Input, Output, State, dash_table, dcc, html, no_update
+from dash import ClientsideFunction, Input, Output, State, dash_table, dcc, html, no_update
 from dash.exceptions import PreventUpdate
 
 import solver
 
 from . import jobs
-from .common import selection_of, triggered_id
+from .common import selection_answer, selection_of, selection_outputs, triggered_id
+from .data import critical
 from .figures import GRAPH_CONFIG, MARGIN, fmt
 
 __all__ = ["OBJECTIVE_LABELS", "BEAM_FIELDS", "design_request_view", "design_job_view", "table_view",
-           "pick_view", "picked_selection", "units_view", "beam_of", "layout", "register"]
+           "pick_view", "picked_selection", "pick_selection_view", "units_view", "beam_of", "layout", "register"]
 
 log = logging.getLogger("app")
 
@@ -199,6 +201,16 @@ def picked_selection(pick):
     return Selection(mech.actuation, mech.sensing, mech.sign, g, u, b), []
 
 
+def pick_selection_view(pick, current, message=None) -> tuple:
+    """The selection's outputs (app.common.selection_outputs) for a picked design candidate (a
+    pick_view payload): its mechanism and point, exactly (the tab kept)."""
+    cur = selection_of(current)
+    sel, msgs = picked_selection(pick)
+    if sel is not None and cur is not None:
+        sel = replace(sel, tab=cur.tab)
+    return selection_answer(sel, msgs, cur, message)
+
+
 def units_view(values, selection) -> tuple:
     """(groups rows, point rows) of the units panel for the beam `values` and the selection."""
     beam, why = beam_of(values)
@@ -211,7 +223,7 @@ def units_view(values, selection) -> tuple:
     if sel is None:
         return grows, []
     try:
-        cp, wf = solver.waveform(sel.mechanism, sel.gamma, sel.u_e, sel.beta)
+        cp, wf = critical(sel.point)
     except (ValueError, TypeError) as exc:
         return grows, [html.Tr(html.Td(str(exc), className="warn"))]
     speed = sel.u_e * math.sqrt(beam.EI / beam.m_e) / beam.length  # U_e = u_e sqrt(EI / m_e) / L
@@ -285,24 +297,21 @@ def register(app, ctx) -> None:
     def table(result):
         return result_box(*table_view(result))
 
-    @app.callback(Output("design-pick", "data"), Input("design-table", "active_cell"),
-                  Input("design-pareto", "clickData"), State("design-result", "data"), prevent_initial_call=True)
-    def pick(active_cell, click, result):
-        return pick_view(triggered_id(), active_cell, click, result)
+    @app.callback(*selection_outputs(), Input("design-table", "active_cell"), Input("design-pareto", "clickData"),
+                  State("design-result", "data"), State("selection", "data"), State("message", "children"),
+                  prevent_initial_call=True)
+    def pick(active_cell, click, result, current, message):
+        return pick_selection_view(pick_view(triggered_id(), active_cell, click, result), current, message)
 
     # The panel is computed only while it is open (a click on its summary, or Enter on it, opens
     # and closes it): closed, a new point asks nothing (the panel's request and its ~40 table
     # cells came with every point).  Its SI values change with the point (point-key), not with
     # the eigenvalue inspected there; a closed panel is emptied, so that it never opens on
     # another point's values.
-    app.clientside_callback(
-        """function (key, n, rows) {
-            var C = window.dash_clientside;
-            if ((n || 0) % 2 === 1) { return [{key: key, n: n}, C.no_update]; }
-            return [C.no_update, rows && rows.length ? [] : C.no_update];
-        }""", Output("units-key", "data"), Output("units-point", "children"),
-        Input("point-key", "data"), Input("units-summary", "n_clicks"), State("units-point", "children"),
-        prevent_initial_call=True)
+    app.clientside_callback(ClientsideFunction("design", "units"), Output("units-key", "data"),
+                            Output("units-point", "children"),
+                            Input("point-key", "data"), Input("units-summary", "n_clicks"),
+                            State("units-point", "children"), prevent_initial_call=True)
 
     @app.callback(Output("units-groups", "children"), Output("units-point", "children", allow_duplicate=True),
                   *beam_states, Input("units-key", "data"), State("selection", "data"), prevent_initial_call=True)

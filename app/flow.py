@@ -9,21 +9,22 @@ import functools
 import logging
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
-from dash import Input, Output, State, dcc, html, no_update
+from dash import ClientsideFunction, Input, Output, State, dcc, html, no_update
 from dash.exceptions import PreventUpdate
 from plotly.subplots import make_subplots
 
 import solver
 
 from . import jobs
-from .common import selection_of, travelling_eigenpair
+from .common import selection_answer, selection_of, selection_outputs, travelling_eigenpair
 from .figures import GRAPH_CONFIG, MARGIN, SYM, branch_colour, branch_rank, placeholder
-from .query import MODE_RE, Selection, parse_pick
+from .query import MODE_RE, Selection, parse_pick, pick_text
 
 __all__ = ["ready", "flow_argand", "flow_sample", "click_flow", "pick_of", "eigenpair", "label", "flow_view",
-           "flow_job_view", "flow_pick_view", "pick_dict", "tab", "register", "FLOW_BCS", "BC_NAMES"]
+           "flow_job_view", "flow_pick_view", "flow_click_view", "pick_dict", "tab", "register", "FLOW_BCS", "BC_NAMES"]
 
 log = logging.getLogger("app")
 FLOW_BCS = ("pinned", "cantilever")  #: the c = 0 beams of the loci in u_e (moment, angle laws)
@@ -143,7 +144,7 @@ def eigenpair(ctx, sel: Selection, bc: str, mode: str, u_e: float):
         return None, f"branch k = {mode} of the {BC_NAMES[bc]} has no point at uₑ = {u_e:.4g}"
     _, ue, m = sample
     return travelling_eigenpair(sample, f"{BC_NAMES[bc]}, branch k = {m} at uₑ = {ue:.4g}, c = 0",
-                                lambda w, ue: ctx.data.flow_waveform(bc, sel.sensing, sel.gamma, ue, sel.beta, w))
+                                lambda w, ue: ctx.data.flow_waveform(bc, replace(sel.point, u_e=ue), w))
 
 
 def flow_pick_view(trigger, click, selection):
@@ -158,6 +159,18 @@ def flow_pick_view(trigger, click, selection):
         raise PreventUpdate
     bc, mode, u_e = pick
     return {"bc": bc, "mode": mode, "u_e": u_e, "beta": sel.beta}
+
+
+def flow_click_view(click, current, message=None) -> tuple:
+    """The selection's outputs (app.common.selection_outputs) for a click on the loci in u_e:
+    the eigenvalue picked there (the inspector shows it; the Argand card stays on its tab)."""
+    cur = selection_of(current)
+    if cur is None:
+        raise PreventUpdate
+    pick = click_flow(click)
+    if pick is None:
+        return selection_answer(None, ["click a point on a locus to inspect it"], cur, message)
+    return selection_answer(replace(cur, pick=pick_text(*pick), tab="u_e"), [], cur, message)
 
 
 def pick_dict(sel: Selection) -> dict | None:
@@ -220,10 +233,20 @@ def ready(ctx, sel) -> bool:
 
 
 def register(app, ctx) -> None:
+    # asked only while its tab is shown and the page has another beta's figure (assets/flutter.js)
+    app.clientside_callback(ClientsideFunction("flutter", "flowAsk"), Output("flow-ask", "data"),
+                            Input("surface-key", "data"), Input("argand-tabs", "value"), State("flow-shown", "data"),
+                            prevent_initial_call=True)
+
     @app.callback(Output("flow", "figure"), Output("flow-request", "data"), Output("flow-shown", "data"),
-                  Input("surface-key", "data"), Input("argand-tabs", "value"), State("flow-shown", "data"))
-    def flow(surface_key, tab, shown):
-        return flow_view(ctx, surface_key, shown, tab)
+                  Input("flow-ask", "data"), State("flow-shown", "data"), prevent_initial_call=True)
+    def flow(ask, shown):
+        return flow_view(ctx, ask, shown, "u_e")
+
+    @app.callback(*selection_outputs(), Input("flow", "clickData"), State("selection", "data"),
+                  State("message", "children"), prevent_initial_call=True)
+    def flow_click(click, current, message):
+        return flow_click_view(click, current, message)
 
     @app.callback(Output("flow", "figure", allow_duplicate=True), Input("flow-request", "data"),
                   prevent_initial_call=True, **jobs.background("flow", interval=300))

@@ -12,7 +12,7 @@ import flask
 from dash import dcc, html
 
 from . import beam, controls, design, point, surfaces
-from .common import messages, point_token, surface_token
+from .common import messages, point_token, surface_token, view_of
 from .point import mode_options
 from .query import DEFAULT, parse_query, to_query
 
@@ -23,9 +23,9 @@ INTRO = ("Where a flexible beam in axial flow, pinned at an actively driven join
          "The Argand diagram shows how its eigenvalues move as the gain c grows; click a locus point to "
          "inspect that eigenpair and watch its waveform in 3D.")
 
-STORES = ("selection", "surface-key", "point-key", "surface-data", "surface-cached", "surface-request", "point-request",
-          "point-token", "argand-key", "flow-request", "flow-shown", "current-wave", "compare", "marker-sink",
-          "design-pick", "slider-drag", "url-check")
+STORES = ("selection", "view", "control-change", "surface-key", "point-key", "surface-ask", "surface-data",
+          "surface-cached", "surface-request", "point-request", "point-token", "argand-key", "flow-ask", "flow-request",
+          "flow-shown", "current-wave", "compare", "marker-sink", "slider-drag", "url-check")
 
 
 def page_address() -> tuple[str, str] | None:
@@ -56,7 +56,7 @@ def serve_layout(viser_port: int | None = None, address: tuple[str, str] | None 
     address = page_address() if address is None else address
     sel, msgs = parse_query(address[1]) if address is not None else (DEFAULT, [])
     boot = None if address is None else {
-        "query": to_query(sel), "selection": sel.to_dict(), "surface-key": surface_token(sel),
+        "query": to_query(sel), "selection": sel.to_dict(), "view": view_of(sel), "surface-key": surface_token(sel),
         "point-key": point_token(sel)}
     # the address as the page has it: dcc.Location then sets no prop as it mounts (which would
     # call the selection callback)

@@ -12,9 +12,10 @@ import functools
 import logging
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
-from dash import Input, Output, Patch, State, dcc, html, no_update
+from dash import ClientsideFunction, Input, Output, Patch, State, dcc, html, no_update
 from dash.exceptions import PreventUpdate
 from plotly.subplots import make_subplots
 
@@ -22,14 +23,16 @@ import solver
 
 from . import beam, flow, jobs
 from .beam3d import Wave
-from .common import beta_text, point_token, selection_of, travelling_eigenpair
+from .common import (beta_text, point_token, selection_answer, selection_of, selection_outputs, travelling_eigenpair,
+                     triggered_ids)
 from .figures import (GRAPH_CONFIG, MARGIN, SYM, TITLE, branch_colour, branch_rank, fmt, kind_label,
                       placeholder, subscript)
-from .query import Selection, from_controls
+from .query import MODE_RE, Selection, from_controls
 
 __all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "critical_crossing", "nearest_sample",
            "damping_text", "point_view", "metrics_preview_view", "point_job_view", "argand_marker_view", "inspector_view",
-           "pin_view", "layout", "register", "PLOT_POINTS", "mode_options"]
+           "pin_view", "layout", "register", "PLOT_POINTS", "mode_options", "click_sample", "argand_click_view",
+           "point_inspector_view"]
 
 log = logging.getLogger("app")
 PLOT_POINTS = 200  #: samples per curve drawn by the inspector
@@ -314,12 +317,12 @@ def loci(ctx, sel: Selection, compute: bool = True) -> dict | None:
     request: a point takes tens of ms with the compiled engine, so no background process is
     forked for it (forking while another thread computes could copy a held lock into the job).
     Callbacks asking at once (threads of one server) share one computation; None without them."""
-    data, args = ctx.data, (sel.key, sel.gamma, sel.u_e, sel.beta)
-    pt = data.point(*args)
+    data, p = ctx.data, sel.point
+    pt = data.point(p)
     if pt is not None or not compute:
         return pt
-    with ctx.lock("point", *args):
-        return data.point(*args) or data.compute_point(*args)
+    with ctx.lock("point", *p.memo):
+        return data.point(p) or data.compute_point(p)
 
 
 def point_view(ctx, selection, compute: bool = True) -> tuple:
@@ -329,7 +332,7 @@ def point_view(ctx, selection, compute: bool = True) -> tuple:
     if sel is None:
         raise PreventUpdate
     data = ctx.data
-    atlas_pt = data.atlas_point(sel.key, sel.gamma, sel.u_e, sel.beta)
+    atlas_pt = data.atlas_point(sel.point)
     try:
         pt = loci(ctx, sel, compute)
     except Exception as exc:  # noqa: BLE001 - reported on the page, never a traceback
@@ -337,7 +340,7 @@ def point_view(ctx, selection, compute: bool = True) -> tuple:
         text = f"the loci could not be computed: {exc}"
         return placeholder(text), [html.Tr(html.Td(text))], text, no_update, None
     damaged = "the stored loci of this point were damaged and have been discarded; " if data.discarded(
-        "point", sel.key, sel.gamma, sel.u_e, sel.beta) else ""
+        "point", *sel.point.memo) else ""
     if pt is not None:
         fig, rows, msg = _point_outputs(sel, pt, atlas_pt)
         return fig, rows, (f"{damaged}computed again. {msg}" if damaged else msg).strip(), no_update, \
@@ -356,13 +359,13 @@ def point_job_view(ctx, set_progress, request, selection) -> tuple:
     data = ctx.data
     jobs.started(ctx, "point", request)
     try:
-        pt = data.point(sel.key, sel.gamma, sel.u_e, sel.beta) or data.compute_point(
-            sel.key, sel.gamma, sel.u_e, sel.beta, progress=lambda i, n: set_progress((str(i), str(n))))
+        pt = data.point(sel.point) or data.compute_point(
+            sel.point, progress=lambda i, n: set_progress((str(i), str(n))))
     except Exception as exc:  # noqa: BLE001
         log.exception("compute point %s", sel)
         text = f"the loci could not be computed: {exc}"
         return placeholder(text), [html.Tr(html.Td(text))], text, None
-    atlas_pt = data.atlas_point(sel.key, sel.gamma, sel.u_e, sel.beta)
+    atlas_pt = data.atlas_point(sel.point)
     fig, rows, msg = _point_outputs(sel, pt, atlas_pt)
     return fig, rows, jobs.retried(request, msg), point_token(sel)
 
@@ -374,12 +377,9 @@ def argand_marker_view(ctx, selection, shown=None) -> Patch:
     sel = selection_of(selection)
     if sel is None or shown != point_token(sel):
         raise PreventUpdate  # no diagram yet, or another point's: the point's own comes with its marker
-    pt = ctx.data.point(sel.key, sel.gamma, sel.u_e, sel.beta)
-    if pt is None:
+    p = _marker(ctx, sel)
+    if p is no_update:
         raise PreventUpdate
-    sample = nearest_sample(pt, sel.mode, sel.c)
-    p = Patch()
-    p["layout"]["shapes"][INSPECTED] = _inspected(sample)
     return p
 
 
@@ -392,7 +392,7 @@ def metrics_preview_view(ctx, gamma, u_e, selection):
     if (gamma, u_e) == (sel.gamma, sel.u_e):  # a slider at rest (its drag_value is set as it mounts)
         raise PreventUpdate
     moved, msgs = from_controls(None, sel.actuation, sel.sensing, sel.sign, gamma, u_e, sel.beta)
-    atlas_pt = None if msgs else ctx.data.atlas_point(moved.key, moved.gamma, moved.u_e, moved.beta)
+    atlas_pt = None if msgs else ctx.data.atlas_point(moved.point)
     if atlas_pt is None:
         raise PreventUpdate
     return _metrics(atlas_pt)
@@ -416,7 +416,7 @@ def _eigenpair(ctx, sel: Selection, mode, c, compute: bool = True):
         return None, f"branch k = {mode} is not among the loci at this point"
     _, cs, m = sample
     return travelling_eigenpair(sample, f"branch k = {m} at c = {cs:.5g}",
-                                lambda w, c: ctx.data.waveform(sel.key, sel.gamma, sel.u_e, sel.beta, w, c))
+                                lambda w, c: ctx.data.waveform(sel.point, w, c))
 
 
 def _label(sel: Selection, w, c, mode) -> str:
@@ -512,16 +512,76 @@ def layout(mode_choices, mode: str = "crossing", tab: str = "c") -> dict:
 
 def ready(ctx, sel) -> bool:
     """Whether the result of this feature's background run for the selection is there."""
-    return ctx.data.point(sel.key, sel.gamma, sel.u_e, sel.beta) is not None
+    return ctx.data.point(sel.point) is not None
+
+
+def click_sample(click) -> tuple[str, float] | None:
+    """(mode, c) of a click on a locus point (customdata [c, mode]), or None."""
+    try:
+        c, mode = click["points"][0]["customdata"][:2]
+    except (TypeError, KeyError, IndexError, ValueError):
+        return None
+    if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c):
+        return None
+    if not isinstance(mode, str) or not MODE_RE.match(mode):
+        return None
+    return mode, float(c)
+
+
+def argand_click_view(click, current, message=None) -> tuple:
+    """The selection's outputs (app.common.selection_outputs) for a click on a locus point of
+    the Argand diagram: the eigenvalue (mode, c) at the selection's point."""
+    cur = selection_of(current)
+    if cur is None:
+        raise PreventUpdate
+    pick = click_sample(click)
+    if pick is None:
+        return selection_answer(None, ["click a point on a locus to inspect it"], cur, message)
+    mode, c = pick
+    return selection_answer(replace(cur, mode=mode, c=c, pick=None), [], cur, message)
+
+
+def _marker(ctx, sel: Selection):
+    """A Patch moving the inspected ring to sel's eigenvalue, or no_update without its loci."""
+    pt = ctx.data.point(sel.point)
+    if pt is None:
+        return no_update
+    p = Patch()
+    p["layout"]["shapes"][INSPECTED] = _inspected(nearest_sample(pt, sel.mode, sel.c))
+    return p
+
+
+def point_inspector_view(ctx, selection, shown, session, compare=None, fired=("selection",)) -> tuple:
+    """(argand figure, metrics rows, point status, point-request, argand-key, inspector figure,
+    inspector text, current-wave): one answer for the Argand diagram and the inspector.
+
+    A new point (shown, the point of the diagram the page has, is another: argand-key) sends
+    its diagram (point_view); the same point only moves the inspected ring (a Patch: the loci
+    are not sent again); the inspector (inspector_view) follows the selection, the end of a
+    background run for the loci (point-token) and the pinned comparison.  fired: the ids of the
+    inputs that fired."""
+    sel = selection_of(selection)
+    if sel is None:
+        raise PreventUpdate
+    if "selection" not in fired:
+        diagram = (no_update,) * 5
+    elif shown != point_token(sel):
+        fig, rows, status, request, token = point_view(ctx, selection)
+        diagram = (fig, rows, status, request, token or no_update)
+    else:
+        diagram = (_marker(ctx, sel),) + (no_update,) * 4
+    return (*diagram, *inspector_view(ctx, selection, None, session, compare))
 
 
 def register(app, ctx) -> None:
     @app.callback(Output("argand", "figure"), Output("metrics", "children"),
                   Output("point-status", "children"), Output("point-request", "data"),
-                  Output("argand-key", "data"), Input("point-key", "data"), State("selection", "data"))
-    def point(_key, selection):
-        fig, rows, status, request, token = point_view(ctx, selection)  # point-token: see point_job
-        return fig, rows, status, request, token or no_update
+                  Output("argand-key", "data"), Output("inspector", "figure"), Output("inspector-text", "children"),
+                  Output("current-wave", "data"),
+                  Input("selection", "data"), Input("point-token", "data"), Input("compare", "data"),
+                  State("argand-key", "data"), State("session", "data"), prevent_initial_call=True)
+    def point(selection, _token, compare, shown, session):
+        return point_inspector_view(ctx, selection, shown, session, compare, triggered_ids() or ("selection",))
 
     @app.callback(Output("argand", "figure", allow_duplicate=True),
                   Output("metrics", "children", allow_duplicate=True),
@@ -534,16 +594,21 @@ def register(app, ctx) -> None:
         out = point_job_view(ctx, set_progress, request, selection)
         return (*out, out[-1] or no_update)
 
-    # a slider's drag_value also follows every value the page sets (a map click, a case switch:
-    # the selection has it already): only a thumb away from the selection (dragged, or moved by
-    # a key before the selection's answer) asks the server for the metrics under it
-    app.clientside_callback(
-        """function (g, u, sel) {
-            if (!sel) { return window.dash_clientside.no_update; }
-            var moved = (typeof g === 'number' && g !== sel.gamma) || (typeof u === 'number' && u !== sel.u_e);
-            return moved ? {gamma: g, u_e: u} : window.dash_clientside.no_update;
-        }""", Output("slider-drag", "data"), Input("gamma", "drag_value"), Input("u_e", "drag_value"),
-        State("selection", "data"), prevent_initial_call=True)
+    @app.callback(*selection_outputs(), Input("argand", "clickData"), State("selection", "data"),
+                  State("message", "children"), prevent_initial_call=True)
+    def argand_click(click, current, message):
+        return argand_click_view(click, current, message)
+
+    # the view's branch picker and tab into the inspector's controls (assets/controls.js)
+    app.clientside_callback(ClientsideFunction("controls", "inspector"), Output("mode", "value"),
+                            Output("mode", "options"), Output("argand-tabs", "value"), Input("view", "data"),
+                            State("mode", "value"), State("mode", "options"), State("argand-tabs", "value"),
+                            prevent_initial_call=True)
+
+    # the metrics under a slider's thumb while it is dragged (assets/controls.js: drag)
+    app.clientside_callback(ClientsideFunction("controls", "drag"), Output("slider-drag", "data"),
+                            Input("gamma", "drag_value"), Input("u_e", "drag_value"), State("selection", "data"),
+                            prevent_initial_call=True)
 
     @app.callback(Output("metrics", "children", allow_duplicate=True), Input("slider-drag", "data"),
                   State("selection", "data"), prevent_initial_call=True)
@@ -552,22 +617,9 @@ def register(app, ctx) -> None:
             raise PreventUpdate
         return metrics_preview_view(ctx, drag.get("gamma"), drag.get("u_e"), selection)
 
-    @app.callback(Output("argand", "figure", allow_duplicate=True), Input("selection", "data"),
-                  State("argand-key", "data"), prevent_initial_call=True)
-    def argand_marker(selection, shown):
-        return argand_marker_view(ctx, selection, shown)
-
-    @app.callback(Output("inspector", "figure"), Output("inspector-text", "children"),
-                  Output("current-wave", "data"),
-                  Input("selection", "data"), Input("point-token", "data"), Input("compare", "data"),
-                  State("session", "data"))
-    def inspect(selection, token, compare, session):
-        return inspector_view(ctx, selection, token, session, compare)
-
     @app.callback(Output("compare", "data"), Input("pin", "n_clicks"), State("current-wave", "data"),
                   State("selection", "data"), prevent_initial_call=True)
     def pin(n_clicks, current, selection):
         return pin_view(n_clicks, current, selection)
-
 
     jobs.register_watch(app, ctx, "point", Output("point-status", "children", allow_duplicate=True), ready)

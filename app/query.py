@@ -4,6 +4,13 @@ One name per quantity, as in the solver: query keys are `case` or
 `actuation, sensing, sign`, then `gamma, u_e, beta, mode, c`.  Parsing never
 raises: a malformed or out-of-range value is replaced by its default and
 reported in the returned messages.
+
+One rule for the point's coordinates: a value a stepped control gave (a slider, a cell of a
+map: `from_controls(..., snap=...)`) is snapped to the slider's step; every other value (the
+URL, the selection store, a design candidate, a point kept across a change of mechanism) is
+taken as it is, only moved into the mechanism's domain.  A Selection is made once, here, and
+travels as it is; its `point` is what the solver is asked about (app.data turns it into
+solver calls).
 """
 from __future__ import annotations
 
@@ -14,8 +21,8 @@ from urllib.parse import parse_qsl, urlencode
 
 import solver
 
-__all__ = ["Selection", "DEFAULT", "parse_query", "to_query", "from_controls", "GAMMA_STEP",
-           "U_E_STEP", "MODE_RE", "TABS", "pick_text", "parse_pick"]
+__all__ = ["Selection", "Point", "DEFAULT", "parse_query", "to_query", "from_controls", "GAMMA_STEP",
+           "U_E_STEP", "MODE_RE", "TABS", "pick_text", "parse_pick", "from_store"]
 
 GAMMA_STEP, U_E_STEP = 0.01, 0.1  #: slider steps (the shipped atlas' grid steps)
 MAX_QUERY = 2000  #: longest query string read
@@ -25,6 +32,31 @@ TABS = ("c", "u_e")  #: the Argand diagram's tabs: loci in c at the point, loci 
 PICK_BCS = ("pinned", "cantilever")  #: the beams of the loci in u_e
 MODE_RE = re.compile(r"^(\d{1,2})(-\d{1,2})?\Z", re.ASCII)  #: ASCII digits, no trailing newline
 C_MAX_ABS = 1e6
+
+
+@dataclass(frozen=True)
+class Point:
+    """Where the solver is asked: a mechanism at the point (gamma, u_e) of mass fraction beta.
+
+    The solver's names, one per quantity: gamma (sensor position, in the mechanism's domain),
+    u_e (flow speed, in its domain), beta (mass fraction, in [BETA_MIN, 1)).  Parameters of the
+    beam that the solver takes later (the end body's mu, j, phi) are added here, beside beta,
+    with their defaults, and passed on in app.data's solver calls (its section "solver calls").
+    """
+
+    mechanism: solver.Mechanism
+    gamma: float
+    u_e: float
+    beta: float = solver.BETA_REF
+
+    @property
+    def key(self) -> str:
+        return self.mechanism.key
+
+    @property
+    def memo(self) -> tuple:
+        """What names the point's results in the memo: (key, gamma, u_e, beta)."""
+        return (self.mechanism.key, self.gamma, self.u_e, self.beta)
 
 
 @dataclass(frozen=True)
@@ -55,6 +87,11 @@ class Selection:
     @property
     def key(self) -> str:
         return self.mechanism.key
+
+    @property
+    def point(self) -> Point:
+        """The point the solver is asked about (mechanism, gamma, u_e, beta)."""
+        return Point(self.mechanism, self.gamma, self.u_e, self.beta)
 
     @property
     def case(self) -> int | None:
@@ -108,10 +145,10 @@ def _exact(v: float) -> str:
     return text if float(text) == float(v) else repr(float(v))
 
 
-def _in_domain(name, value, lo, hi, step, default, what, msgs: list, exact: bool = False) -> float:
-    """value snapped to step inside [lo, hi] (exact: kept as it is when inside); a number outside
-    is moved to the nearest bound and anything else replaced by default, with a message naming
-    the parameter."""
+def _in_domain(name, value, lo, hi, step, default, what, msgs: list, snap: bool = False) -> float:
+    """value inside [lo, hi], snapped to step if it came from a stepped control (snap); a number
+    outside is moved to the nearest bound and anything else replaced by default, with a message
+    naming the parameter."""
     v = _number(value)
     if v is None or not lo - 1e-9 <= v <= hi + 1e-9:
         use = default if v is None else (lo if v < lo else hi)
@@ -119,22 +156,22 @@ def _in_domain(name, value, lo, hi, step, default, what, msgs: list, exact: bool
         msgs.append(f"{name} must be a number in [{lo:g}, {hi:g}] for {what}, "
                     f"got {str(value)[:40]!r}; using {how}")
         v = use
-    elif exact:
-        return min(max(v, lo), hi)  # the URL's value as written (off the steps too)
-    return min(max(_snap(v, step), lo), hi)
+    elif snap:
+        return min(max(_snap(v, step), lo), hi)
+    return min(max(v, lo), hi)  # as given (off the steps too)
 
 
-def _point(sel: Selection, gamma, u_e, msgs: list, exact: bool = False) -> Selection:
-    """Validate gamma and u_e against the mechanism's reference domain (snapped to the sliders'
-    steps, or with exact kept as given)."""
+def _point(sel: Selection, gamma, u_e, msgs: list, snap=()) -> Selection:
+    """Validate gamma and u_e against the mechanism's reference domain; the coordinates named in
+    snap came from a stepped control and are snapped to the sliders' steps."""
     if gamma is not None:
         g0, g1 = solver.gamma_domain(sel.sensing)
         sel = replace(sel, gamma=_in_domain("gamma", gamma, g0, g1, GAMMA_STEP, DEFAULT.gamma,
-                                            f"{sel.sensing} sensing", msgs, exact))
+                                            f"{sel.sensing} sensing", msgs, "gamma" in snap))
     if u_e is not None:
         u0, u1 = solver.u_e_domain(sel.actuation)
         sel = replace(sel, u_e=_in_domain("u_e", u_e, u0, u1, U_E_STEP, DEFAULT.u_e,
-                                          f"{sel.actuation} actuation", msgs, exact))
+                                          f"{sel.actuation} actuation", msgs, "u_e" in snap))
     return sel
 
 
@@ -213,7 +250,7 @@ def parse_query(search) -> tuple[Selection, list[str]]:
         else:
             msgs.append("a mechanism needs actuation (moment, angle), sensing (curvature, slope, "
                         "displacement) and sign (+, -); using case 3")
-    sel = _point(sel, q.get("gamma", DEFAULT.gamma), q.get("u_e", DEFAULT.u_e), msgs, exact=True)
+    sel = _point(sel, q.get("gamma", DEFAULT.gamma), q.get("u_e", DEFAULT.u_e), msgs)
     if "beta" in q:
         sel = replace(sel, beta=_beta(q["beta"], msgs))
     mode, c = _mode_c(q.get("mode"), q.get("c"), msgs, sel)
@@ -258,6 +295,17 @@ def _pick(value, msgs: list) -> str | None:
     return pick_text(*got)
 
 
+def from_store(d) -> Selection | None:
+    """The Selection of a selection store's payload (Selection.to_dict; a callback payload:
+    validated again, nothing snapped), or None if it is not one."""
+    if not isinstance(d, dict):
+        return None
+    sel, msgs = from_controls(None, d.get("actuation"), d.get("sensing"), d.get("sign"), d.get("gamma"),
+                              d.get("u_e"), d.get("beta"), d.get("mode"), d.get("c"), d.get("tab"),
+                              d.get("pick"), snap=())
+    return None if msgs else sel
+
+
 def to_query(sel: Selection) -> str:
     """The canonical query string of a selection (case number when it is a reference case)."""
     items: list[tuple[str, str]] = []
@@ -279,11 +327,14 @@ def to_query(sel: Selection) -> str:
     return "?" + urlencode(items)
 
 
-def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c=None, tab=None, pick=None
-                  ) -> tuple[Selection, list[str]]:
+def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c=None, tab=None, pick=None,
+                  snap=("gamma", "u_e")) -> tuple[Selection, list[str]]:
     """Selection from control values (a callback payload: never trusted), with messages.
 
-    case wins over (actuation, sensing, sign) when it is a reference case number.
+    case wins over (actuation, sensing, sign) when it is a reference case number.  snap names
+    the coordinates that a stepped control gave (a slider, a map's cell: snapped to the
+    sliders' steps); the others are taken as they are (the selection store's, a point kept
+    across a change of mechanism), moved into the mechanism's domain where it changed.
     """
     msgs: list[str] = []
     sel = DEFAULT
@@ -307,7 +358,7 @@ def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c
         gamma = min(max(gv, g0), g1) if g0 - 0.2 <= gv <= g1 + 0.2 else gamma
     if uv is not None and -1e9 < uv < 1e9:
         u_e = min(max(uv, u0), u1) if u0 - 10.5 <= uv <= u1 + 10.5 else u_e
-    sel = _point(sel, gamma, u_e, msgs)
+    sel = _point(sel, gamma, u_e, msgs, snap)
     sel = replace(sel, beta=_beta(beta, msgs))
     m, cv = _mode_c(mode, c, msgs, sel)
     return replace(sel, mode=m, c=cv, tab=_tab(tab, msgs), pick=_pick(pick, msgs)), msgs

@@ -38,8 +38,8 @@ def warm_up(data: Data) -> None:
         if data.flow(solver.BETA_REF) is None:
             data.compute_flow(solver.BETA_REF)
         d = DEFAULT
-        if data.point(d.key, d.gamma, d.u_e, d.beta) is None:
-            data.compute_point(d.key, d.gamma, d.u_e, d.beta)
+        if data.point(d.point) is None:
+            data.compute_point(d.point)
     except Exception:  # noqa: BLE001 - a failed warm-up only costs time later
         log.exception("warm-up failed")
 

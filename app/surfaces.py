@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 from dash import ClientsideFunction, Input, Output, State, dcc, html, no_update
@@ -22,13 +23,15 @@ from scipy import ndimage
 import solver
 
 from . import jobs
-from .common import beta_text, selection_of
+from .common import beta_text, selection_answer, selection_of, selection_outputs, triggered_id
 from .data import Surface, band_edges
+from .query import from_controls
 from .figures import GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE, placeholder, typed
 
 __all__ = ["EFFICIENCIES", "EFFICIENCY_WORDS", "TRUNCATION_WORDS", "ready", "frequency_map", "stability_surface",
            "propulsion_maps", "band_segments", "band_labels",
-           "surfaces_view", "surfaces_job_view", "cache_name", "SURFACE_NODES", "layout", "register", "ETA_COLOURS", "FREQ_TICKS"]
+           "surfaces_view", "surfaces_job_view", "cache_name", "SURFACE_NODES", "layout", "register", "click_point",
+           "map_click_view", "ETA_COLOURS", "FREQ_TICKS"]
 
 log = logging.getLogger("app")
 
@@ -498,6 +501,34 @@ def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
             _status(atlas_msg, jobs.retried(request, _computed(beta))))
 
 
+def click_point(click) -> tuple[float, float] | None:
+    """(gamma, u_e) of a click on a surface map, or None if the payload is not one."""
+    try:
+        p = click["points"][0]
+        x, y = p["x"], p["y"]
+    except (TypeError, KeyError, IndexError):
+        return None
+    if isinstance(x, bool) or isinstance(y, bool) or not isinstance(x, (int, float)) \
+            or not isinstance(y, (int, float)) or not (math.isfinite(x) and math.isfinite(y)):
+        return None
+    return float(y), float(x)
+
+
+def map_click_view(click, current, message=None) -> tuple:
+    """The selection's outputs (app.common.selection_outputs) for a click on a map: the point
+    (gamma, u_e) of the cell clicked, on the sliders' steps (the atlas grid)."""
+    cur = selection_of(current)
+    if cur is None:
+        raise PreventUpdate
+    pt = click_point(click)
+    g0, g1 = solver.gamma_domain(cur.sensing)
+    u0, u1 = solver.u_e_domain(cur.actuation)
+    if pt is None or not (g0 - 0.05 <= pt[0] <= g1 + 0.05 and u0 - 0.5 <= pt[1] <= u1 + 0.5):
+        return selection_answer(None, ["could not read the clicked point; the selection is unchanged"], cur, message)
+    sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign, pt[0], pt[1], cur.beta)
+    return selection_answer(replace(sel, tab=cur.tab), msgs, cur, message)
+
+
 def _graph(gid, height, config=None):
     return dcc.Graph(id=gid, className="graph", style={"height": f"{height}px"},
                      figure=placeholder("loading…"), config={**GRAPH_CONFIG, **(config or {})})
@@ -550,9 +581,19 @@ def _text(status) -> str:
 
 
 def register(app, ctx) -> None:
+    @app.callback(*selection_outputs(), Input("freq-map", "clickData"), Input("stability", "clickData"),
+                  Input("propulsion", "clickData"), State("selection", "data"), State("message", "children"),
+                  prevent_initial_call=True)
+    def map_click(freq_click, stability_click, propulsion_click, current, message):
+        click = {"freq-map": freq_click, "stability": stability_click,
+                 "propulsion": propulsion_click}.get(triggered_id())
+        return map_click_view(click, current, message)
+
+    # asked by the page only for a surface it has no copy of (surface-ask, assets/flutter.js)
     @app.callback(Output("surface-data", "data"), Output("surface-status", "children"),
                   Output("surface-request", "data"),
-                  Input("surface-key", "data"), State("selection", "data"), State("surface-cached", "data"))
+                  Input("surface-ask", "data"), State("selection", "data"), State("surface-cached", "data"),
+                  prevent_initial_call=True)
     def surfaces(surface_key, selection, cached):
         *figs, status, request = surfaces_view(ctx, surface_key, selection, cached)
         return _data(surface_key, figs, status, request is no_update), status, request
@@ -570,7 +611,7 @@ def register(app, ctx) -> None:
     app.clientside_callback(ClientsideFunction("flutter", "surfaces"),
                             Output("freq-map", "figure"), Output("stability", "figure"),
                             Output("propulsion", "figure"), Output("surface-cached", "data"),
-                            Output("surface-status", "children", allow_duplicate=True),
+                            Output("surface-status", "children", allow_duplicate=True), Output("surface-ask", "data"),
                             Input("surface-key", "data"), Input("surface-data", "data"),
                             Input("propulsion-eta", "value"), Input("truncation-shade", "value"),
                             Input("stability-view", "value"),

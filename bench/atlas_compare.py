@@ -58,7 +58,7 @@ def compare(new: dict, old: dict):
 
 def decide(rows, n):
     for r in rows[:n]:
-        m = solver.Mechanism(*r["mechanism"].split("/"))
+        m = solver.Mechanism.parse(r["mechanism"])
         t = solver.critical(m, r["gamma"], r["u_e"], method="tracking")
         ref = [t.kind, t.mode or "", np.nan if t.c_cr is None else t.c_cr]
         agree = lambda v: v[0] == ref[0] and v[1] == ref[1] and (

@@ -143,7 +143,7 @@ def _mechanism_list(text):
                 out.append(mechanism(case=int(item)))
                 continue
             if item.count("/") == 2:
-                out.append(Mechanism(*item.split("/")))
+                out.append(Mechanism.parse(item))
                 continue
         except ValueError as exc:
             raise ValueError(f"--mechanisms item {item!r}: {exc}") from None

@@ -78,6 +78,38 @@ class Mechanism:
         """'actuation/sensing/sign', the mechanism's name in files and JSON."""
         return f"{self.actuation}/{self.sensing}/{self.sign}"
 
+    @classmethod
+    def parse(cls, key) -> "Mechanism":
+        """The mechanism of its key 'actuation/sensing/sign' (the inverse of `key`).
+
+        Parameters
+        ----------
+        key : str
+            'actuation/sensing/sign', e.g. 'moment/slope/+'.
+
+        Returns
+        -------
+        Mechanism
+
+        Raises
+        ------
+        ValueError
+            If key is not a string of three '/'-separated parts naming an actuation, a sensing
+            and a sign.
+
+        Examples
+        --------
+        >>> Mechanism.parse("angle/displacement/-") == CASES[6]
+        True
+        >>> Mechanism.parse(CASES[3].key) == CASES[3]
+        True
+        """
+        parts = key.split("/") if isinstance(key, str) else []
+        if len(parts) != 3:
+            raise ValueError(f"a mechanism key must be 'actuation/sensing/sign' (e.g. 'moment/slope/+'), "
+                             f"got {str(key)[:60]!r}")
+        return cls(*parts)
+
     @property
     def case(self) -> int | None:
         """Reference case number 1-6, or None."""

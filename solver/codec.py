@@ -140,7 +140,7 @@ def _dec(kind: str, v):
         return Label.parse(v)
     if k == "m":
         from ._laws import Mechanism
-        return Mechanism(*str(v).split("/"))
+        return Mechanism.parse(str(v))
     if k == "F":
         return np.array(v, dtype=object).astype(float) if np.size(v) else np.array(v, dtype=float)
     if k == "Z":
@@ -332,7 +332,7 @@ def _decode_sweep(d: dict):
     types = {"kind": ("<U26", ""), "mode": ("<U16", ""), "band": (int, 0), "positive_thrust": (bool, False),
              "truncation_sensitive": (bool, False)}
     f = {n: cells(n, *types.get(n, (float, np.nan))) for n in SWEEP_FIELDS}
-    return SweepResult(Mechanism(*str(d["mechanism"]).split("/")), np.array(d["gamma"], float),
+    return SweepResult(Mechanism.parse(str(d["mechanism"])), np.array(d["gamma"], float),
                        np.array(d["u_e"], float), float(d["beta"]), _dec("i", d["branches"]),
                        fallbacks=_dec("i", d["fallbacks"]), **f)
 
@@ -491,7 +491,7 @@ def _sweep_from_arrays(z, meta: dict):
         kind = np.array(KINDS, dtype="<U26")[z["kind"].astype(int)]
         opt = {k: (z[k].astype(bool if k == "truncation_sensitive" else float) if k in z.files else None)
                for k in OPTIONAL}
-        return SweepResult(Mechanism(*str(meta["mechanism"]).split("/")), z["gamma"], z["u_e"],
+        return SweepResult(Mechanism.parse(str(meta["mechanism"])), z["gamma"], z["u_e"],
                            float(meta["beta"]), int(meta["branches"]), z["c_cr"], z["omega_cr"], kind,
                            z["band"].astype(int), z["mode"], *(z[k].astype(float) for k in _FLOAT32),
                            z["positive_thrust"], int(meta["fallbacks"]), **opt)

@@ -23,7 +23,7 @@ from app import beam3d, controls, figures, flow, layout, point, surfaces
 from app import data as app_data
 from app.common import Context, point_token
 from app.data import Data, Surface, band_edges, decode_sweep, encode_sweep, surface_grid
-from app.query import DEFAULT, Selection, from_controls, parse_query, to_query
+from app.query import DEFAULT, Point, Selection, from_controls, parse_query, to_query
 from support import wait_until
 
 CASE3, CASE6 = solver.CASES[3], solver.CASES[6]
@@ -56,7 +56,7 @@ def ctx(data):
 @pytest.fixture(scope="session")
 def point3(data):
     """Critical point and loci of case 3 at the docs/model.md check point (computed once)."""
-    return data.compute_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
+    return data.compute_point(Point(CASE3, 0.85, 5.0, solver.BETA_REF))
 
 
 def _sel(**kw):
@@ -157,11 +157,11 @@ def test_from_controls_clamps_point_to_new_domain():
 def test_atlas_surface_and_point(data):
     r, source = data.surface(CASE3.key, solver.BETA_REF)
     assert source == "atlas" and r.c_cr.shape == (7, 6)
-    pt = data.atlas_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
+    pt = data.atlas_point(Point(CASE3, 0.85, 5.0, solver.BETA_REF))
     assert pt["kind"] == "flutter" and pt["source"] == "atlas"
     assert pt["omega_cr"] == pytest.approx(3.94, rel=5e-3) and pt["c_cr"] == pytest.approx(2.28, rel=5e-3)
-    assert data.atlas_point(CASE3.key, 0.86, 5.0, solver.BETA_REF) is None  # not a grid node
-    assert data.atlas_point(CASE3.key, 0.85, 5.0, 0.5) is None  # another beta
+    assert data.atlas_point(Point(CASE3, 0.86, 5.0, solver.BETA_REF)) is None  # not a grid node
+    assert data.atlas_point(Point(CASE3, 0.85, 5.0, 0.5)) is None  # another beta
     assert data.surface(solver.CASES[1].key, solver.BETA_REF) == (None, "")  # not in the atlas
 
 
@@ -173,7 +173,7 @@ def test_surface_and_point_carry_the_trailing_edge_fields(data, point3):
     np.testing.assert_array_equal(r.eta_te, raw.eta_te)
     np.testing.assert_array_equal(r.thrust_te, raw.thrust_te)
     assert r.truncation_sensitive is None  # the tiny atlas was swept without the check
-    pt = data.atlas_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
+    pt = data.atlas_point(Point(CASE3, 0.85, 5.0, solver.BETA_REF))
     _, wf = solver.waveform(CASE3, 0.85, 5.0)
     for k in ("eta_te", "thrust_te", "power_te"):
         assert pt[k] == pytest.approx(getattr(wf, k), rel=1e-5)  # float32 in the atlas
@@ -227,7 +227,7 @@ def test_memo_values_are_kept_decoded_while_their_text_is_unchanged(data):
 
 
 def test_point_is_memoised(data, point3):
-    assert data.point(CASE3.key, 0.85, 5.0, solver.BETA_REF) == json.loads(json.dumps(point3))
+    assert data.point(Point(CASE3, 0.85, 5.0, solver.BETA_REF)) == json.loads(json.dumps(point3))
     crit = point3["critical"]
     assert crit["kind"] == "flutter" and crit["omega_cr"] == pytest.approx(3.94, rel=5e-3)
     assert {lc["mode"] for lc in point3["loci"]} >= {str(k) for k in range(11)}
@@ -402,7 +402,7 @@ def test_propulsion_maps_and_metrics(data):
     marked = _trace(fig, "eta_above_1")
     np.testing.assert_array_equal(np.isfinite(figures.untyped(marked["z"])), above)
     np.testing.assert_array_equal(figures.untyped(_trace(fig, "PSF")["z"]), r.psf.astype(np.float32))
-    pt = data.atlas_point(CASE3.key, 0.85, 5.0, solver.BETA_REF)
+    pt = data.atlas_point(Point(CASE3, 0.85, 5.0, solver.BETA_REF))
     rows = dict(point.metrics_rows(pt))
     assert rows["kind"] == "flutter" and rows["η"] == f"{pt['eta']:.4g}" and rows["PSF"] == f"{pt['psf']:.4g}"
     assert rows["thrust"] in ("positive", "negative (drag)") and rows["source"] == "precomputed atlas"
@@ -437,7 +437,7 @@ def test_propulsion_offers_the_trailing_edge_efficiency(data):
         np.testing.assert_array_equal(np.isfinite(figures.untyped(marked["z"])), drag)
     titles = fig["layout"]["meta"]["titles"]
     assert fig["layout"]["annotations"][0]["text"] == titles["eta"] and "te" in titles["eta_te"]
-    v1 = Surface(**{**{f.name: getattr(r, f.name) for f in dataclasses.fields(r)}, "eta_te": None, "thrust_te": None})
+    v1 = Surface.of(dataclasses.replace(r.result, eta_te=None, thrust_te=None))
     old = surfaces.propulsion_maps(v1)  # an atlas of format version 1: says so, draws no eta_te
     assert "version 1" in old["layout"]["meta"]["titles"]["eta_te"]
     assert not [t for t in old["data"] if (t.get("meta") or {}).get("group") == "eta_te"]
@@ -457,7 +457,8 @@ def test_frequency_map_shades_truncation_sensitive_regions():
     assert "two more branches" in legend["name"] and "> 1 %" in legend["name"]
     assert f"({100 * r.truncation_sensitive.mean():.1f} % of the map)" in legend["name"]
     assert "44.5 %" in legend["name"]
-    unchecked = surfaces.frequency_map(dataclasses.replace(r, truncation_sensitive=None), band_edges("pinned"))
+    unchecked = surfaces.frequency_map(Surface.of(dataclasses.replace(r.result, truncation_sensitive=None)),
+                                      band_edges("pinned"))
     assert not any(t.get("name") == "truncation-sensitive" for t in unchecked["data"])
     assert any("no truncation check" in (t.get("name") or "") for t in unchecked["data"])
 
@@ -728,7 +729,7 @@ def test_argand_marker_patch(ctx, point3):
 
 def test_metrics_preview_while_dragging(ctx):
     rows = point.metrics_preview_view(ctx, 0.7, None, _sel())
-    pt = ctx.data.atlas_point(CASE3.key, 0.7, 5.0, solver.BETA_REF)
+    pt = ctx.data.atlas_point(Point(CASE3, 0.7, 5.0, solver.BETA_REF))
     assert f"{pt['c_cr']:.4g}" in str(rows)
 
 
@@ -774,7 +775,7 @@ def test_new_point_answered_at_once(ctx, data):
     """A point never computed: the Argand diagram's and the inspector's callbacks compute its
     loci at once (one computation), with the numbers of the solver."""
     sel = _sel(gamma=0.62, u_e=4.4)
-    assert data.point(CASE3.key, 0.62, 4.4, solver.BETA_REF) is None
+    assert data.point(Point(CASE3, 0.62, 4.4, solver.BETA_REF)) is None
     fig, rows, status, request, token = point.point_view(ctx, sel)
     assert request is no_update and token["gamma"] == 0.62 and status == ""
     cp = solver.critical(solver.CASES[3], 0.62, 4.4)

@@ -66,7 +66,7 @@ def test_critical_point_waveform_and_truncation(point):
     key = "angle/curvature/+"
     r = solver.load_shipped_atlas([key])[key]
     i, j = np.argwhere(r.kind == "none")[0]
-    none = solver.critical(solver.Mechanism(*key.split("/")), float(r.gamma[i]), float(r.u_e[j]))
+    none = solver.critical(solver.Mechanism.parse(key), float(r.gamma[i]), float(r.u_e[j]))
     assert none.kind == "none" and none.c_cr is None and none.band is None and none.mode is None
     assert codec.encode(none)["c_cr"] is None
     round_trips(none)
@@ -132,8 +132,9 @@ def test_loci_one_schema(point):
 
 def test_the_app_memo_holds_the_loci_schema(tmp_path):
     from app.data import Data
+    from app.query import Point
     data = Data(tmp_path / "no-atlas", tmp_path / "cache")
-    out = data.compute_point(solver.CASES[3].key, 0.85, 5.0, solver.BETA_REF)
+    out = data.compute_point(Point(solver.CASES[3], 0.85, 5.0, solver.BETA_REF))
     p, loci, crossings = codec.decode_loci(out)  # the same schema, and the same records as the API
     ref = solver.gain_loci(solver.CASES[3], 0.85, 5.0)
     assert p == "c"

@@ -27,7 +27,7 @@ FLOW_LIMIT = {"moment": 8.99, "angle": 18.12}
 
 
 def _mech(key):
-    return Mechanism(*key.split("/"))
+    return Mechanism.parse(key)
 
 
 # --------------------------------------------------------------------------- spectrum check

@@ -25,12 +25,13 @@ from solver.store import open_cache
 from app import flow, jobs, point, surfaces
 from app.common import Context
 from app.data import Data
-from app.query import DEFAULT
+from app.query import DEFAULT, Point
 from app.server import health
 from support import wait_until
 
 KEY, G, U = DEFAULT.key, DEFAULT.gamma, DEFAULT.u_e  # case 3 at (0.85, 5), a tiny-atlas node
 B = solver.BETA_REF
+P = DEFAULT.point
 
 
 class Planted:
@@ -57,26 +58,26 @@ def _selection(**kw) -> dict:
 
 
 def test_damaged_memo_entries_are_discarded_reported_and_recomputed(data, caplog):
-    first = data.compute_point(KEY, G, U, B)
+    first = data.compute_point(P)
     files = _memo_files(data)
     assert files, "the loci are stored as a file of the memo"
     for f in files:
         f.write_bytes(b"\x00\xffnot json")
     with caplog.at_level(logging.WARNING, logger="app"):
-        assert data.point(KEY, G, U, B) is None
+        assert data.point(P) is None
     assert "damaged memo entry" in caplog.text
     # the page says so once, and files the recomputation (a background run)
     fig, rows, status, request, token = point.point_view(Context(data), _selection(), compute=False)
     assert "damaged" in status and request["key"] == KEY and token is None
-    assert not data.discarded("point", KEY, G, U, B)
-    again = data.compute_point(KEY, G, U, B)
-    assert again == first and data.point(KEY, G, U, B) == first
+    assert not data.discarded("point", *P.memo)
+    again = data.compute_point(P)
+    assert again == first and data.point(P) == first
     # computed in the request, and the page says so
     for f in _memo_files(data):
         f.write_bytes(b"\x00\xffnot json")
     fig, rows, status, request, token = point.point_view(Context(data), _selection())
     assert "damaged" in status and "computed again" in status and request is no_update and token["key"] == KEY
-    assert data.point(KEY, G, U, B) == first
+    assert data.point(P) == first
 
 
 def test_damaged_inline_entries_and_deleted_files(data):
@@ -94,11 +95,11 @@ def test_damaged_inline_entries_and_deleted_files(data):
 
 
 def test_memo_folder_deleted_while_serving(data):
-    first = data.compute_point(KEY, G, U, B)
+    first = data.compute_point(P)
     shutil.rmtree(data.cache_dir / "memo")
-    got = data.point(KEY, G, U, B)
+    got = data.point(P)
     assert got is None or got == first
-    assert data.compute_point(KEY, G, U, B) == first
+    assert data.compute_point(P) == first
     body, status = health(data)
     assert status in (200, 503) and body["atlas"] == "ok"
 
@@ -106,9 +107,9 @@ def test_memo_folder_deleted_while_serving(data):
 def test_planted_pickle_is_refused_not_unpickled(data, tmp_path):
     marker = tmp_path / "unpickled"
     raw = diskcache.Cache(str(data.cache_dir / "memo"))  # diskcache's default Disk pickles
-    raw.set(data._memo_key("point", KEY, G, U, B), Planted(marker))
+    raw.set(data._memo_key("point", *P.memo), Planted(marker))
     raw.close()
-    assert data.point(KEY, G, U, B) is None and data.discarded("point", KEY, G, U, B)
+    assert data.point(P) is None and data.discarded("point", *P.memo)
     assert not marker.exists()
     # the solver's cache too
     from solver import _cache
@@ -130,15 +131,15 @@ def test_cache_size_limit_evicts_old_entries_and_keeps_serving(tiny_atlas, tmp_p
     points = [(g, u) for g in (0.85, 0.7, 0.55) for u in (3.0, 5.0, 7.0)]  # ~45 kB of loci each
     results = []
     for g, u in points:
-        results.append(d.compute_point(KEY, g, u, B))
+        results.append(d.compute_point(Point(DEFAULT.mechanism, g, u, B)))
         assert d.memo().volume() <= d.memo_limit
-        assert d.point(KEY, g, u, B) == results[-1]
-    kept = [d.point(KEY, g, u, B) is not None for g, u in points]
+        assert d.point(Point(DEFAULT.mechanism, g, u, B)) == results[-1]
+    kept = [d.point(Point(DEFAULT.mechanism, g, u, B)) is not None for g, u in points]
     assert kept == sorted(kept) and 3 <= sum(kept) < len(points)  # the oldest went first
     assert not d.discarded("point", KEY, *points[0], B)  # evicted, not damaged
     fig, rows, status, request, token = point.point_view(Context(d), _selection(gamma=0.85, u_e=3.0), compute=False)
     assert request["gamma"] == 0.85 and status == ""  # an evicted point is simply recomputed
-    assert d.compute_point(KEY, *points[0], B) == results[0]
+    assert d.compute_point(Point(DEFAULT.mechanism, *points[0], B)) == results[0]
 
 
 def test_failed_memo_write_still_returns_the_result(data, monkeypatch, caplog):
@@ -146,7 +147,7 @@ def test_failed_memo_write_still_returns_the_result(data, monkeypatch, caplog):
         raise OSError(28, "No space left on device")
     monkeypatch.setattr(data.memo(), "set", full)
     with caplog.at_level(logging.WARNING, logger="app"):
-        out = data.compute_point(KEY, G, U, B)
+        out = data.compute_point(P)
     assert out["critical"]["success"] and "could not memoise" in caplog.text
     cp = solver.critical(solver.CASES[3], G, U)
     assert out["critical"]["c_cr"] == pytest.approx(cp.c_cr, rel=1e-12)
@@ -173,7 +174,7 @@ def _damage(atlas: Path, how: str) -> Path:
 def test_damaged_atlas_is_reported_and_surfaces_are_computed(tiny_atlas, tmp_path, how, says):
     cache = tmp_path / "cache"
     good = Data(tiny_atlas, cache)
-    finished = good.compute_point(KEY, G, U, B)  # a result finished before the damage
+    finished = good.compute_point(P)  # a result finished before the damage
     atlas = _damage(Path(shutil.copytree(tiny_atlas, tmp_path / "atlas")), how)
     d = Data(atlas, cache)
     got, msg = d.atlas()
@@ -184,7 +185,7 @@ def test_damaged_atlas_is_reported_and_surfaces_are_computed(tiny_atlas, tmp_pat
     sel = _selection()
     *figs, status_div, request = surfaces.surfaces_view(ctx, {"key": KEY, "beta": B}, sel)
     assert request["key"] == KEY and says in json.dumps(status_div, default=str)
-    assert d.point(KEY, G, U, B) == finished  # not lost
+    assert d.point(P) == finished  # not lost
     fig, rows, status_text, request, token = point.point_view(ctx, sel)
     assert request is no_update and token["key"] == KEY  # answered from the memo
 
@@ -205,7 +206,7 @@ def quick_watch(monkeypatch):
 def test_watch_refiles_a_run_that_ended_without_a_result(data, quick_watch):
     sel = _selection()
     request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
-    assert data.point(KEY, G, U, B) is None
+    assert data.point(P) is None
     req, text, seen = jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)
     assert req["retry"] == 1 and req["t"] > 1.0 and "stopped before it finished" in text \
         and "attempt 2 of 3" in text and seen is no_update
@@ -234,10 +235,10 @@ def test_watch_refiles_a_run_killed_after_storing_its_result(data, quick_watch):
     The same run having returned, still alive, or not forked by the job host: nothing to do."""
     sel = _selection()
     request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
-    data.compute_point(KEY, G, U, B)  # the result is stored
+    data.compute_point(P)  # the result is stored
     marks, gone = _Marks(), 2 ** 22 + 12345
     ctx = Context(data, None, marks)
-    data.memo_set({"pid": gone, "t": 1.0, "hosted": True}, "job", "point", KEY, G, U, B)
+    data.memo_set({"pid": gone, "t": 1.0, "hosted": True}, "job", "point", P)
     req, text, _ = jobs.watch_view(ctx, "point", point.ready, False, request, sel, 0, None)
     assert req["retry"] == 1 and req["t"] > 1.0 and "stopped before it finished" in text
     assert not jobs.delivered(ctx, "point", request) and jobs.delivered(ctx, "point", req)  # another run's note
@@ -245,10 +246,10 @@ def test_watch_refiles_a_run_killed_after_storing_its_result(data, quick_watch):
     with pytest.raises(PreventUpdate):
         jobs.watch_view(ctx, "point", point.ready, False, request, sel, 0, None)
     marks.pids.clear()
-    data.memo_set({"pid": os.getpid(), "t": 1.0, "hosted": True}, "job", "point", KEY, G, U, B)
+    data.memo_set({"pid": os.getpid(), "t": 1.0, "hosted": True}, "job", "point", P)
     with pytest.raises(PreventUpdate):  # alive: still handing it on
         jobs.watch_view(ctx, "point", point.ready, False, request, sel, 0, None)
-    data.memo_set({"pid": gone, "t": 1.0}, "job", "point", KEY, G, U, B)
+    data.memo_set({"pid": gone, "t": 1.0}, "job", "point", P)
     with pytest.raises(PreventUpdate):  # forked by the server (no job host): as stored
         jobs.watch_view(ctx, "point", point.ready, False, request, sel, 0, None)
 
@@ -285,9 +286,9 @@ def test_watch_leaves_finished_cancelled_and_still_working_runs_alone(data, quic
     jobs.started(Context(data), "point", request)
     with pytest.raises(PreventUpdate):
         jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)
-    data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", KEY, G, U, B)  # gone
+    data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", P)  # gone
     assert jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)[0]["retry"] == 1
-    data.memo_set({"pid": os.getpid(), "t": 0.5}, "job", "point", KEY, G, U, B)  # an older run's
+    data.memo_set({"pid": os.getpid(), "t": 0.5}, "job", "point", P)  # an older run's
     assert jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)[0]["retry"] == 1
     with pytest.raises(PreventUpdate):  # still running
         jobs.watch_view(Context(data), "point", point.ready, True, request, sel, 0, None)
@@ -299,7 +300,7 @@ def test_watch_leaves_finished_cancelled_and_still_working_runs_alone(data, quic
     assert req is no_update and text is no_update and seen == {"cancels": 1}
     with pytest.raises(PreventUpdate):  # a stale request (the selection moved on)
         jobs.watch_view(Context(data), "point", point.ready, False, {**request, "gamma": 0.7}, sel, 0, None)
-    data.compute_point(KEY, G, U, B)
+    data.compute_point(P)
     with pytest.raises(PreventUpdate):  # finished: nothing to do
         jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)
     for forged in (None, "x", [], {"retry": "many"}):  # forged payloads: no update, no error
@@ -317,7 +318,7 @@ def test_watch_after_results_arrived_neither_retries_nor_says_cancelled(data, qu
     ctx = Context(data)
     sel = _selection()
     request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
-    data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", KEY, G, U, B)  # has exited
+    data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", P)  # has exited
     calls = []
 
     def arrives_meanwhile(ctx_, sel_):  # not there at the first look, there after the wait

@@ -1011,7 +1011,7 @@ def site(tiny_atlas, tmp_path_factory):
     app = create_app(data, warm=False)
     # the loci of the default point and the loci in u_e in the memo: the inspector, the Argand
     # diagrams and the flow pick then draw real data for the (hostile) selections below
-    data.compute_point(DEFAULT.key, DEFAULT.gamma, DEFAULT.u_e, DEFAULT.beta)
+    data.compute_point(DEFAULT.point)
     data.compute_flow(solver.BETA_REF)
     client = app.server.test_client()
     deps = client.get("/_dash-dependencies").get_json()

@@ -133,7 +133,7 @@
   window.dash_clientside = Object.assign({}, window.dash_clientside);
   window.dash_clientside.flutter = {
     /* the surface figures: from the server (surface-data) or, for a surface seen before, from
-       this page's copy (the server then sends nothing: it reads surface-cached) */
+       this page's copy; the server is asked (surface-ask) only for a surface the page has not */
     surfaces: function (key, data, eta, shade, view, cached, selection) {
       var C = window.dash_clientside, nu = C.no_update;
       var trig = (C.callback_context.triggered || []).map(function (t) { return t.prop_id; });
@@ -150,20 +150,29 @@
           surfaces[data.name] = data;
           names = (cached || []).concat([data.name]);
         }
-        if (data.name === name && !late) { return show(data.figures).concat([names, nu]); }
+        if (data.name === name && !late) { return show(data.figures).concat([names, nu, nu]); }
         // another surface's answer (an older key's), or a part after the whole: nothing to
         // draw, unless another input came in the same call (Dash merges the inputs that
         // changed while a call was pending: the new key, whose copy is shown below).  An older
         // key's background run wrote its status line as it ended: the shown surface's again
         var status = data.final && data.name !== name ? (hit ? hit.status : '') : nu;
-        if (trig.length === 1) { return [nu, nu, nu, names, status]; }
+        if (trig.length === 1) { return [nu, nu, nu, names, status, nu]; }
       }
-      if (!hit) { return [nu, nu, nu, names, nu]; }
+      if (!hit) {
+        var ask = key && trig.indexOf('surface-key.data') >= 0 ? {key: key.key, beta: key.beta} : nu;
+        return [nu, nu, nu, names, nu, ask];
+      }
       var figs = show(hit.figures);
       if (trig.indexOf('propulsion-eta.value') >= 0 && trig.length === 1) { figs[0] = figs[1] = nu; }
       if (trig.indexOf('truncation-shade.value') >= 0 && trig.length === 1) { figs[1] = figs[2] = nu; }
       if (trig.indexOf('stability-view.value') >= 0 && trig.length === 1) { figs[0] = figs[2] = nu; }
-      return figs.concat([names, hit.status]);
+      return figs.concat([names, hit.status, nu]);
+    },
+    /* the loci in u_e: asked for only while their tab is shown and the page has another beta's */
+    flowAsk: function (key, tab, shown) {
+      var C = window.dash_clientside;
+      if (tab !== 'u_e' || !key || key.beta === shown) { return C.no_update; }
+      return {beta: key.beta};
     },
     /* the 3D view's address, once the page's figures are drawn: its client (a WebGL scene in
        the page's own main thread) starts after them, not in the middle of the first load */
