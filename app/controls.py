@@ -18,7 +18,7 @@ from dash.exceptions import PreventUpdate
 import solver
 
 from .common import point_text, selection_answer, selection_of, selection_outputs, slider_marks
-from .query import DEFAULT, TABS, Selection, from_controls, parse_query
+from .query import DEFAULT, TABS, Selection, from_controls, parse_query, to_query
 
 __all__ = ["controls_selection", "select_view", "case_options", "case_name", "slider_marks", "point_text",
            "layout", "register", "SENSING_WORDS", "CONTROLS"]
@@ -56,7 +56,8 @@ def controls_selection(change, cur: Selection | None) -> tuple[Selection, list[s
     selection's eigenvalue."""
     change = change if isinstance(change, dict) else {}
     if "url" in change or cur is None:
-        return (*parse_query(change.get("url")), True)
+        sel, msgs = parse_query(change.get("url"))
+        return sel, msgs, to_query(sel) != (change.get("url") or "?")  # an address put right: shown
     if set(change) & {"tab"} and not set(change) & set(CONTROLS[:-1]):
         tab = change.get("tab")
         return replace(cur, tab=tab if tab in TABS else cur.tab), [], tab not in TABS
@@ -70,8 +71,9 @@ def controls_selection(change, cur: Selection | None) -> tuple[Selection, list[s
     sel, msgs = from_controls(None if case == "custom" else case, *mech.values(),
                               change.get("gamma", cur.gamma), change.get("u_e", cur.u_e),
                               change.get("beta", cur.beta), snap=snap)
-    if sel.point == cur.point:
-        return cur, msgs, True  # nothing moved: the inspected eigenvalue is kept
+    if sel.point == cur.point:  # nothing moved: the inspected eigenvalue is kept
+        shown = {**cur.to_dict(), "case": cur.case if cur.case is not None else "custom"}  # a control showing
+        return cur, msgs, bool(msgs) or any(v != shown.get(n) for n, v in change.items() if n != "t")  # another: back
     return replace(sel, tab=cur.tab), msgs, bool(msgs)
 
 

@@ -589,7 +589,10 @@ def register(app, ctx) -> None:
                  "propulsion": propulsion_click}.get(triggered_id())
         return map_click_view(click, current, message)
 
-    # asked by the page only for a surface it has no copy of (surface-ask, assets/flutter.js)
+    # asked by the page only for a surface it has no copy of (assets/flutter.js)
+    app.clientside_callback(ClientsideFunction("flutter", "surfaceAsk"), Output("surface-ask", "data"),
+                            Input("surface-key", "data"), prevent_initial_call=True)
+
     @app.callback(Output("surface-data", "data"), Output("surface-status", "children"),
                   Output("surface-request", "data"),
                   Input("surface-ask", "data"), State("selection", "data"), State("surface-cached", "data"),
@@ -611,7 +614,7 @@ def register(app, ctx) -> None:
     app.clientside_callback(ClientsideFunction("flutter", "surfaces"),
                             Output("freq-map", "figure"), Output("stability", "figure"),
                             Output("propulsion", "figure"), Output("surface-cached", "data"),
-                            Output("surface-status", "children", allow_duplicate=True), Output("surface-ask", "data"),
+                            Output("surface-status", "children", allow_duplicate=True),
                             Input("surface-key", "data"), Input("surface-data", "data"),
                             Input("propulsion-eta", "value"), Input("truncation-shade", "value"),
                             Input("stability-view", "value"),

@@ -98,14 +98,14 @@ class App:
 
 
 def boot(props: dict, search: str) -> set:
-    """What the page's clientside boot (app/controls.py) sets as its layout arrives, applied to a
-    simulated page's props {(id, prop): value}: the layout's selection into the features' stores,
-    and url-check where the address (search) is not the layout's canonical query (the selection
-    callback then reads the address).  Returns the (id, prop) set."""
+    """What the page's clientside boot (app/assets/controls.js) sets as its layout arrives, applied
+    to a simulated page's props {(id, prop): value}: the layout's selection and its view into the
+    features' stores, and url-check where the address (search) is not the layout's canonical
+    query (the controls' callback then reads the address).  Returns the (id, prop) set."""
     got = props.get(("boot", "data"))
     changed = set()
     if isinstance(got, dict):
-        for k in ("selection", "surface-key", "point-key"):
+        for k in ("selection", "view", "surface-key", "point-key"):
             props[(k, "data")] = got[k]
             changed.add((k, "data"))
     if not isinstance(got, dict) or got.get("query") != search:

@@ -104,12 +104,16 @@ SAFE_GAMMA, SAFE_U_E = (0.3, 0.9), (0.1, 9.0)  # inside every mechanism's domain
 CASES = (1, 2, 3, 4, 5, 6)
 
 # (first output id, first input id) -> short name of the callback, for the report
-NAMES = {("url", "url"): "sync", ("surface-data", "surface-key"): "surfaces",
-         ("surface-data", "surface-request"): "surfaces_job", ("argand", "selection"): "argand_marker",
-         ("argand", "point-key"): "point", ("argand", "point-request"): "point_job",
-         ("metrics", "gamma"): "metrics_preview",
-         ("inspector", "selection"): "inspector", ("compare", "pin"): "pin",
-         ("flow", "surface-key"): "flow", ("flow", "flow-request"): "flow_job"}
+NAMES = {("selection", "control-change"): "sync", ("selection", "freq-map"): "map_click",
+         ("selection", "argand"): "locus_click", ("selection", "flow"): "flow_click",
+         ("selection", "design-table"): "design_pick", ("surface-data", "surface-ask"): "surfaces",
+         ("surface-data", "surface-request"): "surfaces_job", ("argand", "selection"): "point",
+         ("argand", "point-request"): "point_job", ("metrics", "slider-drag"): "metrics_preview",
+         ("compare", "pin"): "pin", ("flow", "flow-ask"): "flow", ("flow", "flow-request"): "flow_job"}
+SELECTION = ("sync", "map_click", "locus_click", "flow_click", "design_pick")  #: callbacks that set the selection
+#: the controls whose changes the page sends as control-change (app/assets/controls.js), by name
+CONTROLS = {"case": "case", "actuation": "actuation", "sensing": "sensing", "sign": "sign", "gamma": "gamma",
+            "u_e": "u_e", "beta": "beta", "mode": "mode", "argand-tabs": "tab"}
 
 
 try:
@@ -310,6 +314,7 @@ class User:
         self.viser_page_loaded = False
         self.pins = 0
         self.wave_hint = ""  # what the 3D view must show: the label of the last inspected eigenpair
+        self.surfaces_held: set = set()  # the names of the surfaces the page holds (assets/flutter.js)
 
     # --- HTTP ---------------------------------------------------------------
     def _http(self, method, path, kind, fast=False, body=None, base=None, headers=None):
@@ -398,6 +403,7 @@ class User:
             self._bad("get_dependencies: not a list of callbacks")
         self.deps = [Dep(i, d) for i, d in enumerate(deps)]
         self.props = {}
+        self.surfaces_held = set()
         self._walk(layout)
         self.session = self.props.get(("session", "data"))
         if not isinstance(self.session, str):
@@ -413,7 +419,8 @@ class User:
         # the layout's selection into the features' stores, and url-check where the address is
         # not the layout's canonical query (the URL-sync callback then reads it)
         initial = [d for d in self.deps if d.initial and not d.clientside]
-        self._run(initial, changed=mounted | boot(self.props, search))
+        booted = boot(self.props, search)
+        self._run(initial, changed=mounted | booted | self._page(booted))
         self.stats.page_loads.append(1000 * (time.perf_counter() - t0))
 
     def _walk(self, node):
@@ -430,6 +437,44 @@ class User:
                     self._walk(v)
 
     # --- callbacks ------------------------------------------------------------
+    def _page(self, new: set) -> set:
+        """What the page's clientside callbacks (app/assets/*.js) set after the props `new`
+        changed; returns the props they changed that callbacks listen to.  The view goes into
+        the controls (values the page puts there are no change); a control's change (or the
+        address the layout was not built for) becomes control-change; a surface the page does
+        not hold is asked for (surface-ask), the loci in u_e while their tab is shown (flow-ask)."""
+        val, more = self.props.get, set()
+        view = val(("view", "data"))
+        if ("view", "data") in new and isinstance(view, dict):
+            for (cid, prop), v in {("case", "value"): view.get("case"), ("actuation", "value"): view.get("actuation"),
+                                   ("sensing", "value"): view.get("sensing"), ("sign", "value"): view.get("sign"),
+                                   ("gamma", "value"): (view.get("gamma") or {}).get("value"),
+                                   ("u_e", "value"): (view.get("u_e") or {}).get("value"),
+                                   ("beta", "value"): view.get("beta"), ("mode", "value"): view.get("mode"),
+                                   ("mode", "options"): view.get("mode_options"),
+                                   ("argand-tabs", "value"): view.get("tab"), ("url", "search"): view.get("query")
+                                   }.items():
+                self.props[(cid, prop)] = v
+        change = {CONTROLS[c]: val((c, p)) for c, p in new if p == "value" and c in CONTROLS}
+        if ("url-check", "data") in new and isinstance(val(("url-check", "data")), dict):
+            change = {"url": val(("url-check", "data")).get("search")}
+        if change:
+            self.props[("control-change", "data")] = {**change, "t": time.time()}
+            more.add(("control-change", "data"))
+        data = val(("surface-data", "data"))
+        if ("surface-data", "data") in new and isinstance(data, dict) and data.get("final"):
+            self.surfaces_held.add(data.get("name"))
+        key = val(("surface-key", "data"))
+        if ("surface-key", "data") in new and isinstance(key, dict) and \
+                f"{key.get('key')}|{key.get('beta')!r}" not in self.surfaces_held:
+            self.props[("surface-ask", "data")] = {"key": key.get("key"), "beta": key.get("beta")}
+            more.add(("surface-ask", "data"))
+        if {("surface-key", "data"), ("argand-tabs", "value")} & new and isinstance(key, dict) and \
+                val(("argand-tabs", "value")) == "u_e" and key.get("beta") != val(("flow-shown", "data")):
+            self.props[("flow-ask", "data")] = {"beta": key.get("beta")}
+            more.add(("flow-ask", "data"))
+        return more
+
     def _body(self, dep: Dep, changed: set) -> dict:
         val = self.props.get
         multi = dep.output.startswith("..")
@@ -534,7 +579,7 @@ class User:
     def _check(self, dep: Dep, out: dict):
         """Content checks: the selection asked for, atlas surfaces with data, figures with data."""
         n = dep.name
-        if n == "sync":
+        if n in SELECTION:
             # it sends only what changes: an output left out is the page's as it was
             shown = lambda key: out.get(key, self.props.get(key))  # noqa: E731
             sel = shown(("selection", "data"))
@@ -546,8 +591,9 @@ class User:
             for k in ("gamma", "u_e"):
                 if k in self.expect and abs(float(sel[k]) - self.expect[k]) > 1e-9:
                     self._bad(f"sync: selection {k} = {sel[k]}, expected {self.expect[k]} ({self.expect})")
-            if "case" in self.expect and shown(("case", "value")) != self.expect["case"]:
-                self._bad(f"sync: case {shown(('case', 'value'))}, expected {self.expect['case']}")
+            case = (shown(("view", "data")) or {}).get("case")
+            if "case" in self.expect and case != self.expect["case"]:
+                self._bad(f"sync: case {case}, expected {self.expect['case']}")
             if "mode" in self.expect and sel.get("mode") != self.expect["mode"]:
                 self._bad(f"sync: mode {sel.get('mode')!r}, expected {self.expect['mode']!r}")
         elif n == "surfaces":
@@ -559,7 +605,8 @@ class User:
         elif n in ("point", "point_job"):
             fig = out.get(("argand", "figure"))
             pending = n == "point" and isinstance(out.get(("point-request", "data")), dict)
-            if not pending and not _figure_has_data(fig):
+            moved = n == "point" and (fig is None or "__dash_patch_update" in fig)  # the same point's ring
+            if not pending and not moved and not _figure_has_data(fig):
                 self._bad(f"{n}: Argand figure without data ({self.expect})")
             if n == "point_job" and not isinstance(out.get(("point-token", "data")), dict):
                 self._bad(f"point_job: no point token ({self.expect})")
@@ -567,7 +614,7 @@ class User:
             pending = n == "flow" and isinstance(out.get(("flow-request", "data")), dict)
             if not pending and not _figure_has_data(out.get(("flow", "figure"))):
                 self._bad(f"{n}: figure of the loci in u_e without data")
-        elif n == "inspector":
+        if n == "point" and ("inspector", "figure") in out:  # one answer with the Argand diagram
             fig = out.get(("inspector", "figure"))
             if not isinstance(fig, dict) or not isinstance(fig.get("data"), list):
                 self._bad("inspector: no figure")
@@ -581,9 +628,6 @@ class User:
         elif n == "pin":
             if not isinstance(out.get(("compare", "data")), dict):
                 self._bad("pin: no comparison stored")
-        elif n == "marker":
-            if not all(isinstance(v, dict) for v in out.values()):
-                self._bad("marker: malformed patch")
 
     def _run(self, initial, changed: set):
         """Fire callbacks as the renderer does: every callback whose inputs changed, each once no
@@ -621,6 +665,7 @@ class User:
                         except BaseException:  # noqa: BLE001
                             pass
                     raise
+                new |= self._page(new)
                 for d in self.deps:
                     if d.i == i or d.clientside:
                         continue
@@ -633,7 +678,7 @@ class User:
         self.props[(cid, prop)] = value
         self.expect = expect
         t0 = time.perf_counter()
-        self._run([], changed={(cid, prop)})
+        self._run([], changed={(cid, prop)} | self._page({(cid, prop)}))
         ms = 1000 * (time.perf_counter() - t0)
         with self.stats.lock:
             self.stats.actions.append(ms)

@@ -21,7 +21,7 @@ from dash.exceptions import PreventUpdate
 import solver
 from app import beam3d, controls, figures, flow, layout, point, surfaces
 from app import data as app_data
-from app.common import Context, point_token
+from app.common import Context, point_token, view_of
 from app.data import Data, Surface, band_edges, decode_sweep, encode_sweep, surface_grid
 from app.query import DEFAULT, Point, Selection, from_controls, parse_query, to_query
 from support import wait_until
@@ -536,102 +536,93 @@ def test_placeholder_keeps_marker_traces():
 
 # --- callbacks (called directly) ---------------------------------------------------------------
 
-def _sync(trigger, search=None, current=None, **kw):
-    args = dict(case=3, actuation="moment", sensing="slope", sign="+", gamma=0.85, u_e=5.0,
-                beta=solver.BETA_REF, mode="crossing")
-    args.update(kw)
-    out = controls.sync_view(trigger, search, args["case"], args["actuation"], args["sensing"],
-                              args["sign"], args["gamma"], args["u_e"], args["beta"], args["mode"],
-                              kw.get("map_click"), kw.get("argand_click"), current, None,
-                              message=kw.get("message"))
-    # what the page shows after it: an output left as it is (no_update) is the control's value
-    inputs = {1: "case", 2: "actuation", 3: "sensing", 4: "sign", 5: "gamma", 9: "u_e", 13: "beta", 14: "mode"}
-    out = list(out)
-    for i, name in inputs.items():
-        out[i] = args[name] if out[i] is no_update else out[i]
-    out[17] = current if out[17] is no_update else out[17]
-    return tuple(out)
+def _change(change, current=None, message=None):
+    """The controls' callback's outputs (selection, view, surface-key, point-key, message)."""
+    return controls.select_view(change, current, message)
 
 
-def test_sync_sends_only_what_changed(ctx):
-    """A locus click changes the selection and the URL only: the controls, the sliders' ranges
-    and marks, the branch options and an empty message are not sent again (each would be
-    rendered again by the page), nor the keys of the surface and the point."""
+def test_selection_sends_only_what_changed(ctx):
+    """A locus click changes the selection and its view only: not the keys of the surface and
+    the point (no surface and no Argand diagram is sent again), nor an empty message."""
     cur = _sel()
-    out = controls.sync_view("argand", "?case=3&gamma=0.85&u_e=5", 3, "moment", "slope", "+", 0.85, 5.0,
-                             solver.BETA_REF, "crossing", None, {"points": [{"customdata": [1.5, "2"]}]},
-                             cur, {"key": CASE3.key, "beta": solver.BETA_REF}, point_token(Selection(**cur)),
-                             "c")
-    sent = [i for i, v in enumerate(out) if v is not no_update]
-    assert sent == [0, 14, 17]  # the URL, the branch picker and the selection
-    assert out[14] == "2" and out[17]["c"] == 1.5
-    again = controls.sync_view("argand", out[0], 3, "moment", "slope", "+", 0.85, 5.0, solver.BETA_REF, "2",
-                               None, {"points": [{"customdata": [1.5, "2"]}]}, out[17], None, None, "c")
-    assert again[17] is no_update and again[0] is no_update  # the same click: nothing moves
+    click = {"points": [{"customdata": [1.5, "2"]}]}
+    sel, view, skey, pkey, msg = point.argand_click_view(click, cur)
+    assert (sel["mode"], sel["c"]) == ("2", 1.5) and view["query"] == "?case=3&gamma=0.85&u_e=5&mode=2&c=1.5"
+    assert view["mode"] == "2" and skey is no_update and pkey is no_update and msg is no_update
+    assert all(v is no_update for v in point.argand_click_view(click, sel))  # the same click: nothing moves
     # a message shown is cleared by the next good input, and only then
-    bad = _sync("argand", current=cur, argand_click=None)
-    assert bad[16]
-    assert _sync("case", current=cur, case=6, message=bad[16])[16] == []
-    assert _sync("case", current=cur, case=6)[16] is no_update
-    # a new mechanism with another sensing sends the gamma slider's range, the same sensing does not
-    assert _sync("case", current=cur, case=5)[6] == 0.3  # displacement: [0.3, 1]
-    assert _sync("case", current=cur, case=4)[6] is no_update  # case 4 senses the slope too
+    bad = point.argand_click_view(None, cur)
+    assert bad[4] and bad[0] is no_update
+    assert _change({"case": 6}, cur, bad[4])[4] == []
+    assert _change({"case": 6}, cur)[4] is no_update
+    # a new mechanism: its sliders' ranges in the view; the surface and the point keys change
+    out = _change({"case": 5}, cur)
+    assert (out[1]["gamma"]["min"], out[1]["gamma"]["max"]) == (0.3, 1.0)  # displacement: [0.3, 1]
+    assert out[2] == {"key": solver.CASES[5].key, "beta": solver.BETA_REF} and out[3]["key"] == solver.CASES[5].key
+    # a value the selection shows already changes nothing (the page sends none: assets/controls.js)
+    assert all(v is no_update for v in _change({"gamma": 0.85}, cur))
+    with pytest.raises(PreventUpdate):
+        _change("junk", cur)
 
 
-def test_sync_initial_and_url(ctx):
-    out = _sync(None, "")
-    assert out[0] == "?case=3&gamma=0.85&u_e=5" and out[17] == DEFAULT.to_dict()
-    assert out[16] is no_update and out[18] == {"key": CASE3.key, "beta": solver.BETA_REF}
-    # the first call at the default point leaves the layout's sliders' ranges and marks, branch
-    # options and point text as they are (the layout is built for DEFAULT)
-    assert all(out[i] is no_update for i in (6, 7, 8, 10, 11, 12, 15, 21))
-    out = _sync("url", "?case=6&gamma=0.72&u_e=13")
-    assert out[1] == 6 and (out[5], out[9]) == (0.72, 13.0) and (out[6], out[7]) == (0.3, 1.0)
-    assert out[0] is no_update  # already canonical
-    assert out[15] == point.mode_options(solver.CASES[6], None) and "0.72" in str(out[21])
+def test_selection_initial_and_url(ctx):
+    out = _change({"url": ""})
+    assert out[1]["query"] == "?case=3&gamma=0.85&u_e=5" and out[0] == DEFAULT.to_dict()
+    assert out[4] is no_update and out[2] == {"key": CASE3.key, "beta": solver.BETA_REF}
+    out = _change({"url": "?case=6&gamma=0.72&u_e=13"}, _sel())
+    view = out[1]
+    assert view["case"] == 6 and (view["gamma"]["value"], view["u_e"]["value"]) == (0.72, 13.0)
+    assert (view["gamma"]["min"], view["gamma"]["max"]) == (0.3, 1.0) and view["query"] == "?case=6&gamma=0.72&u_e=13"
+    assert view["mode_options"] == point.mode_options(solver.CASES[6], None) and "0.72" in view["point_text"]
+    assert view["gamma"]["marks"] == controls.slider_marks(0.3, 1.0)
 
 
 @pytest.mark.parametrize("search", ["?case=99", "?gamma=abc&u_e=[1]", "?%00=%ff", "?beta=-1&mode=x"])
-def test_sync_bad_url_shows_message_and_defaults(ctx, search):
-    out = _sync("url", search)
-    assert out[16] and out[17]["actuation"] in solver.ACTUATIONS
-    assert parse_query(out[0] if out[0] is not no_update else search)[0] == Selection(**out[17])
+def test_selection_bad_url_shows_message_and_defaults(ctx, search):
+    out = _change({"url": search})
+    assert out[4] and out[0]["actuation"] in solver.ACTUATIONS
+    assert parse_query(out[1]["query"])[0] == Selection(**out[0])
 
 
-def test_sync_controls_and_clicks(ctx):
+def test_selection_of_controls_and_clicks(ctx):
     cur = _sel()
-    out = _sync("case", current=cur, case=5, gamma=0.2)
-    assert out[17]["sensing"] == "displacement" and out[17]["gamma"] == 0.3  # clamped to [0.3, 1]
-    out = _sync("sign", current=cur, case=3, sign="-")
-    assert out[1] == "custom" and out[0] == "?actuation=moment&sensing=slope&sign=-&gamma=0.85&u_e=5"
-    out = _sync("freq-map", current=cur, map_click={"points": [{"x": 7.0, "y": 0.4}]})
-    assert (out[17]["gamma"], out[17]["u_e"]) == (0.4, 7.0)
-    out = _sync("argand", current=cur, argand_click={"points": [{"customdata": [1.5, "2"]}]})
-    assert (out[17]["mode"], out[17]["c"]) == ("2", 1.5) and "mode=2&c=1.5" in out[0]
-    out = _sync("mode", current={**cur, "mode": "2", "c": 1.5}, mode="3")
-    assert (out[17]["mode"], out[17]["c"]) == ("3", None)
-    out = _sync("beta", current=cur, beta=0.5)
-    assert out[17]["beta"] == 0.5 and out[18] == {"key": CASE3.key, "beta": 0.5}
+    out = _change({"case": 5}, _sel(gamma=0.2))
+    assert out[0]["sensing"] == "displacement" and out[0]["gamma"] == 0.3  # clamped to [0.3, 1]
+    out = _change({"sign": "-"}, cur)
+    assert out[1]["case"] == "custom" and out[1]["query"] == "?actuation=moment&sensing=slope&sign=-&gamma=0.85&u_e=5"
+    out = surfaces.map_click_view({"points": [{"x": 7.0, "y": 0.4}]}, cur)
+    assert (out[0]["gamma"], out[0]["u_e"]) == (0.4, 7.0) and out[3]["gamma"] == 0.4
+    out = _change({"mode": "3"}, {**cur, "mode": "2", "c": 1.5})
+    assert (out[0]["mode"], out[0]["c"]) == ("3", None)
+    out = _change({"beta": 0.5}, cur)
+    assert out[0]["beta"] == 0.5 and out[2] == {"key": CASE3.key, "beta": 0.5}
+    out = _change({"tab": "u_e"}, cur)
+    assert out[0]["tab"] == "u_e" and out[2] is no_update and out[3] is no_update
+    # "custom" with the mechanism unchanged: the case control is put back (the view is sent)
+    out = _change({"case": "custom"}, cur)
+    assert out[0] is no_update and out[1]["case"] == 3
 
 
-def test_sync_keeps_an_off_step_point_exactly(ctx):
+def test_selection_keeps_an_off_step_point_exactly(ctx):
     """A design candidate's continuous gamma survives the URL, the other controls and the mode
     picker (only moving its own slider or clicking the map puts it back on the steps)."""
     g = 0.7538123456789012
     cur = _sel(gamma=g)
-    out = _sync("u_e", current=cur, gamma=g, u_e=6.0)  # the gamma slider holds the exact value
-    assert (out[17]["gamma"], out[17]["u_e"], out[5]) == (g, 6.0, g) and f"gamma={g!r}" in out[0]
-    assert parse_query(out[0])[0].gamma == g  # the link gives back the exact value
-    out = _sync("mode", current=cur, gamma=g, mode="2")
-    assert out[17]["gamma"] == g and out[17]["mode"] == "2"
-    out = _sync("sign", current=cur, case=3, gamma=g, sign="-")  # same domain: kept
-    assert out[17]["gamma"] == g and out[17]["sign"] == "-"
-    out = _sync("case", current=cur, case=5, gamma=g)  # displacement sensing: [0.3, 1], still inside
-    assert out[17]["gamma"] == g
-    out = _sync("gamma", current=cur, gamma=0.76)  # the user moved gamma's slider: on its steps
-    assert out[17]["gamma"] == 0.76
-    out = _sync("url", f"?case=3&gamma={g!r}&u_e=5")
-    assert out[17]["gamma"] == g and out[5] == g and out[0] is no_update
+    out = _change({"u_e": 6.0}, cur)
+    assert (out[0]["gamma"], out[0]["u_e"], out[1]["gamma"]["value"]) == (g, 6.0, g)
+    assert f"gamma={g!r}" in out[1]["query"] and parse_query(out[1]["query"])[0].gamma == g  # the link: exact
+    out = _change({"mode": "2"}, cur)
+    assert out[0]["gamma"] == g and out[0]["mode"] == "2"
+    out = _change({"sign": "-"}, cur)  # same domain: kept
+    assert out[0]["gamma"] == g and out[0]["sign"] == "-"
+    out = _change({"case": 5}, cur)  # displacement sensing: [0.3, 1], still inside
+    assert out[0]["gamma"] == g
+    out = _change({"gamma": 0.76}, cur)  # the user moved gamma's slider: on its steps
+    assert out[0]["gamma"] == 0.76
+    out = _change({"gamma": 0.7612}, cur)
+    assert out[0]["gamma"] == 0.76
+    out = _change({"url": f"?case=3&gamma={g!r}&u_e=5"})
+    assert out[0]["gamma"] == g and out[1]["gamma"]["value"] == g
     words = controls.point_text(Selection(gamma=g))
     assert "γ = 0.7538123457" in words and "between the sliders' steps" in words and "exact" in words
     assert controls.point_text(Selection()) == "selected: γ = 0.85, uₑ = 5"
@@ -639,18 +630,37 @@ def test_sync_keeps_an_off_step_point_exactly(ctx):
 
 @pytest.mark.parametrize("click", [None, {}, {"points": []}, {"points": [{"x": "a", "y": 1}]},
                                    {"points": [{"x": True, "y": 0.5}]}, "junk", {"points": [{"x": 1e9, "y": 0.5}]}])
-def test_sync_bad_map_click(ctx, click):
-    out = _sync("freq-map", current=_sel(), map_click=click)
-    assert out[16] and out[17]["gamma"] == 0.85 or out[17]["u_e"] == 5.0
+def test_bad_map_click(ctx, click):
+    out = surfaces.map_click_view(click, _sel())
+    assert out[4] and out[0] is no_update
 
 
 @pytest.mark.parametrize("click", [None, {"points": [{"customdata": None}]},
                                    {"points": [{"customdata": ["x", "2"]}]},
                                    {"points": [{"customdata": [1.0, "drop table"]}]},
                                    {"points": [{"customdata": [float("nan"), "2"]}]}])
-def test_sync_bad_argand_click(ctx, click):
-    out = _sync("argand", current=_sel(), argand_click=click)
-    assert out[16] and out[17]["mode"] is None
+def test_bad_argand_click(ctx, click):
+    out = point.argand_click_view(click, _sel())
+    assert out[4] and out[0] is no_update
+
+
+def test_one_answer_for_the_argand_diagram_and_the_inspector(ctx, point3):
+    """A new point sends its diagram with the inspector; a locus click at the same point moves
+    the inspected ring only (a Patch: the loci are not sent again); the comparison redraws the
+    inspector alone."""
+    cur = _sel()
+    out = point.point_inspector_view(ctx, cur, None, None)
+    assert out[0]["data"] and out[4] == point_token(Selection(**cur)) and out[5]["data"]
+    assert "branch k" in str(out[6])
+    lc = next(lc for lc in point3["loci"] if lc["mode"] == "2")
+    moved = point.point_inspector_view(ctx, _sel(mode="2", c=lc["c"][3]), out[4], None)
+    assert isinstance(moved[0], Patch) and all(v is no_update for v in moved[1:5])
+    assert moved[7] == {**out[4], "mode": "2", "c": lc["c"][3]} and moved[5]["data"] != out[5]["data"]
+    pinned = point.point_inspector_view(ctx, cur, out[4], None, {**cur, "mode": "2", "c": lc["c"][3]},
+                                        fired=("compare",))
+    assert all(v is no_update for v in pinned[:5]) and pinned[5]["data"]
+    with pytest.raises(PreventUpdate):
+        point.point_inspector_view(ctx, "junk", None, None)
 
 
 def test_surfaces_from_atlas(ctx):
@@ -875,7 +885,7 @@ def test_layout_shows_the_page_address():
     sel, _ = parse_query(search)
     c = _by_id(layout.serve_layout(1, ("/", search)))
     assert c["boot"].data == {"query": search, "selection": sel.to_dict(), "point-key": point_token(sel),
-                              "surface-key": {"key": CASE6.key, "beta": solver.BETA_REF}}
+                              "surface-key": {"key": CASE6.key, "beta": solver.BETA_REF}, "view": view_of(sel)}
     assert to_query(sel) == search and (c["url"].pathname, c["url"].search) == ("/", search)
     assert (c["case"].value, c["gamma"].value, c["gamma"].min, c["gamma"].max, c["u_e"].value) == \
         (6, 0.72, 0.3, 1.0, 13.0)
@@ -883,10 +893,7 @@ def test_layout_shows_the_page_address():
     assert c["mode"].options == point.mode_options(CASE6, "2")
     assert getattr(c["selection"], "data", None) is None  # filled by the page's boot (a clientside callback)
     # the selection callback, if called, finds everything shown: nothing is sent again
-    out = controls.sync_view("url", search, 6, "angle", "displacement", "-", 0.72, 13.0, solver.BETA_REF, "2",
-                             current=c["boot"].data["selection"], surface_key=c["boot"].data["surface-key"],
-                             point_key=c["boot"].data["point-key"], tab="u_e")
-    assert all(v is no_update for v in out)
+    assert all(v is no_update for v in _change({"url": search}, c["boot"].data["selection"]))
     # a query put right: the layout says why (the nearest bound); its boot query is the canonical one
     c = _by_id(layout.serve_layout(1, ("/", "?gamma=0.05")))
     assert c["boot"].data["selection"]["gamma"] == 0.1 and "0.1" in str(c["message"].children)

@@ -975,7 +975,7 @@ def test_cli_garbage_command_lines(capsys, argv):
 def _callback(dep: dict) -> SimpleNamespace:
     out = dep["output"]
     parts = out[2:-2].split("...") if out.startswith("..") else [out]
-    outputs = [dict(zip(("id", "property"), p.rsplit(".", 1))) for p in parts]
+    outputs = [dict(zip(("id", "property"), p.split("@")[0].rsplit(".", 1))) for p in parts]
     return SimpleNamespace(output=out, outputs=outputs, multi=out.startswith(".."), inputs=dep["inputs"],
                            state=dep["state"], background=bool(dep.get("background")),
                            clientside=bool(dep.get("clientside_function")),
@@ -1034,12 +1034,13 @@ def test_a_second_app_has_the_callbacks(tiny_atlas, tmp_path):
     deps = first.get("/_dash-dependencies").get_json()
     assert len(deps) >= 5
     assert second.get("/_dash-dependencies").get_json() == deps
-    sync = next(d for d in deps if d["output"].startswith("..url.search"))
-    outs = [{"id": o.rsplit(".", 1)[0], "property": o.rsplit(".", 1)[1]} for o in sync["output"][2:-2].split("...")]
-    values = {"url": "?case=6&gamma=0.72&u_e=13"}
+    sync = next(d for d in deps if d["inputs"] == [{"id": "control-change", "property": "data"}])
+    outs = [{"id": o.rsplit("@", 1)[0].rsplit(".", 1)[0], "property": o.rsplit("@", 1)[0].rsplit(".", 1)[1]}
+            for o in sync["output"][2:-2].split("...")]
+    values = {"control-change": {"url": "?case=6&gamma=0.72&u_e=13"}}
     body = {"output": sync["output"], "outputs": outs,
             "inputs": [{**i, "value": values.get(i["id"])} for i in sync["inputs"]],
-            "state": [{**x, "value": None} for x in sync["state"]], "changedPropIds": ["url.search"]}
+            "state": [{**x, "value": None} for x in sync["state"]], "changedPropIds": ["control-change.data"]}
     r = second.post("/_dash-update-component", json=body)
     assert r.status_code == 200
     assert r.get_json()["response"]["selection"]["data"]["sensing"] == "displacement"
@@ -1074,7 +1075,8 @@ def post(site, body, raw=False, content_type="application/json"):
 
 
 def _sync(site):
-    return next(cb for cb in site.callbacks if {"id": "url", "property": "search"} in cb.inputs)
+    """The controls' callback (the address reaches it as control-change: assets/controls.js)."""
+    return next(cb for cb in site.callbacks if {"id": "control-change", "property": "data"} in cb.inputs)
 
 
 def _texts(children) -> list[str]:
@@ -1151,14 +1153,14 @@ def tampered_query(draw):
 
 def _sync_response(site, search):
     from app.query import parse_query
-    resp = post(site, _payload(_sync(site), [search] + [None] * 30, changed=["url.search"]))
+    resp = post(site, _payload(_sync(site), [{"url": search}] + [None] * 30, changed=["control-change.data"]))
     clean(resp, site)
     assert resp.status_code == 200
     out = resp.get_json()["response"]
     assert "selection" in out, f"the URL callback failed: {resp.get_json()}"
     texts = _texts(out["message"]["children"]) if "message" in out else []  # no message: none sent
     sel = out["selection"]["data"]
-    canonical = out.get("url", {}).get("search", search)
+    canonical = out["view"]["data"]["query"] if "view" in out else search
     again, msgs = parse_query(canonical)  # the URL the page moves to is clean and is the selection
     assert not msgs and again.to_dict() == sel, (canonical, msgs, sel)
     g0, g1 = solver.gamma_domain(sel["sensing"])
@@ -1294,6 +1296,12 @@ def _near_valid(prop_id):
               "current-wave.data": st.sampled_from([{**token, "mode": None, "c": None}, {**token, "mode": "2",
                                                                                          "c": 1.0}]),
               "url.search": st.sampled_from(["?case=3", "?case=3&mode=2&c=1", "?case=6", ""]),
+              "control-change.data": st.fixed_dictionaries({}, optional={
+                  "url": st.sampled_from(["?case=3", "?case=3&mode=2&c=1", "?case=6", ""]),
+                  "case": st.sampled_from([1, 3, 6, "custom", 0, "3"]), "actuation": st.sampled_from(["angle", "x"]),
+                  "sign": st.sampled_from(["+", "-", " ", None]), "gamma": num, "u_e": num,
+                  "beta": st.sampled_from([DEFAULT.beta, 0.5, -1, "x"]), "mode": st.sampled_from(["2", "crossing", "x"]),
+                  "tab": st.sampled_from(["c", "u_e", "x"]), "t": num}),
               "pin.n_clicks": st.integers(-1, 3), "session.data": st.text(max_size=12)}
     for k in ("freq-map.clickData", "stability.clickData", "propulsion.clickData", "argand.clickData",
               "flow.clickData"):
@@ -1324,9 +1332,10 @@ def _fast_and_background(site):
 def test_every_server_callback_is_fuzzed(site):
     """The callbacks below are found in /_dash-dependencies: a new one is fuzzed without a change here."""
     names_ = {cb.name for cb in _fast_and_background(site)}
-    assert "url.search case.value actuation.value sensing.value sign.value gamma.value u_e.value beta.value " \
-           "mode.value freq-map.clickData stability.clickData propulsion.clickData argand.clickData " \
-           "argand-tabs.value flow.clickData design-pick.data url-check.data" in names_
+    for name in ("control-change.data", "freq-map.clickData stability.clickData propulsion.clickData",
+                 "argand.clickData", "flow.clickData", "design-table.active_cell design-pareto.clickData",
+                 "selection.data point-token.data compare.data", "surface-ask.data", "flow-ask.data"):
+        assert name in names_, (name, names_)
 
 
 @settings(max_examples=n(300), deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -1380,7 +1389,7 @@ def test_random_paths_and_queries(site, prefix, segments, query, method):
 
 
 @pytest.mark.parametrize("forged", [[None], [3], ["{.search"], ["{url.search"]])
-@pytest.mark.parametrize("callback", ["url.search", "flow.clickData"])
+@pytest.mark.parametrize("callback", ["control-change.data", "flow.clickData"])
 def test_forged_changed_prop_ids_of_another_type(site, callback, forged):
     cb = next(c for c in site.callbacks if callback in c.name.split())
     body = clean(post(site, _payload(cb, changed=forged)), site)

@@ -76,6 +76,6 @@ def test_load_two_users_json(load_run):
     assert r["ws"]["connections"] > 0
     # the simulated page played the features, not only the selection: each answered (a page that
     # never booted had sent the selection alone and passed the checks above)
-    for name in ("sync", "surfaces", "point", "inspector"):
+    for name in ("sync", "surfaces", "point"):  # point: the Argand diagram and the inspector in one answer
         assert r["kinds"].get(name, {}).get("count", 0) > 0, (name, sorted(r["kinds"]))
     assert r["ws"]["shown_p50_ms"] is not None  # the 3D view showed the session's eigenpair

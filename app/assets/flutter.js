@@ -133,7 +133,7 @@
   window.dash_clientside = Object.assign({}, window.dash_clientside);
   window.dash_clientside.flutter = {
     /* the surface figures: from the server (surface-data) or, for a surface seen before, from
-       this page's copy; the server is asked (surface-ask) only for a surface the page has not */
+       this page's copy (surfaceAsk then asks the server for nothing) */
     surfaces: function (key, data, eta, shade, view, cached, selection) {
       var C = window.dash_clientside, nu = C.no_update;
       var trig = (C.callback_context.triggered || []).map(function (t) { return t.prop_id; });
@@ -150,23 +150,27 @@
           surfaces[data.name] = data;
           names = (cached || []).concat([data.name]);
         }
-        if (data.name === name && !late) { return show(data.figures).concat([names, nu, nu]); }
+        if (data.name === name && !late) { return show(data.figures).concat([names, nu]); }
         // another surface's answer (an older key's), or a part after the whole: nothing to
         // draw, unless another input came in the same call (Dash merges the inputs that
         // changed while a call was pending: the new key, whose copy is shown below).  An older
         // key's background run wrote its status line as it ended: the shown surface's again
         var status = data.final && data.name !== name ? (hit ? hit.status : '') : nu;
-        if (trig.length === 1) { return [nu, nu, nu, names, status, nu]; }
+        if (trig.length === 1) { return [nu, nu, nu, names, status]; }
       }
-      if (!hit) {
-        var ask = key && trig.indexOf('surface-key.data') >= 0 ? {key: key.key, beta: key.beta} : nu;
-        return [nu, nu, nu, names, nu, ask];
-      }
+      if (!hit) { return [nu, nu, nu, names, nu]; }
       var figs = show(hit.figures);
       if (trig.indexOf('propulsion-eta.value') >= 0 && trig.length === 1) { figs[0] = figs[1] = nu; }
       if (trig.indexOf('truncation-shade.value') >= 0 && trig.length === 1) { figs[1] = figs[2] = nu; }
       if (trig.indexOf('stability-view.value') >= 0 && trig.length === 1) { figs[0] = figs[2] = nu; }
-      return figs.concat([names, hit.status, nu]);
+      return figs.concat([names, hit.status]);
+    },
+    /* the server is asked for a surface's figures only if this page has no copy of them (a
+       callback of its own: Dash runs a callback once in a chain of callbacks, and the answer
+       comes back to `surfaces`) */
+    surfaceAsk: function (key) {
+      var name = key ? key.key + '|' + key.beta : null;
+      return name && !surfaces[name] ? {key: key.key, beta: key.beta} : window.dash_clientside.no_update;
     },
     /* the loci in u_e: asked for only while their tab is shown and the page has another beta's */
     flowAsk: function (key, tab, shown) {
