@@ -926,9 +926,9 @@ def test_http_bad_requests_never_500(data):
     assert client.post("/_dash-update-component", data="not json",
                        content_type="application/json").status_code == 400
     deps = client.get("/_dash-dependencies").get_json()
-    sync = next(d for d in deps if d["output"].startswith("..url.search"))
+    sync = next(d for d in deps if d["inputs"] == [{"id": "control-change", "property": "data"}])
     body = {"output": sync["output"],
-            "outputs": [{"id": o.rsplit(".", 1)[0], "property": o.rsplit(".", 1)[1]}
+            "outputs": [dict(zip(("id", "property"), o.split("@")[0].rsplit(".", 1)))
                         for o in sync["output"][2:-2].split("...")],
             "inputs": [{**i, "value": {"forged": [1]}} for i in sync["inputs"]],
             "state": [{**x, "value": "junk"} for x in sync["state"]],
@@ -1157,3 +1157,37 @@ def test_a_new_beta_streams_its_columns_and_ends_equal_to_sweep(tmp_path, monkey
         widths.append(cols)
     assert widths == sorted(widths) and widths[0] == app.data.BLOCK_COLUMNS
     assert fm["data"][0]["z"]["shape"] == f"{len(g)}, {len(u)}"
+
+
+def test_callbacks_are_small_and_their_javascript_in_assets(data):
+    """Each feature's callbacks own a few outputs (none more than 8: the selection's outputs,
+    the Argand diagram with the inspector), and no JavaScript is inline: every clientside
+    callback is a function of app/assets/*.js (ClientsideFunction namespaces)."""
+    import re
+    from importlib import resources
+
+    from app.server import create_app
+    app = create_app(data, None, warm=False)
+    counts = {k: len(k[2:-2].split("...")) if k.startswith("..") else 1 for k in app.callback_map}
+    assert len(counts) > 20 and max(counts.values()) <= 8, {k[:80]: n for k, n in counts.items() if n > 8}
+    assert not app._inline_scripts  # the string bodies of clientside_callback
+    assets = "".join(p.read_text() for p in (resources.files("app") / "assets").iterdir() if p.name.endswith(".js"))
+    for spec in (v.get("clientside_function") for v in app.callback_map.values()):
+        if spec is not None:
+            assert re.search(rf"window\.dash_clientside\.{spec['namespace']} = ", assets), spec
+            assert f"{spec['function_name']}: function" in assets, spec
+    deps = app.server.test_client().get("/_dash-dependencies").get_json()
+    assert sum(1 for d in deps if d.get("clientside_function")) >= 10
+
+
+def test_point_and_mechanism_key(data):
+    """The selection's point is what the solver is asked about, by name; a mechanism's key
+    parses back to the mechanism (solver.Mechanism.parse beside .key)."""
+    sel = Selection(actuation="angle", sensing="displacement", sign="-", gamma=0.72, u_e=13.0)
+    assert sel.point == Point(solver.CASES[6], 0.72, 13.0, solver.BETA_REF)
+    assert sel.point.memo == ("angle/displacement/-", 0.72, 13.0, solver.BETA_REF)
+    for m in solver.all_mechanisms():
+        assert solver.Mechanism.parse(m.key) == m
+    for bad in ("moment/slope", "moment/slope/+/x", "", None, 3, "Moment/slope/+", "moment/slope/*"):
+        with pytest.raises(ValueError, match="mechanism key|actuation|sign"):
+            solver.Mechanism.parse(bad)

@@ -238,7 +238,7 @@ def test_watch_refiles_a_run_killed_after_storing_its_result(data, quick_watch):
     data.compute_point(P)  # the result is stored
     marks, gone = _Marks(), 2 ** 22 + 12345
     ctx = Context(data, None, marks)
-    data.memo_set({"pid": gone, "t": 1.0, "hosted": True}, "job", "point", P)
+    data.memo_set({"pid": gone, "t": 1.0, "hosted": True}, "job", "point", *P.memo)
     req, text, _ = jobs.watch_view(ctx, "point", point.ready, False, request, sel, 0, None)
     assert req["retry"] == 1 and req["t"] > 1.0 and "stopped before it finished" in text
     assert not jobs.delivered(ctx, "point", request) and jobs.delivered(ctx, "point", req)  # another run's note
@@ -246,10 +246,10 @@ def test_watch_refiles_a_run_killed_after_storing_its_result(data, quick_watch):
     with pytest.raises(PreventUpdate):
         jobs.watch_view(ctx, "point", point.ready, False, request, sel, 0, None)
     marks.pids.clear()
-    data.memo_set({"pid": os.getpid(), "t": 1.0, "hosted": True}, "job", "point", P)
+    data.memo_set({"pid": os.getpid(), "t": 1.0, "hosted": True}, "job", "point", *P.memo)
     with pytest.raises(PreventUpdate):  # alive: still handing it on
         jobs.watch_view(ctx, "point", point.ready, False, request, sel, 0, None)
-    data.memo_set({"pid": gone, "t": 1.0}, "job", "point", P)
+    data.memo_set({"pid": gone, "t": 1.0}, "job", "point", *P.memo)
     with pytest.raises(PreventUpdate):  # forked by the server (no job host): as stored
         jobs.watch_view(ctx, "point", point.ready, False, request, sel, 0, None)
 
@@ -286,9 +286,9 @@ def test_watch_leaves_finished_cancelled_and_still_working_runs_alone(data, quic
     jobs.started(Context(data), "point", request)
     with pytest.raises(PreventUpdate):
         jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)
-    data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", P)  # gone
+    data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", *P.memo)  # gone
     assert jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)[0]["retry"] == 1
-    data.memo_set({"pid": os.getpid(), "t": 0.5}, "job", "point", P)  # an older run's
+    data.memo_set({"pid": os.getpid(), "t": 0.5}, "job", "point", *P.memo)  # an older run's
     assert jobs.watch_view(Context(data), "point", point.ready, False, request, sel, 0, None)[0]["retry"] == 1
     with pytest.raises(PreventUpdate):  # still running
         jobs.watch_view(Context(data), "point", point.ready, True, request, sel, 0, None)
@@ -318,7 +318,7 @@ def test_watch_after_results_arrived_neither_retries_nor_says_cancelled(data, qu
     ctx = Context(data)
     sel = _selection()
     request = {"key": KEY, "gamma": G, "u_e": U, "beta": B, "t": 1.0}
-    data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", P)  # has exited
+    data.memo_set({"pid": 2 ** 22 + 12345, "t": 1.0}, "job", "point", *P.memo)  # has exited
     calls = []
 
     def arrives_meanwhile(ctx_, sel_):  # not there at the first look, there after the wait
