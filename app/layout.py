@@ -96,7 +96,7 @@ def serve_layout(viser_port: int | None = None, address: tuple[str, str] | None 
     selection's results at hand, the layout holds the page's figures and stores (drawn): no
     callback runs as the page loads.  Otherwise the page's clientside boot puts the selection
     in the features' stores at once, so that they ask for the page's figures without the
-    selection callback's round trip.  Where the address is not canonical (a query put right, the
+    controls' callback's round trip.  Where the address is not canonical (a query put right, the
     message says why) or not known (no Referer: `boot` is None), the boot has the controls'
     callback read the address (url-check)."""
     address = page_address() if address is None else address
@@ -108,7 +108,7 @@ def serve_layout(viser_port: int | None = None, address: tuple[str, str] | None 
         "query": to_query(sel), "selection": sel.to_dict(), "view": view_of(sel), "surface-key": surface_token(sel),
         "point-key": point_token(sel), **({"drawn": True} if shown else {})}
     # the address as the page has it: dcc.Location then sets no prop as it mounts (which would
-    # call the selection callback)
+    # call the controls' callback)
     url = dcc.Location(id="url", refresh=False, **({} if address is None else
                                                     {"pathname": address[0], "search": address[1]}))
     cards = {**surfaces.layout(), **beam.layout(), **design.layout(),
