@@ -58,7 +58,7 @@ def controls_selection(change, cur: Selection | None) -> tuple[Selection, list[s
     if "url" in change or cur is None:
         sel, msgs = parse_query(change.get("url"))
         return sel, msgs, to_query(sel) != (change.get("url") or "?")  # an address put right: shown
-    if set(change) & {"tab"} and not set(change) & set(CONTROLS[:-1]):
+    if "tab" in change and not set(change) & set(CONTROLS[:-1]):  # the tab alone
         tab = change.get("tab")
         return replace(cur, tab=tab if tab in TABS else cur.tab), [], tab not in TABS
     if "mode" in change:
@@ -72,8 +72,9 @@ def controls_selection(change, cur: Selection | None) -> tuple[Selection, list[s
                               change.get("gamma", cur.gamma), change.get("u_e", cur.u_e),
                               change.get("beta", cur.beta), snap=snap)
     if sel.point == cur.point:  # nothing moved: the inspected eigenvalue is kept
-        shown = {**cur.to_dict(), "case": cur.case if cur.case is not None else "custom"}  # a control showing
-        return cur, msgs, bool(msgs) or any(v != shown.get(n) for n, v in change.items() if n != "t")  # another: back
+        shown = {**cur.to_dict(), "case": cur.case if cur.case is not None else "custom"}
+        put_back = any(v != shown.get(n) for n, v in change.items() if n != "t")  # a control shows another value
+        return cur, msgs, bool(msgs) or put_back
     return replace(sel, tab=cur.tab), msgs, bool(msgs)
 
 
