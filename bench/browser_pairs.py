@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -29,15 +30,32 @@ RUN_S = 1200  #: one run of bench/browser.py may take this long at most
 
 
 def run(checkout: Path, reps: int) -> dict:
-    """The keys of one bench/browser.py --json run of checkout (None where an action failed)."""
+    """The keys of one bench/browser.py --json run of checkout (None where an action failed; {}
+    when the run failed or took longer than RUN_S: then it is stopped, its server and browser
+    with it, and the pair is left out)."""
     env = {**os.environ, "PYTHONPATH": str(checkout)}
-    out = subprocess.run([sys.executable, str(checkout / "bench" / "browser.py"), "--json", "--reps", str(reps)],
-                         cwd=checkout, env=env, capture_output=True, text=True, timeout=RUN_S)
-    if out.returncode != 0:
-        raise RuntimeError(f"bench/browser.py of {checkout} failed: {out.stderr[-2000:]}")
-    for line in out.stderr.splitlines():
+    proc = subprocess.Popen([sys.executable, str(checkout / "bench" / "browser.py"), "--json", "--reps", str(reps)],
+                            cwd=checkout, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        stdout, stderr = proc.communicate(timeout=RUN_S)
+    except subprocess.TimeoutExpired:
+        for sig, wait in ((signal.SIGINT, 60), (signal.SIGKILL, 10)):  # SIGINT: it stops its server
+            try:
+                os.killpg(proc.pid, sig)
+                proc.communicate(timeout=wait)
+                break
+            except (ProcessLookupError, subprocess.TimeoutExpired):
+                continue
+        print(f"  ({checkout.name}) took longer than {RUN_S} s: stopped, its pair left out", file=sys.stderr)
+        return {}
+    for line in stderr.splitlines():
         print(f"  ({checkout.name}) {line}", file=sys.stderr)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    if proc.returncode != 0 or not stdout.strip():
+        print(f"  ({checkout.name}) bench/browser.py failed (exit {proc.returncode}): its pair left out",
+              file=sys.stderr)
+        return {}
+    return json.loads(stdout.strip().splitlines()[-1])
 
 
 def main(argv=None):
