@@ -31,7 +31,7 @@ from .figures import GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TITLE
 __all__ = ["EFFICIENCIES", "EFFICIENCY_WORDS", "TRUNCATION_WORDS", "ready", "frequency_map", "stability_surface",
            "propulsion_maps", "band_segments", "band_labels",
            "surfaces_view", "surfaces_job_view", "cache_name", "SURFACE_NODES", "layout", "register", "click_point",
-           "map_click_view", "surface_data", "ETA_COLOURS", "FREQ_TICKS"]
+           "map_click_view", "ETA_COLOURS", "FREQ_TICKS"]
 
 log = logging.getLogger("app")
 
@@ -565,11 +565,6 @@ def layout() -> dict:
 def ready(ctx, sel) -> bool:
     """Whether the result of this feature's background run for the selection is there."""
     return ctx.data.surface(sel.key, sel.beta)[0] is not None
-
-
-def surface_data(surface_key, figs, status) -> dict:
-    """The surface-data store of a surface's whole figures (surfaces_view's)."""
-    return _data(surface_key, figs, status, True)
 
 
 def _data(surface_key, figs, status, final: bool) -> dict:

@@ -65,14 +65,13 @@
       if (!view) { return [nu, nu, nu]; }
       return [put(view.mode, mode), put(view.mode_options, options), put(view.tab, tab)];
     },
-    /* once, at the page's load: the layout's selection into the features' stores (unless the
-       layout holds them, drawn); where the address is not the layout's canonical query (or the
-       layout did not know it), url-check */
+    /* once, at the page's load: the layout's selection into the features' stores; where the
+       address is not the layout's canonical query (or the layout did not know it), url-check */
     boot: function (boot) {
       var nu = C().no_update;
       var search = window.location.search === '?' ? '' : window.location.search;
       var check = boot && boot.query === search ? nu : {search: search};
-      if (!boot || boot.drawn) { return [nu, nu, nu, nu, check]; }  // drawn: the layout holds them
+      if (!boot) { return [nu, nu, nu, nu, check]; }
       return [boot.selection, boot.view, boot['surface-key'], boot['point-key'], check];
     },
     /* a slider's drag_value also follows every value the page sets (a map click, a case switch:

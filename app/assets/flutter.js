@@ -144,8 +144,7 @@
                 figs[2] ? viewed(figs[2], eta, on) : nu];
       };
       var names = nu, hit = name && surfaces[name];  // the page's copy of the key's surface
-      var first = !trig.length || trig[0] === '.';  // the first call: the layout's surface-data
-      if ((trig.indexOf('surface-data.data') >= 0 || first) && data) {
+      if (trig.indexOf('surface-data.data') >= 0 && data) {
         var late = !data.final && surfaces[data.name];  // a part after the whole
         if (data.final && !surfaces[data.name]) {
           surfaces[data.name] = data;
@@ -157,7 +156,7 @@
         // changed while a call was pending: the new key, whose copy is shown below).  An older
         // key's background run wrote its status line as it ended: the shown surface's again
         var status = data.final && data.name !== name ? (hit ? hit.status : '') : nu;
-        if (trig.length === 1 || first) { return [nu, nu, nu, names, status]; }
+        if (trig.length === 1) { return [nu, nu, nu, names, status]; }
       }
       if (!hit) { return [nu, nu, nu, names, nu]; }
       var figs = show(hit.figures);
