@@ -224,7 +224,8 @@ def test_slider_drag_previews_the_atlas_metrics_and_a_value_set_by_the_page_asks
     d.execute_script(REQUESTS)
     ActionChains(d).click().perform()
     wait_for(lambda: "gamma=0.7&u_e=3" in d.current_url and "branch k" in text(d, "inspector-text"), "the clicked point")
-    wait_for(lambda: d.execute_script("return window.__outputs.length;") >= 3, "the click's requests")
+    # the click's requests: the selection, then one answer for the Argand diagram and the inspector
+    wait_for(lambda: d.execute_script("return window.__outputs.length;") >= 2, "the click's requests")
     outputs = d.execute_script("return window.__outputs;")
     assert not any(o.startswith("metrics.children") for o in outputs), outputs
     assert severe(d) == []
