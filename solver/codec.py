@@ -211,7 +211,7 @@ def _dec(kind: str, v):
     if k == "L":
         return _cls("Label").parse(v)
     if k == "m":
-        return _cls("Mechanism")(*str(v).split("/"))
+        return _cls("Mechanism").parse(str(v))
     if k == "F":
         return np.array(v, dtype=object).astype(float) if np.size(v) else np.array(v, dtype=float)
     if k == "Z":

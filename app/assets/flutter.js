@@ -133,7 +133,7 @@
   window.dash_clientside = Object.assign({}, window.dash_clientside);
   window.dash_clientside.flutter = {
     /* the surface figures: from the server (surface-data) or, for a surface seen before, from
-       this page's copy (the server then sends nothing: it reads surface-cached) */
+       this page's copy (surfaceAsk then asks the server for nothing) */
     surfaces: function (key, data, eta, shade, view, cached, selection) {
       var C = window.dash_clientside, nu = C.no_update;
       var trig = (C.callback_context.triggered || []).map(function (t) { return t.prop_id; });
@@ -164,6 +164,19 @@
       if (trig.indexOf('truncation-shade.value') >= 0 && trig.length === 1) { figs[1] = figs[2] = nu; }
       if (trig.indexOf('stability-view.value') >= 0 && trig.length === 1) { figs[0] = figs[2] = nu; }
       return figs.concat([names, hit.status]);
+    },
+    /* the server is asked for a surface's figures only if this page has no copy of them (a
+       callback of its own: Dash runs a callback once in a chain of callbacks, and the answer
+       comes back to `surfaces`) */
+    surfaceAsk: function (key) {
+      var name = key ? key.key + '|' + key.beta : null;
+      return name && !surfaces[name] ? {key: key.key, beta: key.beta} : window.dash_clientside.no_update;
+    },
+    /* the loci in u_e: asked for only while their tab is shown and the page has another beta's */
+    flowAsk: function (key, tab, shown) {
+      var C = window.dash_clientside;
+      if (tab !== 'u_e' || !key || key.beta === shown) { return C.no_update; }
+      return {beta: key.beta};
     },
     /* the 3D view's address, once the page's figures are drawn: its client (a WebGL scene in
        the page's own main thread) starts after them, not in the middle of the first load */
