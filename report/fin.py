@@ -235,7 +235,7 @@ def checks(rep: Report, beta: float, quick: bool, waveforms) -> tuple:
             rows.append(_row(f"1. tip mass mu = {fmt(mu)} (cantilever, u_e = 0, c = 0, j = phi = 0)", f"Omega_{k}",
                              o, r, "the classical tip-mass equation, scipy brentq", "relative", TOL["tip"]))
             rows.append(_row(f"1. tip mass mu = {fmt(mu)} (cantilever, u_e = 0, c = 0, j = phi = 0)", f"Omega_{k}",
-                             o, p, "the value printed in docs/model.md section 8 (4 decimals)", "absolute",
+                             o, float(p), "the value printed in docs/model.md section 8 (4 decimals)", "absolute",
                              TOL["printed"]))
     lim = solver.flow_limit("cantilever", beta, end=solver.EndBody(phi=1.0))
     rows.append(_row("2. phi = 1, c = 0, angle laws: Euler's cantilever column",
