@@ -87,7 +87,7 @@ class Report:
         self.section = ""
         self.shown = 0                   # rows already shown in REPORT.md
         self.beta_note = ""              # set when the run is not at the study's beta
-        self.videos = 0                  # videos written (section 9)
+        self.videos = 0                  # videos written (section 9, and the transient of section 12)
 
     def heading(self, title: str):
         """Start a report section; its comparison rows are tagged with it."""

@@ -22,6 +22,7 @@ from . import study
 from .comparison import write_csv
 from .document import EXPORT_FAILED, Report, export, fmt, mode_name
 from .findings import FIGURE_NOTES, agreement_summary, provenance, section_findings
+from .growth import section_growth
 from .loci import section_feedback_argands, section_flow
 from .surfaces import section_beyond, section_surfaces, surfaces
 from .tables import section_natural, section_orders, section_propulsion
@@ -77,6 +78,7 @@ def build(args, out: Path) -> tuple[Report, str]:
         rep.videos = section_videos(rep, wfs)
     corr = section_beyond(rep, surf)
     section_findings(rep, surf, source, args.beta, corr, wfs)
+    rep.videos += section_growth(rep, args.quick, args.beta)
     return rep, source
 
 
@@ -91,7 +93,7 @@ def finish(rep: Report, source: str, args, failed: list[str], t0: float) -> None
     write_csv(rep.out / "comparison.csv", rep.rows)
     rep.files.append("comparison.csv")
     rep.md.insert(1, agreement_summary(rep.rows, rep.beta_note) + "\n" + provenance(source, args))
-    rep.heading("12. The figures beside the study's")
+    rep.heading("13. The figures beside the study's")
     rep.text(FIGURE_NOTES)
     rep.text(f"---\nGenerated in {time.perf_counter() - t0:.0f} s.\n")
     rep.write()
