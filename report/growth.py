@@ -154,18 +154,25 @@ def growth_figure(curves, rows, limit: float = LIMIT):
     return fig
 
 
+def _pct(e) -> str:
+    """A relative error in per cent: one decimal, two significant digits below 0.1 %."""
+    if e is None:
+        return "—"
+    return f"{100 * e:+.1f} %" if abs(e) >= 1e-3 else f"{100 * e:+.2g} %"
+
+
 def _cell(row, key: str, limit: float) -> str:
     per = _per(key, limit)
     d, s, e = row[f"df_{key}"], row[f"sim_{key}"], row[f"error_{key}"]
     return (f"{fmt(None if d is None else d / per)} / {fmt(None if s is None else s / per)} "
-            f"({'—' if e is None else f'{100 * e:+.1f} %'})")
+            f"({_pct(e)})")
 
 
 def _span(rows, key: str) -> str:
-    errs = [100 * r[f"error_{key}"] for r in rows if r[f"error_{key}"] is not None]
+    errs = [r[f"error_{key}"] for r in rows if r[f"error_{key}"] is not None]
     if not errs:
         return "—"
-    return f"{errs[0]:+.1f} %" if len(errs) == 1 else f"{min(errs):+.1f} to {max(errs):+.1f} %"
+    return _pct(errs[0]) if len(errs) == 1 else f"{_pct(min(errs))[:-2]} to {_pct(max(errs))}"
 
 
 def _verdict(rows, curves) -> str:
@@ -192,11 +199,17 @@ def _verdict(rows, curves) -> str:
             elif fr:
                 line += (f" The simulated frequency differs by up to {100 * max(fr):.2g} %: the cycle may be on "
                          "another mode there.")
+        opposite = [fmt(r["c_ratio"]) for r in rs if r["error_tip_amplitude"] is not None
+                    and r["error_amplitude_sensed"] is not None
+                    and r["error_tip_amplitude"] * r["error_amplitude_sensed"] < 0]
+        if opposite:
+            line += (f" At c/c_cr = {', '.join(opposite)} the tip and sensed amplitudes are off in opposite "
+                     "directions: the simulated cycle's shape is not the onset waveform the describing function "
+                     "assumes.")
         th = [r["sim_thrust_te"] for r in rs if r["sim_thrust_te"] is not None]
         if th and max(th) < 0:
             line += (" The trailing-edge thrust is negative at this point in both (the tail's free end pulls "
-                     "back; the study's thrust F adds the joint's term), and its error is that of a small "
-                     "difference of two larger terms.")
+                     "back; the study's thrust F adds the joint's term).")
         unsettled = [fmt(r["c_ratio"]) for r in rs if not r["settled"]]
         if unsettled:
             line += f" **Not settled** by t_end at c/c_cr = {', '.join(unsettled)}: those amplitudes are at t_end."
@@ -242,10 +255,12 @@ def transient_frame(sim, lc, k: int, limit: float = LIMIT):
     bottom.semilogy(t, np.maximum(s, 1e-300), color="#d0d0d0", lw=1)
     bottom.semilogy(t[:k + 1], np.maximum(s[:k + 1], 1e-300), color=style.BRANCH_COLOURS[0], lw=1.5)
     sigma = -sim.omega_discrete.imag
-    bottom.semilogy(t, s[0] * np.exp(sigma * t), color=style.BRANCH_COLOURS[1], ls=":",
-                    label=rf"linear growth $e^{{\sigma\tau}}$, $\sigma$ = {fmt(sigma, 3)}")
+    lin = s[0] * np.exp(sigma * t)
+    grow = lin <= 2 * lc.amplitude_sensed / limit                      # the linear envelope up to the cycle
+    bottom.semilogy(t[grow], lin[grow], color=style.BRANCH_COLOURS[1], ls=":",
+                    label=rf"linear growth $e^{{\sigma\tau}}$ of the least stable mode, $\sigma$ = {fmt(sigma, 3)}")
     bottom.axhline(lc.amplitude_sensed / limit, color="#808080", ls="--", lw=1.2,
-                   label=f"describing function's {style.SYM['c']}" + r"$N = c_\mathrm{cr}$ amplitude")
+                   label=r"describing function's amplitude $X/S$")
     bottom.set_ylim(0.5 * s[0], 3 * max(s.max(), lc.amplitude_sensed / limit))
     bottom.set_xlim(t[0], t[-1])
     bottom.set_xlabel(r"$\tau$, time" + style.ND)

@@ -105,12 +105,12 @@ def test_errors_are_what_the_table_and_text_say(section):
     out = section[0]
     md = (out / "REPORT.md").read_text()
     for r in _csv(out, "growth.csv"):
-        cells = [f"({100 * float(r[f'error_{key}']):+.1f} %)" for _, key, _ in growth.QUANTITIES]
+        cells = [f"({growth._pct(float(r[f'error_{key}']))})" for _, key, _ in growth.QUANTITIES]
         line = next(ln for ln in md.splitlines() if ln.startswith(f"| {r['case']} | {document.fmt(float(r['c_ratio']))} |"))
         for cell in cells:
             assert cell in line
         text = next(ln for ln in md.splitlines() if ln.startswith(f"- **Case {r['case']}**"))
-        assert f"sensed amplitude {100 * float(r['error_amplitude_sensed']):+.1f} %" in text
+        assert f"sensed amplitude {growth._pct(float(r['error_amplitude_sensed']))}" in text
         assert -0.15 < float(r["error_amplitude_sensed"]) < 0
 
 
