@@ -106,7 +106,7 @@ def growth_rows(quick: bool, limit: float = LIMIT, beta: float = solver.BETA_REF
                    "c": lc.c, "c_cr": lc.c_cr, "second_mode": lc.second_mode,
                    "truncation_sensitive": lc.truncation_sensitive, "t_end": sim.t_end, "settled": sim.settled,
                    "success": sim.success, "seconds": time.perf_counter() - start,
-                   "power_te_own": sim.power_te, "power_actuator": sim.power_actuator}
+                   "simulate_power_te": sim.power_te, "power_actuator": sim.power_actuator}
             for field, key, _ in QUANTITIES:
                 pred = getattr(lc, field)
                 row[f"df_{key}"], row[f"sim_{key}"] = pred, got[key]
@@ -217,8 +217,8 @@ def _verdict(rows, curves) -> str:
         if failed:
             line += f" **The simulation reports a failure** at c/c_cr = {', '.join(failed)} (see growth.csv)."
         out.append(line)
-    own = [abs(r["sim_power_te"] / r["power_te_own"] - 1) for r in rows if r["sim_power_te"] is not None
-           and r["power_te_own"]]
+    own = [abs(r["sim_power_te"] / r["simulate_power_te"] - 1) for r in rows if r["sim_power_te"] is not None
+           and r["simulate_power_te"]]
     out.append(
         "\nThe describing function keeps only the command's first harmonic and follows one mode. The simulation "
         "check of docs/model.md, section 9 (measured there, not by this run: 12 points of cases 3, 5, 6 at 1.5 "
@@ -299,9 +299,10 @@ def section_growth(rep: Report, quick: bool, beta: float = solver.BETA_REF, time
     curves, rows, runs = growth_rows(quick, beta=beta)
     rep.text(
         "The study stops at the onset. With an actuator that saturates (a motor's torque, a servo's angle: "
-        "the command h = S sat(c s / S) of docs/model.md, section 9), the oscillation past c_cr grows until the saturated command's effective gain falls "
-        "back to c_cr and settles on a limit cycle. The **describing function** (`solver.limit_cycle`) predicts "
-        "it from the onset waveform: c N(|c| X / S) = c_cr at Omega_cr. The **simulation** (`solver.simulate`, "
+        "the command h = S sat(c s / S) of docs/model.md, section 9), the oscillation past c_cr grows until "
+        "the saturated command's effective gain falls back to c_cr and settles on a limit cycle. The "
+        "**describing function** (`solver.limit_cycle`) predicts it from the onset waveform: "
+        "c N(|c| X / S) = c_cr at Omega_cr. The **simulation** (`solver.simulate`, "
         "the beam in time with the saturated law, from its least stable mode) measures it. Computed at "
         f"S = {fmt(LIMIT)} (a root curvature of {fmt(LIMIT)} / L for moment actuation, an angle of "
         f"{fmt(LIMIT)} rad for angle actuation); the saturated linear beam is homogeneous in S, so amplitudes "
@@ -325,7 +326,7 @@ def section_growth(rep: Report, quick: bool, beta: float = solver.BETA_REF, time
     cols = ["case", "mechanism", "gamma", "u_e", "limit", "c_ratio", "c", "c_cr", "second_mode", "truncation_sensitive",
             "t_end", "settled", "success"]
     csv_cols = cols + [f"{p}_{key}" for _, key, _ in QUANTITIES for p in ("df", "sim", "error")] + \
-        ["power_te_own", "power_actuator"]
+        ["simulate_power_te", "power_actuator"]
     rep.table("growth.csv", header,
               [(r["case"], r["c_ratio"], r["t_end"], r["settled"], *(_cell(r, key, LIMIT) for _, key, _ in QUANTITIES))
                for r in rows], csv_header=csv_cols, csv_rows=[[r[c] for c in csv_cols] for r in rows])

@@ -84,7 +84,7 @@ def test_table_rows_are_computed(section):
             assert float(r[f"error_{key}"]) == pytest.approx(float(r[f"df_{key}"]) / float(r[f"sim_{key}"]) - 1,
                                                              rel=1e-12, abs=1e-15), key
         # the trailing edge's power from the stored field against the simulation's own quadrature
-        assert float(r["sim_power_te"]) == pytest.approx(float(r["power_te_own"]), rel=1e-3)
+        assert float(r["sim_power_te"]) == pytest.approx(float(r["simulate_power_te"]), rel=1e-3)
 
 
 def test_simulated_row_is_solver_simulate_s(section):
@@ -106,7 +106,8 @@ def test_errors_are_what_the_table_and_text_say(section):
     md = (out / "REPORT.md").read_text()
     for r in _csv(out, "growth.csv"):
         cells = [f"({growth._pct(float(r[f'error_{key}']))})" for _, key, _ in growth.QUANTITIES]
-        line = next(ln for ln in md.splitlines() if ln.startswith(f"| {r['case']} | {document.fmt(float(r['c_ratio']))} |"))
+        start = f"| {r['case']} | {document.fmt(float(r['c_ratio']))} |"
+        line = next(ln for ln in md.splitlines() if ln.startswith(start))
         for cell in cells:
             assert cell in line
         text = next(ln for ln in md.splitlines() if ln.startswith(f"- **Case {r['case']}**"))
