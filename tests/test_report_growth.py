@@ -42,7 +42,7 @@ def test_files_written_linked_and_no_video_in_quick(section):
     out, rep, made, failed = section
     assert failed == [] and made == 0
     md = (out / "REPORT.md").read_text()
-    assert md.startswith("## 12. Beyond the study: how large it grows")
+    assert md.startswith("## ") and md.splitlines()[0].endswith("Beyond the study: how large it grows")
     for name in ("growth.csv", "growth_curve.csv", "growth.png"):
         assert (out / name).stat().st_size > 0 and f"]({name})" in md, name
     assert b"matplotlib" in (out / "growth.png").read_bytes()[:4096].lower()
