@@ -1,5 +1,5 @@
 """Section 11 of the report (where we differ from the study, with the evidence), its opening (the agreement
-summary, where the numbers come from) and section 12 (the figures beside the study's).
+summary, where the numbers come from) and section 14 (the figures beside the study's).
 """
 from __future__ import annotations
 

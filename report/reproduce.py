@@ -23,6 +23,7 @@ from .comparison import write_csv
 from .document import EXPORT_FAILED, Report, export, fmt, mode_name
 from .fin import section_fin
 from .findings import FIGURE_NOTES, agreement_summary, provenance, section_findings
+from .growth import section_growth
 from .loci import section_feedback_argands, section_flow
 from .surfaces import section_beyond, section_surfaces, surfaces
 from .tables import section_natural, section_orders, section_propulsion
@@ -79,6 +80,7 @@ def build(args, out: Path) -> tuple[Report, str]:
     corr = section_beyond(rep, surf)
     section_findings(rep, surf, source, args.beta, corr, wfs)
     section_fin(rep, surf, args.beta, args.quick)
+    rep.videos += section_growth(rep, args.quick, args.beta)
     return rep, source
 
 
@@ -93,7 +95,7 @@ def finish(rep: Report, source: str, args, failed: list[str], t0: float) -> None
     write_csv(rep.out / "comparison.csv", rep.rows)
     rep.files.append("comparison.csv")
     rep.md.insert(1, agreement_summary(rep.rows, rep.beta_note) + "\n" + provenance(source, args))
-    rep.heading("13. The figures beside the study's")
+    rep.heading("14. The figures beside the study's")
     rep.text(FIGURE_NOTES)
     rep.text(f"---\nGenerated in {time.perf_counter() - t0:.0f} s.\n")
     rep.write()
