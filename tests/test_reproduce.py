@@ -25,6 +25,9 @@ FIN_CSVS = ["fin_maps_summary.csv", "fin_checks.csv", "fin_collocation_points.cs
             "fin_search_candidates.csv", "fin_grid.csv", "fin_best_waveforms.csv",
             *[f"fin_surface_case{n}_phi{t}.csv" for n in (3, 6) for t in ("0p5", "m3")]]
 FIN_FIGURES = ["fin_maps_case3", "fin_maps_case6", "fin_best_waveforms"]
+#: section 13, how large it grows (report/growth.py; its own checks in tests/test_report_growth.py)
+GROWTH_CSVS = ["growth_curve.csv", "growth.csv"]
+GROWTH_FIGURES = ["growth"]
 CSVS = [
     "natural_frequencies.csv", "flow_limits.csv", "argand_flow_pinned.csv", "argand_flow_cantilever.csv",
     "surfaces_summary.csv", *[f"surface_case{n}.csv" for n in range(1, 7)], "orders_of_magnitude.csv",
@@ -34,7 +37,7 @@ CSVS = [
     "phase.csv", "phase_fit.csv", "waveform_case6_ue3p2_gamma0p3.csv", "waveform_case6_ue3p2_gamma0p9.csv",
     "waveform_case6_ue12p4_gamma0p3.csv", "waveforms_ue6p9.csv", "waveforms_ue6p9_summary.csv",
     *[f"eta_psf_case{n}.csv" for n in range(1, 7)], "eta_psf_correlation.csv", "comparison.csv",
-    "finding_eta_share.csv", "finding_island_case4_loci.csv", *FIN_CSVS,
+    "finding_eta_share.csv", "finding_island_case4_loci.csv", *FIN_CSVS, *GROWTH_CSVS,
 ]
 FIGURES = [
     "natural_frequencies", "argand_flow_pinned_axis", "argand_flow_pinned", "argand_flow_cantilever",
@@ -42,7 +45,7 @@ FIGURES = [
     "argand_gain_case2_gamma0p2_ue8p87", "argand_gain_case2_gamma0p2_ue8p93", "argand_gain_case2_gamma0p69_ue10p6",
     "argand_gain_case2_gamma0p7_ue10p6", "argand_gain_case3_gamma0p85_ue5", "argand_gain_case5_gamma0p85_ue5",
     "propulsion", "phase", "finding_island_case4", "waveform_case6_ue3p2_gamma0p3", "waveform_case6_ue3p2_gamma0p9",
-    "waveform_case6_ue12p4_gamma0p3", "waveforms_ue6p9", "eta_vs_psf", "positive_thrust", *FIN_FIGURES,
+    "waveform_case6_ue12p4_gamma0p3", "waveforms_ue6p9", "eta_vs_psf", "positive_thrust", *FIN_FIGURES, *GROWTH_FIGURES,
 ]
 NAN = re.compile(r"\bnan\b", re.IGNORECASE)
 
