@@ -184,6 +184,27 @@ def build_flow(out=None, beta: float = BETA_REF) -> Path:
 
 
 def load_shipped_flow() -> tuple[float, dict]:
-    """The shipped loci in u_e (precomputed/flow): (beta, {bc: (loci, crossings)}), verified
-    against the checksum of its manifest; AtlasError if it is missing or damaged."""
+    """Load the loci in u_e at c = 0 shipped with the package (``precomputed/flow``), verified.
+
+    Returns
+    -------
+    beta : float
+        Their mass fraction m_e/(m_e + m_b) (the atlas', 0.9822).
+    loci : dict
+        ``{bc: (loci, crossings)}`` for ``'pinned'`` and ``'cantilever'``, as `flow_loci` returns.
+
+    Raises
+    ------
+    AtlasError
+        If the shipped file is missing or damaged (its checksum).
+
+    Examples
+    --------
+    >>> import solver
+    >>> beta, loci = solver.load_shipped_flow()
+    >>> _, crossings = loci["pinned"]
+    >>> first = min((x for x in crossings if x.destabilising), key=lambda x: x.value)
+    >>> print(f"u_e = {first.value:.4f}, mode {first.mode}")
+    u_e = 8.9867, mode 0-1
+    """
     return load_flow(FLOW_DIR)

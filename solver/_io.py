@@ -293,8 +293,34 @@ def save_flow(flow: dict, beta: float, folder, solver_version: str) -> Path:
 
 
 def load_flow(folder) -> tuple[float, dict]:
-    """Load and verify a flow-loci folder: (beta, {bc: (loci, crossings)}). Raises AtlasError on
-    any mismatch (another format or version, a checksum, a malformed file)."""
+    """Load and verify a folder of loci in u_e at c = 0 (as ``python -m solver atlas --flow`` writes).
+
+    Parameters
+    ----------
+    folder : str or path-like
+        The folder, with its ``manifest.json``.
+
+    Returns
+    -------
+    beta : float
+        The mass fraction m_e/(m_e + m_b) the loci were computed at.
+    loci : dict
+        ``{bc: (loci, crossings)}`` for ``'pinned'`` and ``'cantilever'``, as `flow_loci` returns.
+
+    Raises
+    ------
+    AtlasError
+        On any mismatch: another format or version, a checksum, a malformed file.
+    TypeError
+        If `folder` is not a path.
+
+    Examples
+    --------
+    >>> import solver
+    >>> beta, loci = solver.load_flow(solver._atlas.FLOW_DIR)
+    >>> sorted(loci), beta
+    (['cantilever', 'pinned'], 0.9822)
+    """
     if not isinstance(folder, (str, os.PathLike)):
         raise TypeError(f"folder must be a path, got {folder!r}")
     folder = Path(folder)

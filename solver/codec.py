@@ -101,8 +101,36 @@ _SCHEMAS: dict = {}  #: {record name: (class, {field: kind})}, filled by `record
 
 
 def record(fields: dict):
-    """Class decorator: declare a record's schema {field: kind} to the codec (see the module
-    doc); put it above @dataclass.  TypeError if the table does not name exactly the fields."""
+    """Declare a record's schema to the codec: a class decorator, put above ``@dataclass``.
+
+    Parameters
+    ----------
+    fields : dict of str to str
+        ``{field: kind}`` for every field of the record, the kinds of the module docstring
+        (``'f'`` float, ``'f?'`` float or None, ``'Z'`` complex array, a record's name, ...).
+
+    Returns
+    -------
+    callable
+        The decorator; it registers the class under its name and returns it unchanged.
+
+    Raises
+    ------
+    TypeError
+        If `fields` does not name exactly the fields of the class.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> from solver import codec
+    >>> @codec.record({"a": "f", "b": "f?"})
+    ... @dataclasses.dataclass(frozen=True)
+    ... class Pair:
+    ...     a: float
+    ...     b: float | None
+    >>> codec.encode(Pair(1.0, None))
+    {'a': 1.0, 'b': None}
+    """
     def declare(cls):
         names = {f.name for f in dataclasses.fields(cls)}
         if set(fields) != names:
@@ -114,7 +142,26 @@ def record(fields: dict):
 
 
 def each(kind: str, *names: str) -> dict:
-    """{name: kind} for several fields of one kind (a schema's shorthand)."""
+    """Give several fields of a schema one kind (a shorthand inside `record`'s table).
+
+    Parameters
+    ----------
+    kind : str
+        The codec kind of every field named (see the module docstring).
+    *names : str
+        The fields' names.
+
+    Returns
+    -------
+    dict of str to str
+        ``{name: kind}`` for each name.
+
+    Examples
+    --------
+    >>> from solver import codec
+    >>> codec.each("f", "mu", "j", "phi")
+    {'mu': 'f', 'j': 'f', 'phi': 'f'}
+    """
     return {n: kind for n in names}
 
 
