@@ -84,7 +84,7 @@ MARGIN = dict(l=10, r=10, t=64, b=10)
 TITLE = dict(x=0.01, xanchor="left", yref="container", y=1, yanchor="top", pad=dict(t=30),
              font=dict(size=TITLE_SIZE))
 
-_AXIS = dict(automargin=True, title=dict(standoff=8, font=dict(size=FONT_SIZE)), showline=True,
+_AXIS = dict(automargin=True, title=dict(standoff=8, font=dict(size=FONT_SIZE)),
              linecolor="#888", ticks="outside", ticklen=4, tickcolor="#888", gridcolor="#ececec",
              zerolinecolor="#c8c8c8")
 _SCENE_AXIS = dict(title=dict(font=dict(size=FONT_SIZE)), gridcolor="#dcdcdc", backgroundcolor="white",
