@@ -396,7 +396,7 @@ def propulsion_maps(s: Surface) -> dict:
     for ax in ("yaxis", "yaxis2"):
         layout[ax].update(_map_axes(s)["yaxis"])
     layout["yaxis2"]["title"] = dict(text="γ")  # its meaning is on the left panel's (room on a phone)
-    layout.update(template=TEMPLATE, margin=dict(MARGIN, b=140), uirevision="propulsion", plot_bgcolor="#f4f4f4",
+    layout.update(template=TEMPLATE, margin=dict(MARGIN_2, b=140), uirevision="propulsion", plot_bgcolor="#f4f4f4",
                   legend=dict(BOTTOM_LEGEND, x=0.5, xanchor="center"),
                   meta={"marker": "propulsion", "titles": titles}, clickmode="event")
     return {"data": traces, "layout": layout}
