@@ -65,7 +65,7 @@ def _inverse(target: float) -> float:
 
 
 @codec.record({"actuation": "s", "sensing": "s", "sign": "s",
-               **codec.each("f", "gamma", "u_e", "beta", "c", "limit", "mu", "j", "phi"), "c_cr": "f?", "omega": "f?",
+               **codec.each("f", "gamma", "u_e", "beta", "c", "mu", "j", "phi"), "limit": "x", "c_cr": "f?", "omega": "f?",
                "exists": "b", **codec.each("f?", "amplitude_sensed", "tip_amplitude", "thrust_te", "power_te",
                                            "eta_te", "second_mode"),
                "truncation_sensitive": "b?", "success": "b", "message": "s"})

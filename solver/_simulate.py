@@ -167,7 +167,7 @@ class _Beam:
         return complex(omega[k]), vec[:, k]
 
 
-@codec.record({"actuation": "s", "sensing": "s", **codec.each("f", "gamma", "u_e", "beta", "c", "limit", "mu", "j", "phi"),
+@codec.record({"actuation": "s", "sensing": "s", **codec.each("f", "gamma", "u_e", "beta", "c", "mu", "j", "phi"), "limit": "x",
                "degree": "i", "t_end": "f", **codec.each("F", "time", "u", "displacement", "command", "sensed"),
                **codec.each("f?", "growth_rate", "frequency", "amplitude_sensed", "tip_amplitude"),
                "settled": "b", "power_actuator": "f?", "power_te": "f?", "omega_discrete": "z",

@@ -94,7 +94,7 @@ class CodecError(ValueError):
 
 # --- field kinds ------------------------------------------------------------------
 # f float (NaN and None as null), i int, b bool, s str, z complex ([re, im]), L Label,
-# m Mechanism; F/Z/B/I/S arrays of float/complex/bool/int/str; a record name: that record;
+# x float with null for +inf (a limit not set), m Mechanism; F/Z/B/I/S arrays of float/complex/bool/int/str; a record name: that record;
 # (Name): a tuple of that record.  A trailing '?' allows None.
 
 _SCHEMAS: dict = {}  #: {record name: (class, {field: kind})}, filled by `record` as solver imports
@@ -208,7 +208,7 @@ def _enc(kind: str, v):
     if v is None:
         return None
     k = kind.rstrip("?")
-    if k == "f":
+    if k in ("f", "x"):
         return number(v)
     if k == "i":
         return int(v)
@@ -237,11 +237,13 @@ def _enc(kind: str, v):
 
 def _dec(kind: str, v):
     if v is None:
+        if kind == "x":
+            return math.inf
         if kind.endswith("?") or kind.rstrip("?") in "fisbz":
             return None
         raise CodecError(f"a value of kind {kind!r} is null")
     k = kind.rstrip("?")
-    if k == "f":
+    if k in ("f", "x"):
         return float(v)
     if k == "i":
         if isinstance(v, bool) or not isinstance(v, int):

@@ -188,6 +188,8 @@ def test_simulations_and_limit_cycles():
     d = round_trips(sim)
     assert d["omega_discrete"] == [sim.omega_discrete.real, sim.omega_discrete.imag]
     assert d["displacement"][3] == sim.displacement[3].tolist()
+    linear = solver.simulate(solver.Law("moment", "slope"), 0.85, 5.0, c=2.0, t_end=5, points=5)
+    assert round_trips(linear)["limit"] is None  # JSON has no infinity: null, decoded back as math.inf
     lc = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=2.0)
     assert lc.exists and round_trips(lc)["amplitude_sensed"] == lc.amplitude_sensed
     none = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=0.5)
