@@ -187,6 +187,15 @@ def test_bad_input_exit_code(tmp_path, capsys):
     assert "--out" in capsys.readouterr().err
 
 
+def test_python_m_report_is_the_reproduce_command(tmp_path):
+    """`python -m report` runs through the command line's main (its interrupts and its stopped
+    resource tracker): the same one-line error and exit code 2 as `python -m solver reproduce`."""
+    runs = [subprocess.run([sys.executable, "-m", *m, "--out", str(tmp_path), "--beta", "1.5"], cwd=ROOT,
+                           capture_output=True, text=True, timeout=120) for m in (["report"], ["solver", "reproduce"])]
+    assert [r.returncode for r in runs] == [2, 2]
+    assert runs[0].stderr == runs[1].stderr and runs[0].stderr.startswith("error: --beta must be in")
+
+
 # --- the comparison with the study -------------------------------------------
 
 def _comparison(out):
