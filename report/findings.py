@@ -192,7 +192,10 @@ FIGURE_NOTES = """Each of the study's figures and where it is here; all were loo
 - Fig. 13(a-c): `waveform_case6_...`, snapshots every pi/4 over one cycle, staggered by Omega tau.
 - Fig. 14: `waveforms_ue6p9`, one instant, case 1 dotted, case 2 dashed, case 4 solid.
 - Video1.mp4, Video2.mp4: `video1_case6.mp4`, `video2_ue6p9.mp4` (not in quick mode).
-- Beyond the study: `eta_vs_psf`, `positive_thrust`, `finding_island_case4`, `orders_of_magnitude`, `propulsion`.
+- Beyond the study: `eta_vs_psf`, `positive_thrust`, `finding_island_case4`, `orders_of_magnitude`, `propulsion`;
+  a fin at the free end (section 12): `fin_maps_case3`, `fin_maps_case6` (Omega_cr and abs(c_cr) at phi = 0, 0.5
+  and -3) and `fin_best_waveforms`; how large it grows (section 13): `growth` (the describing function against
+  simulations) and `growth_transient_case3.mp4` (not in quick mode).
 """
 #: measured full `--recompute` (cold cache, 2 workers; see README)
 RECOMPUTE_TIME = "38.5 minutes measured on a 2-core machine shared with other jobs (9.5 CPU-minutes)"
