@@ -7,7 +7,8 @@ so the websocket path names the Dash session that the viewer belongs to, and
 only that session's beam.  The beam lies along x from the hinge (x = 0, the
 actuated joint, with the rigid body upstream) to the free end (x = 1); it
 deflects in y; its width (z) follows the chosen aspect ratio; the oncoming
-flow is drawn upstream, streaming in +x.
+flow is drawn upstream, streaming in +x.  An end body (a fin, app.endbody) is drawn at the
+free end as a plate along the beam's tangent there (fin_plate).
 """
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ import numpy as np
 from solver.store import open_cache
 
 __all__ = ["Wave", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection", "growth_per_cycle",
-           "frames"]
+           "frames", "fin_plate"]
 
 SESSION_RE = re.compile(r"^[0-9a-f]{32}$")
 FPS = 20.0  #: frames per second pushed to a 3D view (python -m app --beam-fps)
@@ -39,17 +40,21 @@ BUS_POLL_S = 0.03  #: how often the viser process looks for new waves from the w
 BUS_EXPIRE_S = 24 * 3600  #: a session's wave is forgotten after this long
 MAX_SESSIONS = 500
 BEAM_COLOUR, COMPARE_COLOUR = (40, 110, 200), (255, 140, 20)
+FIN_COLOUR = (30, 60, 120)
+FIN_CHORD = (0.03, 0.3, 0.06)  #: the fin's drawn chord (of L): its least, its most, without a mass
 
 
 @dataclass(frozen=True)
 class Wave:
-    """What to draw: the mode shape f(u) (max |f| = 1) of an eigenpair and a label."""
+    """What to draw: the mode shape f(u) (max |f| = 1) of an eigenpair, a label and the beam's
+    end body (mu, j, phi) (0, 0, 0: the study's free end)."""
 
     u: np.ndarray
     f: np.ndarray
     omega: complex
     c: float
     label: str
+    end: tuple = (0.0, 0.0, 0.0)
 
 
 def wave_to_json(w: Wave | None):
@@ -58,7 +63,8 @@ def wave_to_json(w: Wave | None):
         return None
     f = np.asarray(w.f, dtype=complex)
     return {"u": np.asarray(w.u, float).tolist(), "f_re": f.real.tolist(), "f_im": f.imag.tolist(),
-            "omega": [complex(w.omega).real, complex(w.omega).imag], "c": float(w.c), "label": str(w.label)}
+            "omega": [complex(w.omega).real, complex(w.omega).imag], "c": float(w.c), "label": str(w.label),
+            "end": [float(v) for v in w.end]}
 
 
 def wave_from_json(d) -> Wave | None:
@@ -69,7 +75,10 @@ def wave_from_json(d) -> Wave | None:
     f = np.asarray(d["f_re"], dtype=float) + 1j * np.asarray(d["f_im"], dtype=float)
     if u.ndim != 1 or f.shape != u.shape:
         raise ValueError("u and f must be 1-D of equal length")
-    return Wave(u, f, complex(*map(float, d["omega"])), float(d["c"]), str(d["label"]))
+    end = tuple(float(v) for v in d.get("end", (0.0, 0.0, 0.0)))
+    if len(end) != 3:
+        raise ValueError("end must be (mu, j, phi)")
+    return Wave(u, f, complex(*map(float, d["omega"])), float(d["c"]), str(d["label"]), end)
 
 
 class BeamBus:
@@ -111,6 +120,30 @@ def ribbon(u, y, width: float):
     faces = np.concatenate([np.column_stack([k, k + 1, n + k]),
                             np.column_stack([k + 1, n + k + 1, n + k])])
     return np.vstack([top, bottom]).astype(np.float32), faces.astype(np.uint32)
+
+
+def fin_plate(u, y, width: float, end):
+    """Vertices (4, 3) and faces (2, 3) of the end body's plate at the free end, or None for the
+    study's free end (0, 0, 0) or a fin of no span.
+
+    Its span follows phi (docs/model.md section 8): phi = 1 - s_f^2 / (w^2 + h^2), so s_f =
+    sqrt(1 - phi) sqrt(w^2 + h^2), drawn as sqrt(1 - phi) times the ribbon's width (the drawn
+    beam has no thickness): phi = 0 as wide as the beam, phi < 0 wider, 0 < phi < 1 narrower and
+    phi = 1 (a streamlined end) none.  Its chord is c_f / L = sqrt(3 j / mu), from the rule
+    j = mu (c_f / L)^2 / 3 of a plate behind the end (design --fin-search's), kept in FIN_CHORD's
+    range; it lies along the beam's tangent at u = 1."""
+    mu, j, phi = (float(v) for v in end)
+    if mu == j == phi == 0.0 or not phi < 1.0:
+        return None
+    span = width * np.sqrt(1.0 - phi)
+    lo, hi, default = FIN_CHORD
+    chord = float(np.clip(np.sqrt(3.0 * j / mu), lo, hi)) if mu > 0 and j > 0 else default
+    x1, y1 = float(u[-1]), float(y[-1])
+    slope = (y1 - float(y[-2])) / (x1 - float(u[-2]))
+    dx, dy = np.array([1.0, slope]) / np.hypot(1.0, slope)
+    x2, y2 = x1 + chord * dx, y1 + chord * dy
+    verts = np.array([[x1, y1, span / 2], [x1, y1, -span / 2], [x2, y2, span / 2], [x2, y2, -span / 2]])
+    return verts.astype(np.float32), np.array([[0, 2, 1], [1, 2, 3]], dtype=np.uint32)
 
 
 def growth_per_cycle(omega: complex) -> float:
@@ -173,6 +206,7 @@ class _View:
     gui: _Gui
     beam: object
     compare: object
+    fin: object = None
     phase: float = 0.0
     playing: bool = True
     dirty: bool = True
@@ -295,6 +329,10 @@ class BeamScenes:
         compare = scene.add_mesh_simple("/beam/compare", verts, faces, color=COMPARE_COLOUR,
                                         side="double", opacity=0.55, visible=False,
                                         cast_shadow=False, receive_shadow=False)
+        fin = scene.add_mesh_simple("/beam/fin", *fin_plate(self.U, np.zeros_like(self.U), aspect.value,
+                                                            (0.0, 0.0, -1.0)),
+                                    color=FIN_COLOUR, side="double", visible=False, cast_shadow=False,
+                                    receive_shadow=False)
         scene.add_cylinder("/hinge", radius=0.025, height=0.5, color=(60, 60, 60))
         scene.add_box("/body", dimensions=(0.4, 0.1, 0.22), position=(-0.21, 0.0, 0.0),
                       color=(150, 150, 150))
@@ -308,7 +346,7 @@ class BeamScenes:
         scene.add_grid("/grid", width=3.0, height=1.5, position=(0.0, 0.0, -0.32))
         client.camera.position = (0.5, -1.3, 0.55)
         client.camera.look_at = (0.45, 0.0, -0.15)  # the beam in the upper part, above the panel
-        view = _View(client, session, g, beam, compare)
+        view = _View(client, session, g, beam, compare, fin)
 
         @play.on_click
         def _(_event):
@@ -355,8 +393,14 @@ class BeamScenes:
         wave, compare = self._waves_of(view)
         g = view.gui
         amp, width = float(g.amplitude.value), float(g.aspect.value)
-        v, _ = ribbon(self.U, deflection(wave, view.phase, amp, self.U), width)
+        y = deflection(wave, view.phase, amp, self.U)
+        v, _ = ribbon(self.U, y, width)
         view.beam.vertices = v
+        plate = fin_plate(self.U, y, width, wave.end) if wave is not None else None
+        if plate is not None and view.fin is not None:
+            view.fin.vertices = plate[0]
+        if view.fin is not None:
+            view.fin.visible = plate is not None
         show_cmp = compare is not None and bool(g.overlay.value)
         if show_cmp:
             vc, _ = ribbon(self.U, deflection(compare, view.phase, amp, self.U), width)

@@ -14,10 +14,10 @@ from dash import Output, ctx as dash_ctx, html, no_update
 
 import solver
 
-from .query import GAMMA_STEP, U_E_STEP, Selection, from_store, to_query
+from .query import GAMMA_STEP, U_E_STEP, Selection, end_of, from_store, to_query
 
 __all__ = ["Context", "selection_of", "off_step", "point_text", "messages", "triggered_id",
-           "triggered_ids", "beta_text", "point_token", "surface_token", "travelling_eigenpair", "slider_marks",
+           "triggered_ids", "beta_text", "point_token", "surface_token", "surface_name", "end_text", "travelling_eigenpair", "slider_marks",
            "view_of", "selection_outputs", "selection_answer"]
 
 
@@ -67,14 +67,35 @@ def point_text(sel: Selection | None) -> str:
     return text
 
 
+def _end_token(sel: Selection) -> dict:
+    """{mu, j, phi} of an end body, {} for the study's free end (its tokens are as they were)."""
+    return end_of(sel) if any(sel.end) else {}
+
+
 def point_token(sel: Selection) -> dict:
-    """What names the loci of a point: (key, gamma, u_e, beta)."""
-    return {"key": sel.key, "gamma": sel.gamma, "u_e": sel.u_e, "beta": sel.beta}
+    """What names the loci of a point: (key, gamma, u_e, beta) and, with an end body, (mu, j, phi)."""
+    return {"key": sel.key, "gamma": sel.gamma, "u_e": sel.u_e, "beta": sel.beta, **_end_token(sel)}
+
+
+def surface_name(key, beta, end=(0.0, 0.0, 0.0)) -> str:
+    """The name of a surface in the page's cache of figures (the surface-cached store): 'key|beta',
+    and '|mu,j,phi' with an end body."""
+    fin = "" if all(v == 0.0 for v in end) else "|" + ",".join(repr(float(v)) for v in end)
+    return f"{key}|{beta!r}{fin}"
 
 
 def surface_token(sel: Selection) -> dict:
-    """What names the surfaces of a selection: (key, beta) (the surface-key store)."""
-    return {"key": sel.key, "beta": sel.beta}
+    """What names the surfaces of a selection: (key, beta) and, with an end body, (mu, j, phi)
+    and their name in the page's cache (surface_name; the surface-key store)."""
+    end = _end_token(sel)
+    return {"key": sel.key, "beta": sel.beta, **end, **({"name": surface_name(sel.key, sel.beta, sel.end)} if end else {})}
+
+
+def end_text(end) -> str:
+    """', fin μ = 0.5, j = 0, φ = −1' for an end body (mu, j, phi) other than the study's, else ''."""
+    if all(v == 0.0 for v in end):
+        return ""
+    return ", end body " + ", ".join(f"{s} = {v:.4g}" for s, v in zip(("μ", "j", "φ"), end))
 
 
 def travelling_eigenpair(sample, where: str, waveform):
@@ -137,8 +158,9 @@ def view_of(sel: Selection) -> dict:
     """What the page's controls show for sel (the `view` store, put into the controls by the
     features' clientside callbacks, assets/controls.js): the canonical query, the mechanism's
     controls, the sliders' values, ranges and marks, beta, the point in words, the inspector's
-    branch picker and the Argand card's tab."""
+    branch picker, the Argand card's tab and the end body card's values."""
     from .point import mode_options  # the inspector's (app.point imports this module)
+    from .endbody import end_view_of  # the end body card's
     g0, g1 = solver.gamma_domain(sel.sensing)
     u0, u1 = solver.u_e_domain(sel.actuation)
     return {"query": to_query(sel), "case": sel.case if sel.case is not None else "custom",
@@ -146,7 +168,7 @@ def view_of(sel: Selection) -> dict:
             "gamma": {"value": sel.gamma, "min": g0, "max": g1, "marks": slider_marks(g0, g1)},
             "u_e": {"value": sel.u_e, "min": u0, "max": u1, "marks": slider_marks(u0, u1)},
             "beta": sel.beta, "point_text": point_text(sel), "mode": sel.mode or "crossing",
-            "mode_options": mode_options(sel.mechanism, sel.mode), "tab": sel.tab}
+            "mode_options": mode_options(sel.mechanism, sel.mode), "tab": sel.tab, "end": end_view_of(sel)}
 
 
 def selection_outputs() -> list:

@@ -18,7 +18,7 @@ from dash.exceptions import PreventUpdate
 import solver
 
 from .common import point_text, selection_answer, selection_of, selection_outputs, slider_marks
-from .query import DEFAULT, TABS, Selection, from_controls, parse_query, to_query
+from .query import DEFAULT, TABS, Selection, end_of, from_controls, parse_query, to_query
 
 __all__ = ["controls_selection", "select_view", "case_options", "case_name", "slider_marks", "point_text",
            "layout", "register", "SENSING_WORDS", "CONTROLS"]
@@ -63,14 +63,14 @@ def controls_selection(change, cur: Selection | None) -> tuple[Selection, list[s
         return replace(cur, tab=tab if tab in TABS else cur.tab), [], tab not in TABS
     if "mode" in change:
         sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign, cur.gamma, cur.u_e,
-                                  cur.beta, change.get("mode"), snap=())
+                                  cur.beta, change.get("mode"), **end_of(cur), snap=())
         return replace(sel, tab=cur.tab, pick=None), msgs, bool(msgs)
     mech = {n: change.get(n, getattr(cur, n)) for n in ("actuation", "sensing", "sign")}
     case = None if set(change) & set(mech) else change.get("case", cur.case)
     snap = tuple(n for n in ("gamma", "u_e") if n in change)
     sel, msgs = from_controls(None if case == "custom" else case, *mech.values(),
                               change.get("gamma", cur.gamma), change.get("u_e", cur.u_e),
-                              change.get("beta", cur.beta), snap=snap)
+                              change.get("beta", cur.beta), **end_of(cur), snap=snap)
     if sel.point == cur.point:  # nothing moved: the inspected eigenvalue is kept
         shown = {**cur.to_dict(), "case": cur.case if cur.case is not None else "custom"}
         put_back = any(v != shown.get(n) for n, v in change.items() if n != "t")  # a control shows another value

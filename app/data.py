@@ -31,7 +31,8 @@ from .query import Point
 
 __all__ = ["Data", "Surface", "ATLAS_ENV", "CACHE_ENV", "LIMIT_ENV", "MEMO_LIMIT_MB", "default_cache_dir",
            "encode_sweep", "decode_sweep", "band_edges", "surface_grid", "STREAM_S", "BLOCK_COLUMNS",
-           "critical", "gain_loci", "waveform_at"]
+           "critical", "gain_loci", "waveform_at",
+           "sweep_columns", "end_body", "FIN_FIELDS"]
 
 log = logging.getLogger("app")
 
@@ -90,11 +91,18 @@ def default_cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "beam-flutter-app"
 
 
-def band_edges(bc: str) -> list[float]:
-    """Omega_j of the c = 0 beam at u_e = 0 (band j = (Omega_{j-1}, Omega_j]), from the solver."""
+def band_edges(bc: str, end=None) -> list[float]:
+    """Omega_j of the c = 0 beam at u_e = 0 (band j = (Omega_{j-1}, Omega_j]), with the end body
+    `end` (solver.EndBody or None), from the solver."""
     if bc == "pinned":
-        return [float(w) for w in solver.natural_frequencies("pinned", 11)]
-    return [0.0] + [float(w) for w in solver.natural_frequencies("cantilever", 10)]
+        return [float(w) for w in solver.natural_frequencies("pinned", 11, end)]
+    return [0.0] + [float(w) for w in solver.natural_frequencies("cantilever", 10, end)]
+
+
+def end_body(end) -> solver.EndBody | None:
+    """The end body of (mu, j, phi): None for (0, 0, 0), the study's free end."""
+    mu, j, phi = (float(v) for v in end)
+    return None if mu == j == phi == 0.0 else solver.EndBody(mu, j, phi)
 
 
 def surface_grid(mech: solver.Mechanism):
@@ -118,10 +126,17 @@ def decode_sweep(d: dict) -> solver.SweepResult:
     return codec.decode("SweepResult", d)
 
 
+#: a waveform's fields a point with an end body shows beside the metrics (docs/model.md section 8:
+#: the actuator's mean power at the joint and the relative residual of the energy balance)
+FIN_FIELDS = ("actuator_power", "energy_residual")
+
+
 def _point_from_critical(cp: solver.CriticalPoint, wf) -> dict:
-    """The point's critical values: the codec's CriticalPoint payload with the waveform metrics."""
+    """The point's critical values: the codec's CriticalPoint payload with the waveform metrics
+    (and the energy balance's fields, FIN_FIELDS, with the waveform's message as `wave_message`)."""
     metrics = codec.encode(wf) if wf is not None else {}
-    return {**codec.encode(cp), **{k: metrics.get(k) for k in METRICS}, "source": "solver"}
+    return {**codec.encode(cp), **{k: metrics.get(k) for k in METRICS + FIN_FIELDS},
+            "wave_message": metrics.get("message") or "", "source": "solver"}
 
 
 class Data:
@@ -233,9 +248,11 @@ class Data:
                                          "surfaces are computed instead (at its resolution).")
             return self._atlas, self._atlas_error
 
-    def atlas_surface(self, key: str, beta: float):
+    def atlas_surface(self, key: str, beta: float, end=(0.0, 0.0, 0.0)):
+        """The atlas' SweepResult of the mechanism at beta, or None (not in it, or an end body
+        other than the study's free end: the atlas has none)."""
         atlas, _ = self.atlas()
-        if atlas is None or key not in atlas or atlas[key].beta != beta:
+        if end_body(end) is not None or atlas is None or key not in atlas or atlas[key].beta != beta:
             return None
         return atlas[key]
 
@@ -245,13 +262,19 @@ class Data:
             got = self._records[id(r)] = (r, Surface.of(r))
         return got[1]
 
-    def surface(self, key: str, beta: float) -> tuple[Surface | None, str]:
-        """(Surface, source) from the atlas ('atlas') or the memo ('computed'), else (None, '').
-        The atlas' records are made once (the same object on every call)."""
-        r = self.atlas_surface(key, beta)
+    @staticmethod
+    def surface_memo(key: str, beta: float, end=(0.0, 0.0, 0.0)) -> tuple:
+        """The memo's name of a surface: ('surface', key, beta), and (mu, j, phi) with an end body."""
+        return ("surface", key, beta) + (() if end_body(end) is None else tuple(float(v) for v in end))
+
+    def surface(self, key: str, beta: float, end=(0.0, 0.0, 0.0)) -> tuple[Surface | None, str]:
+        """(Surface, source) from the atlas ('atlas') or the memo ('computed'), else (None, '');
+        end: (mu, j, phi) of the end body (the atlas only at (0, 0, 0)).  The atlas' records are
+        made once (the same object on every call)."""
+        r = self.atlas_surface(key, beta, end)
         if r is not None:
             return self._record(r), "atlas"
-        d = self.memo_get("surface", key, beta)
+        d = self.memo_get(*self.surface_memo(key, beta, end))
         if d is not None:
             try:
                 return Surface.of(decode_sweep(d)), "computed"
@@ -267,16 +290,17 @@ class Data:
         law = next((r for r in (atlas or {}).values() if r.mechanism.law == mech.law), None)
         return (law.gamma, law.u_e) if law is not None else surface_grid(mech)
 
-    def compute_surface(self, key: str, beta: float, progress=None, partial=None) -> Surface:
+    def compute_surface(self, key: str, beta: float, progress=None, partial=None,
+                        end=(0.0, 0.0, 0.0)) -> Surface:
         """Sweep at the atlas' resolution (surface_grid), BLOCK_COLUMNS u_e columns at a time (the
-        engine's unit: every gamma at once); progress(done, total) after each block and
-        partial(Surface of the columns done so far) after the first block, then at most every
-        STREAM_S seconds; memoised."""
-        mech = solver.Mechanism.parse(key)
+        engine's unit: every gamma at once), with the end body end = (mu, j, phi); progress(done,
+        total) after each block and partial(Surface of the columns done so far) after the first
+        block, then at most every STREAM_S seconds; memoised (surface_memo)."""
+        mech, body = solver.Mechanism.parse(key), end_body(end)
         gamma, u_e = self.surface_grid(mech)
         parts, shown = [], -math.inf  # the first block is handed on at once
         for j in range(0, len(u_e), BLOCK_COLUMNS):
-            parts.append(solver.sweep([mech], gamma, u_e[j:j + BLOCK_COLUMNS], beta)[key])
+            parts.append(sweep_columns(mech, gamma, u_e[j:j + BLOCK_COLUMNS], beta, body))
             done = min(j + BLOCK_COLUMNS, len(u_e))
             if progress:
                 progress(done, len(u_e))
@@ -284,12 +308,12 @@ class Data:
                 partial(Surface.of(solver.concat_columns(parts)))
                 shown = time.monotonic()
         r = solver.concat_columns(parts)
-        self.memo_set(encode_sweep(r), "surface", key, beta)
+        self.memo_set(encode_sweep(r), *self.surface_memo(key, beta, end))
         return Surface.of(r)
 
     def atlas_point(self, p: Point) -> dict | None:
         """The atlas values at the point if it is a node of the atlas grid, else None."""
-        r = self.atlas_surface(p.key, p.beta)
+        r = self.atlas_surface(p.key, p.beta, (p.mu, p.j, p.phi))
         if r is None:
             return None
         i = np.nonzero(np.abs(r.gamma - p.gamma) < 1e-9)[0]
@@ -358,9 +382,10 @@ class Data:
     def flow_waveform(self, bc: str, p: Point, omega: complex):
         """The waveform of an eigenpair of the loci in u_e (c = 0) at p's u_e: moment actuation
         for the pinned-free beam, angle actuation for the cantilever (p's sensing and gamma play
-        no part at c = 0)."""
+        no part at c = 0).  The loci in u_e are the study's beam's (solver.atlas_flow_loci has no
+        end body): so is their waveform, whatever p's end body."""
         act = {"pinned": "moment", "cantilever": "angle"}[bc]
-        return waveform_at(p, omega, 0.0, solver.Law(act, p.mechanism.sensing))
+        return waveform_at(replace(p, mu=0.0, j=0.0, phi=0.0), omega, 0.0, solver.Law(act, p.mechanism.sensing))
 
     # --- an eigenpair on a locus -----------------------------------------------
     def waveform(self, p: Point, omega: complex, c: float):
@@ -372,14 +397,20 @@ class Data:
 
 def critical(p: Point):
     """(CriticalPoint, Waveform or None) of p: solver.waveform."""
-    return solver.waveform(p.mechanism, p.gamma, p.u_e, p.beta)
+    return solver.waveform(p.mechanism, p.gamma, p.u_e, p.beta, end=p.end)
 
 
 def gain_loci(p: Point):
     """(loci, crossings) of p as c grows: solver.gain_loci."""
-    return solver.gain_loci(p.mechanism, p.gamma, p.u_e, beta=p.beta)
+    return solver.gain_loci(p.mechanism, p.gamma, p.u_e, beta=p.beta, end=p.end)
 
 
 def waveform_at(p: Point, omega: complex, c: float, law: solver.Law | None = None):
     """The Waveform of the eigenpair (omega, c) at p of p's law (or of `law`): solver.waveform_at."""
-    return solver.waveform_at(law or p.mechanism.law, p.gamma, p.u_e, omega, c, p.beta)
+    return solver.waveform_at(law or p.mechanism.law, p.gamma, p.u_e, omega, c, p.beta, end=p.end)
+
+
+def sweep_columns(mech: solver.Mechanism, gamma, u_e, beta: float, end=None) -> solver.SweepResult:
+    """The critical surfaces of mech on gamma x u_e at beta with the end body `end`
+    (solver.EndBody or None): solver.sweep."""
+    return solver.sweep([mech], gamma, u_e, beta, end=end)[mech.key]

@@ -28,7 +28,8 @@ JOB_START_WAIT_S = 2.0  #: how long the watch waits for a just-filed run to say 
 JOB_START_MAX_S = 120.0  #: ... and, while a copy of the server forked since it was filed lives, at most
 JOB_WHAT = {"surface": "the computation of the surfaces", "point": "the computation of the loci",
             "flow": "the computation of the loci in u_e"}
-JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta"), "surface": ("key", "beta"), "flow": ("beta",)}
+JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta", "mu", "j", "phi"), "surface": ("key", "beta", "mu", "j", "phi"),
+              "flow": ("beta",)}
 
 
 def _is_copy(status, cmdline) -> bool:
@@ -72,8 +73,9 @@ def background(prefix: str, interval: int, stream: Output | None = None) -> dict
 
 
 def _token(kind, request: dict) -> list:
-    """What names a run's result: the request's (key, gamma, u_e, beta), (key, beta) or (beta,)."""
-    return [request.get(k) for k in JOB_TOKENS[kind]]
+    """What names a run's result: the request's (key, gamma, u_e, beta, mu, j, phi), (key, beta,
+    mu, j, phi) or (beta,); an end body's parameter a request does not carry is 0 (the study's)."""
+    return [request.get(k, 0.0 if k in ("mu", "j", "phi") else None) for k in JOB_TOKENS[kind]]
 
 
 def started(ctx, kind, request: dict) -> None:

@@ -22,12 +22,13 @@ from plotly.subplots import make_subplots
 import solver
 
 from . import beam, flow, jobs
+from .endbody import fin_rows
 from .beam3d import Wave
-from .common import (beta_text, point_token, selection_answer, selection_of, selection_outputs, travelling_eigenpair,
+from .common import (beta_text, end_text, point_token, selection_answer, selection_of, selection_outputs, travelling_eigenpair,
                      triggered_ids)
 from .figures import (GRAPH_CONFIG, MARGIN, SYM, TEMPLATE, TITLE, branch_colour, branch_rank, fmt, kind_label,
                       placeholder, subscript)
-from .query import MODE_RE, Selection, from_controls
+from .query import MODE_RE, Selection, end_of, from_controls
 from .style import AXIS_TITLES, MARGIN_2, TITLE_2, subplot_titles
 
 __all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "critical_crossing", "nearest_sample",
@@ -63,6 +64,7 @@ def metrics_rows(point: dict | None) -> list[tuple[str, str]]:
         ("PSF", fmt(point.get("psf"), zero=PSF_ZERO)),
         ("wave speed Ω/k̄", fmt(point.get("wave_speed"))),
         ("η*", fmt(point.get("eta_star"))),
+        *fin_rows(point),
         ("source", {"atlas": "precomputed atlas", "solver": "computed"}.get(point.get("source"), "—")),
     ]
 
@@ -385,7 +387,7 @@ def point_view(ctx, selection, compute: bool = True) -> tuple:
 def point_job_view(ctx, set_progress, request, selection) -> tuple:
     sel = selection_of(selection)
     if sel is None or not isinstance(request, dict) or \
-            {k: request.get(k) for k in ("key", "gamma", "u_e", "beta")} != point_token(sel):
+            {k: v for k, v in request.items() if k in jobs.JOB_TOKENS["point"]} != point_token(sel):
         raise PreventUpdate
     data = ctx.data
     jobs.started(ctx, "point", request)
@@ -422,7 +424,7 @@ def metrics_preview_view(ctx, gamma, u_e, selection):
     gamma, u_e = sel.gamma if gamma is None else gamma, sel.u_e if u_e is None else u_e
     if (gamma, u_e) == (sel.gamma, sel.u_e):  # a slider at rest (its drag_value is set as it mounts)
         raise PreventUpdate
-    moved, msgs = from_controls(None, sel.actuation, sel.sensing, sel.sign, gamma, u_e, sel.beta)
+    moved, msgs = from_controls(None, sel.actuation, sel.sensing, sel.sign, gamma, u_e, sel.beta, **end_of(sel))
     atlas_pt = None if msgs else ctx.data.atlas_point(moved.point)
     if atlas_pt is None:
         raise PreventUpdate
@@ -450,8 +452,13 @@ def _eigenpair(ctx, sel: Selection, mode, c, compute: bool = True):
                                 lambda w, c: ctx.data.waveform(sel.point, w, c))
 
 
+def _wave_end(wf) -> tuple:
+    """(mu, j, phi) of a Waveform's end body (the 3D beam draws it)."""
+    return (wf.mu, wf.j, wf.phi)
+
+
 def _label(sel: Selection, w, c, mode) -> str:
-    return (f"{sel.key}, γ = {sel.gamma:g}, uₑ = {sel.u_e:g}: branch k = {mode}, "
+    return (f"{sel.key}, γ = {sel.gamma:g}, uₑ = {sel.u_e:g}{end_text(sel.end)}: branch k = {mode}, "
             f"ω = {w.real:.5g} {w.imag:+.4g} i, c = {c:.5g}")
 
 
@@ -506,8 +513,8 @@ def inspector_view(ctx, selection, token, session, compare, flow_pick=None, comp
     if pinned is not None:
         got2, _ = _eigenpair(ctx, pinned, pinned.mode, pinned.c, compute=False)  # its loci were shown
         if got2 is not None:
-            cmp_wave = Wave(got2[3].u, got2[3].f, got2[0], got2[1], _label(pinned, *got2[:3]))
-    beam.show(ctx, session, Wave(wf.u, wf.f, w, c, label), cmp_wave)  # before drawing the figure
+            cmp_wave = Wave(got2[3].u, got2[3].f, got2[0], got2[1], _label(pinned, *got2[:3]), _wave_end(got2[3]))
+    beam.show(ctx, session, Wave(wf.u, wf.f, w, c, label, _wave_end(wf)), cmp_wave)  # before drawing the figure
     return inspector(wf, label), text, current
 
 

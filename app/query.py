@@ -1,7 +1,7 @@
 """The selection (mechanism, point, beta, inspected eigenvalue) and its URL query string.
 
 One name per quantity, as in the solver: query keys are `case` or
-`actuation, sensing, sign`, then `gamma, u_e, beta, mode, c`.  Parsing never
+`actuation, sensing, sign`, then `gamma, u_e, beta, mu, j, phi, mode, c`.  Parsing never
 raises: a malformed or out-of-range value is replaced by its default and
 reported in the returned messages.
 
@@ -22,12 +22,20 @@ from urllib.parse import parse_qsl, urlencode
 import solver
 
 __all__ = ["Selection", "Point", "DEFAULT", "parse_query", "to_query", "from_controls", "GAMMA_STEP",
-           "U_E_STEP", "MODE_RE", "TABS", "pick_text", "parse_pick", "from_store"]
+           "U_E_STEP", "MODE_RE", "TABS", "pick_text", "parse_pick", "from_store", "END_RANGES", "END_NAMES",
+           "end_of"]
 
 GAMMA_STEP, U_E_STEP = 0.01, 0.1  #: slider steps (the shipped atlas' grid steps)
 MAX_QUERY = 2000  #: longest query string read
-MAX_FIELDS = 13  #: most fields read from a query (every key once, and a few more)
-KEYS = ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c", "tab", "pick")
+MAX_FIELDS = 16  #: most fields read from a query (every key once, and a few more)
+KEYS = ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mu", "j", "phi", "mode", "c", "tab",
+        "pick")
+#: the end body's parameters (solver.EndBody, docs/model.md section 8) and the page's range of each
+#: (its sliders'): inside the solver's ranges (mu, j <= 1000, phi >= -1000), narrowed to fins a
+#: page explores (phi = -5: a fin of span 2.4 times the beam's cross-section; j = 0.05: a chord
+#: of 0.39 L at mu = 1 by design's rule j = mu (c_f / L)^2 / 3); the URL is clamped into them
+END_NAMES = ("mu", "j", "phi")
+END_RANGES = {"mu": (0.0, 2.0), "j": (0.0, 0.05), "phi": (-5.0, 1.0)}
 TABS = ("c", "u_e")  #: the Argand diagram's tabs: loci in c at the point, loci in u_e at c = 0
 PICK_BCS = ("pinned", "cantilever")  #: the beams of the loci in u_e
 MODE_RE = re.compile(r"^(\d{1,2})(-\d{1,2})?\Z", re.ASCII)  #: ASCII digits, no trailing newline
@@ -39,29 +47,41 @@ class Point:
     """Where the solver is asked: a mechanism at the point (gamma, u_e) of mass fraction beta.
 
     The solver's names, one per quantity: gamma (sensor position, in the mechanism's domain),
-    u_e (flow speed, in its domain), beta (mass fraction, in [BETA_MIN, 1)).  Parameters of the
-    beam that the solver takes later (the end body's mu, j, phi) are added here, beside beta,
-    with their defaults, and passed on in app.data's solver calls (its section "solver calls").
+    u_e (flow speed, in its domain), beta (mass fraction, in [BETA_MIN, 1)) and the end body's
+    mu, j, phi (solver.EndBody; 0, 0, 0 the study's free end), passed on in app.data's solver
+    calls (its section "solver calls") as `end`.
     """
 
     mechanism: solver.Mechanism
     gamma: float
     u_e: float
     beta: float = solver.BETA_REF
+    mu: float = 0.0
+    j: float = 0.0
+    phi: float = 0.0
 
     @property
     def key(self) -> str:
         return self.mechanism.key
 
     @property
+    def end(self) -> solver.EndBody | None:
+        """The solver's end body: None for the study's free end (0, 0, 0; the solver computes
+        None and EndBody() alike, bit for bit), else solver.EndBody(mu, j, phi)."""
+        if self.mu == 0.0 and self.j == 0.0 and self.phi == 0.0:
+            return None
+        return solver.EndBody(self.mu, self.j, self.phi)
+
+    @property
     def memo(self) -> tuple:
-        """What names the point's results in the memo: (key, gamma, u_e, beta)."""
-        return (self.mechanism.key, self.gamma, self.u_e, self.beta)
+        """What names the point's results in the memo: (key, gamma, u_e, beta, mu, j, phi)."""
+        return (self.mechanism.key, self.gamma, self.u_e, self.beta, self.mu, self.j, self.phi)
 
 
 @dataclass(frozen=True)
 class Selection:
-    """What the page shows: a mechanism, a point (gamma, u_e), beta and the inspected eigenvalue.
+    """What the page shows: a mechanism, a point (gamma, u_e), beta, the end body (mu, j, phi)
+    and the inspected eigenvalue.
 
     mode and c pick the inspected eigenvalue on the Argand diagram (branch label and gain);
     mode None means the critical crossing, c None the sample nearest c_cr on that branch.  tab
@@ -79,6 +99,9 @@ class Selection:
     c: float | None = None
     tab: str = "c"
     pick: str | None = None
+    mu: float = 0.0  #: the end body (last: the fields before it keep their positions)
+    j: float = 0.0
+    phi: float = 0.0
 
     @property
     def mechanism(self) -> solver.Mechanism:
@@ -90,8 +113,13 @@ class Selection:
 
     @property
     def point(self) -> Point:
-        """The point the solver is asked about (mechanism, gamma, u_e, beta)."""
-        return Point(self.mechanism, self.gamma, self.u_e, self.beta)
+        """The point the solver is asked about (mechanism, gamma, u_e, beta, mu, j, phi)."""
+        return Point(self.mechanism, self.gamma, self.u_e, self.beta, self.mu, self.j, self.phi)
+
+    @property
+    def end(self) -> tuple[float, float, float]:
+        """(mu, j, phi) of the end body."""
+        return self.mu, self.j, self.phi
 
     @property
     def case(self) -> int | None:
@@ -99,11 +127,17 @@ class Selection:
 
     def to_dict(self) -> dict:
         return {"actuation": self.actuation, "sensing": self.sensing, "sign": self.sign,
-                "gamma": self.gamma, "u_e": self.u_e, "beta": self.beta, "mode": self.mode,
+                "gamma": self.gamma, "u_e": self.u_e, "beta": self.beta, "mu": self.mu, "j": self.j,
+                "phi": self.phi, "mode": self.mode,
                 "c": self.c, "tab": self.tab, "pick": self.pick}
 
 
 DEFAULT = Selection()
+
+
+def end_of(sel: Selection) -> dict:
+    """{mu, j, phi} of a selection's end body: the keywords of from_controls that keep it."""
+    return dict(zip(END_NAMES, sel.end))
 
 
 def _number(text):
@@ -184,6 +218,21 @@ def _beta(value, msgs: list) -> float:
     return float(_fmt(b))
 
 
+def _end(name: str, value, msgs: list) -> float:
+    """An end body's parameter (mu, j or phi) inside the page's range END_RANGES[name]: a number
+    outside is moved to the nearest bound and anything else (not a number, not finite) replaced
+    by 0 (the study's), with a message naming it; None (a payload without it) is 0, silently."""
+    if value is None:
+        return 0.0
+    lo, hi = END_RANGES[name]
+    return _in_domain(name, value, lo, hi, 0.0, 0.0, "the end body (the page's range)", msgs) + 0.0
+
+
+def _ends(values, msgs: list) -> dict:
+    """{mu, j, phi} of the values (each as _end)."""
+    return {n: _end(n, v, msgs) for n, v in zip(END_NAMES, values)}
+
+
 def _branches(sel: Selection) -> tuple[int, int]:
     """(first, last) branch k of the mechanism's c = 0 beam."""
     first = 0 if sel.mechanism.law.bc == "pinned" else 1
@@ -253,6 +302,7 @@ def parse_query(search) -> tuple[Selection, list[str]]:
     sel = _point(sel, q.get("gamma", DEFAULT.gamma), q.get("u_e", DEFAULT.u_e), msgs)
     if "beta" in q:
         sel = replace(sel, beta=_beta(q["beta"], msgs))
+    sel = replace(sel, **_ends([q.get(n) for n in END_NAMES], msgs))
     mode, c = _mode_c(q.get("mode"), q.get("c"), msgs, sel)
     return replace(sel, mode=mode, c=c, tab=_tab(q.get("tab"), msgs), pick=_pick(q.get("pick"), msgs)), msgs
 
@@ -302,7 +352,7 @@ def from_store(d) -> Selection | None:
         return None
     sel, msgs = from_controls(None, d.get("actuation"), d.get("sensing"), d.get("sign"), d.get("gamma"),
                               d.get("u_e"), d.get("beta"), d.get("mode"), d.get("c"), d.get("tab"),
-                              d.get("pick"), snap=())
+                              d.get("pick"), *(d.get(n) for n in END_NAMES), snap=())
     return None if msgs else sel
 
 
@@ -316,6 +366,7 @@ def to_query(sel: Selection) -> str:
     items += [("gamma", _exact(sel.gamma)), ("u_e", _exact(sel.u_e))]
     if sel.beta != solver.BETA_REF:
         items.append(("beta", _fmt(sel.beta)))
+    items += [(n, _exact(v)) for n, v in zip(END_NAMES, sel.end) if v != 0.0]
     if sel.mode is not None:
         items.append(("mode", sel.mode))
         if sel.c is not None:
@@ -328,13 +379,14 @@ def to_query(sel: Selection) -> str:
 
 
 def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c=None, tab=None, pick=None,
-                  snap=("gamma", "u_e")) -> tuple[Selection, list[str]]:
+                  mu=None, j=None, phi=None, snap=("gamma", "u_e")) -> tuple[Selection, list[str]]:
     """Selection from control values (a callback payload: never trusted), with messages.
 
     case wins over (actuation, sensing, sign) when it is a reference case number.  snap names
     the coordinates that a stepped control gave (a slider, a map's cell: snapped to the
     sliders' steps); the others are taken as they are (the selection store's, a point kept
-    across a change of mechanism), moved into the mechanism's domain where it changed.
+    across a change of mechanism), moved into the mechanism's domain where it changed.  mu, j,
+    phi: the end body (None: 0, the study's free end).
     """
     msgs: list[str] = []
     sel = DEFAULT
@@ -359,6 +411,6 @@ def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c
     if uv is not None and -1e9 < uv < 1e9:
         u_e = min(max(uv, u0), u1) if u0 - 10.5 <= uv <= u1 + 10.5 else u_e
     sel = _point(sel, gamma, u_e, msgs, snap)
-    sel = replace(sel, beta=_beta(beta, msgs))
+    sel = replace(sel, beta=_beta(beta, msgs), **_ends((mu, j, phi), msgs))
     m, cv = _mode_c(mode, c, msgs, sel)
     return replace(sel, mode=m, c=cv, tab=_tab(tab, msgs), pick=_pick(pick, msgs)), msgs

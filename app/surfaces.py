@@ -23,9 +23,10 @@ from scipy import ndimage
 import solver
 
 from . import jobs
-from .common import beta_text, selection_answer, selection_of, selection_outputs, triggered_id
-from .data import Surface, band_edges
-from .query import from_controls
+from .common import (beta_text, end_text, selection_answer, selection_of, selection_outputs, surface_name,
+                     triggered_id)
+from .data import Surface, band_edges, end_body as data_end_body
+from .query import END_NAMES, end_of, from_controls
 from .figures import GRAPH_CONFIG, KIND_COLOURS, KIND_LABELS, MARGIN, SYM, TEMPLATE, placeholder, typed
 from .style import MARGIN_2, TITLE_2, AXIS_TITLES, ETA_COLOURS, SYMBOLS_TEXT, TRUNCATION_COLOUR, scale, subplot_titles
 
@@ -402,27 +403,37 @@ def propulsion_maps(s: Surface) -> dict:
     return {"data": traces, "layout": layout}
 
 
+def _end(s: Surface) -> tuple[float, float, float]:
+    """(mu, j, phi) of a surface's end body."""
+    return tuple(float(getattr(s.result, n)) for n in END_NAMES)
+
+
 def _map(s: Surface) -> dict:
-    """The frequency map of a surface, titled with its mechanism and beta."""
-    return frequency_map(s, band_edges(s.bc), f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']}):<br>"
-                                              f"{s.key}{beta_text(s.beta)}")
+    """The frequency map of a surface, titled with its mechanism, beta and end body."""
+    return frequency_map(s, band_edges(s.bc, data_end_body(_end(s))),
+                         f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']}):<br>"
+                         f"{s.key}{beta_text(s.beta)}{end_text(_end(s))}")
 
 
 def _stability(s: Surface) -> dict:
     """The stability figure of a surface: the |c_cr| map, carrying the 3D surface under
     'surface3d' (the page shows one of them, its toggle decides; assets/flutter.js)."""
-    title = f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']}):<br>{s.key}{beta_text(s.beta)}"
+    title = f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']}):<br>{s.key}{beta_text(s.beta)}{end_text(_end(s))}"
     return {**stability_map(s, title), "surface3d": stability_surface(s, title)}
 
 
 def _figures(ctx, s: Surface) -> tuple[dict, dict, dict]:
-    """The three figures of a surface, built once per surface object (per app)."""
+    """The three figures of a surface, built once per surface object (per app); an end body's
+    frequency map carries the study's beam's critical curve (app.endbody.with_study)."""
+    from .endbody import with_study  # (app.endbody draws on this module's figures)
+
     def build():
-        return (s, (_map(s), _stability(s), propulsion_maps(s)))
-    got = ctx.figures.get(("surface", s.key, s.beta))
+        return (s, (with_study(ctx, s, _map(s)), _stability(s), propulsion_maps(s)))
+    name = ("surface", s.key, s.beta, *_end(s))
+    got = ctx.figures.get(name)
     if got is None or got[0] is not s:
         got = build()
-        ctx.figures[("surface", s.key, s.beta)] = got
+        ctx.figures[name] = got
     return got[1]
 
 
@@ -455,9 +466,14 @@ def prewarm(ctx) -> int:
     return len(atlas or {})
 
 
-def cache_name(key, beta) -> str:
-    """The name of a surface in the page's cache of figures (the surface-cached store)."""
-    return f"{key}|{beta!r}"
+def cache_name(key, beta, end=(0.0, 0.0, 0.0)) -> str:
+    """The name of a surface in the page's cache of figures (app.common.surface_name)."""
+    return surface_name(key, beta, end)
+
+
+def _token_end(token: dict) -> tuple:
+    """(mu, j, phi) of a surface key or request (0 where it has none: the study's free end)."""
+    return tuple(token.get(n, 0.0) for n in END_NAMES)
 
 
 def surfaces_view(ctx, surface_key, selection, cached=None) -> tuple:
@@ -466,31 +482,32 @@ def surfaces_view(ctx, surface_key, selection, cached=None) -> tuple:
     if not isinstance(surface_key, dict):
         raise PreventUpdate
     sel = selection_of(selection)
-    key, beta = surface_key.get("key"), surface_key.get("beta")
-    if sel is None or key != sel.key or beta != sel.beta:
+    key, beta, end = surface_key.get("key"), surface_key.get("beta"), _token_end(surface_key)
+    if sel is None or key != sel.key or beta != sel.beta or end != sel.end:
         raise PreventUpdate  # a stale or forged key: the selection decides
-    if isinstance(cached, list) and cache_name(key, beta) in cached:
+    if isinstance(cached, list) and cache_name(key, beta, end) in cached:
         raise PreventUpdate  # the browser shows its copy
     data = ctx.data
     _, atlas_msg = data.atlas()
     try:
-        s, source = data.surface(key, beta)
+        s, source = data.surface(key, beta, end)
     except Exception:  # noqa: BLE001 - reported, never a traceback on the page
         log.exception("surface %s %s", key, beta)
         s, source = None, ""
     if s is not None:
-        status = "surfaces from the precomputed atlas" if source == "atlas" else _computed(beta)
+        status = "surfaces from the precomputed atlas" if source == "atlas" else _computed(beta, end)
         return (*_with_pin(_figures(ctx, s), sel, _zmax(s)), _status(atlas_msg, status), no_update)
-    why = (atlas_msg if atlas_msg and beta == solver.BETA_REF
+    why = (f"the atlas has no end body{end_text(end)}: computing the surfaces of {key} with it"
+           if any(end) else atlas_msg if atlas_msg and beta == solver.BETA_REF
            else f"β = {beta:g} is not the atlas' β: computing the surfaces")
-    if data.discarded("surface", key, beta):
+    if data.discarded(*data.surface_memo(key, beta, end)):
         why += "; the stored surfaces were damaged and have been discarded"
     return (*_placeholders("computing the surfaces…"), _status(atlas_msg, why),
-            {"key": key, "beta": beta, "t": time.time()})
+            {"key": key, "beta": beta, **dict(zip(END_NAMES, end)), "t": time.time()})
 
 
-def _computed(beta) -> str:
-    return f"surfaces computed at the atlas' resolution (β = {beta:g})"
+def _computed(beta, end=(0.0, 0.0, 0.0)) -> str:
+    return f"surfaces computed at the atlas' resolution (β = {beta:g}{end_text(end)})"
 
 
 def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
@@ -505,8 +522,8 @@ def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
     if not isinstance(request, dict):
         raise PreventUpdate
     sel = selection_of(selection)
-    key, beta = request.get("key"), request.get("beta")
-    if sel is None or key != sel.key or beta != sel.beta:
+    key, beta, end = request.get("key"), request.get("beta"), _token_end(request)
+    if sel is None or key != sel.key or beta != sel.beta or end != sel.end:
         raise PreventUpdate
     jobs.started(ctx, "surface", request)
     count = {"done": "0", "total": "1"}
@@ -519,14 +536,14 @@ def surfaces_job_view(ctx, set_progress, request, selection) -> tuple:
         set_progress((count["done"], count["total"], _data(request, (_map(s), None, None), text, final=False)))
 
     try:
-        s = ctx.data.compute_surface(key, beta, progress=progress, partial=partial)
+        s = ctx.data.compute_surface(key, beta, progress=progress, partial=partial, end=end)
     except Exception as exc:  # noqa: BLE001
         log.exception("compute surface %s %s", key, beta)
         text = f"the surfaces could not be computed: {exc}"
         return (*_placeholders(text), text)
     _, atlas_msg = ctx.data.atlas()
     return (*_with_pin(_figures(ctx, s), sel, _zmax(s)),
-            _status(atlas_msg, jobs.retried(request, _computed(beta))))
+            _status(atlas_msg, jobs.retried(request, _computed(beta, end))))
 
 
 def click_point(click) -> tuple[float, float] | None:
@@ -553,7 +570,8 @@ def map_click_view(click, current, message=None) -> tuple:
     u0, u1 = solver.u_e_domain(cur.actuation)
     if pt is None or not (g0 - 0.05 <= pt[0] <= g1 + 0.05 and u0 - 0.5 <= pt[1] <= u1 + 0.5):
         return selection_answer(None, ["could not read the clicked point; the selection is unchanged"], cur, message)
-    sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign, pt[0], pt[1], cur.beta)
+    sel, msgs = from_controls(cur.case or "custom", cur.actuation, cur.sensing, cur.sign, pt[0], pt[1], cur.beta,
+                              **end_of(cur))
     return selection_answer(replace(sel, tab=cur.tab), msgs, cur, message)
 
 
@@ -592,13 +610,14 @@ def layout() -> dict:
 
 def ready(ctx, sel) -> bool:
     """Whether the result of this feature's background run for the selection is there."""
-    return ctx.data.surface(sel.key, sel.beta)[0] is not None
+    return ctx.data.surface(sel.key, sel.beta, sel.end)[0] is not None
 
 
 def _data(surface_key, figs, status, final: bool) -> dict:
     """The surface-data store: a surface's figures for the page (and its cache, when final);
     None for a figure a part does not carry (the page leaves it as it is)."""
-    return {"name": cache_name(surface_key.get("key"), surface_key.get("beta")), "figures": list(figs),
+    return {"name": cache_name(surface_key.get("key"), surface_key.get("beta"), _token_end(surface_key)),
+            "figures": list(figs),
             "status": _text(status), "final": final}
 
 

@@ -1207,7 +1207,7 @@ def test_point_and_mechanism_key(data):
     parses back to the mechanism (solver.Mechanism.parse beside .key)."""
     sel = Selection(actuation="angle", sensing="displacement", sign="-", gamma=0.72, u_e=13.0)
     assert sel.point == Point(solver.CASES[6], 0.72, 13.0, solver.BETA_REF)
-    assert sel.point.memo == ("angle/displacement/-", 0.72, 13.0, solver.BETA_REF)
+    assert sel.point.memo == ("angle/displacement/-", 0.72, 13.0, solver.BETA_REF, 0.0, 0.0, 0.0)
     for m in solver.all_mechanisms():
         assert solver.Mechanism.parse(m.key) == m
     for bad in ("moment/slope", "moment/slope/+/x", "", None, 3, "Moment/slope/+", "moment/slope/*"):

@@ -137,7 +137,7 @@
     surfaces: function (key, data, eta, shade, view, cached, selection) {
       var C = window.dash_clientside, nu = C.no_update;
       var trig = (C.callback_context.triggered || []).map(function (t) { return t.prop_id; });
-      var name = key ? key.key + '|' + key.beta : null;
+      var name = key ? key.name || key.key + '|' + key.beta : null;  // surface_name
       var on = (shade || []).indexOf('on') >= 0;
       var show = function (figs) {  // a figure a part does not carry (null) is left as it is
         return [figs[0] ? viewed(figs[0], eta, on) : nu, figs[1] ? stability(figs[1], view, selection) : nu,
@@ -169,8 +169,9 @@
        callback of its own: Dash runs a callback once in a chain of callbacks, and the answer
        comes back to `surfaces`) */
     surfaceAsk: function (key) {
-      var name = key ? key.key + '|' + key.beta : null;
-      return name && !surfaces[name] ? {key: key.key, beta: key.beta} : window.dash_clientside.no_update;
+      var name = key ? key.name || key.key + '|' + key.beta : null;
+      return name && !surfaces[name] ? {key: key.key, beta: key.beta, mu: key.mu, j: key.j, phi: key.phi, name: key.name}
+        : window.dash_clientside.no_update;
     },
     /* the loci in u_e: asked for only while their tab is shown and the page has another beta's */
     flowAsk: function (key, tab, shown) {
