@@ -122,7 +122,7 @@ def with_study(ctx, s, fmap: dict) -> dict:
     else:
         bx, by = band_segments(study)
         trace = dict(type="scatter", x=bx, y=by, mode="lines", line=dict(color=STUDY_COLOUR, width=2, dash="dot"),
-                     name="the study's beam (no end body): band boundaries", **group)
+                     name="the study's beam: band boundaries", **group)
     return {**fmap, "data": [*fmap["data"], trace]}
 
 
@@ -163,6 +163,8 @@ def layout(sel: Selection = DEFAULT) -> dict:
                  "computed on demand", className="hint"),
         *sliders,
         html.Div(end_view_of(sel)["text"], id="end-text", className="status"),
+        html.Div("the loci in uₑ at c = 0 (the Argand card's uₑ tab) stay the study's beam's, without the end "
+                 "body (solver.atlas_flow_loci takes none)", className="hint"),
         html.Div([html.Button("reset to the study's beam", id="end-reset", n_clicks=0),
                   dcc.Checklist(id="end-overlay", value=[], inline=True, className="view-option",
                                 options=[{"label": " overlay the study's beam's critical curve on the map",

@@ -1,6 +1,6 @@
 """Benchmark: a surface at a new beta, at the atlas' resolution, as the dashboard computes it.
 
-python bench/surface.py [--json]
+python bench/surface.py [--json] [--end-body]
 
 For case 3 (91 x 90) and the largest grid (angle/slope/+, 91 x 190): the time to the whole
 surface, swept app.data.BLOCK_COLUMNS u_e columns at a time in one process (what the
@@ -9,7 +9,10 @@ in order, so the columns still arrive from the first), side by side in one run. 
 measurement uses a beta of its own (no stored c = 0 spectra: a new beta), the kernels loaded.
 Then the end body's cost: case 3's whole surface in one process with a fin (each run a fin of
 its own, so its c = 0 loci are computed as a new beta's are: a light fin and a wide one) against
-the same without a fin at a new beta, alternated (target: the fin surface <= 5 s).
+the same without a fin at a new beta, alternated (target: the fin surface <= 5 s), and the fin
+surface as the dashboard's background run computes it (app.data.Data.compute_surface with
+end=(mu, j, phi), the card's wide fin: mu = 0.5, phi = -1, memoised after).  --end-body runs only
+the end body's part.
 """
 from __future__ import annotations
 
@@ -25,7 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("FLUTTER_CACHE_DIR", tempfile.mkdtemp(prefix="flutter-bench-"))
 import solver  # noqa: E402
-from app.data import BLOCK_COLUMNS  # noqa: E402
+from app.data import BLOCK_COLUMNS, Data  # noqa: E402
 
 _JOB = {}
 
@@ -62,10 +65,11 @@ def surface(mech, beta, processes: int, end=None) -> dict:
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--json", action="store_true")
+    p.add_argument("--end-body", action="store_true", help="only the end body's surfaces")
     a = p.parse_args(argv)
     solver.critical(solver.Mechanism("moment", "slope", "+"), 0.85, 5.0)  # the kernels loaded
     out, beta = {}, 0.61
-    for mech in (solver.Mechanism("moment", "slope", "+"), solver.Mechanism("angle", "slope", "+")):
+    for mech in () if a.end_body else (solver.Mechanism("moment", "slope", "+"), solver.Mechanism("angle", "slope", "+")):
         for processes in (1, 2, 1, 2):  # alternated: both see the same machine
             beta = round(beta + 0.01, 4)
             out.setdefault(f"{mech.key} {processes}", []).append(surface(mech, beta, processes))
@@ -80,6 +84,11 @@ def main(argv=None):
         # leaves much of the surface unstable without feedback (whole columns decided at once)
         fins["light fin"].append(surface(case3, solver.BETA_REF, 1, solver.EndBody(0.01 + 1e-3 * k, 1e-5, 0.0))["whole_s"])
         fins["wide fin"].append(surface(case3, solver.BETA_REF, 1, solver.EndBody(0.05, 1e-4, -1.0 - 0.1 * k))["whole_s"])
+        # the dashboard's path: a fresh app memo, the shipped atlas' grid, the card's fin of its own
+        data = Data(None, tempfile.mkdtemp(prefix="flutter-bench-app-"))
+        t0 = time.perf_counter()
+        data.compute_surface(case3.key, solver.BETA_REF, end=(0.5 + 1e-3 * k, 0.0, -1.0))
+        fins.setdefault("dashboard, card's fin", []).append(time.perf_counter() - t0)
     res["end_body"] = {k: [round(v, 2) for v in vs] for k, vs in fins.items()}
     res["load_average"] = os.getloadavg()[0]
     print(json.dumps(res) if a.json else json.dumps(res, indent=1))

@@ -1102,15 +1102,19 @@ QUERY_BAD = {
     "beta": _NUMBER_BAD + ["", "0", "1", "1.5", "-0.5"],
     "mode": ["<script>", "123", "a", "1-", "-1", "1--2", "1-2-3", "x1", "\u0663", "3\n", "1 2", "0-"],
     "c": _NUMBER_BAD + ["2e6", "-1e7"],
+    "mu": _NUMBER_BAD + ["", "-1", "-0.001", "3", "1e9"],
+    "j": _NUMBER_BAD + ["", "-1", "0.2", "1e9"],
+    "phi": _NUMBER_BAD + ["", "1.5", "-6", "-1e9"],
 }
 QUERY_MESSAGE = {"case": "case must be an integer in 1..6", "mode": "mode must be a branch label",
                  **{k: "a mechanism needs actuation" for k in ("actuation", "sensing", "sign")},
-                 **{k: f"{k} must be a number in " for k in ("gamma", "u_e", "beta")}}
+                 **{k: f"{k} must be a number in " for k in ("gamma", "u_e", "beta", "mu", "j", "phi")}}
 
 
 @st.composite
 def tampered_query(draw):
     """(query string, text one of the messages must contain)."""
+    from app.query import KEYS, MAX_FIELDS
     mech = draw(st.sampled_from([[], [("case", "3")], [("case", "6")],
                                  [("actuation", "angle"), ("sensing", "slope"), ("sign", "-")]]))
     point = draw(st.lists(st.sampled_from([("gamma", "0.5"), ("u_e", "5"), ("beta", "0.5")]), unique=True))
@@ -1133,7 +1137,7 @@ def tampered_query(draw):
             expected = QUERY_MESSAGE[key]
     elif kind == "unknown":
         key = draw(st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=30))
-        assume(key not in ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c"))
+        assume(key not in KEYS)
         pairs, expected = mech + point + [(key, draw(st.text(max_size=5)))], "unknown URL query key"
     elif kind == "twice":
         pairs = mech + point
@@ -1143,7 +1147,7 @@ def tampered_query(draw):
     elif kind == "long":
         pairs, expected = mech + [("gamma", "0." + "5" * 2100)], "longer than"
     elif kind == "many":
-        pairs, expected = mech + [("gamma", "0.5")] * 14, "too many fields"
+        pairs, expected = mech + [("gamma", "0.5")] * (MAX_FIELDS + 1), "too many fields"
     else:
         pairs, expected = [("case", "3"), ("actuation", "angle"), ("sensing", "slope"), ("sign", "-")], \
             "not both"

@@ -145,6 +145,17 @@ def test_every_view_is_legible_at_every_width(page_server, make_driver, artifact
             wait_for(lambda: d.find_elements(By.CSS_SELECTOR, "#units-point tr"), "the units card's values")
         settle(d, "the design and units cards")
         read(d, "design and units cards", width, found)
+        # the end body card (issue 29): a fin's map (computed on demand once, then the page's copy)
+        # with the study's beam's critical curve over it, and the fin in SI units (the units card is open)
+        goto(d, "/?case=3&mu=0.5&phi=-1", lambda d: "end body" in (fig(d, "freq-map") or {}).get("title", "")
+             and "heatmap" in fig(d, "freq-map")["types"] and "end body" in text(d, "end-text"))
+        if n == 0:
+            _click(d, "#end-overlay input[type=checkbox]")
+        wait_for(lambda: d.execute_script("""var g = document.querySelector('#freq-map .js-plotly-plot');
+            return g.data.some(function (t) { return t.meta && t.meta.group === 'study' && t.visible === true; });"""),
+                 "the study's curve over the fin's map")
+        settle(d, "the end body card")
+        read(d, "end body μ = 0.5, φ = −1, the study's curve", width, found)
         d.save_screenshot(str(artifacts / f"legibility-{width}.png"))
     assert found == [], "\n".join(found)
     assert severe(d) == []
