@@ -24,7 +24,7 @@ import solver
 from . import beam, flow, jobs
 from .endbody import fin_rows
 from .beam3d import Wave
-from .common import (beta_text, end_text, point_token, selection_answer, selection_of, selection_outputs, travelling_eigenpair,
+from .common import (beta_text, point_token, selection_answer, selection_of, selection_outputs, travelling_eigenpair,
                      triggered_ids)
 from .figures import (GRAPH_CONFIG, MARGIN, SYM, TEMPLATE, TITLE, branch_colour, branch_rank, fmt, kind_label,
                       placeholder, subscript)
@@ -458,7 +458,7 @@ def _wave_end(wf) -> tuple:
 
 
 def _label(sel: Selection, w, c, mode) -> str:
-    return (f"{sel.key}, γ = {sel.gamma:g}, uₑ = {sel.u_e:g}{end_text(sel.end)}: branch k = {mode}, "
+    return (f"{sel.key}, γ = {sel.gamma:g}, uₑ = {sel.u_e:g}: branch k = {mode}, "
             f"ω = {w.real:.5g} {w.imag:+.4g} i, c = {c:.5g}")
 
 

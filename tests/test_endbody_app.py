@@ -43,15 +43,25 @@ def _sel(**kw):
 
 # --- the URL ------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name", ["mu", "j", "phi"])
-@pytest.mark.parametrize("value, bound", [("-1", "lo"), ("-0.001", "lo"), ("1e9", "hi"), ("3", "hi"),
-                                          ("-7", "lo"), ("nan", None), ("inf", None), ("-inf", None),
-                                          ("abc", None), ("", None), ("0x1", None)])
+#: bad values of an end body's parameter: negative, out of range, not finite, not a number
+BAD = ("-1", "-0.001", "1e9", "3", "-7", "-1e300", "nan", "inf", "-inf", "1e400", "abc", "", "0x1", "1" * 50)
+
+
+def _bound(name, value):
+    """'lo' or 'hi' for a number outside name's range, None for no number, '' inside the range."""
+    lo, hi = END_RANGES[name]
+    try:
+        v = float(value) if len(value) <= 40 else math.nan
+    except ValueError:
+        return None
+    return None if not math.isfinite(v) else "lo" if v < lo else "hi" if v > hi else ""
+
+
+@pytest.mark.parametrize("name, value, bound", [(n, v, _bound(n, v)) for n in ("mu", "j", "phi") for v in BAD
+                                                if _bound(n, v) != ""])
 def test_bad_end_body_in_the_url_gives_a_message_and_a_clamped_value(name, value, bound):
     lo, hi = END_RANGES[name]
     number = bound is not None
-    if number and lo <= float(value) <= hi:
-        pytest.skip(f"{value} is inside {name}'s range")
     sel, msgs = parse_query(f"?case=3&{name}={value}")
     expect = {"lo": lo, "hi": hi, None: 0.0}[bound]
     assert getattr(sel, name) == expect

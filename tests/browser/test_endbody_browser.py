@@ -31,7 +31,7 @@ def _thumb(d, name):
     return float(d.find_element(By.CSS_SELECTOR, f"#end-{name} [role=slider]").get_attribute("aria-valuenow"))
 
 
-def test_a_fin_in_the_url_computes_its_map_and_shows_its_critical_point(page_server, make_driver):
+def test_a_fin_in_the_url_computes_its_map_and_shows_its_critical_point(page_server, make_driver, artifacts):
     d = make_driver()
     d.get(page_server + "/?case=3&mu=0.5&phi=-1")
     # the fin's surfaces are not in the atlas: computed in the background, its progress shown
@@ -62,6 +62,9 @@ def test_a_fin_in_the_url_computes_its_map_and_shows_its_critical_point(page_ser
     got = wait_for(lambda: (lambda g: g if g["traces"][0][0] is True else None)(d.execute_script(STUDY_JS)),
                    "the study's curve shown")
     assert got["traces"][0][1] in got["legend"]
+    card = d.find_element(By.ID, "end-text")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", card)
+    d.save_screenshot(str(artifacts / "endbody-card.png"))
     assert severe(d) == []
 
 

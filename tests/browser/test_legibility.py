@@ -27,6 +27,9 @@ except ImportError:  # the browser_installed fixture fails with a clear message
 
 WIDTHS = (390, 1280, 1600, 1920)
 GRAPHS = ("freq-map", "argand", "flow", "inspector", "stability", "propulsion", "design-pareto")
+#: the figures of the end body's view: its surfaces (the Argand diagram and the inspector of a
+#: fin's point are their cards' own, checked on the study's beam above)
+END_BODY_GRAPHS = ("freq-map", "stability", "propulsion")
 #: the page's quantities by their symbols (as the study writes them; HTML or Unicode subscripts)
 SYMBOLS = ("u<sub>e</sub>", "uₑ", "γ", "β", "c<sub>cr</sub>", "c_cr", "Ω<sub>cr</sub>", "Ω_cr", "ω", "Ω", "η",
            "η<sub>te</sub>", "ηₜₑ", "η*", "k̄", "PSF", "Π", "u", "τ", "f", "φ", "dφ/du", "v", "c")
@@ -74,9 +77,9 @@ def settle(d, what):
     wait_for(same, f"the figures of {what} drawn")
 
 
-def read(d, view, width, found):
-    """Every shown figure's problems into found (as 'view @ width px, figure: problem')."""
-    for gid in GRAPHS:
+def read(d, view, width, found, graphs=GRAPHS):
+    """Every shown figure's (of graphs) problems into found (as 'view @ width px, figure: problem')."""
+    for gid in graphs:
         got = texts(d, gid)
         for p in problems(got, SYMBOL_RE):
             found.append(f"{view} @ {width} px, {gid}: {p}")
@@ -146,16 +149,18 @@ def test_every_view_is_legible_at_every_width(page_server, make_driver, artifact
         settle(d, "the design and units cards")
         read(d, "design and units cards", width, found)
         # the end body card (issue 29): a fin's map (computed on demand once, then the page's copy)
-        # with the study's beam's critical curve over it, and the fin in SI units (the units card is open)
-        goto(d, "/?case=3&mu=0.5&phi=-1", lambda d: "end body" in (fig(d, "freq-map") or {}).get("title", "")
-             and "heatmap" in fig(d, "freq-map")["types"] and "end body" in text(d, "end-text"))
+        # with the study's beam's critical curve over it, and the fin in SI units (the units card is
+        # open), at a point where case 3 flutters with that fin (its crossing inspected)
+        goto(d, "/?case=3&gamma=0.55&u_e=3&mu=0.5&phi=-1", lambda d: "end body" in (fig(d, "freq-map") or {}).get("title", "")
+             and "heatmap" in fig(d, "freq-map")["types"] and "end body" in text(d, "end-text")
+             and "branch k" in text(d, "inspector-text"))
         if n == 0:
             _click(d, "#end-overlay input[type=checkbox]")
         wait_for(lambda: d.execute_script("""var g = document.querySelector('#freq-map .js-plotly-plot');
             return g.data.some(function (t) { return t.meta && t.meta.group === 'study' && t.visible === true; });"""),
                  "the study's curve over the fin's map")
         settle(d, "the end body card")
-        read(d, "end body μ = 0.5, φ = −1, the study's curve", width, found)
+        read(d, "end body μ = 0.5, φ = −1, the study's curve", width, found, END_BODY_GRAPHS)
         d.save_screenshot(str(artifacts / f"legibility-{width}.png"))
     assert found == [], "\n".join(found)
     assert severe(d) == []
