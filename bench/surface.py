@@ -84,11 +84,15 @@ def main(argv=None):
         # leaves much of the surface unstable without feedback (whole columns decided at once)
         fins["light fin"].append(surface(case3, solver.BETA_REF, 1, solver.EndBody(0.01 + 1e-3 * k, 1e-5, 0.0))["whole_s"])
         fins["wide fin"].append(surface(case3, solver.BETA_REF, 1, solver.EndBody(0.05, 1e-4, -1.0 - 0.1 * k))["whole_s"])
-        # the dashboard's path: a fresh app memo, the shipped atlas' grid, the card's fin of its own
-        data = Data(None, tempfile.mkdtemp(prefix="flutter-bench-app-"))
-        t0 = time.perf_counter()
-        data.compute_surface(case3.key, solver.BETA_REF, end=(0.5 + 1e-3 * k, 0.0, -1.0))
-        fins.setdefault("dashboard, card's fin", []).append(time.perf_counter() - t0)
+        # the dashboard's path: a fresh app memo, the shipped atlas' grid, a fin of its own: the
+        # wide fin of the card's browser test and a light one (wall and CPU seconds)
+        for name, end in (("dashboard, wide fin (0.5, 0, -1)", (0.5 + 1e-3 * k, 0.0, -1.0)),
+                          ("dashboard, light fin (0.01, 1e-5, 0)", (0.01 + 1e-3 * k + 5e-4, 1e-5, 0.0))):
+            data = Data(None, tempfile.mkdtemp(prefix="flutter-bench-app-"))
+            t0, c0 = time.perf_counter(), time.process_time()
+            data.compute_surface(case3.key, solver.BETA_REF, end=end)
+            fins.setdefault(name, []).append(time.perf_counter() - t0)
+            fins.setdefault(name + " CPU", []).append(time.process_time() - c0)
     res["end_body"] = {k: [round(v, 2) for v in vs] for k, vs in fins.items()}
     res["load_average"] = os.getloadavg()[0]
     print(json.dumps(res) if a.json else json.dumps(res, indent=1))
