@@ -219,3 +219,28 @@ def test_fin_plate_span_follows_phi():
         assert math.isclose((verts[2, 1] - verts[0, 1]) / (verts[2, 0] - verts[0, 0]), 0.19, rel_tol=1e-5)
     w = beam3d.Wave(u, y + 0j, 1 + 0j, 0.1, "x", (0.5, 0.0, -1.0))
     assert beam3d.wave_from_json(json.loads(json.dumps(beam3d.wave_to_json(w)))).end == (0.5, 0.0, -1.0)
+
+
+def test_the_3d_view_draws_the_fin_of_the_wave_shown():
+    """BeamScenes' drawing: a wave with an end body shows the plate at the tip of the drawn ribbon,
+    with its span from phi; the study's beam's wave hides it."""
+    from types import SimpleNamespace as NS
+    scenes = beam3d.BeamScenes("127.0.0.1", 0)
+    try:
+        gui = NS(play=NS(label=""), speed=NS(value=0.5), phase=NS(value=0), amplitude=NS(value=0.15),
+                 aspect=NS(value=0.12), overlay=NS(value=True), info=NS(content=""))
+        fin = NS(vertices=None, visible=False)
+        view = beam3d._View(None, "b" * 32, gui, NS(vertices=None), NS(vertices=None, visible=False), fin)
+        view.playing = False
+        with scenes._lock:
+            scenes._views[2] = view
+        u = np.linspace(0, 1, len(beam3d.BeamScenes.U))
+        scenes.show("b" * 32, beam3d.Wave(u, u ** 2 + 0j, 3 + 0j, 1.0, "fin", (0.5, 0.0, -3.0)))
+        assert fin.visible is True
+        tip = view.beam.vertices[len(u) - 1]  # the ribbon's top edge at u = 1
+        assert np.allclose(fin.vertices[0, :2], tip[:2])
+        assert math.isclose(fin.vertices[0, 2] - fin.vertices[1, 2], 2 * 0.12, rel_tol=1e-6)  # sqrt(1 + 3) w
+        scenes.show("b" * 32, beam3d.Wave(u, u ** 2 + 0j, 3 + 0j, 1.0, "study"))
+        assert fin.visible is False
+    finally:
+        scenes.stop()
