@@ -80,3 +80,33 @@ def test_a_bad_end_body_in_the_url_is_clamped_with_a_message(page_server, make_d
     wait_for(lambda: "moment/slope/+" in (fig(d, "freq-map") or {}).get("title", ""), "the study's map")
     assert "end body" not in fig(d, "freq-map")["title"] and "precomputed atlas" in text(d, "surface-status")
     assert severe(d) == []
+
+
+def test_a_fin_in_si_units_sets_the_end_body_while_the_units_card_is_open(page_server, make_driver):
+    from app.design import BEAM_FIELDS, at_beta
+    from app.endbody import SI_FIELDS
+    d = make_driver()
+    d.get(page_server + "/?case=3")
+    wait_for(lambda: "heatmap" in (fig(d, "freq-map") or {}).get("types", []), "the map")
+    assert not d.find_element(By.ID, "end-si").is_displayed()  # the units card is closed
+    summary = d.find_element(By.ID, "units-summary")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", summary)
+    summary.click()
+    wait_for(lambda: d.find_element(By.ID, "end-si").is_displayed(), "the fin's SI fields")
+    button = d.find_element(By.ID, "end-fin")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", button)
+    button.click()
+    values = [v for _, _, v in BEAM_FIELDS]  # the units card's defaults, at the page's beta
+    beam, rho_f = at_beta(values, solver.BETA_REF)
+    end = solver.fin_end_body(beam, values[1], values[2], rho_f, *(v for _, _, v in SI_FIELDS)).end
+    want = f"end body: μ = {end.mu:.4g}, j = {end.j:.4g}, φ = {end.phi:.4g}"
+    wait_for(lambda: text(d, "end-text") == want, "the fin's end body on the card")
+    assert f"μ = {end.mu:.4g}" in text(d, "end-fin-text") and "added mass" in text(d, "end-fin-text")
+    assert f"mu={end.mu!r}" in d.current_url and f"phi={end.phi!r}" in d.current_url
+    wait_for(lambda: f"μ = {end.mu:.4g}" in (fig(d, "freq-map") or {}).get("title", "")
+             and d.execute_script(BUSY_JS) == "none", "the fin's map",
+             progress=lambda: d.execute_script(PROGRESS_JS))
+    # the sliders show the fin's values as they are (off the sliders' steps: not snapped back)
+    assert (_thumb(d, "mu"), _thumb(d, "j"), _thumb(d, "phi")) == (end.mu, end.j, end.phi)
+    assert text(d, "end-text") == want
+    assert severe(d) == []
