@@ -8,6 +8,9 @@ only that session's beam.  The beam lies along x from the hinge (x = 0, the
 actuated joint, with the rigid body upstream) to the free end (x = 1); it
 deflects in y; its width (z) follows the chosen aspect ratio; the oncoming
 flow is drawn upstream, streaming in +x.
+
+Instead of an eigenpair's travelling wave, a session can be shown a `Shape`: one frame of a
+simulated transient (app.simulate's time slider sends them one at a time), drawn still.
 """
 from __future__ import annotations
 
@@ -23,7 +26,7 @@ import numpy as np
 
 from solver.store import open_cache
 
-__all__ = ["Wave", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection", "growth_per_cycle",
+__all__ = ["Wave", "Shape", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection", "growth_per_cycle",
            "frames"]
 
 SESSION_RE = re.compile(r"^[0-9a-f]{32}$")
@@ -52,19 +55,39 @@ class Wave:
     label: str
 
 
-def wave_to_json(w: Wave | None):
-    """A Wave as a JSON-able dict (None stays None)."""
+@dataclass(frozen=True)
+class Shape:
+    """What to draw instead of a wave: a simulated shape v(u) at one time (a frame of a
+    transient), drawn still at the display amplitude times v / peak, peak the largest |v| of
+    the whole transient (so that its growth shows from frame to frame)."""
+
+    u: np.ndarray
+    v: np.ndarray
+    peak: float
+    label: str
+
+
+def wave_to_json(w: Wave | Shape | None):
+    """A Wave or Shape as a JSON-able dict (None stays None)."""
     if w is None:
         return None
+    if isinstance(w, Shape):
+        return {"shape": True, "u": np.asarray(w.u, float).tolist(), "v": np.asarray(w.v, float).tolist(),
+                "peak": float(w.peak), "label": str(w.label)}
     f = np.asarray(w.f, dtype=complex)
     return {"u": np.asarray(w.u, float).tolist(), "f_re": f.real.tolist(), "f_im": f.imag.tolist(),
             "omega": [complex(w.omega).real, complex(w.omega).imag], "c": float(w.c), "label": str(w.label)}
 
 
-def wave_from_json(d) -> Wave | None:
-    """The Wave of wave_to_json (ValueError/TypeError/KeyError if the dict is not one)."""
+def wave_from_json(d) -> Wave | Shape | None:
+    """The Wave or Shape of wave_to_json (ValueError/TypeError/KeyError if the dict is not one)."""
     if d is None:
         return None
+    if d.get("shape"):
+        u, v = np.asarray(d["u"], dtype=float), np.asarray(d["v"], dtype=float)
+        if u.ndim != 1 or v.shape != u.shape:
+            raise ValueError("u and v must be 1-D of equal length")
+        return Shape(u, v, float(d["peak"]), str(d["label"]))
     u = np.asarray(d["u"], dtype=float)
     f = np.asarray(d["f_re"], dtype=float) + 1j * np.asarray(d["f_im"], dtype=float)
     if u.ndim != 1 or f.shape != u.shape:
@@ -85,7 +108,7 @@ class BeamBus:
         self.port = int(port)
         self._cache = open_cache(folder, 2 ** 27)
 
-    def show(self, session: str, wave: Wave | None, compare: Wave | None = None) -> None:
+    def show(self, session: str, wave: Wave | Shape | None, compare: Wave | None = None) -> None:
         if not isinstance(session, str) or not SESSION_RE.match(session):
             return
         value = json.dumps({"seq": time.time_ns(), "wave": wave_to_json(wave),
@@ -127,10 +150,14 @@ def deflection(wave: Wave | None, phase: float, amplitude: float, u) -> np.ndarr
     one period), scaled so that max |v(u, 0)| = max |f| equals the display amplitude.
 
     The growth or decay e^{-Im(omega) tau} is included; without a period (Re omega <= 0) only
-    Re[f e^{i phase}] is drawn.  Zero without a wave.
+    Re[f e^{i phase}] is drawn.  Zero without a wave.  A Shape is drawn still (phase plays no
+    part): amplitude v / peak.
     """
     if wave is None:
         return np.zeros(len(u))
+    if isinstance(wave, Shape):
+        ok = wave.peak > 0 and np.isfinite(wave.peak)
+        return amplitude / wave.peak * np.interp(u, wave.u, wave.v) if ok else np.zeros(len(u))
     f = np.asarray(wave.f, dtype=complex)
     peak = float(np.max(np.abs(f))) if f.size else 0.0
     if not peak > 0 or not np.isfinite(peak):
@@ -246,7 +273,7 @@ class BeamScenes:
         m = re.match(r"^/session/([0-9a-f]{32})/?(\?.*)?$", path or "")
         return m.group(1) if m else None
 
-    def show(self, session: str, wave: Wave | None, compare: Wave | None = None) -> None:
+    def show(self, session: str, wave: Wave | Shape | None, compare: Wave | None = None) -> None:
         """Set what a session's viewers draw (only that session's)."""
         if not isinstance(session, str) or not SESSION_RE.match(session):
             return
@@ -343,6 +370,8 @@ class BeamScenes:
             text = "*this viewer is not attached to a dashboard session: open it from the dashboard*"
         elif wave is None:
             text = "*no eigenpair selected yet*"
+        elif isinstance(wave, Shape):
+            text = f"**shown:** {wave.label}"
         else:
             text = f"**shown:** {wave.label}\n\n{_growth_text(wave)}"
             text += (f"\n\n**comparison:** {compare.label}\n\n{_growth_text(compare)}" if compare
@@ -373,7 +402,8 @@ class BeamScenes:
                 views = list(self._views.values())
             for view in views:
                 try:
-                    if view.playing and now >= view.hold_until:
+                    still = isinstance(self._waves_of(view)[0], Shape)  # a frame of a transient
+                    if view.playing and now >= view.hold_until and not still:
                         view.phase = (view.phase + 2 * np.pi * float(view.gui.speed.value) * dt) % (2 * np.pi)
                         if now - view.last_scrub > 0.25:
                             view.last_scrub = now

@@ -31,7 +31,7 @@ from .query import Point
 
 __all__ = ["Data", "Surface", "ATLAS_ENV", "CACHE_ENV", "LIMIT_ENV", "MEMO_LIMIT_MB", "default_cache_dir",
            "encode_sweep", "decode_sweep", "band_edges", "surface_grid", "STREAM_S", "BLOCK_COLUMNS",
-           "critical", "gain_loci", "waveform_at"]
+           "critical", "gain_loci", "waveform_at", "simulate_at", "limit_cycle_at", "SIM_POINTS", "SIM_PERIODS"]
 
 log = logging.getLogger("app")
 
@@ -43,6 +43,11 @@ MEMO_VERSION = 3  #: bump when the meaning of a memoised value changes (3: surfa
 ATLAS_RETRY_S = 10.0  #: a missing atlas is looked for again after this many seconds
 DECODED = 16  #: memo values kept decoded in the process (a point's loci take ms to decode, asked by 3 callbacks)
 DECODED_MAX_CHARS = 2_000_000  #: ... if their stored text is shorter than this (a point's: ~0.1-0.3 MB)
+SIM_POINTS = 21  #: points along the beam stored by the page's simulations (its 3D transient)
+#: the page's simulations with a limit run this many periods 2 pi / Omega_cr (a few seconds; the
+#: CLI's default t_end adds the growth time ln(1 / disturbance) / sigma, long near c_cr); the
+#: linear law runs the solver's default (20 periods of the initial mode)
+SIM_PERIODS = 40
 STREAM_S = 1.0  #: a surface computed on demand is handed on, part done, at most this often
 BLOCK_COLUMNS = 4  #: u_e columns swept at a time by a surface computed on demand
 
@@ -362,6 +367,33 @@ class Data:
         act = {"pinned": "moment", "cantilever": "angle"}[bc]
         return waveform_at(p, omega, 0.0, solver.Law(act, p.mechanism.sensing))
 
+    # --- a simulation at a point (the simulate card, app.simulate) ---------------
+    def simulation(self, p: Point, c_ratio: float, limit: float | None) -> dict | None:
+        """The memoised simulation of p at c = c_ratio c_cr with the command saturated at limit
+        (None: the linear law): compute_simulation's payload, or None."""
+        return self.memo_get("simulate", *p.memo, c_ratio, limit)
+
+    def compute_simulation(self, p: Point, c_ratio: float, limit: float | None, progress=None) -> dict:
+        """solver.simulate at p (simulate_at) and, with a limit, solver.limit_cycle (limit_cycle_at)
+        at c = c_ratio c_cr, memoised as {"c_cr", "simulation", "limit_cycle", "message"}: the
+        records' codec payloads (None where there is none: `message` says why); progress(tau,
+        t_end) as the simulation advances."""
+        cp, _ = critical(p)
+        out = {"c_cr": cp.c_cr, "simulation": None, "limit_cycle": None, "message": ""}
+        if not cp.success or not cp.c_cr:
+            out["message"] = (f"no critical gain at this point ({cp.kind}{': ' + cp.message if cp.message else ''}): "
+                              "c / c_cr needs one")
+            return self.memo_set(out, "simulate", *p.memo, c_ratio, limit)
+        c = c_ratio * cp.c_cr
+        t_end = None if limit is None or not cp.omega_cr else SIM_PERIODS * 2 * math.pi / cp.omega_cr
+        try:
+            out["simulation"] = codec.encode(simulate_at(p, c, limit, t_end, progress))
+            if limit is not None:
+                out["limit_cycle"] = codec.encode(limit_cycle_at(p, c, limit))
+        except ValueError as exc:  # e.g. angle actuation with c ds/dh >= 1: no unique command
+            out["message"] = f"cannot simulate here: {exc}"
+        return self.memo_set(out, "simulate", *p.memo, c_ratio, limit)
+
     # --- an eigenpair on a locus -----------------------------------------------
     def waveform(self, p: Point, omega: complex, c: float):
         """The waveform of the eigenpair (omega, c) of p's law."""
@@ -383,3 +415,15 @@ def gain_loci(p: Point):
 def waveform_at(p: Point, omega: complex, c: float, law: solver.Law | None = None):
     """The Waveform of the eigenpair (omega, c) at p of p's law (or of `law`): solver.waveform_at."""
     return solver.waveform_at(law or p.mechanism.law, p.gamma, p.u_e, omega, c, p.beta)
+
+
+def simulate_at(p: Point, c: float, limit: float | None, t_end: float | None = None, progress=None):
+    """The Simulation of p at gain c with the command saturated at limit (None: the linear law),
+    SIM_POINTS points along the beam: solver.simulate."""
+    return solver.simulate(p.mechanism.law, p.gamma, p.u_e, c, math.inf if limit is None else limit, t_end,
+                           p.beta, points=SIM_POINTS, progress=progress)
+
+
+def limit_cycle_at(p: Point, c: float, limit: float):
+    """The describing function's LimitCycle of p at gain c and saturation level limit: solver.limit_cycle."""
+    return solver.limit_cycle(p.mechanism, p.gamma, p.u_e, limit, c=c, beta=p.beta)

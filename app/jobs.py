@@ -27,8 +27,9 @@ JOB_RETRIES = 2  #: a run whose process ended without a result is started again 
 JOB_START_WAIT_S = 2.0  #: how long the watch waits for a just-filed run to say it has started
 JOB_START_MAX_S = 120.0  #: ... and, while a copy of the server forked since it was filed lives, at most
 JOB_WHAT = {"surface": "the computation of the surfaces", "point": "the computation of the loci",
-            "flow": "the computation of the loci in u_e"}
-JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta"), "surface": ("key", "beta"), "flow": ("beta",)}
+            "flow": "the computation of the loci in u_e", "simulate": "the simulation"}
+JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta"), "surface": ("key", "beta"), "flow": ("beta",),
+              "simulate": ("key", "gamma", "u_e", "beta", "c_ratio", "limit")}
 
 
 def _is_copy(status, cmdline) -> bool:
@@ -72,7 +73,7 @@ def background(prefix: str, interval: int, stream: Output | None = None) -> dict
 
 
 def _token(kind, request: dict) -> list:
-    """What names a run's result: the request's (key, gamma, u_e, beta), (key, beta) or (beta,)."""
+    """What names a run's result: the request's fields of JOB_TOKENS[kind], e.g. (key, gamma, u_e, beta)."""
     return [request.get(k) for k in JOB_TOKENS[kind]]
 
 

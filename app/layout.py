@@ -11,7 +11,7 @@ from urllib.parse import urlsplit
 import flask
 from dash import dcc, html
 
-from . import beam, controls, design, point, surfaces
+from . import beam, controls, design, point, simulate, surfaces
 from .common import messages, point_token, surface_token, view_of
 from .point import mode_options
 from .query import DEFAULT, parse_query, to_query
@@ -65,10 +65,11 @@ def serve_layout(viser_port: int | None = None, address: tuple[str, str] | None 
     url = dcc.Location(id="url", refresh=False, **({} if address is None else
                                                     {"pathname": address[0], "search": address[1]}))
     cards = {**surfaces.layout(), **beam.layout(), **design.layout(),
-             **point.layout(mode_options(sel.mechanism, sel.mode), sel.mode or "crossing", sel.tab)}
+             **point.layout(mode_options(sel.mechanism, sel.mode), sel.mode or "crossing", sel.tab),
+             **simulate.layout(sel)}
     stores = [url, dcc.Store(id="session", data=uuid.uuid4().hex), dcc.Store(id="viser-port", data=viser_port),
               dcc.Store(id="boot", data=boot), *(dcc.Store(id=s) for s in STORES)]
-    order = ("map", "argand", "beam", "inspector", "metrics", "propulsion", "stability", "design", "units")
+    order = ("map", "argand", "beam", "inspector", "metrics", "propulsion", "stability", "design", "units", "simulate")
     return html.Div([
         *stores,
         html.Header([html.H1("Feedback-induced flutter of a beam in axial flow"),

@@ -1,7 +1,8 @@
 """The selection (mechanism, point, beta, inspected eigenvalue) and its URL query string.
 
 One name per quantity, as in the solver: query keys are `case` or
-`actuation, sensing, sign`, then `gamma, u_e, beta, mode, c`.  Parsing never
+`actuation, sensing, sign`, then `gamma, u_e, beta, mode, c`, and the simulate card's
+`c_ratio, limit` (as the CLI's --c-ratio and --limit).  Parsing never
 raises: a malformed or out-of-range value is replaced by its default and
 reported in the returned messages.
 
@@ -22,16 +23,20 @@ from urllib.parse import parse_qsl, urlencode
 import solver
 
 __all__ = ["Selection", "Point", "DEFAULT", "parse_query", "to_query", "from_controls", "GAMMA_STEP",
-           "U_E_STEP", "MODE_RE", "TABS", "pick_text", "parse_pick", "from_store"]
+           "U_E_STEP", "MODE_RE", "TABS", "pick_text", "parse_pick", "from_store", "with_simulation",
+           "C_RATIO_RANGE", "LIMIT_RANGE"]
 
 GAMMA_STEP, U_E_STEP = 0.01, 0.1  #: slider steps (the shipped atlas' grid steps)
 MAX_QUERY = 2000  #: longest query string read
-MAX_FIELDS = 13  #: most fields read from a query (every key once, and a few more)
-KEYS = ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c", "tab", "pick")
+MAX_FIELDS = 15  #: most fields read from a query (every key once, and a few more)
+KEYS = ("case", "actuation", "sensing", "sign", "gamma", "u_e", "beta", "mode", "c", "tab", "pick", "c_ratio",
+        "limit")
 TABS = ("c", "u_e")  #: the Argand diagram's tabs: loci in c at the point, loci in u_e at c = 0
 PICK_BCS = ("pinned", "cantilever")  #: the beams of the loci in u_e
 MODE_RE = re.compile(r"^(\d{1,2})(-\d{1,2})?\Z", re.ASCII)  #: ASCII digits, no trailing newline
 C_MAX_ABS = 1e6
+C_RATIO_RANGE = (0.5, 3.0)  #: the simulate card's c / c_cr
+LIMIT_RANGE = (1e-6, 1e6)  #: the simulate card's saturation level S (non-dimensional; None: the linear law)
 
 
 @dataclass(frozen=True)
@@ -66,7 +71,10 @@ class Selection:
     mode and c pick the inspected eigenvalue on the Argand diagram (branch label and gain);
     mode None means the critical crossing, c None the sample nearest c_cr on that branch.  tab
     is the Argand diagram's tab ('c' or 'u_e'); pick 'bc,mode,u_e' an eigenvalue picked on the
-    loci in u_e at c = 0 (shown by the inspector instead), None without one.
+    loci in u_e at c = 0 (shown by the inspector instead), None without one.  c_ratio and limit
+    are the simulate card's (app.simulate): the gain c = c_ratio c_cr and the saturation level S
+    of the command (None: the linear law); c_ratio None: no simulation (limit is then None).
+    A change of point drops them (a simulation is of one point).
     """
 
     actuation: str = "moment"
@@ -79,6 +87,8 @@ class Selection:
     c: float | None = None
     tab: str = "c"
     pick: str | None = None
+    c_ratio: float | None = None
+    limit: float | None = None
 
     @property
     def mechanism(self) -> solver.Mechanism:
@@ -100,7 +110,8 @@ class Selection:
     def to_dict(self) -> dict:
         return {"actuation": self.actuation, "sensing": self.sensing, "sign": self.sign,
                 "gamma": self.gamma, "u_e": self.u_e, "beta": self.beta, "mode": self.mode,
-                "c": self.c, "tab": self.tab, "pick": self.pick}
+                "c": self.c, "tab": self.tab, "pick": self.pick,
+                "c_ratio": self.c_ratio, "limit": self.limit}
 
 
 DEFAULT = Selection()
@@ -254,7 +265,53 @@ def parse_query(search) -> tuple[Selection, list[str]]:
     if "beta" in q:
         sel = replace(sel, beta=_beta(q["beta"], msgs))
     mode, c = _mode_c(q.get("mode"), q.get("c"), msgs, sel)
-    return replace(sel, mode=mode, c=c, tab=_tab(q.get("tab"), msgs), pick=_pick(q.get("pick"), msgs)), msgs
+    c_ratio, limit = _simulation(q.get("c_ratio"), q.get("limit"), msgs)
+    return replace(sel, mode=mode, c=c, tab=_tab(q.get("tab"), msgs), pick=_pick(q.get("pick"), msgs),
+                   c_ratio=c_ratio, limit=limit), msgs
+
+
+def _simulation(c_ratio, limit, msgs: list) -> tuple[float | None, float | None]:
+    """(c_ratio, limit) of the simulate card: c_ratio clamped into C_RATIO_RANGE, limit into
+    LIMIT_RANGE (none, empty or absent: the linear law; zero, negative or not a number: the
+    linear law, with a message); a limit without c_ratio is ignored."""
+    if c_ratio in (None, ""):
+        if limit not in (None, ""):
+            msgs.append("limit without c_ratio ignored: give c_ratio (c / c_cr) to simulate")
+        return None, None
+    lo, hi = C_RATIO_RANGE
+    r = _number(c_ratio)
+    if r is None:
+        msgs.append(f"c_ratio must be a number in [{lo:g}, {hi:g}] (c / c_cr), got {str(c_ratio)[:40]!r}; "
+                    "no simulation")
+        return None, None
+    if not lo <= r <= hi:
+        use = lo if r < lo else hi
+        msgs.append(f"c_ratio must be a number in [{lo:g}, {hi:g}] (c / c_cr), got {str(c_ratio)[:40]!r}; "
+                    f"using the nearest bound {use:g}")
+        r = use
+    r = float(_fmt(r))
+    if limit in (None, "") or (isinstance(limit, str) and limit.strip().lower() == "none"):
+        return r, None
+    lo, hi = LIMIT_RANGE
+    s = _number(limit)
+    if s is None or s <= 0:
+        msgs.append(f"limit must be a number in [{lo:g}, {hi:g}] (the saturation level S > 0 of the command) "
+                    f"or none (the linear law), got {str(limit)[:40]!r}; using none (the linear law)")
+        return r, None
+    if not lo <= s <= hi:
+        use = lo if s < lo else hi
+        msgs.append(f"limit must be a number in [{lo:g}, {hi:g}] (the saturation level S > 0 of the command) "
+                    f"or none (the linear law), got {str(limit)[:40]!r}; using the nearest bound {use:g}")
+        s = use
+    return r, float(_fmt(s))
+
+
+def with_simulation(sel: Selection, c_ratio, limit) -> tuple[Selection, list[str]]:
+    """sel with the simulate card's c_ratio and limit (control values: never trusted), with
+    messages for what was bad (as in the URL)."""
+    msgs: list[str] = []
+    c_ratio, limit = _simulation(c_ratio, limit, msgs)
+    return replace(sel, c_ratio=c_ratio, limit=limit), msgs
 
 
 def _tab(value, msgs: list) -> str:
@@ -302,7 +359,7 @@ def from_store(d) -> Selection | None:
         return None
     sel, msgs = from_controls(None, d.get("actuation"), d.get("sensing"), d.get("sign"), d.get("gamma"),
                               d.get("u_e"), d.get("beta"), d.get("mode"), d.get("c"), d.get("tab"),
-                              d.get("pick"), snap=())
+                              d.get("pick"), snap=(), c_ratio=d.get("c_ratio"), limit=d.get("limit"))
     return None if msgs else sel
 
 
@@ -324,11 +381,15 @@ def to_query(sel: Selection) -> str:
         items.append(("tab", sel.tab))
     if sel.pick is not None:
         items.append(("pick", sel.pick))
+    if sel.c_ratio is not None:
+        items.append(("c_ratio", _fmt(sel.c_ratio)))
+        if sel.limit is not None:
+            items.append(("limit", _fmt(sel.limit)))
     return "?" + urlencode(items)
 
 
 def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c=None, tab=None, pick=None,
-                  snap=("gamma", "u_e")) -> tuple[Selection, list[str]]:
+                  snap=("gamma", "u_e"), c_ratio=None, limit=None) -> tuple[Selection, list[str]]:
     """Selection from control values (a callback payload: never trusted), with messages.
 
     case wins over (actuation, sensing, sign) when it is a reference case number.  snap names
@@ -361,4 +422,6 @@ def from_controls(case, actuation, sensing, sign, gamma, u_e, beta, mode=None, c
     sel = _point(sel, gamma, u_e, msgs, snap)
     sel = replace(sel, beta=_beta(beta, msgs))
     m, cv = _mode_c(mode, c, msgs, sel)
-    return replace(sel, mode=m, c=cv, tab=_tab(tab, msgs), pick=_pick(pick, msgs)), msgs
+    c_ratio, limit = _simulation(c_ratio, limit, msgs)
+    return replace(sel, mode=m, c=cv, tab=_tab(tab, msgs), pick=_pick(pick, msgs), c_ratio=c_ratio,
+                   limit=limit), msgs

@@ -22,7 +22,7 @@ from dash import Dash, DiskcacheManager, html
 import solver
 from solver.store import close_tracked, track
 
-from . import beam, controls, design, flow, jobs, point, surfaces
+from . import beam, controls, design, flow, jobs, point, simulate, surfaces
 from .common import Context
 from .jobs import server_copy
 from .data import Data
@@ -317,7 +317,7 @@ def _register_fork_hook() -> None:
     os.register_at_fork(after_in_child=lambda: _in_forked_job(niceness))
 
 
-FEATURES = (controls, surfaces, point, flow, beam, design)  #: each registers its callbacks on the app
+FEATURES = (controls, surfaces, point, flow, beam, design, simulate)  #: each registers its callbacks on the app
 
 
 def prewarm(ctx: Context) -> int:
