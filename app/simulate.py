@@ -101,7 +101,7 @@ def time_figure(sim: solver.Simulation, lc: solver.LimitCycle | None) -> dict:
     sigma = -w.imag
     t0, t1 = float(t[0]), float(t[-1])
     h = "v''(0)" if sim.actuation == "moment" else "v'(0)"
-    env_name = f"±A<sub>0</sub> e<sup>στ</sup>: the linear eigenvalue's envelope (σ = {sigma:.4g})"
+    env_name = f"±A<sub>0</sub> e<sup>στ</sup>: linear, σ = {sigma:.4g}"
     line = lambda colour, dash="solid", width=1.5: dict(color=colour, dash=dash, width=width)  # noqa: E731
     data = [dict(type="scatter", x=typed(t, "f8"), y=typed(tip, "f8"), mode="lines", name="v(1, τ): tip displacement",
                  line=line(COLOURS["tip"]), xaxis="x", yaxis="y", legendrank=1)]
@@ -114,12 +114,12 @@ def time_figure(sim: solver.Simulation, lc: solver.LimitCycle | None) -> dict:
                          hoverinfo="skip"))
     if lc is not None and lc.exists:
         data.append(dict(type="scatter", **_pm(t0, t1, lc.tip_amplitude), mode="lines",
-                         name=f"±tip amplitude of the describing function's limit cycle ({lc.tip_amplitude:.4g})",
+                         name=f"±limit cycle (describing function): {lc.tip_amplitude:.4g}",
                          line=line(COLOURS["df"], "dot", 2), xaxis="x", yaxis="y", legendrank=3))
     data.append(dict(type="scatter", x=typed(t, "f8"), y=typed(command, "f8"), mode="lines",
-                     name=f"h(τ) = {h}: command", line=line(COLOURS["command"]), xaxis="x", yaxis="y2", legendrank=4))
+                     name="h(τ): command", line=line(COLOURS["command"]), xaxis="x", yaxis="y2", legendrank=4))
     if _limited(sim):
-        data.append(dict(type="scatter", **_pm(t0, t1, sim.limit), mode="lines", name=f"±S = {sim.limit:.4g}: actuator limit",
+        data.append(dict(type="scatter", **_pm(t0, t1, sim.limit), mode="lines", name=f"±S: actuator limit {sim.limit:.4g}",
                          line=line(COLOURS["limit"], "dashdot", 1.2), xaxis="x", yaxis="y2", legendrank=5))
     layout = dict(
         template=TEMPLATE, height=FIGURE_HEIGHT, margin=dict(MARGIN, t=40), hovermode="x",
@@ -294,14 +294,15 @@ def job_view(ctx, set_progress, request, selection) -> tuple:
     return result_view(got, sel, request if request.get("retry") else None)
 
 
-def frame_view(ctx, index, shown, session) -> tuple:
-    """(the figure's time marker, the time text) for frame `index` of the shown simulation, and
-    that frame in the session's 3D view (a Shape)."""
-    if not isinstance(shown, dict) or not isinstance(index, int) or isinstance(index, bool):
+def frame_view(ctx, index, shown, selection, session) -> tuple:
+    """(the figure's time marker, the time text) for frame `index` of the shown simulation (the
+    selection's), and that frame in the session's 3D view (a Shape)."""
+    sel = selection_of(selection)
+    if sel is None or sel.c_ratio is None or not _same(shown, sel) or not isinstance(index, int) \
+            or isinstance(index, bool):
         raise PreventUpdate
+    got = ctx.data.simulation(sel.point, sel.c_ratio, sel.limit)
     try:
-        got = ctx.data.memo_get("simulate", shown["key"], shown["gamma"], shown["u_e"], shown["beta"],
-                                shown["c_ratio"], shown["limit"])
         d = got["simulation"]
         t, u = d["time"], np.asarray(d["u"], dtype=float)
         k = min(max(index, 0), len(t) - 1)
@@ -309,9 +310,9 @@ def frame_view(ctx, index, shown, session) -> tuple:
         peak = float(np.nanmax(np.abs(np.asarray(d["displacement"], dtype=float))))
     except (KeyError, TypeError, ValueError, IndexError):
         raise PreventUpdate from None
-    limit = "the linear law" if shown["limit"] is None else f"S = {shown['limit']:g}"
-    label = (f"simulated transient: {shown['key']}, γ = {shown['gamma']:g}, uₑ = {shown['u_e']:g}, "
-             f"c = {shown['c_ratio']:g} c_cr, {limit}; τ = {t[k]:.4g} of {t[-1]:.4g} (the largest |v| of the run at "
+    limit = "the linear law" if sel.limit is None else f"S = {sel.limit:g}"
+    label = (f"simulated transient: {sel.key}, γ = {sel.gamma:g}, uₑ = {sel.u_e:g}, "
+             f"c = {sel.c_ratio:g} c_cr, {limit}; τ = {t[k]:.4g} of {t[-1]:.4g} (the largest |v| of the run at "
              "the display amplitude)")
     beam.show(ctx, session, Shape(u, v, peak, label))
     marker = Patch()
@@ -360,10 +361,11 @@ def layout(sel: Selection) -> dict:
             html.Button("Run", id="simulate-run", n_clicks=0)], className="row simulate-controls"),
         jobs.widget("simulate", "the simulation"),
         html.Div(id="simulate-status", className="status"),
-        dcc.Graph(id="simulate-figure", figure=placeholder(IDLE, height=FIGURE_HEIGHT), config=GRAPH_CONFIG),
+        dcc.Graph(id="simulate-figure", className="graph", style={"height": f"{FIGURE_HEIGHT}px"},
+                  figure=placeholder(IDLE, height=FIGURE_HEIGHT), config=GRAPH_CONFIG),
         html.Div([html.Button("Play", id="simulate-play", n_clicks=0),
                   html.Div(dcc.Slider(id="simulate-time", min=0, max=0, step=1, value=0, marks={},
-                                      updatemode="drag"), className="simulate-time"),
+                                      updatemode="drag", allow_direct_input=False), className="simulate-time"),
                   html.Span(id="simulate-time-text", className="hint")], className="row simulate-player"),
         html.Div("the time slider shows the simulated beam at that time in the 3D view", className="hint"),
         dcc.Interval(id="simulate-tick", interval=200, disabled=True),
@@ -397,10 +399,10 @@ def register(app, ctx) -> None:
         return job_view(ctx, set_progress, request, selection)
 
     @app.callback(Output("simulate-figure", "figure", allow_duplicate=True), Output("simulate-time-text", "children"),
-                  Input("simulate-time", "value"), Input("simulate-shown", "data"), State("session", "data"),
-                  prevent_initial_call=True)
-    def frame(index, shown, session):
-        return frame_view(ctx, index, shown, session)
+                  Input("simulate-time", "value"), Input("simulate-shown", "data"), State("selection", "data"),
+                  State("session", "data"), prevent_initial_call=True)
+    def frame(index, shown, selection, session):
+        return frame_view(ctx, index, shown, selection, session)
 
     @app.callback(Output("simulate-c-ratio", "value"), Output("simulate-limit", "value"),
                   Output("simulate-limit-label", "children"), Input("selection", "data"),

@@ -123,8 +123,8 @@ def test_figure_draws_the_run_the_envelope_and_the_describing_function(card):
     by = {t["name"].split(":")[0]: t for t in fig["data"] if t.get("showlegend", True)}
     tip = untyped(by["v(1, τ)"]["y"])
     np.testing.assert_array_equal(tip, sim.displacement[:, -1])
-    np.testing.assert_array_equal(untyped(by["h(τ) = v''(0)"]["y"]), sim.command)
-    df = next(t for t in fig["data"] if t["name"].startswith("±tip amplitude"))
+    np.testing.assert_array_equal(untyped(by["h(τ)"]["y"]), sim.command)
+    df = next(t for t in fig["data"] if t["name"].startswith("±limit cycle (describing function)"))
     assert df["y"] == [lc.tip_amplitude, lc.tip_amplitude, None, -lc.tip_amplitude, -lc.tip_amplitude]
     lim = next(t for t in fig["data"] if t["name"].startswith("±S"))
     assert lim["y"][0] == 0.1
@@ -245,7 +245,7 @@ def test_frame_view_shows_the_simulated_shape_in_3d(data, card):
     ctx = Context(data, FakeBeams())
     shown = simulate.result_view(got, sel)[2]
     session = "0" * 32
-    patch, text = simulate.frame_view(ctx, 10, shown, session)
+    patch, text = simulate.frame_view(ctx, 10, shown, sel.to_dict(), session)
     (s, shape, cmp), = ctx.beams.calls
     sim, _ = simulate.records(got)
     assert s == session and isinstance(shape, Shape) and cmp is None

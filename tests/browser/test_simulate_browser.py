@@ -1,0 +1,135 @@
+"""The simulate card in a real Chromium (app/simulate.py; issue 30, item 3).
+
+A link with c_ratio and limit runs the simulation as a background run (progress bar, then the
+time figure with the eigenvalue's envelope and the describing function's line, and the status
+line); Cancel stops a run (nothing filed again) and Run starts it again; a bad limit in the URL
+gives a message and the linear law.  The numbers on the page are compared with the solver
+called directly (solver.limit_cycle, solver.critical).
+"""
+from __future__ import annotations
+
+import pytest
+
+import solver
+from pages import open_page, goto, severe, text, wait_for
+
+try:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+except ImportError:  # the browser_installed fixture fails with a clear message
+    By = Keys = None
+
+POINT = "/?case=3&gamma=0.85&u_e=5"
+LINK = POINT + "&c_ratio=2&limit=0.1"
+
+#: the simulate figure's traces: name, number of points, and the y values of a short trace
+TRACES_JS = """
+var g = document.querySelector('#simulate-figure .js-plotly-plot');
+if (!g || !g._fullData) { return null; }
+return g._fullData.map(function (t) {
+  var y = t.y || [];
+  return {name: t.name || '', n: y.length, legend: t.showlegend !== false,
+          y: y.length <= 5 ? Array.prototype.slice.call(y) : null};
+});
+"""
+
+
+def _traces(d):
+    return d.execute_script(TRACES_JS) or []
+
+
+def _busy(d):
+    return d.find_element(By.ID, "simulate-busy").is_displayed()
+
+
+def _progress(d):
+    return d.find_element(By.ID, "simulate-progress").get_attribute("value")
+
+
+def _watch_run(d, done, what):
+    """Poll a run until done(d): (whether the busy widget was seen, the largest progress seen)."""
+    seen = {"busy": False, "progress": 0.0}
+
+    def poll():
+        if _busy(d):
+            seen["busy"] = True
+            try:
+                seen["progress"] = max(seen["progress"], float(_progress(d) or 0))
+            except ValueError:
+                pass
+        return done(d)
+    wait_for(poll, what, interval=0.1, progress=lambda: _progress(d))
+    return seen
+
+
+def _drawn(d):
+    return "fitted after the transient" in text(d, "simulate-status") and any(
+        t["name"].startswith("v(1, τ)") and t["n"] > 100 for t in _traces(d))
+
+
+def test_a_link_runs_the_simulation_and_draws_it(page_server, make_driver):
+    d = make_driver()
+    open_page(d, page_server + LINK)
+    seen = _watch_run(d, _drawn, "the simulation's figure")
+    assert seen["busy"] and seen["progress"] > 0, seen  # a background run with its progress bar
+    names = [t["name"] for t in _traces(d) if t["legend"]]
+    assert any(n.startswith("v(1, τ): tip displacement") for n in names), names
+    assert any(n.startswith("h(τ): command") for n in names), names
+    assert any(n.startswith("±A<sub>0</sub> e<sup>στ</sup>") for n in names), names
+    assert any(n.startswith("±S: actuator limit 0.1") for n in names), names
+    lc = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, 0.1, c_ratio=2.0)
+    df = next(t for t in _traces(d) if t["name"].startswith("±limit cycle (describing function)"))
+    assert df["y"][0] == pytest.approx(lc.tip_amplitude, rel=1e-12) and df["y"][3] == pytest.approx(-lc.tip_amplitude)
+    status = text(d, "simulate-status")
+    cp = solver.critical(solver.CASES[3], 0.85, 5.0)
+    assert f"c = 2 c_cr = {2 * cp.c_cr:.6g}" in status, status
+    assert "settled on a cycle" in status and f"describing function: tip amplitude {lc.tip_amplitude:.4g} L" in status
+    assert d.execute_script("return document.querySelector('#simulate-c-ratio input').value") == "2"
+    assert d.find_element(By.ID, "simulate-limit").get_attribute("value") == "0.1"
+    # the transient's last frame is shown in the 3D view, and the slider moves it
+    wait_for(lambda: "shown in the 3D view" in text(d, "simulate-time-text"), "the frame in the 3D view")
+    d.find_element(By.ID, "simulate-play").click()
+    wait_for(lambda: text(d, "simulate-time-text").startswith("τ = ") and " 0 of" not in text(d, "simulate-time-text")
+             and d.find_element(By.ID, "simulate-play").text == "Pause", "the transient playing")
+    d.find_element(By.ID, "simulate-play").click()
+    assert d.current_url.endswith(LINK)
+    assert severe(d) == []
+
+
+def test_cancel_stops_a_run_and_run_starts_it_again(page_server, make_driver):
+    d = make_driver()
+    open_page(d, page_server + POINT)
+    assert "press Run" in " ".join(d.execute_script(
+        "return document.querySelector('#simulate-figure .js-plotly-plot').layout.annotations.map(a => a.text)"))
+    seen = len(page_server.log())
+    box = d.find_element(By.ID, "simulate-limit")
+    box.clear()
+    box.send_keys("0.2", Keys.ENTER)
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", d.find_element(By.ID, "simulate-run"))
+    d.find_element(By.ID, "simulate-run").click()
+    wait_for(lambda: "c_ratio=1.5&limit=0.2" in d.current_url, "the run's c_ratio and limit in the URL")
+    wait_for(lambda: _busy(d), "the run's progress bar")
+    d.find_element(By.ID, "simulate-cancel").click()
+    wait_for(lambda: "cancelled" in text(d, "simulate-status") and not _busy(d), "the cancelled run")
+    assert not _drawn(d)
+    assert "without a result" not in page_server.log()[seen:]  # cancelled: not filed again
+    d.find_element(By.ID, "simulate-run").click()
+    _watch_run(d, _drawn, "the run started again")
+    assert "the command saturated at S = 0.2" in text(d, "simulate-status")
+    # a point clicked elsewhere drops the simulation (it is of one point): the card asks for Run
+    goto(d, "/?case=3&gamma=0.8&u_e=5", lambda d: "press Run" in str(d.execute_script(
+        "return document.querySelector('#simulate-figure .js-plotly-plot').layout.annotations.map(a => a.text)")))
+    assert severe(d) == []
+
+
+def test_a_bad_limit_in_the_url_gives_a_message(page_server, make_driver):
+    d = make_driver()
+    open_page(d, page_server + POINT + "&c_ratio=2&limit=-1")
+    wait_for(lambda: "limit must be a number in [1e-06, 1e+06]" in text(d, "message"), "the message")
+    msg = text(d, "message")
+    assert "'-1'" in msg and "using none (the linear law)" in msg, msg
+    wait_for(lambda: d.current_url.endswith(POINT + "&c_ratio=2"), "the URL put right")
+    _watch_run(d, _drawn, "the linear law's simulation")
+    assert "the linear law (no limit)" in text(d, "simulate-status")
+    assert not any(t["name"].startswith("±limit cycle") for t in _traces(d))  # no limit: no cycle
+    assert severe(d) == []
