@@ -26,7 +26,9 @@ except ImportError:  # the browser_installed fixture fails with a clear message
     By = None
 
 WIDTHS = (390, 1280, 1600, 1920)
-GRAPHS = ("freq-map", "argand", "flow", "inspector", "stability", "propulsion", "design-pareto")
+GRAPHS = ("freq-map", "argand", "flow", "inspector", "stability", "propulsion", "design-pareto", "simulate-figure")
+#: the simulate card's run (app/simulate.py): case 3 at 2 c_cr with the command saturated at S = 0.1
+SIMULATE = "/?case=3&gamma=0.85&u_e=5&c_ratio=2&limit=0.1"
 #: the page's quantities by their symbols (as the study writes them; HTML or Unicode subscripts)
 SYMBOLS = ("u<sub>e</sub>", "uₑ", "γ", "β", "c<sub>cr</sub>", "c_cr", "Ω<sub>cr</sub>", "Ω_cr", "ω", "Ω", "η",
            "η<sub>te</sub>", "ηₜₑ", "η*", "k̄", "PSF", "Π", "u", "τ", "f", "φ", "dφ/du", "v", "c")
@@ -145,6 +147,10 @@ def test_every_view_is_legible_at_every_width(page_server, make_driver, artifact
             wait_for(lambda: d.find_elements(By.CSS_SELECTOR, "#units-point tr"), "the units card's values")
         settle(d, "the design and units cards")
         read(d, "design and units cards", width, found)
+        # the simulate card's figure (run once, memoised: shown at once at the other widths)
+        goto(d, SIMULATE, lambda d: "fitted after the transient" in text(d, "simulate-status"))
+        settle(d, "the simulate card")
+        read(d, "simulate card", width, found)
         d.save_screenshot(str(artifacts / f"legibility-{width}.png"))
     assert found == [], "\n".join(found)
     assert severe(d) == []

@@ -8,9 +8,13 @@ called directly (solver.limit_cycle, solver.critical).
 """
 from __future__ import annotations
 
+from urllib.parse import urlsplit
+
 import pytest
 
 import solver
+from app.design import BEAM_FIELDS, at_beta
+from app.query import parse_query
 from pages import open_page, goto, severe, text, wait_for
 
 try:
@@ -69,7 +73,7 @@ def _drawn(d):
 
 def test_a_link_runs_the_simulation_and_draws_it(page_server, make_driver):
     d = make_driver()
-    open_page(d, page_server + LINK)
+    d.get(page_server + LINK)  # watched from the start: the run begins as the page boots
     seen = _watch_run(d, _drawn, "the simulation's figure")
     assert seen["busy"] and seen["progress"] > 0, seen  # a background run with its progress bar
     names = [t["name"] for t in _traces(d) if t["legend"]]
@@ -132,4 +136,22 @@ def test_a_bad_limit_in_the_url_gives_a_message(page_server, make_driver):
     _watch_run(d, _drawn, "the linear law's simulation")
     assert "the linear law (no limit)" in text(d, "simulate-status")
     assert not any(t["name"].startswith("±limit cycle") for t in _traces(d))  # no limit: no cycle
+    # the units card open, the limit is typed in SI: a torque limit in N m for moment actuation,
+    # converted by the solver on the units card's beam (its defaults) at the page's beta
+    summary = d.find_element(By.ID, "units-summary")
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", summary)
+    summary.click()
+    wait_for(lambda: text(d, "simulate-limit-label").startswith("T_max: torque limit"), "the limit's SI label")
+    box = d.find_element(By.ID, "simulate-limit")
+    box.clear()
+    box.send_keys("0.05", Keys.ENTER)
+    d.execute_script("arguments[0].scrollIntoView({block: 'center'});", d.find_element(By.ID, "simulate-run"))
+    d.find_element(By.ID, "simulate-run").click()
+    beam, _ = at_beta([v for _, _, v in BEAM_FIELDS], solver.BETA_REF)
+    want = beam.torque_limit(0.05)
+    wait_for(lambda: "limit=" in d.current_url, "the limit in the URL")
+    sel, msgs = parse_query("?" + urlsplit(d.current_url).query)
+    assert msgs == [] and sel.limit == pytest.approx(want, rel=1e-9)  # the URL keeps the non-dimensional S
+    _watch_run(d, lambda d: _drawn(d) and f"saturated at S = {sel.limit:.4g}" in text(d, "simulate-status"),
+               "the run at the SI limit")
     assert severe(d) == []
