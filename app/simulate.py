@@ -35,7 +35,7 @@ from .design import BEAM_FIELDS, at_beta
 from .figures import GRAPH_CONFIG, MARGIN, TEMPLATE, fmt, placeholder, typed
 from .query import C_RATIO_RANGE, Selection, with_simulation
 
-__all__ = ["records", "envelope", "time_figure", "status_lines", "limit_of", "limit_shown", "run_view",
+__all__ = ["records", "envelope", "time_figure", "status_lines", "result_view", "limit_of", "limit_shown", "run_view",
            "card_view", "job_view", "frame_view", "inputs_view", "ready", "layout", "register", "IDLE",
            "FIGURE_HEIGHT"]
 

@@ -1143,7 +1143,7 @@ def tampered_query(draw):
     elif kind == "long":
         pairs, expected = mech + [("gamma", "0." + "5" * 2100)], "longer than"
     elif kind == "many":
-        pairs, expected = mech + [("gamma", "0.5")] * 14, "too many fields"
+        pairs, expected = mech + [("gamma", "0.5")] * 16, "too many fields"  # > MAX_FIELDS (15)
     else:
         pairs, expected = [("case", "3"), ("actuation", "angle"), ("sensing", "slope"), ("sign", "-")], \
             "not both"
