@@ -42,7 +42,8 @@ __all__ = ["records", "envelope", "time_figure", "status_lines", "result_view", 
 log = logging.getLogger("app")
 
 IDLE = "press Run to simulate the selected point"
-FIGURE_HEIGHT = 460
+FIGURE_HEIGHT = 560
+LEGEND_B, LEGEND_ROW = 52, 19  #: the bottom margin: the x axis' ticks and title, and a legend row
 ENVELOPE_CLIP = 1.5  #: the envelope is drawn while below this times the largest |value| drawn
 COLOURS = {"tip": "#1f77b4", "command": "#2ca02c", "envelope": "#7f7f7f", "df": "#d62728", "limit": "#ff7f0e"}
 LIMIT_WORDS = {"S": "S: saturation level of the command (none: the linear law)",
@@ -121,12 +122,16 @@ def time_figure(sim: solver.Simulation, lc: solver.LimitCycle | None) -> dict:
     if _limited(sim):
         data.append(dict(type="scatter", **_pm(t0, t1, sim.limit), mode="lines", name=f"±S: actuator limit {sim.limit:.4g}",
                          line=line(COLOURS["limit"], "dashdot", 1.2), xaxis="x", yaxis="y2", legendrank=5))
+    rows = sum(1 for d in data if d.get("showlegend", True))
     layout = dict(
-        template=TEMPLATE, height=FIGURE_HEIGHT, margin=dict(MARGIN, t=40), hovermode="x",
+        template=TEMPLATE, height=FIGURE_HEIGHT, margin=dict(MARGIN, t=36, b=LEGEND_B + LEGEND_ROW * rows), hovermode="x",
         xaxis=dict(title=dict(text="τ (time)"), anchor="y2", domain=[0, 1]),
         yaxis=dict(title=dict(text="v(1, τ) (tip displacement / L)"), domain=[0.56, 1.0]),
         yaxis2=dict(title=dict(text=f"h = {h} (command)"), domain=[0.0, 0.44], anchor="x"),
-        legend=dict(orientation="h", x=0, y=1.0, yanchor="bottom", yref="paper"),
+        # one entry a row along the bottom edge, in a margin made for them: the same rows at every
+        # width (a legend above the plot grew into the mode bar's strip on a phone)
+        legend=dict(orientation="h", x=0, yref="container", y=0, yanchor="bottom", entrywidth=1,
+                    entrywidthmode="fraction"),
         shapes=[], uirevision="simulate")
     return {"data": data, "layout": layout}  # two panels on one x axis, drawn below the lower one
 
