@@ -97,6 +97,12 @@ def test_a_link_runs_the_simulation_and_draws_it(page_server, make_driver):
              and d.find_element(By.ID, "simulate-play").text == "Pause", "the transient playing")
     d.find_element(By.ID, "simulate-play").click()
     assert d.current_url.endswith(LINK)
+    d.switch_to.frame(d.find_element(By.ID, "beam-frame"))  # the viser panel names the frame shown
+    try:
+        wait_for(lambda: "shown: simulated transient: moment/slope/+, γ = 0.85, uₑ = 5, c = 2 c_cr, S = 0.1; τ = "
+                 in d.find_element(By.TAG_NAME, "body").text, "the transient in the 3D view")
+    finally:
+        d.switch_to.default_content()
     assert severe(d) == []
 
 
