@@ -38,6 +38,19 @@ return g._fullData.map(function (t) {
 """
 
 
+#: installed before the page's own scripts (a fresh load): notes whether the run's widget was
+#: shown and the largest progress it showed, whatever the test's polling catches (the page's
+#: first drawing can hold the browser's main thread, and so a poll, for longer than the run)
+WATCH_JS = """
+window.__sim = {busy: false, progress: 0};
+new MutationObserver(function () {
+  var b = document.getElementById('simulate-busy'), p = document.getElementById('simulate-progress');
+  if (b && b.style.display && b.style.display !== 'none') { window.__sim.busy = true; }
+  if (p) { window.__sim.progress = Math.max(window.__sim.progress, parseFloat(p.value || p.getAttribute('value')) || 0); }
+}).observe(document, {subtree: true, childList: true, attributes: true, attributeFilter: ['style', 'value']});
+"""
+
+
 def _traces(d):
     return d.execute_script(TRACES_JS) or []
 
@@ -73,8 +86,13 @@ def _drawn(d):
 
 def test_a_link_runs_the_simulation_and_draws_it(page_server, make_driver):
     d = make_driver()
-    d.get(page_server + LINK)  # watched from the start: the run begins as the page boots
-    seen = _watch_run(d, _drawn, "the simulation's figure")
+    script = d.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": WATCH_JS})["identifier"]
+    try:
+        d.get(page_server + LINK)  # watched from the start: the run begins as the page boots
+        _watch_run(d, _drawn, "the simulation's figure")
+        seen = d.execute_script("return window.__sim")
+    finally:
+        d.execute_cdp_cmd("Page.removeScriptToEvaluateOnNewDocument", {"identifier": script})
     assert seen["busy"] and seen["progress"] > 0, seen  # a background run with its progress bar
     names = [t["name"] for t in _traces(d) if t["legend"]]
     assert any(n.startswith("v(1, τ): tip displacement") for n in names), names
