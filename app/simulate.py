@@ -69,8 +69,8 @@ def records(got: dict) -> tuple:
 
 
 def _limited(sim) -> bool:
-    """Whether the run's command was saturated at a limit (the codec writes S = inf as null)."""
-    return sim.limit is not None and math.isfinite(sim.limit)
+    """Whether the run's command was saturated at a limit (S = inf: the linear law)."""
+    return math.isfinite(sim.limit)
 
 
 def envelope(t: np.ndarray, y: np.ndarray, omega: complex) -> np.ndarray:

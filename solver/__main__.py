@@ -154,11 +154,13 @@ def cmd_dimensional(a):
         raise ValueError("give --gamma together with a mechanism (--case N or --actuation/--sensing/--sign)")
     mech = _mech(a)
     if not BETA_MIN <= d.beta < 1.0:  # named by the flags that give it, not by beta or u_e alone
-        raise ValueError(f"--fluid-density and --beam-density give this beam beta = {d.beta:.4g}; a critical "
-                         f"point needs beta in [{BETA_MIN:g}, 1) (beta = m_e / (m_e + m_b))")
+        raise ValueError(f"--fluid-density and --beam-density give this beam (--width, --thickness) "
+                         f"beta = {d.beta:.4g}; a critical point needs beta in [{BETA_MIN:g}, 1) "
+                         f"(beta = m_e / (m_e + m_b))")
     if not U_E_MIN <= d.u_e <= U_E_MAX:
-        raise ValueError(f"--flow-speed {a.flow_speed:g} m/s gives this beam u_e = {d.u_e:.4g}; a critical "
-                         f"point needs u_e in [{U_E_MIN:g}, {U_E_MAX:g}] (u_e = U_e L sqrt(m_e / EI))")
+        raise ValueError(f"--flow-speed {a.flow_speed:g} m/s gives this beam (--length, --width, --thickness, "
+                         f"--youngs-modulus, --fluid-density) u_e = {d.u_e:.4g}; a critical point needs u_e in "
+                         f"[{U_E_MIN:g}, {U_E_MAX:g}] (u_e = U_e L sqrt(m_e / EI))")
     cp, wf = waveform(mech, a.gamma, d.u_e, d.beta, end=end)
     gain, unit = d.gain(mech.law, cp.c_cr) if cp.c_cr is not None else (None, d.gain(mech.law, 0.0)[1])
     out.update(_pick(cp, ("c_cr", "omega_cr", "kind", "mode", "success", "message") + _END_KEYS),

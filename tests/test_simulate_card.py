@@ -176,7 +176,7 @@ def test_linear_law_status_and_no_limit_cycle(data):
     sel, _ = parse_query("?case=3&gamma=0.85&u_e=5&c_ratio=1.5")
     got = data.compute_simulation(sel.point, sel.c_ratio, sel.limit)
     sim, lc = simulate.records(got)
-    assert lc is None and sim.limit is None  # the codec's null: S = inf
+    assert lc is None and sim.limit == math.inf  # the linear law (the codec's null read back as inf)
     w = sim.omega_discrete
     # the linear law's fitted growth rate and frequency are the eigenvalue's (the check)
     assert sim.growth_rate == pytest.approx(-w.imag, rel=1e-3) and sim.frequency == pytest.approx(w.real, rel=1e-3)
