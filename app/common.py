@@ -138,15 +138,16 @@ def view_of(sel: Selection) -> dict:
     features' clientside callbacks, assets/controls.js): the canonical query, the mechanism's
     controls, the sliders' values, ranges and marks, beta, the point in words, the inspector's
     branch picker and the Argand card's tab."""
-    from .point import mode_options  # the inspector's (app.point imports this module)
+    from .point import mode_choice  # the inspector's (app.point imports this module)
     g0, g1 = solver.gamma_domain(sel.sensing)
     u0, u1 = solver.u_e_domain(sel.actuation)
+    choice = mode_choice(sel)
     return {"query": to_query(sel), "case": sel.case if sel.case is not None else "custom",
             "actuation": sel.actuation, "sensing": sel.sensing, "sign": sel.sign,
             "gamma": {"value": sel.gamma, "min": g0, "max": g1, "marks": slider_marks(g0, g1)},
             "u_e": {"value": sel.u_e, "min": u0, "max": u1, "marks": slider_marks(u0, u1)},
-            "beta": sel.beta, "point_text": point_text(sel), "mode": sel.mode or "crossing",
-            "mode_options": mode_options(sel.mechanism, sel.mode), "tab": sel.tab}
+            "beta": sel.beta, "point_text": point_text(sel), "mode": choice[1], "mode_options": choice[0],
+            "tab": sel.tab}
 
 
 def selection_outputs() -> list:

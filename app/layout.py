@@ -13,7 +13,7 @@ from dash import dcc, html
 
 from . import beam, controls, design, point, surfaces
 from .common import messages, point_token, surface_token, view_of
-from .point import mode_options
+from .point import mode_choice
 from .query import DEFAULT, parse_query, to_query
 
 __all__ = ["serve_layout", "INTRO"]
@@ -65,7 +65,7 @@ def serve_layout(viser_port: int | None = None, address: tuple[str, str] | None 
     url = dcc.Location(id="url", refresh=False, **({} if address is None else
                                                     {"pathname": address[0], "search": address[1]}))
     cards = {**surfaces.layout(), **beam.layout(), **design.layout(),
-             **point.layout(mode_options(sel.mechanism, sel.mode), sel.mode or "crossing", sel.tab)}
+             **point.layout(*mode_choice(sel), sel.tab)}
     stores = [url, dcc.Store(id="session", data=uuid.uuid4().hex), dcc.Store(id="viser-port", data=viser_port),
               dcc.Store(id="boot", data=boot), *(dcc.Store(id=s) for s in STORES)]
     order = ("map", "argand", "beam", "inspector", "metrics", "propulsion", "stability", "design", "units")

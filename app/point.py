@@ -27,7 +27,7 @@ from .common import (beta_text, point_token, selection_answer, selection_of, sel
                      triggered_ids)
 from .figures import (GRAPH_CONFIG, MARGIN, SYM, TEMPLATE, TITLE, branch_colour, branch_rank, fmt, kind_label,
                       placeholder, subscript)
-from .query import MODE_RE, Selection, from_controls
+from .query import MODE_RE, Selection, from_controls, parse_pick
 from .style import AXIS_TITLES, MARGIN_2, TITLE_2, subplot_titles
 
 __all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "critical_crossing", "nearest_sample",
@@ -319,6 +319,22 @@ def mode_options(mech: solver.Mechanism, current: str | None = None) -> list[dic
            [{"label": f"branch k = {k}", "value": k} for k in labels]
 
 
+PICK_CHOICE = "pick"  #: the branch dropdown's value while it shows an eigenvalue picked on the loci in u_e
+
+
+def mode_choice(sel: Selection) -> tuple[list[dict], str]:
+    """(options, value) of the inspector's branch dropdown for sel: mode_options and the
+    selection's branch (or the crossing), or, while sel has an eigenvalue picked on the loci in
+    u_e (what the inspector then shows), that pick as an option of its own, chosen (PICK_CHOICE)."""
+    options = mode_options(sel.mechanism, sel.mode)
+    got = parse_pick(sel.pick)
+    if got is None:
+        return options, sel.mode or "crossing"
+    bc, mode, u_e = got
+    return options + [{"label": f"branch k = {mode} of the {flow.BC_NAMES[bc]} (loci in uₑ, uₑ = {u_e:.4g})",
+                       "value": PICK_CHOICE}], PICK_CHOICE
+
+
 # --- callbacks ------------------------------------------------------------------------------
 
 #: the metrics' labels as the page typesets them
@@ -462,8 +478,8 @@ def _wave_text(wf, w) -> list:
 
 
 #: said under an eigenvalue picked on the loci in u_e: the branch / mode choice is not what is shown
-PICK_NOTE = ("picked on the loci in uₑ at c = 0: the branch / mode choice above applies to the loci in c "
-             "and shows its eigenvalue again when changed")
+PICK_NOTE = ("picked on the loci in uₑ at c = 0; choose a branch or the critical crossing above to inspect "
+             "the loci in c again")
 
 
 def inspector_view(ctx, selection, token, session, compare, flow_pick=None, compute: bool = True) -> tuple:

@@ -40,6 +40,45 @@
       el.style.top = (gr.top - hr.top + ya._offset + py) + 'px';
       el.style.display = 'block';
     }
+    clearLabels(gd, host);
+  }
+
+  var CLEAR_PX = 3;  //: px between a label on the data (a band's Π_j) and the selection's cross
+  function overlaps(a, b) {
+    return Math.min(a.right, b.right) > Math.max(a.left, b.left) && Math.min(a.bottom, b.bottom) > Math.max(a.top, b.top);
+  }
+  /* a label on the data (an annotation at a data point) that the selection's cross would cover
+     is moved up or down just clear of it (its yshift, the nearer way that stays in its plot and
+     off the other labels); back to its place once the cross has moved away */
+  function clearLabels(gd, host) {
+    var anns = (gd.layout && gd.layout.annotations) || [], fl = gd._fullLayout, upd = {}, n = 0;
+    var marks = Array.prototype.filter.call(host.querySelectorAll('.sel-marker'), function (m) {
+      return m.style.display === 'block';
+    }).map(function (m) { return m.getBoundingClientRect(); });
+    var nodes = Array.prototype.slice.call(gd.querySelectorAll('.annotation'));
+    var boxes = nodes.map(function (node) { return node.getBoundingClientRect(); });
+    nodes.forEach(function (node, k) {
+      var i = parseInt(node.getAttribute('data-index'), 10), a = anns[i], fa = fl.annotations && fl.annotations[i];
+      if (!a || !fa || /paper|domain/.test(fa.xref + fa.yref)) { return; }
+      var now = a.yshift || 0, r = boxes[k], ya = fl[fa.yref.replace('y', 'yaxis')];
+      var base = {left: r.left, right: r.right, top: r.top + now, bottom: r.bottom + now};  // at yshift 0
+      var want = 0, hit = marks.filter(function (m) { return overlaps(base, m); });
+      if (hit.length) {
+        var gtop = gd.getBoundingClientRect().top, lo = ya ? gtop + ya._offset : -Infinity;
+        var hi = ya ? lo + ya._length : Infinity;
+        var m = hit[0], up = base.bottom - (m.top - CLEAR_PX), down = base.top - (m.bottom + CLEAR_PX);
+        var fits = function (s) {
+          var b = {left: base.left, right: base.right, top: base.top - s, bottom: base.bottom - s};
+          return b.top >= lo && b.bottom <= hi && !marks.some(function (o) { return overlaps(b, o); })
+            && !boxes.some(function (o, j) { return j !== k && overlaps(b, o); });
+        };
+        var ways = Math.abs(up) <= Math.abs(down) ? [up, down] : [down, up];
+        want = ways.filter(fits)[0];
+        if (want === undefined) { want = ways[0]; }
+      }
+      if (Math.abs(want - now) > 0.5) { upd['annotations[' + i + '].yshift'] = want; n++; }
+    });
+    if (n) { window.Plotly.relayout(gd, upd); }
   }
 
   function pin() {

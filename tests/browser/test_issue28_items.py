@@ -67,16 +67,27 @@ def test_1_loci_in_u_e_titles_apart_and_the_flow_limits_named(page):
     _width(d, 1600)
 
 
-def test_2_a_pick_on_the_loci_in_u_e_says_the_dropdown_is_for_the_loci_in_c_and_psf_zero_is_0(page):
-    """Item 2: after a pick on the loci in u_e the inspector says that the branch / mode choice
-    (still 'critical crossing') is not what it shows; PSF = min|dphi/du| / max|dphi/du| of a
-    standing wave is a rounding zero (1.6e-17 seen), written 0 (app.point.PSF_ZERO)."""
+def test_2_after_a_pick_on_the_loci_in_u_e_the_dropdown_names_it_and_psf_zero_is_0(page):
+    """Item 2: after a pick on the loci in u_e the branch / mode dropdown says what the inspector
+    shows (that pick, not 'critical crossing'), and choosing a branch there returns to the loci
+    in c; PSF = min|dphi/du| / max|dphi/du| of a standing wave is a rounding zero (1.6e-17
+    seen), written 0 (app.point.PSF_ZERO)."""
     d = page.d
     goto(d, "/?case=1&tab=u_e&pick=pinned,2,2.00149", lambda d: "(loci in uₑ)" in text(d, "inspector-text"))
     words = text(d, "inspector-text")
-    assert "branch / mode choice above applies to the loci in c" in words, words
+    assert "branch k = 2 of the pinned-free beam (loci in uₑ)" in words, words
+    shown = wait_for(lambda: (lambda t: t if "loci in uₑ" in t else None)(text(d, "mode")), "the dropdown's pick",
+                     timeout=30)  # the view the selection's answer carries: no computation to wait for
+    assert "critical crossing" not in shown and "branch k = 2 of the pinned-free beam" in shown, shown
     psf = re.search(r"PSF = ([^,]+),", words).group(1)
     assert psf == "0" or float(psf) >= 1e-12, words
+    _click(d, "#mode")  # a branch chosen there: the loci in c's eigenvalue, the pick gone
+    option = wait_for(lambda: d.find_element(By.XPATH, "//*[@role='option'][normalize-space(.)='branch k = 1']"),
+                      "the branch options")
+    d.execute_script("arguments[0].scrollIntoView({block: 'nearest'}); arguments[0].click();", option)
+    wait_for(lambda: "mode=1" in d.current_url and "pick=" not in d.current_url, "branch 1 in the URL")
+    wait_for(lambda: "loci in uₑ" not in text(d, "inspector-text") and text(d, "mode") == "branch k = 1",
+             "the inspector on branch 1 of the loci in c")
 
 
 def test_4_the_3d_surface_has_titled_axes_and_the_maps_log_colour_scale(page):
@@ -181,8 +192,8 @@ def test_8_design_search_labels_apart_symbols_and_which_speed_is_used(page):
     assert opacity(".design-field-ue") == 1 and opacity(".design-field-speed") < 1
     label = d.find_element(By.CSS_SELECTOR, "label[for='design-ue']").rect
     field = d.find_element(By.CSS_SELECTOR, "#design-ue").rect
-    # beside its label: on its line, within 40 px (the field 37 px right of it after the route's callbacks)
-    assert abs(label["y"] - field["y"]) < 30 and 0 <= field["x"] - (label["x"] + label["width"]) < 40
+    # beside its label: on its line, within 30 px (Dash's "-" stepper between them put it 37 px away)
+    assert abs(label["y"] - field["y"]) < 30 and 0 <= field["x"] - (label["x"] + label["width"]) < 30
 
 
 def test_9_the_units_card_describes_the_beam_the_page_shows(page):
@@ -239,3 +250,53 @@ def test_10_small_things(page):
         assert marks and all(math.isclose(v * 4, round(v * 4), abs_tol=1e-9) or
                              math.isclose(v * 20, round(v * 20), abs_tol=1e-9) for v in inner), marks
     assert severe(d) == []
+
+
+#: the boxes of the selection's cross on the frequency map and of its labels on the data (the
+#: bands' Π_j: annotations at a data point), with their data positions
+CROSS_JS = """
+var host = document.getElementById('freq-map'), gd = host.querySelector('.js-plotly-plot');
+var m = host.querySelector('.sel-marker[data-i="0"]');
+if (!gd || !gd._fullLayout || !m || getComputedStyle(m).display !== 'block') { return null; }
+function box(r) { return {x0: r.left, y0: r.top, x1: r.right, y1: r.bottom}; }
+var out = {cross: box(m.getBoundingClientRect()), labels: []};
+gd.querySelectorAll('.annotation').forEach(function (e) {
+  var a = gd._fullLayout.annotations[parseInt(e.getAttribute('data-index'), 10)];
+  if (a && a.xref === 'x' && a.yref === 'y') {
+    var b = box(e.getBoundingClientRect());
+    b.text = e.textContent.replace(/\\u200b/g, ''); b.x = a.x; b.y = a.y;
+    out.labels.push(b);
+  }
+});
+return out;"""
+
+
+def _covered(got):
+    """The band labels under the cross (its box and the 1 px its rotated arms reach beyond it)."""
+    c = got["cross"]
+    return [t["text"] for t in got["labels"] if min(t["x1"], c["x1"] + 1) > max(t["x0"], c["x0"] - 1)
+            and min(t["y1"], c["y1"] + 1) > max(t["y0"], c["y0"] - 1)]
+
+
+def test_10_the_selection_cross_covers_no_band_label(page):
+    """Item 10: the cross at the selection hid a Π_j label in case 2 (Π_6, under the cross at
+    (0.85, 5)); a label the cross would cover is moved clear of it, and stays legible; the same
+    with the selection put on a label's own point (case 3's Π_1)."""
+    d = page.d
+    key = solver.CASES[2].key
+    goto(d, "/?case=2&gamma=0.85&u_e=5", lambda d: key in (fig(d, "freq-map") or {}).get("title", ""))
+    settle(d, "case 2's map")
+    got = wait_for(lambda: d.execute_script(CROSS_JS), "the cross on case 2's map")
+    assert len(got["labels"]) > 3 and _covered(got) == [], got
+    assert problems(texts(d, "freq-map"), SYMBOL_RE) == []
+    key = solver.CASES[3].key
+    goto(d, "/?case=3", lambda d: key in (fig(d, "freq-map") or {}).get("title", ""))
+    settle(d, "case 3's map")
+    first = wait_for(lambda: d.execute_script(CROSS_JS), "the cross on case 3's map")["labels"][0]
+    goto(d, f"/?case=3&gamma={first['y']:.6g}&u_e={first['x']:.6g}",
+         lambda d: (lambda g: g and abs((g["cross"]["x0"] + g["cross"]["x1"]) / 2 - (first["x0"] + first["x1"]) / 2) < 15)(
+             d.execute_script(CROSS_JS)))  # the cross moved onto the label's point
+    settle(d, "the selection on a label")
+    got = wait_for(lambda: (lambda g: g if g and _covered(g) == [] else None)(d.execute_script(CROSS_JS)),
+                   f"{first['text']} moved clear of the cross", timeout=60)  # a relayout, at once: not a computation
+    assert problems(texts(d, "freq-map"), SYMBOL_RE) == []
