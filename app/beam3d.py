@@ -39,6 +39,16 @@ BUS_POLL_S = 0.03  #: how often the viser process looks for new waves from the w
 BUS_EXPIRE_S = 24 * 3600  #: a session's wave is forgotten after this long
 MAX_SESSIONS = 500
 BEAM_COLOUR, COMPARE_COLOUR = (40, 110, 200), (255, 140, 20)
+#: viser's panel: a caption at the bottom right of the view (PANEL_GAP px from its edges); opened,
+#: its "animation and overlay" folder grows it up to PANEL_OPEN_SHARE of the view's height (viser's
+#: cap; its content scrolls beyond)
+PANEL_GAP, PANEL_OPEN_SHARE = 6, 0.6
+#: the camera (with viser's default vertical field of view, CAMERA_FOV_DEG): the beam, the body,
+#: the flow arrows and the labels across a phone's frame (341 px of canvas), in the top part of the
+#: view that the panel leaves free when opened (tests/browser/test_beam_view.py)
+CAMERA_POSITION, CAMERA_LOOK_AT, CAMERA_FOV_DEG = (0.18, -2.16, 0.19), (0.1, 0.0, -0.98), 75.0
+#: the labels: (scene path, text, position), anchored at their top left
+LABELS = (("/flow/label", "flow Uₑ", (-0.5, 0.0, 0.2)), ("/hinge/label", "hinge (actuated joint)", (0.0, 0.0, 0.3)))
 
 
 @dataclass(frozen=True)
@@ -276,8 +286,9 @@ class BeamScenes:
         gui = client.gui
         gui.configure_theme(control_width="small", show_logo=False, show_share_button=False)
         # the panel as a caption along the bottom of the view, its controls folded: the beam is
-        # drawn above it, uncovered, at the page's widths (the frame is a column of the page)
-        gui.main_panel.float(x=-6, y=-6)
+        # drawn above it, uncovered, at the page's widths (the frame is a column of the page),
+        # with the folder open as well as closed (CAMERA_*)
+        gui.main_panel.float(x=-PANEL_GAP, y=-PANEL_GAP)
         info = gui.add_markdown("*waiting for a selection in the dashboard*")
         with gui.add_folder("animation and overlay", expand_by_default=False):
             play = gui.add_button("Pause")
@@ -302,12 +313,11 @@ class BeamScenes:
         pts = np.array([[[-0.95, y, z], [-0.6, y, z]] for y in ys for z in (-0.08, 0.08)])
         scene.add_arrows("/flow/arrows", pts, (80, 160, 255), shaft_radius=0.008, head_radius=0.02,
                          head_length=0.05)
-        # labels above the beam, clear of the panel below it and of the view's left edge
-        scene.add_label("/flow/label", "flow Uₑ", position=(-0.5, 0.0, 0.2))
-        scene.add_label("/hinge/label", "hinge (actuated joint)", position=(0.0, 0.0, 0.3))
+        for path, words, where in LABELS:  # above the beam and the panel, within the view's edges
+            scene.add_label(path, words, position=where)
         scene.add_grid("/grid", width=3.0, height=1.5, position=(0.0, 0.0, -0.32))
-        client.camera.position = (0.5, -1.3, 0.55)
-        client.camera.look_at = (0.45, 0.0, -0.15)  # the beam in the upper part, above the panel
+        client.camera.position = CAMERA_POSITION
+        client.camera.look_at = CAMERA_LOOK_AT
         view = _View(client, session, g, beam, compare)
 
         @play.on_click
