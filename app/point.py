@@ -33,7 +33,7 @@ from .style import AXIS_TITLES, MARGIN_2, TITLE_2, subplot_titles
 __all__ = ["ready", "argand", "inspector", "metrics_rows", "metrics_notes", "critical_crossing", "nearest_sample",
            "damping_text", "point_view", "metrics_preview_view", "point_job_view", "argand_marker_view", "inspector_view",
            "pin_view", "layout", "register", "PLOT_POINTS", "mode_options", "click_sample", "argand_click_view",
-           "point_inspector_view"]
+           "mode_choice", "PICK_CHOICE", "point_inspector_view"]
 
 log = logging.getLogger("app")
 PLOT_POINTS = 200  #: samples per curve drawn by the inspector

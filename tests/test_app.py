@@ -886,6 +886,20 @@ def test_layout_and_options():
     assert opts[0] == "crossing" and opts[1] == "1" and opts[-1] == "1-2"
 
 
+def test_the_branch_dropdown_shows_a_pick_on_the_loci_in_u_e():
+    """Issue 28 item 2: with an eigenvalue picked on the loci in u_e (what the inspector shows),
+    the dropdown shows that pick, not 'critical crossing'; without one, the selection's branch."""
+    sel, msgs = parse_query("?case=1&tab=u_e&pick=pinned,2,2.00149")
+    assert msgs == [] and sel.pick is not None
+    view = view_of(sel)
+    assert view["mode"] == point.PICK_CHOICE
+    shown = [o["label"] for o in view["mode_options"] if o["value"] == view["mode"]]
+    assert shown == ["branch k = 2 of the pinned-free beam (loci in uₑ, uₑ = 2.001)"]
+    assert view["mode_options"][:-1] == point.mode_options(sel.mechanism, None)
+    plain = view_of(dataclasses.replace(sel, pick=None, mode="1"))
+    assert plain["mode"] == "1" and all(o["value"] != point.PICK_CHOICE for o in plain["mode_options"])
+
+
 def _by_id(page) -> dict:
     found = {}
 

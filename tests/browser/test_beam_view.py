@@ -32,7 +32,8 @@ var b = document.querySelector('.mantine-Notification-root .mantine-Notification
 if (b) { b.click(); }
 return document.querySelectorAll('.mantine-Notification-root').length;"""
 #: viser's label font (its label/GlyphAtlas.ts: the DOM's font stack at 12 px a line)
-LABEL_FONT = '12px -apple-system, BlinkMacSystemFont, "Segoe UI", "Roboto", "Helvetica Neue", Arial, sans-serif'
+LABEL_FONT = ('12px -apple-system, BlinkMacSystemFont, "Segoe UI", "Roboto", "Helvetica Neue", Arial, '
+              'sans-serif')
 WIDTH_JS = "var c = document.createElement('canvas').getContext('2d'); c.font = arguments[0];" \
            "return arguments[1].map(function (t) { return c.measureText(t).width; });"
 LINE, PAD = 12 * 1.2, 0.2 * 12 * 1.2  #: a label's line height and its background's padding (px)
@@ -115,16 +116,14 @@ def test_the_panel_never_covers_the_beam_and_the_labels_are_whole(view, width, a
               for (_, t, _), a, w in zip(LABELS, anchors, widths)]
     u = np.linspace(0.0, 1.0, 41)  # the beam's envelope: any deflection up to the default amplitude
     env = project([(x, y, z) for x in u for y in (-0.15, 0.15) for z in (-0.06, 0.06)], size["width"], size["height"])
-    seen = {}
     for opened in (False, True):
         panel = _folder(d, True) if opened else d.execute_script(PANEL_JS)
         png = wait_for(lambda: (lambda p: p if _beam_box(p, size)[2] > 400 else None)(_without_panel(d, canvas)),
                        "the beam drawn")
         left, right, _ = _beam_box(png, size)
         free, blue = _beam_pixels(png, size, panel)
-        seen[opened] = (panel, free, blue)
         # the projection is the camera the view uses: the beam as drawn within its envelope
-        assert env[:, 0].min() - 4 <= left and right <= env[:, 0].max() + 4, (left, right, env[:, 0].min(), env[:, 0].max())
+        assert env[:, 0].min() - 4 <= left and right <= env[:, 0].max() + 4, (left, right, env[:, 0])
         assert right - left > 0.8 * (project([(1, 0, 0)], size["width"], size["height"])[0, 0]
                                      - project([(0, 0, 0)], size["width"], size["height"])[0, 0])
         beam = {"x0": env[:, 0].min(), "x1": env[:, 0].max(), "y0": env[:, 1].min(), "y1": env[:, 1].max()}

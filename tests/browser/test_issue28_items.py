@@ -293,9 +293,10 @@ def test_10_the_selection_cross_covers_no_band_label(page):
     goto(d, "/?case=3", lambda d: key in (fig(d, "freq-map") or {}).get("title", ""))
     settle(d, "case 3's map")
     first = wait_for(lambda: d.execute_script(CROSS_JS), "the cross on case 3's map")["labels"][0]
-    goto(d, f"/?case=3&gamma={first['y']:.6g}&u_e={first['x']:.6g}",
-         lambda d: (lambda g: g and abs((g["cross"]["x0"] + g["cross"]["x1"]) / 2 - (first["x0"] + first["x1"]) / 2) < 15)(
-             d.execute_script(CROSS_JS)))  # the cross moved onto the label's point
+    centre = (first["x0"] + first["x1"]) / 2
+    goto(d, f"/?case=3&gamma={first['y']:.6g}&u_e={first['x']:.6g}",  # the cross onto the label's point
+         lambda d: (lambda g: g and abs((g["cross"]["x0"] + g["cross"]["x1"]) / 2 - centre) < 15)(
+             d.execute_script(CROSS_JS)))
     settle(d, "the selection on a label")
     got = wait_for(lambda: (lambda g: g if g and _covered(g) == [] else None)(d.execute_script(CROSS_JS)),
                    f"{first['text']} moved clear of the cross", timeout=60)  # a relayout, at once: not a computation
