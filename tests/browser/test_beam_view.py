@@ -17,7 +17,7 @@ import pytest
 
 from app.beam3d import CAMERA_FOV_DEG, CAMERA_LOOK_AT, CAMERA_POSITION, LABELS
 from pages import open_page, wait_for
-from test_stumbles import PANEL_JS, _beam_pixels, _without_panel
+from test_stumbles import CLOSE_NOTICE, PANEL_JS, _beam_pixels, _without_panel
 
 try:
     from selenium.webdriver.common.by import By
@@ -25,12 +25,6 @@ except ImportError:  # the browser_installed fixture fails with a clear message
     By = None
 
 FOLDER = "animation and overlay"
-#: the notice viser shows where WebGL runs in software (headless Chromium; no GPU): a browser
-#: with a GPU has none, and a reader closes it; it is closed here before anything is measured
-CLOSE_NOTICE = """
-var b = document.querySelector('.mantine-Notification-root .mantine-Notification-closeButton, .mantine-Notification-root button');
-if (b) { b.click(); }
-return document.querySelectorAll('.mantine-Notification-root').length;"""
 #: viser's label font (its label/GlyphAtlas.ts: the DOM's font stack at 12 px a line)
 LABEL_FONT = ('12px -apple-system, BlinkMacSystemFont, "Segoe UI", "Roboto", "Helvetica Neue", Arial, '
               'sans-serif')
@@ -67,6 +61,12 @@ def _beam_box(png: bytes, size: dict) -> tuple[float, float, int]:
 
 def _overlap(a, b) -> bool:
     return min(a["x1"], b["x1"]) > max(a["x0"], b["x0"]) and min(a["y1"], b["y1"]) > max(a["y0"], b["y0"])
+
+
+def _opened(d) -> bool:
+    """Whether the panel's folder is open (its play / pause button shown)."""
+    return any(b.is_displayed() for b in d.find_elements(
+        By.XPATH, "//button[normalize-space(.)='Pause' or normalize-space(.)='Play']"))
 
 
 def _folder(d, opened: bool):
@@ -107,6 +107,8 @@ def test_the_panel_never_covers_the_beam_and_the_labels_are_whole(view, width, a
     d.switch_to.frame(frame)
     wait_for(lambda: d.execute_script(PANEL_JS), "viser's panel with the beam's label")
     wait_for(lambda: d.execute_script(CLOSE_NOTICE) == 0, "the software-WebGL notice closed", timeout=60)
+    if _opened(d):  # left open by an earlier test that failed
+        _folder(d, False)
     canvas = d.find_element(By.TAG_NAME, "canvas")
     size = wait_for(lambda: (lambda s: s if s["width"] == d.execute_script("return innerWidth;") else None)(
         canvas.size), "the canvas at the frame's width", timeout=60)

@@ -102,13 +102,14 @@ def test_4_the_3d_surface_has_titled_axes_and_the_maps_log_colour_scale(page):
     got = wait_for(lambda: d.execute_script("""
         var g = document.querySelector('#stability .js-plotly-plot');
         if (!g._fullLayout.scene) { return null; }
-        var s = g._fullLayout.scene, t = g._fullData[1];
+        var s = g._fullLayout.scene, t = g._fullData[1], rows = function (a) {
+          return a ? Array.prototype.map.call(a, function (r) { return Array.from(r); }) : null; };
         return {titles: [s.xaxis.title.text, s.yaxis.title.text, s.zaxis.title.text],
-                z: t.z.map(function (r) { return Array.from(r); }),
-                sc: t.surfacecolor.map(function (r) { return Array.from(r); }),
-                scale: t.colorscale, cmin: t.cmin, cmax: t.cmax, ticks: t.colorbar.ticktext};"""), "the 3D surface")
-    assert all(SYMBOL_RE.search(t) for t in got["titles"]), got["titles"]
+                z: rows(t.z), sc: rows(t.surfacecolor), scale: t.colorscale, cmin: t.cmin, cmax: t.cmax,
+                ticks: t.colorbar ? t.colorbar.ticktext : null};"""), "the 3D surface")
+    assert all(SYMBOL_RE.search(t or "") for t in got["titles"]), got["titles"]
     assert "uₑ" in got["titles"][0] and "γ" in got["titles"][1] and "|c_cr|" in got["titles"][2]
+    assert got["sc"] is not None, "the surface is coloured by its height z, not by log10 |c_cr|"
     z, sc = np.array(got["z"], float), np.array(got["sc"], float)
     on = np.isfinite(z) & (z > 0)
     assert on.sum() > 100 and np.allclose(sc[on], np.log10(z[on]), atol=1e-5)  # float32 on the wire
@@ -125,9 +126,6 @@ def test_5_the_c_cr_label_and_the_loci_stay_in_the_argand_view(page, case):
     key = solver.CASES[case].key
     goto(d, f"/?case={case}", lambda d: key in (fig(d, "argand") or {}).get("title", ""))
     settle(d, f"case {case}")
-    got = texts(d, "argand")
-    assert [t for t in got["texts"] if t["text"].startswith("ccr")], got["texts"]
-    assert problems(got, SYMBOL_RE) == []
     out = d.execute_script("""
         var g = document.querySelector('#argand .js-plotly-plot'), r = g._fullLayout.xaxis.range, out = [];
         g._fullData.forEach(function (t) {
@@ -137,6 +135,9 @@ def test_5_the_c_cr_label_and_the_loci_stay_in_the_argand_view(page, case):
         });
         return out;""")
     assert out == [], out  # no locus that enters the view leaves it at the right
+    got = texts(d, "argand")
+    assert [t for t in got["texts"] if t["text"].startswith("ccr")], got["texts"]
+    assert problems(got, SYMBOL_RE) == []
 
 
 def test_6_the_truncation_shade_is_seen_and_its_legend_whole(page):

@@ -131,6 +131,7 @@ def test_layout_fits_a_phone_and_shows_map_argand_and_beam_together(page_server,
     d.switch_to.frame(frame)
     try:
         panel = wait_for(lambda: d.execute_script(PANEL_JS), "viser's panel with the beam's label")
+        wait_for(lambda: d.execute_script(CLOSE_NOTICE) == 0, "the software-WebGL notice closed", timeout=60)
         canvas = d.find_element(By.TAG_NAME, "canvas")
         free, drawn = wait_for(lambda: (lambda n: n if n[1] > 1500 else None)(
             _beam_pixels(_without_panel(d, canvas), canvas.size, panel)), "the beam drawn in the 3D view")
@@ -141,6 +142,13 @@ def test_layout_fits_a_phone_and_shows_map_argand_and_beam_together(page_server,
     assert panel["y0"] > 0.45 * panel["h"], panel  # the panel is a caption at the bottom, not over the beam
 
 
+#: closes the notice viser shows where WebGL runs in software (headless Chromium: no GPU) over the
+#: top left of the view, where the beam is; a browser with a GPU has none, and a reader closes it;
+#: the number of notices left
+CLOSE_NOTICE = """
+var b = document.querySelector('.mantine-Notification-root .mantine-Notification-closeButton, .mantine-Notification-root button');
+if (b) { b.click(); }
+return document.querySelectorAll('.mantine-Notification-root').length;"""
 #: viser's floating panel: the fixed box holding the beam's label
 PANEL_EL = """
 var w = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT), n;
