@@ -40,9 +40,9 @@ BUS_EXPIRE_S = 24 * 3600  #: a session's wave is forgotten after this long
 MAX_SESSIONS = 500
 BEAM_COLOUR, COMPARE_COLOUR = (40, 110, 200), (255, 140, 20)
 #: viser's panel: a caption at the bottom right of the view (PANEL_GAP px from its edges); opened,
-#: its "animation and overlay" folder grows it up to PANEL_OPEN_SHARE of the view's height (viser's
-#: cap; its content scrolls beyond)
-PANEL_GAP, PANEL_OPEN_SHARE = 6, 0.6
+#: its "animation and overlay" folder grows it up to 60 % of the view's height (viser's cap; its
+#: content scrolls beyond)
+PANEL_GAP = 6
 #: the camera (with viser's default vertical field of view, CAMERA_FOV_DEG): the beam, the body,
 #: the flow arrows and the labels across a phone's frame (341 px of canvas), in the top part of the
 #: view that the panel leaves free when opened (tests/browser/test_beam_view.py)
