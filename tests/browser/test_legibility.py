@@ -30,8 +30,10 @@ GRAPHS = ("freq-map", "argand", "flow", "inspector", "stability", "propulsion", 
 #: the figures of the end body's view: its surfaces (the Argand diagram and the inspector of a
 #: fin's point are their cards' own, checked on the study's beam above)
 END_BODY_GRAPHS = ("freq-map", "stability", "propulsion")
-#: the simulate card's run (app/simulate.py): case 3 at 2 c_cr with the command saturated at S = 0.1
-SIMULATE = "/?case=3&gamma=0.85&u_e=5&c_ratio=2&limit=0.1"
+#: the simulate card's run (app/simulate.py): case 3 at 2.5 c_cr with the command saturated at S = 0.1
+#: (not test_simulate_browser's link: the page server's memo is shared, and a memoised run shows
+#: no progress there)
+SIMULATE = "/?case=3&gamma=0.85&u_e=5&c_ratio=2.5&limit=0.1"
 #: the page's quantities by their symbols (as the study writes them; HTML or Unicode subscripts)
 SYMBOLS = ("u<sub>e</sub>", "uₑ", "γ", "β", "c<sub>cr</sub>", "c_cr", "Ω<sub>cr</sub>", "Ω_cr", "ω", "Ω", "η",
            "η<sub>te</sub>", "ηₜₑ", "η*", "k̄", "PSF", "Π", "u", "τ", "f", "φ", "dφ/du", "v", "c")

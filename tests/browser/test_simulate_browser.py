@@ -24,6 +24,8 @@ except ImportError:  # the browser_installed fixture fails with a clear message
     By = Keys = None
 
 POINT = "/?case=3&gamma=0.85&u_e=5"
+#: run by this module only (the page server's memo is shared by the browser tests: a run memoised
+#: by another test would show no progress)
 LINK = POINT + "&c_ratio=2&limit=0.1"
 
 #: the simulate figure's traces: name, number of points, and the y values of a short trace
