@@ -331,12 +331,7 @@ def _simulation(c_ratio, limit, msgs: list) -> tuple[float | None, float | None]
         msgs.append(f"c_ratio must be a number in [{lo:g}, {hi:g}] (c / c_cr), got {str(c_ratio)[:40]!r}; "
                     "no simulation")
         return None, None
-    if not lo <= r <= hi:
-        use = lo if r < lo else hi
-        msgs.append(f"c_ratio must be a number in [{lo:g}, {hi:g}] (c / c_cr), got {str(c_ratio)[:40]!r}; "
-                    f"using the nearest bound {use:g}")
-        r = use
-    r = float(_fmt(r))
+    r = float(_fmt(_in_domain("c_ratio", c_ratio, lo, hi, 0.0, r, "c / c_cr", msgs)))
     if limit in (None, "") or (isinstance(limit, str) and limit.strip().lower() == "none"):
         return r, None
     lo, hi = LIMIT_RANGE
@@ -345,12 +340,8 @@ def _simulation(c_ratio, limit, msgs: list) -> tuple[float | None, float | None]
         msgs.append(f"limit must be a number in [{lo:g}, {hi:g}] (the saturation level S > 0 of the command) "
                     f"or none (the linear law), got {str(limit)[:40]!r}; using none (the linear law)")
         return r, None
-    if not lo <= s <= hi:
-        use = lo if s < lo else hi
-        msgs.append(f"limit must be a number in [{lo:g}, {hi:g}] (the saturation level S > 0 of the command) "
-                    f"or none (the linear law), got {str(limit)[:40]!r}; using the nearest bound {use:g}")
-        s = use
-    return r, float(_fmt(s))
+    return r, float(_fmt(_in_domain("limit", limit, lo, hi, 0.0, s, "the saturation level S > 0 of the command "
+                                    "(or none: the linear law)", msgs)))
 
 
 def with_simulation(sel: Selection, c_ratio, limit) -> tuple[Selection, list[str]]:
