@@ -16,6 +16,7 @@ simulated transient (app.simulate's time slider sends them one at a time), drawn
 from __future__ import annotations
 
 import json
+import logging
 import re
 import threading
 import time
@@ -29,6 +30,8 @@ from solver.store import open_cache
 
 __all__ = ["Wave", "Shape", "BeamScenes", "BeamBus", "ribbon", "SESSION_RE", "deflection", "growth_per_cycle",
            "frames", "fin_plate"]
+
+log = logging.getLogger("app")
 
 SESSION_RE = re.compile(r"^[0-9a-f]{32}$")
 FPS = 20.0  #: frames per second pushed to a 3D view (python -m app --beam-fps)
@@ -80,6 +83,7 @@ class Shape:
     v: np.ndarray
     peak: float
     label: str
+    end: tuple = (0.0, 0.0, 0.0)  #: the beam's end body (mu, j, phi), as a Wave's
 
 
 def wave_to_json(w: Wave | Shape | None):
@@ -88,7 +92,7 @@ def wave_to_json(w: Wave | Shape | None):
         return None
     if isinstance(w, Shape):
         return {"shape": True, "u": np.asarray(w.u, float).tolist(), "v": np.asarray(w.v, float).tolist(),
-                "peak": float(w.peak), "label": str(w.label)}
+                "peak": float(w.peak), "label": str(w.label), "end": [float(v) for v in w.end]}
     f = np.asarray(w.f, dtype=complex)
     return {"u": np.asarray(w.u, float).tolist(), "f_re": f.real.tolist(), "f_im": f.imag.tolist(),
             "omega": [complex(w.omega).real, complex(w.omega).imag], "c": float(w.c), "label": str(w.label),
@@ -103,15 +107,20 @@ def wave_from_json(d) -> Wave | Shape | None:
         u, v = np.asarray(d["u"], dtype=float), np.asarray(d["v"], dtype=float)
         if u.ndim != 1 or v.shape != u.shape:
             raise ValueError("u and v must be 1-D of equal length")
-        return Shape(u, v, float(d["peak"]), str(d["label"]))
+        return Shape(u, v, float(d["peak"]), str(d["label"]), _end_of(d))
     u = np.asarray(d["u"], dtype=float)
     f = np.asarray(d["f_re"], dtype=float) + 1j * np.asarray(d["f_im"], dtype=float)
     if u.ndim != 1 or f.shape != u.shape:
         raise ValueError("u and f must be 1-D of equal length")
+    return Wave(u, f, complex(*map(float, d["omega"])), float(d["c"]), str(d["label"]), _end_of(d))
+
+
+def _end_of(d: dict) -> tuple:
+    """(mu, j, phi) of a Wave's or Shape's JSON (0, 0, 0 where it has none)."""
     end = tuple(float(v) for v in d.get("end", (0.0, 0.0, 0.0)))
     if len(end) != 3:
         raise ValueError("end must be (mu, j, phi)")
-    return Wave(u, f, complex(*map(float, d["omega"])), float(d["c"]), str(d["label"]), end)
+    return end
 
 
 class BeamBus:
@@ -302,7 +311,10 @@ class BeamScenes:
                     got = BeamBus.read(cache, session)
                     if got is not None and got[0] != seen.get(session):
                         seen[session] = got[0]
-                        self.show(session, got[1], got[2])
+                        try:
+                            self.show(session, got[1], got[2])
+                        except Exception:  # noqa: BLE001 - one session's bad frame must not stop every view
+                            log.exception("3D view: showing session %s's frame failed", session)
 
         threading.Thread(target=poll, name="beam3d-bus", daemon=True).start()
 

@@ -319,7 +319,7 @@ def frame_view(ctx, index, shown, selection, session) -> tuple:
     label = (f"simulated transient: {sel.key}, γ = {sel.gamma:g}, uₑ = {sel.u_e:g}, "
              f"c = {sel.c_ratio:g} c_cr, {limit}; τ = {t[k]:.4g} of {t[-1]:.4g} (the largest |v| of the run at "
              "the display amplitude)")
-    beam.show(ctx, session, Shape(u, v, peak, label))
+    beam.show(ctx, session, Shape(u, v, peak, label, sel.end))
     marker = Patch()
     marker["layout"]["shapes"] = [dict(type="line", xref="x", yref="paper", x0=t[k], x1=t[k], y0=0, y1=1,
                                        line=dict(color="#555", width=1))]

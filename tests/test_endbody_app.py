@@ -242,5 +242,12 @@ def test_the_3d_view_draws_the_fin_of_the_wave_shown():
         assert math.isclose(fin.vertices[0, 2] - fin.vertices[1, 2], 2 * 0.12, rel_tol=1e-6)  # sqrt(1 + 3) w
         scenes.show("b" * 32, beam3d.Wave(u, u ** 2 + 0j, 3 + 0j, 1.0, "study"))
         assert fin.visible is False
+        # a frame of a simulated transient (the simulate card's Shape) with the fin: its plate too
+        shape = beam3d.Shape(u, u ** 2, 1.0, "transient", (0.5, 0.0, -3.0))
+        assert beam3d.wave_from_json(json.loads(json.dumps(beam3d.wave_to_json(shape)))).end == shape.end
+        scenes.show("b" * 32, shape)
+        assert fin.visible is True and math.isclose(fin.vertices[0, 2] - fin.vertices[1, 2], 2 * 0.12, rel_tol=1e-6)
+        scenes.show("b" * 32, beam3d.Shape(u, u ** 2, 1.0, "transient"))
+        assert fin.visible is False
     finally:
         scenes.stop()
