@@ -110,6 +110,11 @@ def end_body(end) -> solver.EndBody | None:
     return None if mu == j == phi == 0.0 else solver.EndBody(mu, j, phi)
 
 
+def _with_end(name: tuple, end) -> tuple:
+    """A memo name with the end body (mu, j, phi) after it; as it was for the study's free end."""
+    return name + (() if end_body(end) is None else tuple(float(v) for v in end))
+
+
 def surface_grid(mech: solver.Mechanism):
     """(gamma, u_e) of the shipped atlas for the mechanism (full resolution)."""
     return solver.atlas_grid(mech.actuation, mech.sensing)
@@ -270,7 +275,7 @@ class Data:
     @staticmethod
     def surface_memo(key: str, beta: float, end=(0.0, 0.0, 0.0)) -> tuple:
         """The memo's name of a surface: ('surface', key, beta), and (mu, j, phi) with an end body."""
-        return ("surface", key, beta) + (() if end_body(end) is None else tuple(float(v) for v in end))
+        return _with_end(("surface", key, beta), end)
 
     def surface(self, key: str, beta: float, end=(0.0, 0.0, 0.0)) -> tuple[Surface | None, str]:
         """(Surface, source) from the atlas ('atlas') or the memo ('computed'), else (None, '');
@@ -372,25 +377,26 @@ class Data:
                     self._flow = (None, None)
             return self._flow if self._flow[0] is not None else None
 
-    def flow(self, beta: float) -> dict | None:
-        """The loci in u_e at c = 0 of both beams at beta: shipped, memoised, or None."""
-        shipped = self.shipped_flow()
+    def flow(self, beta: float, end=(0.0, 0.0, 0.0)) -> dict | None:
+        """The loci in u_e at c = 0 of both beams at beta with the end body end = (mu, j, phi):
+        shipped (the study's beam at the shipped beta), memoised, or None."""
+        shipped = self.shipped_flow() if end_body(end) is None else None
         if shipped is not None and shipped[0] == beta:
             return shipped[1]
-        return self.memo_get("flow", beta)
+        return self.memo_get(*_with_end(("flow", beta), end))
 
-    def compute_flow(self, beta: float, progress=None) -> dict:
-        """solver.atlas_flow_loci(beta) as loci payloads {bc: ...}, memoised."""
-        out = {bc: codec.encode_loci(*lx, "u_e") for bc, lx in solver.atlas_flow_loci(beta, progress).items()}
-        return self.memo_set(out, "flow", beta)
+    def compute_flow(self, beta: float, progress=None, end=(0.0, 0.0, 0.0)) -> dict:
+        """solver.atlas_flow_loci(beta, end=...) as loci payloads {bc: ...}, memoised."""
+        loci = solver.atlas_flow_loci(beta, progress, end=end_body(end))
+        out = {bc: codec.encode_loci(*lx, "u_e") for bc, lx in loci.items()}
+        return self.memo_set(out, *_with_end(("flow", beta), end))
 
     def flow_waveform(self, bc: str, p: Point, omega: complex):
         """The waveform of an eigenpair of the loci in u_e (c = 0) at p's u_e: moment actuation
         for the pinned-free beam, angle actuation for the cantilever (p's sensing and gamma play
-        no part at c = 0).  The loci in u_e are the study's beam's (solver.atlas_flow_loci has no
-        end body): so is their waveform, whatever p's end body."""
+        no part at c = 0), with p's end body (the loci's)."""
         act = {"pinned": "moment", "cantilever": "angle"}[bc]
-        return waveform_at(replace(p, mu=0.0, j=0.0, phi=0.0), omega, 0.0, solver.Law(act, p.mechanism.sensing))
+        return waveform_at(p, omega, 0.0, solver.Law(act, p.mechanism.sensing))
 
     # --- a simulation at a point (the simulate card, app.simulate) ---------------
     def simulation(self, p: Point, c_ratio: float, limit: float | None) -> dict | None:

@@ -159,12 +159,10 @@ def layout(sel: Selection = DEFAULT) -> dict:
                      dcc.Input(id=f"end-{name}", type="number", value=default, min=0, step="any", debounce=True))]
     return {"endbody": html.Section([
         html.H2("End body: a fin at the free end"),
-        html.Div("beyond the study: a short rigid body at u = 1 (docs/model.md section 8); its surfaces are "
-                 "computed on demand", className="hint"),
+        html.Div("beyond the study: a short rigid body at u = 1 (docs/model.md section 8); its surfaces and "
+                 "its loci in uₑ (the Argand card's uₑ tab) are computed on demand", className="hint"),
         *sliders,
         html.Div(end_view_of(sel)["text"], id="end-text", className="status"),
-        html.Div("the loci in uₑ at c = 0 (the Argand card's uₑ tab) stay the study's beam's, without the end "
-                 "body (solver.atlas_flow_loci takes none)", className="hint"),
         html.Div([html.Button("reset to the study's beam", id="end-reset", n_clicks=0),
                   dcc.Checklist(id="end-overlay", value=[], inline=True, className="view-option",
                                 options=[{"label": " overlay the study's beam's critical curve on the map",

@@ -21,7 +21,7 @@ import solver
 from . import jobs
 from .common import selection_answer, selection_of, selection_outputs, travelling_eigenpair
 from .figures import GRAPH_CONFIG, MARGIN, SYM, TEMPLATE, branch_colour, branch_rank, placeholder
-from .query import MODE_RE, Selection, parse_pick, pick_text
+from .query import END_NAMES, MODE_RE, Selection, parse_pick, pick_text
 from .style import AXIS_TITLES, CRITICAL_COLOUR, subplot_titles
 
 __all__ = ["ready", "flow_argand", "flow_sample", "click_flow", "pick_of", "eigenpair", "label", "flow_view",
@@ -154,7 +154,7 @@ def label(bc, u_e, mode, w) -> str:
 
 def eigenpair(ctx, sel: Selection, bc: str, mode: str, u_e: float):
     """(omega, u_e, mode, Waveform) of a point of the loci in u_e at c = 0, or (None, message)."""
-    fl = ctx.data.flow(sel.beta)
+    fl = ctx.data.flow(sel.beta, sel.end)
     if fl is None:
         return None, "waiting for the loci in uₑ…"
     sample = flow_sample(fl, bc, mode, u_e)
@@ -202,35 +202,54 @@ def _beta_ok(beta) -> bool:
     return not isinstance(beta, bool) and isinstance(beta, (int, float)) and solver.BETA_MIN <= beta < 1
 
 
+def _end_of(token: dict) -> tuple | None:
+    """(mu, j, phi) of a payload (0 where it has none: the study's free end), or None if it is not
+    an end body the solver takes."""
+    end = tuple(token.get(n, 0.0) for n in END_NAMES)
+    try:
+        solver.EndBody(*end)
+    except (TypeError, ValueError):
+        return None
+    return end
+
+
+def _shown(beta, end) -> object:
+    """What names the figure a page has (the flow-shown store): its beta, and [beta, mu, j, phi]
+    with an end body (assets/flutter.js flowAsk compares it)."""
+    return beta if not any(end) else [beta, *end]
+
+
 def flow_view(ctx, surface_key, shown=None, tab="u_e") -> tuple:
-    """(flow figure, flow-request, flow-shown); shown: the beta whose figure the page has (then
-    nothing is sent again: the loci in u_e depend on beta alone).  Nothing either while another
-    tab than theirs (tab, the Argand card's) is shown: the figure is ~430 kB of JSON, and it
-    came with every page load for a tab not shown; it is sent when its tab is opened."""
+    """(flow figure, flow-request, flow-shown); shown: the beta (and end body, _shown) whose
+    figure the page has (then nothing is sent again: the loci in u_e depend on beta and the end
+    body alone).  Nothing either while another tab than theirs (tab, the Argand card's) is
+    shown: the figure is ~430 kB of JSON, and it came with every page load for a tab not shown;
+    it is sent when its tab is opened."""
     if not isinstance(surface_key, dict) or tab != "u_e":
         raise PreventUpdate
-    beta = surface_key.get("beta")
-    if not _beta_ok(beta) or beta == shown:
+    beta, end = surface_key.get("beta"), _end_of(surface_key)
+    if not _beta_ok(beta) or end is None or _shown(beta, end) == shown:
         raise PreventUpdate
-    fig = ctx.figures.get(("flow", beta))
+    fig = ctx.figures.get(("flow", beta, *end))
     if fig is None:
-        fl = ctx.data.flow(beta)
-        if fl is not None:  # the loci in u_e of a beta never change: built once
-            fig = ctx.figures[("flow", beta)] = flow_argand(fl)
+        fl = ctx.data.flow(beta, end)
+        if fl is not None:  # the loci in u_e of a beta and end body never change: built once
+            fig = ctx.figures[("flow", beta, *end)] = flow_argand(fl)
     if fig is not None:
-        return fig, no_update, beta
-    return placeholder("computing the loci in uₑ…"), {"beta": beta, "t": time.time()}, None
+        return fig, no_update, _shown(beta, end)
+    fin = dict(zip(END_NAMES, end)) if any(end) else {}
+    return placeholder("computing the loci in uₑ…"), {"beta": beta, **fin, "t": time.time()}, None
 
 
 def flow_job_view(ctx, set_progress, request) -> object:
     if not isinstance(request, dict):
         raise PreventUpdate
-    beta = request.get("beta")
-    if not _beta_ok(beta):
+    beta, end = request.get("beta"), _end_of(request)
+    if not _beta_ok(beta) or end is None:
         raise PreventUpdate
     jobs.started(ctx, "flow", request)
     try:
-        fl = ctx.data.compute_flow(beta, progress=lambda i, n: set_progress((str(i), str(n))))
+        fl = ctx.data.compute_flow(beta, progress=lambda i, n: set_progress((str(i), str(n))), end=end)
     except Exception as exc:  # noqa: BLE001
         log.exception("flow loci %s", beta)
         return placeholder(f"the loci in uₑ could not be computed: {exc}")
@@ -247,7 +266,7 @@ def tab() -> list:
 
 def ready(ctx, sel) -> bool:
     """Whether the result of this feature's background run for the selection is there."""
-    return ctx.data.flow(sel.beta) is not None
+    return ctx.data.flow(sel.beta, sel.end) is not None
 
 
 def register(app, ctx) -> None:

@@ -29,7 +29,7 @@ JOB_START_MAX_S = 120.0  #: ... and, while a copy of the server forked since it 
 JOB_WHAT = {"surface": "the computation of the surfaces", "point": "the computation of the loci",
             "flow": "the computation of the loci in u_e", "simulate": "the simulation"}
 JOB_TOKENS = {"point": ("key", "gamma", "u_e", "beta", "mu", "j", "phi"), "surface": ("key", "beta", "mu", "j", "phi"),
-              "flow": ("beta",), "simulate": ("key", "gamma", "u_e", "beta", "mu", "j", "phi", "c_ratio", "limit")}
+              "flow": ("beta", "mu", "j", "phi"), "simulate": ("key", "gamma", "u_e", "beta", "mu", "j", "phi", "c_ratio", "limit")}
 
 
 def _is_copy(status, cmdline) -> bool:

@@ -139,7 +139,7 @@ def load_shipped_atlas(keys=None):
     return load_atlas(ATLAS_DIR, keys)
 
 
-def atlas_flow_loci(beta: float = BETA_REF, progress=None) -> dict:
+def atlas_flow_loci(beta: float = BETA_REF, progress=None, end=None) -> dict:
     """The loci in u_e at c = 0 of both beams, over the atlas' u_e range of their laws.
 
     Parameters
@@ -148,12 +148,14 @@ def atlas_flow_loci(beta: float = BETA_REF, progress=None) -> dict:
         Mass ratio beta, in [BETA_MIN, 1) (dimensionless).
     progress : callable, optional
         progress(done, total) before each beam and at the end (total 2).
+    end : EndBody, optional
+        The end body at u = 1 (docs/model.md section 8); None: the study's free end.
 
     Returns
     -------
     dict
         {bc: (loci, crossings)} for bc 'pinned' (moment laws) and 'cantilever' (angle laws):
-        `solver.flow_loci(bc, u_e_max, beta)` with u_e_max the top of the actuation's u_e
+        `solver.flow_loci(bc, u_e_max, beta, end=end)` with u_e_max the top of the actuation's u_e
         domain plus 1 (the loci run a little past every atlas point).
 
     Raises
@@ -172,7 +174,7 @@ def atlas_flow_loci(beta: float = BETA_REF, progress=None) -> dict:
     for n, (bc, act) in enumerate(FLOW_BEAMS.items()):
         if progress:
             progress(n, len(FLOW_BEAMS))
-        out[bc] = flow_loci(bc, u_e_domain(act)[1] + 1.0, beta)
+        out[bc] = flow_loci(bc, u_e_domain(act)[1] + 1.0, beta, end=end)
     if progress:
         progress(len(FLOW_BEAMS), len(FLOW_BEAMS))
     return out

@@ -15,7 +15,7 @@ from dash import no_update
 from dash.exceptions import PreventUpdate
 
 import solver
-from app import beam3d, controls, endbody, point, surfaces
+from app import beam3d, controls, endbody, flow, point, surfaces
 from app.common import Context, surface_token, view_of
 from app.data import Data, critical, gain_loci
 from app.design import BEAM_FIELDS, at_beta
@@ -172,6 +172,36 @@ def test_a_fin_surface_is_computed_on_demand_and_equals_the_sweep(ctx, data):
                    for t in surfaces.surfaces_view(ctx, surface_token(DEFAULT), _sel())[0]["data"])
     with pytest.raises(PreventUpdate):  # a stale key (the study's) for the fin's selection
         surfaces.surfaces_view(ctx, surface_token(DEFAULT), sel)
+
+
+def test_a_fins_loci_in_u_e_are_computed_on_demand_and_equal_the_solvers(ctx, data):
+    """The Argand card's u_e tab with an end body: asked for it (the surface key's mu, j, phi), the
+    page files a run; the run gives solver.atlas_flow_loci(beta, end=EndBody(...)) exactly, the
+    inspector's eigenpair on them is the fin's (an eigenpair of the beam with its end body, to the
+    determinant's tolerance), and the study's beam keeps its shipped loci."""
+    sel = Selection(**_sel(gamma=0.55, u_e=3.0, **FIN))
+    token = surface_token(sel)
+    fig, request, shown = flow.flow_view(ctx, token)
+    assert shown is None and request["mu"] == 0.5 and request["phi"] == -1.0 and request["j"] == 0.0
+    fig = flow.flow_job_view(ctx, lambda p: None, request)
+    ref = solver.atlas_flow_loci(solver.BETA_REF, end=solver.EndBody(**FIN))
+    assert data.flow(solver.BETA_REF, (0.5, 0.0, -1.0)) == {bc: codec.encode_loci(*lx, "u_e") for bc, lx in ref.items()}
+    study = data.flow(solver.BETA_REF)
+    assert study != data.flow(solver.BETA_REF, (0.5, 0.0, -1.0))  # the fin moves the loci
+    again = flow.flow_view(ctx, token)
+    assert again[1] is no_update and again[2] == [solver.BETA_REF, 0.5, 0.0, -1.0]
+    with pytest.raises(PreventUpdate):  # the page has this figure already
+        flow.flow_view(ctx, token, again[2])
+    assert flow.flow_view(ctx, surface_token(DEFAULT))[2] == solver.BETA_REF  # the study's: shipped
+    bc, lx = "pinned", ref["pinned"]
+    locus = next(lc for lc in lx[0] if lc.mode == "1")
+    k = len(locus.values) // 2
+    (w, _, _, wf), why = flow.eigenpair(ctx, sel, bc, "1", float(locus.values[k]))
+    assert not why and w == complex(locus.omega[k]) and wf.residual < 1e-8  # an eigenpair with the fin
+    study_wf = solver.waveform_at(solver.Law("moment", "slope"), 0.55, float(locus.values[k]), w, 0.0)
+    assert study_wf.residual > 1e3 * wf.residual  # not one of the study's beam
+    with pytest.raises(PreventUpdate):  # an end body the solver refuses
+        flow.flow_view(ctx, {**token, "mu": -1.0})
 
 
 # --- the card -------------------------------------------------------------------------------------------

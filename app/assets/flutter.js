@@ -213,10 +213,13 @@
         : window.dash_clientside.no_update;
     },
     /* the loci in u_e: asked for only while their tab is shown and the page has another beta's */
-    flowAsk: function (key, tab, shown) {
+    flowAsk: function (key, tab, shown) {  /* shown: app/flow.py _shown */
       var C = window.dash_clientside;
-      if (tab !== 'u_e' || !key || key.beta === shown) { return C.no_update; }
-      return {beta: key.beta};
+      if (tab !== 'u_e' || !key) { return C.no_update; }
+      var fin = key.mu !== undefined || key.j !== undefined || key.phi !== undefined;
+      var ask = fin ? {beta: key.beta, mu: key.mu || 0, j: key.j || 0, phi: key.phi || 0} : {beta: key.beta};
+      var id = fin ? [ask.beta, ask.mu, ask.j, ask.phi] : ask.beta;
+      return JSON.stringify(id) === JSON.stringify(shown) ? C.no_update : ask;
     },
     /* the 3D view's address, once the page's figures are drawn: its client (a WebGL scene in
        the page's own main thread) starts after them, not in the middle of the first load */

@@ -5,8 +5,10 @@ message, and the toggle draws the study's beam's critical curve over the fin's m
 from __future__ import annotations
 
 import solver
+from app import flow
 from app.figures import fmt, kind_label
-from pages import fig, severe, text, wait_for, metric
+from pages import fig, goto, severe, text, wait_for, metric
+from solver import codec
 
 try:
     from selenium.webdriver.common.by import By
@@ -24,6 +26,13 @@ var t = g.data.filter(function (t) { return t.meta && t.meta.group === 'study'; 
 var legend = Array.prototype.map.call(g.querySelectorAll('.legend .legendtext'), function (e) { return e.textContent; });
 return {traces: t.map(function (t) { return [t.visible, t.name, (t.x && (t.x.length || (t.x.bdata || '').length)) || 0]; }),
         legend: legend};
+"""
+
+
+#: the subplot titles of the loci in u_e (each with its beam's flow limits, app.flow._limits)
+FLOW_TITLES_JS = """
+var g = document.querySelector('#flow .js-plotly-plot');
+return g && g.layout && g.layout.annotations ? g.layout.annotations.map(function (a) { return a.text; }) : null;
 """
 
 
@@ -65,6 +74,14 @@ def test_a_fin_in_the_url_computes_its_map_and_shows_its_critical_point(page_ser
     card = d.find_element(By.ID, "end-text")
     d.execute_script("arguments[0].scrollIntoView({block: 'center'});", card)
     d.save_screenshot(str(artifacts / "endbody-card.png"))
+    # the Argand card's u_e tab: the loci in u_e at c = 0 of the beams with this end body, computed
+    # on demand, their flow limits the solver's (not the study's beam's)
+    ref = solver.atlas_flow_loci(solver.BETA_REF, end=solver.EndBody(0.5, 0.0, -1.0))
+    want = [flow._limits(codec.encode_loci(*ref[bc], "u_e")) for bc in ("pinned", "cantilever")]
+    study = [flow._limits(codec.encode_loci(*lx, "u_e")) for lx in solver.load_shipped_flow()[1].values()]
+    assert sorted(want) != sorted(study)
+    goto(d, "/?case=3&gamma=0.85&u_e=5&mu=0.5&phi=-1&tab=u_e", lambda d: all(
+        any(w in t for t in (d.execute_script(FLOW_TITLES_JS) or [])) for w in want))
     assert severe(d) == []
 
 
