@@ -124,4 +124,4 @@ def test_two_managers_share_no_state(tiny_atlas, tmp_path):
     data = Data(tiny_atlas, tmp_path / "cache")
     for manager, hosted in ((first, True), (second, False), (None, False)):
         jobs.started(Context(data, None, manager), "flow", {"beta": 0.5, "t": 1.0})
-        assert data.memo_get("job", "flow", 0.5, 0.0, 0.0, 0.0)["hosted"]  # beta, mu, j, phi is hosted
+        assert data.memo_get("job", "flow", 0.5, 0.0, 0.0, 0.0)["hosted"] is hosted  # (beta, mu, j, phi)
