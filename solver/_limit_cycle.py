@@ -1,16 +1,26 @@
-"""Limit cycles of the saturated feedback law by the describing function (docs/model.md section 9).
+"""Limit cycles of the saturated feedback law by harmonic balance (docs/model.md section 9).
 
-With the command h = S sat(c s / S) and a sensed signal s = X cos(Omega tau), the command's
-first harmonic is c N(|c| X / S) X cos(Omega tau), N the describing function of the saturation
+The beam is linear and only its command h = S sat(c s / S) saturates. A periodic sensed signal
+s(tau) = sum_k Re(S_k e^{i k Omega tau}) over the odd harmonics k = 1, 3, ..., K (sat is odd, so
+a cycle symmetric under half a period has no even ones) gives a command with harmonics H_k, and
+the beam answers each with its exact linear response: S_k = H_k / c(k Omega), c(w) = D_a / D_b
+the gain that makes the real frequency w an eigenvalue (the neutral method's). The balance
+solves these K/2 + 1/2 complex equations for the S_k (the fundamental's phase fixed, S_1 real)
+and Omega, with H_k the harmonics of sat(c s / S) sampled on a period (FFT), by scipy's hybr
+from the describing function's cycle.
+
+K = 1 is the first-harmonic describing function: with s = X cos(Omega tau) the command's first
+harmonic is c N(|c| X / S) X cos(Omega tau),
 
     N(a) = 1                                                  (a <= 1)
     N(a) = (2 / pi) (arcsin(1 / a) + sqrt(1 - 1 / a^2) / a)   (a > 1),
 
-decreasing from 1 to 0. The beam oscillates without growth or decay where the effective gain
-c N equals the critical gain c_cr: a limit cycle at the critical frequency Omega_cr with the
-onset waveform, its sensed amplitude X = a S / |c| where N(a) = c_cr / c. It exists for
-|c| > |c_cr| (same sign) at a flutter point; the waveform's metrics scale with its amplitude
-squared (thrust, power) or not at all (eta_te).
+decreasing from 1 to 0, and the cycle is neutral where c N = c_cr: at the critical frequency
+Omega_cr with the onset waveform, X = a S / |c| where N(a) = c_cr / c. It exists for
+|c| > |c_cr| (same sign) at a flutter point. The higher harmonics of the nearly square command
+pass through the beam more than that assumes (by 2-14 % in amplitude and up to 10 % in frequency
+at c = 2 c_cr; the table in tests/test_limit_cycle.py); the default K = 25 meets the simulation
+within 0.4 % and 1.3 %. The cycle scales with S: amplitudes as S, thrust and power as S^2.
 """
 from __future__ import annotations
 
@@ -18,11 +28,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, root
 
 from . import codec
 from . import _engine, _kernel
-from ._waveform import waveform_at
+from ._waveform import _metrics
 from ._laws import (BETA_REF, Mechanism, check_beta, check_branches, check_end, check_gain, check_gamma, check_law,
                     check_u_e, end_fields)
 from ._simulate import _check_limit
@@ -31,6 +41,10 @@ from ._truncation import truncation_check
 __all__ = ["LimitCycle", "limit_cycle", "describing_function", "SMALL_DEFLECTION"]
 
 SMALL_DEFLECTION = 0.1  #: tip amplitude (in L) above which the message warns: the linear beam needs |v| << 1
+HARMONICS = 25  #: default highest harmonic of the harmonic balance (odd; 1: the describing function)
+HARMONICS_MAX = 63  #: highest harmonic allowed
+SAMPLES = 2048  #: points of one period on which the saturated command is sampled (its harmonics by FFT)
+BALANCE_TOL = 1e-10  #: largest residual of a converged balance, relative to the fundamental |c X / S|
 
 
 def describing_function(a):
@@ -58,6 +72,15 @@ def describing_function(a):
     return n if n.ndim else float(n)
 
 
+def check_harmonics(harmonics) -> int:
+    """The highest harmonic of the balance: an odd integer in 1..HARMONICS_MAX, else ValueError."""
+    if isinstance(harmonics, (bool, np.bool_)) or not isinstance(harmonics, (int, np.integer)) \
+            or not 1 <= harmonics <= HARMONICS_MAX or harmonics % 2 == 0:
+        raise ValueError(f"harmonics must be an odd integer in 1..{HARMONICS_MAX} (1: the first-harmonic "
+                         f"describing function), got {harmonics!r}")
+    return int(harmonics)
+
+
 def _inverse(target: float) -> float:
     """a > 1 with N(a) = target, 0 < target < 1 (N(a) ~ 4 / (pi a) for large a)."""
     hi = 2.0 * (4 / (math.pi * target)) + 2.0
@@ -65,13 +88,16 @@ def _inverse(target: float) -> float:
 
 
 @codec.record({"actuation": "s", "sensing": "s", "sign": "s",
-               **codec.each("f", "gamma", "u_e", "beta", "c", "mu", "j", "phi"), "limit": "x", "c_cr": "f?", "omega": "f?",
+               **codec.each("f", "gamma", "u_e", "beta", "c", "mu", "j", "phi"), "limit": "x", "harmonics": "i", "c_cr": "f?", "omega": "f?",
                "exists": "b", **codec.each("f?", "amplitude_sensed", "tip_amplitude", "thrust_te", "power_te",
                                            "eta_te", "second_mode"),
                "truncation_sensitive": "b?", "success": "b", "message": "s"})
 @dataclass(frozen=True)
 class LimitCycle:
-    """The describing function's limit cycle of a saturated feedback law (docs/model.md section 9).
+    """The limit cycle of a saturated feedback law (docs/model.md section 9).
+
+    The numbers come from the harmonic balance over the odd harmonics 1..`harmonics` with the
+    beam's exact linear response (`harmonics` = 1: the first-harmonic describing function).
 
     Attributes
     ----------
@@ -87,25 +113,31 @@ class LimitCycle:
         Feedback gain c (signed, the mechanism's sign).
     limit : float
         Saturation level S > 0 of the command (v''(0) moment, v'(0) angle).
+    harmonics : int
+        Highest (odd) harmonic of the balance, 1..63; 1 is the describing function.
     mu, j, phi : float
         End body at u = 1 (docs/model.md section 8); 0, 0, 0 is the study's free end.
     c_cr : float or None
         Critical gain of the point (with the end body); None where the point has none.
     omega : float or None
-        The cycle's frequency Omega = Omega_cr; None without a critical frequency.
+        The cycle's (fundamental) frequency Omega (Omega_cr for the describing function; below
+        c_cr the point's Omega_cr); None without a cycle or critical frequency.
     exists : bool
-        A limit cycle is predicted (flutter, ``|c| > |c_cr|``, same sign); otherwise every
-        amplitude below is None and `message` says why (e.g. below c_cr a disturbance decays).
+        A limit cycle is predicted (flutter, ``|c| > |c_cr|``, same sign) and computed; otherwise
+        every amplitude below is None and `message` says why (e.g. below c_cr a disturbance
+        decays, or the balance did not converge: then `success` is False).
     amplitude_sensed : float or None
-        The sensed amplitude X (curvature, slope or displacement at gamma), ``X = a S / |c|`` with
-        c N(a) = c_cr.
+        The sensed signal's peak max ``|s(tau)|`` over a period (curvature, slope or
+        displacement at gamma): the quantity `Simulation.amplitude_sensed` measures (its
+        extrema). For the describing function ``X = a S / |c|`` with c N(a) = c_cr.
     tip_amplitude : float or None
-        The tip's amplitude ``|v(1)|`` in units of L.
+        The tip's peak max ``|v(1, tau)|`` over a period (all harmonics summed), in units of L.
     thrust_te, power_te : float or None
-        Trailing-edge thrust and power at that amplitude (`Waveform.thrust_te`, `power_te`
-        times the amplitude squared; units m_e L^2 / T^2 and m_e L^3 / T^3).
+        Trailing-edge thrust and power, means over a period: the sum over the harmonics of each
+        harmonic's (`Waveform.thrust_te`, `power_te` of its shape and amplitude; products of
+        different harmonics average to zero); units m_e L^2 / T^2 and m_e L^3 / T^3.
     eta_te : float or None
-        Their efficiency (independent of the amplitude).
+        thrust_te U / power_te, U = u_e / sqrt(beta) (`Waveform.eta_te`); independent of S.
     second_mode : float or None
         The nearest other neutral gain between c_cr and c (None if none): a second mode could
         take over.
@@ -113,7 +145,8 @@ class LimitCycle:
         c_cr changes with two more branches (`truncation_check`): a simulation resolves modes
         the describing function's branches leave out.
     success : bool
-        False when the critical point failed (`message` says why).
+        False when the critical point failed or the harmonic balance did not converge
+        (`message` says why).
     message : str
         Why there is no cycle, or notes: a second mode, truncation sensitivity, a tip amplitude
         above SMALL_DEFLECTION (0.1 L; the linear beam needs ``|v| << 1``).
@@ -134,6 +167,7 @@ class LimitCycle:
     beta: float
     c: float
     limit: float
+    harmonics: int
     mu: float
     j: float
     phi: float
@@ -185,12 +219,15 @@ def _second_mode(mech: Mechanism, gamma: float, u_e: float, beta: float, branche
 
 def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: float | None = None,
                 c_ratio: float | None = None, beta: float = BETA_REF, branches: int | None = None,
-                end=None) -> LimitCycle:
-    """Compute the limit cycle of a saturated feedback law by the describing function.
+                end=None, harmonics: int = HARMONICS) -> LimitCycle:
+    """Compute the limit cycle of a saturated feedback law by harmonic balance.
 
     The cycle of `mech` at (gamma, u_e) with the command h = S sat(c s / S), S = `limit`: the
-    sensed amplitude X where ``c N(|c| X / S) = c_cr``, at the critical frequency with the onset
-    waveform (docs/model.md section 9).
+    odd harmonics 1..`harmonics` of the sensed signal and the frequency Omega where the beam's
+    linear response to the saturated command's harmonics gives the signal back (docs/model.md
+    section 9). With ``harmonics=1`` it is the first-harmonic describing function: the sensed
+    amplitude X where ``c N(|c| X / S) = c_cr``, at the critical frequency with the onset
+    waveform.
 
     Parameters
     ----------
@@ -216,17 +253,22 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
         docs/model.md section 8): its c_cr, onset waveform (m_TE = (1 - phi) m_e in the
         trailing-edge metrics) and neutral gains.  None (default) or EndBody() is the study's
         free end.
+    harmonics : int, optional
+        Highest harmonic K of the balance, odd, 1..63 (default 25: the sensed amplitude moves by
+        < 0.1 % from K to K + 4 at the points of tests/test_limit_cycle.py). 1 is the
+        first-harmonic describing function.
 
     Returns
     -------
     LimitCycle
-        The predicted cycle (``exists``), or why there is none (``message``).
+        The predicted cycle (``exists``), or why there is none (``message``; ``success``
+        False where the balance did not converge).
 
     Raises
     ------
     ValueError
-        A parameter out of range, limit not finite, both or neither of c and c_ratio, or c of
-        the other sign.
+        A parameter out of range, limit not finite, both or neither of c and c_ratio, c of
+        the other sign, or harmonics not an odd integer in 1..63.
     TypeError
         If `mech` is not a `Mechanism` or `end` not an `EndBody`.
 
@@ -247,6 +289,8 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
         raise ValueError("give either c or c_ratio (c / c_cr), not both or neither")
     branches = check_branches(branches, mech.law)
     end = check_end(end)
+    harmonics = check_harmonics(harmonics)
+    method = "describing function" if harmonics == 1 else "harmonic balance"
     if c is not None:
         c = check_gain(c)
         if c != 0 and (c > 0) != (mech.s > 0):
@@ -258,7 +302,7 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
     tc = truncation_check(mech, gamma, u_e, beta, branches, end=end)
     cp = tc.critical
     base = dict(actuation=mech.actuation, sensing=mech.sensing, sign=mech.sign, gamma=gamma, u_e=u_e,
-                beta=beta, limit=limit, c_cr=cp.c_cr, truncation_sensitive=tc.truncation_sensitive,
+                beta=beta, limit=limit, harmonics=harmonics, c_cr=cp.c_cr, truncation_sensitive=tc.truncation_sensitive,
                 **end_fields(end))
     none = dict(exists=False, amplitude_sensed=None, tip_amplitude=None, thrust_te=None, power_te=None,
                 eta_te=None, second_mode=None)
@@ -278,25 +322,111 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
         return LimitCycle(**base, c=float(c), omega=cp.omega_cr, **none, success=True,
                           message=f"no limit cycle: |c| = {abs(c):.6g} is not above |c_cr| = {abs(cp.c_cr):.6g}; "
                                   "the beam is stable at this gain and a disturbance decays")
-    wf = waveform_at(mech.law, gamma, u_e, complex(cp.omega_cr, 0.0), cp.c_cr, beta, end=end)
-    a = _inverse(cp.c_cr / c)
-    X = a * limit / abs(c)
-    # the onset mode's sensed amplitude per unit waveform: the law f^(p)(0) = c_cr f^(q)(gamma)
-    lead = wf.d2f[0] if mech.law.p == 2 else wf.df[0]
-    scale = X * abs(cp.c_cr) / abs(lead)
+    cyc = _balance(mech.law, gamma, u_e, beta, c, cp.c_cr, cp.omega_cr, limit, harmonics, end)
+    if not cyc["success"]:
+        return LimitCycle(**base, c=float(c), omega=None, **none, success=False, message=cyc["message"])
     second = _second_mode(mech, gamma, u_e, beta, branches, cp.c_cr, c, end)
     msgs = []
     if second is not None:
         msgs.append(f"another neutral gain c = {second:.6g} lies between c_cr and c: a second mode could "
-                    "take over (the describing function follows one)")
-    tip = scale * abs(wf.f[-1])
-    if tip > SMALL_DEFLECTION:
-        msgs.append(f"tip amplitude {tip:.3g} L: beyond the small deflections of the linear beam model "
-                    f"(> {SMALL_DEFLECTION:g} L), the cycle's size and thrust are an extrapolation")
+                    f"take over (the {method} follows one)")
+    if cyc["tip_amplitude"] > SMALL_DEFLECTION:
+        msgs.append(f"tip amplitude {cyc['tip_amplitude']:.3g} L: beyond the small deflections of the linear beam "
+                    f"model (> {SMALL_DEFLECTION:g} L), the cycle's size and thrust are an extrapolation")
     if tc.truncation_sensitive:
-        msgs.append("truncation-sensitive point: c_cr changes with two more branches, so the beam has modes "
-                    "the describing function's branches leave out")
-    return LimitCycle(**base, c=float(c), omega=cp.omega_cr, exists=True, amplitude_sensed=float(X),
-                      tip_amplitude=float(tip), thrust_te=float(scale ** 2 * wf.thrust_te),
-                      power_te=float(scale ** 2 * wf.power_te), eta_te=wf.eta_te, second_mode=second,
-                      success=True, message="; ".join(msgs))
+        msgs.append(f"truncation-sensitive point: c_cr changes with two more branches, so the beam has modes "
+                    f"the {method}'s branches leave out")
+    return LimitCycle(**base, c=float(c), exists=True, second_mode=second, success=True, message="; ".join(msgs),
+                      **{k: cyc[k] for k in ("omega", "amplitude_sensed", "tip_amplitude", "thrust_te", "power_te",
+                                             "eta_te")})
+
+
+def _response(rw: _kernel.Rows, gamma: float, w: np.ndarray):
+    """The beam's steady response to the command h = e^{i w tau} at real frequencies w > 0: the
+    sensed signal s = D_b / D_a = 1 / c(w) (c(w) the gain that makes w an eigenvalue, the
+    neutral method's), the tip's v(1) and v'(1), each per unit command, arrays like w.
+
+    The response is the mode f(u) = sum_n W_n e^{z_n u} that meets the three homogeneous
+    conditions (W_n the row-4 cofactors of Z, `_kernel.weights_many`): f^(p)(0) = D_a and
+    f^(q)(gamma) = D_b, so a unit command is f / D_a.
+    """
+    w = np.asarray(w, dtype=complex)
+    z = _kernel.roots_many(w, rw)
+    da, db, _ = _kernel.dets_from_roots(z, w, np.array([float(gamma)]), rw)
+    ez, _ = _kernel.weights_many(z, w, rw)
+    ez = ez * np.exp(z)  # W_n e^{z_n}: bounded, W_n carries the column scale exp(-max(Re z_n, 0))
+    return db / da, ez.sum(axis=1) / da, (z * ez).sum(axis=1) / da
+
+
+def _signal(coef: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """sum_k Re(coef_k e^{i k theta}) on the SAMPLES points theta = 2 pi n / SAMPLES of a period."""
+    spec = np.zeros(SAMPLES // 2 + 1, dtype=complex)
+    spec[k] = coef * (SAMPLES / 2)
+    return np.fft.irfft(spec, SAMPLES)
+
+
+def _harmonics_of_sat(y: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """The harmonics k of sat(y) (y on the SAMPLES points), as coefficients of e^{i k theta}."""
+    return np.fft.rfft(np.clip(y, -1.0, 1.0))[k] * (2.0 / SAMPLES)
+
+
+def _peak(coef: np.ndarray, k: np.ndarray) -> float:
+    """max over a period of |sum_k Re(coef_k e^{i k theta})|: the largest sample, refined by
+    Newton's method on the derivative (|coef| itself for one harmonic)."""
+    if len(k) == 1:
+        return float(abs(coef[0]))
+    y = _signal(coef, k)
+    n = int(np.argmax(np.abs(y)))
+    t = t0 = 2 * math.pi * n / SAMPLES
+    for _ in range(6):
+        e = coef * np.exp(1j * k * t)
+        d1, d2 = (1j * k * e).real.sum(), -(k * k * e).real.sum()
+        if d2 == 0 or abs(t - t0) > 2 * math.pi / SAMPLES:
+            break
+        t -= d1 / d2
+    best = abs(float((coef * np.exp(1j * k * t)).real.sum()))
+    return float(max(best, abs(y[n])) if abs(t - t0) <= 2 * math.pi / SAMPLES else abs(y[n]))
+
+
+def _balance(law, gamma: float, u_e: float, beta: float, c: float, c_cr: float, omega_cr: float, limit: float,
+             harmonics: int, end) -> dict:
+    """The cycle's frequency, amplitudes and metrics by harmonic balance over the odd harmonics
+    1..`harmonics` (1: the describing function's closed form), or success False and a message.
+
+    In y = c s / S, with the sensed signal's harmonics Y_k (factor e^{i k Omega tau}, Y_1 real)
+    and the saturated command's P_k (the harmonics of sat(y), by FFT), the beam asks
+    Y_k = c P_k / c(k Omega) for every k; unknowns Y_1, Y_3, ..., Omega (scipy's hybr, from the
+    describing function's a and Omega_cr).
+    """
+    rw = _kernel.rows_for(law.p, law.q, u_e, beta, end)
+    k = np.arange(1, harmonics + 1, 2)
+    a = _inverse(c_cr / c)
+    if harmonics == 1:  # the describing function: Y_1 = a, P_1 = N(a) a = a c_cr / c at Omega_cr
+        omega, Y, P = omega_cr, np.array([a + 0j]), np.array([a * c_cr / c + 0j])
+    else:
+        def unpack(x):
+            return np.r_[x[0], x[1:-1:2] + 1j * x[2:-1:2]], x[-1] * omega_cr
+
+        def residual(x):
+            Y, om = unpack(x)
+            r = Y - c * _response(rw, gamma, k * om)[0] * _harmonics_of_sat(_signal(Y, k), k)
+            return np.r_[r.real[0], r.imag[0], np.column_stack([r.real[1:], r.imag[1:]]).ravel()]
+
+        sol = root(residual, np.r_[a, np.zeros(2 * len(k) - 2), 1.0], method="hybr", options={"xtol": 1e-12})
+        Y, omega = unpack(sol.x)
+        size = float(np.abs(residual(sol.x)).max()) / a if np.all(np.isfinite(sol.x)) else math.inf
+        if not (sol.success and size <= BALANCE_TOL and math.isfinite(omega) and omega > 0):
+            return {"success": False,
+                    "message": f"the harmonic balance with harmonics 1..{harmonics} did not converge from the "
+                               f"describing function's cycle ({sol.message.strip()}; residual {size:.2e} > "
+                               f"{BALANCE_TOL:g}): no cycle computed (harmonics=1 gives the describing "
+                               "function's)"}
+        P = _harmonics_of_sat(_signal(Y, k), k)
+    h = limit * P  # the command's harmonics (v''(0) moment, v'(0) angle)
+    _, tip, slope = _response(rw, gamma, k * omega)
+    f, df, zero = (np.column_stack([np.zeros(len(k)), h * x]) for x in (tip, slope, np.zeros(len(k))))
+    m = _metrics(k * omega, u_e, beta, f, df, zero.real, zero.real, end)
+    thrust, power = float(m["thrust_te"].sum()), float(m["power_te"].sum())
+    return {"success": True, "omega": float(omega), "amplitude_sensed": _peak(Y, k) * limit / abs(c),
+            "tip_amplitude": _peak(h * tip, k), "thrust_te": thrust, "power_te": power,
+            "eta_te": thrust * u_e / math.sqrt(beta) / power if power != 0 else None}
