@@ -16,6 +16,7 @@ from ._summary import summary
 from . import codec
 from .codec import number as _num
 from ._laws import J_MAX, MU_MAX, PHI_MIN, end_fields
+from ._limit_cycle import HARMONICS as LC_HARMONICS
 from . import (BETA_REF, METHODS, EndBody, Interrupted, __version__, Law, all_mechanisms, dimensional, eigenvalues,
                flow_limit, flow_loci, design, OBJECTIVES, Mechanism, gain_loci, interrupts, mechanism,
                natural_frequencies, truncation_check, waveform, critical, simulate, limit_cycle)
@@ -419,7 +420,10 @@ def cmd_limit_cycle(a):
     if (a.c is None) == (a.c_ratio is None):
         raise ValueError("give either --c or --c-ratio")
     end = _end(a)
-    lc = limit_cycle(mech, a.gamma, a.u_e, lim["limit"], c=a.c, c_ratio=a.c_ratio, beta=a.beta, end=end)
+    lc = limit_cycle(mech, a.gamma, a.u_e, lim["limit"], c=a.c, c_ratio=a.c_ratio, beta=a.beta, end=end,
+                     harmonics=a.harmonics)
+    if not lc.success:  # a numerical failure (exit 1), not bad input
+        raise RuntimeError(lc.message)
     if not lc.exists:
         raise ValueError(lc.message)
     out = codec.encode(lc)
@@ -476,13 +480,16 @@ def build_parser():
     s.add_argument("--limit", type=float, help="saturation level S > 0 of the command (default: none, linear)")
     s.add_argument("--out", type=Path, help="FILE.npz: time, u, displacement, command, sensed (and meta, JSON)")
     s.set_defaults(fn=cmd_simulate)
-    s = _sim_parser(sub, "limit-cycle", "limit cycle of the saturated law by the describing function")
+    s = _sim_parser(sub, "limit-cycle", "limit cycle of the saturated law by harmonic balance")
     s.add_argument("--ue", dest="u_e", type=float, help=f"flow speed u_e, 0 < u_e <= {U_E_MAX:g} (or the beam's flags)")
     s.add_argument("--limit", type=float, help="saturation level S > 0 of the command")
     s.add_argument("--torque-limit", type=float, metavar="T", help="motor torque limit (N m), with the beam's flags")
     s.add_argument("--angle-limit", type=float, metavar="TH", help="servo angle limit (rad), with the beam's flags")
     for flag, metavar, text in _DIM_FLAGS:
         s.add_argument(f"--{flag}", type=float, metavar=metavar, help=text + " (the beam, for SI units)")
+    s.add_argument("--harmonics", type=int, default=LC_HARMONICS,
+                   help=f"highest odd harmonic of the harmonic balance, 1..63 (default {LC_HARMONICS}; 1: the "
+                        "first-harmonic describing function)")
     s.add_argument("--verify", action="store_true", help="also simulate and add the simulated amplitude and frequency")
     s.set_defaults(fn=cmd_limit_cycle)
     s = sub.add_parser("design", help="best mechanisms and sensor positions at a flow speed")

@@ -276,8 +276,10 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
     --------
     >>> import solver
     >>> lc = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=2.0)
-    >>> lc.exists, round(lc.omega, 4)
-    (True, 3.9293)
+    >>> lc.exists, lc.harmonics, round(lc.omega, 4)  # harmonic balance, harmonics 1..25
+    (True, 25, 3.5342)
+    >>> round(solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=2.0, harmonics=1).omega, 4)
+    3.9293
     """
     check_law(mech, Mechanism, "mech")
     gamma, u_e, beta = check_gamma(gamma), check_u_e(u_e), check_beta(beta)

@@ -294,7 +294,9 @@ def _simulate(d):
 @summarises("limit-cycle")
 def _limit_cycle(d):
     lines = [_run_point(d)] + _end_body(d)
-    lines.append(f"limit cycle (describing function): c_cr = {num(d['c_cr'])}, Omega = {num(d['omega'])}, "
+    method = ("describing function" if d.get("harmonics") == 1 else
+              f"harmonic balance, harmonics 1..{d['harmonics']}" if d.get("harmonics") else "describing function")
+    lines.append(f"limit cycle ({method}): c_cr = {num(d['c_cr'])}, Omega = {num(d['omega'])}, "
                  f"sensed amplitude {num(d['amplitude_sensed'])}, tip amplitude {num(d['tip_amplitude'])} L")
     lines.append(f"thrust_te = {num(d['thrust_te'])}, power_te = {num(d['power_te'])}, eta_te = {num(d['eta_te'])}")
     if "tip_amplitude_mm" in d:

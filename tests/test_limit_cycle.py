@@ -1,9 +1,11 @@
-"""Limit cycles by the describing function (solver.limit_cycle) and their check by simulation.
+"""Limit cycles by harmonic balance and by the describing function (solver.limit_cycle), and
+their check by simulation.
 
 Provenance: N(a) against the first Fourier coefficient of sat(a sin theta) by quadrature (an
-independent computation of its definition); the limit cycle against solver.simulate (an
-independent method: the nonlinear beam in the time domain), issue 30's tolerances (amplitude
-5 %, frequency 2 %).
+independent computation of its definition); harmonics=1 against the describing function's
+closed form and the onset waveform (solver.critical, solver.waveform); the limit cycle against
+solver.simulate (an independent method: the nonlinear beam in the time domain), issue 30's
+tolerances (amplitude 5 %, frequency 2 %).
 """
 import json
 import math
@@ -32,28 +34,103 @@ def test_describing_function_limits():
     assert describing_function(0.5) == 1.0
 
 
-def test_the_cycle_balances_the_effective_gain_and_scales_with_the_limit():
+@pytest.mark.parametrize("harmonics", [1, solver._limit_cycle.HARMONICS])
+def test_the_cycle_scales_with_the_limit(harmonics):
+    """The balance is homogeneous in S: amplitudes scale as S, thrust and power as S^2."""
     mech = solver.CASES[3]
-    one = solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0)
-    two = solver.limit_cycle(mech, 0.85, 5.0, limit=2.0, c_ratio=2.0)
-    assert one.exists and one.success
-    assert one.c * describing_function(abs(one.c) * one.amplitude_sensed / one.limit) == pytest.approx(one.c_cr,
-                                                                                                      rel=1e-12)
-    assert one.omega == pytest.approx(solver.critical(mech, 0.85, 5.0).omega_cr, rel=1e-12)
+    one = solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0, harmonics=harmonics)
+    two = solver.limit_cycle(mech, 0.85, 5.0, limit=2.0, c_ratio=2.0, harmonics=harmonics)
+    assert one.exists and one.success and one.harmonics == harmonics
+    assert two.omega == pytest.approx(one.omega, rel=1e-12)
     assert two.amplitude_sensed == pytest.approx(2 * one.amplitude_sensed, rel=1e-12)
     assert two.tip_amplitude == pytest.approx(2 * one.tip_amplitude, rel=1e-12)
     assert two.thrust_te == pytest.approx(4 * one.thrust_te, rel=1e-12)
+    assert two.power_te == pytest.approx(4 * one.power_te, rel=1e-12)
     assert two.eta_te == pytest.approx(one.eta_te, rel=1e-12)
     assert one.eta_te == pytest.approx(one.thrust_te * 5.0 / math.sqrt(solver.BETA_REF) / one.power_te, rel=1e-12)
 
 
+@pytest.mark.parametrize("case, gamma, u_e, ratio, limit", [(3, 0.85, 5.0, 2.0, 1.0), (5, 0.7, 4.0, 1.5, 0.3),
+                                                             (6, 0.7, 10.0, 2.0, 1.0)])
+def test_one_harmonic_is_the_describing_function(case, gamma, u_e, ratio, limit):
+    """harmonics=1 against the closed form: c N(|c| X / S) = c_cr at Omega_cr, the onset waveform
+    scaled by the law f^(p)(0) = c_cr f^(q)(gamma) to the command's amplitude X |c_cr|."""
+    mech = solver.CASES[case]
+    lc = solver.limit_cycle(mech, gamma, u_e, limit=limit, c_ratio=ratio, harmonics=1)
+    cp, wf = solver.waveform(mech, gamma, u_e)
+    assert lc.exists and lc.success and lc.harmonics == 1
+    assert lc.omega == cp.omega_cr and lc.c == pytest.approx(ratio * cp.c_cr, rel=1e-15)
+    assert lc.c * describing_function(abs(lc.c) * lc.amplitude_sensed / limit) == pytest.approx(cp.c_cr, rel=1e-12)
+    lead = wf.d2f[0] if mech.law.p == 2 else wf.df[0]
+    scale = lc.amplitude_sensed * abs(cp.c_cr) / abs(lead)
+    assert lc.tip_amplitude == pytest.approx(scale * abs(wf.f[-1]), rel=1e-9)
+    assert lc.thrust_te == pytest.approx(scale ** 2 * wf.thrust_te, rel=1e-9)
+    assert lc.power_te == pytest.approx(scale ** 2 * wf.power_te, rel=1e-9)
+    assert lc.eta_te == pytest.approx(wf.eta_te, rel=1e-9)
+
+
+@pytest.mark.parametrize("case, gamma, u_e, ratio", [(3, 0.85, 5.0, 2.0), (6, 0.7, 10.0, 2.0), (6, 0.8, 7.0, 2.0),
+                                                     (5, 0.7, 4.0, 2.0)])
+def test_the_balance_converges_in_the_harmonics(case, gamma, u_e, ratio):
+    """The default K against K + 4: sensed and tip amplitude and frequency within 0.1 %;
+    the describing function (K = 1) is far from both here (the harmonics matter)."""
+    mech, K = solver.CASES[case], solver._limit_cycle.HARMONICS
+    lc, more, one = (solver.limit_cycle(mech, gamma, u_e, limit=1.0, c_ratio=ratio, harmonics=h)
+                     for h in (K, K + 4, 1))
+    assert lc.success and more.success and (lc.harmonics, more.harmonics) == (K, K + 4)
+    assert more.amplitude_sensed == pytest.approx(lc.amplitude_sensed, rel=1e-3)
+    assert more.tip_amplitude == pytest.approx(lc.tip_amplitude, rel=1e-3)
+    assert more.omega == pytest.approx(lc.omega, rel=1e-3)
+    assert abs(one.amplitude_sensed / lc.amplitude_sensed - 1) > 0.02
+
+
+@pytest.mark.parametrize("harmonics", [0, -1, 2, 4, 65, 2.5, True, "3", None])
+def test_bad_harmonics_is_refused(harmonics):
+    with pytest.raises(ValueError, match=r"harmonics must be an odd integer in 1\.\.63"):
+        solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=2.0, harmonics=harmonics)
+
+
+@pytest.mark.parametrize("value, match", [("4", "harmonics must be an odd integer in 1..63"),
+                                          ("0", "harmonics must be an odd integer in 1..63"),
+                                          ("2.5", "argument --harmonics: invalid int value")])
+def test_cli_bad_harmonics_one_line_exit_2(capsys, value, match):
+    args = ("limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c-ratio", "2", "--limit", "1",
+            "--harmonics", value)
+    try:
+        code, _, err = _main(capsys, *args)
+    except SystemExit as stop:  # argparse's own check of the type (the parser's one-line error)
+        code, err = stop.code, capsys.readouterr().err
+    assert code == 2, err
+    assert err.count("\n") == 1 and match in err
+
+
+def test_a_balance_that_does_not_converge_is_reported(monkeypatch, capsys):
+    """A failed root solve gives success False, no numbers and a message that says so."""
+    from scipy.optimize import OptimizeResult
+    mod = solver._limit_cycle
+
+    def failing(fun, x0, **kw):
+        return OptimizeResult(x=x0, success=False, message="The iteration is not making good progress.")
+
+    monkeypatch.setattr(mod, "root", failing)
+    lc = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=2.0)
+    assert not lc.success and not lc.exists and lc.amplitude_sensed is None and lc.omega is None
+    assert "did not converge" in lc.message and "harmonics=1" in lc.message
+    assert solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=2.0, harmonics=1).success
+    code, _, err = _main(capsys, "limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c-ratio", "2",
+                         "--limit", "1")
+    assert code == 1 and err.count("\n") == 1 and "did not converge" in err
+
+
 def test_tip_over_sensed_amplitude_is_the_onset_waveforms():
-    """|f(1)| / |f'(gamma)| of the onset waveform, read off its grid at gamma (case 3: slope)."""
+    """|f(1)| / |f'(gamma)| of the onset waveform, read off its grid at gamma (case 3: slope),
+    for the describing function (harmonics=1); gamma = 1 with displacement sensing (case 6):
+    s = v(1), so the peaks are equal for any number of harmonics."""
     mech = solver.CASES[6]
-    lc = solver.limit_cycle(mech, 1.0, 12.0, limit=0.5, c_ratio=1.5)
-    _, wf = solver.waveform(mech, 1.0, 12.0)
-    assert lc.tip_amplitude / lc.amplitude_sensed == pytest.approx(1.0, rel=1e-9)  # gamma = 1: s = v(1)
-    lc3 = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=1.5)
+    for h in (1, solver._limit_cycle.HARMONICS):
+        lc = solver.limit_cycle(mech, 1.0, 12.0, limit=0.5, c_ratio=1.5, harmonics=h)
+        assert lc.tip_amplitude / lc.amplitude_sensed == pytest.approx(1.0, rel=1e-9)  # gamma = 1: s = v(1)
+    lc3 = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=1.5, harmonics=1)
     _, wf3 = solver.waveform(solver.CASES[3], 0.85, 5.0)
     k = int(round(0.85 * (len(wf3.u) - 1)))
     assert wf3.u[k] == pytest.approx(0.85)
@@ -66,7 +143,7 @@ def test_the_study_end_body_is_the_free_end_and_a_fin_brings_its_own_c_cr():
     mech, fin = solver.CASES[3], solver.EndBody(0.02, 1e-5, 0.3)
     free = solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0)
     assert solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0, end=solver.EndBody()) == free
-    lc = solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0, end=fin)
+    lc = solver.limit_cycle(mech, 0.85, 5.0, limit=1.0, c_ratio=2.0, end=fin, harmonics=1)
     cp = solver.critical(mech, 0.85, 5.0, end=fin)
     assert cp.kind == "flutter" and abs(cp.c_cr / free.c_cr - 1) > 0.5  # the fin moves c_cr a lot
     assert lc.exists and (lc.mu, lc.j, lc.phi) == (0.02, 1e-5, 0.3)
@@ -97,37 +174,43 @@ def test_second_mode_flag_and_the_simulation_that_takes_it():
 
 
 #: issue 30's check: (case, gamma, u_e, c / c_cr); not truncation-sensitive, no second mode
-#: flagged.  xfail (strict): the describing function misses the tolerance there; the error
-#: measured with degree 16, rtol 1e-4 is in the reason.  Simulated against describing function
-#: (sensed amplitude, frequency, trailing-edge power), in this order:
-#:   case 3 (1.0, 7):  1.5: +3.82 %, -2.46 %, +8.8 %    2.0: +6.55 %, -4.24 %, +12.9 %
-#:   case 5 (0.7, 4):  1.5: +4.21 %, +1.24 %, +8.8 %    2.0: +6.65 %, +2.38 %, +21.3 %
-#:   case 5 (1.0, 2):  1.5: +2.87 %, -0.56 %, -0.7 %    2.0: +4.76 %, -0.97 %, +0.8 %
-#:   case 6 (1.0, 12): 1.5: +3.67 %, +0.94 %, +98 %     2.0: +4.68 %, -0.31 %, +182 %
-#:   case 6 (0.7, 10): 1.5: +3.01 %, +0.77 %, +11.7 %   2.0: +7.81 %, +1.80 %, +26.5 %
-#:   case 6 (0.8, 7):  1.5: +3.04 %, +0.44 %, +3.4 %    2.0: +6.43 %, +0.93 %, +12.9 %
-DF_POINTS = [
-    (3, 1.0, 7.0, 1.5, "frequency -2.5 %"), (3, 1.0, 7.0, 2.0, "amplitude +6.5 %, frequency -4.2 %"),
-    (5, 0.7, 4.0, 1.5, None), (5, 0.7, 4.0, 2.0, "amplitude +6.7 %, frequency +2.4 %"),
-    (5, 1.0, 2.0, 1.5, None), (5, 1.0, 2.0, 2.0, None),
-    (6, 1.0, 12.0, 1.5, None), (6, 1.0, 12.0, 2.0, None),
-    (6, 0.7, 10.0, 1.5, None), (6, 0.7, 10.0, 2.0, "amplitude +7.8 %"),
-    (6, 0.8, 7.0, 1.5, None), (6, 0.8, 7.0, 2.0, "amplitude +6.4 %"),
-]
+#: flagged.  Simulated (degree 16, rtol 1e-4, S = 1) against the harmonic balance (default K = 25)
+#: and against the first-harmonic describing function (K = 1): sensed amplitude, frequency,
+#: trailing-edge power, sim / prediction - 1 (HB_TABLE_PLACEHOLDER)
+DF_POINTS = [(3, 1.0, 7.0, 1.5), (3, 1.0, 7.0, 2.0), (5, 0.7, 4.0, 1.5), (5, 0.7, 4.0, 2.0), (5, 1.0, 2.0, 1.5),
+             (5, 1.0, 2.0, 2.0), (6, 1.0, 12.0, 1.5), (6, 1.0, 12.0, 2.0), (6, 0.7, 10.0, 1.5), (6, 0.7, 10.0, 2.0),
+             (6, 0.8, 7.0, 1.5), (6, 0.8, 7.0, 2.0)]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case, gamma, u_e, ratio", [
-    pytest.param(*p[:4], marks=pytest.mark.xfail(strict=True, reason=f"describing function: {p[4]}"))
-    if p[4] else p[:4] for p in DF_POINTS])
-def test_simulation_settles_on_the_describing_functions_cycle(case, gamma, u_e, ratio):
+@pytest.mark.parametrize("case, gamma, u_e, ratio", DF_POINTS)
+def test_simulation_settles_on_the_harmonic_balances_cycle(case, gamma, u_e, ratio):
+    """Issue 30's tolerances on amplitude and frequency; the trailing-edge power (the sum of the
+    harmonics' powers) within 2 % of the simulation's (the describing function misses it by up
+    to +182 %)."""
     mech = solver.CASES[case]
     lc = solver.limit_cycle(mech, gamma, u_e, limit=1.0, c_ratio=ratio)
-    assert lc.exists and lc.second_mode is None and lc.truncation_sensitive is False
+    assert lc.exists and lc.success and lc.second_mode is None and lc.truncation_sensitive is False
     sim = solver.simulate(mech.law, gamma, u_e, lc.c, limit=1.0, rtol=1e-4)
     assert sim.success and sim.settled, sim.message
     assert sim.amplitude_sensed == pytest.approx(lc.amplitude_sensed, rel=0.05)
     assert sim.frequency == pytest.approx(lc.omega, rel=0.02)
+    assert sim.power_te == pytest.approx(lc.power_te, rel=0.02)
+
+
+@pytest.mark.slow
+def test_the_balance_with_an_end_body_meets_the_simulation():
+    """A tip mass (mu = 0.05) on case 5 at (1, 2), c = 2 c_cr: the end body enters the beam's
+    response; the simulation with the same end body agrees to 1e-3 (measured: ~2e-5)."""
+    mech, fin = solver.CASES[5], solver.EndBody(0.05, 0.0, 0.0)
+    lc = solver.limit_cycle(mech, 1.0, 2.0, limit=1.0, c_ratio=2.0, end=fin)
+    assert lc.exists and lc.success and lc.second_mode is None and lc.truncation_sensitive is False
+    sim = solver.simulate(mech.law, 1.0, 2.0, lc.c, limit=1.0, mu=0.05, rtol=1e-4)
+    assert sim.success and sim.settled, sim.message
+    assert sim.amplitude_sensed == pytest.approx(lc.amplitude_sensed, rel=1e-3)
+    assert sim.frequency == pytest.approx(lc.omega, rel=1e-3)
+    assert sim.power_te == pytest.approx(lc.power_te, rel=1e-3)
+    assert sim.tip_amplitude == pytest.approx(lc.tip_amplitude, rel=1e-3)
 
 
 def _main(capsys, *args):
