@@ -1,17 +1,18 @@
 """Beyond the study: how large it grows. The limit cycle of a saturated actuator (docs/model.md section 9).
 
-For case 3 at (gamma, u_e) = (0.85, 5) and case 6 at Table 4's point 1, the describing function's limit
-cycle (`solver.limit_cycle`) as a curve over c/c_cr in (1, 3], the time-domain simulation
-(`solver.simulate`) as points at a few ratios, a table of the two with the describing function's errors,
+For case 3 at (gamma, u_e) = (0.85, 5) and case 6 at Table 4's point 1, the harmonic balance's limit
+cycle (`solver.limit_cycle` with its default harmonics) as a curve over c/c_cr in (1, 3], the time-domain
+simulation (`solver.simulate`) as points at a few ratios, a table of the two with the balance's errors,
 and one MP4 of case 3's transient from onset to the cycle (not with --quick). Every number is computed
 by the run.
 
 The saturated linear beam is homogeneous in the limit S (scaling the state by S scales the command,
-the describing function's cycle and the simulation alike), so the section works at one S (LIMIT) and
+the harmonic balance's cycle and the simulation alike), so the section works at one S (LIMIT) and
 shows amplitudes per unit S and thrust and power per unit S^2.
 """
 from __future__ import annotations
 
+import inspect
 import math
 import sys
 import tempfile
@@ -33,7 +34,9 @@ POINTS = ((3, 0.85, 5.0), (_T4[0], _T4[2], _T4[1]))     #: (case, gamma, u_e) of
 LIMIT = 0.01            #: the saturation level S of the runs (results are shown per unit S)
 RATIOS = (1.25, 1.5, 2.0, 2.5)   #: c/c_cr of the simulations
 QUICK_RATIOS = (2.0,)            #: ... with --quick
-CURVE = np.linspace(1.0, 3.0, 81)[1:]   #: c/c_cr of the describing function's curve, in (1, 3]
+CURVE = np.linspace(1.0, 3.0, 81)[1:]   #: c/c_cr of the harmonic balance's curve, in (1, 3]
+HARMONICS = inspect.signature(solver.limit_cycle).parameters["harmonics"].default  #: limit_cycle's default
+METHOD = f"harmonic balance, odd harmonics 1..{HARMONICS}"  #: the curve's label
 SAMPLES = 128           #: samples per period of the simulations (the trailing edge's means from them)
 EXTEND = 3              #: a run not settled at the default t_end is run again this many times longer
 MEAN_PERIODS = 2        #: the trailing edge's means are over the last this many periods
@@ -86,10 +89,10 @@ def _rel(pred, ref):
 
 
 def growth_rows(quick: bool, limit: float = LIMIT, beta: float = solver.BETA_REF):
-    """The describing function's curves and the comparison with the simulations.
+    """The harmonic balance's curves and the comparison with the simulations.
 
     Returns (curves, rows, runs): curves {case: list of LimitCycle over CURVE}; rows, one per (case, ratio)
-    simulated: a dict of the prediction, the simulation and the describing function's relative error
+    simulated: a dict of the prediction (hb_), the simulation (sim_) and the balance's relative error
     (prediction / simulation - 1) per quantity; runs {(case, ratio): Simulation}."""
     curves, rows, runs = {}, [], {}
     for n, gamma, u_e in POINTS:
@@ -109,7 +112,7 @@ def growth_rows(quick: bool, limit: float = LIMIT, beta: float = solver.BETA_REF
                    "simulate_power_te": sim.power_te, "power_actuator": sim.power_actuator}
             for field, key, _ in QUANTITIES:
                 pred = getattr(lc, field)
-                row[f"df_{key}"], row[f"sim_{key}"] = pred, got[key]
+                row[f"hb_{key}"], row[f"sim_{key}"] = pred, got[key]
                 row[f"error_{key}"] = _rel(pred, got[key])
             rows.append(row)
     return curves, rows, runs
@@ -125,7 +128,7 @@ PANELS = (("amplitude_sensed", "sensed amplitude\n" + r"$X/S$" + style.ND),
 
 
 def growth_figure(curves, rows, limit: float = LIMIT):
-    """Sensed and tip amplitude and thrust_te per unit S (S^2) against c/c_cr: the describing function as
+    """Sensed and tip amplitude and thrust_te per unit S (S^2) against c/c_cr: the harmonic balance as
     a line, the simulations as points; one column per case."""
     fig = style.figure(8.4, 8.0)
     axes = fig.subplots(len(PANELS), len(POINTS), sharex=True, squeeze=False)
@@ -136,7 +139,7 @@ def growth_figure(curves, rows, limit: float = LIMIT):
             ax = axes[i, j]
             per = _per(key, limit)
             ax.plot(CURVE, [getattr(lc, key) / per for lc in lcs], color=style.BRANCH_COLOURS[0],
-                    label="describing function")
+                    label=METHOD)
             ax.plot([r["c_ratio"] for r in sims], [np.nan if r[f"sim_{key}"] is None else r[f"sim_{key}"] / per
                                                    for r in sims],
                     ls="none", marker="o", color=style.BRANCH_COLOURS[3], label="simulation")
@@ -163,7 +166,7 @@ def _pct(e) -> str:
 
 def _cell(row, key: str, limit: float) -> str:
     per = _per(key, limit)
-    d, s, e = row[f"df_{key}"], row[f"sim_{key}"], row[f"error_{key}"]
+    d, s, e = row[f"hb_{key}"], row[f"sim_{key}"], row[f"error_{key}"]
     return (f"{fmt(None if d is None else d / per)} / {fmt(None if s is None else s / per)} "
             f"({_pct(e)})")
 
@@ -177,7 +180,7 @@ def _span(rows, key: str) -> str:
 
 def _verdict(rows, curves) -> str:
     """The section's findings, from its own numbers."""
-    out = [f"Errors are the describing function's: prediction / simulation - 1 (so -5 % is a cycle 5 % larger "
+    out = [f"Errors are the harmonic balance's: prediction / simulation - 1 (so -5 % is a cycle 5 % larger "
            "than predicted). Over the simulated ratios:\n"]
     for n, gamma, u_e in POINTS:
         rs = [r for r in rows if r["case"] == n]
@@ -194,7 +197,7 @@ def _verdict(rows, curves) -> str:
                      "beam is unstable too and could take over.")
             fr = [abs(r["error_frequency"]) for r in rs if r["error_frequency"] is not None]
             if fr and max(fr) < 0.02:
-                line += (f" It did not here: the simulated frequency is the describing function's within "
+                line += (f" It did not here: the simulated frequency is the balance's within "
                          f"{100 * max(fr):.2g} %.")
             elif fr:
                 line += (f" The simulated frequency differs by up to {100 * max(fr):.2g} %: the cycle may be on "
@@ -204,8 +207,7 @@ def _verdict(rows, curves) -> str:
                     and r["error_tip_amplitude"] * r["error_amplitude_sensed"] < 0]
         if opposite:
             line += (f" At c/c_cr = {', '.join(opposite)} the tip and sensed amplitudes are off in opposite "
-                     "directions: the simulated cycle's shape is not the onset waveform the describing function "
-                     "assumes.")
+                     "directions: the simulated cycle's shape is not the balance's.")
         th = [r["sim_thrust_te"] for r in rs if r["sim_thrust_te"] is not None]
         if th and max(th) < 0:
             line += (" The trailing-edge thrust is negative at this point in both (the tail's free end pulls "
@@ -220,14 +222,14 @@ def _verdict(rows, curves) -> str:
     own = [abs(r["sim_power_te"] / r["simulate_power_te"] - 1) for r in rows if r["sim_power_te"] is not None
            and r["simulate_power_te"]]
     out.append(
-        "\nThe describing function keeps only the command's first harmonic and follows one mode. The simulation "
-        "check of docs/model.md, section 9 (measured there, not by this run: 12 points of cases 3, 5, 6 at 1.5 "
-        "and 2 c_cr) found its sensed amplitude 3-8 % too small, and its trailing-edge power much further off "
-        "for angle actuation (the simulated power 1.03 to 2.8 times the prediction), as the nearly square "
-        "command carries power in its harmonics; it names case 3 at (0.85, 5) as a point where the amplitude "
-        "error is larger (the beam's response changes its phase slowly with frequency). At the two points "
-        "here the table above gives the errors; read the curve as an estimate of the cycle's size, not a "
-        "prediction to a few per cent, and its thrust and power as no better than the table's errors. The "
+        "\nThe harmonic balance keeps the saturated command's odd harmonics up to the default and the beam's "
+        "exact linear response to each, and follows one mode. The simulation check of docs/model.md, section 9 "
+        "(measured there, not by this run: 12 points of cases 3, 5, 6 at 1.5 and 2 c_cr) found its sensed "
+        "amplitude within 0.4 %, its frequency within 1.3 % and its trailing-edge power within 1.2 %; the "
+        "first-harmonic describing function (harmonics=1, the onset waveform at Omega_cr) missed the amplitude "
+        "by 3-8 %, the frequency by up to 4 % and, for angle actuation, the power by factors up to 2.8 (the "
+        "nearly square command carries power in its harmonics). At the two points here the table above gives "
+        "the balance's errors. The "
         "simulated thrust and power are means over the last "
         f"{MEAN_PERIODS} periods of the stored field (`report.growth.trailing_edge`); its power agrees with "
         f"the simulation's own quadrature to {fmt(max(own), 2) if own else '—'} (relative, at most).\n")
@@ -235,9 +237,9 @@ def _verdict(rows, curves) -> str:
 
 
 def transient_frame(sim, lc, k: int, limit: float = LIMIT):
-    """One frame of the transient: the beam at sample k over the describing function's tip amplitude, and
+    """One frame of the transient: the beam at sample k over the harmonic balance's tip amplitude, and
     the sensed amplitude |s| / S against time on a log scale with the eigenvalue's growth e^{sigma tau}
-    and the describing function's X / S."""
+    and the balance's X / S."""
     fig = style.figure(7.2, 6.4)
     top, bottom = fig.subplots(2, 1)
     v = sim.displacement / limit
@@ -245,7 +247,7 @@ def transient_frame(sim, lc, k: int, limit: float = LIMIT):
     top.plot(sim.u, v[k], color=style.BRANCH_COLOURS[0], lw=3)
     for sgn in (1, -1):
         top.axhline(sgn * lc.tip_amplitude / limit, color="#808080", ls="--", lw=1.2,
-                    label="describing function's tip amplitude" if sgn > 0 else None)
+                    label="harmonic balance's tip amplitude" if sgn > 0 else None)
     top.set_xlim(0, 1)
     top.set_ylim(-vmax, vmax)
     top.set_xlabel(style.label("u", words=", position along the beam"))
@@ -260,7 +262,7 @@ def transient_frame(sim, lc, k: int, limit: float = LIMIT):
     bottom.semilogy(t[grow], lin[grow], color=style.BRANCH_COLOURS[1], ls=":",
                     label=rf"linear growth $e^{{\sigma\tau}}$ of the least stable mode, $\sigma$ = {fmt(sigma, 3)}")
     bottom.axhline(lc.amplitude_sensed / limit, color="#808080", ls="--", lw=1.2,
-                   label=r"describing function's amplitude $X/S$")
+                   label=r"harmonic balance's amplitude $X/S$")
     bottom.set_ylim(0.5 * s[0], 3 * max(s.max(), lc.amplitude_sensed / limit))
     bottom.set_xlim(t[0], t[-1])
     bottom.set_xlabel(r"$\tau$, time" + style.ND)
@@ -301,14 +303,16 @@ def section_growth(rep: Report, quick: bool, beta: float = solver.BETA_REF, time
         "The study stops at the onset. With an actuator that saturates (a motor's torque, a servo's angle: "
         "the command h = S sat(c s / S) of docs/model.md, section 9), the oscillation past c_cr grows until "
         "the saturated command's effective gain falls back to c_cr and settles on a limit cycle. The "
-        "**describing function** (`solver.limit_cycle`) predicts it from the onset waveform: "
-        "c N(|c| X / S) = c_cr at Omega_cr. The **simulation** (`solver.simulate`, "
+        f"**harmonic balance** (`solver.limit_cycle`, odd harmonics 1..{HARMONICS}) predicts it: the sensed signal's "
+        "harmonics and the frequency at which the beam's exact linear response to the saturated command's "
+        "harmonics gives the signal back (harmonics=1 is the first-harmonic describing function, "
+        "c N(|c| X / S) = c_cr at Omega_cr). The **simulation** (`solver.simulate`, "
         "the beam in time with the saturated law, from its least stable mode) measures it. Computed at "
         f"S = {fmt(LIMIT)} (a root curvature of {fmt(LIMIT)} / L for moment actuation, an angle of "
         f"{fmt(LIMIT)} rad for angle actuation); the saturated linear beam is homogeneous in S, so amplitudes "
         "are shown per unit S and thrust and power per unit S^2. Points: "
         + ", ".join(f"case {n} ({solver.CASES[n].key}) at gamma = {fmt(g)}, u_e = {fmt(u)}" for n, g, u in POINTS)
-        + " (Table 4's point 1). The describing function's curve has "
+        + " (Table 4's point 1). The harmonic balance's curve has "
         f"{len(CURVE)} ratios in (1, 3]; the simulations run at c/c_cr = "
         + ", ".join(fmt(r) for r in (QUICK_RATIOS if quick else RATIOS))
         + (" (quick mode: one ratio)" if quick else "")
@@ -320,12 +324,12 @@ def section_growth(rep: Report, quick: bool, beta: float = solver.BETA_REF, time
                      lc.power_te, lc.eta_te, lc.second_mode, lc.limit)
                     for n, lcs in curves.items() for r, lc in zip(CURVE, lcs)])
     rep.figure(lambda: growth_figure(curves, rows), "growth",
-               "The limit cycle against c/c_cr: describing function (line) and simulation (points), per unit "
+               f"The limit cycle against c/c_cr: {METHOD} (line) and simulation (points), per unit "
                "limit S (thrust per S^2)", svg=True, data=name)
-    header = ["case", "c/c_cr", "t_end", "settled"] + [f"{show}: DF / sim (DF error)" for _, _, show in QUANTITIES]
+    header = ["case", "c/c_cr", "t_end", "settled"] + [f"{show}: HB / sim (HB error)" for _, _, show in QUANTITIES]
     cols = ["case", "mechanism", "gamma", "u_e", "limit", "c_ratio", "c", "c_cr", "second_mode", "truncation_sensitive",
             "t_end", "settled", "success"]
-    csv_cols = cols + [f"{p}_{key}" for _, key, _ in QUANTITIES for p in ("df", "sim", "error")] + \
+    csv_cols = cols + [f"{p}_{key}" for _, key, _ in QUANTITIES for p in ("hb", "sim", "error")] + \
         ["simulate_power_te", "power_actuator"]
     rep.table("growth.csv", header,
               [(r["case"], r["c_ratio"], r["t_end"], r["settled"], *(_cell(r, key, LIMIT) for _, key, _ in QUANTITIES))

@@ -1,7 +1,7 @@
 """The report's section "Beyond the study: how large it grows" (report/growth.py), in quick mode.
 
-Provenance: the describing function's rows against solver.limit_cycle called afresh and against its
-defining equation c N(|c| X / S) = c_cr with the analytic bounds S / |c| <= X < 4 S / (pi |c_cr|); the
+Provenance: the harmonic balance's rows against solver.limit_cycle called afresh and against the bound
+X >= S / |c| of any cycle (below it the law is linear at |c| > |c_cr| and grows); the
 simulated rows against solver.simulate called afresh; the trailing-edge means against the waveform's
 closed forms (docs/model.md section 6) on a harmonic motion; the per-unit-S display against two
 simulations at limits 100 times apart.
@@ -59,9 +59,8 @@ def test_curve_rows_are_limit_cycles(section):
     assert len(rows) == len(growth.POINTS) * len(growth.CURVE)
     where = {n: (g, u) for n, g, u in growth.POINTS}
     for r in rows:
-        c, c_cr, X, S = float(r["c"]), float(r["c_cr"]), float(r["amplitude_sensed"]), float(r["limit"])
-        assert c * solver.describing_function(abs(c) * X / S) == pytest.approx(c_cr, rel=1e-10)
-        assert S / abs(c) <= X < 4 * S / (math.pi * abs(c_cr))
+        c, X, S = float(r["c"]), float(r["amplitude_sensed"]), float(r["limit"])
+        assert S / abs(c) <= X
     for r in rows[::37]:                          # a few, both cases: solver.limit_cycle afresh
         n = int(r["case"])
         lc = solver.limit_cycle(solver.CASES[n], *where[n], limit=growth.LIMIT, c_ratio=float(r["c_ratio"]))
@@ -75,13 +74,13 @@ def test_table_rows_are_computed(section):
     for r in _csv(out, "growth.csv"):
         n, ratio = int(r["case"]), float(r["c_ratio"])
         lc = solver.limit_cycle(solver.CASES[n], *where[n], limit=growth.LIMIT, c_ratio=ratio)
-        assert float(r["df_amplitude_sensed"]) == pytest.approx(lc.amplitude_sensed, rel=1e-12)
-        assert float(r["df_tip_amplitude"]) == pytest.approx(lc.tip_amplitude, rel=1e-12)
-        assert float(r["df_thrust_te"]) == pytest.approx(lc.thrust_te, rel=1e-12)
-        assert float(r["df_frequency"]) == pytest.approx(lc.omega, rel=1e-12)
+        assert float(r["hb_amplitude_sensed"]) == pytest.approx(lc.amplitude_sensed, rel=1e-12)
+        assert float(r["hb_tip_amplitude"]) == pytest.approx(lc.tip_amplitude, rel=1e-12)
+        assert float(r["hb_thrust_te"]) == pytest.approx(lc.thrust_te, rel=1e-12)
+        assert float(r["hb_frequency"]) == pytest.approx(lc.omega, rel=1e-12)
         assert r["settled"] == "1" and r["success"] == "1"
         for _, key, _ in growth.QUANTITIES:
-            assert float(r[f"error_{key}"]) == pytest.approx(float(r[f"df_{key}"]) / float(r[f"sim_{key}"]) - 1,
+            assert float(r[f"error_{key}"]) == pytest.approx(float(r[f"hb_{key}"]) / float(r[f"sim_{key}"]) - 1,
                                                              rel=1e-12, abs=1e-15), key
         # the trailing edge's power from the stored field against the simulation's own quadrature
         assert float(r["sim_power_te"]) == pytest.approx(float(r["simulate_power_te"]), rel=1e-3)
