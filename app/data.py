@@ -456,5 +456,5 @@ def simulate_at(p: Point, c: float, limit: float | None, t_end: float | None = N
 
 
 def limit_cycle_at(p: Point, c: float, limit: float):
-    """The describing function's LimitCycle of p at gain c and saturation level limit: solver.limit_cycle."""
+    """The harmonic balance's LimitCycle of p at gain c and saturation level limit: solver.limit_cycle."""
     return solver.limit_cycle(p.mechanism, p.gamma, p.u_e, limit, c=c, beta=p.beta, end=p.end)

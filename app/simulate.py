@@ -4,7 +4,7 @@ At c = c_ratio c_cr, with the command saturated at the actuator limit S (none: t
 the beam is simulated from its least stable mode (solver.simulate, through app.data's
 `compute_simulation`, memoised by point, c_ratio and limit) as a background run with progress
 and cancel (app.jobs).  The figure shows the tip displacement and the command against time with
-the envelope e^{sigma tau} of the linear eigenvalue and, with a limit, the describing function's
+the envelope e^{sigma tau} of the linear eigenvalue and, with a limit, the harmonic balance's
 limit-cycle amplitude (solver.limit_cycle); a time slider (and play) shows the simulated beam at
 that time in the 3D view (app.beam3d.Shape).
 
@@ -94,7 +94,7 @@ def _pm(t0: float, t1: float, a: float) -> dict:
 
 def time_figure(sim: solver.Simulation, lc: solver.LimitCycle | None) -> dict:
     """The tip displacement v(1, tau) and the command h(tau) against tau, with the envelope
-    e^{sigma tau} of the least stable eigenvalue, the describing function's tip amplitude (lc,
+    e^{sigma tau} of the least stable eigenvalue, the harmonic balance's tip amplitude (lc,
     where it predicts a cycle) and the actuator limit +-S."""
     t = np.asarray(sim.time, dtype=float)
     tip, command = np.asarray(sim.displacement, float)[:, -1], np.asarray(sim.command, float)
@@ -115,7 +115,7 @@ def time_figure(sim: solver.Simulation, lc: solver.LimitCycle | None) -> dict:
                          hoverinfo="skip"))
     if lc is not None and lc.exists:
         data.append(dict(type="scatter", **_pm(t0, t1, lc.tip_amplitude), mode="lines",
-                         name=f"±limit cycle (describing function): {lc.tip_amplitude:.4g}",
+                         name=f"±limit cycle (harmonic balance): {lc.tip_amplitude:.4g}",
                          line=line(COLOURS["df"], "dot", 2), xaxis="x", yaxis="y", legendrank=3))
     data.append(dict(type="scatter", x=typed(t, "f8"), y=typed(command, "f8"), mode="lines",
                      name="h(τ): command", line=line(COLOURS["command"]), xaxis="x", yaxis="y2", legendrank=4))
@@ -138,7 +138,7 @@ def time_figure(sim: solver.Simulation, lc: solver.LimitCycle | None) -> dict:
 
 def status_lines(got: dict, sel: Selection) -> list:
     """The card's status: the gain, the fitted growth rate and frequency, whether the run
-    settled, the eigenvalue's and the describing function's prediction, or why there is none
+    settled, the eigenvalue's and the harmonic balance's prediction, or why there is none
     (a failed run or fit: its message, never its numbers)."""
     if got.get("message"):
         return [html.Div(got["message"], className="warn")]
@@ -167,7 +167,7 @@ def status_lines(got: dict, sel: Selection) -> list:
         if lc.exists:
             ratio = (f" (simulated / predicted: {sim.tip_amplitude / lc.tip_amplitude:.3g})"
                      if sim.settled and sim.tip_amplitude else "")
-            lines.append(html.Div(f"describing function: tip amplitude {lc.tip_amplitude:.4g} L at Ω = {lc.omega:.4g}"
+            lines.append(html.Div(f"harmonic balance: tip amplitude {lc.tip_amplitude:.4g} L at Ω = {lc.omega:.4g}"
                                   f"{ratio}"))
         if lc.message:
             lines.append(html.Div(f"limit cycle: {lc.message}", className="warn"))

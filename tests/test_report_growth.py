@@ -98,9 +98,11 @@ def test_simulated_row_is_solver_simulate_s(section):
 
 
 def test_errors_are_what_the_table_and_text_say(section):
-    """Each Markdown cell shows the CSV's error; the text's per-case line gives the same; the describing
-    function underestimates the sensed amplitude at both points (docs/model.md section 9: it does at all
-    12 points of its check), by less than 15 % here (case 3 at (0.85, 5): 12 % at 2 c_cr there)."""
+    """Each Markdown cell shows the CSV's error; the text's per-case line gives the same; the harmonic
+    balance meets the simulated sensed amplitude within 2 % and frequency within 0.1 % at both points
+    (docs/model.md section 9: within 0.4 % and 1.3 % at the 12 points of its check; measured here -0.05 %
+    for case 3 and -1.2 % for case 6 at Table 4's point 1, whose cycle at Omega = 193 the simulation's
+    default grid resolves less well: with degree 24 and rtol 1e-6 the error is +0.3 %)."""
     out = section[0]
     md = (out / "REPORT.md").read_text()
     for r in _csv(out, "growth.csv"):
@@ -111,7 +113,7 @@ def test_errors_are_what_the_table_and_text_say(section):
             assert cell in line
         text = next(ln for ln in md.splitlines() if ln.startswith(f"- **Case {r['case']}**"))
         assert f"sensed amplitude {growth._pct(float(r['error_amplitude_sensed']))}" in text
-        assert -0.15 < float(r["error_amplitude_sensed"]) < 0
+        assert abs(float(r["error_amplitude_sensed"])) < 0.02 and abs(float(r["error_frequency"])) < 1e-3
 
 
 def test_trailing_edge_means_of_a_harmonic_motion_are_the_waveforms():

@@ -2,7 +2,7 @@
 
 The card's data must be solver.simulate and solver.limit_cycle called directly at the same
 point (the memo and the codec in between change no number); its figure draws those arrays,
-the envelope of the least stable eigenvalue and the describing function's amplitude.
+the envelope of the least stable eigenvalue and the harmonic balance's amplitude.
 """
 from __future__ import annotations
 
@@ -100,8 +100,9 @@ def test_card_data_equal_the_solver_called_directly(data, card):
     assert sim.success and sim.settled  # 2 c_cr with a limit: a limit cycle (docs/model.md section 9)
     dlc = solver.limit_cycle(CASE3, 0.85, 5.0, 0.1, c_ratio=2.0)
     assert lc == dlc
-    # the simulated cycle is the describing function's within the tolerance of the issue's checks
-    assert sim.tip_amplitude == pytest.approx(lc.tip_amplitude, rel=0.25)
+    # the simulated cycle is the harmonic balance's within the tolerance of the issue's checks (5 %;
+    # the first-harmonic describing function misses this point's tip amplitude by 20 %)
+    assert sim.tip_amplitude == pytest.approx(lc.tip_amplitude, rel=0.05)
 
 
 def test_below_c_cr_the_card_says_the_motion_decays(data):
@@ -113,10 +114,10 @@ def test_below_c_cr_the_card_says_the_motion_decays(data):
     text = str(simulate.status_lines(got, sel))
     assert "decays" in text and "decaying" in text
     fig = simulate.time_figure(sim, lc)
-    assert not any("describing function" in t["name"] for t in fig["data"])  # no cycle: no line
+    assert not any("harmonic balance" in t["name"] for t in fig["data"])  # no cycle: no line
 
 
-def test_figure_draws_the_run_the_envelope_and_the_describing_function(card):
+def test_figure_draws_the_run_the_envelope_and_the_harmonic_balance(card):
     sel, got = card
     sim, lc = simulate.records(got)
     fig = simulate.time_figure(sim, lc)
@@ -124,7 +125,7 @@ def test_figure_draws_the_run_the_envelope_and_the_describing_function(card):
     tip = untyped(by["v(1, τ)"]["y"])
     np.testing.assert_array_equal(tip, sim.displacement[:, -1])
     np.testing.assert_array_equal(untyped(by["h(τ)"]["y"]), sim.command)
-    df = next(t for t in fig["data"] if t["name"].startswith("±limit cycle (describing function)"))
+    df = next(t for t in fig["data"] if t["name"].startswith("±limit cycle (harmonic balance)"))
     assert df["y"] == [lc.tip_amplitude, lc.tip_amplitude, None, -lc.tip_amplitude, -lc.tip_amplitude]
     lim = next(t for t in fig["data"] if t["name"].startswith("±S"))
     assert lim["y"][0] == 0.1

@@ -1,7 +1,7 @@
 """The simulate card in a real Chromium (app/simulate.py; issue 30, item 3).
 
 A link with c_ratio and limit runs the simulation as a background run (progress bar, then the
-time figure with the eigenvalue's envelope and the describing function's line, and the status
+time figure with the eigenvalue's envelope and the harmonic balance's line, and the status
 line); Cancel stops a run (nothing filed again) and Run starts it again; a bad limit in the URL
 gives a message and the linear law.  The numbers on the page are compared with the solver
 called directly (solver.limit_cycle, solver.critical).
@@ -102,12 +102,12 @@ def test_a_link_runs_the_simulation_and_draws_it(page_server, make_driver):
     assert any(n.startswith("±A<sub>0</sub> e<sup>στ</sup>") for n in names), names
     assert any(n.startswith("±S: actuator limit 0.1") for n in names), names
     lc = solver.limit_cycle(solver.CASES[3], 0.85, 5.0, 0.1, c_ratio=2.0)
-    df = next(t for t in _traces(d) if t["name"].startswith("±limit cycle (describing function)"))
+    df = next(t for t in _traces(d) if t["name"].startswith("±limit cycle (harmonic balance)"))
     assert df["y"][0] == pytest.approx(lc.tip_amplitude, rel=1e-12) and df["y"][3] == pytest.approx(-lc.tip_amplitude)
     status = text(d, "simulate-status")
     cp = solver.critical(solver.CASES[3], 0.85, 5.0)
     assert f"c = 2 c_cr = {2 * cp.c_cr:.6g}" in status, status
-    assert "settled on a cycle" in status and f"describing function: tip amplitude {lc.tip_amplitude:.4g} L" in status
+    assert "settled on a cycle" in status and f"harmonic balance: tip amplitude {lc.tip_amplitude:.4g} L" in status
     assert d.execute_script("return document.querySelector('#simulate-c-ratio input').value") == "2"
     assert d.find_element(By.ID, "simulate-limit").get_attribute("value") == "0.1"
     # the transient's last frame is shown in the 3D view, and the slider moves it
