@@ -194,7 +194,7 @@ FIGURE_NOTES = """Each of the study's figures and where it is here; all were loo
 - Video1.mp4, Video2.mp4: `video1_case6.mp4`, `video2_ue6p9.mp4` (not in quick mode).
 - Beyond the study: `eta_vs_psf`, `positive_thrust`, `finding_island_case4`, `orders_of_magnitude`, `propulsion`;
   a fin at the free end (section 12): `fin_maps_case3`, `fin_maps_case6` (Omega_cr and abs(c_cr) at phi = 0, 0.5
-  and -3) and `fin_best_waveforms`; how large it grows (section 13): `growth` (the describing function against
+  and -3) and `fin_best_waveforms`; how large it grows (section 13): `growth` (the harmonic balance against
   simulations) and `growth_transient_case3.mp4` (not in quick mode).
 """
 #: measured full `--recompute` (cold cache, 2 workers; see README)

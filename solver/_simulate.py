@@ -243,7 +243,7 @@ class Simulation:
     See Also
     --------
     simulate : computes it.
-    limit_cycle : the describing function's prediction of the settled cycle.
+    limit_cycle : the harmonic balance's prediction of the settled cycle.
 
     Examples
     --------
