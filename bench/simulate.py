@@ -1,11 +1,12 @@
-"""Benchmark: a 20-period saturated simulation and a describing-function limit cycle.
+"""Benchmark: a 20-period saturated simulation and a limit cycle by harmonic balance.
 
 python bench/simulate.py [--repeat N] [--json]
-Prints the wall time (s) of solver.simulate over 20 periods of the limit cycle (case 3 at
+Prints the wall time (s) of solver.simulate over 20 periods 2 pi / Omega_cr (case 3 at
 gamma = 0.85, u_e = 5, c = 2 c_cr, S = 1, from the limit: disturbance 1, default degree and
 tolerance 1e-4, and with 1e-5 for comparison; target <= 5 s on one core) and
-of solver.limit_cycle at the same point (median of
---repeat calls after a first, warm one; target <= 50 ms), with the settings used.
+of solver.limit_cycle at the same point (its default harmonic balance, median of --repeat calls
+after a first, warm one; target <= 50 ms; and the first-harmonic describing function,
+harmonics=1, for comparison), with the settings used.
 """
 from __future__ import annotations
 
@@ -31,12 +32,15 @@ def main(argv=None):
     a = p.parse_args(argv)
     mech, gamma, u_e = POINT
     solver.limit_cycle(mech, gamma, u_e, 1.0, c_ratio=2.0)  # compiled kernels and c = 0 spectra loaded
-    lc_times = []
+    lc_times, df_times = [], []
     for _ in range(a.repeat):
-        t = time.perf_counter()
-        lc = solver.limit_cycle(mech, gamma, u_e, 1.0, c_ratio=2.0)
-        lc_times.append(time.perf_counter() - t)
-    t_end = 20 * 2 * math.pi / lc.omega
+        for times, harmonics in ((df_times, 1), (lc_times, None)):
+            t = time.perf_counter()
+            got = solver.limit_cycle(mech, gamma, u_e, 1.0, c_ratio=2.0,
+                                     **({} if harmonics is None else {"harmonics": harmonics}))
+            times.append(time.perf_counter() - t)
+            lc, df = (got, df) if harmonics is None else (None, got)
+    t_end = 20 * 2 * math.pi / df.omega  # 20 periods 2 pi / Omega_cr, as before the balance (comparable runs)
     out = {"point": f"case 3, gamma {gamma}, u_e {u_e}, c = 2 c_cr, S = 1", "simulate_periods": 20,
            "simulate_target_s": 5.0}
     for key, rtol in (("", 1e-4), ("_rtol_1e-5", 1e-5)):  # the default tolerance, and 10x tighter
@@ -47,7 +51,8 @@ def main(argv=None):
             sims.append(time.perf_counter() - t)
         out.update({f"simulate{key}_s": float(np.median(sims)), f"simulate{key}_amplitude_sensed": sim.amplitude_sensed})
     out.update(simulate_degree=sim.degree, simulate_switches=sim.switches,
-               limit_cycle_ms=1e3 * float(np.median(lc_times)), limit_cycle_target_ms=50.0)
+               limit_cycle_ms=1e3 * float(np.median(lc_times)), limit_cycle_harmonics=lc.harmonics,
+               limit_cycle_df_ms=1e3 * float(np.median(df_times)), limit_cycle_target_ms=50.0)
     if a.json:
         print(json.dumps(out))
     else:

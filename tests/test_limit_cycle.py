@@ -174,9 +174,26 @@ def test_second_mode_flag_and_the_simulation_that_takes_it():
 
 
 #: issue 30's check: (case, gamma, u_e, c / c_cr); not truncation-sensitive, no second mode
-#: flagged.  Simulated (degree 16, rtol 1e-4, S = 1) against the harmonic balance (default K = 25)
-#: and against the first-harmonic describing function (K = 1): sensed amplitude, frequency,
-#: trailing-edge power, sim / prediction - 1 (HB_TABLE_PLACEHOLDER)
+#: flagged.  Simulated (degree 16, rtol 1e-4, S = 1, simulate's default t_end) against the harmonic
+#: balance (default K = 25) and against the first-harmonic describing function (K = 1): sensed
+#: amplitude, frequency, trailing-edge power, as simulated / predicted - 1:
+#:                         harmonic balance (K = 25)       describing function (K = 1)
+#:   case 3 (1.0, 7)  1.5:  -0.00 %  +0.04 %  -0.01 %       +3.82 %  -2.46 %   +8.8 %
+#:                    2.0:  -0.01 %  +0.01 %  +0.01 %       +6.55 %  -4.24 %  +12.9 %
+#:   case 5 (0.7, 4)  1.5:  +0.01 %  +0.00 %  +0.02 %       +4.21 %  +1.24 %   +8.8 %
+#:                    2.0:  -0.01 %  +0.00 %  +0.01 %       +6.65 %  +2.38 %  +21.2 %
+#:   case 5 (1.0, 2)  1.5:  -0.01 %  +0.00 %  +0.00 %       +2.87 %  -0.56 %   -0.7 %
+#:                    2.0:  +0.01 %  +0.00 %  +0.01 %       +4.76 %  -0.97 %   +0.8 %
+#:   case 6 (1.0, 12) 1.5:  -0.01 %  +1.30 %  +0.54 %       +3.67 %  +0.94 %    +98 %
+#:                    2.0:  -0.00 %  +0.24 %  +1.18 %       +4.68 %  -0.31 %   +182 %
+#:   case 6 (0.7, 10) 1.5:  +0.31 %  +0.04 %  +1.02 %       +3.01 %  +0.77 %  +11.7 %
+#:                    2.0:  -0.16 %  +0.03 %  +0.66 %       +7.81 %  +1.80 %  +26.5 %
+#:   case 6 (0.8, 7)  1.5:  +0.07 %  +0.00 %  +0.13 %       +3.04 %  +0.44 %   +3.4 %
+#:                    2.0:  -0.33 %  +0.00 %  -0.29 %       +6.43 %  +0.93 %  +12.9 %
+#: Case 6 at (1.0, 12): the simulated frequency's fit (extrema after t_end / 2) still holds some of
+#: the transient; runs three times longer (fit over the last 20 %) give -0.0001 % and -0.0003 %
+#: against the balance.  The power with angle actuation converges slowly in K (+0.6 % at K = 63
+#: for case 6 at (1.0, 12), 2.0).
 DF_POINTS = [(3, 1.0, 7.0, 1.5), (3, 1.0, 7.0, 2.0), (5, 0.7, 4.0, 1.5), (5, 0.7, 4.0, 2.0), (5, 1.0, 2.0, 1.5),
              (5, 1.0, 2.0, 2.0), (6, 1.0, 12.0, 1.5), (6, 1.0, 12.0, 2.0), (6, 0.7, 10.0, 1.5), (6, 0.7, 10.0, 2.0),
              (6, 0.8, 7.0, 1.5), (6, 0.8, 7.0, 2.0)]
