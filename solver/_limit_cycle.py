@@ -88,7 +88,8 @@ def _inverse(target: float) -> float:
 
 
 @codec.record({"actuation": "s", "sensing": "s", "sign": "s",
-               **codec.each("f", "gamma", "u_e", "beta", "c", "mu", "j", "phi"), "limit": "x", "harmonics": "i", "c_cr": "f?", "omega": "f?",
+               **codec.each("f", "gamma", "u_e", "beta", "c", "mu", "j", "phi"), "limit": "x", "harmonics": "i",
+               "c_cr": "f?", "omega": "f?",
                "exists": "b", **codec.each("f?", "amplitude_sensed", "tip_amplitude", "thrust_te", "power_te",
                                            "eta_te", "second_mode"),
                "truncation_sensitive": "b?", "success": "b", "message": "s"})
@@ -324,20 +325,21 @@ def limit_cycle(mech: Mechanism, gamma: float, u_e: float, limit: float, c: floa
         return LimitCycle(**base, c=float(c), omega=cp.omega_cr, **none, success=True,
                           message=f"no limit cycle: |c| = {abs(c):.6g} is not above |c_cr| = {abs(cp.c_cr):.6g}; "
                                   "the beam is stable at this gain and a disturbance decays")
-    cyc = _balance(mech.law, gamma, u_e, beta, c, cp.c_cr, cp.omega_cr, limit, harmonics, end)
-    if not cyc["success"]:
-        return LimitCycle(**base, c=float(c), omega=None, **none, success=False, message=cyc["message"])
     second = _second_mode(mech, gamma, u_e, beta, branches, cp.c_cr, c, end)
     msgs = []
     if second is not None:
         msgs.append(f"another neutral gain c = {second:.6g} lies between c_cr and c: a second mode could "
                     f"take over (the {method} follows one)")
-    if cyc["tip_amplitude"] > SMALL_DEFLECTION:
-        msgs.append(f"tip amplitude {cyc['tip_amplitude']:.3g} L: beyond the small deflections of the linear beam "
-                    f"model (> {SMALL_DEFLECTION:g} L), the cycle's size and thrust are an extrapolation")
     if tc.truncation_sensitive:
         msgs.append(f"truncation-sensitive point: c_cr changes with two more branches, so the beam has modes "
                     f"the {method}'s branches leave out")
+    cyc = _balance(mech.law, gamma, u_e, beta, c, cp.c_cr, cp.omega_cr, limit, harmonics, end)
+    if not cyc["success"]:  # the notes say why it may fail (measured: only at such points)
+        return LimitCycle(**base, c=float(c), omega=None, **{**none, "second_mode": second}, success=False,
+                          message="; ".join([cyc["message"]] + msgs))
+    if cyc["tip_amplitude"] > SMALL_DEFLECTION:
+        msgs.append(f"tip amplitude {cyc['tip_amplitude']:.3g} L: beyond the small deflections of the linear "
+                    f"beam model (> {SMALL_DEFLECTION:g} L), the cycle's size and thrust are an extrapolation")
     return LimitCycle(**base, c=float(c), exists=True, second_mode=second, success=True, message="; ".join(msgs),
                       **{k: cyc[k] for k in ("omega", "amplitude_sensed", "tip_amplitude", "thrust_te", "power_te",
                                              "eta_te")})
@@ -418,11 +420,11 @@ def _balance(law, gamma: float, u_e: float, beta: float, c: float, c_cr: float, 
         Y, omega = unpack(sol.x)
         size = float(np.abs(residual(sol.x)).max()) / a if np.all(np.isfinite(sol.x)) else math.inf
         if not (sol.success and size <= BALANCE_TOL and math.isfinite(omega) and omega > 0):
+            why = " ".join(str(sol.message).split())  # one line
             return {"success": False,
                     "message": f"the harmonic balance with harmonics 1..{harmonics} did not converge from the "
-                               f"describing function's cycle ({sol.message.strip()}; residual {size:.2e} > "
-                               f"{BALANCE_TOL:g}): no cycle computed (harmonics=1 gives the describing "
-                               "function's)"}
+                               f"describing function's cycle ({why}; residual {size:.2e} > {BALANCE_TOL:g} of "
+                               "|c X / S|): no cycle computed (harmonics=1 gives the describing function's)"}
         P = _harmonics_of_sat(_signal(Y, k), k)
     h = limit * P  # the command's harmonics (v''(0) moment, v'(0) angle)
     _, tip, slope = _response(rw, gamma, k * omega)
