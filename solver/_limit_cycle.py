@@ -18,9 +18,10 @@ harmonic is c N(|c| X / S) X cos(Omega tau),
 decreasing from 1 to 0, and the cycle is neutral where c N = c_cr: at the critical frequency
 Omega_cr with the onset waveform, X = a S / |c| where N(a) = c_cr / c. It exists for
 |c| > |c_cr| (same sign) at a flutter point. The higher harmonics of the nearly square command
-pass through the beam more than that assumes (by 2-14 % in amplitude and up to 10 % in frequency
-at c = 2 c_cr; the table in tests/test_limit_cycle.py); the default K = 25 meets the simulation
-within 0.4 % and 1.3 %. The cycle scales with S: amplitudes as S, thrust and power as S^2.
+pass through the beam more than that assumes: against the simulation at c = 2 c_cr its sensed
+amplitude is 5-14 % too small and its frequency up to 10 % off, where the default K = 25 is
+within 0.4 % and 1.3 % (tests/test_limit_cycle.py). The cycle scales with S: amplitudes as S,
+thrust and power as S^2.
 """
 from __future__ import annotations
 

@@ -84,6 +84,19 @@ def test_the_balance_converges_in_the_harmonics(case, gamma, u_e, ratio):
     assert abs(one.amplitude_sensed / lc.amplitude_sensed - 1) > 0.02
 
 
+def test_the_peak_of_a_sum_of_harmonics():
+    """_peak (the largest sample of a period, refined by Newton) against brute force on 400001 points
+    (whose own error is ~2e-8 here), on random coefficients falling off as 1 / k^0.5..2."""
+    from solver._limit_cycle import _peak
+    rng, k = np.random.default_rng(0), np.arange(1, 26, 2)
+    th = np.linspace(0, 2 * math.pi, 400001)
+    for _ in range(20):
+        coef = (rng.normal(size=len(k)) + 1j * rng.normal(size=len(k))) / k ** rng.uniform(0.5, 2)
+        brute = np.abs((coef[:, None] * np.exp(1j * np.outer(k, th))).real.sum(0)).max()
+        assert _peak(coef, k) == pytest.approx(brute, rel=1e-7)
+    assert _peak(np.array([3 - 4j]), k[:1]) == 5.0
+
+
 @pytest.mark.parametrize("harmonics", [0, -1, 2, 4, 65, 2.5, True, "3", None])
 def test_bad_harmonics_is_refused(harmonics):
     with pytest.raises(ValueError, match=r"harmonics must be an odd integer in 1\.\.63"):
