@@ -1,7 +1,7 @@
 """The report's section "Beyond the study: how large it grows" (report/growth.py), in quick mode.
 
-Provenance: the describing function's rows against solver.limit_cycle called afresh and against its
-defining equation c N(|c| X / S) = c_cr with the analytic bounds S / |c| <= X < 4 S / (pi |c_cr|); the
+Provenance: the harmonic balance's rows against solver.limit_cycle called afresh and against the bound
+X >= S / |c| of any cycle (below it the law is linear at |c| > |c_cr| and grows); the
 simulated rows against solver.simulate called afresh; the trailing-edge means against the waveform's
 closed forms (docs/model.md section 6) on a harmonic motion; the per-unit-S display against two
 simulations at limits 100 times apart.
@@ -59,9 +59,8 @@ def test_curve_rows_are_limit_cycles(section):
     assert len(rows) == len(growth.POINTS) * len(growth.CURVE)
     where = {n: (g, u) for n, g, u in growth.POINTS}
     for r in rows:
-        c, c_cr, X, S = float(r["c"]), float(r["c_cr"]), float(r["amplitude_sensed"]), float(r["limit"])
-        assert c * solver.describing_function(abs(c) * X / S) == pytest.approx(c_cr, rel=1e-10)
-        assert S / abs(c) <= X < 4 * S / (math.pi * abs(c_cr))
+        c, X, S = float(r["c"]), float(r["amplitude_sensed"]), float(r["limit"])
+        assert S / abs(c) <= X
     for r in rows[::37]:                          # a few, both cases: solver.limit_cycle afresh
         n = int(r["case"])
         lc = solver.limit_cycle(solver.CASES[n], *where[n], limit=growth.LIMIT, c_ratio=float(r["c_ratio"]))
@@ -75,13 +74,13 @@ def test_table_rows_are_computed(section):
     for r in _csv(out, "growth.csv"):
         n, ratio = int(r["case"]), float(r["c_ratio"])
         lc = solver.limit_cycle(solver.CASES[n], *where[n], limit=growth.LIMIT, c_ratio=ratio)
-        assert float(r["df_amplitude_sensed"]) == pytest.approx(lc.amplitude_sensed, rel=1e-12)
-        assert float(r["df_tip_amplitude"]) == pytest.approx(lc.tip_amplitude, rel=1e-12)
-        assert float(r["df_thrust_te"]) == pytest.approx(lc.thrust_te, rel=1e-12)
-        assert float(r["df_frequency"]) == pytest.approx(lc.omega, rel=1e-12)
+        assert float(r["hb_amplitude_sensed"]) == pytest.approx(lc.amplitude_sensed, rel=1e-12)
+        assert float(r["hb_tip_amplitude"]) == pytest.approx(lc.tip_amplitude, rel=1e-12)
+        assert float(r["hb_thrust_te"]) == pytest.approx(lc.thrust_te, rel=1e-12)
+        assert float(r["hb_frequency"]) == pytest.approx(lc.omega, rel=1e-12)
         assert r["settled"] == "1" and r["success"] == "1"
         for _, key, _ in growth.QUANTITIES:
-            assert float(r[f"error_{key}"]) == pytest.approx(float(r[f"df_{key}"]) / float(r[f"sim_{key}"]) - 1,
+            assert float(r[f"error_{key}"]) == pytest.approx(float(r[f"hb_{key}"]) / float(r[f"sim_{key}"]) - 1,
                                                              rel=1e-12, abs=1e-15), key
         # the trailing edge's power from the stored field against the simulation's own quadrature
         assert float(r["sim_power_te"]) == pytest.approx(float(r["simulate_power_te"]), rel=1e-3)
@@ -99,9 +98,11 @@ def test_simulated_row_is_solver_simulate_s(section):
 
 
 def test_errors_are_what_the_table_and_text_say(section):
-    """Each Markdown cell shows the CSV's error; the text's per-case line gives the same; the describing
-    function underestimates the sensed amplitude at both points (docs/model.md section 9: it does at all
-    12 points of its check), by less than 15 % here (case 3 at (0.85, 5): 12 % at 2 c_cr there)."""
+    """Each Markdown cell shows the CSV's error; the text's per-case line gives the same; the harmonic
+    balance meets the simulated sensed amplitude within 2 % and frequency within 0.1 % at both points
+    (docs/model.md section 9: within 0.4 % and 1.3 % at the 12 points of its check; measured here -0.05 %
+    for case 3 and -1.2 % for case 6 at Table 4's point 1, whose cycle at Omega = 193 the simulation's
+    default grid resolves less well: with degree 24 and rtol 1e-6 the error is +0.3 %)."""
     out = section[0]
     md = (out / "REPORT.md").read_text()
     for r in _csv(out, "growth.csv"):
@@ -112,7 +113,7 @@ def test_errors_are_what_the_table_and_text_say(section):
             assert cell in line
         text = next(ln for ln in md.splitlines() if ln.startswith(f"- **Case {r['case']}**"))
         assert f"sensed amplitude {growth._pct(float(r['error_amplitude_sensed']))}" in text
-        assert -0.15 < float(r["error_amplitude_sensed"]) < 0
+        assert abs(float(r["error_amplitude_sensed"])) < 0.02 and abs(float(r["error_frequency"])) < 1e-3
 
 
 def test_trailing_edge_means_of_a_harmonic_motion_are_the_waveforms():
