@@ -255,15 +255,16 @@ class Bench:
         return t
 
     # --- the actions -------------------------------------------------------------------------
-    def first_load(self, search: str, cold: bool = False) -> tuple[float, float]:
+    def first_load(self, search: str, cold: bool = False, graphs=GRAPHS) -> tuple[float, float]:
         """(ms from navigation start until every figure is drawn, kB the page transferred); the
-        browser's cache holds the scripts of an earlier visit unless cold (emptied first)."""
+        browser's cache holds the scripts of an earlier visit unless cold (emptied first).
+        graphs: the figures the page shows (the Argand tab's graph: argand, or flow on tab=u_e)."""
         if cold:
             self.d.execute_cdp_cmd("Network.clearBrowserCache", {})
         self.d.get("about:blank")
         self.d.get(self.base + "/" + search)
         _, s = self.wait(lambda s: all(f in s["figs"] and (s["figs"][f]["title"] or s["figs"][f]["n"] > 2)
-                                       for f in GRAPHS)
+                                       for f in graphs)
                          and "branch k" in s["inspector"] and s["metrics"], "the first load", since=0)
         nav = self.d.execute_script(
             "var n = performance.getEntriesByType('navigation')[0];"
