@@ -296,6 +296,23 @@ def best_fins(beta: float, quick: bool):
     return d, best, free
 
 
+def beyond_the_grid(best: dict, beta: float, quick: bool) -> tuple[float, dict]:
+    """(phi, {mechanism key: its best candidate at phi}) one step wider than the grid (phi twice
+    the grid's widest, the same mu), for the mechanisms whose best fin is the grid's widest:
+    whether eta_te still grows there (the grid's optimum then lies on its edge, not inside it)."""
+    edge = min(FIN_GRID[quick][1])
+    at_edge = {k: c for k, c in best.items() if c.phi == edge < 0}
+    if not at_edge:
+        return 2 * edge, {}
+    d = solver.fin_search(DESIGN_U_E, beta, "eta_te", mu=tuple(sorted({c.mu for c in at_edge.values()})),
+                          phi=(2 * edge,), chord=FIN_CHORD, top=1000)
+    wider = {}
+    for c in d.candidates:   # best first
+        if c.mechanism.key in at_edge and c.mu == at_edge[c.mechanism.key].mu:
+            wider.setdefault(c.mechanism.key, c)
+    return 2 * edge, wider
+
+
 def _end_of(c):
     return solver.EndBody(c.mu, c.j, c.phi)
 
@@ -353,8 +370,9 @@ def waveforms_figure(best: dict, wfs: dict):
     return fig
 
 
-def headline(best: dict, free: dict) -> str:
-    """The best fins in words: which mechanisms gain by a fin and by how much (computed from the search)."""
+def headline(best: dict, free: dict, wider: tuple[float, dict] = (0.0, {})) -> str:
+    """The best fins in words: which mechanisms gain by a fin and by how much (computed from the
+    search), and where the best is the grid's widest fin, eta_te one step wider (beyond_the_grid)."""
     moved = [(k, c, free.get(k)) for k, c in best.items() if (c.mu, c.j, c.phi) != (0.0, 0.0, 0.0)]
     kept = [k for k, c in best.items() if (c.mu, c.j, c.phi) == (0.0, 0.0, 0.0)]
     name = lambda k: _mech_name(best[k].mechanism)
@@ -364,10 +382,22 @@ def headline(best: dict, free: dict) -> str:
                      "with a design point:** " + "; ".join(
                          f"{name(k)}: mu = {fmt(c.mu)}, phi = {fmt(c.phi)}, eta_te = {fmt(c.eta_te, 3)}"
                          + (f" against {fmt(f.eta_te, 3)} with the study's end" if f is not None
-                            else " (no design point with the study's end)") for k, c, f in moved) + ".")
+                            else " (no design point with the study's end)") + _edge(c, wider) for k, c, f in moved)
+                     + ".")
     if kept:
         parts.append(f"The study's end stays the best of the grid for {', '.join(name(k) for k in kept)}.")
     return " ".join(parts)
+
+
+def _edge(c, wider: tuple[float, dict]) -> str:
+    """' (the grid's widest fin; at phi = -6: eta_te = ..., higher: ...)' for a best fin c on the
+    grid's edge (wider: beyond_the_grid's), '' for one inside it."""
+    phi, found = wider
+    w = found.get(c.mechanism.key)
+    if w is None:
+        return ""
+    trend = "higher: a wider fin does better still" if w.eta_te > c.eta_te else "lower"
+    return f" (the grid's widest fin; at phi = {fmt(phi)}: eta_te = {fmt(w.eta_te, 3)}, {trend})"
 
 
 # --- the section ---------------------------------------------------------------------------------
@@ -454,7 +484,7 @@ def section_fin(rep: Report, surf: dict, beta: float, quick: bool) -> dict:
                                "F_te (max abs f = 1)", "eta_te, study's end", "energy residual"], table,
               csv_header=["mechanism", "mu", "j", "phi", "gamma", "c_cr", "omega_cr", "mode", "eta_te", "thrust_te",
                           "eta_te_free_end", "energy_residual"])
-    rep.text(headline(best, free) + " Every candidate of the search (each fin's best point of each mechanism): "
+    rep.text(headline(best, free, beyond_the_grid(best, beta, quick)) + " Every candidate of the search (each fin's best point of each mechanism): "
              "[fin_search_candidates.csv](fin_search_candidates.csv).\n")
     rep.csv("fin_search_candidates.csv", ["mechanism", "mu", "j", "phi", "gamma", "c_cr", "omega_cr", "mode",
                                           "eta_te", "refined", "grid"],

@@ -140,3 +140,23 @@ def test_tip_mass_roots_against_a_grid_search():
     for mu in (0.0, 0.05, 0.2, 1.0, 10.0):
         np.testing.assert_allclose(fin.tip_mass_roots(mu), _tip_mass_roots(mu), rtol=1e-12)
     np.testing.assert_allclose(np.sqrt(fin.tip_mass_roots(0.0)), [1.8751, 4.6941, 7.8548, 10.9955], atol=1e-4)
+
+
+def test_a_best_fin_on_the_grids_edge_is_said_with_the_next_wider_fin(quick):
+    """A best fin that is the grid's widest (phi = its smallest) is said so in the report, with
+    eta_te at phi twice as wide for the same mu, recomputed here from that fin's critical point
+    and waveform (the grid's optimum on its edge is not the fins' optimum)."""
+    md = (quick[0] / "REPORT.md").read_text()
+    rows = [r for r in _rows(quick[0], "fin_best.csv") if r["mu"] != "no fin of the grid"]
+    edge = min(fin.FIN_GRID[True][1])
+    on_edge = [r for r in rows if float(r["phi"]) == edge]
+    assert on_edge  # the angle laws' best fin is the widest of the grid at u_e = 5
+    said = re.findall(r"at phi = (-?[\d.]+): eta_te = ([\d.]+), (higher|lower)", md)
+    assert len(said) == len(on_edge)
+    for r, (phi, eta, trend) in zip(sorted(on_edge, key=lambda r: -float(r["eta_te"])), said):
+        assert float(phi) == 2 * edge
+        m, mu = _mechanism(r["mechanism"]), float(r["mu"])
+        end = solver.EndBody(mu, mu * fin.FIN_CHORD ** 2 / 3, 2 * edge)
+        d = solver.design(fin.DESIGN_U_E, objective="eta_te", mechanisms=[m], end=end)
+        assert d.candidates and d.candidates[0].eta_te == pytest.approx(float(eta), abs=5e-4)
+        assert (trend == "higher") is (d.candidates[0].eta_te > float(r["eta_te"]))
