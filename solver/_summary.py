@@ -78,12 +78,14 @@ def _verdict(d) -> list[str]:
              f"Omega = {num(d['omega_cr'])}, mode {d['mode']})")
     else:
         v = "no instability: no considered branch crosses within the gain bound"
-    lines = [v]
+    return [v] + _status(d)
+
+
+def _status(d) -> list[str]:
+    """The line of a point's message: a warning if it failed, a note if it succeeded with one."""
     if not d.get("success", True):
-        lines.append(f"warning: {d['message']}")
-    elif d.get("message"):
-        lines.append(f"note: {d['message']}")
-    return lines
+        return [f"warning: {d['message']}"]
+    return [f"note: {d['message']}"] if d.get("message") else []
 
 
 def _end_body(d) -> list[str]:
@@ -239,12 +241,7 @@ def _dimensional_point(d) -> list[str]:
                 f"{d['mode']}, {hz}); no gain is critical and no wave speed is defined")
     else:
         line = f"no instability{fin}: no considered branch crosses within the gain bound"
-    lines = [line]
-    if not d.get("success", True):
-        lines.append(f"warning: {d['message']}")
-    elif d.get("message"):
-        lines.append(f"note: {d['message']}")
-    return lines
+    return [line] + _status(d)
 
 
 @summarises("design")
