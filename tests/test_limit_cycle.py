@@ -9,8 +9,6 @@ tolerances (amplitude 5 %, frequency 2 %).
 """
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -18,6 +16,7 @@ from scipy.integrate import quad
 
 import solver
 from solver import describing_function
+from support import cli
 
 
 @pytest.mark.parametrize("a", [0.3, 1.0, 1.0001, 1.3, 2.0, 5.0, 40.0])
@@ -106,18 +105,14 @@ def test_bad_harmonics_is_refused(harmonics):
 @pytest.mark.parametrize("value, match", [("4", "harmonics must be an odd integer in 1..63"),
                                           ("0", "harmonics must be an odd integer in 1..63"),
                                           ("2.5", "argument --harmonics: invalid int value")])
-def test_cli_bad_harmonics_one_line_exit_2(capsys, value, match):
-    args = ("limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c-ratio", "2", "--limit", "1",
-            "--harmonics", value)
-    try:
-        code, _, err = _main(capsys, *args)
-    except SystemExit as stop:  # argparse's own check of the type (the parser's one-line error)
-        code, err = stop.code, capsys.readouterr().err
+def test_cli_bad_harmonics_one_line_exit_2(value, match):
+    code, _, err = cli("limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c-ratio", "2", "--limit", "1",
+                       "--harmonics", value)  # 2.5: argparse's own check of the type (the parser's one-line error)
     assert code == 2, err
     assert err.count("\n") == 1 and match in err
 
 
-def test_a_balance_that_does_not_converge_is_reported(monkeypatch, capsys):
+def test_a_balance_that_does_not_converge_is_reported(monkeypatch):
     """A failed root solve gives success False, no numbers and a one-line message that says so (scipy's
     messages can span lines); the CLI says it in one line and exits 1 (a numerical failure, not bad input).
     Measured without the patch: of 259 random cycles (60 points of each of 3 seeds, c/c_cr 1.01-6) that
@@ -135,7 +130,7 @@ def test_a_balance_that_does_not_converge_is_reported(monkeypatch, capsys):
     assert not lc.success and not lc.exists and lc.amplitude_sensed is None and lc.omega is None
     assert "did not converge" in lc.message and "harmonics=1" in lc.message and "\n" not in lc.message
     assert solver.limit_cycle(solver.CASES[3], 0.85, 5.0, limit=1.0, c_ratio=2.0, harmonics=1).success
-    code, _, err = _main(capsys, "limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c-ratio", "2",
+    code, _, err = cli("limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c-ratio", "2",
                          "--limit", "1")
     assert code == 1 and err.count("\n") == 1 and "did not converge" in err
 
@@ -248,36 +243,24 @@ def test_the_balance_with_an_end_body_meets_the_simulation():
     assert sim.tip_amplitude == pytest.approx(lc.tip_amplitude, rel=1e-3)
 
 
-def _main(capsys, *args):
-    """The command line in this process: (exit code, stdout, stderr)."""
-    from solver.__main__ import main
-    code = main(list(args))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "solver", *args], capture_output=True, text=True, timeout=300)
-
-
 BEAM = ("--length", "0.2", "--width", "0.02", "--thickness", "1e-3", "--youngs-modulus", "2e6",
         "--beam-density", "1100", "--fluid-density", "1000", "--flow-speed", "0.1")
 
 
 def test_cli_limit_cycle_json_keys_and_verify():
-    p = _cli("limit-cycle", "--case", "5", "--gamma", "1.0", "--ue", "2", "--c-ratio", "1.5", "--limit", "1",
-             "--verify", "--json")
-    assert p.returncode == 0, p.stderr
-    d = json.loads(p.stdout)
+    code, out, err = cli("limit-cycle", "--case", "5", "--gamma", "1.0", "--ue", "2", "--c-ratio", "1.5",
+                         "--limit", "1", "--verify", "--json", process=True)
+    assert code == 0, err
+    d = json.loads(out)
     for k in ("c_cr", "omega", "amplitude_sensed", "tip_amplitude", "thrust_te", "power_te", "eta_te",
               "second_mode", "simulated_amplitude_sensed", "simulated_frequency"):
         assert k in d
     assert d["simulated_frequency"] == pytest.approx(d["omega"], rel=0.02)
 
 
-def test_cli_limit_cycle_in_si_units(capsys):
+def test_cli_limit_cycle_in_si_units():
     """A 0.05 N m motor on the README's beam: S = T_max L / EI, the cycle in mm, N and W."""
-    code, out, err = _main(capsys, "limit-cycle", "--case", "3", "--gamma", "0.85", "--c-ratio", "2",
+    code, out, err = cli("limit-cycle", "--case", "3", "--gamma", "0.85", "--c-ratio", "2",
                            "--torque-limit", "0.05", *BEAM, "--json")
     assert code == 0, err
     d = json.loads(out)
@@ -289,14 +272,14 @@ def test_cli_limit_cycle_in_si_units(capsys):
     assert d["thrust_te_n"] == pytest.approx(d["thrust_te"] * scale, rel=1e-12)
 
 
-def test_cli_dimensional_converts_limits(capsys):
-    code, out, err = _main(capsys, "dimensional", *BEAM, "--torque-limit", "0.05", "--json")
+def test_cli_dimensional_converts_limits():
+    code, out, err = cli("dimensional", *BEAM, "--torque-limit", "0.05", "--json")
     assert code == 0, err
     beam = solver.dimensional(0.2, 0.02, 1e-3, 2e6, 1100, 1000, 0.1)
     assert json.loads(out)["limit"] == pytest.approx(0.05 * 0.2 / beam.EI, rel=1e-12)
-    code, out, _ = _main(capsys, "dimensional", *BEAM, "--angle-limit", "0.3", "--json")
+    code, out, _ = cli("dimensional", *BEAM, "--angle-limit", "0.3", "--json")
     assert json.loads(out)["limit"] == 0.3
-    code, _, err = _main(capsys, "dimensional", *BEAM, "--angle-limit", "-1")
+    code, _, err = cli("dimensional", *BEAM, "--angle-limit", "-1")
     assert code == 2 and "angle must be a finite number > 0" in err
 
 
@@ -307,8 +290,8 @@ def test_cli_dimensional_converts_limits(capsys):
     (("--c-ratio", "2", "--limit", "inf"), "limit must be finite"),
     (("--c", "-3", "--limit", "1"), "mechanism's sign"),
 ])
-def test_cli_limit_cycle_bad_input_one_line_exit_2(capsys, args, match):
-    code, _, err = _main(capsys, "limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", *args)
+def test_cli_limit_cycle_bad_input_one_line_exit_2(args, match):
+    code, _, err = cli("limit-cycle", "--case", "3", "--gamma", "0.85", "--ue", "5", *args)
     assert code == 2, err
     assert err.count("\n") == 1 and match in err
 

@@ -15,6 +15,7 @@ import pytest
 
 import solver
 from solver._simulate import _Beam
+from support import cli
 
 
 def _points(count=10, seed=30):
@@ -142,24 +143,12 @@ def test_angle_law_with_a_non_unique_command_is_refused():
         solver.simulate(solver.Law("angle", "slope"), 0.5, 3.0, 1.5, limit=0.1)
 
 
-def _main(capsys, *args):
-    """The command line in this process: (exit code, stdout, stderr)."""
-    from solver.__main__ import main
-    code = main(list(args))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "solver", *args], capture_output=True, text=True, timeout=300)
-
-
 def test_cli_simulate_json_and_npz(tmp_path):
     out = tmp_path / "run.npz"
-    p = _cli("simulate", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c-ratio", "2", "--limit", "1",
-             "--json", "--out", str(out))
-    assert p.returncode == 0, p.stderr
-    d = json.loads(p.stdout)
+    code, stdout, err = cli("simulate", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c-ratio", "2", "--limit",
+                            "1", "--json", "--out", str(out), process=True)
+    assert code == 0, err
+    d = json.loads(stdout)
     for k in ("growth_rate", "frequency", "amplitude_sensed", "tip_amplitude", "settled"):
         assert k in d
     assert d["settled"] is True and d["success"] is True
@@ -175,8 +164,8 @@ def test_cli_simulate_json_and_npz(tmp_path):
     (("--t-end", "1e12"), "t_end must be in"),
     (("--t-end", "inf"), "t_end must be finite"),
 ])
-def test_cli_simulate_bad_input_one_line_exit_2(capsys, args, match):
-    code, _, err = _main(capsys, "simulate", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c", "2", *args)
+def test_cli_simulate_bad_input_one_line_exit_2(args, match):
+    code, _, err = cli("simulate", "--case", "3", "--gamma", "0.85", "--ue", "5", "--c", "2", *args)
     assert code == 2
     assert err.count("\n") == 1 and match in err and "Traceback" not in err
 
