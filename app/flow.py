@@ -182,13 +182,19 @@ def flow_pick_view(trigger, click, selection):
 def flow_click_view(click, current, message=None) -> tuple:
     """The selection's outputs (app.common.selection_outputs) for a click on the loci in u_e:
     the eigenvalue picked there (the inspector shows it; the Argand card stays on its tab)."""
+    return locus_click_answer(current, message, click_flow(click),
+                              lambda cur, pick: replace(cur, pick=pick_text(*pick), tab="u_e"))
+
+
+def locus_click_answer(current, message, pick, picked) -> tuple:
+    """The selection's outputs for a click on a locus (here and in the Argand diagram, app.point):
+    picked(cur, pick) is the new selection; a click beside every locus (pick None) says so."""
     cur = selection_of(current)
     if cur is None:
         raise PreventUpdate
-    pick = click_flow(click)
     if pick is None:
         return selection_answer(None, ["click a point on a locus to inspect it"], cur, message)
-    return selection_answer(replace(cur, pick=pick_text(*pick), tab="u_e"), [], cur, message)
+    return selection_answer(picked(cur, pick), [], cur, message)
 
 
 def pick_dict(sel: Selection) -> dict | None:

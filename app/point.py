@@ -24,7 +24,7 @@ import solver
 from . import beam, flow, jobs
 from .endbody import fin_rows
 from .beam3d import Wave
-from .common import (beta_text, point_token, selection_answer, selection_of, selection_outputs, travelling_eigenpair,
+from .common import (beta_text, point_token, selection_of, selection_outputs, travelling_eigenpair,
                      triggered_ids)
 from .figures import (GRAPH_CONFIG, MARGIN, SYM, TEMPLATE, TITLE, branch_colour, branch_rank, fmt, kind_label,
                       placeholder, subscript)
@@ -591,14 +591,8 @@ def click_sample(click) -> tuple[str, float] | None:
 def argand_click_view(click, current, message=None) -> tuple:
     """The selection's outputs (app.common.selection_outputs) for a click on a locus point of
     the Argand diagram: the eigenvalue (mode, c) at the selection's point."""
-    cur = selection_of(current)
-    if cur is None:
-        raise PreventUpdate
-    pick = click_sample(click)
-    if pick is None:
-        return selection_answer(None, ["click a point on a locus to inspect it"], cur, message)
-    mode, c = pick
-    return selection_answer(replace(cur, mode=mode, c=c, pick=None), [], cur, message)
+    return flow.locus_click_answer(current, message, click_sample(click),
+                                   lambda cur, pick: replace(cur, mode=pick[0], c=pick[1], pick=None))
 
 
 def _marker(ctx, sel: Selection):
