@@ -126,11 +126,15 @@ def test_a_link_runs_the_simulation_and_draws_it(page_server, make_driver):
     assert severe(d) == []
 
 
+#: the simulate figure's annotations (an error until the figure is drawn: wait_for retries)
+ANNOTATIONS_JS = "return document.querySelector('#simulate-figure .js-plotly-plot').layout.annotations.map(a => a.text)"
+
+
 def test_cancel_stops_a_run_and_run_starts_it_again(page_server, make_driver):
     d = make_driver()
     open_page(d, page_server + POINT)
-    assert "press Run" in " ".join(d.execute_script(
-        "return document.querySelector('#simulate-figure .js-plotly-plot').layout.annotations.map(a => a.text)"))
+    # the card's figure is drawn after the page's first figures (on a busy machine, later)
+    wait_for(lambda: "press Run" in str(d.execute_script(ANNOTATIONS_JS)), "the card asking for Run")
     seen = len(page_server.log())
     box = d.find_element(By.ID, "simulate-limit")
     box.clear()
@@ -147,8 +151,7 @@ def test_cancel_stops_a_run_and_run_starts_it_again(page_server, make_driver):
     _watch_run(d, _drawn, "the run started again")
     assert "the command saturated at S = 0.2" in text(d, "simulate-status")
     # a point clicked elsewhere drops the simulation (it is of one point): the card asks for Run
-    goto(d, "/?case=3&gamma=0.8&u_e=5", lambda d: "press Run" in str(d.execute_script(
-        "return document.querySelector('#simulate-figure .js-plotly-plot').layout.annotations.map(a => a.text)")))
+    goto(d, "/?case=3&gamma=0.8&u_e=5", lambda d: "press Run" in str(d.execute_script(ANNOTATIONS_JS)))
     assert severe(d) == []
 
 
