@@ -17,8 +17,10 @@ import time
 import pytest
 
 import solver
+from app import flow
 from legible import problems, texts
 from pages import fig, goto, open_page, severe, text, wait_for
+from solver import codec
 
 try:
     from selenium.webdriver.common.by import By
@@ -27,13 +29,14 @@ except ImportError:  # the browser_installed fixture fails with a clear message
 
 WIDTHS = (390, 1280, 1600, 1920)
 GRAPHS = ("freq-map", "argand", "flow", "inspector", "stability", "propulsion", "design-pareto", "simulate-figure")
-#: the figures of the end body's view: its surfaces (the Argand diagram and the inspector of a
-#: fin's point are their cards' own, checked on the study's beam above)
-END_BODY_GRAPHS = ("freq-map", "stability", "propulsion")
 #: the simulate card's run (app/simulate.py): case 3 at 2.5 c_cr with the command saturated at S = 0.1
 #: (not test_simulate_browser's link: the page server's memo is shared, and a memoised run shows
 #: no progress there)
 SIMULATE = "/?case=3&gamma=0.85&u_e=5&c_ratio=2.5&limit=0.1"
+#: a point where case 3 flutters with a fin at its free end (issue 29), and the simulate card's
+#: run there (a link no other browser test opens, as SIMULATE)
+FIN = "/?case=3&gamma=0.55&u_e=3&mu=0.5&phi=-1"
+FIN_SIMULATE = FIN + "&c_ratio=2&limit=0.1"
 #: the page's quantities by their symbols (as the study writes them; HTML or Unicode subscripts)
 SYMBOLS = ("u<sub>e</sub>", "uₑ", "γ", "β", "c<sub>cr</sub>", "c_cr", "Ω<sub>cr</sub>", "Ω_cr", "ω", "Ω", "η",
            "η<sub>te</sub>", "ηₜₑ", "η*", "k̄", "PSF", "Π", "u", "τ", "f", "φ", "dφ/du", "v", "c")
@@ -106,7 +109,17 @@ def _pick(d):
     return f"pinned,2,{u_e:.6g}"
 
 
+#: the subplot titles of the loci in u_e, each ending with its beam's flow limits (app.flow._limits)
+FLOW_LIMITS_JS = """
+var g = document.querySelector('#flow .js-plotly-plot');
+if (!g || !g.data || !g.data.some(function (t) { return /^k = /.test(t.name || ''); })) { return null; }
+return (g.layout.annotations || []).map(function (a) { return (a.text || '').split('<br>').pop(); });
+"""
+
+
 def test_every_view_is_legible_at_every_width(page_server, make_driver, artifacts):
+    # the study's beam's flow limits: the fin's loci in u_e are shown when the page's differ
+    study = sorted(flow._limits(codec.encode_loci(*lx, "u_e")) for lx in solver.load_shipped_flow()[1].values())
     d = make_driver()
     found: list[str] = []
     open_page(d, page_server + "/?case=1")
@@ -155,7 +168,7 @@ def test_every_view_is_legible_at_every_width(page_server, make_driver, artifact
         # the end body card (issue 29): a fin's map (computed on demand once, then the page's copy)
         # with the study's beam's critical curve over it, and the fin in SI units (the units card is
         # open), at a point where case 3 flutters with that fin (its crossing inspected)
-        goto(d, "/?case=3&gamma=0.55&u_e=3&mu=0.5&phi=-1", lambda d: "end body" in (fig(d, "freq-map") or {}).get("title", "")
+        goto(d, FIN, lambda d: "end body" in (fig(d, "freq-map") or {}).get("title", "")
              and "heatmap" in fig(d, "freq-map")["types"] and "end body" in text(d, "end-text")
              and "branch k" in text(d, "inspector-text"))
         if n == 0:
@@ -164,7 +177,15 @@ def test_every_view_is_legible_at_every_width(page_server, make_driver, artifact
             return g.data.some(function (t) { return t.meta && t.meta.group === 'study' && t.visible === true; });"""),
                  "the study's curve over the fin's map")
         settle(d, "the end body card")
-        read(d, "end body μ = 0.5, φ = −1, the study's curve", width, found, END_BODY_GRAPHS)
+        read(d, "end body μ = 0.5, φ = −1, the study's curve", width, found)
+        # the fin's loci in u_e (computed on demand once, then the page's copy)
+        goto(d, FIN + "&tab=u_e", lambda d: sorted(d.execute_script(FLOW_LIMITS_JS) or study) != study)
+        settle(d, "the end body's loci in u_e")
+        read(d, "end body μ = 0.5, φ = −1, loci in uₑ", width, found)
+        # the simulate card at the fin's point (run once, memoised)
+        goto(d, FIN_SIMULATE, lambda d: "fitted after the transient" in text(d, "simulate-status"))
+        settle(d, "the simulate card with the end body")
+        read(d, "simulate card, end body μ = 0.5, φ = −1", width, found)
         # the simulate card's figure (run once, memoised: shown at once at the other widths)
         goto(d, SIMULATE, lambda d: "fitted after the transient" in text(d, "simulate-status"))
         settle(d, "the simulate card")
