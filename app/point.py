@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import logging
 import math
+import re
 import time
 from dataclasses import replace
 
@@ -160,12 +161,68 @@ def _inspected(selected) -> dict:
                 line=dict(color="#ff7f0e", width=3), visible=selected is not None)
 
 
-def _label_side(omega, xr, yr) -> str:
-    """The textposition of a label at omega = (x, y) that keeps it inside the view (x range xr,
-    y range yr): on the side of the point with more room, placed by the data's extent."""
-    fx = (omega[0] - xr[0]) / ((xr[1] - xr[0]) or 1.0)
-    fy = (omega[1] - yr[0]) / ((yr[1] - yr[0]) or 1.0)
-    return f"{'top' if fy < 0.25 else 'bottom'} {'left' if fx > 0.5 else 'right'}"
+#: the Argand diagram's plot area at its smallest (the page at 390 px: about 190 x 300 px; less
+#: here, so that the labels placed for it are apart at every width) and a label's size in px
+LABEL_AREA = (170.0, 260.0)
+LABEL_H, LABEL_CHAR, LABEL_GAP = 16.0, 7.5, 8.0
+
+
+def _label_width(text: str) -> float:
+    """A label's width in px (12 px font), over-estimated: HTML tags and sub/superscripts left out."""
+    plain = re.sub(r"<[^>]+>", "", text)
+    return LABEL_CHAR * len(plain) + 4.0
+
+
+def place_labels(points, xr, yr) -> list[dict]:
+    """Annotations labelling points [(x, y, text, colour)] of a plot with ranges xr, yr: each
+    beside its point (on the side with more room, else the other, else centred above or below
+    it), nudged up or down until it meets no label placed before it and stays inside the plot
+    area.  Placed for the smallest plot area (LABEL_AREA): the plot's height is the same at every
+    width and its width only grows, and a label keeps its offset in px from its point, so the x
+    gap between the labels of two points grows with the width when their order is the points'
+    (labels apart there are apart at every width; labels in the other order could meet as the
+    plot widens, and are kept apart in height).  Points outside the ranges get no label, nor a
+    label with no room left."""
+    (w_px, h_px), dx, dy = LABEL_AREA, (xr[1] - xr[0]) or 1.0, (yr[1] - yr[0]) or 1.0
+    lo, hi = LABEL_H / 2 + 2, h_px - LABEL_H / 2 - 2  # a label's centre stays this far inside (px)
+    placed, out = [], []  # placed: (point's x px, label's x0, x1, centre y) at the smallest size
+    for x, y, text, colour in points:
+        fx, fy = (x - xr[0]) / dx, (y - yr[0]) / dy
+        if not (0.0 <= fx <= 1.0 and 0.0 <= fy <= 1.0):
+            continue
+        width, px, py = _label_width(text), fx * w_px, fy * h_px
+        beside = {"left": (px + LABEL_GAP, px + LABEL_GAP + width, LABEL_GAP),
+                  "right": (px - LABEL_GAP - width, px - LABEL_GAP, -LABEL_GAP)}
+        order = ("left", "right") if fx <= 0.5 else ("right", "left")  # xanchor: the label right of the point
+        rise = LABEL_H / 2 + LABEL_GAP  # a centred label's centre above or below its point
+        cands = [(k, *beside[k], (py,)) for k in order] + \
+            [("center", px - width / 2, px + width / 2, 0.0, (py + rise, py - rise))]
+        spot = None
+        for anchor, x0, x1, shift, wants in cands:
+            if x0 < 0 or x1 > w_px:
+                continue  # no room there at the smallest width
+            # the labels it could meet: overlapping in x here, or in the other order than their points'
+            others = [q for q in placed if (q[1] < x1 + 2 and x0 - 2 < q[2]) or (q[0] <= px) != (q[1] <= x0)]
+            for want in wants:
+                sign = 1.0 if anchor != "center" or want >= py else -1.0  # a centred label moves away from its point
+                for step in range(int(h_px // 2) + 1):  # the nearest free height, in 2 px steps
+                    tries = (want,) if step == 0 else \
+                        ((want + 2 * step, want - 2 * step) if anchor != "center" else (want + sign * 2 * step,))
+                    spot = next((cy for cy in tries if lo <= cy <= hi
+                                 and all(abs(cy - q[3]) >= LABEL_H + 2 for q in others)), None)
+                    if spot is not None:
+                        break
+                if spot is not None:
+                    break
+            if spot is not None:
+                break
+        if spot is None:
+            continue
+        placed.append((px, x0, x1, spot))
+        out.append(dict(x=x, y=yr[0] + spot / h_px * dy, xref="x", yref="y", text=text, showarrow=False,
+                        xanchor=anchor, xshift=shift, yanchor="middle", font=dict(size=12, color=colour),
+                        name="label"))
+    return out
 
 
 def argand(point: dict | None, selected=None, title: str = "") -> dict:
@@ -198,8 +255,8 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
             starts_x.append(lc["omega"][0][0])
             starts_y.append(lc["omega"][0][1])
             starts_txt.append(mode)
-    traces.append(dict(type="scatter", x=starts_x, y=starts_y, mode="markers+text", text=starts_txt,
-                       textposition="top center", cliponaxis=True, name="c = 0", hoverinfo="skip", legendrank=900,
+    # the labels are annotations (place_labels, below): Plotly's text positions cannot move them apart
+    traces.append(dict(type="scatter", x=starts_x, y=starts_y, mode="markers", text=starts_txt, name="c = 0", hoverinfo="skip", legendrank=900,
                        marker=dict(symbol="circle-open", size=11, color="black", line=dict(width=2))))
     crossing = critical_crossing(point)
     xs = point.get("crossings", [])
@@ -218,19 +275,22 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
     yr = [lo - pad, hi + pad]
     if crossing is not None:
         traces.append(dict(
-            type="scatter", x=[crossing["omega"][0]], y=[crossing["omega"][1]], mode="markers+text",
+            type="scatter", x=[crossing["omega"][0]], y=[crossing["omega"][1]], mode="markers",
             name=f"critical {SYM['c_cr']}", legendrank=902, text=[f"c<sub>cr</sub> = {crossing['c']:.4g}"],
-            textposition=_label_side(crossing["omega"], xr, yr), customdata=[[crossing["c"], crossing["mode"]]],
+            customdata=[[crossing["c"], crossing["mode"]]],
             marker=dict(symbol="star", size=16, color="#d62728", line=dict(width=1, color="black")),
             hovertemplate=f"critical crossing<br>{SYM['c_cr']} = %{{customdata[0]:.5g}}<br>"
                           f"{SYM['Omega_cr']} = %{{x:.5g}}<extra></extra>"))
     crit = point.get("critical", {})
+    labels = ([(crossing["omega"][0], crossing["omega"][1], f"c<sub>cr</sub> = {crossing['c']:.4g}", "#d62728")]
+              if crossing is not None else [])  # first: the crossing's label nearest its star
+    labels += [(x, y, t, "black") for x, y, t in zip(starts_x, starts_y, starts_txt)]
     layout = dict(
         template=TEMPLATE, title=dict(TITLE_2, text=title or "Argand diagram: ω as c grows from 0"),
         xaxis=dict(title=dict(text=AXIS_TITLES["re_omega"]), range=xr if res else None, zeroline=True),
         yaxis=dict(title=dict(text=AXIS_TITLES["im_omega"]), range=yr),
         margin=dict(MARGIN_2), clickmode="event",
-        legend=dict(itemclick="toggleothers"),
+        legend=dict(itemclick="toggleothers"), annotations=place_labels(labels, xr, yr),
         shapes=[dict(type="rect", xref="paper", x0=0, x1=1, y0=lo - pad, y1=0, fillcolor="#d62728",
                      opacity=0.06, line=dict(width=0), layer="below"),
                 dict(type="line", xref="paper", x0=0, x1=1, y0=0, y1=0,
