@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import base64
 import math
+import textwrap
 
 import numpy as np
 
@@ -86,11 +87,24 @@ def untyped(spec) -> np.ndarray:
     return a.reshape([int(n) for n in spec["shape"].split(",")]) if "shape" in spec else a
 
 
+#: a placeholder's message is broken into lines of at most this many characters (at 14 px, about
+#: 300 px: the width of a figure on a phone; Plotly does not wrap an annotation's text)
+PLACEHOLDER_LINE = 38
+
+
+def _lines(text: str, width: int = PLACEHOLDER_LINE) -> str:
+    """text broken at spaces into lines of at most width characters (a longer word stays whole),
+    joined by <br> (its own <br> kept)."""
+    return "<br>".join("<br>".join(textwrap.wrap(part, width, break_long_words=False, break_on_hyphens=False))
+                       or part for part in text.split("<br>"))
+
+
 def placeholder(text: str, markers: int = 1, height: int | None = None) -> dict:
     """An empty figure (a plain dict: no go.Figure validation, so that a layout with six of them
-    builds in about a millisecond) with a centred message, keeping `markers` empty marker traces."""
+    builds in about a millisecond) with a centred message (in lines that fit a phone's width),
+    keeping `markers` empty marker traces."""
     layout = dict(template=TEMPLATE, xaxis=dict(visible=False), yaxis=dict(visible=False), margin=dict(MARGIN),
-                  annotations=[dict(text=text, x=0.5, y=0.5, xref="paper", yref="paper", showarrow=False,
+                  annotations=[dict(text=_lines(text), x=0.5, y=0.5, xref="paper", yref="paper", showarrow=False,
                                     font=dict(size=14, color="#555"))],
                   plot_bgcolor="white")
     if height is not None:

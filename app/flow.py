@@ -120,8 +120,12 @@ def flow_argand(flow: dict | None) -> dict:
 
 
 def _limits(data: dict) -> str:
-    """The words for a panel's flow limits: '★ u_e = 8.987, 18.12' (or that there is none)."""
+    """The words for a panel's flow limits: '★ u_e = 8.987, 18.12' (or that there is none); more
+    than two (an end body's beam): the lowest and the highest (a list of them all ran out of a
+    narrow panel; each star says its u_e on hover)."""
     u = sorted(x["u_e"] for x in data.get("crossings", []) if x["destabilising"])
+    if len(u) > 2:
+        return f"★ {SYM['u_e']} = {u[0]:.4g} … {u[-1]:.4g}"
     return f"★ {SYM['u_e']} = {', '.join(f'{v:.4g}' for v in u)}" if u else "no flow limit"
 
 

@@ -364,7 +364,9 @@ def inspector(wf, label: str = "") -> dict:
             pad = 0.15 * (hi - lo)
             layout["yaxis3"] = {**layout.get("yaxis3", {}), "range": [lo - pad, hi + pad]}
             anns = list(layout.get("annotations", []))
-            anns.append(dict(text=f"clipped: dφ/du reaches {fmt(float(d.min()), 3)} … {fmt(float(d.max()), 3)}",
+            # short lines: one line ran out of the panel (about 80 px wide on a phone and in the
+            # three-column page) into the next panel's tick labels
+            anns.append(dict(text=f"clipped:<br>{fmt(float(d.min()), 3)} …<br>{fmt(float(d.max()), 3)}",
                              xref="x3 domain", yref="y3 domain", x=0.02, y=0.02, showarrow=False,
                              font=dict(size=10, color="#8a4b00"), xanchor="left", yanchor="bottom"))
             layout["annotations"] = anns

@@ -1137,7 +1137,7 @@ def test_flow_click_on_axis_crossing_and_forged_picks(ctx, data, flow_loci, poin
     n = len(ctx.beams.calls)
     out, text, current = point.inspector_view(ctx, sel, None, "a" * 32, None, pick)
     assert "imaginary axis" in text and "Re ω > 0" in text and current is None
-    assert out["layout"]["annotations"][0]["text"] == text and len(ctx.beams.calls) == n
+    assert out["layout"]["annotations"][0]["text"].replace("<br>", " ") == text and len(ctx.beams.calls) == n
     star = next(t for t in fig.data if t.marker.symbol == "star")  # a flow limit: Im omega = 0
     ue, mode, bc = star.customdata[0]
     w, ue2, _ = flow.flow_sample(flow_loci, bc, mode, ue)

@@ -37,6 +37,9 @@ SIMULATE = "/?case=3&gamma=0.85&u_e=5&c_ratio=2.5&limit=0.1"
 #: run there (a link no other browser test opens, as SIMULATE)
 FIN = "/?case=3&gamma=0.55&u_e=3&mu=0.5&phi=-1"
 FIN_SIMULATE = FIN + "&c_ratio=2&limit=0.1"
+#: the simulate card's status when that run has ended: fitted, or failed and saying why (there, the
+#: solver's grid does not resolve the fin's least stable mode: the card shows why, which must be legible)
+FIN_SIMULATE_DONE = re.compile("fitted after the transient|the simulation failed|could not be run")
 #: the page's quantities by their symbols (as the study writes them; HTML or Unicode subscripts)
 SYMBOLS = ("u<sub>e</sub>", "uₑ", "γ", "β", "c<sub>cr</sub>", "c_cr", "Ω<sub>cr</sub>", "Ω_cr", "ω", "Ω", "η",
            "η<sub>te</sub>", "ηₜₑ", "η*", "k̄", "PSF", "Π", "u", "τ", "f", "φ", "dφ/du", "v", "c")
@@ -183,7 +186,7 @@ def test_every_view_is_legible_at_every_width(page_server, make_driver, artifact
         settle(d, "the end body's loci in u_e")
         read(d, "end body μ = 0.5, φ = −1, loci in uₑ", width, found)
         # the simulate card at the fin's point (run once, memoised)
-        goto(d, FIN_SIMULATE, lambda d: "fitted after the transient" in text(d, "simulate-status"))
+        goto(d, FIN_SIMULATE, lambda d: FIN_SIMULATE_DONE.search(text(d, "simulate-status")))
         settle(d, "the simulate card with the end body")
         read(d, "simulate card, end body μ = 0.5, φ = −1", width, found)
         # the simulate card's figure (run once, memoised: shown at once at the other widths)
