@@ -492,6 +492,41 @@ def test_argand(point3):
     assert ranks == sorted(ranks)
 
 
+def _label_boxes(anns, xr, yr, w, h):
+    """The labels' boxes in px (x0, x1, y0, y1; y up from the plot's bottom) in a plot area w x h."""
+    out = []
+    for a in anns:
+        px = (a["x"] - xr[0]) / (xr[1] - xr[0]) * w + a["xshift"]
+        width = point._label_width(a["text"])
+        x0 = {"left": px, "right": px - width, "center": px - width / 2}[a["xanchor"]]
+        cy = (a["y"] - yr[0]) / (yr[1] - yr[0]) * h
+        out.append((x0, x0 + width, cy - point.LABEL_H / 2, cy + point.LABEL_H / 2))
+    return out
+
+
+def test_argand_labels_apart_inside_at_every_width(point3):
+    """The Argand diagram's labels (point.place_labels) meet no other label and stay inside the plot
+    area at its smallest size and wider, for the loci of a point and for points crowded together
+    (as at a fin's point, where the c = 0 eigenvalues gather near the crossing)."""
+    fig = point.argand(point3)
+    xr, yr = fig["layout"]["xaxis"]["range"], fig["layout"]["yaxis"]["range"]
+    crowd = [(0.5 + 0.01 * k, 0.5 + 0.004 * (k % 3), str(k), "black") for k in range(9)]
+    crowd.insert(4, (0.52, 0.5, "c<sub>cr</sub> = 0.03478", "red"))
+    cases = [(fig["layout"]["annotations"], xr, yr), (point.place_labels(crowd, [0, 1], [0, 1]), [0, 1], [0, 1])]
+    assert {a["text"] for a in cases[0][0]} >= {"c<sub>cr</sub> = " + f"{point.critical_crossing(point3)['c']:.4g}"}
+    assert len(cases[1][0]) == len(crowd)  # every crowded label has a place
+    for anns, xr, yr in cases:
+        for w in (point.LABEL_AREA[0], 200.0, 400.0, 1000.0):
+            for h in (point.LABEL_AREA[1], 307.0):
+                boxes = _label_boxes(anns, xr, yr, w, h)
+                for b in boxes:
+                    assert b[0] >= 0 and b[1] <= w and b[2] >= 0 and b[3] <= h, (w, h, b)
+                for i, a in enumerate(boxes):
+                    for b in boxes[i + 1:]:
+                        apart = min(a[1], b[1]) <= max(a[0], b[0]) or min(a[3], b[3]) <= max(a[2], b[2])
+                        assert apart, (w, h, a, b)
+
+
 def test_nearest_sample_and_crossing(point3):
     x = point.critical_crossing(point3)
     assert x is not None and x["c"] == pytest.approx(point3["critical"]["c_cr"], rel=1e-6)
