@@ -256,7 +256,8 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
             starts_y.append(lc["omega"][0][1])
             starts_txt.append(mode)
     # the labels are annotations (place_labels, below): Plotly's text positions cannot move them apart
-    traces.append(dict(type="scatter", x=starts_x, y=starts_y, mode="markers", text=starts_txt, name="c = 0", hoverinfo="skip", legendrank=900,
+    traces.append(dict(type="scatter", x=starts_x, y=starts_y, mode="markers", text=starts_txt, name="c = 0",
+                       hoverinfo="skip", legendrank=900,
                        marker=dict(symbol="circle-open", size=11, color="black", line=dict(width=2))))
     crossing = critical_crossing(point)
     xs = point.get("crossings", [])
