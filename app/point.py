@@ -173,7 +173,7 @@ def _label_width(text: str) -> float:
     return LABEL_CHAR * len(plain) + 4.0
 
 
-def place_labels(points, xr, yr) -> list[dict]:
+def place_labels(points, xr, yr, markers=()) -> list[dict]:
     """Annotations labelling points [(x, y, text, colour)] of a plot with ranges xr, yr: each
     beside its point (on the side with more room, else the other, else centred above or below
     it), nudged up or down until it meets no label placed before it and stays inside the plot
@@ -181,11 +181,16 @@ def place_labels(points, xr, yr) -> list[dict]:
     width and its width only grows, and a label keeps its offset in px from its point, so the x
     gap between the labels of two points grows with the width when their order is the points'
     (labels apart there are apart at every width; labels in the other order could meet as the
-    plot widens, and are kept apart in height).  Points outside the ranges get no label, nor a
-    label with no room left."""
+    plot widens, and are kept apart in height).  markers [(x, y, size px)]: the plot's markers,
+    which no label covers (by the same rule).  Points outside the ranges get no label, nor a label
+    with no room left."""
     (w_px, h_px), dx, dy = LABEL_AREA, (xr[1] - xr[0]) or 1.0, (yr[1] - yr[0]) or 1.0
     lo, hi = LABEL_H / 2 + 2, h_px - LABEL_H / 2 - 2  # a label's centre stays this far inside (px)
-    placed, out = [], []  # placed: (point's x px, label's x0, x1, centre y) at the smallest size
+    # placed: (point's x px, box x0, x1, centre y, half height) at the smallest size: labels and markers
+    placed, out = [], []
+    for x, y, size in markers:
+        mx, my = (x - xr[0]) / dx * w_px, (y - yr[0]) / dy * h_px
+        placed.append((mx, mx - size / 2, mx + size / 2, my, size / 2))
     for x, y, text, colour in points:
         fx, fy = (x - xr[0]) / dx, (y - yr[0]) / dy
         if not (0.0 <= fx <= 1.0 and 0.0 <= fy <= 1.0):
@@ -209,7 +214,7 @@ def place_labels(points, xr, yr) -> list[dict]:
                     tries = (want,) if step == 0 else \
                         ((want + 2 * step, want - 2 * step) if anchor != "center" else (want + sign * 2 * step,))
                     spot = next((cy for cy in tries if lo <= cy <= hi
-                                 and all(abs(cy - q[3]) >= LABEL_H + 2 for q in others)), None)
+                                 and all(abs(cy - q[3]) >= LABEL_H / 2 + q[4] + 2 for q in others)), None)
                     if spot is not None:
                         break
                 if spot is not None:
@@ -218,7 +223,7 @@ def place_labels(points, xr, yr) -> list[dict]:
                 break
         if spot is None:
             continue
-        placed.append((px, x0, x1, spot))
+        placed.append((px, x0, x1, spot, LABEL_H / 2))
         out.append(dict(x=x, y=yr[0] + spot / h_px * dy, xref="x", yref="y", text=text, showarrow=False,
                         xanchor=anchor, xshift=shift, yanchor="middle", font=dict(size=12, color=colour),
                         name="label"))
@@ -285,13 +290,17 @@ def argand(point: dict | None, selected=None, title: str = "") -> dict:
     crit = point.get("critical", {})
     labels = ([(crossing["omega"][0], crossing["omega"][1], f"c<sub>cr</sub> = {crossing['c']:.4g}", "#d62728")]
               if crossing is not None else [])  # first: the crossing's label nearest its star
-    labels += [(x, y, t, "black") for x, y, t in zip(starts_x, starts_y, starts_txt)]
+    # a mode's label in its branch's colour: nudged away from its point, it still names its locus
+    labels += [(x, y, t, branch_colour(t)) for x, y, t in zip(starts_x, starts_y, starts_txt)]
+    markers = [(x, y, 13.0) for x, y in zip(starts_x, starts_y)] + [(x["omega"][0], x["omega"][1], 12.0) for x in xs]
+    if crossing is not None:
+        markers.append((crossing["omega"][0], crossing["omega"][1], 18.0))
     layout = dict(
         template=TEMPLATE, title=dict(TITLE_2, text=title or "Argand diagram: ω as c grows from 0"),
         xaxis=dict(title=dict(text=AXIS_TITLES["re_omega"]), range=xr if res else None, zeroline=True),
         yaxis=dict(title=dict(text=AXIS_TITLES["im_omega"]), range=yr),
         margin=dict(MARGIN_2), clickmode="event",
-        legend=dict(itemclick="toggleothers"), annotations=place_labels(labels, xr, yr),
+        legend=dict(itemclick="toggleothers"), annotations=place_labels(labels, xr, yr, markers),
         shapes=[dict(type="rect", xref="paper", x0=0, x1=1, y0=lo - pad, y1=0, fillcolor="#d62728",
                      opacity=0.06, line=dict(width=0), layer="below"),
                 dict(type="line", xref="paper", x0=0, x1=1, y0=0, y1=0,
