@@ -515,7 +515,11 @@ def test_argand_labels_apart_inside_at_every_width(point3):
     cases = [(fig["layout"]["annotations"], xr, yr), (point.place_labels(crowd, [0, 1], [0, 1]), [0, 1], [0, 1])]
     assert {a["text"] for a in cases[0][0]} >= {"c<sub>cr</sub> = " + f"{point.critical_crossing(point3)['c']:.4g}"}
     assert len(cases[1][0]) == len(crowd)  # every crowded label has a place
-    for anns, xr, yr in cases:
+    # the diagram's markers as drawn (their size and outline, px): no label covers one
+    drawn = [(x, y, t["marker"]["size"] + t["marker"].get("line", {}).get("width", 0))
+             for t in fig["data"] if t.get("mode") == "markers" for x, y in zip(t["x"], t["y"])]
+    assert len(drawn) > len(point3["loci"]) // 2  # the c = 0 circles at least, and the star
+    for (anns, xr, yr), marks in zip(cases, (drawn, [])):
         for w in (point.LABEL_AREA[0], 200.0, 400.0, 1000.0):
             for h in (point.LABEL_AREA[1], 307.0):
                 boxes = _label_boxes(anns, xr, yr, w, h)
@@ -525,6 +529,14 @@ def test_argand_labels_apart_inside_at_every_width(point3):
                     for b in boxes[i + 1:]:
                         apart = min(a[1], b[1]) <= max(a[0], b[0]) or min(a[3], b[3]) <= max(a[2], b[2])
                         assert apart, (w, h, a, b)
+                for x, y, size in marks:
+                    mx, my = (x - xr[0]) / (xr[1] - xr[0]) * w, (y - yr[0]) / (yr[1] - yr[0]) * h
+                    if not (0 <= mx <= w and 0 <= my <= h):
+                        continue  # off the view
+                    m = (mx - size / 2, mx + size / 2, my - size / 2, my + size / 2)
+                    for b in boxes:
+                        apart = min(m[1], b[1]) <= max(m[0], b[0]) or min(m[3], b[3]) <= max(m[2], b[2])
+                        assert apart, (w, h, m, b)
 
 
 def test_nearest_sample_and_crossing(point3):
