@@ -6,6 +6,7 @@ piece of the layout, its callbacks and its figures, and registers its callbacks 
 """
 from __future__ import annotations
 
+import functools
 import math
 import threading
 from dataclasses import dataclass, field, replace
@@ -143,7 +144,13 @@ def triggered_id():
 def slider_marks(lo: float, hi: float, count: int = 5) -> dict:
     """Marks at the ends of [lo, hi] and at round values between (multiples of 1, 2, 2.5 or 5 times
     a power of ten, the finest step giving at most `count` marks); an inner mark closer to an
-    end than 40 % of the step is left out (its label would run into the end's)."""
+    end than 40 % of the step is left out (its label would run into the end's).  A new dict each
+    call; the marks of a range are found once (the search took most of a selection's answer)."""
+    return dict(_slider_marks(lo, hi, count))
+
+
+@functools.lru_cache(maxsize=256, typed=True)  # typed: 0 and 0.0 are other keys in JSON
+def _slider_marks(lo: float, hi: float, count: int) -> tuple:
     span = hi - lo
     for step in sorted(m * 10.0 ** e for e in range(-3, 4) for m in (1, 2, 2.5, 5)):
         inner = [k * step for k in range(math.ceil(lo / step - 1e-9), math.floor(hi / step + 1e-9) + 1)]
@@ -151,7 +158,7 @@ def slider_marks(lo: float, hi: float, count: int = 5) -> dict:
         if len(inner) + 2 <= count or step >= span:
             break
     values = [lo, *inner, hi]
-    return {round(v, 6): f"{v:.6g}" for v in values}
+    return tuple((round(v, 6), f"{v:.6g}") for v in values)
 
 
 def view_of(sel: Selection) -> dict:
