@@ -212,7 +212,7 @@ def frequency_map(s: Surface, edges, title: str = "") -> dict:
     layout = dict(
         template=TEMPLATE, title=dict(TITLE_2, text=title or f"Critical frequency {SYM['Omega_cr']}(γ, {SYM['u_e']})"),
         **_map_axes(s), legend=dict(BOTTOM_LEGEND),
-        margin=dict(MARGIN_2, b=100), annotations=annotations, uirevision="frequency", clickmode="event",
+        margin=dict(MARGIN_2, l=MAP_MARGIN_L, b=100), annotations=annotations, uirevision="frequency", clickmode="event",
         meta={"marker": "map"})
     return {"data": traces, "layout": layout}
 
@@ -252,10 +252,20 @@ def _gain_scale(s: Surface) -> dict:
         ticktext=[_gain_tick(t) for t in ticks]))
 
 
+#: a map's left margin: its gamma axis' tick labels (0.2 ... 0.8: one digit after the point at the
+#: maps' fixed heights) and title at the template's fonts, as automargin made it (measured in
+#: Chromium); the map's gamma axis takes it without automargin, whose measuring of every tick
+#: label (a forced layout of the page each) is much of the time Plotly takes to draw a map.  The
+#: u_e axis keeps automargin: the legend below it and its title share the bottom margin
+MAP_MARGIN_L = 53
+
+
 def _map_axes(s: Surface) -> dict:
-    """The u_e and gamma axes of a map of the surface (titles of app.style, the grid's ranges)."""
+    """The u_e and gamma axes of a map of the surface (titles of app.style, the grid's ranges),
+    the gamma axis without automargin (the map's left margin is MAP_MARGIN_L)."""
     return dict(xaxis=dict(title=dict(text=AXIS_TITLES["u_e"]), range=[float(s.u_e[0]), float(s.u_e[-1])]),
-                yaxis=dict(title=dict(text=AXIS_TITLES["gamma"]), range=[float(s.gamma[0]), float(s.gamma[-1])]))
+                yaxis=dict(title=dict(text=AXIS_TITLES["gamma"]), range=[float(s.gamma[0]), float(s.gamma[-1])],
+                           automargin=False))
 
 
 def stability_map(s: Surface, title: str = "") -> dict:
@@ -288,7 +298,7 @@ def stability_map(s: Surface, title: str = "") -> dict:
     layout = dict(
         template=TEMPLATE, title=dict(TITLE_2, text=title or f"Critical gain |{SYM['c_cr']}|(γ, {SYM['u_e']})"),
         **_map_axes(s), legend=dict(BOTTOM_LEGEND),
-        margin=dict(MARGIN_2, b=100), uirevision="stability-map", clickmode="event",
+        margin=dict(MARGIN_2, l=MAP_MARGIN_L, b=100), uirevision="stability-map", clickmode="event",
         coloraxis=dict(_gain_scale(s), colorbar=dict(_gain_scale(s)["colorbar"], len=0.8)),
         meta={"marker": "map"})
     return {"data": traces, "layout": layout}
@@ -397,7 +407,7 @@ def propulsion_maps(s: Surface) -> dict:
     for ax in ("yaxis", "yaxis2"):
         layout[ax].update(_map_axes(s)["yaxis"])
     layout["yaxis2"]["title"] = dict(text="γ")  # its meaning is on the left panel's (room on a phone)
-    layout.update(template=TEMPLATE, margin=dict(MARGIN_2, b=140), uirevision="propulsion", plot_bgcolor="#f4f4f4",
+    layout.update(template=TEMPLATE, margin=dict(MARGIN_2, l=MAP_MARGIN_L, b=140), uirevision="propulsion", plot_bgcolor="#f4f4f4",
                   legend=dict(BOTTOM_LEGEND, x=0.5, xanchor="center"),
                   meta={"marker": "propulsion", "titles": titles}, clickmode="event")
     return {"data": traces, "layout": layout}
