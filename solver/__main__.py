@@ -602,7 +602,9 @@ def main(argv=None) -> int:
         with interrupts():
             return _run(sys.argv[1:] if argv is None else list(argv))
     except Interrupted as exc:
-        sys.stderr.write(exc.line() + "\n")
+        # "\r": the line starts at the left even where a progress bar cut short left no newline
+        # (seen once in a fresh-clone run: the bar and the line on one line)
+        sys.stderr.write("\r" + exc.line() + "\n")
         exc.__traceback__ = exc.__context__ = exc.__cause__ = None  # the frames that hold the pool go
         if end_leftovers():  # threads of a library (kaleido) would finish their work first
             sys.stdout.flush()
